@@ -1,0 +1,37 @@
+# Two entry points on a fresh Debian 12 machine (as root):
+#   make demo   the paper's examples end to end, on bundled defaults
+#   make test   the test suite
+# Both install what they need first (apt packages, .venv); the second run skips that.
+
+APT_PACKAGES = python3-dolfinx python3-gmsh python3-meshio python3-h5py python3-scipy \
+               python3-matplotlib python3-pytest python3-hypothesis python3-venv
+VENV = .venv
+FIBS = $(VENV)/bin/fibs
+PY = $(VENV)/bin/python
+OUT = out
+
+.PHONY: demo test benchmarks setup clean
+
+setup: $(VENV)/.installed
+
+# Debian's DOLFINx lives in /usr/lib/python3/dist-packages for /usr/bin/python3 only.
+/usr/lib/python3/dist-packages/dolfinx/__init__.py:
+	apt-get update -q
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q $(APT_PACKAGES)
+
+$(VENV)/.installed: pyproject.toml /usr/lib/python3/dist-packages/dolfinx/__init__.py
+	/usr/bin/python3 -m venv --system-site-packages $(VENV)
+	$(PY) -m pip install --no-deps --no-build-isolation --no-index -q -e .
+	touch $@
+
+demo: setup
+	$(FIBS) demo --out $(OUT)
+
+test: setup
+	$(PY) -m pytest -q -p no:cacheprovider tests
+
+benchmarks: setup
+	$(PY) benchmarks/run_all.py --out $(OUT)/benchmarks
+
+clean:
+	rm -rf $(VENV) $(OUT)

@@ -1,0 +1,73 @@
+"""Every DOLFINx call whose name or signature changed between 0.5 and 0.9 lives here.
+
+The rest of irf_gen talks to DOLFINx only through these functions.
+"""
+import numpy as np
+import scipy.sparse as sp
+from mpi4py import MPI
+
+import dolfinx
+import dolfinx.fem
+import dolfinx.fem.petsc
+import ufl
+from dolfinx.io import gmshio
+
+DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
+_NEW_API = DOLFINX_VERSION >= (0, 7)
+
+
+def read_msh(path, gdim: int):
+    """Mesh, cell tags and facet tags from a Gmsh ``.msh`` file (serial).
+
+    Opens the file in Gmsh and converts the model: 0.5.2's ``read_from_msh`` has a bug.
+    """
+    import gmsh
+
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(str(path))
+        mesh, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, MPI.COMM_SELF, 0, gdim=gdim)[:3]
+    finally:
+        gmsh.finalize()
+    return mesh, cell_tags, facet_tags
+
+
+def vector_space(mesh, degree: int, dim: int):
+    """Continuous Lagrange space with ``dim`` components per node."""
+    if _NEW_API:
+        return dolfinx.fem.functionspace(mesh, ("Lagrange", degree, (dim,)))
+    return dolfinx.fem.FunctionSpace(mesh, ufl.VectorElement("Lagrange", mesh.ufl_cell(), degree, dim=dim))
+
+
+def scalar_space(mesh, family: str, degree: int):
+    if _NEW_API:
+        return dolfinx.fem.functionspace(mesh, (family, degree))
+    return dolfinx.fem.FunctionSpace(mesh, (family, degree))
+
+
+def assemble_matrix(a) -> sp.csr_matrix:
+    """Assemble a bilinear UFL form without boundary conditions into a SciPy CSR matrix."""
+    A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(a))
+    A.assemble()
+    indptr, indices, data = A.getValuesCSR()
+    shape = A.getSize()
+    A.destroy()
+    return sp.csr_matrix((data, indices, indptr), shape=shape)
+
+
+def assemble_vector(L) -> np.ndarray:
+    b = dolfinx.fem.petsc.assemble_vector(dolfinx.fem.form(L))
+    b.ghostUpdate()
+    out = b.getArray().copy()
+    b.destroy()
+    return out
+
+
+def node_coordinates(V) -> np.ndarray:
+    """Reference coordinates (m) of the nodes of a blocked space, one row per node."""
+    return np.asarray(V.tabulate_dof_coordinates(), dtype=float).copy()
+
+
+def block_size(V) -> int:
+    return V.dofmap.index_map_bs

@@ -1,0 +1,59 @@
+"""The unconstrained linear FE model of one body: the data every later step starts from."""
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+# dof components
+X, Y, Z_OR_ROTATION = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class FEModel:
+    """Free-free consistent mass and stiffness of one body (SI: kg, N/m, m).
+
+    The body axis runs along x from 0 to ``length``; planar motion is in the x-y plane.
+    """
+
+    kind: str  # "beam" (dofs u_x, u_y, rotation about z per node) or "solid" (u_x, u_y, u_z)
+    M: sp.csr_matrix
+    K: sp.csr_matrix
+    dof_node: np.ndarray  # (n,) node of each dof
+    dof_component: np.ndarray  # (n,) 0 = x, 1 = y, 2 = z translation (solid) or z rotation (beam)
+    node_coords: np.ndarray  # (n_nodes, 3) reference coordinates, m
+    length: float
+    material: dict = field(default_factory=dict)
+    mesh_hash: str = ""
+    end_a_nodes: np.ndarray = None  # nodes on the end x = 0
+    end_b_nodes: np.ndarray = None  # nodes on the end x = length
+    end_a_weights: np.ndarray = None  # area weights of end_a_nodes (solid), m^2
+    end_b_weights: np.ndarray = None
+
+    @property
+    def n_dofs(self) -> int:
+        return self.M.shape[0]
+
+    @property
+    def planar_translation(self) -> np.ndarray:
+        """Mask of the in-plane translation dofs: the ones that move material points in x-y."""
+        return self.dof_component < 2
+
+    @property
+    def rotation_z(self) -> np.ndarray:
+        """Mask of cross-section rotation dofs (beam only): they carry rotary inertia."""
+        if self.kind == "beam":
+            return self.dof_component == Z_OR_ROTATION
+        return np.zeros(self.n_dofs, dtype=bool)
+
+    def dof(self, node: int, component: int) -> int:
+        hit = np.flatnonzero((self.dof_node == node) & (self.dof_component == component))
+        if hit.size != 1:
+            raise KeyError(f"no dof for node {node}, component {component}")
+        return int(hit[0])
+
+    def reference_positions(self) -> np.ndarray:
+        """Nodal vector X0 of reference positions: x, y in translation slots, 0 elsewhere."""
+        X0 = np.zeros(self.n_dofs)
+        t = self.planar_translation
+        X0[t] = self.node_coords[self.dof_node[t], self.dof_component[t]]
+        return X0

@@ -1,0 +1,1 @@
+"""Gmsh geometry builders. Each writes a ``.msh`` file with named physical groups (SI units, m)."""
