@@ -71,3 +71,22 @@ def node_coordinates(V) -> np.ndarray:
 
 def block_size(V) -> int:
     return V.dofmap.index_map_bs
+
+
+def assemble_scalar(f) -> float:
+    """Assemble a functional (a UFL form with no arguments), e.g. ``1 * dx`` for the volume."""
+    return float(dolfinx.fem.assemble_scalar(dolfinx.fem.form(f)))
+
+
+def facet_measure(mesh, facet_tags):
+    """Boundary measure ``ds`` whose ``ds(tag)`` integrates over the facets tagged ``tag``."""
+    return ufl.Measure("ds", domain=mesh, subdomain_data=facet_tags)
+
+
+def nodes_on_facets(V, facet_tags, tag: int) -> np.ndarray:
+    """Nodes (blocked dof indices) of ``V`` on the facets tagged ``tag``, sorted."""
+    mesh = V.mesh
+    fdim = mesh.topology.dim - 1
+    mesh.topology.create_connectivity(fdim, mesh.topology.dim)
+    facets = facet_tags.indices[facet_tags.values == tag]
+    return np.sort(dolfinx.fem.locate_dofs_topological(V, fdim, facets)).astype(np.int64)

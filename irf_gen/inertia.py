@@ -1,0 +1,55 @@
+"""Floating-frame inertia data of paper Eq. 12, for any basis of elastic coordinates.
+
+With u = N B q for the in-plane translations and z = X0 + B q the nodal position vector in
+the body frame, every shape integral is a mass-weighted product of nodal vectors:
+  S1 (2 x n) = ∫ρ N B,  S2 = B^T M_t B,  S3 = B^T (M_t ⊗ Ĩ) B,  I0 = ∫ρ N X0,
+  I02 = X0^T M_t X0 (+ rotary inertia),  I03 = B^T M_t X0,  I04 = B^T (M_t ⊗ Ĩ)^T X0 (+ rotary),
+where M_t is the mass of the in-plane translation dofs and Ĩ = A_θ^T A = [[0, 1], [-1, 0]]
+per node. A beam's cross-section rotation psi carries rotary inertia rho*I: it adds the
+constant ∫ρI to I02 and couples the frame rate with psi-rates (the ``I04`` rotary part),
+since the section turns by theta + psi.
+"""
+import numpy as np
+import scipy.sparse as sp
+
+from irf_gen.fe_model import FEModel, X, Y
+
+
+def _component_selector(model: FEModel, component: int) -> sp.csr_matrix:
+    """(n_nodes x n) picks one translation component per node (zero where absent)."""
+    rows = model.dof_node[model.dof_component == component]
+    cols = np.flatnonzero(model.dof_component == component)
+    return sp.csr_matrix((np.ones(cols.size), (rows, cols)), shape=(model.node_coords.shape[0], model.n_dofs))
+
+
+def floating_frame_inertia(model: FEModel, basis) -> dict:
+    """Inertia data (kg, kg m, kg m^2) for elastic coordinates q with u = basis @ q."""
+    B = basis.toarray() if sp.issparse(basis) else np.asarray(basis)
+    t = model.planar_translation.astype(float)
+    r = model.rotation_z.astype(float)
+    Mt = sp.diags(t) @ model.M @ sp.diags(t)
+    Mr = sp.diags(r) @ model.M @ sp.diags(r)
+    Px, Py = _component_selector(model, X), _component_selector(model, Y)
+    # M_t ⊗ Ĩ: couples x of one node with y of another through the scalar mass m_ab
+    Mxy = Px.T @ (Px @ Mt @ Px.T) @ Py  # m_ab from x-x block, placed in (x_a, y_b)
+    S3_full = Mxy - Mxy.T  # Ĩ = [[0, 1], [-1, 0]]
+    X0 = model.reference_positions()
+    ex, ey = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
+    ex[model.dof_component == X] = 1.0
+    ey[model.dof_component == Y] = 1.0
+    ex *= t
+    ey *= t
+    first = np.vstack([Mt @ ex, Mt @ ey])  # ∫ρ N as rows acting on nodal vectors (2 x n)
+    rotary = Mr @ r  # ∫ρI N_psi
+    return {
+        "mass": float(ex @ Mt @ ex),
+        "I0": first @ X0,
+        "S1": first @ B,
+        "I02": float(X0 @ Mt @ X0 + r @ Mr @ r),
+        "I03": B.T @ (Mt @ X0),
+        "I04": B.T @ (S3_full.T @ X0 + rotary),
+        "S2": B.T @ (Mt @ B),
+        "S3": B.T @ (S3_full @ B),
+        "M_ff": B.T @ (model.M @ B),
+        "K_ff": B.T @ (model.K @ B),
+    }

@@ -1,0 +1,85 @@
+"""Lagrange-interpolation reduction of the elastic coordinates (paper Eq. 21, q_f = T q̄_f).
+
+The body's axial and transverse displacement fields u(x), v(x) are Lagrange polynomials
+through ``k`` stations along the axis, ends included, so the reference conditions act on
+station values. Stations are Gauss-Lobatto-Chebyshev points: equidistant ones make high
+degree interpolation ill-conditioned (Runge). The cross-section rotation is psi = v'(x),
+so bending cannot lock; a solid's sections also contract by Poisson (Saint-Venant), which
+keeps its reduced axial and bending stiffness unlocked.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
+from irf_gen.reference_conditions import constrained_basis
+
+
+def lagrange_stations(k: int, length: float) -> np.ndarray:
+    """k stations on [0, length] (m), both ends included."""
+    if k < 2:
+        raise ValueError(f"the reduction needs at least 2 stations (both ends), got k = {k}")
+    return length * (1 - np.cos(np.pi * np.arange(k) / (k - 1))) / 2
+
+
+def lagrange_basis(stations: np.ndarray, x: np.ndarray, derivative: int = 0) -> np.ndarray:
+    """Values (or derivatives) of the Lagrange polynomials of ``stations`` at ``x``: (len(x), k)."""
+    k = stations.size
+    out = np.empty((x.size, k))
+    for s in range(k):
+        others = np.delete(stations, s)
+        poly = np.polynomial.Polynomial.fromroots(others) / np.prod(stations[s] - others)
+        out[:, s] = poly.deriv(derivative)(x) if derivative else poly(x)
+    return out
+
+
+def _section_kinematics(model: FEModel, stations: np.ndarray) -> np.ndarray:
+    """Map from station values [u_0..u_{k-1}, v_0..v_{k-1}] to all nodal dofs (n x 2k)."""
+    xyz = model.node_coords[model.dof_node]
+    L0, L1, L2 = (lagrange_basis(stations, xyz[:, 0], d) for d in range(3))
+    zero = np.zeros_like(L0)
+    comp = model.dof_component[:, None]
+    if model.kind == "beam":
+        u_part = np.where(comp == X, L0, zero)
+        v_part = np.where(comp == Y, L0, np.where(comp == Z_OR_ROTATION, L1, zero))
+        return np.hstack([u_part, v_part])
+    nu = model.material["nu"]
+    y, z = xyz[:, 1:2], xyz[:, 2:3]
+    # axial: u_x = u, lateral contraction -nu u' (y, z); bending: u_x = -y v', u_y = v,
+    # Poisson's anticlastic terms from curvature kappa = v''.
+    u_part = np.where(comp == X, L0, np.where(comp == Y, -nu * y * L1, -nu * z * L1))
+    v_part = np.where(comp == X, -y * L1,
+                      np.where(comp == Y, L0 + nu * (y**2 - z**2) / 2 * L2, nu * y * z * L2))
+    return np.hstack([u_part, v_part])
+
+
+def station_constraints(stations: np.ndarray, reference_conditions: str) -> np.ndarray:
+    """The reference conditions as constraints on the 2k station values."""
+    k = stations.size
+    row = lambda idx: np.eye(2 * k)[idx]  # noqa: E731
+    rows = [row(0), row(k)]  # u(0) = v(0) = 0
+    if reference_conditions == "pinned-roller":
+        rows.append(row(2 * k - 1))  # v(L) = 0
+    elif reference_conditions == "clamped":
+        rows.append(np.concatenate([np.zeros(k), lagrange_basis(stations, np.zeros(1), 1)[0]]))  # v'(0) = 0
+    else:
+        raise ValueError(f"unknown reference conditions {reference_conditions!r}")
+    return np.array(rows)
+
+
+@dataclass(frozen=True)
+class Reduction:
+    T: np.ndarray  # (n_dofs x n_r): nodal dofs = T q_bar (Eq. 21)
+    stations: np.ndarray  # (k,) m
+
+
+def reduction(model: FEModel, k: int, reference_conditions: str) -> Reduction:
+    """Lagrange-interpolation reduction with k stations.
+
+    The reduced model is the Ritz model T^T M T, T^T K T: its IRFs make ``ibs-reduced``
+    agree with FFR on the same reduced coordinates, so its error is the reduction's alone.
+    The subspace is the polynomials of degree k - 1, whatever the station positions.
+    """
+    stations = lagrange_stations(k, model.length)
+    held = constrained_basis(station_constraints(stations, reference_conditions)).toarray()
+    return Reduction(T=_section_kinematics(model, stations) @ held, stations=stations)

@@ -1,0 +1,74 @@
+"""Solid cylinder of tetrahedra: 3D isotropic linear elasticity, 3 dofs per node (u_x, u_y, u_z).
+
+Vector Lagrange elements of degree 1 or 2 on a mesh of geometry order 1 or 2; consistent
+mass. Nodes are DOLFINx's: node j owns dofs 3j, 3j+1, 3j+2. The end faces carry area
+weights (the integral of each node's shape function over the face), which the reference
+conditions use to hold the faces' mean motion.
+"""
+import hashlib
+from pathlib import Path
+from tempfile import TemporaryDirectory
+
+import numpy as np
+
+from irf_gen.fe_model import FEModel
+from meshes.solid_beam import PHYSICAL, solid_beam_mesh
+
+
+def lame_parameters(E: float, nu: float) -> tuple[float, float]:
+    """Lame's lambda and shear modulus mu (Pa) from Young's modulus (Pa) and Poisson's ratio."""
+    return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+
+
+def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: float, element_size: float,
+                     degree: int = 1, order: int = 1) -> FEModel:
+    """Free-free FE model of a solid cylinder along x (m, Pa, kg/m^3); ``order`` is the geometry's.
+
+    Use ``degree=2`` for bending: linear tetrahedra lock and need very fine meshes.
+    """
+    if degree not in (1, 2):
+        raise ValueError(f"solid_beam_model: degree must be 1 or 2, got {degree}")
+    if not 0 <= nu < 0.5:
+        raise ValueError(f"solid_beam_model: Poisson's ratio must be in [0, 0.5), got {nu}")
+    import ufl
+
+    from irf_gen import dolfinx_compat as dc
+
+    with TemporaryDirectory() as tmp:
+        msh = solid_beam_mesh(length, radius, element_size, Path(tmp) / "solid.msh", order=order)
+        mesh_hash = hashlib.sha256(msh.read_bytes()).hexdigest()
+        mesh, _, facet_tags = dc.read_msh(msh, gdim=3)
+
+    V = dc.vector_space(mesh, degree, 3)
+    if dc.block_size(V) != 3:
+        raise RuntimeError(f"expected 3 dofs per node, DOLFINx gave block size {dc.block_size(V)}")
+    u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+    lam, mu = lame_parameters(E, nu)
+    eps = lambda w: ufl.sym(ufl.grad(w))  # noqa: E731
+    sigma = 2 * mu * eps(u) + lam * ufl.tr(eps(u)) * ufl.Identity(3)
+    K = dc.assemble_matrix(ufl.inner(sigma, eps(v)) * ufl.dx)
+    M = dc.assemble_matrix(rho * ufl.inner(u, v) * ufl.dx)
+
+    # Face weights: the x component of the vector test function is the scalar shape function
+    # of the same degree, so its face integrals are the nodes' area weights (m^2). For
+    # degree 2 the corner weights are (near) zero and the edge midpoints carry the area.
+    ds = dc.facet_measure(mesh, facet_tags)
+    ends = {}
+    for name in ("end_a", "end_b"):
+        nodes = dc.nodes_on_facets(V, facet_tags, PHYSICAL[name])
+        if nodes.size == 0:
+            raise RuntimeError(f"mesh has no facets tagged {name!r} ({PHYSICAL[name]}); check meshes/solid_beam.py")
+        weights = dc.assemble_vector(v[0] * ds(PHYSICAL[name]))[3 * nodes]
+        ends[name] = (nodes, weights)
+
+    n_nodes = M.shape[0] // 3
+    return FEModel(
+        kind="solid", M=M, K=K,
+        dof_node=np.arange(3 * n_nodes) // 3, dof_component=np.arange(3 * n_nodes) % 3,
+        node_coords=dc.node_coordinates(V), length=float(length),
+        material={"E": E, "rho": rho, "nu": nu, "radius": radius, "element_size": element_size,
+                  "degree": degree, "order": order},
+        mesh_hash=mesh_hash,
+        end_a_nodes=ends["end_a"][0], end_b_nodes=ends["end_b"][0],
+        end_a_weights=ends["end_a"][1], end_b_weights=ends["end_b"][1],
+    )

@@ -1,0 +1,194 @@
+"""Bodies as dynamic systems: residual of their equations of motion and its derivatives.
+
+- ``FloatingBody``: a flexible body in the floating frame (paper Eq. 12), Q = [R, theta, q_f].
+- ``LinearFEBody``: the same body as a linear free-free FE model (Eq. 28), Q = nodal dofs.
+Residuals read r = M(Q) Qdd + K Q - Q_v - F(t, Q); the integrators drive them to zero.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from stepper import floating_frame as ff
+from stepper.body_file import Body, CoordinateSet
+from stepper.loads import PointForce
+from stepper.material_points import material_point
+
+
+@dataclass(frozen=True)
+class PointHandle:
+    p0: np.ndarray  # body-frame reference position (2,)
+    N: np.ndarray  # displacement map (2, n_elastic)
+
+
+@dataclass
+class FloatingBody:
+    name: str
+    body: Body
+    coords: CoordinateSet
+    R0: tuple = (0.0, 0.0)  # frame origin, m
+    theta0: float = 0.0  # rad
+    dR0: tuple = (0.0, 0.0)  # m/s
+    dtheta0: float = 0.0  # rad/s
+    forces: list = field(default_factory=list)
+
+    def __post_init__(self):
+        self.inertia = self.coords.inertia
+        self.M_ff, self.K_ff = self.coords.M_ff, self.coords.K_ff
+        self._force_points = []
+
+    @property
+    def n(self) -> int:
+        return 3 + self.coords.n
+
+    def add_force(self, force: PointForce) -> None:
+        self.forces.append(force)
+        self._force_points.append(self.point(*force.point))
+
+    def point(self, x: float, y: float = 0.0) -> PointHandle:
+        return PointHandle(*material_point(self.body, self.coords, x, y))
+
+    def initial_state(self):
+        Q = np.concatenate([self.R0, [self.theta0], np.zeros(self.coords.n)])
+        dQ = np.concatenate([self.dR0, [self.dtheta0], np.zeros(self.coords.n)])
+        return Q, dQ
+
+    def mass(self, Q):
+        return ff.mass_matrix(self.inertia, self.M_ff, Q[2], Q[3:])
+
+    def generalized_force(self, t, Q):
+        F = np.zeros(self.n)
+        for force, h in zip(self.forces, self._force_points):
+            f = force.magnitude(t) * np.asarray(force.direction, float)
+            if force.frame == "body":
+                f = ff.rotation(Q[2]) @ f
+            F += ff.point_jacobian(Q[2], h.p0 + h.N @ Q[3:], h.N).T @ f
+        return F
+
+    def residual(self, t, Q, dQ, ddQ, coupling=None):
+        """Eq. 12 (or 15) as M Qdd + K Q - Q_v - F. With ``coupling`` (floating IBS, Eq. 14)
+        the elastic structure's own force M_ff q_f'' + K_ff q_f is the coupling factor lambda,
+        whose response the IRFs give."""
+        r = self.mass(Q) @ ddQ - ff.quadratic_velocity(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:])
+        if coupling is None:
+            r[3:] += self.K_ff @ Q[3:]
+        else:
+            r[3:] += coupling - self.M_ff @ ddQ[3:]
+        return r - self.generalized_force(t, Q)
+
+    def iteration_matrix(self, t, Q, dQ, ddQ, nm, coupling=False):
+        """c_a M + c_v D + K: exact in the inertia-dominant terms; the neglected ones are
+        O(theta_dot^2 beta dt^2) relative, so Newton converges in a few iterations.
+        With ``coupling`` the elastic block c_a M_ff + K_ff is left out (lambda stands for it)."""
+        J = nm.c_a * self.mass(Q) + nm.c_v * ff.velocity_jacobian(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:])
+        if coupling:
+            J[3:, 3:] -= nm.c_a * self.M_ff
+        else:
+            J[3:, 3:] += self.K_ff
+        return J
+
+    def point_state(self, h: PointHandle, Q, dQ, ddQ):
+        p = h.p0 + h.N @ Q[3:]
+        return ff.point_kinematics(Q[2], dQ[2], ddQ[2], Q[:2], dQ[:2], ddQ[:2], p, h.N, dQ[3:], ddQ[3:])
+
+    def point_jacobian(self, h: PointHandle, Q):
+        return ff.point_jacobian(Q[2], h.p0 + h.N @ Q[3:], h.N)
+
+    def angle(self, Q, dQ):
+        return Q[2], dQ[2]
+
+    def energies(self, Q, dQ):
+        """Kinetic and strain energy (J)."""
+        return ff.kinetic_energy(self.mass(Q), dQ), 0.5 * Q[3:] @ self.K_ff @ Q[3:]
+
+    def momenta(self, Q, dQ):
+        return ff.momenta(self.mass(Q), self.inertia, Q, dQ)
+
+    def nodal_positions(self, Q):
+        """Inertial positions of all nodes (n_nodes x 2), m."""
+        u = (self.coords.basis @ Q[3:])
+        return _nodal_positions(self.body, u, ff.rotation(Q[2]), Q[:2])
+
+
+def _nodal_positions(body: Body, u, A, R):
+    local = body.node_coords[:, :2].copy()
+    for comp in (0, 1):
+        sel = body.dof_component == comp
+        local[body.dof_node[sel], comp] += u[sel]
+    return R + local @ A.T
+
+
+@dataclass
+class LinearFEBody:
+    """Eq. 28 on the free-free model: constant M and K, small displacements from the
+    reference configuration (rotated by theta0 and placed at R0)."""
+
+    name: str
+    body: Body
+    R0: tuple = (0.0, 0.0)
+    theta0: float = 0.0
+    forces: list = field(default_factory=list)
+
+    def __post_init__(self):
+        self.M, self.K = self.body.free_M.toarray(), self.body.free_K.toarray()
+        self._force_points = []
+        self._full = CoordinateSet("free", _identity(self.M.shape[0]), self.M, self.K, None, np.zeros(0), None)
+
+    @property
+    def n(self):
+        return self.M.shape[0]
+
+    def add_force(self, force: PointForce):
+        if force.frame != "inertial":
+            raise ValueError("the linear FE model has no body frame: use inertial forces")
+        self.forces.append(force)
+        self._force_points.append(self.point(*force.point))
+
+    def point(self, x, y=0.0):
+        return PointHandle(*material_point(self.body, self._full, x, y))
+
+    def initial_state(self):
+        return np.zeros(self.n), np.zeros(self.n)
+
+    def mass(self, Q):
+        return self.M
+
+    def residual(self, t, Q, dQ, ddQ):
+        r = self.M @ ddQ + self.K @ Q
+        for force, h in zip(self.forces, self._force_points):
+            r -= h.N.T @ (force.magnitude(t) * np.asarray(force.direction, float))
+        return r
+
+    def iteration_matrix(self, t, Q, dQ, ddQ, nm):
+        return nm.c_a * self.M + self.K
+
+    def point_state(self, h, Q, dQ, ddQ):
+        A, R = ff.rotation(self.theta0), np.asarray(self.R0, float)
+        return R + A @ (h.p0 + h.N @ Q), A @ (h.N @ dQ), A @ (h.N @ ddQ)
+
+    def angle(self, Q, dQ):
+        """Chord angle of the deformed body, end a to end b (rad)."""
+        pos = self.nodal_positions(Q)
+        d = pos[-1] - pos[0]
+        return np.arctan2(d[1], d[0]), np.nan
+
+    def energies(self, Q, dQ):
+        return 0.5 * dQ @ self.M @ dQ, 0.5 * Q @ self.K @ Q
+
+    def momenta(self, Q, dQ):
+        pos = self.nodal_positions(Q) - np.asarray(self.R0)
+        t = self.body.dof_component < 2
+        p_nodal = self.M @ dQ
+        p = np.array([p_nodal[self.body.dof_component == c].sum() for c in (0, 1)])
+        r = pos[self.body.dof_node[t]]
+        comp = self.body.dof_component[t]
+        L = np.sum(np.where(comp == 0, -r[:, 1], r[:, 0]) * p_nodal[t])
+        L += p_nodal[self.body.dof_component == 2].sum() if self.body.kind == "beam" else 0.0
+        return p, L + self.R0[0] * p[1] - self.R0[1] * p[0]
+
+    def nodal_positions(self, Q):
+        return _nodal_positions(self.body, Q, ff.rotation(self.theta0), np.asarray(self.R0, float))
+
+
+def _identity(n):
+    import scipy.sparse as sp
+    return sp.identity(n, format="csr")

@@ -1,0 +1,96 @@
+"""Planar floating frame of reference (paper section 2): mass matrix and quadratic velocity
+vector of Eq. 12 for one flexible body with coordinates Q = [R_x, R_y, theta, q_f].
+
+Pure functions of the inertia data (stepper.body_file.Inertia) and the state.
+"""
+import numpy as np
+
+from stepper.body_file import Inertia
+
+I_TILDE = np.array([[0.0, 1.0], [-1.0, 0.0]])  # A_theta^T A
+
+
+def rotation(theta: float) -> np.ndarray:
+    """A of Eq. 4."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def rotation_derivative(theta: float) -> np.ndarray:
+    """A_theta = dA/dtheta (Eq. 9)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[-s, -c], [c, -s]])
+
+
+def first_moment(inertia: Inertia, q: np.ndarray) -> np.ndarray:
+    """∫ rho (x0 + u) dV in the body frame (kg m)."""
+    return inertia.I0 + inertia.S1 @ q
+
+
+def mass_matrix(inertia: Inertia, M_ff: np.ndarray, theta: float, q: np.ndarray) -> np.ndarray:
+    """Eq. 12, left: the configuration-dependent mass matrix."""
+    n = q.size
+    A, A_t = rotation(theta), rotation_derivative(theta)
+    M = np.zeros((3 + n, 3 + n))
+    M[0, 0] = M[1, 1] = inertia.mass
+    M[:2, 2] = A_t @ first_moment(inertia, q)
+    M[:2, 3:] = A @ inertia.S1
+    M[2, 2] = inertia.I02 + 2 * inertia.I03 @ q + q @ inertia.S2 @ q
+    M[2, 3:] = inertia.I04 + q @ inertia.S3
+    M[3:, 3:] = M_ff
+    M[2:, :2] = M[:2, 2:].T
+    M[3:, 2] = M[2, 3:]
+    return M
+
+
+def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """Eq. 12, right: centrifugal and Coriolis terms Q_v."""
+    A, A_t = rotation(theta), rotation_derivative(theta)
+    spin = inertia.I03 + inertia.S2 @ q  # B^T M_t (x0 + u)
+    return np.concatenate([
+        dtheta**2 * A @ first_moment(inertia, q) - 2 * dtheta * A_t @ (inertia.S1 @ dq),
+        [-2 * dtheta * dq @ spin],
+        dtheta**2 * spin + 2 * dtheta * inertia.S3 @ dq,
+    ])
+
+
+def velocity_jacobian(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """-dQ_v/dQdot: the gyroscopic matrix, for Newton's iteration matrix."""
+    n = q.size
+    A, A_t = rotation(theta), rotation_derivative(theta)
+    spin = inertia.I03 + inertia.S2 @ q
+    D = np.zeros((3 + n, 3 + n))
+    D[:2, 2] = -(2 * dtheta * A @ first_moment(inertia, q) - 2 * A_t @ (inertia.S1 @ dq))
+    D[:2, 3:] = 2 * dtheta * A_t @ inertia.S1
+    D[2, 3:] = 2 * dtheta * spin
+    D[2, 2] = 2 * dq @ spin
+    D[3:, 2] = -(2 * dtheta * spin + 2 * inertia.S3 @ dq)
+    D[3:, 3:] = -2 * dtheta * inertia.S3
+    return D
+
+
+def point_jacobian(theta: float, p: np.ndarray, N_p: np.ndarray) -> np.ndarray:
+    """d r_P / dQ for a material point at body-frame position p = p0 + N_p q (Eq. 9)."""
+    return np.hstack([np.eye(2), (rotation_derivative(theta) @ p)[:, None], rotation(theta) @ N_p])
+
+
+def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
+    """Inertial position, velocity, acceleration of a material point (m, m/s, m/s^2)."""
+    A, A_t = rotation(theta), rotation_derivative(theta)
+    r = R + A @ p
+    v = dR + dtheta * A_t @ p + A @ (N_p @ dq)
+    a = ddR + ddtheta * A_t @ p - dtheta**2 * A @ p + 2 * dtheta * A_t @ (N_p @ dq) + A @ (N_p @ ddq)
+    return r, v, a
+
+
+def kinetic_energy(M: np.ndarray, dQ: np.ndarray) -> float:
+    return 0.5 * dQ @ M @ dQ
+
+
+def momenta(M: np.ndarray, inertia: Inertia, Q: np.ndarray, dQ: np.ndarray) -> tuple[np.ndarray, float]:
+    """Linear momentum (N s) and angular momentum about the inertial origin (N m s)."""
+    p = M[:2] @ dQ
+    R, theta, q = Q[:2], Q[2], Q[3:]
+    c = rotation(theta) @ first_moment(inertia, q)  # m * (centre of mass - frame origin)
+    cross = lambda a, b: a[0] * b[1] - a[1] * b[0]  # noqa: E731
+    return p, cross(R, p) + cross(c, dQ[:2]) + M[2, 2:] @ dQ[2:]

@@ -1,0 +1,33 @@
+"""Material points of a flexible body: body-frame position p = p0 + N_p q (m)."""
+import numpy as np
+
+from stepper.body_file import Body, BodyFileError, CoordinateSet
+
+
+def material_point(body: Body, cs: CoordinateSet, x: float, y: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Reference position p0 (2,) and displacement map N_p (2 x n) of the point (x, y).
+
+    Beams interpolate nodal displacements linearly along the axis (the FE shape functions)
+    and carry an off-axis point with the section rotation; solids use the nearest node.
+    """
+    coords = body.node_coords
+    basis = cs.basis.tocsr()
+
+    def rows(node, component):
+        hit = np.flatnonzero((body.dof_node == node) & (body.dof_component == component))
+        return basis[hit[0]].toarray()[0] if hit.size else np.zeros(cs.n)
+
+    if body.kind == "beam":
+        xs = coords[:, 0]
+        if not (xs.min() - 1e-12 <= x <= xs.max() + 1e-12):
+            raise BodyFileError(body.path, f"material point x = {x} m", f"lies outside the beam [{xs.min()}, {xs.max()}] m",
+                                "give a point on the body axis")
+        order = np.argsort(xs)
+        j = int(np.clip(np.searchsorted(xs[order], x) - 1, 0, len(xs) - 2))
+        a, b = order[j], order[j + 1]
+        w = (x - xs[a]) / (xs[b] - xs[a])
+        shape = lambda comp: (1 - w) * rows(a, comp) + w * rows(b, comp)  # noqa: E731
+        N_p = np.vstack([shape(0) - y * shape(2), shape(1)])
+        return np.array([x, y]), N_p
+    node = int(np.argmin(np.hypot(coords[:, 0] - x, coords[:, 1] - y) + np.abs(coords[:, 2])))
+    return coords[node, :2].copy(), np.vstack([rows(node, 0), rows(node, 1)])
