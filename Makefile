@@ -4,22 +4,23 @@
 # Both install what they need first (apt packages, .venv); the second run skips that.
 
 APT_PACKAGES = python3-dolfinx python3-gmsh python3-meshio python3-h5py python3-scipy \
-               python3-matplotlib python3-pytest python3-hypothesis python3-venv
+               python3-matplotlib python3-pytest python3-hypothesis python3-venv \
+               libopenblas0-pthread
 VENV = .venv
 FIBS = $(VENV)/bin/fibs
 PY = $(VENV)/bin/python
 OUT = out
 
-.PHONY: demo test benchmarks setup clean
+.PHONY: demo test benchmarks setup apt-packages clean
 
-setup: $(VENV)/.installed
+setup: apt-packages $(VENV)/.installed
 
-# Debian's DOLFINx lives in /usr/lib/python3/dist-packages for /usr/bin/python3 only.
-/usr/lib/python3/dist-packages/dolfinx/__init__.py:
-	apt-get update -q
-	DEBIAN_FRONTEND=noninteractive apt-get install -y -q $(APT_PACKAGES)
+# Debian's DOLFINx installs for /usr/bin/python3 only; OpenBLAS replaces the reference BLAS.
+apt-packages:
+	@dpkg -s $(APT_PACKAGES) >/dev/null 2>&1 || { apt-get update -q && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $(APT_PACKAGES); }
 
-$(VENV)/.installed: pyproject.toml /usr/lib/python3/dist-packages/dolfinx/__init__.py
+$(VENV)/.installed: pyproject.toml
 	/usr/bin/python3 -m venv --system-site-packages $(VENV)
 	$(PY) -m pip install --no-deps --no-build-isolation --no-index -q -e .
 	touch $@

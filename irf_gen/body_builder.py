@@ -74,14 +74,16 @@ def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None
 
 def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | None = IRFSettings(),
                reduce_k: int | None = None, measured: MeasuredSettings | None = None,
-               name: str = "body", progress=None) -> dict:
+               name: str = "body", progress=None, irf_sets=("full", "reduction")) -> dict:
+    """All data of a body file. ``irf_sets`` names the coordinate sets that get IRFs (the
+    full set's are large: 123 x 123 x 8001 doubles for the paper's beam)."""
     C = reference_constraints(model, reference_conditions)
     basis = constrained_basis(C)
-    full = coordinate_set(model, basis, irf, progress=progress)
+    full = coordinate_set(model, basis, irf if "full" in irf_sets else None, progress=progress)
     body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full}
     if reduce_k:
         red = reduction(model, reduce_k, reference_conditions)
-        body["reduction"] = coordinate_set(model, red.T, irf, progress=progress)
+        body["reduction"] = coordinate_set(model, red.T, irf if "reduction" in irf_sets else None, progress=progress)
         body["reduction"]["stations"] = red.stations
         body["reduction_k"] = reduce_k
     if measured is not None:

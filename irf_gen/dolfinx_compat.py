@@ -2,6 +2,8 @@
 
 The rest of irf_gen talks to DOLFINx only through these functions.
 """
+import logging
+
 import numpy as np
 import scipy.sparse as sp
 from mpi4py import MPI
@@ -11,6 +13,8 @@ import dolfinx.fem
 import dolfinx.fem.petsc
 import ufl
 from dolfinx.io import gmshio
+
+logging.getLogger().setLevel(logging.WARNING)  # FFCx's compiler chatter on first use of a form
 
 DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
 _NEW_API = DOLFINX_VERSION >= (0, 7)

@@ -24,12 +24,18 @@ def lagrange_stations(k: int, length: float) -> np.ndarray:
 
 def lagrange_basis(stations: np.ndarray, x: np.ndarray, derivative: int = 0) -> np.ndarray:
     """Values (or derivatives) of the Lagrange polynomials of ``stations`` at ``x``: (len(x), k)."""
+    # Built as Chebyshev series on the stations' interval mapped to [-1, 1]: power-basis
+    # coefficients in x lose ~1e-9 at k = 12 and everything at k = 24 to cancellation.
     k = stations.size
+    lo, hi = stations.min(), stations.max()
+    to_unit = lambda y: (2 * np.asarray(y, float) - (lo + hi)) / (hi - lo)  # noqa: E731
+    s_stations, s_x = to_unit(stations), to_unit(x)
+    scale = (2 / (hi - lo)) ** derivative  # d/dx = 2/(hi - lo) d/ds
     out = np.empty((x.size, k))
     for s in range(k):
-        others = np.delete(stations, s)
-        poly = np.polynomial.Polynomial.fromroots(others) / np.prod(stations[s] - others)
-        out[:, s] = poly.deriv(derivative)(x) if derivative else poly(x)
+        others = np.delete(s_stations, s)
+        poly = np.polynomial.Chebyshev.fromroots(others) / np.prod(s_stations[s] - others)
+        out[:, s] = poly.deriv(derivative)(s_x) * scale if derivative else poly(s_x)
     return out
 
 

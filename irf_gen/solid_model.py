@@ -61,11 +61,11 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
         weights = dc.assemble_vector(v[0] * ds(PHYSICAL[name]))[3 * nodes]
         ends[name] = (nodes, weights)
 
-    n_nodes = M.shape[0] // 3
+    coords = dc.node_coordinates(V)
+    dofs = np.arange(3 * len(coords))
     return FEModel(
-        kind="solid", M=M, K=K,
-        dof_node=np.arange(3 * n_nodes) // 3, dof_component=np.arange(3 * n_nodes) % 3,
-        node_coords=dc.node_coordinates(V), length=float(length),
+        kind="solid", M=M, K=K, dof_node=dofs // 3, dof_component=dofs % 3,
+        node_coords=coords, length=float(length),
         material={"E": E, "rho": rho, "nu": nu, "radius": radius, "element_size": element_size,
                   "degree": degree, "order": order},
         mesh_hash=mesh_hash,

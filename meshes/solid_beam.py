@@ -13,7 +13,8 @@ PHYSICAL = {"end_a": 1, "end_b": 2, "body": 3}
 def solid_beam_mesh(length: float, radius: float, element_size: float, path: Path, order: int = 1) -> Path:
     """Mesh with tetrahedra of about ``element_size`` (m); ``order`` 2 curves the edges onto the cylinder."""
     if length <= 0 or radius <= 0 or element_size <= 0:
-        raise ValueError(f"solid_beam_mesh: need length, radius, element_size > 0, got {length}, {radius}, {element_size}")
+        raise ValueError("solid_beam_mesh: need length, radius and element_size > 0 (m), "
+                         f"got {length}, {radius}, {element_size}")
     if order not in (1, 2):
         raise ValueError(f"solid_beam_mesh: order must be 1 or 2, got {order}")
     with gmsh_model("solid_beam") as gmsh:

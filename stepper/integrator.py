@@ -157,6 +157,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     n_steps = int(round(duration / nm.dt))
     if n_steps < 1:
         raise ValueError(f"duration {duration} s is shorter than one step dt = {nm.dt} s")
+    started = _time.perf_counter()
     Q = np.concatenate([b.initial_state()[0] for b in problem.bodies])
     dQ = np.concatenate([b.initial_state()[1] for b in problem.bodies])
     ddQ = initial_accelerations(problem, 0.0, Q, dQ)
@@ -164,7 +165,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
         c.start(Qb, dQb, ddQb, nm, n_steps)
     if observe:
         observe(0, 0.0, Q, dQ, ddQ)
-    iterations, started = 0, _time.perf_counter()
+    iterations = 0
     for step in range(1, n_steps + 1):
         t = step * nm.dt
         a_int, v_int = nm.history_terms(Q, dQ, ddQ)

@@ -1,0 +1,1 @@
+"""The ``fibs`` command line: presets of the paper's examples, runs, comparisons, the demo."""

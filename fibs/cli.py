@@ -1,0 +1,193 @@
+"""``fibs``: generate body files, inspect them, run and compare the paper's examples.
+
+Offline subcommands (``irf``) import DOLFINx lazily; ``run``, ``info`` and ``compare`` need
+only numpy, scipy and h5py once the body files exist.
+"""
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from stepper.body_file import BodyFileError, read_body
+
+EXAMPLES = ("paper-beam",)
+
+
+def _floats(text):
+    return [float(v) for v in text.split(",") if v.strip()]
+
+
+def _ints(text):
+    return [int(v) for v in text.split(",") if v.strip()]
+
+
+def cmd_irf(args):
+    from fibs.presets import BODIES, build_fe_model
+    from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
+    from stepper.progress import Progress
+
+    spec = BODIES[args.body]
+    settings = IRFSettings(dt=args.dt, duration=args.duration, method=args.method, damping_ratio=args.damping)
+    measured = None
+    if args.measured:
+        measured = MeasuredSettings(coordinates=args.measured_on, rate=args.measured_rate,
+                                    record_length=args.measured_length, snr_db=args.measured_snr,
+                                    seed=args.measured_seed, lowpass_hz=args.measured_lowpass)
+    model = build_fe_model(spec, args.model, args.elements, args.element_size)
+    sets = ("reduction",) if args.no_full_irf else ("full", "reduction")
+    body = build_body(model, spec.reference_conditions, settings, args.reduce, measured, name=args.body,
+                      progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets)
+    write_body_file(args.out, body, command=" ".join(sys.argv))
+    print(info_text(args.out))
+
+
+def info_text(path) -> str:
+    body = read_body(path)
+    try:
+        a = body.attrs
+        full = body.coordinates("full")
+        lines = [f"{path}: {a['format']} v{a['version']} ({a['units']})",
+                 f"  body {a['name']!r}: {a['model']} model, length {a['length']:g} m, mass {a['mass']:.6g} kg",
+                 f"  material {a['material']}",
+                 f"  reference conditions {a['reference_conditions']}; {body.dof_node.size} free-free dofs, "
+                 f"{full.n} flexible dofs",
+                 "  first frequencies of the auxiliary structure (Hz): "
+                 + ", ".join(f"{f:.4g}" for f in full.frequencies_hz[:5])]
+        for cs in body.sets.values():
+            if cs.irf is not None:
+                H = cs.irf.H
+                lines.append(f"  IRF ({cs.name}): H {H.shape}, dt {cs.irf.dt:g} s, {(H.shape[2] - 1) * cs.irf.dt:g} s, "
+                             f"{cs.irf.method}, {H.size * 8 / 1e6:.1f} MB")
+        if "reduction" in body.sets:
+            red = body.coordinates("reduction")
+            lines.append(f"  reduction: k = {red.stations.size} stations at "
+                         + ", ".join(f"{x:.3g}" for x in red.stations) + f" m, {red.n} coordinates, frequencies (Hz) "
+                         + ", ".join(f"{f:.4g}" for f in red.frequencies_hz[:4]))
+        if body._file is not None and "measured" in body._file:
+            m = body._file["measured/irf/H"]
+            lines.append(f"  measured-style IRF on {m.attrs['coordinates']}: H {m.shape}, rate {m.attrs['rate_hz']:g} Hz, "
+                         f"SNR {m.attrs['snr_db']:g} dB, seed {m.attrs['seed']}, low-pass {m.attrs['lowpass_hz']:g} Hz")
+        lines.append(f"  provenance: code {a['code_version']}, created {a['created']}, mesh sha256 {a['mesh_hash'][:12]}")
+        return "\n".join(lines)
+    finally:
+        body.close()
+
+
+def cmd_info(args):
+    print(info_text(args.file))
+
+
+def example_body(name, method, k, dt, duration, body_file=None):
+    from fibs.presets import cached_body
+    from stepper.methods import coordinate_set_of
+
+    if body_file:
+        return read_body(body_file)
+    reduced = coordinate_set_of(method) == "reduction"
+    return cached_body(name, dt, duration, k if reduced else None, method == "ibs",
+                       log=lambda m: print(m, file=sys.stderr))
+
+
+def cmd_run(args):
+    from fibs.examples import paper_beam
+    from stepper.newmark import Newmark
+    from stepper.simulate import simulate
+
+    body = example_body(args.example, args.method, args.nodes, args.dt, args.duration, args.body_file)
+    ex = paper_beam(body, args.method, args.dt, args.duration, args.force_scale)
+    nm = Newmark(args.dt, args.beta, args.gamma)
+    out = simulate(ex.problem, nm, ex.duration, ex.sensors, args.method, args.out, args.csv,
+                   _floats(args.configurations), label=f"{args.example} {args.method}")
+    s = out.stats
+    print(f"{args.out}: {s['steps']} steps, {s['wall_s']:.2f} s wall, {s['mean_iterations']:.2f} Newton iterations/step")
+
+
+def cmd_compare(args):
+    from fibs.compare import compare_paper_beam
+
+    compare_paper_beam(args.json, args.plots, args.dt, args.duration, args.nodes, _ints(args.sweep))
+
+
+def cmd_demo(args):
+    from fibs.compare import compare_paper_beam
+
+    out = Path(args.out)
+    compare_paper_beam(out / "paper-beam" / "summary.json", out / "paper-beam", 1e-4, 0.8, 5, [3, 5, 7, 9, 12])
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="fibs", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    irf = sub.add_parser("irf", help="generate a body file (FE model, inertia data, IRFs); needs DOLFINx")
+    irf.add_argument("body", choices=["paper-beam", "paper-coupler"])
+    irf.add_argument("--out", required=True, help="body file to write (HDF5)")
+    irf.add_argument("--reduce", type=int, metavar="K", help="also store the Lagrange reduction with K stations")
+    irf.add_argument("--dt", type=float, default=1e-4, help="IRF time step, s (default 1e-4)")
+    irf.add_argument("--duration", type=float, default=0.8, help="IRF length, s (default 0.8)")
+    irf.add_argument("--method", choices=["newmark", "modal"], default="newmark")
+    irf.add_argument("--damping", type=float, default=0.0, help="modal damping ratio (modal method)")
+    irf.add_argument("--elements", type=int, help="beam elements (default 41)")
+    irf.add_argument("--model", choices=["beam", "solid"], default="beam")
+    irf.add_argument("--element-size", type=float, help="solid mesh size, m (default the radius)")
+    irf.add_argument("--no-full-irf", action="store_true", help="IRFs for the reduced coordinates only")
+    irf.add_argument("--measured", action="store_true", help="add measured-style IRFs")
+    irf.add_argument("--measured-on", choices=["full", "reduction"], default="reduction")
+    irf.add_argument("--measured-rate", type=float, help="sampling rate, Hz (default 1/dt)")
+    irf.add_argument("--measured-length", type=float, help="record length, s (default --duration)")
+    irf.add_argument("--measured-snr", type=float, default=40.0, help="signal-to-noise ratio, dB")
+    irf.add_argument("--measured-seed", type=int, default=0)
+    irf.add_argument("--measured-lowpass", type=float, help="anti-alias low-pass corner, Hz")
+    irf.set_defaults(func=cmd_irf)
+
+    info = sub.add_parser("info", help="summarise a body file")
+    info.add_argument("file")
+    info.set_defaults(func=cmd_info)
+
+    run = sub.add_parser("run", help="simulate an example")
+    run.add_argument("example", choices=EXAMPLES)
+    run.add_argument("--method", default="ibs", choices=["linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced"])
+    run.add_argument("--nodes", type=int, default=5, help="interpolation stations k for *-reduced (default 5)")
+    run.add_argument("--dt", type=float, default=1e-4, help="time step, s")
+    run.add_argument("--duration", type=float, default=0.8, help="simulated time, s")
+    run.add_argument("--beta", type=float, default=0.25, help="Newmark beta")
+    run.add_argument("--gamma", type=float, default=0.5, help="Newmark gamma")
+    run.add_argument("--force-scale", type=float, default=1.0, help="multiplies the Eq. 29 pulse")
+    run.add_argument("--body-file", help="use this body file instead of the cached one")
+    run.add_argument("--configurations", default="0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8",
+                     help="times (s) at which to store deformed configurations")
+    run.add_argument("--out", required=True, help="result file (HDF5)")
+    run.add_argument("--csv", help="also write the time series as CSV")
+    run.set_defaults(func=cmd_run)
+
+    cmp_ = sub.add_parser("compare", help="run the methods and report accuracy against ffr, with figures")
+    cmp_.add_argument("example", choices=EXAMPLES)
+    cmp_.add_argument("--json", required=True)
+    cmp_.add_argument("--plots", required=True, help="folder for the figures")
+    cmp_.add_argument("--dt", type=float, default=1e-4)
+    cmp_.add_argument("--duration", type=float, default=0.8)
+    cmp_.add_argument("--nodes", type=int, default=5, help="k of the ibs-reduced entry")
+    cmp_.add_argument("--sweep", default="3,5,7,9,12", help="k values of the reduction sweep")
+    cmp_.set_defaults(func=cmd_compare)
+
+    demo = sub.add_parser("demo", help="the paper's examples end to end (make demo)")
+    demo.add_argument("--out", default="out")
+    demo.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv=None):
+    from stepper.integrator import NewtonFailure
+
+    args = parser().parse_args(argv)
+    try:
+        args.func(args)
+    except (BodyFileError, ValueError, FileNotFoundError, NewtonFailure) as exc:
+        print(f"fibs: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

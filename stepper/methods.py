@@ -1,0 +1,34 @@
+"""The solution methods of a flexible body, as (body dynamics, coordinate strategy) pairs.
+
+- ``linear``: Eq. 28, the linear free-free FE model.
+- ``ffr``: Eq. 12/15, the floating-frame FE equations in the full elastic coordinates.
+- ``ffr-reduced``: the same in the Lagrange-reduced coordinates (Eq. 21).
+- ``ibs``: floating IBS, Eq. 17-20, with the full IRFs.
+- ``ibs-reduced``: floating IBS with the reduced IRFs (Eq. 21-22).
+"""
+from stepper.bodies import FloatingBody, LinearFEBody
+from stepper.body_file import Body, load_irf
+from stepper.integrator import ConvolutionCoordinates, DirectCoordinates
+
+METHODS = ("linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced")
+
+
+def coordinate_set_of(method: str) -> str:
+    return "reduction" if method.endswith("-reduced") else "full"
+
+
+def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0), theta0=0.0,
+                  dR0=(0.0, 0.0), dtheta0=0.0, history="partitioned"):
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
+    if method == "linear":
+        if any(dR0) or dtheta0:
+            raise ValueError("the linear model starts at rest; give initial velocities to a floating method")
+        b = LinearFEBody(name, body, R0, theta0)
+        return b, DirectCoordinates(b)
+    cs = coordinate_set_of(method)
+    b = FloatingBody(name, body, body.coordinates(cs), R0, theta0, dR0, dtheta0)
+    if method.startswith("ibs"):
+        H, dt = load_irf(body, cs, n_steps + 1)
+        return b, ConvolutionCoordinates(b, H, dt, history)
+    return b, DirectCoordinates(b)
