@@ -26,7 +26,7 @@ def _face_mean_row(model: FEModel, nodes, weights, component, factor=None) -> np
         w = w * factor
     for node, wi in zip(nodes, w):
         row[model.dof(int(node), component)] += wi
-    return row / np.abs(row).max()
+    return row
 
 
 def reference_constraints(model: FEModel, kind: str) -> np.ndarray:
@@ -39,14 +39,20 @@ def reference_constraints(model: FEModel, kind: str) -> np.ndarray:
     rows = [mean(a, wa, X), mean(a, wa, Y)]
     if model.kind == "beam":
         rows.append(mean(b, wb, Y) if kind == "pinned-roller" else mean(a, wa, Z_OR_ROTATION))
-        return np.array(rows)
+        return _normalised(rows)
     ya, za = model.node_coords[a, 1], model.node_coords[a, 2]
     torsion = mean(a, wa, Z_OR_ROTATION, ya) - mean(a, wa, Y, za)  # mean rotation about x
     if kind == "pinned-roller":
         rows += [mean(b, wb, Y), mean(a, wa, Z_OR_ROTATION), mean(b, wb, Z_OR_ROTATION), torsion]
     else:
         rows += [-mean(a, wa, X, ya), mean(a, wa, Z_OR_ROTATION), mean(a, wa, X, za), torsion]
-    return np.array(rows)
+    return _normalised(rows)
+
+
+def _normalised(rows) -> np.ndarray:
+    """Scale each constraint to unit largest coefficient (conditioning only)."""
+    C = np.array(rows)
+    return C / np.abs(C).max(axis=1, keepdims=True)
 
 
 def constrained_basis(C: np.ndarray) -> sp.csr_matrix:

@@ -102,7 +102,7 @@ def _need(f, path, name, shape=None, finite=True):
                             "regenerate the file with `fibs irf`; a body file must hold every dataset in docs/file-format.md")
     obj = f[name]
     if isinstance(obj, h5py.Group):
-        return read_sparse(obj)
+        return _need_sparse(f, path, name, shape)
     if shape is not None:
         expect = tuple(shape)
         if obj.shape != expect:
@@ -112,6 +112,25 @@ def _need(f, path, name, shape=None, finite=True):
     if finite and np.issubdtype(np.asarray(data).dtype, np.floating) and not np.all(np.isfinite(data)):
         raise BodyFileError(path, f"dataset {name}", "contains NaN or Inf", "regenerate the file with `fibs irf`")
     return data
+
+
+def _need_sparse(f, path, name, shape=None):
+    """A CSR matrix stored as a group (data, indices, indptr, attribute shape), validated."""
+    for key in ("data", "indices", "indptr"):
+        if f"{name}/{key}" not in f:
+            raise BodyFileError(path, f"dataset {name}/{key}", "is missing (a sparse matrix needs data, indices, indptr)",
+                                "regenerate the file with `fibs irf`")
+    try:
+        A = read_sparse(f[name])
+    except (KeyError, ValueError, TypeError) as exc:
+        raise BodyFileError(path, f"sparse matrix {name}", f"is not a valid CSR matrix ({exc})",
+                            "regenerate the file with `fibs irf`") from None
+    if shape is not None and A.shape != tuple(shape):
+        raise BodyFileError(path, f"sparse matrix {name}", f"has shape {A.shape}, expected {tuple(shape)}",
+                            "regenerate the file with `fibs irf`")
+    if not np.all(np.isfinite(A.data)):
+        raise BodyFileError(path, f"dataset {name}/data", "contains NaN or Inf", "regenerate the file with `fibs irf`")
+    return A
 
 
 def _read_set(f, path, prefix, name) -> CoordinateSet:
@@ -128,6 +147,9 @@ def _read_set(f, path, prefix, name) -> CoordinateSet:
     if basis.shape[1] != n:
         raise BodyFileError(path, f"dataset {g('basis')}", f"has {basis.shape[1]} columns for {n} coordinates",
                             "regenerate the file with `fibs irf`")
+    if basis.shape[0] != f["dofs/node"].shape[0]:
+        raise BodyFileError(path, f"dataset {g('basis')}", f"has {basis.shape[0]} rows for "
+                            f"{f['dofs/node'].shape[0]} dofs", "regenerate the file with `fibs irf`")
     irf = None
     if g("irf/H") in f:
         H = f[g("irf/H")]
@@ -173,7 +195,8 @@ def read_body(path) -> Body:
         n_dofs = _need(f, path, "dofs/node").shape[0]
         body = Body(path=path, attrs=dict(f.attrs), node_coords=node_coords,
                     dof_node=_need(f, path, "dofs/node"), dof_component=_need(f, path, "dofs/component", (n_dofs,)),
-                    free_M=_need(f, path, "free/M"), free_K=_need(f, path, "free/K"), _file=f)
+                    free_M=_need(f, path, "free/M", (n_dofs, n_dofs)), free_K=_need(f, path, "free/K", (n_dofs, n_dofs)),
+                    _file=f)
         body.sets["full"] = _read_set(f, path, "", "full")
         if "reduction" in f:
             body.sets["reduction"] = _read_set(f, path, "reduction/", "reduction")

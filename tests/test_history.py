@@ -1,0 +1,30 @@
+"""The partitioned FFT history sum equals the literal Eq. 18 sum."""
+import numpy as np
+import pytest
+
+from stepper.history import DirectHistory, PartitionedHistory
+
+
+@pytest.mark.parametrize("n_out,n_in,n_t,block", [(3, 3, 200, 4), (4, 2, 1000, 16), (2, 5, 37, 16), (1, 1, 5, 2)])
+def test_partitioned_equals_direct(n_out, n_in, n_t, block):
+    rng = np.random.default_rng(n_t)
+    H = rng.standard_normal((n_out, n_in, n_t))
+    direct, fast = DirectHistory(H, n_t - 1), PartitionedHistory(H, n_t - 1, block)
+    worst = 0.0
+    for _ in range(n_t - 1):
+        a, b = direct.history(), fast.history()
+        worst = max(worst, np.abs(a - b).max() / (1 + np.abs(a).max()))
+        mu = rng.standard_normal(n_in)
+        direct.push(mu)
+        fast.push(mu)
+    assert worst < 1e-12
+
+
+def test_history_is_the_lagged_convolution():
+    """history after k inputs = sum_i H_{k+1-i} mu_i (lags >= 2), checked on unit inputs."""
+    H = np.arange(1.0, 11.0).reshape(1, 1, 10)  # H_j = j + 1
+    h = PartitionedHistory(H, 9, block=2)
+    h.push(np.array([1.0]))  # mu_0
+    h.push(np.array([0.0]))  # mu_1
+    # output 3: H_3 mu_0 + H_2 mu_1 = 4
+    assert h.history()[0] == pytest.approx(4.0)

@@ -1,0 +1,148 @@
+"""Paper example 4.1 with the stepper: IBS against FFR, physics, the rigid limit, hard cases.
+
+Body files are generated once per module from the FE model (offline side, DOLFINx).
+"""
+import dataclasses
+
+import h5py
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from fibs.examples import paper_beam
+from fibs.presets import PAPER_BEAM, build_fe_model
+from irf_gen.body_builder import IRFSettings, build_body, write_body_file
+from stepper.body_file import read_body
+from stepper.integrator import NewtonFailure, NewtonSettings
+from stepper.metrics import r_squared
+from stepper.newmark import Newmark
+from stepper.simulate import simulate
+
+pytestmark = pytest.mark.dolfinx
+
+
+def _body_file(tmp_path_factory, name, spec, dt, duration, reduce_k=None, irf_sets=("full", "reduction")):
+    path = tmp_path_factory.mktemp("bodies") / f"{name}.h5"
+    body = build_body(build_fe_model(spec), spec.reference_conditions, IRFSettings(dt=dt, duration=duration),
+                      reduce_k=reduce_k, irf_sets=irf_sets)
+    write_body_file(path, body)
+    return read_body(path)
+
+
+@pytest.fixture(scope="module")
+def beam_full(tmp_path_factory):
+    """The paper's 41-element beam with its full 123-dof IRFs over 0.1 s."""
+    return _body_file(tmp_path_factory, "beam_full", PAPER_BEAM, 1e-4, 0.1)
+
+
+@pytest.fixture(scope="module")
+def beam_reduced(tmp_path_factory):
+    """The paper's beam with the k = 5 reduction's IRFs over 0.8 s (no full IRFs)."""
+    return _body_file(tmp_path_factory, "beam_k5", PAPER_BEAM, 1e-4, 0.8, reduce_k=5, irf_sets=("reduction",))
+
+
+def _run(body, method, dt, duration, scale=1.0, **kw):
+    ex = paper_beam(body, method, dt, duration, scale)
+    out = simulate(ex.problem, Newmark(dt), duration, ex.sensors, method, show_progress=False,
+                   configuration_times=(0.0, duration), **kw)
+    return out
+
+
+def _tip(out, key):
+    return out.recorder.point("tip")[key][:, 1]
+
+
+def test_ibs_reproduces_ffr(beam_full):
+    """Design notes section 3: with Newmark-consistent IRFs floating IBS is FFR to round-off."""
+    ffr, ibs = _run(beam_full, "ffr", 1e-4, 0.1), _run(beam_full, "ibs", 1e-4, 0.1)
+    for key in ("velocity", "acceleration"):
+        assert r_squared(_tip(ffr, key), _tip(ibs, key)) >= 0.999999
+    assert np.allclose(ffr.recorder.arrays()["total"], ibs.recorder.arrays()["total"], rtol=1e-8)
+
+
+def test_reduced_ibs_reproduces_reduced_ffr(beam_reduced):
+    """The reduction is the only approximation: ibs-reduced equals ffr on the same coordinates."""
+    a, b = _run(beam_reduced, "ffr-reduced", 1e-4, 0.8), _run(beam_reduced, "ibs-reduced", 1e-4, 0.8)
+    for key in ("velocity", "acceleration"):
+        assert r_squared(_tip(a, key), _tip(b, key)) >= 0.999999
+
+
+@pytest.fixture(scope="module")
+def ffr_paper(beam_reduced):
+    """FFR over the paper's 0.8 s at dt = 2e-4 s (the physics checks below)."""
+    return _run(beam_reduced, "ffr", 2e-4, 0.8)
+
+
+def test_momenta_after_the_pulse(ffr_paper):
+    a = ffr_paper.recorder.arrays()
+    after = a["time"] > 0.02 + 1e-9
+    p = a["linear"][after]
+    # Eq. 29's impulse is 0.1 N s along Y; Newmark's error on Eq. 12 is O(dt^2) (2e-5 here)
+    assert np.max(np.abs(p[:, 1] - 0.1)) < 5e-6 and np.max(np.abs(p[:, 0])) < 5e-6
+    L = a["angular"][after]
+    assert np.ptp(L) / abs(L[0]) < 5e-5
+
+
+def test_angular_momentum_error_is_second_order(beam_reduced):
+    """Angular momentum is not an invariant of Newmark's rule on Eq. 12: its wobble shrinks as dt^2."""
+    wobble = []
+    for dt in (4e-4, 2e-4):
+        a = _run(beam_reduced, "ffr", dt, 0.3).recorder.arrays()
+        L = a["angular"][a["time"] > 0.02 + 1e-9]
+        wobble.append(np.ptp(L) / abs(L[0]))
+    assert 3.2 < wobble[0] / wobble[1] < 4.8
+
+
+def test_energy_and_length(ffr_paper, beam_reduced):
+    a = ffr_paper.recorder.arrays()
+    E = a["total"][a["time"] > 0.02 + 1e-9]
+    assert np.ptp(E) / E[0] < 1e-4
+    end = ffr_paper.recorder.configurations["beam"][1][-1]
+    assert abs(np.hypot(*(end[-1] - end[0])) - 1.0) < 1e-3
+    lin = _run(beam_reduced, "linear", 2e-4, 0.8).recorder.configurations["beam"][1][-1]
+    assert np.hypot(*(lin[-1] - lin[0])) > 1.1  # the linear model "stretches" (paper Fig. 3)
+
+
+def test_rigid_limit(tmp_path_factory):
+    """Stiffness x 1e4: the tip follows the rigid beam under the same pulse (solved independently)."""
+    stiff = dataclasses.replace(PAPER_BEAM, E=PAPER_BEAM.E * 1e4, elements=11)
+    body = _body_file(tmp_path_factory, "stiff", stiff, 1e-4, 0.1, irf_sets=())
+    out = _run(body, "ffr", 1e-4, 0.8)
+    m, L = body.attrs["mass"], body.length
+    I_cm = m * L**2 / 12 + stiff.rho * np.pi * stiff.radius**4 / 4 * L  # plus the sections' rotary inertia
+    force = lambda t: 1000 * t if t <= 0.01 else (20 - 1000 * t if t <= 0.02 else 0.0)  # noqa: E731 - Eq. 29
+
+    def rigid(t, y):  # y = [x_c, y_c, phi, vx, vy, omega]
+        return [y[3], y[4], y[5], 0.0, force(t) / m, L / 2 * np.cos(y[2]) * force(t) / I_cm]
+
+    t = out.recorder.arrays()["time"]
+    sol = solve_ivp(rigid, (0, 0.8), [L / 2, 0, 0, 0, 0, 0], t_eval=t, rtol=1e-11, atol=1e-13, max_step=1e-3)
+    tip = sol.y[:2] + L / 2 * np.array([np.cos(sol.y[2]), np.sin(sol.y[2])])
+    assert np.max(np.abs(out.recorder.point("tip")["position"] - tip.T)) < 2e-5
+
+
+@pytest.fixture(scope="module")
+def beam_hard(tmp_path_factory):
+    """11 elements, dt = 4e-4 s (four times the paper's), IRFs over 4 s (five times)."""
+    spec = dataclasses.replace(PAPER_BEAM, elements=11)
+    return _body_file(tmp_path_factory, "hard", spec, 4e-4, 4.0)
+
+
+@pytest.mark.parametrize("method", ["ffr", "ibs"])
+def test_hard_case_ten_times_pulse_long_run_large_step(beam_hard, method):
+    out = _run(beam_hard, method, 4e-4, 4.0, scale=10.0)
+    a = out.recorder.arrays()
+    assert out.complete and np.all(np.isfinite(a["total"]))
+    assert out.stats["mean_iterations"] < 4
+    E = a["total"][a["time"] > 0.02 + 1e-9]
+    assert np.ptp(E) / E[0] < 1e-2  # bounded: no growth over 4 s of spinning at ~27 rad/s
+    assert np.max(np.abs(a["linear"][-1] - [0, 1.0])) < 1e-3  # ten times the impulse
+
+
+def test_newton_failure_keeps_partial_result(beam_hard, tmp_path):
+    path = tmp_path / "r.h5"
+    with pytest.raises(NewtonFailure, match=r"step 1 \(t = 0.0004 s\).*residual norm"):
+        _run(beam_hard, "ffr", 4e-4, 0.1, newton=NewtonSettings(max_iterations=1), out=path)
+    with h5py.File(path) as f:
+        assert not f.attrs["complete"] and "step 1" in f.attrs["error"]
+        assert f["time"].shape == (1,)  # the initial state, nothing after the failed step
