@@ -2,6 +2,8 @@
 
 - ``FloatingBody``: a flexible body in the floating frame (paper Eq. 12), Q = [R, theta, q_f].
 - ``LinearFEBody``: the same body as a linear free-free FE model (Eq. 28), Q = nodal dofs.
+- ``rigid_body``: a FloatingBody without elastic coordinates, Q = [R, theta].
+- ``PointMass``: Q = R.
 Residuals read r = M(Q) Qdd + K Q - Q_v - F(t, Q); the integrators drive them to zero.
 """
 from dataclasses import dataclass, field
@@ -9,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from stepper import floating_frame as ff
-from stepper.body_file import Body, CoordinateSet
+from stepper.body_file import Body, CoordinateSet, Inertia
 from stepper.loads import PointForce
 from stepper.material_points import material_point
 
@@ -30,11 +32,16 @@ class FloatingBody:
     dR0: tuple = (0.0, 0.0)  # m/s
     dtheta0: float = 0.0  # rad/s
     forces: list = field(default_factory=list)
+    gravity: tuple = (0.0, 0.0)  # m/s^2, inertial
+    outline: tuple = ()  # body-frame points drawn for a rigid body (no nodes), m
 
     def __post_init__(self):
         self.inertia = self.coords.inertia
         self.M_ff, self.K_ff = self.coords.M_ff, self.coords.K_ff
         self._force_points = []
+        self.g = np.asarray(self.gravity, float)
+
+    n_frame = 3  # R, theta
 
     @property
     def n(self) -> int:
@@ -45,6 +52,8 @@ class FloatingBody:
         self._force_points.append(self.point(*force.point))
 
     def point(self, x: float, y: float = 0.0) -> PointHandle:
+        if self.body is None:  # rigid
+            return PointHandle(np.array([x, y], float), np.zeros((2, 0)))
         return PointHandle(*material_point(self.body, self.coords, x, y))
 
     def initial_state(self):
@@ -52,7 +61,7 @@ class FloatingBody:
         dQ = np.concatenate([self.dR0, [self.dtheta0], np.zeros(self.coords.n)])
         return Q, dQ
 
-    def mass(self, Q):
+    def mass_matrix(self, Q):
         return ff.mass_matrix(self.inertia, self.M_ff, Q[2], Q[3:])
 
     def generalized_force(self, t, Q):
@@ -62,13 +71,17 @@ class FloatingBody:
             if force.frame == "body":
                 f = ff.rotation(Q[2]) @ f
             F += ff.point_jacobian(Q[2], h.p0 + h.N @ Q[3:], h.N).T @ f
+        if self.g.any():  # virtual work of rho g over the body
+            A, A_t = ff.rotation(Q[2]), ff.rotation_derivative(Q[2])
+            F += np.concatenate([self.inertia.mass * self.g, [self.g @ A_t @ ff.first_moment(self.inertia, Q[3:])],
+                                 self.inertia.S1.T @ (A.T @ self.g)])
         return F
 
     def residual(self, t, Q, dQ, ddQ, coupling=None):
         """Eq. 12 (or 15) as M Qdd + K Q - Q_v - F. With ``coupling`` (floating IBS, Eq. 14)
         the elastic structure's own force M_ff q_f'' + K_ff q_f is the coupling factor lambda,
         whose response the IRFs give."""
-        r = self.mass(Q) @ ddQ - ff.quadratic_velocity(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:])
+        r = self.mass_matrix(Q) @ ddQ - ff.quadratic_velocity(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:])
         if coupling is None:
             r[3:] += self.K_ff @ Q[3:]
         else:
@@ -79,7 +92,7 @@ class FloatingBody:
         """c_a M + c_v D + K: exact in the inertia-dominant terms; the neglected ones are
         O(theta_dot^2 beta dt^2) relative, so Newton converges in a few iterations.
         With ``coupling`` the elastic block c_a M_ff + K_ff is left out (lambda stands for it)."""
-        J = nm.c_a * self.mass(Q) + nm.c_v * ff.velocity_jacobian(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:])
+        J = nm.c_a * self.mass_matrix(Q) + nm.c_v * ff.velocity_jacobian(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:])
         if coupling:
             J[3:, 3:] -= nm.c_a * self.M_ff
         else:
@@ -97,16 +110,93 @@ class FloatingBody:
         return Q[2], dQ[2]
 
     def energies(self, Q, dQ):
-        """Kinetic and strain energy (J)."""
-        return ff.kinetic_energy(self.mass(Q), dQ), 0.5 * Q[3:] @ self.K_ff @ Q[3:]
+        """Kinetic and potential (strain + gravity) energy (J)."""
+        height = self.inertia.mass * Q[:2] + ff.rotation(Q[2]) @ ff.first_moment(self.inertia, Q[3:])
+        return ff.kinetic_energy(self.mass_matrix(Q), dQ), 0.5 * Q[3:] @ self.K_ff @ Q[3:] - self.g @ height
 
     def momenta(self, Q, dQ):
-        return ff.momenta(self.mass(Q), self.inertia, Q, dQ)
+        return ff.momenta(self.mass_matrix(Q), self.inertia, Q, dQ)
 
     def nodal_positions(self, Q):
-        """Inertial positions of all nodes (n_nodes x 2), m."""
+        """Inertial positions of all nodes (n_nodes x 2), m; a rigid body's outline points."""
+        if self.body is None:
+            return Q[:2] + np.asarray(self.outline, float).reshape(-1, 2) @ ff.rotation(Q[2]).T
         u = (self.coords.basis @ Q[3:])
         return _nodal_positions(self.body, u, ff.rotation(Q[2]), Q[:2])
+
+
+def rigid_body(name, mass, inertia_cm, centre=(0.0, 0.0), outline=None, **state) -> FloatingBody:
+    """A planar rigid body: mass (kg), centroidal inertia (kg m^2), centre of mass in the
+    body frame (m). The frame origin is the body's reference point."""
+    if mass <= 0 or inertia_cm < 0:
+        raise ValueError(f"rigid body {name!r}: mass must be > 0 kg and inertia >= 0 kg m^2")
+    c = np.asarray(centre, float)
+    empty = np.zeros((0, 0))
+    inertia = Inertia(mass=float(mass), I0=mass * c, S1=np.zeros((2, 0)), I02=float(inertia_cm + mass * c @ c),
+                      I03=np.zeros(0), I04=np.zeros(0), S2=empty, S3=empty)
+    coords = CoordinateSet("rigid", None, empty, empty, inertia, np.zeros(0), None)
+    outline = ((0.0, 0.0), tuple(2 * c)) if outline is None else outline
+    return FloatingBody(name, None, coords, outline=tuple(outline), **state)
+
+
+@dataclass
+class PointMass:
+    """A particle of mass ``mass`` (kg) at R (m)."""
+
+    name: str
+    mass: float
+    R0: tuple = (0.0, 0.0)
+    dR0: tuple = (0.0, 0.0)
+    forces: list = field(default_factory=list)
+    gravity: tuple = (0.0, 0.0)
+    n = n_frame = 2
+
+    def __post_init__(self):
+        if self.mass <= 0:
+            raise ValueError(f"point mass {self.name!r}: mass must be > 0 kg")
+        self.M = self.mass * np.eye(2)
+
+    def add_force(self, force: PointForce):
+        self.forces.append(force)
+
+    def point(self, x=0.0, y=0.0):
+        if x or y:
+            raise ValueError(f"point mass {self.name!r} has only the point (0, 0)")
+        return PointHandle(np.zeros(2), np.zeros((2, 0)))
+
+    def initial_state(self):
+        return np.asarray(self.R0, float), np.asarray(self.dR0, float)
+
+    def mass_matrix(self, Q):
+        return self.M
+
+    def residual(self, t, Q, dQ, ddQ):
+        F = self.mass * np.asarray(self.gravity, float)
+        for force in self.forces:
+            F = F + force.magnitude(t) * np.asarray(force.direction, float)
+        return self.M @ ddQ - F
+
+    def iteration_matrix(self, t, Q, dQ, ddQ, nm):
+        return nm.c_a * self.M
+
+    def point_state(self, h, Q, dQ, ddQ):
+        return Q, dQ, ddQ
+
+    def point_jacobian(self, h, Q):
+        return np.eye(2)
+
+    def angle(self, Q, dQ):
+        return np.nan, np.nan
+
+    def energies(self, Q, dQ):
+        return 0.5 * self.mass * dQ @ dQ, -self.mass * np.asarray(self.gravity, float) @ Q
+
+    def momenta(self, Q, dQ):
+        p = self.mass * dQ
+        return p, Q[0] * p[1] - Q[1] * p[0]
+
+    def nodal_positions(self, Q):
+        return Q[None, :].copy()
 
 
 def _nodal_positions(body: Body, u, A, R):
@@ -137,6 +227,10 @@ class LinearFEBody:
     def n(self):
         return self.M.shape[0]
 
+    @property
+    def n_frame(self):
+        return self.n
+
     def add_force(self, force: PointForce):
         if force.frame != "inertial":
             raise ValueError("the linear FE model has no body frame: use inertial forces")
@@ -149,7 +243,7 @@ class LinearFEBody:
     def initial_state(self):
         return np.zeros(self.n), np.zeros(self.n)
 
-    def mass(self, Q):
+    def mass_matrix(self, Q):
         return self.M
 
     def residual(self, t, Q, dQ, ddQ):

@@ -211,7 +211,7 @@ def load_irf(body: Body, coordinates: str, n_samples: int | None = None) -> tupl
     cs = body.coordinates(coordinates)
     where = "dataset /irf/H" if coordinates == "full" else f"dataset /{coordinates}/irf/H"
     if cs.irf is None:
-        raise BodyFileError(body.path, where, "is missing", "generate IRFs with `fibs irf` (not --no-irf)")
+        raise BodyFileError(body.path, where, "is missing", "generate IRFs with `fibs irf` (without --no-full-irf for the full set)")
     have = cs.irf.H.shape[2]
     if n_samples is not None and n_samples > have:
         raise BodyFileError(body.path, where, f"holds {have} samples ({(have - 1) * cs.irf.dt:g} s) but the run "

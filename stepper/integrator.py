@@ -5,6 +5,7 @@ A ``Problem`` is a list of bodies and, per body, how its unknowns map to coordin
 (floating IBS: the unknowns are [q_t, lambda] and q_f comes from the IRFs, Eq. 17).
 """
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,6 +52,10 @@ class DirectCoordinates:
 
     def change(self, dx):
         return dx
+
+    def in_unknowns(self, A):
+        """Columns over Q re-expressed over the unknowns: A dQ/dx."""
+        return A
 
     def commit(self, x, Q):
         pass
@@ -107,6 +112,9 @@ class ConvolutionCoordinates:
     def change(self, dx):
         return np.concatenate([dx[:3], self.G @ dx[3:]])
 
+    def in_unknowns(self, A):
+        return np.hstack([A[:, :3], A[:, 3:] @ self.G])
+
     def commit(self, x, Q):
         lam_new = x[3:]
         self.history.push((self.lam + lam_new) * self.dt / 2)
@@ -116,17 +124,52 @@ class ConvolutionCoordinates:
 
 @dataclass
 class Problem:
+    """Bodies, their coordinate strategies and the joints between them (Eq. 23)."""
+
     bodies: list
     coordinates: list  # one coordinate strategy per body
-    sensors: list = field(default_factory=list)
+    joints: list = field(default_factory=list)
+    independent_velocities: tuple = ()  # (body name, coordinate index) kept as given at t = 0
 
     def __post_init__(self):
         sizes = [b.n for b in self.bodies]
-        self.slices = [slice(s - n, s) for s, n in zip(np.cumsum(sizes), sizes)]
+        names = [b.name for b in self.bodies]
+        if len(set(names)) != len(names):
+            raise ValueError(f"body names must be unique, got {names}")
+        self.slices = [slice(int(s - n), int(s)) for s, n in zip(np.cumsum(sizes), sizes)]
         self.n = int(sum(sizes))
+        for j in self.joints:
+            j.bind(self)
+        self.n_constraints = sum(j.n_eq for j in self.joints)
+        self.multipliers = np.zeros(self.n_constraints)
 
     def split(self, v):
         return [v[s] for s in self.slices]
+
+    def constraints(self, t, Q):
+        return np.concatenate([j.value(t, Q) for j in self.joints]) if self.joints else np.zeros(0)
+
+    def constraint_jacobian(self, t, Q):
+        return np.vstack([j.jacobian(t, Q) for j in self.joints]) if self.joints else np.zeros((0, self.n))
+
+    def constraint_time_derivatives(self, t):
+        if not self.joints:
+            return np.zeros(0), np.zeros(0)
+        parts = [j.time_derivatives(t) for j in self.joints]
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+    def rigid_mask(self):
+        """The frame coordinates (R, theta, or a point mass's R), not the elastic ones."""
+        mask = np.zeros(self.n, dtype=bool)
+        for b, sl in zip(self.bodies, self.slices):
+            mask[sl.start:sl.start + b.n_frame] = True
+        return mask
+
+    def index(self, body: str, coordinate: int) -> int:
+        names = [b.name for b in self.bodies]
+        if body not in names:
+            raise ValueError(f"unknown body {body!r} in independent velocities; bodies: {names}")
+        return self.slices[names.index(body)].start + coordinate
 
 
 def _block_diag(blocks):
@@ -139,20 +182,91 @@ def _block_diag(blocks):
     return out
 
 
+def consistent_initial_state(problem: Problem, t0, Q, dQ, tolerance=1e-10, project=True):
+    """Positions on the constraint manifold (projected with a warning, or an error) and
+    dependent velocities from C_Q Qdot + C_t = 0 (Eq. 24), the independent ones as given."""
+    if not problem.joints:
+        return Q, dQ
+    free = problem.rigid_mask()
+    C = problem.constraints(t0, Q)
+    if np.max(np.abs(C)) > tolerance:
+        if not project:
+            raise ValueError(f"initial positions violate the joints by {np.max(np.abs(C)):.3e} m; "
+                             "fix the initial positions or allow projection")
+        violation = np.max(np.abs(C))
+        for _ in range(50):
+            J = problem.constraint_jacobian(t0, Q)[:, free]
+            Q = Q.copy()
+            Q[free] -= np.linalg.lstsq(J, C, rcond=None)[0]
+            C = problem.constraints(t0, Q)
+            if np.max(np.abs(C)) <= tolerance:
+                break
+        else:
+            raise ValueError(f"initial positions violate the joints by {violation:.3e} m and projection failed")
+        warnings.warn(f"initial positions violated the joints by {violation:.3e} m; projected onto them")
+    fixed = np.zeros(problem.n, dtype=bool)
+    for body, coordinate in problem.independent_velocities:
+        fixed[problem.index(body, coordinate)] = True
+    unknown = free & ~fixed
+    C_Q = problem.constraint_jacobian(t0, Q)
+    C_t, _ = problem.constraint_time_derivatives(t0)
+    rhs = -C_t - C_Q[:, ~unknown] @ dQ[~unknown]
+    sol, *_ = np.linalg.lstsq(C_Q[:, unknown], rhs, rcond=None)
+    if np.max(np.abs(C_Q[:, unknown] @ sol - rhs), initial=0.0) > 1e-9 * max(1.0, np.max(np.abs(rhs))):
+        raise ValueError("the given initial velocities are incompatible with the joints; "
+                         "prescribe fewer independent velocities")
+    dQ = dQ.copy()
+    dQ[unknown] = sol
+    return Q, dQ
+
+
 def initial_accelerations(problem: Problem, t0, Q, dQ):
-    """M(Q0) Qdd0 = Q_v + F - K Q: consistent start for Newmark."""
-    out = []
-    for body, Qb, dQb in zip(problem.bodies, problem.split(Q), problem.split(dQ)):
-        r0 = body.residual(t0, Qb, dQb, np.zeros(body.n))
-        out.append(np.linalg.solve(body.mass(Qb), -r0))
-    return np.concatenate(out)
+    """Eq. 26 at t0: [M C_Q^T; C_Q 0] [Qdd; lambda_c] = [Q_v + F - K Q; tau]."""
+    r0 = np.concatenate([b.residual(t0, Qb, dQb, np.zeros(b.n))
+                         for b, Qb, dQb in zip(problem.bodies, problem.split(Q), problem.split(dQ))])
+    M = _block_diag([b.mass_matrix(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])
+    if not problem.joints:
+        return np.linalg.solve(M, -r0)
+    C_Q = problem.constraint_jacobian(t0, Q)
+    _, C_tt = problem.constraint_time_derivatives(t0)
+    h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
+    dC_dt = (problem.constraint_jacobian(t0, Q + h * dQ) - problem.constraint_jacobian(t0, Q - h * dQ)) / (2 * h)
+    tau = -C_tt - dC_dt @ dQ
+    m = problem.n_constraints
+    K = np.block([[M, C_Q.T], [C_Q, np.zeros((m, m))]])
+    sol = np.linalg.solve(K, np.concatenate([-r0, tau]))
+    problem.multipliers = sol[problem.n:]
+    return sol[: problem.n]
+
+
+def project_rates(problem: Problem, t, Q, dQ, ddQ):
+    """Mass-orthogonal projection of the frame velocities and accelerations onto the
+    constraints' first and second derivatives (Eq. 24, 25), after each step (Bayo & Ledesma
+    1996). Index-3 Newmark with gamma = 1/2 leaves the velocity constraint violated by an
+    undamped, sign-flipping error that shows as energy error; this removes it. Elastic
+    rates are left alone: in floating IBS they belong to the convolution."""
+    f = problem.rigid_mask()
+    M = _block_diag([b.mass_matrix(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])[np.ix_(f, f)]
+    C_Q = problem.constraint_jacobian(t, Q)
+    C_t, C_tt = problem.constraint_time_derivatives(t)
+    Cf = C_Q[:, f]
+    MinvCT = np.linalg.solve(M, Cf.T)
+    S = Cf @ MinvCT
+    dQ, ddQ = dQ.copy(), ddQ.copy()
+    dQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ dQ + C_t)
+    h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
+    dC_dt = (problem.constraint_jacobian(t, Q + h * dQ) - problem.constraint_jacobian(t, Q - h * dQ)) / (2 * h)
+    ddQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ ddQ + dC_dt @ dQ + C_tt)
+    return dQ, ddQ
 
 
 def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(), observe=None,
         progress=None):
     """Integrate from t = 0 to ``duration``; ``observe(step, t, Q, dQ, ddQ)`` after each step.
 
-    Returns statistics. Raises NewtonFailure (after observing the steps done) if a step fails.
+    Joints are enforced at position level (index-3 Newmark, Eq. 27 with C(Q_{n+1}) = 0 in
+    place of its acceleration form), so constraints do not drift. Returns statistics;
+    raises NewtonFailure (after observing the steps done) if a step fails.
     """
     n_steps = int(round(duration / nm.dt))
     if n_steps < 1:
@@ -160,12 +274,17 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     started = _time.perf_counter()
     Q = np.concatenate([b.initial_state()[0] for b in problem.bodies])
     dQ = np.concatenate([b.initial_state()[1] for b in problem.bodies])
+    Q, dQ = consistent_initial_state(problem, 0.0, Q, dQ)
     ddQ = initial_accelerations(problem, 0.0, Q, dQ)
     for c, Qb, dQb, ddQb in zip(problem.coordinates, problem.split(Q), problem.split(dQ), problem.split(ddQ)):
         c.start(Qb, dQb, ddQb, nm, n_steps)
     if observe:
         observe(0, 0.0, Q, dQ, ddQ)
-    iterations = 0
+    m = problem.n_constraints
+    # constraint rows and multipliers scaled like the inertia terms (conditioning)
+    scale = nm.c_a * max(np.max(np.abs(np.diag(b.mass_matrix(Qb)))) for b, Qb in zip(problem.bodies, problem.split(Q)))
+    lam = problem.multipliers / scale
+    iterations, max_violation = 0, 0.0
     for step in range(1, n_steps + 1):
         t = step * nm.dt
         a_int, v_int = nm.history_terms(Q, dQ, ddQ)
@@ -177,10 +296,16 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
             parts = list(zip(problem.coordinates, x, problem.split(Qn), problem.split(dQn), problem.split(ddQn)))
             r = np.concatenate([c.residual(t, *p) for c, *p in parts])
             J = _block_diag([c.iteration_matrix(t, *p, nm) for c, *p in parts])
+            if m:
+                C_Q = problem.constraint_jacobian(t, Qn)
+                C_x = np.hstack([c.in_unknowns(C_Q[:, sl]) for c, sl in zip(problem.coordinates, problem.slices)])
+                r = np.concatenate([r + scale * C_Q.T @ lam, scale * problem.constraints(t, Qn)])
+                J = np.block([[J, scale * C_Q.T], [scale * C_x, np.zeros((m, m))]])
             dx = np.linalg.solve(J, -r)
             iterations += 1
-            dxs = problem.split(dx)
+            dxs = problem.split(dx[: problem.n])
             x = [xb + d for xb, d in zip(x, dxs)]
+            lam = lam + dx[problem.n:]
             change = max(np.max(np.abs(c.change(d))) for c, d in zip(problem.coordinates, dxs))
             if change <= newton.tolerance:
                 break
@@ -188,12 +313,17 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
             raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations)
         Q = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
         ddQ, dQ = nm.new_rates(Q, a_int, v_int)
+        if m:
+            dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ)
         for c, xb, Qb in zip(problem.coordinates, x, problem.split(Q)):
             c.commit(xb, Qb)
+        problem.multipliers = lam * scale
+        if m:
+            max_violation = max(max_violation, float(np.max(np.abs(problem.constraints(t, Q)))))
         if observe:
             observe(step, t, Q, dQ, ddQ)
         if progress:
             progress(step, n_steps)
     wall = _time.perf_counter() - started
     return {"steps": n_steps, "newton_iterations": iterations, "wall_s": wall,
-            "mean_iterations": iterations / n_steps}
+            "mean_iterations": iterations / n_steps, "max_constraint_violation": max_violation}

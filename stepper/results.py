@@ -11,11 +11,14 @@ RESULT_FORMAT, RESULT_VERSION = "floating-ibs result", 1
 
 @dataclass(frozen=True)
 class PointSensor:
-    """Inertial position, velocity and acceleration of a material point of a body."""
+    """Inertial position, velocity and acceleration of a material point of a body; with
+    ``chord`` (two body-frame points of the same body) also its signed distance from the
+    chord through them (``deflection``, m, positive to the chord's left)."""
 
     name: str
     body: str
     point: tuple = (0.0, 0.0)  # body-frame reference coordinates, m
+    chord: tuple | None = None
 
 
 @dataclass
@@ -33,30 +36,40 @@ class Recorder:
             if s.body not in self.bodies:
                 raise ValueError(f"sensor {s.name!r} names unknown body {s.body!r}; bodies: {sorted(self.bodies)}")
         self.handles = [self.bodies[s.body][0].point(*s.point) for s in self.sensors]
-        self.series = {k: [] for k in ("time", "kinetic", "strain", "linear", "angular")}
+        self.chords = {s.name: [self.bodies[s.body][0].point(*p) for p in s.chord] for s in self.sensors if s.chord}
+        self.deflections = {name: [] for name in self.chords}
+        self.reactions = {j.name: [] for j in self.problem.joints}
+        self.series = {k: [] for k in ("time", "kinetic", "potential", "linear", "angular")}
         self.points = {s.name: ([], [], []) for s in self.sensors}
         self.angles = {name: ([], []) for name in self.bodies}
-        self.extra = {}  # name -> list, filled by problem-specific observers
         self.configurations = {name: ([], []) for name in self.bodies}
         self._pending_times = sorted(self.configuration_times)
 
     def __call__(self, step, t, Q, dQ, ddQ):
         self.series["time"].append(t)
-        kin = strain = 0.0
+        kin = potential = 0.0
         lin, ang = np.zeros(2), 0.0
         for name, (body, sl) in self.bodies.items():
             k, s = body.energies(Q[sl], dQ[sl])
             p, L = body.momenta(Q[sl], dQ[sl])
-            kin, strain, lin, ang = kin + k, strain + s, lin + p, ang + L
+            kin, potential, lin, ang = kin + k, potential + s, lin + p, ang + L
             a, w = body.angle(Q[sl], dQ[sl])
             self.angles[name][0].append(a)
             self.angles[name][1].append(w)
-        for key, value in zip(("kinetic", "strain", "linear", "angular"), (kin, strain, lin, ang)):
+        for key, value in zip(("kinetic", "potential", "linear", "angular"), (kin, potential, lin, ang)):
             self.series[key].append(value)
         for sensor, h in zip(self.sensors, self.handles):
             body, sl = self.bodies[sensor.body]
             for store, value in zip(self.points[sensor.name], body.point_state(h, Q[sl], dQ[sl], ddQ[sl])):
                 store.append(value)
+            if sensor.name in self.chords:
+                a, b = (body.point_state(c, Q[sl], dQ[sl], ddQ[sl])[0] for c in self.chords[sensor.name])
+                p, d = self.points[sensor.name][0][-1] - a, b - a
+                self.deflections[sensor.name].append((d[0] * p[1] - d[1] * p[0]) / np.hypot(*d))
+        i = 0
+        for j in self.problem.joints:  # force on the joint's first body, inertial, N
+            self.reactions[j.name].append(-self.problem.multipliers[i:i + j.n_eq].copy())
+            i += j.n_eq
         while self._pending_times and t >= self._pending_times[0] - 1e-12:
             self._pending_times.pop(0)
             for name, (body, sl) in self.bodies.items():
@@ -65,12 +78,15 @@ class Recorder:
 
     def arrays(self) -> dict:
         a = {k: np.asarray(v) for k, v in self.series.items()}
-        a["total"] = a["kinetic"] + a["strain"]
+        a["total"] = a["kinetic"] + a["potential"]
         return a
 
     def point(self, name) -> dict:
         pos, vel, acc = (np.asarray(v) for v in self.points[name])
-        return {"position": pos, "velocity": vel, "acceleration": acc}
+        out = {"position": pos, "velocity": vel, "acceleration": acc}
+        if name in self.deflections:
+            out["deflection"] = np.asarray(self.deflections[name])
+        return out
 
     def angle(self, body) -> dict:
         return {"angle": np.asarray(self.angles[body][0]), "angular_velocity": np.asarray(self.angles[body][1])}
@@ -83,7 +99,7 @@ def write_result(path, rec: Recorder, attrs: dict) -> None:
         f.attrs.update({"format": RESULT_FORMAT, "version": RESULT_VERSION, "units": "SI", **attrs})
         f["time"] = a["time"]
         en = f.create_group("energy")
-        for k in ("kinetic", "strain", "total"):
+        for k in ("kinetic", "potential", "total"):
             en[k] = a[k]
         mom = f.create_group("momentum")
         mom["linear"], mom["angular"] = a["linear"].reshape(-1, 2), a["angular"]
@@ -91,9 +107,9 @@ def write_result(path, rec: Recorder, attrs: dict) -> None:
             g = f.create_group(f"sensors/{s.name}")
             g.attrs["body"], g.attrs["point"] = s.body, s.point
             for k, v in rec.point(s.name).items():
-                g[k] = v.reshape(-1, 2)
-        for name, values in rec.extra.items():
-            f[f"sensors/{name}"] = np.asarray(values)
+                g[k] = v if k == "deflection" else v.reshape(-1, 2)
+        for name, values in rec.reactions.items():
+            f[f"joints/{name}/reaction"] = np.asarray(values)
         for name in rec.bodies:
             g = f.create_group(f"bodies/{name}")
             for k, v in rec.angle(name).items():
@@ -107,7 +123,7 @@ def write_result(path, rec: Recorder, attrs: dict) -> None:
 def write_csv(path, rec: Recorder) -> None:
     """The same time series as CSV, one column per component (SI units in the header)."""
     a = rec.arrays()
-    cols = {"time_s": a["time"], "kinetic_J": a["kinetic"], "strain_J": a["strain"], "total_J": a["total"],
+    cols = {"time_s": a["time"], "kinetic_J": a["kinetic"], "potential_J": a["potential"], "total_J": a["total"],
             "momentum_x_Ns": a["linear"].reshape(-1, 2)[:, 0], "momentum_y_Ns": a["linear"].reshape(-1, 2)[:, 1],
             "angular_momentum_Nms": a["angular"]}
     for name in rec.bodies:
@@ -116,10 +132,14 @@ def write_csv(path, rec: Recorder) -> None:
     units = {"position": "m", "velocity": "m_per_s", "acceleration": "m_per_s2"}
     for s in rec.sensors:
         for k, v in rec.point(s.name).items():
+            if k == "deflection":
+                cols[f"{s.name}.deflection_m"] = v
+                continue
             for i, axis in enumerate("xy"):
                 cols[f"{s.name}.{k}_{axis}_{units[k]}"] = v.reshape(-1, 2)[:, i]
-    for name, values in rec.extra.items():
-        cols[f"{name}"] = np.asarray(values)
+    for name, values in rec.reactions.items():
+        for i, column in enumerate(np.asarray(values).T):
+            cols[f"{name}.reaction_{i}_N"] = column
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(cols)
