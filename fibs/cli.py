@@ -11,7 +11,7 @@ import numpy as np
 
 from stepper.body_file import BodyFileError, read_body
 
-EXAMPLES = ("paper-beam",)
+EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 
 
 def _floats(text):
@@ -78,24 +78,28 @@ def cmd_info(args):
     print(info_text(args.file))
 
 
-def example_body(name, method, k, dt, duration, body_file=None):
+def example_body(body_name, method, k, dt, duration, body_file=None):
+    """The body file a method needs: the given one, or the cached preset (made on first use)."""
     from fibs.presets import cached_body
     from stepper.methods import coordinate_set_of
 
     if body_file:
         return read_body(body_file)
     reduced = coordinate_set_of(method) == "reduction"
-    return cached_body(name, dt, duration, k if reduced else None, method == "ibs",
+    return cached_body(body_name, dt, duration, k if reduced else None, method == "ibs",
                        log=lambda m: print(m, file=sys.stderr))
 
 
 def cmd_run(args):
-    from fibs.examples import paper_beam
+    from fibs.examples import EXAMPLES
     from stepper.newmark import Newmark
     from stepper.simulate import simulate
 
-    body = example_body(args.example, args.method, args.nodes, args.dt, args.duration, args.body_file)
-    ex = paper_beam(body, args.method, args.dt, args.duration, args.force_scale)
+    spec = EXAMPLES[args.example]
+    duration = args.duration or spec.duration
+    body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file)
+    options = {"force_scale": args.force_scale} if args.example == "paper-beam" else {}
+    ex = spec.build(body, args.method, args.dt, duration, **options)
     nm = Newmark(args.dt, args.beta, args.gamma)
     out = simulate(ex.problem, nm, ex.duration, ex.sensors, args.method, args.out, args.csv,
                    _floats(args.configurations), label=f"{args.example} {args.method}")
@@ -104,16 +108,17 @@ def cmd_run(args):
 
 
 def cmd_compare(args):
-    from fibs.compare import compare_paper_beam
+    from fibs.compare import compare
 
-    compare_paper_beam(args.json, args.plots, args.dt, args.duration, args.nodes, _ints(args.sweep))
+    compare(args.example, args.json, args.plots, args.dt, args.duration, args.nodes, _ints(args.sweep))
 
 
 def cmd_demo(args):
-    from fibs.compare import compare_paper_beam
+    from fibs.compare import compare
 
     out = Path(args.out)
-    compare_paper_beam(out / "paper-beam" / "summary.json", out / "paper-beam", 1e-4, 0.8, 5, [3, 5, 7, 9, 12])
+    for name in EXAMPLE_NAMES:
+        compare(name, out / name / "summary.json", out / name, 1e-4, None, 5, [3, 5, 7, 9, 12])
 
 
 def parser():
@@ -146,11 +151,11 @@ def parser():
     info.set_defaults(func=cmd_info)
 
     run = sub.add_parser("run", help="simulate an example")
-    run.add_argument("example", choices=EXAMPLES)
+    run.add_argument("example", choices=EXAMPLE_NAMES)
     run.add_argument("--method", default="ibs", choices=["linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced"])
     run.add_argument("--nodes", type=int, default=5, help="interpolation stations k for *-reduced (default 5)")
     run.add_argument("--dt", type=float, default=1e-4, help="time step, s")
-    run.add_argument("--duration", type=float, default=0.8, help="simulated time, s")
+    run.add_argument("--duration", type=float, help="simulated time, s (default: the example's)")
     run.add_argument("--beta", type=float, default=0.25, help="Newmark beta")
     run.add_argument("--gamma", type=float, default=0.5, help="Newmark gamma")
     run.add_argument("--force-scale", type=float, default=1.0, help="multiplies the Eq. 29 pulse")
@@ -162,11 +167,11 @@ def parser():
     run.set_defaults(func=cmd_run)
 
     cmp_ = sub.add_parser("compare", help="run the methods and report accuracy against ffr, with figures")
-    cmp_.add_argument("example", choices=EXAMPLES)
+    cmp_.add_argument("example", choices=EXAMPLE_NAMES)
     cmp_.add_argument("--json", required=True)
     cmp_.add_argument("--plots", required=True, help="folder for the figures")
     cmp_.add_argument("--dt", type=float, default=1e-4)
-    cmp_.add_argument("--duration", type=float, default=0.8)
+    cmp_.add_argument("--duration", type=float, help="s (default: the example's)")
     cmp_.add_argument("--nodes", type=int, default=5, help="k of the ibs-reduced entry")
     cmp_.add_argument("--sweep", default="3,5,7,9,12", help="k values of the reduction sweep")
     cmp_.set_defaults(func=cmd_compare)

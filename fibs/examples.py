@@ -55,3 +55,20 @@ def paper_slider_crank(coupler_body, method: str, dt: float = 1e-4, duration: fl
     sensors = [PointSensor("slider", "slider"),
                PointSensor("coupler_mid", "coupler", (l_ab / 2, 0.0), chord=((0.0, 0.0), (l_ab, 0.0)))]
     return Example(problem, sensors, duration, dt)
+
+
+@dataclass(frozen=True)
+class ExampleSpec:
+    """What a named example needs: its flexible body, its builder and its defaults."""
+
+    body: str  # preset body file name (fibs.presets.BODIES)
+    build: object  # (body, method, dt, duration, **options) -> Example
+    duration: float  # s
+    dt: float = 1e-4  # s
+    methods: tuple = ("ffr", "ibs", "ibs-reduced")
+
+
+EXAMPLES = {
+    "paper-beam": ExampleSpec("paper-beam", paper_beam, 0.8, methods=("ffr", "ibs", "ibs-reduced", "linear")),
+    "paper-slider-crank": ExampleSpec("paper-coupler", paper_slider_crank, 0.5),
+}
