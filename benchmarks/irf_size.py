@@ -34,9 +34,29 @@ BYTES_PER_DOUBLE = 8
 QUICK_DURATION = 0.05  # s
 
 
-def peak_rss_bytes() -> int:
-    """Peak resident set size of this process so far (ru_maxrss is in KiB on Linux)."""
+def ru_maxrss_bytes() -> int:
+    """Peak resident set size by getrusage (KiB on Linux). Linux carries the parent's peak
+    over fork and exec into a child's value, and it cannot be reset: see peak_rss_bytes."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def peak_rss_bytes() -> int:
+    """Peak resident set size of this process image (VmHWM), resettable by reset_peak_rss."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return ru_maxrss_bytes()
+
+
+def reset_peak_rss() -> None:
+    """Set VmHWM back to the current RSS (Linux >= 4.0), so the next stage's peak is its own."""
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+    except OSError:
+        pass
 
 
 def body_file_record(path: Path, coordinates: str) -> dict:
@@ -79,21 +99,25 @@ def memory_probe(path: str, n_steps: int) -> dict:
     from stepper.body_file import load_irf, read_body
     from stepper.history import PartitionedHistory
 
-    baseline = peak_rss_bytes()  # interpreter, numpy, scipy, h5py
+    baseline, ru_baseline = peak_rss_bytes(), ru_maxrss_bytes()  # interpreter, numpy, scipy, h5py
     body = read_body(path)
     t0 = time.perf_counter()
     H, _ = load_irf(body, "full", n_steps + 1)  # as stepper.methods.flexible_body
     t1 = time.perf_counter()
-    after_load = peak_rss_bytes()
+    after_load, ru_load = peak_rss_bytes(), ru_maxrss_bytes()
     hist = PartitionedHistory(H, n_steps + 1)  # as ConvolutionCoordinates.start
     t2 = time.perf_counter()
-    after_history = peak_rss_bytes()
+    after_history, ru_history = peak_rss_bytes(), ru_maxrss_bytes()
     spectra = sum(s.nbytes for _, _, s in hist.segments)
     body.close()
     return {"baseline_peak_rss_bytes": baseline, "after_load_irf_peak_rss_bytes": after_load,
             "after_partitioned_history_peak_rss_bytes": after_history,
             "load_irf_increase_bytes": after_load - baseline,
             "partitioned_history_increase_bytes": after_history - after_load,
+            "ru_maxrss_bytes": {"baseline": ru_baseline, "after_load_irf": ru_load,
+                                "after_partitioned_history": ru_history},
+            "peak_rss_source": "VmHWM of the child (/proc/self/status); ru_maxrss alongside, which on Linux "
+                               "starts from the parent's RSS at spawn",
             "irf_bytes": H.nbytes, "history_spectra_bytes": int(spectra),
             "history_segments": len(hist.segments), "load_irf_s": t1 - t0, "partitioned_history_setup_s": t2 - t1,
             "steps": n_steps, "numpy": np.__version__}
@@ -115,8 +139,9 @@ def benchmark(dt, duration, k, folder: Path) -> dict:
         path = folder / f"paper-beam_{name}.h5"
         log(f"irf_size: {name} body file: generating and writing {path} ...")
         rec = {"reduce_k": reduce_k, "irf_sets": list(irf_sets)}
+        reset_peak_rss()
         rec.update(make_body_file(path, model, PAPER_BEAM, settings, reduce_k, irf_sets))
-        rec["process_peak_rss_bytes_after_write"] = peak_rss_bytes()
+        rec["generation_and_write_peak_rss_bytes"] = peak_rss_bytes()
         rec.update(body_file_record(path, coords))
         log(f"irf_size: {name}: {rec['file_size_bytes'] / 1e6:.1f} MB, generation {rec['generation_s']:.1f} s, "
             f"write {rec['write_s']:.1f} s, read {rec['read_s']:.1f} s")
@@ -125,6 +150,7 @@ def benchmark(dt, duration, k, folder: Path) -> dict:
     analytic = n * n * settings.n_samples * BYTES_PER_DOUBLE
     log("irf_size: peak memory of load_irf + PartitionedHistory in a fresh process ...")
     n_steps = settings.n_samples - 1
+    reset_peak_rss()  # so the child does not inherit generation's peak through ru_maxrss
     probe = subprocess.run([sys.executable, __file__, "--memory-probe", str(folder / "paper-beam_full.h5"),
                             "--steps", str(n_steps)], capture_output=True, text=True)
     if probe.returncode:
