@@ -30,6 +30,7 @@ def machine() -> dict:
             "cpu_count": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
             "blas": str(blas.resolve()) if blas.exists() else "unknown",
             "code_revision": rev + ("+dirty" if dirty else ""),
+            "load_average": list(os.getloadavg()),  # 1, 5, 15 min; above cpu_count: timings are contended
             "date": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
 
 

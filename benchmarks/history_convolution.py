@@ -16,6 +16,7 @@ partitioned result is then checked against the literal sum at a few sampled step
 writes DIR/history_convolution.json and DIR/history_convolution.png.
 """
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -37,7 +38,7 @@ SAMPLED_CHECKS = 6
 def timed_run(cls, H, mus):
     """One run; returns every history (N + 1, n_out), setup time and stepping time in s."""
     N = mus.shape[0]
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     hist = cls(H, N + 1)
     t1 = time.perf_counter()
     out = np.empty((N + 1, H.shape[0]))
@@ -45,21 +46,22 @@ def timed_run(cls, H, mus):
     for step in range(N):
         hist.push(mus[step])
         out[step + 1] = hist.history()
-    t2 = time.perf_counter()
-    return out, t1 - t0, t2 - t1
+    t2, c2 = time.perf_counter(), time.process_time()
+    return out, t1 - t0, t2 - t1, c2 - c0
 
 
 def measure(cls, H, mus) -> tuple[np.ndarray, dict]:
-    out, setup, steps = timed_run(cls, H, mus)
-    best = (setup, steps)
+    out, setup, steps, cpu = timed_run(cls, H, mus)
+    best = (setup, steps, cpu)
     repeats = 1
     while setup + steps < REPEAT_BELOW_S and repeats < 3:
-        _, setup, steps = timed_run(cls, H, mus)
-        best = min(best, (setup, steps), key=sum)
+        _, setup, steps, cpu = timed_run(cls, H, mus)
+        best = min(best, (setup, steps, cpu), key=lambda b: b[0] + b[1])
         repeats += 1
     N = mus.shape[0]
-    return out, {"wall_s": sum(best), "setup_s": best[0], "steps_s": best[1], "per_step_s": sum(best) / N,
-                 "repeats": repeats, "estimated": False}
+    wall = best[0] + best[1]
+    return out, {"wall_s": wall, "setup_s": best[0], "steps_s": best[1], "per_step_s": wall / N,
+                 "cpu_s": best[2], "repeats": repeats, "estimated": False}
 
 
 def literal_history(H, mus, k):
@@ -184,6 +186,7 @@ def main(argv=None) -> dict:
               "machine": machine()}
     result.update(benchmark(SIZES, steps, budget))
     result["benchmark_wall_s"] = time.perf_counter() - started
+    result["load_average_at_end"] = list(os.getloadavg())
     write_json(out / "history_convolution.json", result)
     figure(result, out / "history_convolution.png")
     return result

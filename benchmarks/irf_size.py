@@ -195,6 +195,7 @@ def main(argv=None) -> dict:
         with tempfile.TemporaryDirectory(prefix="fibs-irf-size-", dir=os.environ.get("TMPDIR")) as tmp:
             result.update(benchmark(args.dt, duration, args.k, Path(tmp)))
     result["benchmark_wall_s"] = time.perf_counter() - started
+    result["load_average_at_end"] = list(os.getloadavg())
     write_json(out / "irf_size.json", result)
     return result
 

@@ -28,7 +28,8 @@ def cmd_irf(args):
     from stepper.progress import Progress
 
     spec = BODIES[args.body]
-    settings = IRFSettings(dt=args.dt, duration=args.duration, method=args.method, damping_ratio=args.damping)
+    damping = {"kind": "modal", "ratio": args.damping} if args.damping else None
+    settings = IRFSettings(dt=args.dt, duration=args.duration, method=args.method, damping=damping)
     measured = None
     if args.measured:
         measured = MeasuredSettings(coordinates=args.measured_on, rate=args.measured_rate,
@@ -132,7 +133,7 @@ def parser():
     irf.add_argument("--dt", type=float, default=1e-4, help="IRF time step, s (default 1e-4)")
     irf.add_argument("--duration", type=float, default=0.8, help="IRF length, s (default 0.8)")
     irf.add_argument("--method", choices=["newmark", "modal"], default="newmark")
-    irf.add_argument("--damping", type=float, default=0.0, help="modal damping ratio (modal method)")
+    irf.add_argument("--damping", type=float, default=0.0, help="modal damping ratio of every mode")
     irf.add_argument("--elements", type=int, help="beam elements (default 41)")
     irf.add_argument("--model", choices=["beam", "solid"], default="beam")
     irf.add_argument("--element-size", type=float, help="solid mesh size, m (default the radius)")

@@ -56,13 +56,16 @@ def planar_beam_model(length: float, radius: float, E: float, rho: float, nu: fl
     dx_shear = ufl.dx(metadata={"quadrature_degree": 0})  # one point: no shear locking
     k = E * A * d(w[0]) * d(dw[0]) * dx + E * I * d(w[2]) * d(dw[2]) * dx + k_shear * gamma * dgamma * dx_shear
     m = rho * A * (w[0] * dw[0] + w[1] * dw[1]) * dx + rho * I * w[2] * dw[2] * dx
-    K, M = dc.assemble_matrix(k), dc.assemble_matrix(m)
+    # centrifugal pre-stress of a beam spinning about x = 0 at unit rate: N(x) = rho A (L^2 - x^2) / 2
+    x = ufl.SpatialCoordinate(mesh)[0]
+    k_geo = rho * A * (length**2 - x**2) / 2 * d(w[1]) * d(dw[1]) * dx
+    K, M, K_geo = dc.assemble_matrix(k), dc.assemble_matrix(m), dc.assemble_matrix(k_geo)
 
     # Renumber nodes by x so the dof map reads naturally: node j at x_j, dofs 3j, 3j+1, 3j+2.
     x = dc.node_coordinates(V)[:, 0]
     order = np.argsort(x, kind="stable")
     dofs = (3 * order[:, None] + np.arange(3)).ravel()
-    K, M = K[dofs][:, dofs].tocsr(), M[dofs][:, dofs].tocsr()
+    K, M, K_geo = (A_[dofs][:, dofs].tocsr() for A_ in (K, M, K_geo))
     n_nodes = x.size
     coords = np.zeros((n_nodes, 3))
     coords[:, 0] = x[order]
@@ -72,5 +75,5 @@ def planar_beam_model(length: float, radius: float, E: float, rho: float, nu: fl
         node_coords=coords, length=float(length),
         material={"E": E, "rho": rho, "nu": nu, "radius": radius, "area": A, "second_moment": I,
                   "shear": shear, "elements": elements},
-        mesh_hash=mesh_hash, end_a_nodes=np.array([0]), end_b_nodes=np.array([n_nodes - 1]),
+        mesh_hash=mesh_hash, end_a_nodes=np.array([0]), end_b_nodes=np.array([n_nodes - 1]), K_geometric=K_geo,
     )

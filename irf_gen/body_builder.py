@@ -1,11 +1,12 @@
 """From an FE model to a body file: reference conditions, inertia data, reduction, IRFs."""
 import json
 import subprocess
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
 from irf_gen.inertia import floating_frame_inertia
@@ -13,6 +14,7 @@ from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newm
 from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
 from stepper.body_file import FORMAT, INERTIA_KEYS, VERSION
+from stepper.damping import damping_matrix, describe
 from stepper.h5io import atomic_h5, write_array, write_sparse
 
 
@@ -21,15 +23,20 @@ class IRFSettings:
     dt: float = 1e-4  # s
     duration: float = 0.8  # s
     method: str = "newmark"  # "newmark" | "modal"
-    damping_ratio: float = 0.0  # modal damping, modal method only
+    damping: dict | None = None  # {"kind": "rayleigh", "alpha", "beta"} or {"kind": "modal", "ratio"}
 
     def __post_init__(self):
         if self.method not in ("newmark", "modal"):
             raise ValueError(f"IRF method must be 'newmark' or 'modal', got {self.method!r}")
         if not (self.dt > 0 and self.duration >= self.dt):
             raise ValueError(f"IRF needs dt > 0 and duration >= dt, got dt = {self.dt}, duration = {self.duration}")
-        if self.method == "newmark" and self.damping_ratio:
-            raise ValueError("Newmark IRFs are undamped; use --method modal for modal damping")
+
+    def modal_ratios(self, w):
+        """Modal damping ratios equal to the damping spec (Rayleigh is classical damping)."""
+        d = self.damping or {}
+        if d.get("kind") == "rayleigh":
+            return d.get("alpha", 0.0) / (2 * np.maximum(w, 1e-300)) + d.get("beta", 0.0) * w / 2
+        return np.full_like(w, d.get("ratio", 0.0) if d.get("kind") == "modal" else 0.0)
 
     @property
     def n_samples(self) -> int:
@@ -61,13 +68,18 @@ def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None
     w, _ = normal_modes(data["M_ff"], data["K_ff"])
     data["frequencies_hz"] = w / (2 * np.pi)
     data["basis"] = basis
+    if model.K_geometric is not None:
+        B = basis.toarray() if sp.issparse(basis) else np.asarray(basis)
+        data["K_geometric"] = B.T @ (model.K_geometric @ B)
     if irf is not None:
-        make = newmark_irf if irf.method == "newmark" else modal_irf
-        kw = {"progress": progress} if irf.method == "newmark" else {"damping_ratio": irf.damping_ratio}
-        data["H"] = make(data["M_ff"], data["K_ff"], irf.dt, irf.n_samples, **kw)
+        M, K = data["M_ff"], data["K_ff"]
+        if irf.method == "newmark":
+            data["H"] = newmark_irf(M, K, irf.dt, irf.n_samples, progress=progress, C=damping_matrix(M, K, irf.damping))
+        else:
+            data["H"] = modal_irf(M, K, irf.dt, irf.n_samples, damping_ratio=irf.modal_ratios(normal_modes(M, K)[0]))
         data["H_attrs"] = {"dt": irf.dt, "method": irf.method, "duration": irf.duration,
                            "newmark_beta": IRF_BETA, "newmark_gamma": IRF_GAMMA,
-                           "damping_ratio": irf.damping_ratio, "sample_time": "(j - 1/2) dt, H_0 = 0",
+                           "damping": describe(irf.damping), "sample_time": "(j - 1/2) dt, H_0 = 0",
                            "units": "m/(N s)"}
     return data
 
@@ -98,7 +110,7 @@ def measured_irf(body: dict, settings: MeasuredSettings, irf: IRFSettings) -> di
     rate = settings.rate or 1.0 / irf.dt
     record = settings.record_length or irf.duration
     H, made = measured_style_irf(cs["M_ff"], cs["K_ff"], None, None, rate, record, settings.snr_db,
-                                 settings.seed, settings.lowpass_hz, irf.damping_ratio)
+                                 settings.seed, settings.lowpass_hz, irf.modal_ratios(normal_modes(cs["M_ff"], cs["K_ff"])[0]))
     return {"H": H, "attrs": {**made, "coordinates": settings.coordinates, "dt": 1.0 / rate,
                               "method": "measured-style", "sample_time": "(j - 1/2) dt, H_0 = 0",
                               "units": "m/(N s)"}}
@@ -109,6 +121,8 @@ def _write_set(f, prefix: str, data: dict):
     write_sparse(g, "basis", data["basis"])
     mats = g.create_group("matrices")
     mats["M_ff"], mats["K_ff"] = data["M_ff"], data["K_ff"]
+    if "K_geometric" in data:
+        mats["K_geometric"] = data["K_geometric"]
     inertia = g.create_group("inertia")
     for key in INERTIA_KEYS:
         inertia[key] = data[key]
@@ -145,7 +159,3 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
             write_array(f.create_group("measured").create_group("irf"), "H", body["measured"]["H"],
                         chunk_time=64, **body["measured"]["attrs"])
     return Path(path)
-
-
-def describe(settings) -> dict:
-    return asdict(settings)

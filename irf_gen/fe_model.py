@@ -28,6 +28,7 @@ class FEModel:
     end_b_nodes: np.ndarray = None  # nodes on the end x = length
     end_a_weights: np.ndarray = None  # area weights of end_a_nodes (solid), m^2
     end_b_weights: np.ndarray = None
+    K_geometric: sp.csr_matrix = None  # geometric stiffness per unit spin rate^2 (kg m^2 ... N m s^2)
 
     @property
     def n_dofs(self) -> int:

@@ -35,26 +35,30 @@ def _observations(n, outputs):
     return _load_patterns(n, outputs).T
 
 
-def newmark_irf(M, K, dt, n_samples, outputs=None, inputs=None, progress=None) -> np.ndarray:
-    """H[n_out, n_in, n_samples] by Newmark integration of unit impulses (one per input).
+def newmark_irf(M, K, dt, n_samples, outputs=None, inputs=None, progress=None, C=None) -> np.ndarray:
+    """H[n_out, n_in, n_samples] by Newmark integration of unit impulses (one per input),
+    for M q'' + C q' + K q = lambda (C optional).
 
     ``inputs``/``outputs``: dof indices, or load patterns (n x n_in) / observation rows
     (n_out x n); None means every dof.
     """
     M, K = np.asarray(M, float), np.asarray(K, float)
+    C = np.zeros_like(M) if C is None else np.asarray(C, float)
     nm = Newmark(dt, IRF_BETA, IRF_GAMMA)
     P_in, P_out = _load_patterns(M.shape[0], inputs), _observations(M.shape[0], outputs)
-    S = sl.cho_factor(M + nm.beta * dt**2 * K)
-    R = sl.cho_solve(S, M)  # a free step is q_{n+1} = S^-1 M (q + dt v + dt^2 (1/2 - beta) a)
-    # the unit impulse, spread over the first interval, sets the state at step 1
-    q = dt / 2 * sl.cho_solve(S, P_in)
+    # a free step: (c_a M + c_v C + K) q_{n+1} = -(M a_int + C v_int)  (Eq. 19)
+    step = sl.cho_factor(nm.c_a * M + nm.c_v * C + K)
+    # the unit impulse, spread over the first interval, sets the state at step 1:
+    # v_1 = S^-1, q_1 = dt/2 S^-1 with S = M + gamma dt C + beta dt^2 K (trapezoidal rule)
+    S = sl.cho_factor(M + nm.gamma * dt * C + nm.beta * dt**2 * K)
     v = sl.cho_solve(S, P_in)
-    a = -sl.cho_solve(sl.cho_factor(M), K @ q)
+    q = dt / 2 * v
+    a = -sl.cho_solve(sl.cho_factor(M), K @ q + C @ v)
     H = np.zeros((P_out.shape[0], P_in.shape[1], n_samples))
     for j in range(1, n_samples):
         H[:, :, j] = P_out @ q
         a_int, v_int = nm.history_terms(q, v, a)
-        q = R @ (-a_int / nm.c_a)
+        q = sl.cho_solve(step, -(M @ a_int + C @ v_int))
         a, v = nm.new_rates(q, a_int, v_int)
         if progress:
             progress(j)

@@ -16,6 +16,9 @@ from stepper.loads import PointForce
 from stepper.material_points import material_point
 
 
+BODY_EFFECTS = frozenset({"floating_frame", "centrifugal", "coriolis", "geometric_stiffening"})
+
+
 @dataclass(frozen=True)
 class PointHandle:
     p0: np.ndarray  # body-frame reference position (2,)
@@ -34,12 +37,27 @@ class FloatingBody:
     forces: list = field(default_factory=list)
     gravity: tuple = (0.0, 0.0)  # m/s^2, inertial
     outline: tuple = ()  # body-frame points drawn for a rigid body (no nodes), m
+    # which terms to evaluate (see docs/scenes.md): the physically complete set by default
+    effects: frozenset = frozenset({"floating_frame", "centrifugal", "coriolis"})
+    damping: np.ndarray | None = None  # C_ff of the elastic coordinates, N s/m
 
     def __post_init__(self):
         self.inertia = self.coords.inertia
         self.M_ff, self.K_ff = self.coords.M_ff, self.coords.K_ff
-        self._force_points = []
+        self._force_points, self.torques = [], []
         self.g = np.asarray(self.gravity, float)
+        unknown = set(self.effects) - BODY_EFFECTS
+        if unknown:
+            raise ValueError(f"body {self.name!r}: unknown effects {sorted(unknown)}; known: {sorted(BODY_EFFECTS)}")
+        self.floating = "floating_frame" in self.effects
+        self.terms = {"centrifugal": "centrifugal" in self.effects and self.floating,
+                      "coriolis": "coriolis" in self.effects and self.floating}
+        self.K_spin = None
+        if "geometric_stiffening" in self.effects:
+            if self.coords.K_geometric is None:
+                raise ValueError(f"body {self.name!r}: geometric_stiffening needs the body file's "
+                                 "matrices/K_geometric (beam models); regenerate it with `fibs irf`")
+            self.K_spin = self.coords.K_geometric
 
     n_frame = 3  # R, theta
 
@@ -50,6 +68,9 @@ class FloatingBody:
     def add_force(self, force: PointForce) -> None:
         self.forces.append(force)
         self._force_points.append(self.point(*force.point))
+
+    def add_torque(self, torque) -> None:
+        self.torques.append(torque)
 
     def point(self, x: float, y: float = 0.0) -> PointHandle:
         if self.body is None:  # rigid
@@ -62,18 +83,34 @@ class FloatingBody:
         return Q, dQ
 
     def mass_matrix(self, Q):
-        return ff.mass_matrix(self.inertia, self.M_ff, Q[2], Q[3:])
+        """Eq. 12's M(Q); without the floating frame the constant M of the initial state (Eq. 28)."""
+        if not self.floating:
+            if not hasattr(self, "_mass0"):
+                self._mass0 = ff.mass_matrix(self.inertia, self.M_ff, self.theta0, np.zeros(self.coords.n))
+            return self._mass0
+        key = Q.tobytes()  # residual, iteration matrix and energies ask at the same Q
+        if getattr(self, "_mass_key", None) != key:
+            self._mass_key, self._mass = key, ff.mass_matrix(self.inertia, self.M_ff, Q[2], Q[3:])
+        return self._mass
+
+    def _frame(self, Q):
+        """Angle and elastic coordinates at which the kinematics are evaluated (frozen if linear)."""
+        return (Q[2], Q[3:]) if self.floating else (self.theta0, np.zeros(self.coords.n))
 
     def generalized_force(self, t, Q):
         F = np.zeros(self.n)
         for force, h in zip(self.forces, self._force_points):
             f = force.magnitude(t) * np.asarray(force.direction, float)
+            theta, q = self._frame(Q)
             if force.frame == "body":
                 f = ff.rotation(Q[2]) @ f
-            F += ff.point_jacobian(Q[2], h.p0 + h.N @ Q[3:], h.N).T @ f
+            F += ff.point_jacobian(theta, h.p0 + h.N @ q, h.N).T @ f
+        for torque in self.torques:
+            F[2] += torque.magnitude(t)
         if self.g.any():  # virtual work of rho g over the body
-            A, A_t = ff.rotation(Q[2]), ff.rotation_derivative(Q[2])
-            F += np.concatenate([self.inertia.mass * self.g, [self.g @ A_t @ ff.first_moment(self.inertia, Q[3:])],
+            theta, q = self._frame(Q)
+            A, A_t = ff.rotation(theta), ff.rotation_derivative(theta)
+            F += np.concatenate([self.inertia.mass * self.g, [self.g @ A_t @ ff.first_moment(self.inertia, q)],
                                  self.inertia.S1.T @ (A.T @ self.g)])
         return F
 
@@ -81,30 +118,48 @@ class FloatingBody:
         """Eq. 12 (or 15) as M Qdd + K Q - Q_v - F. With ``coupling`` (floating IBS, Eq. 14)
         the elastic structure's own force M_ff q_f'' + K_ff q_f is the coupling factor lambda,
         whose response the IRFs give."""
-        r = self.mass_matrix(Q) @ ddQ - ff.quadratic_velocity(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:])
+        r = self.mass_matrix(Q) @ ddQ
+        if self.floating:
+            r -= ff.quadratic_velocity(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:], **self.terms)
         if coupling is None:
             r[3:] += self.K_ff @ Q[3:]
-        else:
+            if self.damping is not None:
+                r[3:] += self.damping @ dQ[3:]
+        else:  # the IRFs hold M_ff, C_ff and K_ff
             r[3:] += coupling - self.M_ff @ ddQ[3:]
+        if self.K_spin is not None:  # axial pre-stress of the spin (not in Eq. 12)
+            r[3:] += dQ[2] ** 2 * self.K_spin @ Q[3:]
         return r - self.generalized_force(t, Q)
 
     def iteration_matrix(self, t, Q, dQ, ddQ, nm, coupling=False):
         """c_a M + c_v D + K: exact in the inertia-dominant terms; the neglected ones are
         O(theta_dot^2 beta dt^2) relative, so Newton converges in a few iterations.
         With ``coupling`` the elastic block c_a M_ff + K_ff is left out (lambda stands for it)."""
-        J = nm.c_a * self.mass_matrix(Q) + nm.c_v * ff.velocity_jacobian(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:])
+        J = nm.c_a * self.mass_matrix(Q)
+        if self.floating:
+            J += nm.c_v * ff.velocity_jacobian(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:], **self.terms)
         if coupling:
             J[3:, 3:] -= nm.c_a * self.M_ff
         else:
             J[3:, 3:] += self.K_ff
+            if self.damping is not None:
+                J[3:, 3:] += nm.c_v * self.damping
+        if self.K_spin is not None:
+            J[3:, 3:] += dQ[2] ** 2 * self.K_spin
+            J[3:, 2] += nm.c_v * 2 * dQ[2] * self.K_spin @ Q[3:]
         return J
 
     def point_state(self, h: PointHandle, Q, dQ, ddQ):
+        if not self.floating:  # kinematics linearised about the initial frame (Eq. 28)
+            J = ff.point_jacobian(self.theta0, h.p0, h.N)
+            r0 = ff.rotation(self.theta0) @ h.p0 - J[:, 2] * self.theta0
+            return r0 + J @ Q, J @ dQ, J @ ddQ
         p = h.p0 + h.N @ Q[3:]
         return ff.point_kinematics(Q[2], dQ[2], ddQ[2], Q[:2], dQ[:2], ddQ[:2], p, h.N, dQ[3:], ddQ[3:])
 
     def point_jacobian(self, h: PointHandle, Q):
-        return ff.point_jacobian(Q[2], h.p0 + h.N @ Q[3:], h.N)
+        theta, q = self._frame(Q)
+        return ff.point_jacobian(theta, h.p0 + h.N @ q, h.N)
 
     def angle(self, Q, dQ):
         return Q[2], dQ[2]
@@ -119,10 +174,13 @@ class FloatingBody:
 
     def nodal_positions(self, Q):
         """Inertial positions of all nodes (n_nodes x 2), m; a rigid body's outline points."""
-        if self.body is None:
-            return Q[:2] + np.asarray(self.outline, float).reshape(-1, 2) @ ff.rotation(Q[2]).T
-        u = (self.coords.basis @ Q[3:])
-        return _nodal_positions(self.body, u, ff.rotation(Q[2]), Q[:2])
+        local = (np.asarray(self.outline, float).reshape(-1, 2) if self.body is None
+                 else _nodal_positions(self.body, self.coords.basis @ Q[3:], np.eye(2), np.zeros(2)))
+        if not self.floating:  # linearised rotation: the body "stretches" (paper Fig. 3)
+            x0 = self.body.node_coords[:, :2] if self.body is not None else local
+            A0, A_t = ff.rotation(self.theta0), ff.rotation_derivative(self.theta0)
+            return Q[:2] + local @ A0.T + (Q[2] - self.theta0) * x0 @ A_t.T
+        return Q[:2] + local @ ff.rotation(Q[2]).T
 
 
 def rigid_body(name, mass, inertia_cm, centre=(0.0, 0.0), outline=None, **state) -> FloatingBody:

@@ -58,6 +58,7 @@ class CoordinateSet:
     frequencies_hz: np.ndarray
     irf: IRF | None
     stations: np.ndarray | None = None
+    K_geometric: np.ndarray | None = None  # centrifugal stiffening per unit spin rate^2
 
     @property
     def n(self) -> int:
@@ -161,7 +162,8 @@ def _read_set(f, path, prefix, name) -> CoordinateSet:
                                 "regenerate the IRFs with `fibs irf --dt DT`")
         irf = IRF(H=H, dt=float(H.attrs["dt"]), method=str(H.attrs.get("method", "")), attrs=dict(H.attrs))
     stations = _need(f, path, g("stations")) if g("stations") in f else None
-    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff,
+    K_geo = _need(f, path, g("matrices/K_geometric"), (n, n)) if g("matrices/K_geometric") in f else None
+    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_geometric=K_geo,
                          inertia=Inertia(mass=float(f.attrs["mass"]), **inertia),
                          frequencies_hz=_need(f, path, g("modal/frequencies_hz")), irf=irf, stations=stations)
 

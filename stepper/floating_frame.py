@@ -43,29 +43,36 @@ def mass_matrix(inertia: Inertia, M_ff: np.ndarray, theta: float, q: np.ndarray)
     return M
 
 
-def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """Eq. 12, right: centrifugal and Coriolis terms Q_v."""
+def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
+                       centrifugal: bool = True, coriolis: bool = True) -> np.ndarray:
+    """Eq. 12, right: centrifugal (theta_dot^2) and Coriolis (theta_dot q_dot) terms Q_v.
+
+    The switches drop the terms that couple the spin with the deformation; the rigid
+    body's own centrifugal force theta_dot^2 A I0 always stays."""
     A, A_t = rotation(theta), rotation_derivative(theta)
+    c, k = float(centrifugal), float(coriolis)
     spin = inertia.I03 + inertia.S2 @ q  # B^T M_t (x0 + u)
     return np.concatenate([
-        dtheta**2 * A @ first_moment(inertia, q) - 2 * dtheta * A_t @ (inertia.S1 @ dq),
-        [-2 * dtheta * dq @ spin],
-        dtheta**2 * spin + 2 * dtheta * inertia.S3 @ dq,
+        dtheta**2 * A @ (inertia.I0 + c * inertia.S1 @ q) - k * 2 * dtheta * A_t @ (inertia.S1 @ dq),
+        [-k * 2 * dtheta * dq @ spin],
+        c * dtheta**2 * spin + k * 2 * dtheta * inertia.S3 @ dq,
     ])
 
 
-def velocity_jacobian(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+def velocity_jacobian(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
+                      centrifugal: bool = True, coriolis: bool = True) -> np.ndarray:
     """-dQ_v/dQdot: the gyroscopic matrix, for Newton's iteration matrix."""
     n = q.size
     A, A_t = rotation(theta), rotation_derivative(theta)
+    c, k = float(centrifugal), float(coriolis)
     spin = inertia.I03 + inertia.S2 @ q
     D = np.zeros((3 + n, 3 + n))
-    D[:2, 2] = -(2 * dtheta * A @ first_moment(inertia, q) - 2 * A_t @ (inertia.S1 @ dq))
-    D[:2, 3:] = 2 * dtheta * A_t @ inertia.S1
-    D[2, 3:] = 2 * dtheta * spin
-    D[2, 2] = 2 * dq @ spin
-    D[3:, 2] = -(2 * dtheta * spin + 2 * inertia.S3 @ dq)
-    D[3:, 3:] = -2 * dtheta * inertia.S3
+    D[:2, 2] = -(2 * dtheta * A @ (inertia.I0 + c * inertia.S1 @ q) - k * 2 * A_t @ (inertia.S1 @ dq))
+    D[:2, 3:] = k * 2 * dtheta * A_t @ inertia.S1
+    D[2, 3:] = k * 2 * dtheta * spin
+    D[2, 2] = k * 2 * dq @ spin
+    D[3:, 2] = -(c * 2 * dtheta * spin + k * 2 * inertia.S3 @ dq)
+    D[3:, 3:] = -k * 2 * dtheta * inertia.S3
     return D
 
 

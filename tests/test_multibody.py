@@ -1,0 +1,410 @@
+"""Multibody scenes with the stepper: joints, rigid bodies, point masses, gravity, dead centres.
+
+Every check is against an independent solution: the rigid slider-crank's one-DOF energy
+equation (design notes section 4), hand mechanics of the dead centre, the classic double
+pendulum's Lagrange equations, and momentum balance from recorded point accelerations.
+Body files are generated once per module from the FE model (offline side, DOLFINx).
+"""
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from fibs.examples import paper_slider_crank
+from fibs.presets import PAPER_COUPLER, build_fe_model
+from irf_gen.body_builder import IRFSettings, build_body, write_body_file
+from stepper.bodies import FloatingBody, PointMass, rigid_body
+from stepper.body_file import read_body
+from stepper.integrator import DirectCoordinates, Problem, consistent_initial_state
+from stepper.joints import BodyPoint, PointOnLine, Revolute
+from stepper.metrics import r_squared
+from stepper.newmark import Newmark
+from stepper.results import PointSensor
+from stepper.simulate import simulate
+
+# Paper 4.2 (design notes section 4): crank OA, coupler AB, slider B with the crank's mass.
+R_OA, L_AB, RADIUS, RHO, OMEGA0 = 0.15, 0.3, 3e-3, 7870.0, 25.0
+M_CRANK = RHO * np.pi * RADIUS**2 * R_OA
+M_COUPLER = RHO * np.pi * RADIUS**2 * L_AB
+M_SLIDER = M_CRANK
+G = 9.81
+
+# Extra sensors for independent constraint checks: both ends of each joint.
+JOINT_SENSORS = [PointSensor("crank_O", "crank", (0.0, 0.0)), PointSensor("crank_A", "crank", (R_OA, 0.0)),
+                 PointSensor("coupler_A", "coupler", (0.0, 0.0)), PointSensor("coupler_B", "coupler", (L_AB, 0.0))]
+
+
+# --- independent references ---------------------------------------------------------------
+
+def _crank_kinematics(theta):
+    """Rigid slider-crank, per unit crank rate: coupler angle phi, dphi/dtheta, v_G/theta_dot,
+    dx_B/dtheta (G = coupler centre of mass), from sin(phi) = -r sin(theta) / l."""
+    r, l = R_OA, L_AB
+    s, c = np.sin(theta), np.cos(theta)
+    sphi = -r * s / l
+    cphi = np.sqrt(1 - sphi**2)
+    dphi = -r * c / (l * cphi)
+    vG = np.array([-r * s, r * c]) + l / 2 * dphi * np.array([-sphi, cphi])
+    dxB = -r * s - l * sphi * dphi
+    return np.arctan2(sphi, cphi), dphi, vG, dxB
+
+
+def _inertia_J(theta):
+    """J(theta) of T = J theta_dot^2 / 2 (kg m^2): crank about O (m r^2 / 3), coupler
+    (m |v_G|^2 + m l^2/12 phi_dot^2), slider (m x_B_dot^2), all per unit theta_dot^2."""
+    _, dphi, vG, dxB = _crank_kinematics(theta)
+    return (M_CRANK * R_OA**2 / 3 + M_COUPLER * (vG @ vG) + M_COUPLER * L_AB**2 / 12 * dphi**2
+            + M_SLIDER * dxB**2)
+
+
+def _slider_x(theta):
+    return R_OA * np.cos(theta) + np.sqrt(L_AB**2 - R_OA**2 * np.sin(theta) ** 2)
+
+
+def _exact_crank(times):
+    """theta(t) and theta_dot(t) of the rigid mechanism: J(theta) theta_dot^2 / 2 = const."""
+    J0 = _inertia_J(0.0)
+    rate = lambda th: OMEGA0 * np.sqrt(J0 / _inertia_J(th))  # noqa: E731 - never 0: J > 0
+    sol = solve_ivp(lambda t, y: [rate(y[0])], (0.0, times[-1]), [0.0], t_eval=times, method="DOP853",
+                    rtol=1e-12, atol=1e-12)
+    theta = sol.y[0]
+    return theta, np.array([rate(th) for th in theta])
+
+
+def _double_pendulum(times, m1, l1, m2, l2, th1, th2):
+    """Two uniform rods, absolute angles from +X, gravity -Y: Lagrange's equations."""
+    I1, I2 = m1 * l1**2 / 12, m2 * l2**2 / 12
+    k = m2 * l1 * l2 / 2
+
+    def rhs(t, y):
+        a, b, da, db = y
+        M = np.array([[m1 * l1**2 / 4 + I1 + m2 * l1**2, k * np.cos(a - b)],
+                      [k * np.cos(a - b), m2 * l2**2 / 4 + I2]])
+        f = np.array([-k * np.sin(a - b) * db**2 - G * l1 * (m1 / 2 + m2) * np.cos(a),
+                      k * np.sin(a - b) * da**2 - G * m2 * l2 / 2 * np.cos(b)])
+        return [da, db, *np.linalg.solve(M, f)]
+
+    sol = solve_ivp(rhs, (0.0, times[-1]), [th1, th2, 0.0, 0.0], t_eval=times, method="DOP853",
+                    rtol=1e-12, atol=1e-12)
+    return sol.y[0], sol.y[1]
+
+
+# --- helpers ----------------------------------------------------------------------------------
+
+def _body_file(tmp_path_factory, name, spec, dt, duration, reduce_k=None, irf_sets=("full", "reduction")):
+    path = tmp_path_factory.mktemp("bodies") / f"{name}.h5"
+    body = build_body(build_fe_model(spec), spec.reference_conditions, IRFSettings(dt=dt, duration=duration),
+                      reduce_k=reduce_k, irf_sets=irf_sets)
+    write_body_file(path, body)
+    return read_body(path)
+
+
+def _run_crank(body, method, dt, duration, rigid=False):
+    ex = paper_slider_crank(body, method, dt, duration, rigid_coupler=rigid)
+    return simulate(ex.problem, Newmark(dt), duration, ex.sensors + JOINT_SENSORS, method, show_progress=False)
+
+
+def _positions(out, name):
+    return out.recorder.point(name)["position"]
+
+
+def _joint_gaps(out):
+    """Constraint residuals recomputed from recorded point positions (m), per step."""
+    pos = {n: _positions(out, n) for n in ("crank_O", "crank_A", "coupler_A", "coupler_B", "slider")}
+    return {"O": np.abs(pos["crank_O"]).max(axis=1),
+            "A": np.abs(pos["crank_A"] - pos["coupler_A"]).max(axis=1),
+            "B": np.abs(pos["coupler_B"] - pos["slider"]).max(axis=1),
+            "guide": np.abs(pos["slider"][:, 1])}
+
+
+# --- 1. rigid slider-crank against the exact one-DOF solution ---------------------------------
+
+@pytest.fixture(scope="module")
+def rigid_crank():
+    """dt = 1e-4 s over 1 s: 2.7 revolutions (the exact period is 0.3654 s), five dead centres."""
+    return _run_crank(None, "ffr", 1e-4, 1.0, rigid=True)
+
+
+def test_rigid_crank_follows_the_energy_solution(rigid_crank):
+    out = rigid_crank
+    t = out.recorder.arrays()["time"]
+    theta, rate = _exact_crank(t)
+    crank = out.recorder.angle("crank")
+    assert theta[-1] > 5 * np.pi  # passes theta = 0 and pi five times
+    assert np.max(np.abs(crank["angle"] - theta)) < 1e-4
+    assert np.max(np.abs(crank["angular_velocity"] - rate)) < 3e-3  # rad/s; 1.1e-3 measured
+    # the initial energy is the hand value J(0) omega^2 / 2
+    E = out.recorder.arrays()["total"]
+    assert abs(E[0] - _inertia_J(0.0) * OMEGA0**2 / 2) < 1e-12 * E[0]
+
+
+def test_rigid_crank_is_second_order(rigid_crank):
+    """Halving dt divides the crank-angle error by about four (Newmark's O(dt^2))."""
+    T = 0.3
+    coarse = _run_crank(None, "ffr", 2e-4, T, rigid=True)
+    errors = []
+    for out in (coarse, rigid_crank):
+        t = out.recorder.arrays()["time"]
+        keep = t <= T + 1e-12
+        theta, _ = _exact_crank(t[keep])
+        errors.append(np.max(np.abs(out.recorder.angle("crank")["angle"][keep] - theta)))
+    assert 3.5 < errors[0] / errors[1] < 4.5
+
+
+def test_rigid_crank_constraints_and_slider(rigid_crank):
+    out = rigid_crank
+    assert out.stats["max_constraint_violation"] < 1e-10
+    for name, gap in _joint_gaps(out).items():
+        assert np.max(gap) < 1e-10, name
+    A, B = _positions(out, "crank_A"), _positions(out, "slider")
+    assert np.max(np.abs(np.hypot(*(B - A).T) - L_AB)) < 1e-10  # the rigid coupler's length
+    assert np.max(np.abs(np.hypot(*A.T) - R_OA)) < 1e-10
+    x = B[:, 0]
+    assert np.all((x >= L_AB - R_OA - 1e-12) & (x <= L_AB + R_OA + 1e-12))
+    theta = out.recorder.angle("crank")["angle"]
+    assert np.max(np.abs(x - _slider_x(theta))) < 1e-9
+    assert x.min() < L_AB - R_OA + 1e-6 and x.max() > L_AB + R_OA - 1e-9  # it reaches both ends
+
+
+def test_rigid_crank_energy_over_a_revolution():
+    """dt = 2.5e-5 s over 0.27 s: from the dead centre theta = 0 through the other one, theta = pi
+    (reached at 0.1827 s), to 4.8 rad. J(theta) varies by a factor 3.3 on the way."""
+    out = _run_crank(None, "ffr", 2.5e-5, 0.27, rigid=True)
+    E = out.recorder.arrays()["total"]
+    assert out.recorder.angle("crank")["angle"][-1] > 1.5 * np.pi
+    assert np.ptp(E) / E[0] < 1e-6
+
+
+def test_rigid_crank_reactions_at_the_dead_centre(rigid_crank):
+    """At t = 0: theta = 0, crank at omega, slider at rest. J'(0) = 0, so theta'' = phi'' = 0 and
+    every acceleration is along X: a_crank_G = -w^2 r/2, a_A = -w^2 r, a_B = -w^2 (r + r^2/l),
+    a_coupler_G = (a_A + a_B) / 2. Newton's second law body by body gives all joint forces."""
+    w2, r, l = OMEGA0**2, R_OA, L_AB
+    a_B = -w2 * (r + r**2 / l)
+    a_couplerG = (-w2 * r + a_B) / 2
+    F_B = -M_SLIDER * a_B  # on the coupler at B (the joint's first body), from the slider
+    F_A = -(M_COUPLER * a_couplerG - F_B)  # on the crank at A, from the coupler
+    R_O = M_CRANK * (-w2 * r / 2) - F_A  # on the crank at O, from the ground
+    reaction = {k: v[0] for k, v in rigid_crank.recorder.reactions.items()}
+    tol = 1e-9 * abs(R_O)
+    assert np.allclose(reaction["O"], [R_O, 0.0], atol=tol, rtol=0)
+    assert np.allclose(reaction["A"], [F_A, 0.0], atol=tol, rtol=0)
+    assert np.allclose(reaction["B"], [F_B, 0.0], atol=tol, rtol=0)
+    assert abs(reaction["slider_guide"][0]) < tol
+    assert abs(R_O - (-14.08)) < 0.01  # the hand number: 0.02253 kg m * 625 / s^2
+
+
+# --- 2. flexible slider-crank: floating IBS against FFR, and the dead-centre reactions --------
+
+@pytest.fixture(scope="module")
+def coupler_full(tmp_path_factory):
+    """The paper's coupler on 8 elements (24 elastic dofs), full IRFs at dt = 1e-4 s over 0.1 s."""
+    spec = dataclasses.replace(PAPER_COUPLER, elements=8)
+    return _body_file(tmp_path_factory, "coupler8", spec, 1e-4, 0.1, irf_sets=("full",))
+
+
+def _node_sensors(body):
+    return [PointSensor(f"node{j}", "coupler", (x, 0.0)) for j, x in enumerate(np.sort(body.node_coords[:, 0]))]
+
+
+@pytest.fixture(scope="module")
+def flexible_cranks(coupler_full):
+    dt, T = 1e-4, 0.1
+    runs = {}
+    for method in ("ffr", "ibs"):
+        ex = paper_slider_crank(coupler_full, method, dt, T)
+        sensors = ex.sensors + JOINT_SENSORS + [PointSensor("crank_G", "crank", (R_OA / 2, 0.0))]
+        runs[method] = simulate(ex.problem, Newmark(dt), T, sensors + _node_sensors(coupler_full), method,
+                                show_progress=False)
+    return runs
+
+
+@pytest.mark.dolfinx
+def test_flexible_crank_ibs_equals_ffr(flexible_cranks):
+    """Design notes section 3: full-DOF floating IBS is FFR to the Newton tolerance, in a mechanism too."""
+    ffr, ibs = flexible_cranks["ffr"], flexible_cranks["ibs"]
+    assert ffr.complete and ibs.complete
+    w = [out.recorder.angle("crank")["angular_velocity"] for out in (ffr, ibs)]
+    assert r_squared(*w) >= 0.999999
+    d = [out.recorder.point("coupler_mid")["deflection"] for out in (ffr, ibs)]
+    assert np.max(np.abs(d[0])) > 1e-5  # the coupler does bend (the check below is not vacuous)
+    assert np.max(np.abs(d[0] - d[1])) < 1e-9
+    R = [np.asarray(out.recorder.reactions["O"]) for out in (ffr, ibs)]
+    assert np.max(np.abs(R[0] - R[1])) < 1e-6 * np.max(np.abs(R[0]))
+    for out in (ffr, ibs):
+        assert out.stats["max_constraint_violation"] < 1e-10
+        for name, gap in _joint_gaps(out).items():
+            assert np.max(gap) < 1e-10, name
+
+
+@pytest.mark.dolfinx
+def test_flexible_crank_reactions_balance_momentum(flexible_cranks, coupler_full):
+    """At t = 0 (q_f = 0, crank at 25 rad/s, slider at rest): the external forces (ground at O,
+    guide normal on the slider) equal sum m a_G. The coupler's is rho A times the trapezoid sum
+    of its nodal accelerations: exact for linear elements with consistent mass."""
+    out = flexible_cranks["ffr"]
+    x = np.sort(coupler_full.node_coords[:, 0])
+    weights = np.zeros_like(x)
+    weights[:-1] += np.diff(x) / 2
+    weights[1:] += np.diff(x) / 2
+    rhoA = M_COUPLER / L_AB
+    acc = lambda name: out.recorder.point(name)["acceleration"]  # noqa: E731
+    coupler = rhoA * sum(w * acc(f"node{j}") for j, w in enumerate(weights))
+    inertia = M_CRANK * acc("crank_G") + coupler + M_SLIDER * acc("slider")
+    external = np.asarray(out.recorder.reactions["O"]) + np.outer(np.asarray(out.recorder.reactions["slider_guide"])[:, 0], [0, 1])
+    scale = np.max(np.abs(external[0]))
+    assert np.max(np.abs(external[0] - inertia[0])) < 1e-9 * scale
+    assert scale > 1.0  # -1.745 N: far from the rigid coupler's -14.08 N, since the undeformed coupler
+    # carries no force yet: its far end (and the slider) do not feel the crank at t = 0
+    # Later the reactions are the Newton solve's multipliers while the recorded accelerations are
+    # projected (project_rates): the balance then holds to O(dt), 0.22 % of the peak at dt = 1e-4 s.
+    assert np.max(np.abs(external - inertia)) < 5e-3 * np.max(np.abs(external))
+
+
+# --- 3. long run through many dead centres ----------------------------------------------------
+
+LONG_DT, LONG_T = 2e-4, 3.0
+
+
+@pytest.fixture(scope="module")
+def coupler_reduced(tmp_path_factory):
+    """The coupler on 8 elements, k = 5 Lagrange reduction (7 dofs), its IRFs at 2e-4 s over 3 s."""
+    spec = dataclasses.replace(PAPER_COUPLER, elements=8)
+    return _body_file(tmp_path_factory, "coupler8_k5", spec, LONG_DT, LONG_T, reduce_k=5, irf_sets=("reduction",))
+
+
+@pytest.mark.dolfinx
+def test_flexible_crank_long_run_through_dead_centres(coupler_reduced):
+    out = _run_crank(coupler_reduced, "ibs-reduced", LONG_DT, LONG_T)
+    assert out.complete and out.stats["steps"] == round(LONG_T / LONG_DT)
+    assert out.stats["mean_iterations"] < 4
+    assert out.stats["max_constraint_violation"] < 1e-10
+    for name, gap in _joint_gaps(out).items():
+        assert np.max(gap) < 1e-10, name
+    a = out.recorder.arrays()
+    assert np.all(np.isfinite(a["total"]))
+    assert np.ptp(a["total"]) / a["total"][0] < 1e-3  # no work in or out: bounded, no growth
+    crank = out.recorder.angle("crank")
+    assert np.min(crank["angular_velocity"]) > 0  # never stalls at a dead centre
+    assert crank["angle"][-1] > 15 * np.pi  # through theta = k pi at least 15 times
+    # A stiff coupler (first frequency 134 Hz against a 2.7 Hz crank) stays close to the rigid
+    # mechanism: 0.0096 rad apart after 3 s, against 51.5 rad turned.
+    theta, _ = _exact_crank(a["time"])
+    assert np.max(np.abs(crank["angle"] - theta)) < 0.03
+    x = _positions(out, "slider")[:, 0]
+    assert L_AB - R_OA - 1e-3 < x.min() and x.max() < L_AB + R_OA + 1e-3
+
+
+# --- 4. double pendulum under gravity ---------------------------------------------------------
+
+L_LINK = 0.3
+
+
+def _pendulum(link2, dt, T):
+    """link1: rigid rod pinned to the ground at its origin; link2 pinned to link1's end by its end a.
+    Both start at rest along +X (theta = 0): potential energy 0, total energy 0."""
+    link1 = rigid_body("link1", M_COUPLER, M_COUPLER * L_LINK**2 / 12, centre=(L_LINK / 2, 0.0), gravity=(0.0, -G))
+    joints = [Revolute("O", BodyPoint("link1", (0.0, 0.0))),
+              Revolute("J", BodyPoint("link1", (L_LINK, 0.0)), BodyPoint("link2", (0.0, 0.0)))]
+    problem = Problem([link1, link2], [DirectCoordinates(link1), DirectCoordinates(link2)], joints)
+    sensors = [PointSensor("link1_end", "link1", (L_LINK, 0.0)), PointSensor("link2_a", "link2", (0.0, 0.0)),
+               PointSensor("link1_O", "link1", (0.0, 0.0))]
+    return simulate(problem, Newmark(dt), T, sensors, "ffr", show_progress=False)
+
+
+def _rigid_link2():
+    return rigid_body("link2", M_COUPLER, M_COUPLER * L_LINK**2 / 12, centre=(L_LINK / 2, 0.0), R0=(L_LINK, 0.0),
+                      gravity=(0.0, -G))
+
+
+def _pendulum_gaps(out):
+    p = {n: _positions(out, n) for n in ("link1_end", "link2_a", "link1_O")}
+    return max(np.max(np.abs(p["link1_O"])), np.max(np.abs(p["link1_end"] - p["link2_a"])))
+
+
+def test_rigid_double_pendulum_against_lagrange():
+    out = _pendulum(_rigid_link2(), 5e-4, 1.0)
+    t = out.recorder.arrays()["time"]
+    th1, th2 = _double_pendulum(t, M_COUPLER, L_LINK, M_COUPLER, L_LINK, 0.0, 0.0)
+    assert np.ptp(th1) > 1.0 and np.ptp(th2) > 1.0  # a large swing, not the linear regime
+    assert np.max(np.abs(out.recorder.angle("link1")["angle"] - th1)) < 1e-4
+    assert np.max(np.abs(out.recorder.angle("link2")["angle"] - th2)) < 1e-4
+    assert out.stats["max_constraint_violation"] < 1e-10 and _pendulum_gaps(out) < 1e-10
+
+
+@pytest.mark.dolfinx
+def test_flexible_double_pendulum_energy(coupler_full):
+    """Newmark's average acceleration rule conserves energy exactly only for linear systems; on this
+    one the energy error is O(dt^2): 1.3e-5 of the peak kinetic energy at dt = 1e-3 s, 4x less at
+    half the step. Gravity does work on both links; strain energy is part of the balance."""
+    drift = []
+    for dt in (1e-3, 5e-4):
+        link2 = FloatingBody("link2", coupler_full, coupler_full.coordinates("full"), R0=(L_LINK, 0.0),
+                             gravity=(0.0, -G))
+        out = _pendulum(link2, dt, 1.0)
+        assert out.complete and out.stats["max_constraint_violation"] < 1e-10 and _pendulum_gaps(out) < 1e-10
+        a = out.recorder.arrays()
+        assert abs(a["total"][0]) < 1e-15  # at rest along the X axis: no energy
+        drift.append(np.max(np.abs(a["total"])) / np.max(a["kinetic"]))
+    # a stiff link (first frequency 134 Hz) swings nearly like the rigid one: 0.4 and 0.7 mrad apart
+    th1, th2 = _double_pendulum(a["time"], M_COUPLER, L_LINK, M_COUPLER, L_LINK, 0.0, 0.0)
+    assert np.max(np.abs(out.recorder.angle("link1")["angle"] - th1)) < 5e-3
+    assert np.max(np.abs(out.recorder.angle("link2")["angle"] - th2)) < 5e-3
+    assert drift[0] < 5e-5
+    assert 3.5 < drift[0] / drift[1] < 4.5
+
+
+# --- 5. bad input -----------------------------------------------------------------------------
+
+def _crank_parts(slider_R0=(R_OA + L_AB, 0.0), slider_dR0=(0.0, 0.0)):
+    crank = rigid_body("crank", M_CRANK, M_CRANK * R_OA**2 / 12, centre=(R_OA / 2, 0.0), dtheta0=OMEGA0)
+    coupler = rigid_body("coupler", M_COUPLER, M_COUPLER * L_AB**2 / 12, centre=(L_AB / 2, 0.0), R0=(R_OA, 0.0))
+    slider = PointMass("slider", M_SLIDER, R0=slider_R0, dR0=slider_dR0)
+    joints = [Revolute("O", BodyPoint("crank", (0.0, 0.0)), ground=(0.0, 0.0)),
+              Revolute("A", BodyPoint("crank", (R_OA, 0.0)), BodyPoint("coupler", (0.0, 0.0))),
+              Revolute("B", BodyPoint("coupler", (L_AB, 0.0)), BodyPoint("slider")),
+              PointOnLine("slider_guide", BodyPoint("slider"))]
+    bodies = [crank, coupler, slider]
+    return bodies, [DirectCoordinates(b) for b in bodies], joints
+
+
+def test_joint_naming_an_unknown_body():
+    bodies, coords, joints = _crank_parts()
+    joints[2] = Revolute("B", BodyPoint("coupler", (L_AB, 0.0)), BodyPoint("slidr"))
+    with pytest.raises(ValueError, match="'B'.*unknown body 'slidr'"):
+        Problem(bodies, coords, joints)
+    bodies, coords, joints = _crank_parts()
+    problem = Problem(bodies, coords, joints, independent_velocities=(("crnk", 2),))
+    with pytest.raises(ValueError, match="unknown body 'crnk' in independent velocities"):
+        simulate(problem, Newmark(1e-4), 1e-3, show_progress=False)
+
+
+def test_incompatible_initial_velocities():
+    """At the dead centre the slider must be at rest: prescribing 1 m/s for it besides the crank's
+    rate contradicts the joints."""
+    bodies, coords, joints = _crank_parts(slider_dR0=(1.0, 0.0))
+    problem = Problem(bodies, coords, joints, independent_velocities=(("crank", 2), ("slider", 0)))
+    with pytest.raises(ValueError, match="incompatible with the joints"):
+        simulate(problem, Newmark(1e-4), 1e-3, show_progress=False)
+    # the same with the slider at rest is consistent
+    bodies, coords, joints = _crank_parts()
+    problem = Problem(bodies, coords, joints, independent_velocities=(("crank", 2), ("slider", 0)))
+    assert simulate(problem, Newmark(1e-4), 1e-3, show_progress=False).complete
+
+
+def test_inconsistent_initial_positions_are_projected():
+    bodies, coords, joints = _crank_parts(slider_R0=(R_OA + L_AB + 2e-3, 1e-3))
+    problem = Problem(bodies, coords, joints, independent_velocities=(("crank", 2),))
+    sensors = [PointSensor("crank_O", "crank"), PointSensor("crank_A", "crank", (R_OA, 0.0)),
+               PointSensor("coupler_A", "coupler"), PointSensor("coupler_B", "coupler", (L_AB, 0.0)),
+               PointSensor("slider", "slider")]
+    with pytest.warns(UserWarning, match=r"violated the joints by 2\.000e-03 m; projected"):
+        out = simulate(problem, Newmark(1e-4), 0.01, sensors, show_progress=False)
+    assert out.complete and out.stats["max_constraint_violation"] < 1e-10
+    for name, gap in _joint_gaps(out).items():
+        assert np.max(gap) < 1e-10, name
+    A, B = _positions(out, "crank_A"), _positions(out, "slider")
+    assert np.max(np.abs(np.hypot(*(B - A).T) - L_AB)) < 1e-10
+    # the crank's rate is kept (independent) and the projected state is a valid dead centre
+    assert abs(out.recorder.angle("crank")["angular_velocity"][0] - OMEGA0) < 1e-12
