@@ -91,11 +91,44 @@ def example_body(body_name, method, k, dt, duration, body_file=None):
                        log=lambda m: print(m, file=sys.stderr))
 
 
+def scene_generator(spec, dt, duration, reduce_k, full_irf, damping):
+    from fibs.presets import generated_body
+
+    return generated_body(spec, dt, duration, reduce_k, full_irf, damping, log=lambda m: print(m, file=sys.stderr))
+
+
+def run_scene(args):
+    from stepper.scene import build, load_scene
+    from stepper.simulate import simulate
+
+    scene = load_scene(args.example, scene_generator,
+                       {"method": args.method, "dt": args.dt, "duration": args.duration, "reduce": args.nodes})
+    problem, sensors = build(scene)
+    configurations = _floats(args.configurations) if args.configurations else scene.output["configurations"]
+    csv = args.csv or (str(Path(args.out).with_suffix(".csv")) if scene.output["csv"] else None)
+    out = simulate(problem, scene.newmark, scene.solver["duration"], sensors, scene.solver["method"], args.out, csv,
+                   configurations, newton=scene.newton, label=f"{scene.name} {scene.solver['method']}")
+    if scene.output["xdmf"]:
+        from stepper.xdmf import write_xdmf
+
+        for path in write_xdmf(args.out, problem, out.recorder):
+            print(f"wrote {path}")
+    return out
+
+
 def cmd_run(args):
     from fibs.examples import EXAMPLES
     from stepper.newmark import Newmark
     from stepper.simulate import simulate
 
+    if args.example.endswith(".toml"):
+        out = run_scene(args)
+        s = out.stats
+        print(f"{args.out}: {s['steps']} steps, {s['wall_s']:.2f} s wall, {s['mean_iterations']:.2f} Newton iterations/step")
+        return
+    if args.example not in EXAMPLES:
+        raise ValueError(f"unknown example {args.example!r}: give one of {', '.join(EXAMPLES)} or a scene file (.toml)")
+    args.method, args.dt, args.nodes = args.method or "ibs", args.dt or 1e-4, args.nodes or 5
     spec = EXAMPLES[args.example]
     duration = args.duration or spec.duration
     body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file)
@@ -103,7 +136,8 @@ def cmd_run(args):
     ex = spec.build(body, args.method, args.dt, duration, **options)
     nm = Newmark(args.dt, args.beta, args.gamma)
     out = simulate(ex.problem, nm, ex.duration, ex.sensors, args.method, args.out, args.csv,
-                   _floats(args.configurations), label=f"{args.example} {args.method}")
+                   _floats(args.configurations or "0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8"),
+                   label=f"{args.example} {args.method}")
     s = out.stats
     print(f"{args.out}: {s['steps']} steps, {s['wall_s']:.2f} s wall, {s['mean_iterations']:.2f} Newton iterations/step")
 
@@ -152,17 +186,18 @@ def parser():
     info.set_defaults(func=cmd_info)
 
     run = sub.add_parser("run", help="simulate an example")
-    run.add_argument("example", choices=EXAMPLE_NAMES)
-    run.add_argument("--method", default="ibs", choices=["linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced"])
-    run.add_argument("--nodes", type=int, default=5, help="interpolation stations k for *-reduced (default 5)")
-    run.add_argument("--dt", type=float, default=1e-4, help="time step, s")
+    run.add_argument("example", help=f"a preset ({', '.join(EXAMPLE_NAMES)}) or a scene file SCENE.toml")
+    run.add_argument("--method", choices=["linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced"],
+                     help="default: ibs, or the scene's")
+    run.add_argument("--nodes", type=int, help="interpolation stations k for *-reduced (default 5, or the scene's)")
+    run.add_argument("--dt", type=float, help="time step, s (default 1e-4, or the scene's)")
     run.add_argument("--duration", type=float, help="simulated time, s (default: the example's)")
     run.add_argument("--beta", type=float, default=0.25, help="Newmark beta")
     run.add_argument("--gamma", type=float, default=0.5, help="Newmark gamma")
     run.add_argument("--force-scale", type=float, default=1.0, help="multiplies the Eq. 29 pulse")
     run.add_argument("--body-file", help="use this body file instead of the cached one")
-    run.add_argument("--configurations", default="0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8",
-                     help="times (s) at which to store deformed configurations")
+    run.add_argument("--configurations", help="times (s) at which to store deformed configurations "
+                     "(default 0, 0.1, ..., 0.8, or the scene's)")
     run.add_argument("--out", required=True, help="result file (HDF5)")
     run.add_argument("--csv", help="also write the time series as CSV")
     run.set_defaults(func=cmd_run)

@@ -1,6 +1,8 @@
 """The paper's bodies and examples, and the cache of body files they need (SI units)."""
+import hashlib
+import json
 import os
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from stepper.body_file import read_body
@@ -47,16 +49,25 @@ def cache_dir() -> Path:
     return Path(os.environ.get("FIBS_CACHE", Path.home() / ".cache" / "floating-ibs"))
 
 
-def cached_body(name: str, dt: float, duration: float, reduce_k: int | None, full_irf: bool, log=print):
-    """Open the body file for ``name``, generating it on first use (offline side, DOLFINx)."""
-    tag = f"{name}_dt{dt:g}_T{duration:g}_k{reduce_k or 0}_{'full' if full_irf else 'reduced'}-irf.h5"
-    path = cache_dir() / tag
+def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None, full_irf: bool,
+                   damping: dict | None = None, log=print):
+    """The body file of a beam spec (BeamSpec fields), generated on first use and cached
+    under a hash of everything that shapes it (offline side: imports DOLFINx then)."""
+    key = {"spec": spec, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping}
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    path = cache_dir() / f"body-{digest}.h5"
     if not path.exists():
         from irf_gen.body_builder import IRFSettings, build_body, write_body_file
 
         log(f"generating body file {path} (once; cached)")
-        spec = BODIES[name]
-        body = build_body(build_fe_model(spec), spec.reference_conditions, IRFSettings(dt=dt, duration=duration),
-                          reduce_k=reduce_k, name=name, irf_sets=("full", "reduction") if full_irf else ("reduction",))
-        write_body_file(path, body, command=f"cached_body({name!r}, dt={dt}, duration={duration}, k={reduce_k})")
+        beam = BeamSpec(**{k: v for k, v in spec.items() if k != "model"})
+        body = build_body(build_fe_model(beam, spec.get("model", "beam")), beam.reference_conditions,
+                          IRFSettings(dt=dt, duration=duration, damping=damping), reduce_k=reduce_k,
+                          irf_sets=("full", "reduction") if full_irf else ("reduction",))
+        write_body_file(path, body, command=f"generated_body({json.dumps(key, sort_keys=True)})")
     return read_body(path)
+
+
+def cached_body(name: str, dt: float, duration: float, reduce_k: int | None, full_irf: bool, log=print):
+    """The body file of a preset body (paper-beam, paper-coupler)."""
+    return generated_body({"model": "beam", **asdict(BODIES[name])}, dt, duration, reduce_k, full_irf, log=log)

@@ -317,6 +317,9 @@ class LinearFEBody:
         A, R = ff.rotation(self.theta0), np.asarray(self.R0, float)
         return R + A @ (h.p0 + h.N @ Q), A @ (h.N @ dQ), A @ (h.N @ ddQ)
 
+    def point_jacobian(self, h, Q):
+        return ff.rotation(self.theta0) @ h.N
+
     def angle(self, Q, dQ):
         """Chord angle of the deformed body, end a to end b (rad)."""
         pos = self.nodal_positions(Q)

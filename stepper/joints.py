@@ -123,3 +123,36 @@ class AngleDriver:
 
     def time_derivatives(self, t):
         return np.array([-self.rate(t)]), np.array([-self.acceleration(t)])
+
+
+@dataclass
+class Weld(_PointJoint):
+    """Point ``a`` coincides with point ``b`` and the frames keep the relative angle ``angle``
+    (rad): a clamp, e.g. an appendage on a hub."""
+
+    name: str
+    a: BodyPoint
+    b: BodyPoint
+    angle: float = 0.0
+    n_eq = 3
+
+    def points(self):
+        return [self.a, self.b]
+
+    def bind(self, problem):
+        super().bind(problem)
+        names = [b.name for b in problem.bodies]
+        self._theta = [problem.slices[names.index(p.body)].start + 2 for p in (self.a, self.b)]
+        for p in (self.a, self.b):
+            if problem.bodies[names.index(p.body)].n_frame < 3:
+                raise ValueError(f"weld {self.name!r}: body {p.body!r} has no frame angle (a point mass?)")
+
+    def value(self, t, Q):
+        return np.concatenate([self._position(0, Q) - self._position(1, Q),
+                               [Q[self._theta[1]] - Q[self._theta[0]] - self.angle]])
+
+    def jacobian(self, t, Q):
+        J = np.zeros((3, self.n_total))
+        J[:2] = self._jacobian(0, Q) - self._jacobian(1, Q)
+        J[2, self._theta[1]], J[2, self._theta[0]] = 1.0, -1.0
+        return J

@@ -8,6 +8,7 @@
 """
 from stepper.bodies import FloatingBody, LinearFEBody
 from stepper.body_file import Body, load_irf
+from stepper.damping import damping_matrix
 from stepper.integrator import ConvolutionCoordinates, DirectCoordinates
 
 METHODS = ("linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced")
@@ -18,7 +19,10 @@ def coordinate_set_of(method: str) -> str:
 
 
 def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0), theta0=0.0,
-                  dR0=(0.0, 0.0), dtheta0=0.0, history="partitioned"):
+                  dR0=(0.0, 0.0), dtheta0=0.0, history="partitioned", effects=None, gravity=(0.0, 0.0),
+                  damping=None):
+    """A flexible body solved by ``method``; ``effects`` as FloatingBody's, ``damping`` a spec
+    (stepper.damping) applied by FFR directly and by IBS through its (damped) IRFs."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     if method == "linear":
@@ -27,7 +31,10 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
         b = LinearFEBody(name, body, R0, theta0)
         return b, DirectCoordinates(b)
     cs = coordinate_set_of(method)
-    b = FloatingBody(name, body, body.coordinates(cs), R0, theta0, dR0, dtheta0)
+    coords = body.coordinates(cs)
+    extra = {} if effects is None else {"effects": frozenset(effects)}
+    C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and not method.startswith("ibs") else None
+    b = FloatingBody(name, body, coords, R0, theta0, dR0, dtheta0, gravity=gravity, damping=C, **extra)
     if method.startswith("ibs"):
         H, dt = load_irf(body, cs, n_steps + 1)
         return b, ConvolutionCoordinates(b, H, dt, history)

@@ -168,11 +168,11 @@ def test_rigid_crank_constraints_and_slider(rigid_crank):
 
 
 def test_rigid_crank_energy_over_a_revolution():
-    """dt = 2.5e-5 s over 0.27 s: from the dead centre theta = 0 through the other one, theta = pi
-    (reached at 0.1827 s), to 4.8 rad. J(theta) varies by a factor 3.3 on the way."""
-    out = _run_crank(None, "ffr", 2.5e-5, 0.27, rigid=True)
+    """dt = 2.5e-5 s over one revolution (the exact period is 0.3654 s), through both dead centres
+    theta = 0 and pi. J(theta) varies by a factor of 3.3 on the way; the energy stays to 1e-6."""
+    out = _run_crank(None, "ffr", 2.5e-5, 0.37, rigid=True)
     E = out.recorder.arrays()["total"]
-    assert out.recorder.angle("crank")["angle"][-1] > 1.5 * np.pi
+    assert out.recorder.angle("crank")["angle"][-1] > 2 * np.pi
     assert np.ptp(E) / E[0] < 1e-6
 
 
