@@ -17,7 +17,7 @@ from irf_gen.body_builder import IRFSettings, build_body, write_body_file
 from stepper.bodies import FloatingBody, PointMass, rigid_body
 from stepper.body_file import read_body
 from stepper.integrator import DirectCoordinates, Problem, consistent_initial_state
-from stepper.joints import BodyPoint, PointOnLine, Revolute
+from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute
 from stepper.metrics import r_squared
 from stepper.newmark import Newmark
 from stepper.results import PointSensor
@@ -231,7 +231,7 @@ def test_flexible_crank_ibs_equals_ffr(flexible_cranks):
     assert np.max(np.abs(d[0])) > 1e-5  # the coupler does bend (the check below is not vacuous)
     assert np.max(np.abs(d[0] - d[1])) < 1e-9
     R = [np.asarray(out.recorder.reactions["O"]) for out in (ffr, ibs)]
-    assert np.max(np.abs(R[0] - R[1])) < 1e-6 * np.max(np.abs(R[0]))
+    assert np.max(np.abs(R[0] - R[1])) < 1e-7 * np.max(np.abs(R[0]))
     for out in (ffr, ibs):
         assert out.stats["max_constraint_violation"] < 1e-10
         for name, gap in _joint_gaps(out).items():
@@ -255,7 +255,7 @@ def test_flexible_crank_reactions_balance_momentum(flexible_cranks, coupler_full
     external = np.asarray(out.recorder.reactions["O"]) + np.outer(np.asarray(out.recorder.reactions["slider_guide"])[:, 0], [0, 1])
     scale = np.max(np.abs(external[0]))
     assert np.max(np.abs(external[0] - inertia[0])) < 1e-9 * scale
-    assert scale > 1.0  # -1.745 N: far from the rigid coupler's -14.08 N, since the undeformed coupler
+    assert scale > 1.0  # -1.79 N: far from the rigid coupler's -14.08 N, since the undeformed coupler
     # carries no force yet: its far end (and the slider) do not feel the crank at t = 0
     # Later the reactions are the Newton solve's multipliers while the recorded accelerations are
     # projected (project_rates): the balance then holds to O(dt), 0.22 % of the peak at dt = 1e-4 s.
@@ -353,6 +353,36 @@ def test_flexible_double_pendulum_energy(coupler_full):
     assert np.max(np.abs(out.recorder.angle("link2")["angle"] - th2)) < 5e-3
     assert drift[0] < 5e-5
     assert 3.5 < drift[0] / drift[1] < 4.5
+
+
+# --- a driven crank: zero degrees of freedom, so the kinematics are exact at any step ---------
+
+def test_driven_crank_kinematics_are_exact():
+    """theta = w t + a t^2 / 2 prescribed (AngleDriver): positions, velocities and accelerations
+    of the slider follow from the constraints alone (index-3 positions, projected rates), so
+    even dt = 1 ms reproduces them to round-off, through both dead centres."""
+    w, alpha = OMEGA0, 60.0
+    bodies, coords, joints = _crank_parts()
+    joints.append(AngleDriver("drive", "crank", lambda t: w * t + alpha * t**2 / 2, lambda t: w + alpha * t,
+                              lambda t: alpha))
+    out = simulate(Problem(bodies, coords, joints), Newmark(1e-3), 0.4, [PointSensor("slider", "slider")],
+                   show_progress=False)
+    t = out.recorder.arrays()["time"]
+    th, dth = w * t + alpha * t**2 / 2, w + alpha * t
+    assert th[-1] > 2 * np.pi
+    r, l = R_OA, L_AB
+    s, c = np.sin(th), np.cos(th)
+    root = np.sqrt(l**2 - r**2 * s**2)
+    dx = -r * s - r**2 * s * c / root  # dx_B / dtheta
+    ddx = -r * c - r**2 * (c**2 - s**2) / root - r**4 * s**2 * c**2 / root**3
+    slider = out.recorder.point("slider")
+    assert np.max(np.abs(out.recorder.angle("crank")["angle"] - th)) < 1e-12
+    assert np.max(np.abs(slider["position"][:, 0] - _slider_x(th))) < 1e-12
+    assert np.max(np.abs(slider["velocity"][:, 0] - dx * dth)) < 1e-9
+    a_exact = ddx * dth**2 + dx * alpha  # up to 360 m/s^2; the projection's dC_Q/dt is a central
+    # difference, good to ~1e-8 relative (2.3e-6 m/s^2 measured)
+    assert np.max(np.abs(slider["acceleration"][:, 0] - a_exact)) < 1e-7 * np.max(np.abs(a_exact))
+    assert np.max(np.abs(slider["position"][:, 1])) < 1e-12
 
 
 # --- 5. bad input -----------------------------------------------------------------------------
