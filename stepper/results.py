@@ -38,6 +38,8 @@ class Recorder:
         self.handles = [self.bodies[s.body][0].point(*s.point) for s in self.sensors]
         self.chords = {s.name: [self.bodies[s.body][0].point(*p) for p in s.chord] for s in self.sensors if s.chord}
         self.deflections = {name: [] for name in self.chords}
+        self.local = {s.name: [] for s, h in zip(self.sensors, self.handles)
+                      if h.N.shape[1] and h.N.shape[1] == self.bodies[s.body][0].n - self.bodies[s.body][0].n_frame}
         self.reactions = {j.name: [] for j in self.problem.joints}
         self.series = {k: [] for k in ("time", "kinetic", "potential", "linear", "angular")}
         self.points = {s.name: ([], [], []) for s in self.sensors}
@@ -62,6 +64,8 @@ class Recorder:
             body, sl = self.bodies[sensor.body]
             for store, value in zip(self.points[sensor.name], body.point_state(h, Q[sl], dQ[sl], ddQ[sl])):
                 store.append(value)
+            if sensor.name in self.local:  # elastic displacement in the body frame
+                self.local[sensor.name].append(h.N @ Q[sl][body.n_frame:])
             if sensor.name in self.chords:
                 a, b = (body.point_state(c, Q[sl], dQ[sl], ddQ[sl])[0] for c in self.chords[sensor.name])
                 p, d = self.points[sensor.name][0][-1] - a, b - a
@@ -86,6 +90,8 @@ class Recorder:
         out = {"position": pos, "velocity": vel, "acceleration": acc}
         if name in self.deflections:
             out["deflection"] = np.asarray(self.deflections[name])
+        if name in self.local:
+            out["displacement"] = np.asarray(self.local[name])
         return out
 
     def angle(self, body) -> dict:
@@ -136,7 +142,7 @@ def write_csv(path, rec: Recorder) -> None:
                 cols[f"{s.name}.deflection_m"] = v
                 continue
             for i, axis in enumerate("xy"):
-                cols[f"{s.name}.{k}_{axis}_{units[k]}"] = v.reshape(-1, 2)[:, i]
+                cols[f"{s.name}.{k}_{axis}_{units.get(k, 'm')}"] = v.reshape(-1, 2)[:, i]
     for name, values in rec.reactions.items():
         for i, column in enumerate(np.asarray(values).T):
             cols[f"{name}.reaction_{i}_N"] = column

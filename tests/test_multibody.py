@@ -16,7 +16,7 @@ from fibs.presets import PAPER_COUPLER, build_fe_model
 from irf_gen.body_builder import IRFSettings, build_body, write_body_file
 from stepper.bodies import FloatingBody, PointMass, rigid_body
 from stepper.body_file import read_body
-from stepper.integrator import DirectCoordinates, Problem, consistent_initial_state
+from stepper.integrator import DirectCoordinates, Problem
 from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute
 from stepper.metrics import r_squared
 from stepper.newmark import Newmark
@@ -38,7 +38,7 @@ JOINT_SENSORS = [PointSensor("crank_O", "crank", (0.0, 0.0)), PointSensor("crank
 # --- independent references ---------------------------------------------------------------
 
 def _crank_kinematics(theta):
-    """Rigid slider-crank, per unit crank rate: coupler angle phi, dphi/dtheta, v_G/theta_dot,
+    """Rigid slider-crank, per unit crank rate: dphi/dtheta (phi the coupler angle), v_G/theta_dot,
     dx_B/dtheta (G = coupler centre of mass), from sin(phi) = -r sin(theta) / l."""
     r, l = R_OA, L_AB
     s, c = np.sin(theta), np.cos(theta)
@@ -47,13 +47,13 @@ def _crank_kinematics(theta):
     dphi = -r * c / (l * cphi)
     vG = np.array([-r * s, r * c]) + l / 2 * dphi * np.array([-sphi, cphi])
     dxB = -r * s - l * sphi * dphi
-    return np.arctan2(sphi, cphi), dphi, vG, dxB
+    return dphi, vG, dxB
 
 
 def _inertia_J(theta):
     """J(theta) of T = J theta_dot^2 / 2 (kg m^2): crank about O (m r^2 / 3), coupler
     (m |v_G|^2 + m l^2/12 phi_dot^2), slider (m x_B_dot^2), all per unit theta_dot^2."""
-    _, dphi, vG, dxB = _crank_kinematics(theta)
+    dphi, vG, dxB = _crank_kinematics(theta)
     return (M_CRANK * R_OA**2 / 3 + M_COUPLER * (vG @ vG) + M_COUPLER * L_AB**2 / 12 * dphi**2
             + M_SLIDER * dxB**2)
 
@@ -252,7 +252,8 @@ def test_flexible_crank_reactions_balance_momentum(flexible_cranks, coupler_full
     acc = lambda name: out.recorder.point(name)["acceleration"]  # noqa: E731
     coupler = rhoA * sum(w * acc(f"node{j}") for j, w in enumerate(weights))
     inertia = M_CRANK * acc("crank_G") + coupler + M_SLIDER * acc("slider")
-    external = np.asarray(out.recorder.reactions["O"]) + np.outer(np.asarray(out.recorder.reactions["slider_guide"])[:, 0], [0, 1])
+    guide = np.asarray(out.recorder.reactions["slider_guide"])[:, 0]  # along the line's normal, +Y
+    external = np.asarray(out.recorder.reactions["O"]) + np.outer(guide, [0.0, 1.0])
     scale = np.max(np.abs(external[0]))
     assert np.max(np.abs(external[0] - inertia[0])) < 1e-9 * scale
     assert scale > 1.0  # -1.79 N: far from the rigid coupler's -14.08 N, since the undeformed coupler
@@ -436,5 +437,6 @@ def test_inconsistent_initial_positions_are_projected():
         assert np.max(gap) < 1e-10, name
     A, B = _positions(out, "crank_A"), _positions(out, "slider")
     assert np.max(np.abs(np.hypot(*(B - A).T) - L_AB)) < 1e-10
-    # the crank's rate is kept (independent) and the projected state is a valid dead centre
+    # the crank's rate is kept (independent); the dependent velocities follow the projected joints
     assert abs(out.recorder.angle("crank")["angular_velocity"][0] - OMEGA0) < 1e-12
+    assert np.max(np.abs(out.recorder.point("slider")["velocity"][:, 1])) < 1e-9
