@@ -35,12 +35,14 @@ def history_section(r: dict) -> list[str]:
              f"{s['direct_budget_s']:g} s are not run: their time is the last measured one scaled by "
              "(N / N_measured)^2 (marked *est*), and the partitioned result is checked against the literal "
              "sum at sampled steps instead.", "",
-             "| n | N | direct (s) | partitioned (s) | speed-up | max rel. difference |",
+             "Wall time, with the process's CPU time in parentheses (both methods run on one core, so CPU "
+             "time is the better number on a busy machine).", "",
+             "| n | N | direct (s) | partitioned (s) | speed-up (wall) | max rel. difference |",
              "|---:|---:|---:|---:|---:|---:|"]
     for run in r["runs"]:
-        d = run["direct"]
-        direct = f"{d['wall_s']:.3g} *est*" if d["estimated"] else f"{d['wall_s']:.3g}"
-        lines.append(f"| {run['n']} | {run['steps']} | {direct} | {run['partitioned']['wall_s']:.3g} | "
+        d, f = run["direct"], run["partitioned"]
+        direct = f"{d['wall_s']:.3g} *est*" if d["estimated"] else f"{d['wall_s']:.3g} ({d['cpu_s']:.3g})"
+        lines.append(f"| {run['n']} | {run['steps']} | {direct} | {f['wall_s']:.3g} ({f['cpu_s']:.3g}) | "
                      f"{run['speedup']:.3g} | {run['max_relative_difference']:.1e} |")
     lines += ["", "Scaling exponent p of time ~ N^p (least squares on log-log; direct on measured runs only):", "",
               "| n | direct | partitioned |", "|---:|---:|---:|"]

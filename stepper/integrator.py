@@ -315,9 +315,12 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
         ddQ, dQ = nm.new_rates(Q, a_int, v_int)
         if m:
             dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ)
+            # reactions consistent with the projected accelerations (second order in dt)
+            r = np.concatenate([c.residual(t, xb, *p) for c, xb, p in
+                                zip(problem.coordinates, x, zip(problem.split(Q), problem.split(dQ), problem.split(ddQ)))])
+            problem.multipliers = np.linalg.lstsq(problem.constraint_jacobian(t, Q).T, -r, rcond=None)[0]
         for c, xb, Qb in zip(problem.coordinates, x, problem.split(Q)):
             c.commit(xb, Qb)
-        problem.multipliers = lam * scale
         if m:
             max_violation = max(max_violation, float(np.max(np.abs(problem.constraints(t, Q)))))
         if observe:

@@ -190,6 +190,12 @@ def load_scene(path, generate_body=None, solver_overrides=None) -> Scene:
         raise SceneError(path, "file", f"is not valid TOML ({exc})", "fix the syntax") from None
     if solver_overrides and isinstance(raw.get("solver"), dict):
         raw["solver"].update({k: v for k, v in solver_overrides.items() if v is not None})
+    return parse_scene(raw, path, generate_body)
+
+
+def parse_scene(raw: dict, path, generate_body=None) -> Scene:
+    """``load_scene`` for already-parsed TOML (``path`` only names the file in messages)."""
+    path = Path(path)
     top = _table(path, "", raw, TOP)
     if top["units"] != "SI":
         raise SceneError(path, "units", f"is {top['units']!r}", "scenes are in SI units: write units = \"SI\"")
@@ -263,6 +269,9 @@ def load_scene(path, generate_body=None, solver_overrides=None) -> Scene:
     for i, b in enumerate(bodies):
         if b["kind"] == "flexible":
             scene.body_files[b["name"]] = _open_body_file(scene, i, b, generate_body)
+    if top["effects"] is None and any(cs.K_geometric is None for bf in scene.body_files.values()
+                                      for cs in bf.sets.values()):
+        scene.effects -= {"geometric_stiffening"}  # not available for this body model
     return scene
 
 

@@ -33,7 +33,7 @@ def _step(p, t):
 def _ramp(p, t):
     """0 before start, linear to ``value`` at end, constant after."""
     t0, t1 = p.get("start", 0.0), p["end"]
-    if t <= t0:
+    if t < t0:
         return 0.0, 0.0, 0.0
     if t >= t1:
         return p["value"], 0.0, 0.0

@@ -1,5 +1,6 @@
 """XDMF time series of the deformed bodies for ParaView (meshio): one file per body, the
 reference configuration as the mesh and the inertial displacement as point data (m)."""
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +18,9 @@ def write_xdmf(result_path, problem, recorder) -> list:
         points = np.hstack([ref, np.zeros((ref.shape[0], 1))])
         cells = [("line", np.column_stack([np.arange(len(ref) - 1), np.arange(1, len(ref))]))] if len(ref) > 1 \
             else [("vertex", np.zeros((1, 1), dtype=int))]
-        path = Path(result_path).with_suffix(f".{body.name}.xdmf")
-        with meshio.xdmf.TimeSeriesWriter(str(path)) as writer:
+        path = Path(result_path).with_suffix(f".{body.name}.xdmf").resolve()
+        with contextlib.chdir(path.parent), meshio.xdmf.TimeSeriesWriter(path.name) as writer:
+            # (meshio 5 writes its .h5 companion into the working directory)
             writer.write_points_cells(points, cells)
             for t, pos in zip(times, positions):
                 disp = np.hstack([np.asarray(pos) - ref, np.zeros((ref.shape[0], 1))])

@@ -5,7 +5,11 @@ Paper example 4.1: free-free beam, L = 1 m, r = 5 mm, E = 70 GPa, rho = 2780 kg/
 r = 3 mm, E = 200 GPa, rho = 7870 kg/m^3, Euler-Bernoulli as the paper says.
 Both on 41 two-node elements: 42 nodes x 3 dofs = 126 free-free dofs.
 """
-import pytest
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as fibs does: small dense solves
+
+import pytest  # noqa: E402
 
 PAPER_BEAM = dict(length=1.0, radius=5e-3, E=70e9, rho=2780.0, nu=0.33, elements=41)
 PAPER_COUPLER = dict(length=0.3, radius=3e-3, E=200e9, rho=7870.0, nu=0.3, elements=41, shear="euler-bernoulli")
