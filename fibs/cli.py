@@ -12,6 +12,7 @@ import numpy as np
 from stepper.body_file import BodyFileError, read_body
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
+DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
 
 
 def _floats(text):
@@ -153,7 +154,7 @@ def cmd_demo(args):
 
     out = Path(args.out)
     for name in EXAMPLE_NAMES:
-        compare(name, out / name / "summary.json", out / name, 1e-4, None, 5, [3, 5, 7, 9, 12])
+        compare(name, out / name / "summary.json", out / name, None, None, 5, DEMO_SWEEP)
 
 
 def parser():
@@ -203,13 +204,13 @@ def parser():
     run.set_defaults(func=cmd_run)
 
     cmp_ = sub.add_parser("compare", help="run the methods and report accuracy against ffr, with figures")
-    cmp_.add_argument("example", choices=EXAMPLE_NAMES)
+    cmp_.add_argument("example", help=f"a preset ({', '.join(EXAMPLE_NAMES)}) or a scene file SCENE.toml")
     cmp_.add_argument("--json", required=True)
     cmp_.add_argument("--plots", required=True, help="folder for the figures")
-    cmp_.add_argument("--dt", type=float, default=1e-4)
+    cmp_.add_argument("--dt", type=float, help="s (default: the example's)")
     cmp_.add_argument("--duration", type=float, help="s (default: the example's)")
     cmp_.add_argument("--nodes", type=int, default=5, help="k of the ibs-reduced entry")
-    cmp_.add_argument("--sweep", default="3,5,7,9,12", help="k values of the reduction sweep")
+    cmp_.add_argument("--sweep", default=",".join(map(str, DEMO_SWEEP)), help="k values of the reduction sweep")
     cmp_.set_defaults(func=cmd_compare)
 
     demo = sub.add_parser("demo", help="the paper's examples end to end (make demo)")

@@ -30,22 +30,51 @@ SIGNALS = {
 
 
 def _run(name, method, k, dt, duration, log):
-    spec = EXAMPLES[name]
+    """One run of a preset or a scene file: its outcome and wall time (s), set-up included."""
     t0 = time.perf_counter()
-    body = example_body(spec.body, method, k, dt, duration)
-    ex = spec.build(body, method, dt, duration)
-    out = simulate(ex.problem, Newmark(dt), ex.duration, ex.sensors, method, configuration_times=CONFIG_TIMES,
-                   label=f"{method}{'' if k is None else f' k={k}'}")
+    if name.endswith(".toml"):
+        from fibs.cli import scene_generator
+        from stepper.scene import build, load_scene
+
+        scene = load_scene(name, scene_generator, {"method": method, "dt": dt, "duration": duration, "reduce": k})
+        problem, sensors = build(scene)
+        out = simulate(problem, scene.newmark, scene.solver["duration"], sensors, method, newton=scene.newton,
+                       configuration_times=CONFIG_TIMES, label=f"{method}{'' if k is None else f' k={k}'}")
+    else:
+        spec = EXAMPLES[name]
+        body = example_body(spec.body, method, k, dt, duration)
+        ex = spec.build(body, method, dt, duration)
+        out = simulate(ex.problem, Newmark(dt), ex.duration, ex.sensors, method, configuration_times=CONFIG_TIMES,
+                       label=f"{method}{'' if k is None else f' k={k}'}")
+        body.close()
     wall = time.perf_counter() - t0
     log(f"  {method:<12}{'' if k is None else f' k={k}':<6} {wall:7.2f} s")
-    body.close()
     return out, wall
 
 
-def accuracy(name, ref, out) -> dict:
-    """R^2 and RAAE of each of the example's signals against the reference run."""
+def scene_setup(path):
+    """Signals, methods and defaults of a scene file: its first sensor's Y velocity and
+    acceleration and the angular velocity of its first body."""
+    from stepper.scene import load_scene
+
+    scene = load_scene(path, open_bodies=False)  # only the keys are needed here
+    sensor, body = scene.sensors[0]["name"] if scene.sensors else None, scene.bodies[0]["name"]
+    signals = {}
+    if sensor:
+        signals["v"] = (lambda r: r.point(sensor)["velocity"][:, 1], f"{sensor} velocity Y (m/s)")
+        signals["a"] = (lambda r: r.point(sensor)["acceleration"][:, 1], f"{sensor} acceleration Y (m/s²)")
+    signals["omega"] = (lambda r: r.angle(body)["angular_velocity"], f"{body} angular velocity (rad/s)")
+    flexible = any(b["kind"] == "flexible" for b in scene.bodies)
+    methods = ("ffr", "ibs", "ibs-reduced") if flexible else ("ffr",)
+    if len(scene.bodies) == 1 and flexible and not scene.joints:
+        methods += ("linear",)
+    return signals, methods, scene.solver["dt"], scene.solver["duration"]
+
+
+def accuracy(signals, ref, out) -> dict:
+    """R^2 and RAAE of each signal against the reference run."""
     acc = {}
-    for key, (signal, _) in SIGNALS[name].items():
+    for key, (signal, _) in signals.items():
         y, yh = signal(ref.recorder), signal(out.recorder)
         acc[f"r2_{key}"], acc[f"raae_{key}"] = r_squared(y, yh), raae(y, yh)
     return acc
@@ -67,11 +96,17 @@ def physics_checks(out) -> dict:
 
 
 def compare(name, json_path, plots, dt, duration, k, sweep, log=lambda m: print(m, file=sys.stderr)):
-    spec = EXAMPLES[name]
-    duration = duration or spec.duration
+    """Run every method of a preset or scene file against ``ffr``; write JSON, table, figures."""
+    if name.endswith(".toml"):
+        signals, method_names, scene_dt, scene_duration = scene_setup(name)
+        dt, duration = dt or scene_dt, duration or scene_duration
+    else:
+        spec = EXAMPLES[name]
+        signals, method_names = SIGNALS[name], spec.methods
+        dt, duration = dt or spec.dt, duration or spec.duration
     log(f"{name}: dt = {dt:g} s over {duration:g} s")
-    runs = {m: _run(name, m, None, dt, duration, log) for m in spec.methods if m != "ibs-reduced"}
-    for kk in sorted(set(sweep) | {k}):
+    runs = {m: _run(name, m, None, dt, duration, log) for m in method_names if m != "ibs-reduced"}
+    for kk in (sorted(set(sweep) | {k}) if "ibs-reduced" in method_names else ()):
         runs[f"ibs-reduced/k={kk}"] = _run(name, "ibs-reduced", kk, dt, duration, log)
     ref = runs["ffr"][0]
     methods = {}
@@ -79,32 +114,33 @@ def compare(name, json_path, plots, dt, duration, k, sweep, log=lambda m: print(
         entry = {"wall_s": wall, "integration_s": out.stats["wall_s"],
                  "newton_iterations_per_step": out.stats["mean_iterations"]}
         if method != "ffr":
-            entry.update(accuracy(name, ref, out))
+            entry.update(accuracy(signals, ref, out))
         if method.startswith("ibs-reduced"):
             entry["k"] = int(method.split("=")[1])
         methods[method] = entry
-    methods["ibs-reduced"] = dict(methods[f"ibs-reduced/k={k}"])
+    if f"ibs-reduced/k={k}" in methods:
+        methods["ibs-reduced"] = dict(methods[f"ibs-reduced/k={k}"])
     summary = {"example": name, "dt": dt, "duration": duration, "reference": "ffr", "units": "SI",
-               "methods": methods, "physics": {m: physics_checks(runs[m][0]) for m in spec.methods if m in runs}}
+               "methods": methods, "physics": {m: physics_checks(runs[m][0]) for m in method_names if m in runs}}
     json_path = Path(json_path)
     json_path.parent.mkdir(parents=True, exist_ok=True)
     json_path.write_text(json.dumps(summary, indent=2))
-    table = table_text(name, methods, k)
+    table = table_text(name, signals, methods, k)
     print(table)
     plots = Path(plots)
     plots.mkdir(parents=True, exist_ok=True)
     (plots / "table.txt").write_text(table + "\n")
-    figures(name, runs, methods, k, plots)
+    figures(name, signals, runs, methods, k, plots)
     log(f"wrote {json_path} and figures in {plots}")
     return summary
 
 
-def table_text(name, methods, k) -> str:
-    keys = list(SIGNALS[name])
+def table_text(name, signals, methods, k) -> str:
+    keys = list(signals)
     head = "".join(f"{'R2 ' + key:>16}{'RAAE ' + key:>16}" for key in keys)
     rows = [f"{name}: accuracy against ffr at the same dt (paper Table 1) and wall time",
             f"{'method':<20}{head}{'wall s':>9}"]
-    order = ["ffr", "ibs", f"ibs-reduced/k={k}"] + sorted(
+    order = [n for n in ("ffr", "ibs", f"ibs-reduced/k={k}") if n in methods] + sorted(
         (n for n in methods if n.startswith("ibs-reduced/") and n != f"ibs-reduced/k={k}"),
         key=lambda n: methods[n]["k"]) + [n for n in ("linear",) if n in methods]
     for method in order:
@@ -121,7 +157,7 @@ FIGURE_NAMES = {"paper-beam": ("fig6_tip_histories", "fig7_tip_spectra"),
                 "paper-slider-crank": ("fig9_crank_and_deflection", "spectra")}
 
 
-def figures(name, runs, methods, k, plots: Path):
+def figures(name, signals, runs, methods, k, plots: Path):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -148,11 +184,10 @@ def figures(name, runs, methods, k, plots: Path):
     fig.savefig(plots / "configurations.png", dpi=120)
     plt.close(fig)
 
-    signals = SIGNALS[name]
-    shown = [("ffr", "FEM (ffr)", "k-"), ("ibs", "floating IBS", "C1--"),
-             (f"ibs-reduced/k={k}", f"reduced floating IBS, k = {k}", "C2:")]
+    shown = [s for s in (("ffr", "FEM (ffr)", "k-"), ("ibs", "floating IBS", "C1--"),
+                         (f"ibs-reduced/k={k}", f"reduced floating IBS, k = {k}", "C2:")) if s[0] in runs]
     t = runs["ffr"][0].recorder.arrays()["time"]
-    history_name, spectra_name = FIGURE_NAMES[name]
+    history_name, spectra_name = FIGURE_NAMES.get(name, ("histories", "spectra"))
     for kind, file in (("history", history_name), ("spectrum", spectra_name)):
         fig, axes = plt.subplots(len(signals), 1, figsize=(9, 3.3 * len(signals)), sharex=True)
         for ax, (key, (signal, label)) in zip(axes, signals.items()):

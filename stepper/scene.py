@@ -176,7 +176,7 @@ def _function(path, where, data):
     return TimeFunction(kind, params)
 
 
-def load_scene(path, generate_body=None, solver_overrides=None) -> Scene:
+def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True) -> Scene:
     """Parse and validate a scene file; open (or generate) its body files. No stepping yet.
 
     ``generate_body(spec: dict, dt, duration, reduce_k, full_irf, damping)`` makes a body file
@@ -190,10 +190,10 @@ def load_scene(path, generate_body=None, solver_overrides=None) -> Scene:
         raise SceneError(path, "file", f"is not valid TOML ({exc})", "fix the syntax") from None
     if solver_overrides and isinstance(raw.get("solver"), dict):
         raw["solver"].update({k: v for k, v in solver_overrides.items() if v is not None})
-    return parse_scene(raw, path, generate_body)
+    return parse_scene(raw, path, generate_body, open_bodies)
 
 
-def parse_scene(raw: dict, path, generate_body=None) -> Scene:
+def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     """``load_scene`` for already-parsed TOML (``path`` only names the file in messages)."""
     path = Path(path)
     top = _table(path, "", raw, TOP)
@@ -267,7 +267,7 @@ def parse_scene(raw: dict, path, generate_body=None) -> Scene:
     scene = Scene(path, top["name"] or path.stem, frozenset(effects), tuple(top["gravity"]), solver, bodies, joints,
                   loads, sensors, output, tuple(independent))
     for i, b in enumerate(bodies):
-        if b["kind"] == "flexible":
+        if b["kind"] == "flexible" and open_bodies:
             scene.body_files[b["name"]] = _open_body_file(scene, i, b, generate_body)
     if top["effects"] is None and any(cs.K_geometric is None for bf in scene.body_files.values()
                                       for cs in bf.sets.values()):
