@@ -40,19 +40,35 @@ def ru_maxrss_bytes() -> int:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
-def peak_rss_bytes() -> int:
-    """Peak resident set size of this process image (VmHWM), resettable by reset_peak_rss."""
+def _status_bytes(key: str) -> int | None:
     try:
         for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("VmHWM:"):
+            if line.startswith(key + ":"):
                 return int(line.split()[1]) * 1024
     except OSError:
         pass
-    return ru_maxrss_bytes()
+    return None
+
+
+def peak_rss_bytes() -> int:
+    """Peak resident set size of this process image (VmHWM), resettable by reset_peak_rss."""
+    return _status_bytes("VmHWM") or ru_maxrss_bytes()
+
+
+def rss_bytes() -> int:
+    return _status_bytes("VmRSS") or 0
 
 
 def reset_peak_rss() -> None:
-    """Set VmHWM back to the current RSS (Linux >= 4.0), so the next stage's peak is its own."""
+    """Hand freed memory back to the OS, then set VmHWM to the current RSS (Linux >= 4.0), so
+    the next stage's peak is its own. The trim matters: once DOLFINx (OpenMPI) is imported,
+    glibc keeps freed large arrays mapped, and RSS stays at the largest peak so far."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
     try:
         Path("/proc/self/clear_refs").write_text("5")
     except OSError:
@@ -140,6 +156,7 @@ def benchmark(dt, duration, k, folder: Path) -> dict:
         log(f"irf_size: {name} body file: generating and writing {path} ...")
         rec = {"reduce_k": reduce_k, "irf_sets": list(irf_sets)}
         reset_peak_rss()
+        rec["rss_before_bytes"] = rss_bytes()
         rec.update(make_body_file(path, model, PAPER_BEAM, settings, reduce_k, irf_sets))
         rec["generation_and_write_peak_rss_bytes"] = peak_rss_bytes()
         rec.update(body_file_record(path, coords))

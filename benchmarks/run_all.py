@@ -61,13 +61,14 @@ def size_section(r: dict) -> list[str]:
              f"{r['duration_s']:g} s ({r['samples']} samples); FE model built in {r['fe_model_s']:.2f} s. "
              f"Analytic size of the full IRF: {r['analytic_full_irf_formula']} bytes = "
              f"{r['analytic_full_irf_bytes']:,} bytes ({_mb(r['analytic_full_irf_bytes'])}).", "",
-             "| file | IRF shape | file size | generation (s) | write (s) | read (s) | peak RSS generating |",
+             "| file | IRF shape | file size | generation (s) | write (s) | read (s) | peak RSS generating "
+             "(RSS before) |",
              "|---|---|---:|---:|---:|---:|---:|"]
     for name, f in r["files"].items():
         what = "full IRFs" if name == "full" else f"k = {f['reduce_k']} reduced IRFs"
         lines.append(f"| {what} | {' x '.join(map(str, f['irf_shape']))} | {f['file_size_bytes']:,} bytes "
                      f"({_mb(f['file_size_bytes'])}) | {f['generation_s']:.2f} | {f['write_s']:.2f} | "
-                     f"{f['read_s']:.2f} | {_mb(f['generation_and_write_peak_rss_bytes'])} |")
+                     f"{f['read_s']:.2f} | {_mb(f['generation_and_write_peak_rss_bytes'])} ({_mb(f['rss_before_bytes'])}) |")
     lines += ["", "Reads are from the page cache (the file was just written).", "",
               f"Full-IRF ibs setup in a fresh process (load_irf + PartitionedHistory for {m['steps']} steps): "
               f"peak RSS {_mb(m['after_partitioned_history_peak_rss_bytes'])} "

@@ -7,8 +7,6 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from stepper.body_file import BodyFileError, read_body
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")

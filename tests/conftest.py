@@ -1,44 +1,55 @@
-"""Shared fixtures: the paper's two beams (SI units), each built once per test session.
+"""Shared fixtures: the paper's two beams (fibs.presets, SI units), each built once per
+session, and a maker of body files in a temporary folder.
 
 Paper example 4.1: free-free beam, L = 1 m, r = 5 mm, E = 70 GPa, rho = 2780 kg/m^3
 (Timoshenko element, nu = 0.33). Paper example 4.2: slider-crank coupler AB, L = 0.3 m,
 r = 3 mm, E = 200 GPa, rho = 7870 kg/m^3, Euler-Bernoulli as the paper says.
 Both on 41 two-node elements: 42 nodes x 3 dofs = 126 free-free dofs.
 """
+import dataclasses
 import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as fibs does: small dense solves
 
 import pytest  # noqa: E402
 
-PAPER_BEAM = dict(length=1.0, radius=5e-3, E=70e9, rho=2780.0, nu=0.33, elements=41)
-PAPER_COUPLER = dict(length=0.3, radius=3e-3, E=200e9, rho=7870.0, nu=0.3, elements=41, shear="euler-bernoulli")
-
-
-def _build(**kw):
-    from irf_gen.beam_model import planar_beam_model
-
-    return planar_beam_model(**kw)
+from fibs.presets import PAPER_BEAM, PAPER_COUPLER, build_fe_model  # noqa: E402
 
 
 @pytest.fixture(scope="session")
 def paper_beam():
-    return _build(**PAPER_BEAM)
+    return build_fe_model(PAPER_BEAM)
 
 
 @pytest.fixture(scope="session")
 def paper_coupler():
-    return _build(**PAPER_COUPLER)
+    return build_fe_model(PAPER_COUPLER)
 
 
 @pytest.fixture(scope="session")
 def small_coupler():
     """The coupler on 6 elements: 21 dofs, 18 after the reference conditions (cheap IRFs)."""
-    return _build(**{**PAPER_COUPLER, "elements": 6})
+    return build_fe_model(dataclasses.replace(PAPER_COUPLER, elements=6))
 
 
 @pytest.fixture(scope="session")
 def coupler_8():
     """The coupler on 8 elements (27 dofs): small enough for a quick body file."""
-    return _build(**{**PAPER_COUPLER, "elements": 8})
+    return build_fe_model(dataclasses.replace(PAPER_COUPLER, elements=8))
 
+
+@pytest.fixture(scope="session")
+def make_body_file(tmp_path_factory):
+    """``make(name, spec, dt, duration, reduce_k=None, irf_sets=...)``: write and reopen a
+    body file of a fibs.presets.BeamSpec (offline side, DOLFINx)."""
+    from irf_gen.body_builder import IRFSettings, build_body, write_body_file
+    from stepper.body_file import read_body
+
+    def make(name, spec, dt, duration, reduce_k=None, irf_sets=("full", "reduction")):
+        path = tmp_path_factory.mktemp("bodies") / f"{name}.h5"
+        body = build_body(build_fe_model(spec), spec.reference_conditions, IRFSettings(dt=dt, duration=duration),
+                          reduce_k=reduce_k, irf_sets=irf_sets)
+        write_body_file(path, body)
+        return read_body(path)
+
+    return make

@@ -12,10 +12,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fibs.examples import paper_slider_crank
-from fibs.presets import PAPER_COUPLER, build_fe_model
-from irf_gen.body_builder import IRFSettings, build_body, write_body_file
+from fibs.presets import PAPER_COUPLER
 from stepper.bodies import FloatingBody, PointMass, rigid_body
-from stepper.body_file import read_body
 from stepper.integrator import DirectCoordinates, Problem
 from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute
 from stepper.metrics import r_squared
@@ -91,13 +89,6 @@ def _double_pendulum(times, m1, l1, m2, l2, th1, th2):
 
 
 # --- helpers ----------------------------------------------------------------------------------
-
-def _body_file(tmp_path_factory, name, spec, dt, duration, reduce_k=None, irf_sets=("full", "reduction")):
-    path = tmp_path_factory.mktemp("bodies") / f"{name}.h5"
-    body = build_body(build_fe_model(spec), spec.reference_conditions, IRFSettings(dt=dt, duration=duration),
-                      reduce_k=reduce_k, irf_sets=irf_sets)
-    write_body_file(path, body)
-    return read_body(path)
 
 
 def _run_crank(body, method, dt, duration, rigid=False):
@@ -198,10 +189,10 @@ def test_rigid_crank_reactions_at_the_dead_centre(rigid_crank):
 # --- 2. flexible slider-crank: floating IBS against FFR, and the dead-centre reactions --------
 
 @pytest.fixture(scope="module")
-def coupler_full(tmp_path_factory):
+def coupler_full(make_body_file):
     """The paper's coupler on 8 elements (24 elastic dofs), full IRFs at dt = 1e-4 s over 0.1 s."""
     spec = dataclasses.replace(PAPER_COUPLER, elements=8)
-    return _body_file(tmp_path_factory, "coupler8", spec, 1e-4, 0.1, irf_sets=("full",))
+    return make_body_file("coupler8", spec, 1e-4, 0.1, irf_sets=("full",))
 
 
 def _node_sensors(body):
@@ -269,10 +260,10 @@ LONG_DT, LONG_T = 2e-4, 3.0
 
 
 @pytest.fixture(scope="module")
-def coupler_reduced(tmp_path_factory):
+def coupler_reduced(make_body_file):
     """The coupler on 8 elements, k = 5 Lagrange reduction (7 dofs), its IRFs at 2e-4 s over 3 s."""
     spec = dataclasses.replace(PAPER_COUPLER, elements=8)
-    return _body_file(tmp_path_factory, "coupler8_k5", spec, LONG_DT, LONG_T, reduce_k=5, irf_sets=("reduction",))
+    return make_body_file("coupler8_k5", spec, LONG_DT, LONG_T, reduce_k=5, irf_sets=("reduction",))
 
 
 @pytest.mark.dolfinx

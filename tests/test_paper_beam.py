@@ -10,9 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fibs.examples import paper_beam
-from fibs.presets import PAPER_BEAM, build_fe_model
-from irf_gen.body_builder import IRFSettings, build_body, write_body_file
-from stepper.body_file import read_body
+from fibs.presets import PAPER_BEAM
 from stepper.integrator import NewtonFailure, NewtonSettings
 from stepper.metrics import r_squared
 from stepper.newmark import Newmark
@@ -21,24 +19,17 @@ from stepper.simulate import simulate
 pytestmark = pytest.mark.dolfinx
 
 
-def _body_file(tmp_path_factory, name, spec, dt, duration, reduce_k=None, irf_sets=("full", "reduction")):
-    path = tmp_path_factory.mktemp("bodies") / f"{name}.h5"
-    body = build_body(build_fe_model(spec), spec.reference_conditions, IRFSettings(dt=dt, duration=duration),
-                      reduce_k=reduce_k, irf_sets=irf_sets)
-    write_body_file(path, body)
-    return read_body(path)
-
 
 @pytest.fixture(scope="module")
-def beam_full(tmp_path_factory):
+def beam_full(make_body_file):
     """The paper's 41-element beam with its full 123-dof IRFs over 0.1 s."""
-    return _body_file(tmp_path_factory, "beam_full", PAPER_BEAM, 1e-4, 0.1)
+    return make_body_file("beam_full", PAPER_BEAM, 1e-4, 0.1)
 
 
 @pytest.fixture(scope="module")
-def beam_reduced(tmp_path_factory):
+def beam_reduced(make_body_file):
     """The paper's beam with the k = 5 reduction's IRFs over 0.8 s (no full IRFs)."""
-    return _body_file(tmp_path_factory, "beam_k5", PAPER_BEAM, 1e-4, 0.8, reduce_k=5, irf_sets=("reduction",))
+    return make_body_file("beam_k5", PAPER_BEAM, 1e-4, 0.8, reduce_k=5, irf_sets=("reduction",))
 
 
 def _run(body, method, dt, duration, scale=1.0, **kw):
@@ -103,10 +94,10 @@ def test_energy_and_length(ffr_paper, beam_reduced):
     assert np.hypot(*(lin[-1] - lin[0])) > 1.1  # the linear model "stretches" (paper Fig. 3)
 
 
-def test_rigid_limit(tmp_path_factory):
+def test_rigid_limit(make_body_file):
     """Stiffness x 1e4: the tip follows the rigid beam under the same pulse (solved independently)."""
     stiff = dataclasses.replace(PAPER_BEAM, E=PAPER_BEAM.E * 1e4, elements=11)
-    body = _body_file(tmp_path_factory, "stiff", stiff, 1e-4, 0.1, irf_sets=())
+    body = make_body_file("stiff", stiff, 1e-4, 0.1, irf_sets=())
     out = _run(body, "ffr", 1e-4, 0.8)
     m, L = body.attrs["mass"], body.length
     I_cm = m * L**2 / 12 + stiff.rho * np.pi * stiff.radius**4 / 4 * L  # plus the sections' rotary inertia
@@ -122,10 +113,10 @@ def test_rigid_limit(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def beam_hard(tmp_path_factory):
+def beam_hard(make_body_file):
     """11 elements, dt = 4e-4 s (four times the paper's), IRFs over 4 s (five times)."""
     spec = dataclasses.replace(PAPER_BEAM, elements=11)
-    return _body_file(tmp_path_factory, "hard", spec, 4e-4, 4.0)
+    return make_body_file("hard", spec, 4e-4, 4.0)
 
 
 @pytest.mark.parametrize("method", ["ffr", "ibs"])
