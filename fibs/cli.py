@@ -11,6 +11,7 @@ from stepper.body_file import BodyFileError, read_body
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
+DEMO_SWEEPS = {"paper-beam": DEMO_SWEEP, "paper-slider-crank": [3, 5, 8]}
 
 
 def _floats(text):
@@ -152,7 +153,7 @@ def cmd_demo(args):
 
     out = Path(args.out)
     for name in EXAMPLE_NAMES:
-        compare(name, out / name / "summary.json", out / name, None, None, 5, DEMO_SWEEP)
+        compare(name, out / name / "summary.json", out / name, None, None, 5, DEMO_SWEEPS[name])
 
 
 def parser():
