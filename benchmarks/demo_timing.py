@@ -11,6 +11,7 @@ writes DIR/demo_timing.json and the runs' output (DIR/demo_{cold,warm}.log); the
 results go to a temporary folder, removed afterwards like the cache (unless --keep-cache).
 """
 import argparse
+import json
 import os
 import shutil
 import subprocess
@@ -45,7 +46,19 @@ def timed_demo(label: str, out: Path, cache: Path, log_path: Path) -> dict:
     wall = time.perf_counter() - t0
     log(f"demo_timing: {label}: {wall:.1f} s, exit status {proc.returncode}")
     return {"wall_s": wall, "returncode": proc.returncode, "command": cmd, "log": log_path.name,
-            "cache_bytes_after": folder_bytes(cache)}
+            "cache_bytes_after": folder_bytes(cache), "method_wall_s": method_times(out)}
+
+
+def method_times(out: Path) -> dict:
+    """Per-example, per-method wall times (s) from the demo's summary.json files, where given."""
+    times = {}
+    for path in sorted(out.glob("*/summary.json")):
+        try:
+            methods = json.loads(path.read_text()).get("methods", {})
+        except (OSError, ValueError):
+            continue
+        times[path.parent.name] = {m: v["wall_s"] for m, v in methods.items() if isinstance(v, dict) and "wall_s" in v}
+    return times
 
 
 def main(argv=None) -> dict:

@@ -86,7 +86,9 @@ def demo_section(r: dict) -> list[str]:
             f"- cold (fresh FIBS_CACHE, includes body file generation): {c['wall_s']:.1f} s{ok(c)}; "
             f"target under {r['target_cold_s']:.0f} s: {'met' if r['cold_meets_target'] else 'NOT met'}",
             f"- warm (cached body files): {w['wall_s']:.1f} s{ok(w)}",
-            f"- cache after the cold run: {_mb(c['cache_bytes_after'])}", ""]
+            f"- cache after the cold run: {_mb(c['cache_bytes_after'])}"] + [
+            f"- cold, {example}: " + ", ".join(f"{m} {t:.1f} s" for m, t in times.items())
+            for example, times in c.get("method_wall_s", {}).items()] + [""]
 
 
 SECTIONS = {"history_convolution": history_section, "irf_size": size_section, "demo_timing": demo_section}
