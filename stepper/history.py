@@ -10,6 +10,7 @@ every L steps, when an input block of that length completes. Exact to round-off,
 O(N log N) work.
 """
 import numpy as np
+import scipy.fft
 
 
 class DirectHistory:
@@ -26,9 +27,8 @@ class DirectHistory:
 
     def history(self) -> np.ndarray:
         k = self.count
-        if k == 0:
-            return np.zeros(self.H.shape[0])
-        return np.einsum("oil,li->o", self.H[:, :, k + 1:1:-1], self.mu[:k])
+        lags = np.arange(2, min(k + 1, self.H.shape[2] - 1) + 1)  # lags past the IRF's end add nothing
+        return np.einsum("oil,li->o", self.H[:, :, lags], self.mu[k + 1 - lags])
 
 
 class PartitionedHistory:
@@ -43,10 +43,9 @@ class PartitionedHistory:
         self.segments = []  # (length L, first lag, kernel spectrum (L+1, o, i))
         L, first = block, 2 + block
         while first < min(n_t, capacity + 2):
-            seg = np.zeros((2 * L, n_out, n_in))
-            part = np.moveaxis(H[:, :, first:first + L], 2, 0)
-            seg[: part.shape[0]] = part
-            self.segments.append((L, first, np.fft.rfft(seg, axis=0)))
+            # transform along H's contiguous time axis (zero-padded to 2L), then store by frequency
+            spectrum = scipy.fft.rfft(H[:, :, first:first + L], n=2 * L, axis=-1, workers=-1)
+            self.segments.append((L, first, np.ascontiguousarray(np.moveaxis(spectrum, 2, 0))))
             first += L
             L *= 2
 

@@ -86,6 +86,8 @@ class ConvolutionCoordinates:
                              f"{n_steps * nm.dt:g} s. Fix: regenerate with a longer `fibs irf --duration`")
         Hist = PartitionedHistory if self.kind == "partitioned" else DirectHistory
         self.history = Hist(self.H, n_steps + 1)
+        if self.kind == "partitioned":
+            self.H = None  # the history keeps what it needs; the IRF can be 1 GB
         self.lam = self.body.M_ff @ ddQ0[3:]  # lambda_0: q_f0 = 0, so M_ff q_f'' = lambda
         self._prepare()
 

@@ -20,6 +20,20 @@ def test_partitioned_equals_direct(n_out, n_in, n_t, block):
     assert worst < 1e-12
 
 
+def test_history_after_the_last_input():
+    """The integrator asks for the next history after its final step: lags past the IRF's
+    end contribute nothing."""
+    rng = np.random.default_rng(5)
+    H = rng.standard_normal((2, 2, 21))
+    direct, fast = DirectHistory(H, 20), PartitionedHistory(H, 20, 4)
+    for _ in range(20):
+        mu = rng.standard_normal(2)
+        direct.push(mu)
+        fast.push(mu)
+    expected = sum(H[:, :, 21 - i] @ direct.mu[i] for i in range(1, 20))  # lags 2..20
+    assert np.allclose(direct.history(), expected) and np.allclose(fast.history(), expected)
+
+
 def test_history_is_the_lagged_convolution():
     """history after k inputs = sum_i H_{k+1-i} mu_i (lags >= 2), checked on unit inputs."""
     H = np.arange(1.0, 11.0).reshape(1, 1, 10)  # H_j = j + 1
