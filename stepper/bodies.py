@@ -172,6 +172,14 @@ class FloatingBody:
     def momenta(self, Q, dQ):
         return ff.momenta(self.mass_matrix(Q), self.inertia, Q, dQ)
 
+    def momentum_matrix(self, Q):
+        return ff.momentum_matrix(self.mass_matrix(Q), self.inertia, Q)
+
+    def momentum_rate(self, t, Q):
+        """d/dt [p, J] from the external loads: sum F and torque about the origin, R x F + F_theta."""
+        F = self.generalized_force(t, Q)
+        return np.array([F[0], F[1], Q[0] * F[1] - Q[1] * F[0] + F[2]])
+
     def nodal_positions(self, Q):
         """Inertial positions of all nodes (n_nodes x 2), m; a rigid body's outline points."""
         local = (np.asarray(self.outline, float).reshape(-1, 2) if self.body is None

@@ -94,10 +94,20 @@ def kinetic_energy(M: np.ndarray, dQ: np.ndarray) -> float:
     return 0.5 * dQ @ M @ dQ
 
 
+def momentum_matrix(M: np.ndarray, inertia: Inertia, Q: np.ndarray) -> np.ndarray:
+    """Pi (3 x n): [linear momentum (N s); angular momentum about the inertial origin (N m s)]
+    = Pi Qdot, i.e. p = M_R. Qdot and J = R x p + (A m1) x Rdot + M_theta. Qdot."""
+    R = Q[:2]
+    c = rotation(Q[2]) @ first_moment(inertia, Q[3:])  # m * (centre of mass - frame origin)
+    Pi = np.zeros((3, M.shape[0]))
+    Pi[:2] = M[:2]
+    Pi[2] = R[0] * M[1] - R[1] * M[0]
+    Pi[2, :2] += [-c[1], c[0]]
+    Pi[2, 2:] += M[2, 2:]
+    return Pi
+
+
 def momenta(M: np.ndarray, inertia: Inertia, Q: np.ndarray, dQ: np.ndarray) -> tuple[np.ndarray, float]:
     """Linear momentum (N s) and angular momentum about the inertial origin (N m s)."""
-    p = M[:2] @ dQ
-    R, theta, q = Q[:2], Q[2], Q[3:]
-    c = rotation(theta) @ first_moment(inertia, q)  # m * (centre of mass - frame origin)
-    cross = lambda a, b: a[0] * b[1] - a[1] * b[0]  # noqa: E731
-    return p, cross(R, p) + cross(c, dQ[:2]) + M[2, 2:] @ dQ[2:]
+    h = momentum_matrix(M, inertia, Q) @ dQ
+    return h[:2], h[2]

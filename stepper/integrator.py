@@ -132,6 +132,7 @@ class Problem:
     coordinates: list  # one coordinate strategy per body
     joints: list = field(default_factory=list)
     independent_velocities: tuple = ()  # (body name, coordinate index) kept as given at t = 0
+    conserve_momenta: bool = True  # free floating bodies: see conserve_momenta()
 
     def __post_init__(self):
         sizes = [b.n for b in self.bodies]
@@ -262,6 +263,23 @@ def project_rates(problem: Problem, t, Q, dQ, ddQ):
     return dQ, ddQ
 
 
+def conserve_momenta(problem: Problem, nm: Newmark, t, Q_old, dQ_old, Q, dQ):
+    """Free floating bodies (no joints): correct the frame velocities so that linear and
+    angular momentum change by exactly the trapezoidal impulse of the external loads.
+    Newmark's rule conserves neither on Eq. 12 (the error is O(dt^2), 6e-6 relative on
+    the paper beam); this projection onto the momentum balance (Hairer, Lubich & Wanner,
+    IV.4) removes it. Elastic rates are left alone, so IBS and FFR stay identical."""
+    dQ = dQ.copy()
+    for body, sl in zip(problem.bodies, problem.slices):
+        if not (hasattr(body, "momentum_matrix") and body.floating):
+            continue
+        target = (body.momentum_matrix(Q_old[sl]) @ dQ_old[sl]
+                  + nm.dt / 2 * (body.momentum_rate(t - nm.dt, Q_old[sl]) + body.momentum_rate(t, Q[sl])))
+        Pi = body.momentum_matrix(Q[sl])
+        dQ[sl.start:sl.start + 3] += np.linalg.solve(Pi[:, :3], target - Pi @ dQ[sl])
+    return dQ
+
+
 def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(), observe=None,
         progress=None):
     """Integrate from t = 0 to ``duration``; ``observe(step, t, Q, dQ, ddQ)`` after each step.
@@ -313,8 +331,11 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
                 break
         else:
             raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations)
+        Q_old, dQ_old = Q, dQ
         Q = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
         ddQ, dQ = nm.new_rates(Q, a_int, v_int)
+        if problem.conserve_momenta and not m:
+            dQ = conserve_momenta(problem, nm, t, Q_old, dQ_old, Q, dQ)
         if m:
             dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ)
             # reactions consistent with the projected accelerations (second order in dt)

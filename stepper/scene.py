@@ -104,7 +104,8 @@ def _positive(path, where, value, what="must be > 0"):
 
 SOLVER = {"method": (TEXT, "ffr"), "dt": (NUMBER, REQUIRED), "duration": (NUMBER, REQUIRED),
           "beta": (NUMBER, 0.25), "gamma": (NUMBER, 0.5), "newton_tolerance": (NUMBER, 1e-12),
-          "newton_max_iterations": (INT, 25), "history": (TEXT, "partitioned"), "reduce": (INT, 5)}
+          "newton_max_iterations": (INT, 25), "history": (TEXT, "partitioned"), "reduce": (INT, 5),
+          "conserve_momenta": (BOOL, True)}
 GENERATE = {"model": (TEXT, "beam"), "length": (NUMBER, REQUIRED), "radius": (NUMBER, REQUIRED),
             "E": (NUMBER, REQUIRED), "rho": (NUMBER, REQUIRED), "nu": (NUMBER, 0.3), "elements": (INT, 41),
             "shear": (TEXT, "timoshenko"), "reference_conditions": (TEXT, "pinned-roller")}
@@ -403,7 +404,8 @@ def build(scene: Scene):
             by_name[ld["body"]].add_force(PointForce(ld["body"], tuple(ld["point"]), tuple(ld["direction"]),
                                                      ld["magnitude"], ld["frame"]))
     joints = [_joint(j) for j in scene.joints]
-    problem = Problem(bodies, coords, joints, independent_velocities=scene.independent)
+    problem = Problem(bodies, coords, joints, independent_velocities=scene.independent,
+                      conserve_momenta=solver["conserve_momenta"])
     sensors = [PointSensor(s["name"], s["body"], tuple(s["point"]),
                            None if s["chord"] is None else tuple(map(tuple, s["chord"]))) for s in scene.sensors]
     return problem, sensors

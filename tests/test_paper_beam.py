@@ -32,8 +32,9 @@ def beam_reduced(make_body_file):
     return make_body_file("beam_k5", PAPER_BEAM, 1e-4, 0.8, reduce_k=5, irf_sets=("reduction",))
 
 
-def _run(body, method, dt, duration, scale=1.0, **kw):
+def _run(body, method, dt, duration, scale=1.0, conserve_momenta=True, **kw):
     ex = paper_beam(body, method, dt, duration, scale)
+    ex.problem.conserve_momenta = conserve_momenta
     out = simulate(ex.problem, Newmark(dt), duration, ex.sensors, method, show_progress=False,
                    configuration_times=(0.0, duration), **kw)
     return out
@@ -65,20 +66,27 @@ def ffr_paper(beam_reduced):
 
 
 def test_momenta_after_the_pulse(ffr_paper):
+    """Linear momentum = Eq. 29's impulse (0.1 N s along Y); angular momentum about the origin
+    = the angular impulse of the tip force, integrated here from the recorded tip path;
+    both constant after the pulse."""
     a = ffr_paper.recorder.arrays()
-    after = a["time"] > 0.02 + 1e-9
+    t, after = a["time"], a["time"] > 0.02 + 1e-9
     p = a["linear"][after]
-    # Eq. 29's impulse is 0.1 N s along Y; Newmark's error on Eq. 12 is O(dt^2) (2e-5 here)
-    assert np.max(np.abs(p[:, 1] - 0.1)) < 5e-6 and np.max(np.abs(p[:, 0])) < 5e-6
+    assert np.max(np.abs(p[:, 1] - 0.1)) < 1e-12 and np.max(np.abs(p[:, 0])) < 1e-12
+    force = np.interp(t, [0.0, 0.01, 0.02], [0.0, 10.0, 0.0], right=0.0)
+    torque = ffr_paper.recorder.point("tip")["position"][:, 0] * force  # r x (0, F)
+    impulse = np.sum((torque[1:] + torque[:-1]) / 2 * np.diff(t))
     L = a["angular"][after]
-    assert np.ptp(L) / abs(L[0]) < 5e-5
+    assert abs(L[0] - impulse) < 1e-10 * abs(impulse)
+    assert np.ptp(L) / abs(L[0]) < 1e-12
 
 
-def test_angular_momentum_error_is_second_order(beam_reduced):
-    """Angular momentum is not an invariant of Newmark's rule on Eq. 12: its wobble shrinks as dt^2."""
+def test_plain_newmark_momentum_error_is_second_order(beam_reduced):
+    """Without the momentum projection, Newmark's rule conserves neither momentum on Eq. 12:
+    the angular momentum's wobble shrinks as dt^2 (why the projection is on by default)."""
     wobble = []
     for dt in (4e-4, 2e-4):
-        a = _run(beam_reduced, "ffr", dt, 0.3).recorder.arrays()
+        a = _run(beam_reduced, "ffr", dt, 0.3, conserve_momenta=False).recorder.arrays()
         L = a["angular"][a["time"] > 0.02 + 1e-9]
         wobble.append(np.ptp(L) / abs(L[0]))
     assert 3.2 < wobble[0] / wobble[1] < 4.8
@@ -87,7 +95,7 @@ def test_angular_momentum_error_is_second_order(beam_reduced):
 def test_energy_and_length(ffr_paper, beam_reduced):
     a = ffr_paper.recorder.arrays()
     E = a["total"][a["time"] > 0.02 + 1e-9]
-    assert np.ptp(E) / E[0] < 1e-4
+    assert np.ptp(E) / E[0] < 1e-6  # measured 1.5e-7 at dt = 2e-4 s (the issue asks for 1e-4)
     end = ffr_paper.recorder.configurations["beam"][1][-1]
     assert abs(np.hypot(*(end[-1] - end[0])) - 1.0) < 1e-3
     lin = _run(beam_reduced, "linear", 2e-4, 0.8).recorder.configurations["beam"][1][-1]
