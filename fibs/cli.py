@@ -91,10 +91,11 @@ def example_body(body_name, method, k, dt, duration, body_file=None):
                        log=lambda m: print(m, file=sys.stderr))
 
 
-def scene_generator(spec, dt, duration, reduce_k, full_irf, damping):
+def scene_generator(spec, dt, duration, reduce_k, full_irf, damping, measured=None):
     from fibs.presets import generated_body
 
-    return generated_body(spec, dt, duration, reduce_k, full_irf, damping, log=lambda m: print(m, file=sys.stderr))
+    return generated_body(spec, dt, duration, reduce_k, full_irf, damping, measured,
+                          log=lambda m: print(m, file=sys.stderr))
 
 
 def run_scene(args):

@@ -50,20 +50,25 @@ def cache_dir() -> Path:
 
 
 def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None, full_irf: bool,
-                   damping: dict | None = None, log=print):
+                   damping: dict | None = None, measured: dict | None = None, log=print):
     """The body file of a beam spec (BeamSpec fields), generated on first use and cached
-    under a hash of everything that shapes it (offline side: imports DOLFINx then)."""
+    under a hash of everything that shapes it (offline side: imports DOLFINx then).
+    ``measured`` (MeasuredSettings fields) adds measured-style IRFs of the IRF'd coordinates."""
     key = {"spec": spec, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping}
+    if measured:
+        key["measured"] = measured
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     path = cache_dir() / f"body-{digest}.h5"
     if not path.exists():
-        from irf_gen.body_builder import IRFSettings, build_body, write_body_file
+        from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
 
         log(f"generating body file {path} (once; cached)")
         beam = BeamSpec(**{k: v for k, v in spec.items() if k != "model"})
         body = build_body(build_fe_model(beam, spec.get("model", "beam")), beam.reference_conditions,
                           IRFSettings(dt=dt, duration=duration, damping=damping), reduce_k=reduce_k,
-                          irf_sets=("full", "reduction") if full_irf else ("reduction",))
+                          irf_sets=("full", "reduction") if full_irf else ("reduction",),
+                          measured=MeasuredSettings(coordinates="reduction" if reduce_k else "full", **measured)
+                          if measured else None)
         write_body_file(path, body, command=f"generated_body({json.dumps(key, sort_keys=True)})")
     return read_body(path)
 

@@ -208,18 +208,40 @@ def read_body(path) -> Body:
         raise
 
 
-def load_irf(body: Body, coordinates: str, n_samples: int | None = None) -> tuple[np.ndarray, float]:
-    """The IRF of one coordinate set in memory (first ``n_samples`` samples), checked finite."""
-    cs = body.coordinates(coordinates)
-    where = "dataset /irf/H" if coordinates == "full" else f"dataset /{coordinates}/irf/H"
-    if cs.irf is None:
+def measured_irf(body: Body, coordinates: str) -> IRF:
+    """The measured-style IRF stored for ``coordinates`` (group /measured)."""
+    where = "dataset /measured/irf/H"
+    f = body._file
+    if f is None or "measured/irf/H" not in f:
+        raise BodyFileError(body.path, where, "is missing", "generate it with `fibs irf ... --measured`")
+    H = f["measured/irf/H"]
+    on = str(H.attrs.get("coordinates", ""))
+    n = body.coordinates(coordinates).n
+    if on != coordinates or H.ndim != 3 or H.shape[:2] != (n, n):
+        raise BodyFileError(body.path, where, f"covers the {on!r} coordinates with shape {H.shape}, not all {n} "
+                            f"{coordinates!r} coordinates", f"generate it with `fibs irf ... --measured --measured-on "
+                            f"{coordinates}`")
+    return IRF(H=H, dt=float(H.attrs["dt"]), method=str(H.attrs.get("method", "")), attrs=dict(H.attrs))
+
+
+def load_irf(body: Body, coordinates: str, n_samples: int | None = None, source: str = "computed"):
+    """The IRF of one coordinate set in memory (first ``n_samples`` samples), checked finite:
+    the computed one, or (``source="measured"``) the measured-style one. Returns (H, dt)."""
+    if source == "measured":
+        irf, where = measured_irf(body, coordinates), "dataset /measured/irf/H"
+    elif source == "computed":
+        irf = body.coordinates(coordinates).irf
+        where = "dataset /irf/H" if coordinates == "full" else f"dataset /{coordinates}/irf/H"
+    else:
+        raise ValueError(f"IRF source must be 'computed' or 'measured', got {source!r}")
+    if irf is None:
         raise BodyFileError(body.path, where, "is missing", "generate IRFs with `fibs irf` (without --no-full-irf for the full set)")
-    have = cs.irf.H.shape[2]
+    have = irf.H.shape[2]
     if n_samples is not None and n_samples > have:
-        raise BodyFileError(body.path, where, f"holds {have} samples ({(have - 1) * cs.irf.dt:g} s) but the run "
-                            f"needs {n_samples} ({(n_samples - 1) * cs.irf.dt:g} s)",
+        raise BodyFileError(body.path, where, f"holds {have} samples ({(have - 1) * irf.dt:g} s) but the run "
+                            f"needs {n_samples} ({(n_samples - 1) * irf.dt:g} s)",
                             "regenerate with a longer `fibs irf --duration`, or shorten the run")
-    H = np.asarray(cs.irf.H[:, :, : (n_samples or have)])
+    H = np.asarray(irf.H[:, :, : (n_samples or have)])
     if not np.all(np.isfinite(H)):
         raise BodyFileError(body.path, where, "contains NaN or Inf", "regenerate the IRFs with `fibs irf`")
-    return H, cs.irf.dt
+    return H, irf.dt

@@ -20,7 +20,7 @@ def coordinate_set_of(method: str) -> str:
 
 def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0), theta0=0.0,
                   dR0=(0.0, 0.0), dtheta0=0.0, history="partitioned", effects=None, gravity=(0.0, 0.0),
-                  damping=None):
+                  damping=None, irf_source="computed"):
     """A flexible body solved by ``method``; ``effects`` as FloatingBody's, ``damping`` a spec
     (stepper.damping) applied by FFR directly and by IBS through its (damped) IRFs."""
     if method not in METHODS:
@@ -36,6 +36,6 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
     C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and not method.startswith("ibs") else None
     b = FloatingBody(name, body, coords, R0, theta0, dR0, dtheta0, gravity=gravity, damping=C, **extra)
     if method.startswith("ibs"):
-        H, dt = load_irf(body, cs, n_steps + 1)
+        H, dt = load_irf(body, cs, n_steps + 1, irf_source)
         return b, ConvolutionCoordinates(b, H, dt, history)
     return b, DirectCoordinates(b)

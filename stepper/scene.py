@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from stepper.bodies import PointMass, rigid_body
-from stepper.body_file import BodyFileError, read_body
+from stepper.body_file import BodyFileError, measured_irf, read_body
 from stepper.damping import describe
 from stepper.integrator import DirectCoordinates, NewtonSettings, Problem
 from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
@@ -105,7 +105,7 @@ def _positive(path, where, value, what="must be > 0"):
 SOLVER = {"method": (TEXT, "ffr"), "dt": (NUMBER, REQUIRED), "duration": (NUMBER, REQUIRED),
           "beta": (NUMBER, 0.25), "gamma": (NUMBER, 0.5), "newton_tolerance": (NUMBER, 1e-12),
           "newton_max_iterations": (INT, 25), "history": (TEXT, "partitioned"), "reduce": (INT, 5),
-          "conserve_momenta": (BOOL, True)}
+          "conserve_momenta": (BOOL, True), "irf": (TEXT, "computed")}
 GENERATE = {"model": (TEXT, "beam"), "length": (NUMBER, REQUIRED), "radius": (NUMBER, REQUIRED),
             "E": (NUMBER, REQUIRED), "rho": (NUMBER, REQUIRED), "nu": (NUMBER, 0.3), "elements": (INT, 41),
             "shear": (TEXT, "timoshenko"), "reference_conditions": (TEXT, "pinned-roller")}
@@ -113,7 +113,8 @@ STATE = {"position": (vector(2), [0.0, 0.0]), "angle": (NUMBER, 0.0), "velocity"
          "angular_velocity": (NUMBER, 0.0)}
 BODY = {"name": (TEXT, REQUIRED), "kind": (TEXT, REQUIRED), "body_file": (TEXT, None), "generate": (TABLE, None),
         "mass": (NUMBER, None), "inertia": (NUMBER, None), "centre": (vector(2), [0.0, 0.0]),
-        "outline": (LIST_OF_VECTORS, None), "damping": (TABLE, None), **STATE}
+        "outline": (LIST_OF_VECTORS, None), "damping": (TABLE, None), "measured": (TABLE, None), **STATE}
+MEASURED = {"snr_db": (NUMBER, 40.0), "lowpass_hz": (NUMBER, None), "seed": (INT, 0)}
 DAMPING = {"kind": (TEXT, REQUIRED), "alpha": (NUMBER, 0.0), "beta": (NUMBER, 0.0), "ratio": (NUMBER, 0.0)}
 POINT = {"body": (TEXT, REQUIRED), "point": (vector(2), [0.0, 0.0])}
 JOINT = {"name": (TEXT, REQUIRED), "kind": (TEXT, REQUIRED), "a": (TABLE, None), "b": (TABLE, None),
@@ -203,6 +204,8 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     solver = _table(path, "solver", top["solver"], SOLVER)
     if solver["method"] not in METHODS:
         raise SceneError(path, "solver.method", f"is {solver['method']!r}", f"use one of: {', '.join(METHODS)}")
+    if solver["irf"] not in ("computed", "measured"):
+        raise SceneError(path, "solver.irf", f"is {solver['irf']!r}", "use 'computed' or 'measured'")
     if solver["history"] not in ("partitioned", "direct"):
         raise SceneError(path, "solver.history", f"is {solver['history']!r}", "use 'partitioned' or 'direct'")
     _positive(path, "solver.dt", solver["dt"])
@@ -293,6 +296,8 @@ def _check_body(path, where, b):
             b["generate"] = _table(path, f"{where}.generate", b["generate"], GENERATE)
             for key in ("length", "radius", "E", "rho"):
                 _positive(path, f"{where}.generate.{key}", b["generate"][key])
+        if b["measured"] is not None:
+            b["measured"] = _table(path, f"{where}.measured", b["measured"], MEASURED)
         if b["damping"] is not None:
             b["damping"] = _table(path, f"{where}.damping", b["damping"], DAMPING)
             if b["damping"]["kind"] not in ("rayleigh", "modal"):
@@ -340,7 +345,8 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         if generate_body is None:
             raise SceneError(scene.path, f"{where}.generate", "needs the offline generator (DOLFINx)",
                              "run the scene with `fibs run`, or give a body_file")
-        body = generate_body(b["generate"], solver["dt"], solver["duration"], reduce_k, method == "ibs", damping)
+        body = generate_body(b["generate"], solver["dt"], solver["duration"], reduce_k, method == "ibs", damping,
+                             b["measured"])
     else:
         file = (scene.path.parent / b["body_file"]).resolve()
         try:
@@ -354,6 +360,12 @@ def _open_body_file(scene: Scene, i, b, generate_body):
                              f"that method {method!r} needs", "regenerate it with `fibs irf` (with --reduce K for "
                              "*-reduced), or choose method = \"ffr\"")
         irf = body.sets[cs_name].irf
+        if solver["irf"] == "measured":
+            try:
+                irf = measured_irf(body, cs_name)
+            except BodyFileError as exc:
+                raise SceneError(scene.path, f"{where}.measured", str(exc), "give the body a [bodies.measured] "
+                                 "table (generated bodies) or a body file made with `fibs irf --measured`") from None
         if abs(irf.dt - solver["dt"]) > 1e-12 * solver["dt"]:
             raise SceneError(scene.path, "solver.dt", f"is {solver['dt']} s but the IRFs of {body.path} have "
                              f"dt = {irf.dt} s", f"set solver.dt = {irf.dt} or regenerate with `fibs irf --dt {solver['dt']}`")
@@ -361,7 +373,7 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             raise SceneError(scene.path, "solver.duration", f"is {solver['duration']} s but the IRFs of {body.path} "
                              f"cover {(irf.H.shape[2] - 1) * irf.dt:g} s", "shorten the run or regenerate with a "
                              "longer `fibs irf --duration`")
-        if str(irf.attrs.get("damping", "none")) != describe(damping):
+        if solver["irf"] == "computed" and str(irf.attrs.get("damping", "none")) != describe(damping):
             raise SceneError(scene.path, f"{where}.damping", f"is {describe(damping)} but the IRFs of {body.path} were "
                              f"made with {irf.attrs.get('damping', 'none')}", "generate the IRFs with the scene's damping")
     return body
@@ -393,7 +405,8 @@ def build(scene: Scene):
         else:
             body, coord = flexible_body(solver["method"], b["name"], scene.body_files[b["name"]], n_steps,
                                         history=solver["history"], effects=body_effects, gravity=gravity,
-                                        damping=b["damping"] if "damping" in eff else None, **state)
+                                        damping=b["damping"] if "damping" in eff else None,
+                                        irf_source=solver["irf"], **state)
         bodies.append(body)
         coords.append(coord)
     by_name = {b.name: b for b in bodies}

@@ -33,10 +33,10 @@ def cache(tmp_path_factory):
     mp.undo()
 
 
-def generator(spec, dt, duration, reduce_k, full_irf, damping):
+def generator(spec, dt, duration, reduce_k, full_irf, damping, measured=None):
     from fibs.presets import generated_body
 
-    return generated_body(spec, dt, duration, reduce_k, full_irf, damping, log=lambda m: None)
+    return generated_body(spec, dt, duration, reduce_k, full_irf, damping, measured, log=lambda m: None)
 
 
 def beam_scene(method="ffr", effects=None, duration=0.2, dt=1e-4, direction=(0.0, 1.0), generate=None,
@@ -196,6 +196,28 @@ def test_geometric_stiffening_follows_southwell():
     W = 0.8 * w0
     assert _spinning_cantilever(True, W) == pytest.approx(w0 * np.sqrt(1 + 0.193 * 0.64), rel=0.02)
     assert _spinning_cantilever(False, W) == pytest.approx(w0 * np.sqrt(1 - 0.64), rel=0.02)
+
+
+def test_noisy_measured_irfs_on_a_driven_hinge_stay_stable():
+    """Hard case: a wing on a slewing hinge (frame motion prescribed) coupled through
+    measured-style IRFs (30 dB SNR, 500 Hz anti-alias low-pass) stays stable and close to
+    the computed-IRF run. (A free frame feeds the elastic acceleration back through the
+    frame's inertia and is not stable with noisy IRFs: see the README.)"""
+    rod = {**ROD, "elements": 20, "reference_conditions": "clamped"}
+    runs = {}
+    for source in ("computed", "measured"):
+        raw = beam_scene("ibs-reduced", ALL, duration=2.0, dt=5e-4, generate=rod)
+        raw["solver"].update(irf=source, reduce=6)
+        raw["bodies"][0]["measured"] = {"snr_db": 30.0, "lowpass_hz": 500.0, "seed": 1}
+        raw["joints"] = [{"name": "hub", "kind": "revolute", "a": {"body": "beam"}},
+                         {"name": "slew", "kind": "angle_driver", "body": "beam",
+                          "function": {"kind": "spin_up", "rate": 20.0, "time": 1.0}}]
+        raw["loads"][0].update(frame="body", magnitude={"kind": "triangle", "peak": 0.5, "rise": 0.005})
+        runs[source] = run_raw(raw)
+    d = {s: runs[s].recorder.point("tip")["displacement"][:, 1] for s in runs}
+    assert runs["measured"].complete and runs["measured"].stats["mean_iterations"] < 3
+    r2 = r_squared(d["computed"], d["measured"])
+    assert 0.995 <= r2 < 1 - 1e-6  # 3 % noise in the IRFs: close, and the measured ones were used
 
 
 def test_spin_up_scenes_bounded_only_with_stiffening():
