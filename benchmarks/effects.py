@@ -6,7 +6,7 @@ Writes effects.json (wall time per effect set, s) into DIR.
 """
 import argparse
 import copy
-import json
+import os
 import sys
 import time
 import tomllib
@@ -14,9 +14,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
-import fibs  # noqa: E402,F401  (single-threaded BLAS, as the command line)
-from fibs.cli import scene_generator  # noqa: E402
+from _common import log, machine, write_json  # noqa: E402
+from fibs.cli import scene_generator  # noqa: E402  (fibs sets single-threaded BLAS, as the command line)
 from stepper.scene import build, parse_scene  # noqa: E402
 from stepper.simulate import simulate  # noqa: E402
 
@@ -29,12 +30,15 @@ SETS = {
 }
 
 
-def main():
+def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True)
-    p.add_argument("--duration", type=float, default=0.8)
+    p.add_argument("--duration", type=float, help="s (default 0.8; 0.1 with --quick)")
     p.add_argument("--method", default="ffr")
-    args = p.parse_args()
+    p.add_argument("--quick", action="store_true")
+    args = p.parse_args(argv)
+    args.duration = args.duration or (0.1 if args.quick else 0.8)
+    started = machine()
     raw = tomllib.loads((ROOT / "data" / "scenes" / "paper-beam.toml").read_text())
     raw["solver"].update(method=args.method, duration=args.duration)
     results = {}
@@ -48,11 +52,11 @@ def main():
         wall = time.perf_counter() - t0
         results[label] = {"effects": effects, "wall_s": wall, "steps": out.stats["steps"],
                           "newton_iterations_per_step": out.stats["mean_iterations"]}
-        print(f"{label:<32} {wall:7.2f} s", file=sys.stderr)
-    out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "effects.json").write_text(json.dumps({"scene": "paper-beam", "method": args.method,
-                                                      "duration_s": args.duration, "runs": results}, indent=2))
+        log(f"{label:<32} {wall:7.2f} s")
+    result = {"benchmark": "effects", "scene": "paper-beam", "method": args.method, "duration_s": args.duration,
+              "runs": results, "machine": started, "load_average_at_end": list(os.getloadavg())}
+    write_json(Path(args.out) / "effects.json", result)
+    return result
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@
 Prints the table and writes reduction_table.json (Hz) for both paper bodies.
 """
 import argparse
-import json
+import os
 import sys
 from pathlib import Path
 
@@ -13,7 +13,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from _common import log, machine, write_json  # noqa: E402
 from fibs.presets import BODIES, build_fe_model  # noqa: E402
 from irf_gen.inertia import floating_frame_inertia  # noqa: E402
 from irf_gen.irf import normal_modes  # noqa: E402
@@ -28,26 +30,29 @@ def frequencies(model, basis, count=4):
     return normal_modes(d["M_ff"], d["K_ff"], count)[0] / (2 * np.pi)
 
 
-def main():
+def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True)
-    args = p.parse_args()
+    p.add_argument("--quick", action="store_true", help="(same sizes: it takes seconds)")
+    args = p.parse_args(argv)
+    started = machine()
     table = {}
     for name, spec in BODIES.items():
         model = build_fe_model(spec)
         full = frequencies(model, constrained_basis(reference_constraints(model, spec.reference_conditions)))
         rows = {"full": full.tolist()}
-        print(f"{name} ({spec.reference_conditions}): lowest frequencies, Hz (relative error)")
-        print(f"  {'full':>6} " + "  ".join(f"{f:12.5f}" for f in full))
+        log(f"{name} ({spec.reference_conditions}): lowest frequencies, Hz (relative error)")
+        log(f"  {'full':>6} " + "  ".join(f"{f:12.5f}" for f in full))
         for k in KS:
             f = frequencies(model, reduction(model, k, spec.reference_conditions).T)
             rows[f"k={k}"] = f.tolist()
-            print(f"  {'k=' + str(k):>6} " + "  ".join(f"{fi:12.5f}" for fi in f) + "   ("
-                  + ", ".join(f"{e:.1e}" for e in f[: full.size] / full[: f.size] - 1) + ")")
+            log(f"  {'k=' + str(k):>6} " + "  ".join(f"{fi:12.5f}" for fi in f) + "   ("
+                + ", ".join(f"{e:.1e}" for e in f[: full.size] / full[: f.size] - 1) + ")")
         table[name] = rows
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "reduction_table.json").write_text(json.dumps(table, indent=2))
+    result = {"benchmark": "reduction_table", "units": "Hz", "bodies": table, "machine": started,
+              "load_average_at_end": list(os.getloadavg())}
+    write_json(Path(args.out) / "reduction_table.json", result)
+    return result
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@
 history_convolution  direct vs partitioned-FFT history sum (Eq. 18), time against steps N
 irf_size             body file size, generation/write/read times, memory of a full-IRF setup
 demo_timing          `fibs demo` cold (fresh cache) and warm; skipped with --quick
+effects              time saved by leaving physical effects out (paper beam scene)
+reduction_table      reduced against full frequencies for k = 3..16
 
 Each writes NAME.json (and history_convolution.png) into DIR; this writes DIR/summary.md.
 """
@@ -16,11 +18,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import demo_timing  # noqa: E402
+import effects  # noqa: E402
 import history_convolution  # noqa: E402
+import reduction_table  # noqa: E402
 import irf_size  # noqa: E402
 from _common import log, machine  # noqa: E402
 
-BENCHMARKS = {"history_convolution": history_convolution, "irf_size": irf_size, "demo_timing": demo_timing}
+BENCHMARKS = {"history_convolution": history_convolution, "irf_size": irf_size, "demo_timing": demo_timing,
+              "effects": effects, "reduction_table": reduction_table}
 
 
 def _mb(n_bytes):
@@ -91,7 +96,26 @@ def demo_section(r: dict) -> list[str]:
             for example, times in c.get("method_wall_s", {}).items()] + [""]
 
 
-SECTIONS = {"history_convolution": history_section, "irf_size": size_section, "demo_timing": demo_section}
+
+
+def effects_section(r: dict) -> list[str]:
+    lines = [f"## Effects ({r['scene']}, {r['method']}, {r['duration_s']:g} s)", "",
+             "| effects | wall (s) | Newton iterations/step |", "|---|---:|---:|"]
+    lines += [f"| {label} | {v['wall_s']:.2f} | {v['newton_iterations_per_step']:.2f} |" for label, v in r["runs"].items()]
+    return lines + [""]
+
+
+def reduction_section(r: dict) -> list[str]:
+    lines = ["## Lagrange reduction: lowest frequencies (Hz)", ""]
+    for body, rows in r["bodies"].items():
+        lines += [f"{body}:", "", "| k | f1 | f2 | f3 |", "|---|---:|---:|---:|"]
+        lines += [f"| {k} | " + " | ".join(f"{f:.5g}" for f in v[:3]) + " |" for k, v in rows.items()]
+        lines.append("")
+    return lines
+
+
+SECTIONS = {"history_convolution": history_section, "irf_size": size_section, "demo_timing": demo_section,
+            "effects": effects_section, "reduction_table": reduction_section}
 
 
 def summary(results: dict, skipped: list[str], quick: bool) -> str:
