@@ -8,8 +8,11 @@ Both on 41 two-node elements: 42 nodes x 3 dofs = 126 free-free dofs.
 """
 import dataclasses
 import os
+import sys
+from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as fibs does: small dense solves
+sys.path.insert(0, str(Path(__file__).parent.parent / "data" / "reference"))  # independent references
 
 import pytest  # noqa: E402
 

@@ -12,6 +12,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fibs.examples import paper_slider_crank
+from slider_crank_rigid import L_AB, M_COUPLER, M_CRANK, M_SLIDER, OMEGA0, R_OA  # data/reference
+from slider_crank_rigid import exact_crank as _exact_crank
+from slider_crank_rigid import inertia_J as _inertia_J
+from slider_crank_rigid import slider_x as _slider_x
 from fibs.presets import PAPER_COUPLER
 from stepper.bodies import FloatingBody, PointMass, rigid_body
 from stepper.integrator import DirectCoordinates, Problem
@@ -21,11 +25,7 @@ from stepper.newmark import Newmark
 from stepper.results import PointSensor
 from stepper.simulate import simulate
 
-# Paper 4.2 (design notes section 4): crank OA, coupler AB, slider B with the crank's mass.
-R_OA, L_AB, RADIUS, RHO, OMEGA0 = 0.15, 0.3, 3e-3, 7870.0, 25.0
-M_CRANK = RHO * np.pi * RADIUS**2 * R_OA
-M_COUPLER = RHO * np.pi * RADIUS**2 * L_AB
-M_SLIDER = M_CRANK
+# Paper 4.2's geometry and the rigid mechanism's exact solution: data/reference/slider_crank_rigid.py
 G = 9.81
 
 # Extra sensors for independent constraint checks: both ends of each joint.
@@ -34,41 +34,6 @@ JOINT_SENSORS = [PointSensor("crank_O", "crank", (0.0, 0.0)), PointSensor("crank
 
 
 # --- independent references ---------------------------------------------------------------
-
-def _crank_kinematics(theta):
-    """Rigid slider-crank, per unit crank rate: dphi/dtheta (phi the coupler angle), v_G/theta_dot,
-    dx_B/dtheta (G = coupler centre of mass), from sin(phi) = -r sin(theta) / l."""
-    r, l = R_OA, L_AB
-    s, c = np.sin(theta), np.cos(theta)
-    sphi = -r * s / l
-    cphi = np.sqrt(1 - sphi**2)
-    dphi = -r * c / (l * cphi)
-    vG = np.array([-r * s, r * c]) + l / 2 * dphi * np.array([-sphi, cphi])
-    dxB = -r * s - l * sphi * dphi
-    return dphi, vG, dxB
-
-
-def _inertia_J(theta):
-    """J(theta) of T = J theta_dot^2 / 2 (kg m^2): crank about O (m r^2 / 3), coupler
-    (m |v_G|^2 + m l^2/12 phi_dot^2), slider (m x_B_dot^2), all per unit theta_dot^2."""
-    dphi, vG, dxB = _crank_kinematics(theta)
-    return (M_CRANK * R_OA**2 / 3 + M_COUPLER * (vG @ vG) + M_COUPLER * L_AB**2 / 12 * dphi**2
-            + M_SLIDER * dxB**2)
-
-
-def _slider_x(theta):
-    return R_OA * np.cos(theta) + np.sqrt(L_AB**2 - R_OA**2 * np.sin(theta) ** 2)
-
-
-def _exact_crank(times):
-    """theta(t) and theta_dot(t) of the rigid mechanism: J(theta) theta_dot^2 / 2 = const."""
-    J0 = _inertia_J(0.0)
-    rate = lambda th: OMEGA0 * np.sqrt(J0 / _inertia_J(th))  # noqa: E731 - never 0: J > 0
-    sol = solve_ivp(lambda t, y: [rate(y[0])], (0.0, times[-1]), [0.0], t_eval=times, method="DOP853",
-                    rtol=1e-12, atol=1e-12)
-    theta = sol.y[0]
-    return theta, np.array([rate(th) for th in theta])
-
 
 def _double_pendulum(times, m1, l1, m2, l2, th1, th2):
     """Two uniform rods, absolute angles from +X, gravity -Y: Lagrange's equations."""
