@@ -1,0 +1,50 @@
+"""The command line end to end on small models: irf, info, run (preset and CSV), errors."""
+import h5py
+import numpy as np
+import pytest
+
+from fibs.cli import main
+
+pytestmark = pytest.mark.dolfinx
+
+
+@pytest.fixture(scope="module")
+def coupler_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "ab.h5"
+    assert main(["irf", "paper-coupler", "--out", str(path), "--elements", "6", "--duration", "0.02",
+                 "--reduce", "4", "--measured", "--measured-snr", "30", "--measured-lowpass", "2000"]) == 0
+    return path
+
+
+def test_irf_and_info(coupler_file, capsys):
+    assert main(["info", str(coupler_file)]) == 0
+    text = capsys.readouterr().out
+    for expected in ("18 flexible dofs", "mass 0.0667557 kg", "H (18, 18, 201)", "k = 4 stations",
+                     "measured-style IRF on reduction", "SNR 30 dB"):
+        assert expected in text
+    with h5py.File(coupler_file) as f:
+        assert f.attrs["units"] == "SI" and f["measured/irf/H"].attrs["lowpass_hz"] == 2000.0
+
+
+def test_run_preset_with_a_body_file_and_csv(coupler_file, tmp_path):
+    out, csv = tmp_path / "r.h5", tmp_path / "r.csv"
+    assert main(["run", "paper-slider-crank", "--method", "ibs", "--body-file", str(coupler_file),
+                 "--duration", "0.02", "--out", str(out), "--csv", str(csv)]) == 0
+    with h5py.File(out) as f:
+        assert f.attrs["complete"] and f.attrs["method"] == "ibs" and f["time"].shape == (201,)
+        assert f["sensors/slider/position"].shape == (201, 2) and f["joints/O/reaction"].shape == (201, 2)
+        rate = f["bodies/crank/angular_velocity"][()]
+    table = np.genfromtxt(csv, delimiter=",", names=True)
+    assert np.allclose(table["crankangular_velocity_rad_per_s"], rate)
+
+
+def test_errors_are_one_line_with_a_fix(tmp_path, capsys):
+    not_a_body = tmp_path / "x.h5"
+    with h5py.File(not_a_body, "w") as f:
+        f.attrs["format"] = "something else"
+    assert main(["info", str(not_a_body)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("fibs: error:") and str(not_a_body) in err and "Fix:" in err and "Traceback" not in err
+    assert main(["run", "paper-beam", "--dt", "-1", "--out", str(tmp_path / "r.h5")]) == 2
+    assert "dt" in capsys.readouterr().err
+    assert main(["run", "no-such-example", "--out", str(tmp_path / "r.h5")]) == 2
