@@ -9,6 +9,7 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import block_diag
 
 from stepper.history import DirectHistory, PartitionedHistory
 from stepper.newmark import Newmark
@@ -33,7 +34,6 @@ class DirectCoordinates:
 
     def __init__(self, body):
         self.body = body
-        self.n_unknowns = body.n
 
     def start(self, Q0, dQ0, ddQ0, nm, n_steps):
         pass
@@ -69,7 +69,6 @@ class ConvolutionCoordinates:
             raise ValueError("IRF size does not match the body's elastic coordinates")
         self.body, self.H, self.dt = body, H, dt
         self.kind = history
-        self.n_unknowns = body.n
         self.G = H[:, :, 1] * dt / 2  # Eq. 17: q_{f,n+1} = q_hist + G lambda_{n+1}
 
     def start(self, Q0, dQ0, ddQ0, nm, n_steps):
@@ -175,15 +174,6 @@ class Problem:
         return self.slices[names.index(body)].start + coordinate
 
 
-def _block_diag(blocks):
-    n = sum(b.shape[0] for b in blocks)
-    out = np.zeros((n, n))
-    i = 0
-    for b in blocks:
-        out[i:i + b.shape[0], i:i + b.shape[0]] = b
-        i += b.shape[0]
-    return out
-
 
 def consistent_initial_state(problem: Problem, t0, Q, dQ, tolerance=1e-10, project=True):
     """Positions on the constraint manifold (projected with a warning, or an error) and
@@ -227,7 +217,7 @@ def initial_accelerations(problem: Problem, t0, Q, dQ):
     """Eq. 26 at t0: [M C_Q^T; C_Q 0] [Qdd; lambda_c] = [Q_v + F - K Q; tau]."""
     r0 = np.concatenate([b.residual(t0, Qb, dQb, np.zeros(b.n))
                          for b, Qb, dQb in zip(problem.bodies, problem.split(Q), problem.split(dQ))])
-    M = _block_diag([b.mass_matrix(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])
+    M = block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])
     if not problem.joints:
         return np.linalg.solve(M, -r0)
     C_Q = problem.constraint_jacobian(t0, Q)
@@ -249,7 +239,7 @@ def project_rates(problem: Problem, t, Q, dQ, ddQ):
     undamped, sign-flipping error that shows as energy error; this removes it. Elastic
     rates are left alone: in floating IBS they belong to the convolution."""
     f = problem.rigid_mask()
-    M = _block_diag([b.mass_matrix(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])[np.ix_(f, f)]
+    M = block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])[np.ix_(f, f)]
     C_Q = problem.constraint_jacobian(t, Q)
     C_t, C_tt = problem.constraint_time_derivatives(t)
     Cf = C_Q[:, f]
@@ -315,7 +305,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
             ddQn, dQn = nm.new_rates(Qn, a_int, v_int)
             parts = list(zip(problem.coordinates, x, problem.split(Qn), problem.split(dQn), problem.split(ddQn)))
             r = np.concatenate([c.residual(t, *p) for c, *p in parts])
-            J = _block_diag([c.iteration_matrix(t, *p, nm) for c, *p in parts])
+            J = block_diag(*[c.iteration_matrix(t, *p, nm) for c, *p in parts])
             if m:
                 C_Q = problem.constraint_jacobian(t, Qn)
                 C_x = np.hstack([c.in_unknowns(C_Q[:, sl]) for c, sl in zip(problem.coordinates, problem.slices)])
