@@ -40,7 +40,7 @@ def build_fe_model(spec: BeamSpec, model: str = "beam", elements: int | None = N
         from irf_gen.solid_model import solid_beam_model
 
         return solid_beam_model(spec.length, spec.radius, spec.E, spec.rho, spec.nu,
-                                element_size or spec.radius, degree=2)
+                                element_size or spec.radius, degree=2, order=2)
     raise ValueError(f"--model must be 'beam' or 'solid', got {model!r}")
 
 
