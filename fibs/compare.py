@@ -217,6 +217,7 @@ def figures(name, signals, runs, methods, k, plots: Path):
             ax.loglog(m["wall_s"], err, "os"[i], color=color)
             ax.annotate(method.replace("ibs-reduced/", ""), (m["wall_s"], err), fontsize=7)
         ax.plot([], [], "os"[i], color=color, label=f"1 - R² ({signals[key][1]})")
+    ax.axvline(methods["ffr"]["wall_s"], color="k", ls="--", lw=1, label="ffr (the reference): wall time")
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel("1 - R² against ffr")
     ax.set_title(f"accuracy against wall time ({name})")
