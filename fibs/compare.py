@@ -84,10 +84,13 @@ def physics_checks(out) -> dict:
     """Momenta and energy after any pulse (t > 0.02 s), constraint residual, body lengths."""
     a = out.recorder.arrays()
     after = a["time"] > 0.02 + 1e-12
+    if not after.any():  # a run shorter than the pulse: judge all of it
+        after[:] = True
     E, L = a["total"][after], a["angular"][after]
     checks = {"linear_momentum_Ns": a["linear"][-1].tolist(),
               "angular_momentum_relative_change": float(np.ptp(L) / max(abs(L[0]), 1e-300)),
-              "energy_relative_drift": float(np.ptp(E) / abs(E[0])),
+              # relative to the energy, or to the largest kinetic energy where the total is ~0
+              "energy_relative_drift": float(np.ptp(E) / max(abs(E[0]), np.max(a["kinetic"]), 1e-300)),
               "max_constraint_violation_m": out.stats.get("max_constraint_violation", 0.0)}
     for body, (times, shapes) in out.recorder.configurations.items():
         if shapes and len(shapes[0]) > 2:

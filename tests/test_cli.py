@@ -48,3 +48,18 @@ def test_errors_are_one_line_with_a_fix(tmp_path, capsys):
     assert main(["run", "paper-beam", "--dt", "-1", "--out", str(tmp_path / "r.h5")]) == 2
     assert "dt" in capsys.readouterr().err
     assert main(["run", "no-such-example", "--out", str(tmp_path / "r.h5")]) == 2
+
+
+def test_compare_a_scene_writes_table_json_and_figures(tmp_path, monkeypatch):
+    """`fibs compare SCENE.toml`: ibs equals the ffr reference, figures and JSON are written."""
+    import json
+    from pathlib import Path
+
+    monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
+    scene = Path(__file__).parent.parent / "data" / "scenes" / "double-pendulum.toml"
+    assert main(["compare", str(scene), "--json", str(tmp_path / "s.json"), "--plots", str(tmp_path / "plots"),
+                 "--duration", "0.02", "--sweep", "4", "--nodes", "4"]) == 0
+    summary = json.loads((tmp_path / "s.json").read_text())
+    assert summary["methods"]["ibs"]["r2_v"] >= 0.999999 and summary["methods"]["ibs-reduced"]["k"] == 4
+    for figure in ("configurations", "histories", "spectra", "accuracy_vs_wall_time"):
+        assert (tmp_path / "plots" / f"{figure}.png").stat().st_size > 10_000
