@@ -160,6 +160,17 @@ class Problem:
         parts = [j.time_derivatives(t) for j in self.joints]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
+    def constraint_acceleration_rhs(self, t, Q, dQ):
+        """tau of Eq. 26: C_Q Qdd = tau = -C_tt - (d C_Q/dt) Qdot, the Jacobian's rate by
+        central differences along Qdot."""
+        _, C_tt = self.constraint_time_derivatives(t)
+        h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
+        dC_dt = (self.constraint_jacobian(t, Q + h * dQ) - self.constraint_jacobian(t, Q - h * dQ)) / (2 * h)
+        return -C_tt - dC_dt @ dQ
+
+    def mass_matrix(self, Q):
+        return block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(self.bodies, self.split(Q))])
+
     def rigid_mask(self):
         """The frame coordinates (R, theta, or a point mass's R), not the elastic ones."""
         mask = np.zeros(self.n, dtype=bool)
@@ -217,14 +228,11 @@ def initial_accelerations(problem: Problem, t0, Q, dQ):
     """Eq. 26 at t0: [M C_Q^T; C_Q 0] [Qdd; lambda_c] = [Q_v + F - K Q; tau]."""
     r0 = np.concatenate([b.residual(t0, Qb, dQb, np.zeros(b.n))
                          for b, Qb, dQb in zip(problem.bodies, problem.split(Q), problem.split(dQ))])
-    M = block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])
+    M = problem.mass_matrix(Q)
     if not problem.joints:
         return np.linalg.solve(M, -r0)
     C_Q = problem.constraint_jacobian(t0, Q)
-    _, C_tt = problem.constraint_time_derivatives(t0)
-    h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
-    dC_dt = (problem.constraint_jacobian(t0, Q + h * dQ) - problem.constraint_jacobian(t0, Q - h * dQ)) / (2 * h)
-    tau = -C_tt - dC_dt @ dQ
+    tau = problem.constraint_acceleration_rhs(t0, Q, dQ)
     m = problem.n_constraints
     K = np.block([[M, C_Q.T], [C_Q, np.zeros((m, m))]])
     sol = np.linalg.solve(K, np.concatenate([-r0, tau]))
@@ -239,17 +247,15 @@ def project_rates(problem: Problem, t, Q, dQ, ddQ):
     undamped, sign-flipping error that shows as energy error; this removes it. Elastic
     rates are left alone: in floating IBS they belong to the convolution."""
     f = problem.rigid_mask()
-    M = block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])[np.ix_(f, f)]
+    M = problem.mass_matrix(Q)[np.ix_(f, f)]
     C_Q = problem.constraint_jacobian(t, Q)
-    C_t, C_tt = problem.constraint_time_derivatives(t)
+    C_t, _ = problem.constraint_time_derivatives(t)
     Cf = C_Q[:, f]
     MinvCT = np.linalg.solve(M, Cf.T)
     S = Cf @ MinvCT
     dQ, ddQ = dQ.copy(), ddQ.copy()
     dQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ dQ + C_t)
-    h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
-    dC_dt = (problem.constraint_jacobian(t, Q + h * dQ) - problem.constraint_jacobian(t, Q - h * dQ)) / (2 * h)
-    ddQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ ddQ + dC_dt @ dQ + C_tt)
+    ddQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ ddQ - problem.constraint_acceleration_rhs(t, Q, dQ))
     return dQ, ddQ
 
 
