@@ -9,6 +9,7 @@ import pytest
 import scipy.linalg as sl
 
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
+from tolerances import assert_symmetric
 
 pytestmark = pytest.mark.dolfinx
 
@@ -102,7 +103,7 @@ def test_axial_stiffness_is_EA_over_h(model):
 
 def test_mass_symmetric_positive_definite(model):
     M = model.M.toarray()
-    assert np.array_equal(M, M.T)
+    assert_symmetric(M)  # FFCx kernels with FMA are not bitwise symmetric
     eig = np.linalg.eigvalsh(M)
     assert eig.min() > 0
     sl.cholesky(M)  # raises if not positive definite
@@ -110,7 +111,7 @@ def test_mass_symmetric_positive_definite(model):
 
 def test_stiffness_symmetric_with_exactly_three_rigid_modes(model):
     M, K = model.M.toarray(), model.K.toarray()
-    assert np.abs(K - K.T).max() <= 1e-14 * np.abs(K).max()
+    assert_symmetric(K)
     w2 = sl.eigh(K, M, eigvals_only=True)
     w2_first_bending = (2 * np.pi * euler_bernoulli_hz(model, BETA_L["free-free"][0])) ** 2
     near_zero = np.abs(w2) < 1e-6 * w2_first_bending
@@ -131,7 +132,7 @@ def test_reference_conditions_leave_123_flexible_dofs_and_no_rigid_mode(model, k
     B = constrained_basis(reference_constraints(model, kind))
     assert B.shape == (126, 123)
     M_ff, K_ff = held(model, kind)
-    assert np.allclose(K_ff, K_ff.T, rtol=0, atol=1e-14 * np.abs(K_ff).max())
+    assert_symmetric(K_ff)
     sl.cholesky(K_ff)  # positive definite: no (near-)zero eigenvalue left
     w2 = sl.eigh(K_ff, M_ff, eigvals_only=True)
     lowest_expected = (2 * np.pi * euler_bernoulli_hz(model, BETA_L["cantilever"][0])) ** 2

@@ -12,6 +12,7 @@ import scipy.sparse as sp
 
 from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
 from stepper.body_file import FORMAT, INERTIA_KEYS, VERSION, BodyFileError, load_irf, read_body
+from tolerances import roundoff
 
 pytestmark = pytest.mark.dolfinx
 
@@ -106,7 +107,7 @@ def test_stored_data_is_physically_consistent(good_file):
         for name in ("full", "reduction"):
             cs = b.coordinates(name)
             B = cs.basis.toarray()
-            assert np.allclose(cs.M_ff, B.T @ b.free_M.toarray() @ B, rtol=1e-13, atol=0)
+            assert np.abs(cs.M_ff - B.T @ b.free_M.toarray() @ B).max() <= roundoff(cs.M_ff)
             w2 = sl.eigh(cs.K_ff, cs.M_ff, eigvals_only=True)
             assert np.allclose(cs.frequencies_hz, np.sqrt(w2) / (2 * np.pi), rtol=1e-9)
             H, dt = load_irf(b, name)

@@ -11,6 +11,7 @@ from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
 from stepper.body_file import INERTIA_KEYS, Inertia
 from stepper.floating_frame import mass_matrix, quadratic_velocity, rotation, rotation_derivative
+from tolerances import assert_symmetric, roundoff
 
 pytestmark = pytest.mark.dolfinx
 
@@ -86,13 +87,13 @@ def test_S3_is_skew_and_S2_is_the_translational_part_of_M_ff(beam, pinned):
     model = beam["model"]
     S2, S3, M_ff = d["S2"], d["S3"], d["M_ff"]
     scale = np.abs(M_ff).max()
-    assert np.abs(S3 + S3.T).max() <= 1e-15 * scale
+    assert np.abs(S3 + S3.T).max() <= roundoff(M_ff)
     assert np.abs(S3).max() > 1e-3 * scale  # skew, not zero
-    assert np.abs(S2 - S2.T).max() <= 1e-15 * scale
+    assert_symmetric(S2)
     # translational part: M with the rotation rows/columns removed
     t = (model.dof_component < 2).astype(float)
     Mt = model.M.toarray() * np.outer(t, t)
-    assert np.abs(S2 - B.T @ Mt @ B).max() <= 1e-14 * scale
+    assert np.abs(S2 - B.T @ Mt @ B).max() <= roundoff(M_ff)
     # and what is left of M_ff is the rotary inertia of the section rotations, rho I h/6 [[2,1],[1,2]]
     x = model.node_coords[:, 0]
     Mr = np.zeros((model.n_dofs, model.n_dofs))
@@ -180,7 +181,7 @@ def test_mass_matrix_reproduces_brute_force_kinetic_energy(request, model_name, 
         R_dot, theta, theta_dot = rng.standard_normal(2), rng.uniform(-np.pi, np.pi), 5 * rng.standard_normal()
         Q_dot = np.concatenate([R_dot, [theta_dot], q_dot])
         M = mass_matrix(inertia, d["M_ff"], theta, q)
-        assert np.allclose(M, M.T, rtol=0, atol=1e-14 * np.abs(M).max())
+        assert_symmetric(M)
         T_frame = 0.5 * Q_dot @ M @ Q_dot
         T_nodes = brute_force_kinetic_energy(model, B, R_dot, theta, theta_dot, q, q_dot)
         assert T_frame == pytest.approx(T_nodes, rel=1e-12)

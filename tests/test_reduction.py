@@ -7,38 +7,39 @@ full one and the error cannot grow with k.
 """
 import numpy as np
 import pytest
-import scipy.linalg as sl
 
 from irf_gen.reduction import lagrange_basis, lagrange_stations, reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
+from tolerances import generalized_eigenvalues
 
 pytestmark = pytest.mark.dolfinx
 
 KS = [4, 6, 8, 10, 12]
 
 
-def eigenvalues(M, K, count=None):
-    w2 = sl.eigh(K, M, eigvals_only=True)
-    return w2 if count is None else w2[:count]
-
-
 def full_eigenvalues(model, kind):
+    """Eigenvalues of the held model and their round-off bounds."""
     B = constrained_basis(reference_constraints(model, kind)).toarray()
-    return eigenvalues(B.T @ model.M.toarray() @ B, B.T @ model.K.toarray() @ B)
+    return generalized_eigenvalues(B.T @ model.K.toarray() @ B, B.T @ model.M.toarray() @ B)
 
 
 def reduced_eigenvalues(model, k, kind):
     T = reduction(model, k, kind).T
-    return eigenvalues(T.T @ model.M.toarray() @ T, T.T @ model.K.toarray() @ T)
+    return generalized_eigenvalues(T.T @ model.K.toarray() @ T, T.T @ model.M.toarray() @ T)
 
 
 @pytest.mark.parametrize("model_name", ["paper_beam", "paper_coupler"])
 def test_reduced_frequencies_converge_to_the_full_model(request, model_name):
     model = request.getfixturevalue(model_name)
-    full = np.sqrt(full_eigenvalues(model, "pinned-roller")[:3])
-    errors = np.array([np.sqrt(reduced_eigenvalues(model, k, "pinned-roller")[:3]) / full - 1 for k in KS])
+    full, full_error = (a[:3] for a in full_eigenvalues(model, "pinned-roller"))
+    errors, roundoff = [], []
+    for k in KS:
+        red, red_error = (a[:3] for a in reduced_eigenvalues(model, k, "pinned-roller"))
+        errors.append(np.sqrt(red / full) - 1)
+        roundoff.append((red_error + full_error) / (2 * full))  # of the frequency ratio: half the eigenvalues'
+    errors, roundoff = np.array(errors), np.array(roundoff)
     # non-increasing with k (nested Ritz subspaces), up to round-off
-    assert np.all(np.diff(errors, axis=0) <= 1e-12), errors
+    assert np.all(np.diff(errors, axis=0) <= roundoff[1:] + roundoff[:-1]), errors
     assert np.all(errors[[KS.index(10), KS.index(12)]] < 1e-3), errors
     # and it is a real convergence: the coarse reduction is visibly worse
     assert errors[0, 0] > 10 * errors[-1, 0]
@@ -49,11 +50,16 @@ def test_reduced_frequencies_converge_to_the_full_model(request, model_name):
 def test_reduced_eigenvalues_bound_the_full_ones_from_above(request, model_name, kind):
     """Cauchy interlacing for a Ritz subspace of the held FE model: lambda_i^red >= lambda_i."""
     model = request.getfixturevalue(model_name)
-    full = full_eigenvalues(model, kind)
+    full, full_error = full_eigenvalues(model, kind)
     for k in (3, 5, 8, 12):
-        red = reduced_eigenvalues(model, k, kind)
-        assert red.size == 2 * k - 3
-        assert np.all(red >= full[:red.size] * (1 - 1e-10)), (k, red / full[:red.size])
+        red, red_error = reduced_eigenvalues(model, k, kind)
+        m = red.size
+        assert m == 2 * k - 3
+        # up to the round-off of both eigensolutions (the coupler's pair is ill-conditioned)
+        slack = red_error + full_error[:m]
+        assert np.all(red >= full[:m] - slack), (k, red / full[:m], slack / full[:m])
+        if k <= 5:  # coarse bases: the Ritz gap itself stands clear of the round-off
+            assert np.all(red - full[:m] > slack), (k, red / full[:m], slack / full[:m])
 
 
 @pytest.mark.parametrize("kind", ["pinned-roller", "clamped"])

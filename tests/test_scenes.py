@@ -14,6 +14,7 @@ from fibs.cli import main as fibs_main
 from fibs.examples import paper_beam
 from stepper.body_file import BodyFileError
 from stepper.metrics import r_squared
+from stepper.integrator import NewtonSettings
 from stepper.newmark import Newmark
 from stepper.scene import SceneError, build, load_scene, parse_scene
 from stepper.simulate import simulate
@@ -108,7 +109,8 @@ def test_without_rotation_centrifugal_and_coriolis_change_nothing():
     """An axial pulse does not turn the beam: theta_dot = 0, the terms vanish identically."""
     on = run_raw(beam_scene("ffr", ALL, direction=(1.0, 0.0)))
     off = run_raw(beam_scene("ffr", ["floating_frame", "elasticity"], direction=(1.0, 0.0)))
-    assert np.array_equal(tip(on), tip(off))
+    # equal to the Newton tolerance: the iteration matrices differ, the equations do not
+    assert np.max(np.abs(tip(on) - tip(off))) <= 10 * NewtonSettings().tolerance
     assert np.max(np.abs(on.recorder.angle("beam")["angular_velocity"])) == 0.0
 
 
