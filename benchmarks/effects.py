@@ -17,7 +17,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _common import log, machine, write_json  # noqa: E402
-from fibs.cli import scene_generator  # noqa: E402  (fibs sets single-threaded BLAS, as the command line)
+from fibs.body_sources import scene_generator  # noqa: E402  (fibs sets single-threaded BLAS, as the command line)
 from stepper.scene import build, parse_scene  # noqa: E402
 from stepper.simulate import simulate  # noqa: E402
 

@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from fibs.body_sources import example_body, scene_generator
 from stepper.body_file import BodyFileError, read_body
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
@@ -77,25 +78,6 @@ def info_text(path) -> str:
 
 def cmd_info(args):
     print(info_text(args.file))
-
-
-def example_body(body_name, method, k, dt, duration, body_file=None):
-    """The body file a method needs: the given one, or the cached preset (made on first use)."""
-    from fibs.presets import cached_body
-    from stepper.methods import coordinate_set_of
-
-    if body_file:
-        return read_body(body_file)
-    reduced = coordinate_set_of(method) == "reduction"
-    return cached_body(body_name, dt, duration, k if reduced else None, method == "ibs",
-                       log=lambda m: print(m, file=sys.stderr))
-
-
-def scene_generator(spec, dt, duration, reduce_k, full_irf, damping, measured=None):
-    from fibs.presets import generated_body
-
-    return generated_body(spec, dt, duration, reduce_k, full_irf, damping, measured,
-                          log=lambda m: print(m, file=sys.stderr))
 
 
 def run_scene(args):

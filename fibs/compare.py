@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fibs.cli import example_body
+from fibs.body_sources import example_body, scene_generator
 from fibs.examples import EXAMPLES
 from stepper.metrics import r_squared, raae
 from stepper.newmark import Newmark
@@ -33,7 +33,6 @@ def _run(name, method, k, dt, duration, log):
     """One run of a preset or a scene file: its outcome and wall time (s), set-up included."""
     t0 = time.perf_counter()
     if name.endswith(".toml"):
-        from fibs.cli import scene_generator
         from stepper.scene import build, load_scene
 
         scene = load_scene(name, scene_generator, {"method": method, "dt": dt, "duration": duration, "reduce": k})

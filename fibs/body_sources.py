@@ -1,0 +1,26 @@
+"""Where the commands get their body files: a given file, a cached preset, or one a scene
+asks for (generated on first use, then cached). Shared by ``fibs run`` and ``fibs compare``."""
+import sys
+
+from stepper.body_file import read_body
+
+
+def _log(message):
+    print(message, file=sys.stderr)
+
+
+def example_body(body_name, method, k, dt, duration, body_file=None):
+    """The body file a method needs: the given one, or the cached preset (made on first use)."""
+    from fibs.presets import cached_body
+    from stepper.methods import coordinate_set_of
+
+    if body_file:
+        return read_body(body_file)
+    reduced = coordinate_set_of(method) == "reduction"
+    return cached_body(body_name, dt, duration, k if reduced else None, method == "ibs", log=_log)
+
+
+def scene_generator(spec, dt, duration, reduce_k, full_irf, damping, measured=None):
+    from fibs.presets import generated_body
+
+    return generated_body(spec, dt, duration, reduce_k, full_irf, damping, measured, log=_log)
