@@ -14,7 +14,10 @@ import dolfinx.fem.petsc
 import ufl
 from dolfinx.io import gmshio
 
-logging.getLogger().setLevel(logging.WARNING)  # FFCx's compiler chatter on first use of a form
+# FFCx adds a handler to the root logger and distutils (which compiles each new form) resets
+# the root level to INFO: keep its "building ..." chatter out of the user's terminal.
+for _handler in logging.getLogger().handlers:
+    _handler.setLevel(logging.WARNING)
 
 DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
 _NEW_API = DOLFINX_VERSION >= (0, 7)
