@@ -32,22 +32,45 @@ class DirectHistory:
 
 
 class PartitionedHistory:
-    """Same sum as DirectHistory, by partitioned FFT convolution."""
+    """Same sum as DirectHistory, by partitioned FFT convolution.
 
-    def __init__(self, H: np.ndarray, capacity: int, block: int = 16):
+    ``H`` may be a StoredIRF (stepper.body_file), read segment by segment and never held
+    whole. The kernel spectra of the short segments (used often) are kept; a segment whose
+    spectrum would exceed ``keep_bytes`` (the long ones, used a few times in a run) is
+    transformed again from H at each use. The paper beam (123 x 123 x 8001 samples, 0.97 GB)
+    keeps 0.25 GB where all spectra would take 1.94 GB.
+    """
+
+    SLAB_BYTES = 2**27  # a segment is transformed in slabs of input columns of at most this size
+
+    def __init__(self, H, capacity: int, block: int = 16, keep_bytes: int = 2**27):
         n_out, n_in, n_t = H.shape
-        self.block, self.count = block, 0
+        self.H, self.block, self.count = H, block, 0
         self.mu = np.zeros((capacity, n_in))
         self.acc = np.zeros((capacity + 2, n_out))  # far-field contributions per output index
         self.near = np.ascontiguousarray(np.moveaxis(H[:, :, 2:2 + block], 2, 0))  # (B, o, i), lag 2+r
-        self.segments = []  # (length L, first lag, kernel spectrum (L+1, o, i))
+        self.segments = []  # (length L, first lag, kernel spectrum (L+1, o, i) or None: transform at use)
         L, first = block, 2 + block
         while first < min(n_t, capacity + 2):
-            # transform along H's contiguous time axis (zero-padded to 2L), then store by frequency
-            spectrum = scipy.fft.rfft(H[:, :, first:first + L], n=2 * L, axis=-1, workers=-1)
-            self.segments.append((L, first, np.ascontiguousarray(np.moveaxis(spectrum, 2, 0))))
+            spectrum = None
+            if (L + 1) * n_out * n_in * 16 <= keep_bytes:
+                spectrum = np.empty((L + 1, n_out, n_in), complex)
+                for columns, part in self._spectrum_slabs(L, first):
+                    spectrum[:, :, columns] = part
+            self.segments.append((L, first, spectrum))
             first += L
             L *= 2
+
+    def _spectrum_slabs(self, L, first):
+        """The kernel spectrum of lags [first, first + L), zero-padded to 2L, by frequency:
+        (input columns, (L+1, o, columns)) slab by slab."""
+        segment = self.H[:, :, first:first + L]
+        n_out, n_in = segment.shape[:2]
+        width = max(1, self.SLAB_BYTES // (16 * n_out * (L + 1)))
+        for i0 in range(0, n_in, width):
+            # transform along H's contiguous time axis, then order by frequency
+            part = scipy.fft.rfft(segment[:, i0:i0 + width], n=2 * L, axis=-1, workers=-1)
+            yield slice(i0, i0 + width), np.moveaxis(part, 2, 0)
 
     def push(self, mu: np.ndarray) -> None:
         self.mu[self.count] = mu
@@ -56,15 +79,17 @@ class PartitionedHistory:
             if self.count % L:
                 continue
             start = self.count - L  # the input block [start, count) just completed
-            u = np.fft.rfft(self.mu[start:self.count], n=2 * L, axis=0)  # (L+1, i)
-            y = np.fft.irfft(np.einsum("foi,fi->fo", spectrum, u), n=2 * L, axis=0)[: 2 * L - 1]
             lo = start + first
             hi = min(lo + 2 * L - 1, self.acc.shape[0])
-            if hi > lo:
-                self.acc[lo:hi] += y[: hi - lo]
+            if hi <= lo:
+                continue
+            u = np.fft.rfft(self.mu[start:self.count], n=2 * L, axis=0)[:, :, None]  # (L+1, i, 1)
+            slabs = [(slice(None), spectrum)] if spectrum is not None else self._spectrum_slabs(L, first)
+            y = sum(np.matmul(part, u[:, columns])[:, :, 0] for columns, part in slabs)
+            self.acc[lo:hi] += np.fft.irfft(y, n=2 * L, axis=0)[: hi - lo]
 
     def history(self) -> np.ndarray:
         k = self.count
-        recent = min(k, self.block)  # lags 2 .. 1+recent act on inputs k-1, k-2, ...
+        recent = min(k, self.near.shape[0])  # lags 2 .. 1+recent act on inputs k-1, k-2, ...
         near = np.einsum("roi,ri->o", self.near[:recent], self.mu[k - 1::-1][:recent]) if recent else 0.0
         return self.acc[k + 1] + near

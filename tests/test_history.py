@@ -5,11 +5,13 @@ import pytest
 from stepper.history import DirectHistory, PartitionedHistory
 
 
-@pytest.mark.parametrize("n_out,n_in,n_t,block", [(3, 3, 200, 4), (4, 2, 1000, 16), (2, 5, 37, 16), (1, 1, 5, 2)])
-def test_partitioned_equals_direct(n_out, n_in, n_t, block):
+@pytest.mark.parametrize("keep_bytes", [2**28, 2**12])  # all spectra kept; long segments transformed at use
+@pytest.mark.parametrize("n_out,n_in,n_t,block", [(3, 3, 200, 4), (4, 2, 1000, 16), (2, 5, 37, 16), (1, 1, 5, 2),
+                                                  (2, 3, 10, 16)])  # shorter than the near field (3-16 steps)
+def test_partitioned_equals_direct(n_out, n_in, n_t, block, keep_bytes):
     rng = np.random.default_rng(n_t)
     H = rng.standard_normal((n_out, n_in, n_t))
-    direct, fast = DirectHistory(H, n_t - 1), PartitionedHistory(H, n_t - 1, block)
+    direct, fast = DirectHistory(H, n_t - 1), PartitionedHistory(H, n_t - 1, block, keep_bytes)
     worst = 0.0
     for _ in range(n_t - 1):
         a, b = direct.history(), fast.history()
