@@ -7,6 +7,7 @@
 Residuals read r = M(Q) Qdd + K Q - Q_v - F(t, Q); the integrators drive them to zero.
 """
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -17,6 +18,7 @@ from stepper.material_points import material_point
 
 
 BODY_EFFECTS = frozenset({"floating_frame", "centrifugal", "coriolis", "geometric_stiffening"})
+RESIDUAL_ONLY = SimpleNamespace(c_a=0.0, c_v=0.0)  # Newton coefficients that leave just the residual
 
 
 @dataclass(frozen=True)
@@ -44,7 +46,7 @@ class FloatingBody:
     def __post_init__(self):
         self.inertia = self.coords.inertia
         self.M_ff, self.K_ff = self.coords.M_ff, self.coords.K_ff
-        self._force_points, self.torques = [], []
+        self.torques = []
         self.g = np.asarray(self.gravity, float)
         unknown = set(self.effects) - BODY_EFFECTS
         if unknown:
@@ -58,6 +60,12 @@ class FloatingBody:
                 raise ValueError(f"body {self.name!r}: geometric_stiffening needs the body file's "
                                  "matrices/K_geometric (beam models); regenerate it with `fibs irf`")
             self.K_spin = self.coords.K_geometric
+        empty = np.zeros((0, 0))
+        self._elastic_matrices = tuple(np.ascontiguousarray(m, dtype=float) for m in (
+            self.M_ff, self.K_ff, empty if self.damping is None else self.damping,
+            empty if self.K_spin is None else self.K_spin))
+        self._no_coupling = np.zeros(0)
+        self._points, self._shapes = np.zeros((0, 2)), np.zeros((0, 2, self.coords.n))
 
     n_frame = 3  # R, theta
 
@@ -67,7 +75,9 @@ class FloatingBody:
 
     def add_force(self, force: PointForce) -> None:
         self.forces.append(force)
-        self._force_points.append(self.point(*force.point))
+        h = self.point(*force.point)
+        self._points = np.vstack([self._points, h.p0[None]])
+        self._shapes = np.ascontiguousarray(np.concatenate([self._shapes, h.N[None]]))
 
     def add_torque(self, torque) -> None:
         self.torques.append(torque)
@@ -82,71 +92,65 @@ class FloatingBody:
         dQ = np.concatenate([self.dR0, [self.dtheta0], np.zeros(self.coords.n)])
         return Q, dQ
 
-    def mass_matrix(self, Q):
-        """Eq. 12's M(Q); without the floating frame the constant M of the initial state (Eq. 28)."""
+    def mass_rows(self, Q):
+        """Eq. 12's frame rows of M(Q) (3 x n); without the floating frame those of the initial state (Eq. 28)."""
         if not self.floating:
-            if not hasattr(self, "_mass0"):
-                self._mass0 = ff.mass_matrix(self.inertia, self.M_ff, self.theta0, np.zeros(self.coords.n))
-            return self._mass0
+            if not hasattr(self, "_rows0"):
+                self._rows0 = ff.mass_rows(self.inertia, self.theta0, np.zeros(self.coords.n))
+            return self._rows0
         key = Q.tobytes()  # residual, iteration matrix and energies ask at the same Q
-        if getattr(self, "_mass_key", None) != key:
-            self._mass_key, self._mass = key, ff.mass_matrix(self.inertia, self.M_ff, Q[2], Q[3:])
-        return self._mass
+        if getattr(self, "_rows_key", None) != key:
+            self._rows_key, self._rows = key, ff.mass_rows(self.inertia, Q[2], Q[3:])
+        return self._rows
+
+    def mass_matrix(self, Q):
+        return ff.assemble_symmetric(self.mass_rows(Q), self.M_ff)
 
     def _frame(self, Q):
         """Angle and elastic coordinates at which the kinematics are evaluated (frozen if linear)."""
         return (Q[2], Q[3:]) if self.floating else (self.theta0, np.zeros(self.coords.n))
 
-    def generalized_force(self, t, Q):
-        F = np.zeros(self.n)
-        for force, h in zip(self.forces, self._force_points):
-            f = force.magnitude(t) * np.asarray(force.direction, float)
-            theta, q = self._frame(Q)
+    def _loads(self, t, Q):
+        """Point forces (inertial, N) at time t, and the torque (N m)."""
+        forces = np.zeros((len(self.forces), 2))
+        for i, force in enumerate(self.forces):
+            forces[i] = force.magnitude(t) * np.asarray(force.direction, float)
             if force.frame == "body":
-                f = ff.rotation(Q[2]) @ f
-            F += ff.point_jacobian(theta, h.p0 + h.N @ q, h.N).T @ f
-        for torque in self.torques:
-            F[2] += torque.magnitude(t)
-        if self.g.any():  # virtual work of rho g over the body
-            theta, q = self._frame(Q)
-            A, A_t = ff.rotation(theta), ff.rotation_derivative(theta)
-            F += np.concatenate([self.inertia.mass * self.g, [self.g @ A_t @ ff.first_moment(self.inertia, q)],
-                                 self.inertia.S1.T @ (A.T @ self.g)])
-        return F
+                forces[i] = ff.rotation(Q[2]) @ forces[i]
+        return forces, sum(torque.magnitude(t) for torque in self.torques)
+
+    def generalized_force(self, t, Q):
+        forces, torque = self._loads(t, Q)
+        return ff._generalized_force(*self.inertia.arrays, *self._frame(Q), self._points, self._shapes, forces,
+                                     float(torque), self.g)
+
+    def newton_terms(self, t, Q, dQ, ddQ, nm, coupling=None):
+        """Eq. 12 (or 15) as r = M Qdd + K Q - Q_v - F, and Newton's matrix c_a M + c_v D + K in
+        the frame rows and columns: (r, frame-frame, frame-elastic, elastic-frame). Exact in the
+        inertia-dominant terms; the neglected ones are O(theta_dot^2 beta dt^2) relative, so
+        Newton converges in a few iterations. With ``coupling`` (floating IBS, Eq. 14) the
+        elastic structure's own force is the coupling factor lambda, whose response the IRFs give."""
+        theta, q = self._frame(Q)
+        return ff._newton_terms(*self.inertia.arrays, *self._elastic_matrices, self.floating,
+                                float(self.terms["centrifugal"]), float(self.terms["coriolis"]), float(theta), q,
+                                Q, dQ, ddQ, self._no_coupling if coupling is None else coupling,
+                                self.generalized_force(t, Q), nm.c_a, nm.c_v)
 
     def residual(self, t, Q, dQ, ddQ, coupling=None):
-        """Eq. 12 (or 15) as M Qdd + K Q - Q_v - F. With ``coupling`` (floating IBS, Eq. 14)
-        the elastic structure's own force M_ff q_f'' + K_ff q_f is the coupling factor lambda,
-        whose response the IRFs give."""
-        r = self.mass_matrix(Q) @ ddQ
-        if self.floating:
-            r -= ff.quadratic_velocity(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:], **self.terms)
-        if coupling is None:
-            r[3:] += self.K_ff @ Q[3:]
-            if self.damping is not None:
-                r[3:] += self.damping @ dQ[3:]
-        else:  # the IRFs hold M_ff, C_ff and K_ff
-            r[3:] += coupling - self.M_ff @ ddQ[3:]
-        if self.K_spin is not None:  # axial pre-stress of the spin (not in Eq. 12)
-            r[3:] += dQ[2] ** 2 * self.K_spin @ Q[3:]
-        return r - self.generalized_force(t, Q)
+        return self.newton_terms(t, Q, dQ, ddQ, RESIDUAL_ONLY, coupling)[0]
 
-    def iteration_matrix(self, t, Q, dQ, ddQ, nm, coupling=False):
-        """c_a M + c_v D + K: exact in the inertia-dominant terms; the neglected ones are
-        O(theta_dot^2 beta dt^2) relative, so Newton converges in a few iterations.
-        With ``coupling`` the elastic block c_a M_ff + K_ff is left out (lambda stands for it)."""
-        J = nm.c_a * self.mass_matrix(Q)
-        if self.floating:
-            J += nm.c_v * ff.velocity_jacobian(self.inertia, Q[2], dQ[2], Q[3:], dQ[3:], **self.terms)
-        if coupling:
-            J[3:, 3:] -= nm.c_a * self.M_ff
-        else:
-            J[3:, 3:] += self.K_ff
-            if self.damping is not None:
-                J[3:, 3:] += nm.c_v * self.damping
+    n_border = 3  # the iteration matrix's rows and columns that change from step to step
+
+    def elastic_iteration_block(self, t, Q, dQ, ddQ, nm, coupling=False):
+        """The elastic block of c_a M + c_v D + K; with ``coupling`` without c_a M_ff + K_ff
+        (lambda stands for them)."""
+        J = np.zeros((self.coords.n, self.coords.n)) if coupling else nm.c_a * self.M_ff + self.K_ff
+        if not coupling and self.damping is not None:
+            J += nm.c_v * self.damping
+        if self.floating and self.terms["coriolis"]:
+            J -= nm.c_v * 2 * dQ[2] * self.inertia.S3
         if self.K_spin is not None:
-            J[3:, 3:] += dQ[2] ** 2 * self.K_spin
-            J[3:, 2] += nm.c_v * 2 * dQ[2] * self.K_spin @ Q[3:]
+            J += dQ[2] ** 2 * self.K_spin
         return J
 
     def point_state(self, h: PointHandle, Q, dQ, ddQ):
@@ -167,13 +171,15 @@ class FloatingBody:
     def energies(self, Q, dQ):
         """Kinetic and potential (strain + gravity) energy (J)."""
         height = self.inertia.mass * Q[:2] + ff.rotation(Q[2]) @ ff.first_moment(self.inertia, Q[3:])
-        return ff.kinetic_energy(self.mass_matrix(Q), dQ), 0.5 * Q[3:] @ self.K_ff @ Q[3:] - self.g @ height
+        rows = self.mass_rows(Q)
+        kinetic = 0.5 * (dQ[:3] @ (rows @ dQ) + dQ[3:] @ (rows[:, 3:].T @ dQ[:3] + self.M_ff @ dQ[3:]))
+        return kinetic, 0.5 * Q[3:] @ self.K_ff @ Q[3:] - self.g @ height
 
     def momenta(self, Q, dQ):
-        return ff.momenta(self.mass_matrix(Q), self.inertia, Q, dQ)
+        return ff.momenta(self.mass_rows(Q), self.inertia, Q, dQ)
 
     def momentum_matrix(self, Q):
-        return ff.momentum_matrix(self.mass_matrix(Q), self.inertia, Q)
+        return ff.momentum_matrix(self.mass_rows(Q), self.inertia, Q)
 
     def momentum_rate(self, t, Q):
         """d/dt [p, J] from the external loads: sum F and torque about the origin, R x F + F_theta."""
@@ -242,8 +248,14 @@ class PointMass:
             F = F + force.magnitude(t) * np.asarray(force.direction, float)
         return self.M @ ddQ - F
 
-    def iteration_matrix(self, t, Q, dQ, ddQ, nm):
-        return nm.c_a * self.M
+    n_border = 2
+
+    def newton_terms(self, t, Q, dQ, ddQ, nm):
+        """Residual and Newton's matrix (all frame: R), as FloatingBody.newton_terms."""
+        return self.residual(t, Q, dQ, ddQ), nm.c_a * self.M, np.zeros((2, 0)), np.zeros((0, 2))
+
+    def elastic_iteration_block(self, t, Q, dQ, ddQ, nm):
+        return np.zeros((0, 0))
 
     def point_state(self, h, Q, dQ, ddQ):
         return Q, dQ, ddQ
@@ -318,7 +330,13 @@ class LinearFEBody:
             r -= h.N.T @ (force.magnitude(t) * np.asarray(force.direction, float))
         return r
 
-    def iteration_matrix(self, t, Q, dQ, ddQ, nm):
+    n_border = 0  # constant M and K: the whole iteration matrix is one constant block
+
+    def newton_terms(self, t, Q, dQ, ddQ, nm):
+        """Residual, and no frame border: the constant block is all of Newton's matrix."""
+        return self.residual(t, Q, dQ, ddQ), np.zeros((0, 0)), np.zeros((0, self.n)), np.zeros((self.n, 0))
+
+    def elastic_iteration_block(self, t, Q, dQ, ddQ, nm):
         return nm.c_a * self.M + self.K
 
     def point_state(self, h, Q, dQ, ddQ):

@@ -4,7 +4,7 @@ A body file holds one flexible body: its free-free matrices, DOF map, and for ea
 elastic coordinates (``full`` at the root, ``reduction`` when reduced) the constrained
 auxiliary structure's matrices, floating-frame inertia data, frequencies and IRFs.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import h5py
@@ -38,6 +38,15 @@ class Inertia:
     I04: np.ndarray  # (n,)
     S2: np.ndarray  # (n, n)
     S3: np.ndarray  # (n, n), skew
+
+    @property
+    def arrays(self) -> tuple:
+        """(mass, I0, S1, I02, I03, I04, S2, S3) as contiguous float64, for the compiled kernels."""
+        if "_arrays" not in self.__dict__:
+            values = [getattr(self, f.name) for f in fields(self)]
+            object.__setattr__(self, "_arrays", tuple(
+                float(v) if np.ndim(v) == 0 else np.ascontiguousarray(v, dtype=float) for v in values))
+        return self.__dict__["_arrays"]
 
 
 @dataclass(frozen=True)
@@ -224,9 +233,32 @@ def measured_irf(body: Body, coordinates: str) -> IRF:
     return IRF(H=H, dt=float(H.attrs["dt"]), method=str(H.attrs.get("method", "")), attrs=dict(H.attrs))
 
 
-def load_irf(body: Body, coordinates: str, n_samples: int | None = None, source: str = "computed"):
-    """The IRF of one coordinate set in memory (first ``n_samples`` samples), checked finite:
-    the computed one, or (``source="measured"``) the measured-style one. Returns (H, dt)."""
+class StoredIRF:
+    """An IRF left on disk: slices ``H[:, :, a:b]`` are read when asked for and checked finite,
+    so a history can transform it segment by segment without a copy of the whole (0.97 GB for
+    the paper beam) in memory."""
+
+    def __init__(self, dataset, n_samples, path, where):
+        self._dataset, self.path, self.where = dataset, path, where
+        self.shape = dataset.shape[:2] + (n_samples,)
+
+    def __getitem__(self, index):
+        rows, cols, lags = index
+        if isinstance(lags, slice):
+            lags = slice(*lags.indices(self.shape[2])[:2])
+        elif not 0 <= lags < self.shape[2]:
+            raise IndexError(f"lag {lags} outside the {self.shape[2]} samples used")
+        H = self._dataset[rows, cols, lags]
+        if not np.all(np.isfinite(H)):
+            raise BodyFileError(self.path, self.where, "contains NaN or Inf", "regenerate the IRFs with `fibs irf`")
+        return H
+
+
+def load_irf(body: Body, coordinates: str, n_samples: int | None = None, source: str = "computed",
+             in_memory: bool = True):
+    """The IRF of one coordinate set (first ``n_samples`` samples), checked finite: the
+    computed one, or (``source="measured"``) the measured-style one. Returns (H, dt); H is an
+    array, or with ``in_memory=False`` a StoredIRF read slice by slice."""
     if source == "measured":
         irf, where = measured_irf(body, coordinates), "dataset /measured/irf/H"
     elif source == "computed":
@@ -241,7 +273,5 @@ def load_irf(body: Body, coordinates: str, n_samples: int | None = None, source:
         raise BodyFileError(body.path, where, f"holds {have} samples ({(have - 1) * irf.dt:g} s) but the run "
                             f"needs {n_samples} ({(n_samples - 1) * irf.dt:g} s)",
                             "regenerate with a longer `fibs irf --duration`, or shorten the run")
-    H = np.asarray(irf.H[:, :, : (n_samples or have)])
-    if not np.all(np.isfinite(H)):
-        raise BodyFileError(body.path, where, "contains NaN or Inf", "regenerate the IRFs with `fibs irf`")
-    return H, irf.dt
+    stored = StoredIRF(irf.H, n_samples or have, body.path, where)
+    return (stored[:, :, :] if in_memory else stored), irf.dt

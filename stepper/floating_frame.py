@@ -1,21 +1,26 @@
 """Planar floating frame of reference (paper section 2): mass matrix and quadratic velocity
 vector of Eq. 12 for one flexible body with coordinates Q = [R_x, R_y, theta, q_f].
 
-Pure functions of the inertia data (stepper.body_file.Inertia) and the state.
+Pure functions of the inertia data (stepper.body_file.Inertia) and the state. The formulas
+are compiled kernels (stepper.compiled) over the inertia arrays ``Inertia.arrays`` =
+(mass, I0, S1, I02, I03, I04, S2, S3); the functions taking an ``Inertia`` unpack it.
 """
 import numpy as np
 
 from stepper.body_file import Inertia
+from stepper.compiled import kernel
 
 I_TILDE = np.array([[0.0, 1.0], [-1.0, 0.0]])  # A_theta^T A
 
 
+@kernel
 def rotation(theta: float) -> np.ndarray:
     """A of Eq. 4."""
     c, s = np.cos(theta), np.sin(theta)
     return np.array([[c, -s], [s, c]])
 
 
+@kernel
 def rotation_derivative(theta: float) -> np.ndarray:
     """A_theta = dA/dtheta (Eq. 9)."""
     c, s = np.cos(theta), np.sin(theta)
@@ -27,20 +32,48 @@ def first_moment(inertia: Inertia, q: np.ndarray) -> np.ndarray:
     return inertia.I0 + inertia.S1 @ q
 
 
+@kernel
+def _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q):
+    A, A_t = rotation(theta), rotation_derivative(theta)
+    rows = np.zeros((3, 3 + q.size))
+    rows[0, 0] = rows[1, 1] = mass
+    rows[:2, 2] = A_t @ (I0 + S1 @ q)
+    rows[2, :2] = rows[:2, 2]
+    rows[:2, 3:] = A @ S1
+    rows[2, 2] = I02 + 2 * (I03 @ q) + q @ (S2 @ q)
+    rows[2, 3:] = I04 + q @ S3
+    return rows
+
+
+def mass_rows(inertia: Inertia, theta: float, q: np.ndarray) -> np.ndarray:
+    """Eq. 12, left: the rows of R and theta of the mass matrix over all of Q (3 x (3+n)).
+    The elastic rows are their transpose beside the constant M_ff: only these change."""
+    return _mass_rows(*inertia.arrays, float(theta), q)
+
+
+def assemble_symmetric(rows: np.ndarray, elastic_block: np.ndarray) -> np.ndarray:
+    """The symmetric matrix with frame rows ``rows`` and elastic block ``elastic_block``."""
+    M = np.empty((rows.shape[1], rows.shape[1]))
+    M[:3] = rows
+    M[3:, :3] = rows[:, 3:].T
+    M[3:, 3:] = elastic_block
+    return M
+
+
 def mass_matrix(inertia: Inertia, M_ff: np.ndarray, theta: float, q: np.ndarray) -> np.ndarray:
     """Eq. 12, left: the configuration-dependent mass matrix."""
-    n = q.size
+    return assemble_symmetric(mass_rows(inertia, theta, q), M_ff)
+
+
+@kernel
+def _quadratic_velocity(mass, I0, S1, I02, I03, I04, S2, S3, theta, dtheta, q, dq, c, k):
     A, A_t = rotation(theta), rotation_derivative(theta)
-    M = np.zeros((3 + n, 3 + n))
-    M[0, 0] = M[1, 1] = inertia.mass
-    M[:2, 2] = A_t @ first_moment(inertia, q)
-    M[:2, 3:] = A @ inertia.S1
-    M[2, 2] = inertia.I02 + 2 * inertia.I03 @ q + q @ inertia.S2 @ q
-    M[2, 3:] = inertia.I04 + q @ inertia.S3
-    M[3:, 3:] = M_ff
-    M[2:, :2] = M[:2, 2:].T
-    M[3:, 2] = M[2, 3:]
-    return M
+    spin = I03 + S2 @ q  # B^T M_t (x0 + u)
+    Qv = np.empty(3 + q.size)
+    Qv[:2] = dtheta**2 * A @ (I0 + c * (S1 @ q)) - k * 2 * dtheta * A_t @ (S1 @ dq)
+    Qv[2] = -k * 2 * dtheta * (dq @ spin)
+    Qv[3:] = c * dtheta**2 * spin + k * 2 * dtheta * (S3 @ dq)
+    return Qv
 
 
 def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
@@ -49,38 +82,104 @@ def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndar
 
     The switches drop the terms that couple the spin with the deformation; the rigid
     body's own centrifugal force theta_dot^2 A I0 always stays."""
+    return _quadratic_velocity(*inertia.arrays, float(theta), float(dtheta), q, dq, float(centrifugal),
+                               float(coriolis))
+
+
+@kernel
+def _velocity_jacobian_border(mass, I0, S1, I02, I03, I04, S2, S3, theta, dtheta, q, dq, c, k):
     A, A_t = rotation(theta), rotation_derivative(theta)
-    c, k = float(centrifugal), float(coriolis)
-    spin = inertia.I03 + inertia.S2 @ q  # B^T M_t (x0 + u)
-    return np.concatenate([
-        dtheta**2 * A @ (inertia.I0 + c * inertia.S1 @ q) - k * 2 * dtheta * A_t @ (inertia.S1 @ dq),
-        [-k * 2 * dtheta * dq @ spin],
-        c * dtheta**2 * spin + k * 2 * dtheta * inertia.S3 @ dq,
-    ])
+    spin = I03 + S2 @ q
+    rows = np.zeros((3, 3 + q.size))
+    rows[:2, 2] = -(2 * dtheta * A @ (I0 + c * (S1 @ q)) - k * 2 * A_t @ (S1 @ dq))
+    rows[:2, 3:] = k * 2 * dtheta * A_t @ S1
+    rows[2, 3:] = k * 2 * dtheta * spin
+    rows[2, 2] = k * 2 * (dq @ spin)
+    theta_column = -(c * 2 * dtheta * spin + k * 2 * (S3 @ dq))
+    return rows, theta_column
+
+
+def velocity_jacobian_border(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
+                             centrifugal: bool = True, coriolis: bool = True):
+    """-dQ_v/dQdot where it changes with the state: the frame rows (3 x (3+n)) and the
+    elastic rows' theta column (n,); the elastic block is -2 theta_dot S3 (coriolis)."""
+    return _velocity_jacobian_border(*inertia.arrays, float(theta), float(dtheta), q, dq, float(centrifugal),
+                                     float(coriolis))
 
 
 def velocity_jacobian(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
                       centrifugal: bool = True, coriolis: bool = True) -> np.ndarray:
     """-dQ_v/dQdot: the gyroscopic matrix, for Newton's iteration matrix."""
-    n = q.size
-    A, A_t = rotation(theta), rotation_derivative(theta)
-    c, k = float(centrifugal), float(coriolis)
-    spin = inertia.I03 + inertia.S2 @ q
-    D = np.zeros((3 + n, 3 + n))
-    D[:2, 2] = -(2 * dtheta * A @ (inertia.I0 + c * inertia.S1 @ q) - k * 2 * A_t @ (inertia.S1 @ dq))
-    D[:2, 3:] = k * 2 * dtheta * A_t @ inertia.S1
-    D[2, 3:] = k * 2 * dtheta * spin
-    D[2, 2] = k * 2 * dq @ spin
-    D[3:, 2] = -(c * 2 * dtheta * spin + k * 2 * inertia.S3 @ dq)
-    D[3:, 3:] = -k * 2 * dtheta * inertia.S3
+    rows, theta_column = velocity_jacobian_border(inertia, theta, dtheta, q, dq, centrifugal, coriolis)
+    D = np.zeros((rows.shape[1], rows.shape[1]))
+    D[:3] = rows
+    D[3:, 2] = theta_column
+    D[3:, 3:] = -float(coriolis) * 2 * dtheta * inertia.S3
     return D
 
 
+@kernel
 def point_jacobian(theta: float, p: np.ndarray, N_p: np.ndarray) -> np.ndarray:
     """d r_P / dQ for a material point at body-frame position p = p0 + N_p q (Eq. 9)."""
-    return np.hstack([np.eye(2), (rotation_derivative(theta) @ p)[:, None], rotation(theta) @ N_p])
+    J = np.zeros((2, 3 + N_p.shape[1]))
+    J[0, 0] = J[1, 1] = 1.0
+    J[:, 2] = rotation_derivative(theta) @ p
+    J[:, 3:] = rotation(theta) @ N_p
+    return J
 
 
+@kernel
+def _generalized_force(mass, I0, S1, I02, I03, I04, S2, S3, theta, q, points, shapes, forces, torque, g):
+    """Q_e of Eq. 12 at (theta, q): inertial point forces ``forces`` (k x 2, N) at body points
+    p0 + N q (``points`` k x 2, ``shapes`` k x 2 x n), a torque (N m), gravity ``g`` (m/s^2)."""
+    F = np.zeros(3 + q.size)
+    for i in range(points.shape[0]):
+        F += point_jacobian(theta, points[i] + shapes[i] @ q, shapes[i]).T @ forces[i]
+    F[2] += torque
+    if g[0] != 0.0 or g[1] != 0.0:  # virtual work of rho g over the body
+        A, A_t = rotation(theta), rotation_derivative(theta)
+        F[:2] += mass * g
+        F[2] += g @ (A_t @ (I0 + S1 @ q))
+        F[3:] += S1.T @ (A.T @ g)
+    return F
+
+
+@kernel
+def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin, floating, c, k,
+                  theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v):
+    """Residual r = M Qdd + K Q - Q_v - Q_e of Eq. 12/15 and the frame border of Newton's
+    matrix c_a M + c_v D + K, with the mass matrix and kinematics at (theta, q) (the state's,
+    or the initial frame's for the linear model). With ``coupling`` (size n, floating IBS,
+    Eq. 14) it stands for the elastic force M_ff q_f'' + C_ff q_f' + K_ff q_f. An empty
+    C_ff or K_spin leaves that term out."""
+    n = q.size
+    rows = _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q)
+    coupling_rows = np.ascontiguousarray(rows[:, 3:])  # M_R,f and M_theta,f
+    r = np.empty(3 + n)
+    r[:3] = rows @ ddQ
+    r[3:] = coupling_rows.T @ ddQ[:3]
+    J_rows = c_a * rows
+    J_column = c_a * coupling_rows.T.copy()
+    if floating:
+        r -= _quadratic_velocity(mass, I0, S1, I02, I03, I04, S2, S3, Q[2], dQ[2], Q[3:], dQ[3:], c, k)
+        d_rows, d_column = _velocity_jacobian_border(mass, I0, S1, I02, I03, I04, S2, S3, Q[2], dQ[2], Q[3:],
+                                                     dQ[3:], c, k)
+        J_rows += c_v * d_rows
+        J_column[:, 2] += c_v * d_column
+    if coupling.size:
+        r[3:] += coupling
+    else:
+        r[3:] += M_ff @ ddQ[3:] + K_ff @ Q[3:]
+        if C_ff.size:
+            r[3:] += C_ff @ dQ[3:]
+    if K_spin.size:  # axial pre-stress of the spin (not in Eq. 12)
+        r[3:] += dQ[2] ** 2 * (K_spin @ Q[3:])
+        J_column[:, 2] += c_v * 2 * dQ[2] * (K_spin @ Q[3:])
+    r -= Q_e
+    return r, J_rows[:, :3].copy(), J_rows[:, 3:].copy(), J_column
+
+
+@kernel
 def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
     """Inertial position, velocity, acceleration of a material point (m, m/s, m/s^2)."""
     A, A_t = rotation(theta), rotation_derivative(theta)
@@ -90,16 +189,13 @@ def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
     return r, v, a
 
 
-def kinetic_energy(M: np.ndarray, dQ: np.ndarray) -> float:
-    return 0.5 * dQ @ M @ dQ
-
-
 def momentum_matrix(M: np.ndarray, inertia: Inertia, Q: np.ndarray) -> np.ndarray:
     """Pi (3 x n): [linear momentum (N s); angular momentum about the inertial origin (N m s)]
-    = Pi Qdot, i.e. p = M_R. Qdot and J = R x p + (A m1) x Rdot + M_theta. Qdot."""
+    = Pi Qdot, i.e. p = M_R. Qdot and J = R x p + (A m1) x Rdot + M_theta. Qdot.
+    ``M``: the mass matrix or just its frame rows (mass_rows)."""
     R = Q[:2]
     c = rotation(Q[2]) @ first_moment(inertia, Q[3:])  # m * (centre of mass - frame origin)
-    Pi = np.zeros((3, M.shape[0]))
+    Pi = np.zeros((3, M.shape[1]))
     Pi[:2] = M[:2]
     Pi[2] = R[0] * M[1] - R[1] * M[0]
     Pi[2, :2] += [-c[1], c[0]]

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import block_diag
 
+from stepper.bordered_newton import BorderedNewton
 from stepper.history import DirectHistory, PartitionedHistory
 from stepper.newmark import Newmark
 
@@ -19,6 +20,7 @@ from stepper.newmark import Newmark
 class NewtonSettings:
     tolerance: float = 1e-12  # on the coordinate increment, m or rad
     max_iterations: int = 25
+    refresh_after: int = 2  # a step needing more iterations refactors the frozen elastic blocks for the next
 
 
 class NewtonFailure(RuntimeError):
@@ -47,8 +49,16 @@ class DirectCoordinates:
     def residual(self, t, x, Q, dQ, ddQ):
         return self.body.residual(t, Q, dQ, ddQ)
 
-    def iteration_matrix(self, t, x, Q, dQ, ddQ, nm):
-        return self.body.iteration_matrix(t, Q, dQ, ddQ, nm)
+    @property
+    def n_border(self):
+        return self.body.n_border
+
+    def newton_terms(self, t, x, Q, dQ, ddQ, nm):
+        """Residual and Newton's matrix in the frame rows and columns (the body's)."""
+        return self.body.newton_terms(t, Q, dQ, ddQ, nm)
+
+    def elastic_iteration_block(self, t, x, Q, dQ, ddQ, nm):
+        return self.body.elastic_iteration_block(t, Q, dQ, ddQ, nm)
 
     def change(self, dx):
         return dx
@@ -70,6 +80,10 @@ class ConvolutionCoordinates:
         self.body, self.H, self.dt = body, H, dt
         self.kind = history
         self.G = H[:, :, 1] * dt / 2  # Eq. 17: q_{f,n+1} = q_hist + G lambda_{n+1}
+        try:
+            self.G_inverse = np.linalg.inv(self.G)
+        except np.linalg.LinAlgError:
+            self.G_inverse = None
 
     def start(self, Q0, dQ0, ddQ0, nm, n_steps):
         if abs(nm.dt - self.dt) > 1e-12 * self.dt:
@@ -86,7 +100,7 @@ class ConvolutionCoordinates:
         Hist = PartitionedHistory if self.kind == "partitioned" else DirectHistory
         self.history = Hist(self.H, n_steps + 1)
         if self.kind == "partitioned":
-            self.H = None  # the history keeps what it needs; the IRF can be 1 GB
+            self.H = None  # the history reads it (from the file, segment by segment)
         self.lam = self.body.M_ff @ ddQ0[3:]  # lambda_0: q_f0 = 0, so M_ff q_f'' = lambda
         self._prepare()
 
@@ -94,7 +108,11 @@ class ConvolutionCoordinates:
         self.q_known = self.history.history() + self.G @ self.lam  # Eq. 18, q underline
 
     def guess(self, Q_pred):
-        return np.concatenate([Q_pred[:3], self.lam])
+        """The lambda that puts q_f at Newmark's predictor, as FFR's first iterate (Eq. 17
+        solved for lambda); lambda_n where H_1 cannot be inverted."""
+        if self.G_inverse is None:
+            return np.concatenate([Q_pred[:3], self.lam])
+        return np.concatenate([Q_pred[:3], self.G_inverse @ (Q_pred[3:] - self.q_known)])
 
     def coordinates(self, x):
         return np.concatenate([x[:3], self.q_known + self.G @ x[3:]])  # Eq. 17
@@ -102,12 +120,19 @@ class ConvolutionCoordinates:
     def residual(self, t, x, Q, dQ, ddQ):
         return self.body.residual(t, Q, dQ, ddQ, coupling=x[3:])
 
-    def iteration_matrix(self, t, x, Q, dQ, ddQ, nm):
-        """Eq. 20's matrix (scaled by 1/(beta dt^2)): d residual / d(q_t, lambda). For
-        Newmark-consistent IRFs (M_ff/(beta dt^2) + K_ff) H_1 dt/2 = I, the identity block."""
-        J = self.body.iteration_matrix(t, Q, dQ, ddQ, nm, coupling=True)
-        J[:, 3:] = J[:, 3:] @ self.G
-        J[3:, 3:] += np.eye(self.G.shape[0])
+    n_border = 3
+
+    def newton_terms(self, t, x, Q, dQ, ddQ, nm):
+        """Residual with lambda = x[3:] and Eq. 20's matrix (scaled by 1/(beta dt^2)),
+        d residual / d(q_t, lambda), in the frame rows and columns."""
+        r, J_bb, J_be, J_eb = self.body.newton_terms(t, Q, dQ, ddQ, nm, coupling=x[3:])
+        return r, J_bb, J_be @ self.G, J_eb
+
+    def elastic_iteration_block(self, t, x, Q, dQ, ddQ, nm):
+        """Eq. 20's lambda block. For Newmark-consistent IRFs (M_ff/(beta dt^2) + K_ff) H_1 dt/2
+        = I, the identity, plus the spin terms through G."""
+        J = self.body.elastic_iteration_block(t, Q, dQ, ddQ, nm, coupling=True) @ self.G
+        J[np.diag_indices_from(J)] += 1.0
         return J
 
     def change(self, dx):
@@ -301,6 +326,8 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     scale = nm.c_a * max(np.max(np.abs(np.diag(b.mass_matrix(Qb)))) for b, Qb in zip(problem.bodies, problem.split(Q)))
     lam = problem.multipliers / scale
     iterations, max_violation = 0, 0.0
+    newton_system = BorderedNewton(problem)
+    stale = True  # the frozen elastic blocks are (re)computed at the first iterate of a step
     for step in range(1, n_steps + 1):
         t = step * nm.dt
         a_int, v_int = nm.history_terms(Q, dQ, ddQ)
@@ -310,23 +337,27 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
             Qn = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
             ddQn, dQn = nm.new_rates(Qn, a_int, v_int)
             parts = list(zip(problem.coordinates, x, problem.split(Qn), problem.split(dQn), problem.split(ddQn)))
-            r = np.concatenate([c.residual(t, *p) for c, *p in parts])
-            J = block_diag(*[c.iteration_matrix(t, *p, nm) for c, *p in parts])
+            terms = [c.newton_terms(t, *p, nm) for c, *p in parts]
+            r = np.concatenate([tb[0] for tb in terms])
+            if stale:
+                newton_system.refresh(t, parts, nm)
+                stale = False
+            C_Q = C_x = None
             if m:
                 C_Q = problem.constraint_jacobian(t, Qn)
                 C_x = np.hstack([c.in_unknowns(C_Q[:, sl]) for c, sl in zip(problem.coordinates, problem.slices)])
                 r = np.concatenate([r + scale * C_Q.T @ lam, scale * problem.constraints(t, Qn)])
-                J = np.block([[J, scale * C_Q.T], [scale * C_x, np.zeros((m, m))]])
-            dx = np.linalg.solve(J, -r)
+            dx = newton_system.solve([tb[1:] for tb in terms], r, C_Q, C_x, scale)
             iterations += 1
             dxs = problem.split(dx[: problem.n])
             x = [xb + d for xb, d in zip(x, dxs)]
             lam = lam + dx[problem.n:]
-            change = max(np.max(np.abs(c.change(d))) for c, d in zip(problem.coordinates, dxs))
+            change = max(np.max(np.abs(c.change(d)), initial=0.0) for c, d in zip(problem.coordinates, dxs))
             if change <= newton.tolerance:
                 break
         else:
             raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations)
+        stale = it + 1 > newton.refresh_after  # slow convergence: refactor for the next step
         Q_old, dQ_old = Q, dQ
         Q = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
         ddQ, dQ = nm.new_rates(Q, a_int, v_int)

@@ -36,6 +36,6 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
     C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and not method.startswith("ibs") else None
     b = FloatingBody(name, body, coords, R0, theta0, dR0, dtheta0, gravity=gravity, damping=C, **extra)
     if method.startswith("ibs"):
-        H, dt = load_irf(body, cs, n_steps + 1, irf_source)
+        H, dt = load_irf(body, cs, n_steps + 1, irf_source, in_memory=history == "direct")
         return b, ConvolutionCoordinates(b, H, dt, history)
     return b, DirectCoordinates(b)
