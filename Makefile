@@ -5,7 +5,7 @@
 
 APT_PACKAGES = python3-dolfinx python3-gmsh python3-meshio python3-h5py python3-scipy \
                python3-matplotlib python3-pytest python3-hypothesis python3-venv \
-               libopenblas0-pthread
+               python3-numba libopenblas0-pthread
 VENV = .venv
 FIBS = $(VENV)/bin/fibs
 PY = $(VENV)/bin/python

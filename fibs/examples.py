@@ -21,7 +21,7 @@ def paper_beam(body, method: str, dt: float = 1e-4, duration: float = 0.8, force
                history="partitioned") -> Example:
     """Paper 4.1: the free-free beam along X, hit at its tip (x = L) in Y by Eq. 29's pulse."""
     n_steps = int(round(duration / dt))
-    beam, coords = flexible_body(method, "beam", body, n_steps, history=history)
+    beam, coords = flexible_body(method, "beam", body, n_steps, history=history, dt=dt)
     beam.add_force(PointForce("beam", (body.length, 0.0), (0.0, 1.0), paper_pulse(force_scale)))
     return Example(Problem([beam], [coords]), [PointSensor("tip", "beam", (body.length, 0.0))], duration, dt)
 
@@ -44,7 +44,8 @@ def paper_slider_crank(coupler_body, method: str, dt: float = 1e-4, duration: fl
         coupler = rigid_body("coupler", m_ab, m_ab * l_ab**2 / 12, centre=(l_ab / 2, 0.0), R0=(r_oa, 0.0))
         coords = DirectCoordinates(coupler)
     else:
-        coupler, coords = flexible_body(method, "coupler", coupler_body, n_steps, R0=(r_oa, 0.0), history=history)
+        coupler, coords = flexible_body(method, "coupler", coupler_body, n_steps, R0=(r_oa, 0.0), history=history,
+                                        dt=dt)
     slider = PointMass("slider", m_oa, R0=(r_oa + l_ab, 0.0))
     joints = [Revolute("O", BodyPoint("crank", (0.0, 0.0)), ground=(0.0, 0.0)),
               Revolute("A", BodyPoint("crank", (r_oa, 0.0)), BodyPoint("coupler", (0.0, 0.0))),

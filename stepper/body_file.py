@@ -272,6 +272,7 @@ def load_irf(body: Body, coordinates: str, n_samples: int | None = None, source:
     if n_samples is not None and n_samples > have:
         raise BodyFileError(body.path, where, f"holds {have} samples ({(have - 1) * irf.dt:g} s) but the run "
                             f"needs {n_samples} ({(n_samples - 1) * irf.dt:g} s)",
-                            "regenerate with a longer `fibs irf --duration`, or shorten the run")
+                            "regenerate with a longer `fibs irf --duration`, shorten the run, or couple through "
+                            "the IRFs' exact realization (solver.history = \"recursive\", Newmark IRFs)")
     stored = StoredIRF(irf.H, n_samples or have, body.path, where)
     return (stored[:, :, :] if in_memory else stored), irf.dt

@@ -7,10 +7,16 @@ Summed directly this is O(N^2) in the number of steps. ``PartitionedHistory`` ev
 same sum with a uniformly-doubling partition of the kernel (Gardner 1995): lags
 [2, 2+B) directly each step, and lag segments of length L = B, 2B, 4B, ... by FFT once
 every L steps, when an input block of that length completes. Exact to round-off, and
-O(N log N) work.
+O(N log N) work. ``RecursiveHistory`` evaluates it from a state-space realization of the
+IRF (stepper.realization): O(order x inputs) per step, no IRF in memory, runs of any length.
+
+Each history is made as ``HISTORIES[name](kernel, capacity)`` (an IRF H[n_out, n_in, n_t],
+or a Realization for ``recursive``), and offers ``push(mu)`` and ``history()``.
 """
 import numpy as np
 import scipy.fft
+
+from stepper.realization import Realization
 
 
 class DirectHistory:
@@ -93,3 +99,32 @@ class PartitionedHistory:
         recent = min(k, self.near.shape[0])  # lags 2 .. 1+recent act on inputs k-1, k-2, ...
         near = np.einsum("roi,ri->o", self.near[:recent], self.mu[k - 1::-1][:recent]) if recent else 0.0
         return self.acc[k + 1] + near
+
+
+class RecursiveHistory:
+    """The same sum from a realization H_j = C A^(j-1) B: with the state
+    s_n = sum_{i<n} A^(n-1-i) B mu_i, history_{n+1} = C A s_n, and s_{n+1} = A s_n + B mu_n."""
+
+    def __init__(self, realization: Realization, capacity: int = 0):
+        self.A, self.B = realization.A, realization.B
+        self.CA = realization.C @ realization.A
+        self.state = np.zeros(realization.order)
+
+    def push(self, mu: np.ndarray) -> None:
+        self.state = self.A @ self.state + self.B @ mu
+
+    def history(self) -> np.ndarray:
+        return self.CA @ self.state
+
+
+HISTORIES = {"partitioned": PartitionedHistory, "direct": DirectHistory, "recursive": RecursiveHistory}
+
+
+def first_sample(kernel) -> np.ndarray:
+    """H_1 of an IRF or a realization (C B)."""
+    return kernel.C @ kernel.B if isinstance(kernel, Realization) else kernel[:, :, 1]
+
+
+def samples_held(kernel) -> float:
+    """How many samples a kernel can give: a stored IRF's length, a realization's all."""
+    return np.inf if isinstance(kernel, Realization) else kernel.shape[2]

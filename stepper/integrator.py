@@ -12,7 +12,7 @@ import numpy as np
 from scipy.linalg import block_diag
 
 from stepper.bordered_newton import BorderedNewton
-from stepper.history import DirectHistory, PartitionedHistory
+from stepper.history import HISTORIES, first_sample, samples_held
 from stepper.newmark import Newmark
 
 
@@ -72,14 +72,19 @@ class DirectCoordinates:
 
 
 class ConvolutionCoordinates:
-    """Floating IBS (Eq. 14, 17, 18): q_f = history + H_1 dt/2 (lambda_n + lambda_{n+1})."""
+    """Floating IBS (Eq. 14, 17, 18): q_f = history + H_1 dt/2 (lambda_n + lambda_{n+1}).
+    ``kernel``: the IRF H[n, n, n_t] (array or StoredIRF) or a Realization; ``history`` names
+    the way Eq. 18's history sum is evaluated (stepper.history.HISTORIES)."""
 
-    def __init__(self, body, H: np.ndarray, dt: float, history="partitioned"):
-        if body.coords.n != H.shape[0]:
-            raise ValueError("IRF size does not match the body's elastic coordinates")
-        self.body, self.H, self.dt = body, H, dt
-        self.kind = history
-        self.G = H[:, :, 1] * dt / 2  # Eq. 17: q_{f,n+1} = q_hist + G lambda_{n+1}
+    def __init__(self, body, kernel, dt: float, history="partitioned"):
+        if history not in HISTORIES:
+            raise ValueError(f"unknown history {history!r}; use one of {', '.join(HISTORIES)}")
+        first = first_sample(kernel)
+        if first.shape != (body.coords.n, body.coords.n):
+            raise ValueError(f"{body.name}: IRF size {first.shape} does not match the body's {body.coords.n} "
+                             "elastic coordinates")
+        self.body, self.kernel, self.dt, self.kind = body, kernel, dt, history
+        self.G = first * dt / 2  # Eq. 17: q_{f,n+1} = q_hist + G lambda_{n+1}
         try:
             self.G_inverse = np.linalg.inv(self.G)
         except np.linalg.LinAlgError:
@@ -94,13 +99,12 @@ class ConvolutionCoordinates:
                              "use beta = 1/4, gamma = 1/2")
         if np.any(Q0[3:]) or np.any(dQ0[3:]):
             raise ValueError("floating IBS starts from an undeformed body at rest in its frame (q_f = 0)")
-        if self.H.shape[2] < n_steps + 1:
-            raise ValueError(f"{self.body.name}: the IRFs cover {(self.H.shape[2] - 1) * self.dt:g} s, the run "
-                             f"{n_steps * nm.dt:g} s. Fix: regenerate with a longer `fibs irf --duration`")
-        Hist = PartitionedHistory if self.kind == "partitioned" else DirectHistory
-        self.history = Hist(self.H, n_steps + 1)
-        if self.kind == "partitioned":
-            self.H = None  # the history reads it (from the file, segment by segment)
+        if samples_held(self.kernel) < n_steps + 1:
+            raise ValueError(f"{self.body.name}: the IRFs cover {(self.kernel.shape[2] - 1) * self.dt:g} s, the "
+                             f"run {n_steps * nm.dt:g} s. Fix: regenerate with a longer `fibs irf --duration`, "
+                             "or use the recursive history")
+        self.history = HISTORIES[self.kind](self.kernel, n_steps + 1)
+        self.kernel = None  # the history keeps what it needs (the IRF itself stays in the file)
         self.lam = self.body.M_ff @ ddQ0[3:]  # lambda_0: q_f0 = 0, so M_ff q_f'' = lambda
         self._prepare()
 

@@ -7,9 +7,10 @@
 - ``ibs-reduced``: floating IBS with the reduced IRFs (Eq. 21-22).
 """
 from stepper.bodies import FloatingBody, LinearFEBody
-from stepper.body_file import Body, load_irf
+from stepper.body_file import Body, BodyFileError, load_irf
 from stepper.damping import damping_matrix
 from stepper.integrator import ConvolutionCoordinates, DirectCoordinates
+from stepper.realization import Realization, newmark_realization
 
 METHODS = ("linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced")
 
@@ -20,9 +21,11 @@ def coordinate_set_of(method: str) -> str:
 
 def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0), theta0=0.0,
                   dR0=(0.0, 0.0), dtheta0=0.0, history="partitioned", effects=None, gravity=(0.0, 0.0),
-                  damping=None, irf_source="computed"):
+                  damping=None, irf_source="computed", dt=None):
     """A flexible body solved by ``method``; ``effects`` as FloatingBody's, ``damping`` a spec
-    (stepper.damping) applied by FFR directly and by IBS through its (damped) IRFs."""
+    (stepper.damping) applied by FFR directly and by IBS through its (damped) IRFs.
+    ``history`` (IBS): see stepper.history; ``recursive`` couples through the exact realization
+    of the set's Newmark IRFs (order 2n), which needs the run's time step ``dt`` (s)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     if method == "linear":
@@ -35,7 +38,27 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
     extra = {} if effects is None else {"effects": frozenset(effects)}
     C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and not method.startswith("ibs") else None
     b = FloatingBody(name, body, coords, R0, theta0, dR0, dtheta0, gravity=gravity, damping=C, **extra)
+    if method.startswith("ibs") and history == "recursive":
+        return b, ConvolutionCoordinates(b, exact_realization(body, cs, irf_source, damping, dt), dt, history)
     if method.startswith("ibs"):
-        H, dt = load_irf(body, cs, n_steps + 1, irf_source, in_memory=history == "direct")
-        return b, ConvolutionCoordinates(b, H, dt, history)
+        H, irf_dt = load_irf(body, cs, n_steps + 1, irf_source, in_memory=history == "direct")
+        return b, ConvolutionCoordinates(b, H, irf_dt, history)
     return b, DirectCoordinates(b)
+
+
+def exact_realization(body: Body, coordinates: str, irf_source: str, damping, dt) -> Realization:
+    """The realization of the Newmark IRFs of a coordinate set, exact (order 2n): built from
+    the constrained structure's M_ff, K_ff and damping, the data the IRFs were made from."""
+    where = f"{coordinates} IRFs"
+    if irf_source != "computed":
+        raise BodyFileError(body.path, where, "measured IRFs have no exact realization",
+                            "use the partitioned history for measured IRFs")
+    irf = body.coordinates(coordinates).irf
+    if irf is not None and irf.method != "newmark":
+        raise BodyFileError(body.path, where, f"were made by {irf.method!r}, not Newmark integration",
+                            "regenerate with `fibs irf --method newmark`, or use the partitioned history")
+    if not dt or (irf is not None and abs(irf.dt - dt) > 1e-12 * dt):
+        raise ValueError(f"{body.path}: the recursive history needs the run's time step, equal to the IRFs' "
+                         f"(dt = {None if irf is None else irf.dt} s)")
+    coords = body.coordinates(coordinates)
+    return newmark_realization(coords.M_ff, coords.K_ff, dt, damping_matrix(coords.M_ff, coords.K_ff, damping))

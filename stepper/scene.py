@@ -16,6 +16,7 @@ import numpy as np
 from stepper.bodies import PointMass, rigid_body
 from stepper.body_file import BodyFileError, measured_irf, read_body
 from stepper.damping import describe
+from stepper.history import HISTORIES
 from stepper.integrator import DirectCoordinates, NewtonSettings, Problem
 from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
 from stepper.loads import PointForce, Torque
@@ -206,8 +207,8 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
         raise SceneError(path, "solver.method", f"is {solver['method']!r}", f"use one of: {', '.join(METHODS)}")
     if solver["irf"] not in ("computed", "measured"):
         raise SceneError(path, "solver.irf", f"is {solver['irf']!r}", "use 'computed' or 'measured'")
-    if solver["history"] not in ("partitioned", "direct"):
-        raise SceneError(path, "solver.history", f"is {solver['history']!r}", "use 'partitioned' or 'direct'")
+    if solver["history"] not in HISTORIES:
+        raise SceneError(path, "solver.history", f"is {solver['history']!r}", f"use one of: {', '.join(HISTORIES)}")
     _positive(path, "solver.dt", solver["dt"])
     if not solver["duration"] >= solver["dt"]:
         raise SceneError(path, "solver.duration", f"is {solver['duration']} s, shorter than one step "
@@ -406,7 +407,7 @@ def build(scene: Scene):
             body, coord = flexible_body(solver["method"], b["name"], scene.body_files[b["name"]], n_steps,
                                         history=solver["history"], effects=body_effects, gravity=gravity,
                                         damping=b["damping"] if "damping" in eff else None,
-                                        irf_source=solver["irf"], **state)
+                                        irf_source=solver["irf"], dt=solver["dt"], **state)
         bodies.append(body)
         coords.append(coord)
     by_name = {b.name: b for b in bodies}

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from stepper.history import DirectHistory, PartitionedHistory
+from stepper.history import DirectHistory, PartitionedHistory, RecursiveHistory
+from stepper.realization import newmark_realization
 
 
 @pytest.mark.parametrize("keep_bytes", [2**28, 2**12])  # all spectra kept; long segments transformed at use
@@ -44,3 +45,28 @@ def test_history_is_the_lagged_convolution():
     h.push(np.array([0.0]))  # mu_1
     # output 3: H_3 mu_0 + H_2 mu_1 = 4
     assert h.history()[0] == pytest.approx(4.0)
+
+
+@pytest.mark.parametrize("damped", [False, True])
+def test_newmark_realization_reproduces_newmark_irf(damped):
+    """H_j = C A^(j-1) B equals the IRF integrated step by step (irf_gen.irf.newmark_irf), and
+    the recursive history equals the literal Eq. 18 sum over it."""
+    from irf_gen.irf import newmark_irf
+
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((4, 4))
+    M, K = X @ X.T + 4 * np.eye(4), 1e4 * (np.diag([1.0, 3.0, 7.0, 20.0]) + 0.1 * np.ones((4, 4)))
+    C = 1e-3 * K + 0.5 * M if damped else None
+    dt, n = 1e-3, 400
+    H = newmark_irf(M, K, dt, n, C=C)
+    realization = newmark_realization(M, K, dt, C)
+    assert realization.order == 8
+    # n powers of A: n ulps times the condition number of A's eigenvectors (the [q, q'] state is unbalanced)
+    roundoff = n * np.finfo(float).eps * np.linalg.cond(np.linalg.eig(realization.A)[1]) * np.abs(H).max()
+    assert np.abs(realization.samples(n) - H).max() <= roundoff
+    direct, recursive = DirectHistory(H, n - 1), RecursiveHistory(realization)
+    for _ in range(n - 1):
+        assert np.abs(direct.history() - recursive.history()).max() <= 1e-12 * (1 + np.abs(direct.history()).max())
+        mu = rng.standard_normal(4)
+        direct.push(mu)
+        recursive.push(mu)

@@ -168,18 +168,20 @@ def _node_sensors(body):
 def flexible_cranks(coupler_full):
     dt, T = 1e-4, 0.1
     runs = {}
-    for method in ("ffr", "ibs"):
-        ex = paper_slider_crank(coupler_full, method, dt, T)
+    for method, history in (("ffr", "partitioned"), ("ibs", "partitioned"), ("ibs", "recursive")):
+        ex = paper_slider_crank(coupler_full, method, dt, T, history=history)
         sensors = ex.sensors + JOINT_SENSORS + [PointSensor("crank_G", "crank", (R_OA / 2, 0.0))]
-        runs[method] = simulate(ex.problem, Newmark(dt), T, sensors + _node_sensors(coupler_full), method,
-                                show_progress=False)
+        runs[method if history == "partitioned" else "ibs-recursive"] = simulate(
+            ex.problem, Newmark(dt), T, sensors + _node_sensors(coupler_full), method, show_progress=False)
     return runs
 
 
 @pytest.mark.dolfinx
-def test_flexible_crank_ibs_equals_ffr(flexible_cranks):
-    """Design notes section 3: full-DOF floating IBS is FFR to the Newton tolerance, in a mechanism too."""
-    ffr, ibs = flexible_cranks["ffr"], flexible_cranks["ibs"]
+@pytest.mark.parametrize("ibs_run", ["ibs", "ibs-recursive"])
+def test_flexible_crank_ibs_equals_ffr(flexible_cranks, ibs_run):
+    """Design notes section 3: full-DOF floating IBS is FFR to the Newton tolerance, in a mechanism
+    too; through the IRFs or their exact realization (recursive history)."""
+    ffr, ibs = flexible_cranks["ffr"], flexible_cranks[ibs_run]
     assert ffr.complete and ibs.complete
     w = [out.recorder.angle("crank")["angular_velocity"] for out in (ffr, ibs)]
     assert r_squared(*w) >= 0.999999

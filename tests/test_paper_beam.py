@@ -32,8 +32,8 @@ def beam_reduced(make_body_file):
     return make_body_file("beam_k5", PAPER_BEAM, 1e-4, 0.8, reduce_k=5, irf_sets=("reduction",))
 
 
-def _run(body, method, dt, duration, scale=1.0, conserve_momenta=True, **kw):
-    ex = paper_beam(body, method, dt, duration, scale)
+def _run(body, method, dt, duration, scale=1.0, conserve_momenta=True, history="partitioned", **kw):
+    ex = paper_beam(body, method, dt, duration, scale, history)
     ex.problem.conserve_momenta = conserve_momenta
     out = simulate(ex.problem, Newmark(dt), duration, ex.sensors, method, show_progress=False,
                    configuration_times=(0.0, duration), **kw)
@@ -50,6 +50,16 @@ def test_ibs_reproduces_ffr(beam_full):
     for key in ("velocity", "acceleration"):
         assert r_squared(_tip(ffr, key), _tip(ibs, key)) >= 0.999999
     assert np.allclose(ffr.recorder.arrays()["total"], ibs.recorder.arrays()["total"], rtol=1e-8)
+
+
+def test_recursive_ibs_reproduces_ffr_beyond_the_stored_irf(beam_full):
+    """The exact realization of the Newmark IRFs (stepper.realization) couples like the IRFs
+    themselves, and for any duration: twice the 0.1 s the body file's IRFs cover."""
+    ffr, ibs = _run(beam_full, "ffr", 1e-4, 0.2), _run(beam_full, "ibs", 1e-4, 0.2, history="recursive")
+    for key in ("velocity", "acceleration"):
+        assert r_squared(_tip(ffr, key), _tip(ibs, key)) >= 0.999999
+    with pytest.raises(ValueError, match="exact realization"):
+        _run(beam_full, "ibs", 1e-4, 0.2)  # the stored IRFs alone cannot
 
 
 def test_reduced_ibs_reproduces_reduced_ffr(beam_reduced):

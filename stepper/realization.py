@@ -1,0 +1,58 @@
+"""State-space realizations of IRFs (design notes, section 8): H_j = C A^(j-1) B for j >= 1,
+H_0 = 0, on the discrete rule of the body files (docs/file-format.md). The recursive history
+(stepper.history.RecursiveHistory) advances the state once per step instead of summing the
+IRF over all past steps.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sl
+
+from stepper.newmark import Newmark
+
+
+@dataclass(frozen=True)
+class Realization:
+    A: np.ndarray  # (r, r), discrete state transition over one step
+    B: np.ndarray  # (r, n_in), m/(N s) per state
+    C: np.ndarray  # (n_out, r)
+    dt: float  # s
+    method: str  # how it was obtained
+
+    @property
+    def order(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def shape(self) -> tuple:
+        return self.C.shape[0], self.B.shape[1]
+
+    def samples(self, n: int) -> np.ndarray:
+        """H[:, :, :n] (for checks against stored IRFs)."""
+        H = np.zeros(self.shape + (n,))
+        X = self.B
+        for j in range(1, n):
+            H[:, :, j] = self.C @ X
+            X = self.A @ X
+        return H
+
+
+def newmark_realization(M, K, dt, C=None) -> Realization:
+    """The exact realization of Newmark IRFs of M q'' + C q' + K q = lambda (irf_gen.irf's
+    newmark_irf): state [q, q'], A = one free average-acceleration step, B = the state a unit
+    impulse spread over the first interval leaves, [dt/2 S^-1; S^-1] with S = M + dt/2 C +
+    dt^2/4 K, and C = [I, 0]. Order 2n."""
+    M, K = np.asarray(M, float), np.asarray(K, float)
+    C = np.zeros_like(M) if C is None else np.asarray(C, float)
+    n = M.shape[0]
+    nm = Newmark(dt)
+    # free step from every unit state [q, v] (a from the equation of motion)
+    q, v = np.hstack([np.eye(n), np.zeros((n, n))]), np.hstack([np.zeros((n, n)), np.eye(n)])
+    a = -sl.solve(M, K @ q + C @ v, assume_a="pos")
+    a_int, v_int = nm.history_terms(q, v, a)
+    q_next = sl.solve(nm.c_a * M + nm.c_v * C + K, -(M @ a_int + C @ v_int), assume_a="pos")
+    v_next = nm.new_rates(q_next, a_int, v_int)[1]
+    S_inv = sl.inv(M + nm.gamma * dt * C + nm.beta * dt**2 * K)
+    B = np.vstack([dt / 2 * S_inv, S_inv])
+    return Realization(np.vstack([q_next, v_next]), B, np.hstack([np.eye(n), np.zeros((n, n))]), dt,
+                       "newmark (exact)")
