@@ -18,17 +18,37 @@ from stepper.newmark import Newmark
 
 @dataclass(frozen=True)
 class NewtonSettings:
-    tolerance: float = 1e-12  # on the coordinate increment, m or rad
+    """A step has converged when no coordinate changes by more than
+    tolerance + relative * (the largest coordinate magnitude of the step): the absolute floor
+    (m or rad) for bodies near the origin, the relative part for round-off at large motions."""
+
+    tolerance: float = 1e-12  # m or rad
     max_iterations: int = 25
     refresh_after: int = 2  # a step needing more iterations refactors the frozen elastic blocks for the next
+    relative: float = 1e-12  # of the largest |coordinate|
+
+    def threshold(self, Q) -> float:
+        return self.tolerance + self.relative * float(np.max(np.abs(Q), initial=0.0))
 
 
 class NewtonFailure(RuntimeError):
-    def __init__(self, step, t, residual_norm, iterations):
+    def __init__(self, step, t, residual_norm, iterations, changes=(), threshold=None):
         self.step, self.t, self.residual_norm = step, t, residual_norm
         super().__init__(f"Newton did not converge at step {step} (t = {t:.6g} s) after {iterations} iterations: "
-                         f"residual norm {residual_norm:.3e}. Fix: reduce dt, or check the loads and initial "
-                         "conditions (a partial result file is kept, marked incomplete)")
+                         f"residual norm {residual_norm:.3e}. {diagnosis(changes, threshold)} (a partial result "
+                         "file is kept, marked incomplete)")
+
+
+def diagnosis(changes, threshold) -> str:
+    """The likely cause, from the increments the failing step saw."""
+    if len(changes) < 3 or threshold is None:
+        return "Fix: reduce dt, or check the loads and initial conditions"
+    last = changes[-3:]
+    if last[-1] > last[0]:
+        return (f"The increments grew ({last[0]:.2e} -> {last[-1]:.2e}): the step is too large for the motion. "
+                "Fix: reduce dt, or check the loads and initial conditions")
+    return (f"The increments stalled at {last[-1]:.2e}, above the convergence threshold {threshold:.2e} (m or rad): "
+            "round-off at this scale. Fix: raise solver.newton_tolerance (or NewtonSettings.relative)")
 
 
 class DirectCoordinates:
@@ -337,6 +357,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
         a_int, v_int = nm.history_terms(Q, dQ, ddQ)
         Q_pred = nm.predictor(Q, dQ, ddQ)
         x = [c.guess(Qp) for c, Qp in zip(problem.coordinates, problem.split(Q_pred))]
+        changes = []
         for it in range(newton.max_iterations):
             Qn = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
             ddQn, dQn = nm.new_rates(Qn, a_int, v_int)
@@ -357,10 +378,12 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
             x = [xb + d for xb, d in zip(x, dxs)]
             lam = lam + dx[problem.n:]
             change = max(np.max(np.abs(c.change(d)), initial=0.0) for c, d in zip(problem.coordinates, dxs))
-            if change <= newton.tolerance:
+            changes.append(change)
+            if change <= newton.threshold(Qn):
                 break
         else:
-            raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations)
+            raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations, changes,
+                                newton.threshold(Qn))
         stale = it + 1 > newton.refresh_after  # slow convergence: refactor for the next step
         Q_old, dQ_old = Q, dQ
         Q = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])

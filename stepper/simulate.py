@@ -13,6 +13,7 @@ class Outcome:
     stats: dict
     complete: bool
     error: str = ""
+    failure: Exception | None = None
 
 
 def simulate(problem, nm: Newmark, duration: float, sensors=(), method: str = "", out=None, csv=None,
@@ -26,7 +27,7 @@ def simulate(problem, nm: Newmark, duration: float, sensors=(), method: str = ""
         outcome = Outcome(rec, stats, True)
     except NewtonFailure as exc:
         outcome = Outcome(rec, {"steps": exc.step - 1, "failed_step": exc.step, "failed_time": exc.t,
-                                "residual_norm": exc.residual_norm}, False, str(exc))
+                                "residual_norm": exc.residual_norm}, False, str(exc), exc)
     attrs = {"method": method, "dt": nm.dt, "newmark_beta": nm.beta, "newmark_gamma": nm.gamma,
              "duration": duration, "complete": outcome.complete, "error": outcome.error,
              **{k: v for k, v in outcome.stats.items()}}
@@ -35,6 +36,5 @@ def simulate(problem, nm: Newmark, duration: float, sensors=(), method: str = ""
     if csv:
         write_csv(csv, rec)
     if not outcome.complete and raise_on_failure:
-        raise NewtonFailure(outcome.stats["failed_step"], outcome.stats["failed_time"],
-                            outcome.stats["residual_norm"], newton.max_iterations)
+        raise outcome.failure
     return outcome

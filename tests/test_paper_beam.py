@@ -155,3 +155,18 @@ def test_newton_failure_keeps_partial_result(beam_hard, tmp_path):
     with h5py.File(path) as f:
         assert not f.attrs["complete"] and "step 1" in f.attrs["error"]
         assert f["time"].shape == (1,)  # the initial state, nothing after the failed step
+
+
+def test_linear_at_a_thousand_times_the_pulse_converges_with_the_default_tolerance(beam_hard):
+    """The convergence threshold grows with the coordinates (round-off does): the linear model
+    at 1000x the pulse (the beam moves ~40 m) runs, and its response is exactly 1000x."""
+    small, large = (_run(beam_hard, "linear", 4e-4, 0.1, scale=s) for s in (1.0, 1000.0))
+    assert large.complete and large.stats["mean_iterations"] <= 2.0
+    tip_small, tip_large = (out.recorder.point("tip")["velocity"] for out in (small, large))
+    assert np.abs(tip_large - 1000 * tip_small).max() <= 1e-9 * np.abs(tip_large).max()
+
+
+def test_newton_failure_at_round_off_names_the_tolerance(beam_hard):
+    """Increments that stall above an unreachable threshold point at the tolerance, not at dt."""
+    with pytest.raises(NewtonFailure, match=r"stalled.*newton_tolerance"):
+        _run(beam_hard, "ffr", 4e-4, 0.1, newton=NewtonSettings(tolerance=0.0, relative=0.0))
