@@ -1,10 +1,30 @@
-"""Run a problem, record its sensors, write the result file (complete or marked incomplete)."""
+"""Run a problem, record its sensors, write the result file (complete or marked incomplete).
+
+A run with a result file writes it every ``flush_every`` seconds of wall time while it goes
+(atomically, marked ``complete = False``), so a killed run keeps its steps up to the last
+flush; SIGTERM and SIGINT end the run after the current step with the file written.
+"""
+import signal
+import threading
+import time
 from dataclasses import dataclass
 
 from stepper.integrator import NewtonFailure, NewtonSettings, run
 from stepper.newmark import Newmark
 from stepper.progress import Progress
 from stepper.results import Recorder, write_csv, write_result
+
+FLUSH_EVERY_S = 10.0
+
+
+class Interrupted(RuntimeError):
+    """The run was stopped by a signal after ``steps`` complete steps (result file written)."""
+
+    def __init__(self, signum, steps, t):
+        self.signum, self.steps = signum, steps
+        self.exit_code = 128 + signum  # 130 for SIGINT, 143 for SIGTERM
+        super().__init__(f"stopped by {signal.Signals(signum).name} after step {steps} (t = {t:.6g} s); "
+                         "the result file holds the steps done, marked incomplete")
 
 
 @dataclass
@@ -16,25 +36,69 @@ class Outcome:
     failure: Exception | None = None
 
 
+class _Stepwise:
+    """Called after each step: progress, periodic flushes, and the stop flag set by a signal."""
+
+    def __init__(self, progress, flush, flush_every, dt):
+        self.progress, self.flush, self.flush_every, self.dt = progress, flush, flush_every, dt
+        self.last_flush = time.perf_counter()
+        self.signum = None
+
+    def __call__(self, step, n_steps):
+        if self.progress:
+            self.progress(step, n_steps)
+        if self.signum is not None:
+            raise Interrupted(self.signum, step, step * self.dt)
+        if self.flush and time.perf_counter() - self.last_flush >= self.flush_every:
+            self.flush(step)
+            self.last_flush = time.perf_counter()
+
+
 def simulate(problem, nm: Newmark, duration: float, sensors=(), method: str = "", out=None, csv=None,
              configuration_times=(), newton=NewtonSettings(), label="run", show_progress=True,
-             raise_on_failure=True) -> Outcome:
+             raise_on_failure=True, flush_every=FLUSH_EVERY_S) -> Outcome:
     rec = Recorder(problem, list(sensors), tuple(configuration_times))
     n_steps = int(round(duration / nm.dt))
-    progress = Progress(label, n_steps, dt=nm.dt) if show_progress else None
+    attrs = {"method": method, "dt": nm.dt, "newmark_beta": nm.beta, "newmark_gamma": nm.gamma,
+             "duration": duration}
+
+    def flush(step):
+        write_result(out, rec, {**attrs, "complete": False, "error": "", "steps": step})
+
+    stepwise = _Stepwise(Progress(label, n_steps, dt=nm.dt) if show_progress else None, flush if out else None,
+                         flush_every, nm.dt)
+    previous = _catch_signals(stepwise)
     try:
-        stats = run(problem, nm, duration, newton, observe=rec, progress=progress)
+        stats = run(problem, nm, duration, newton, observe=rec, progress=stepwise)
         outcome = Outcome(rec, stats, True)
     except NewtonFailure as exc:
         outcome = Outcome(rec, {"steps": exc.step - 1, "failed_step": exc.step, "failed_time": exc.t,
                                 "residual_norm": exc.residual_norm}, False, str(exc), exc)
-    attrs = {"method": method, "dt": nm.dt, "newmark_beta": nm.beta, "newmark_gamma": nm.gamma,
-             "duration": duration, "complete": outcome.complete, "error": outcome.error,
-             **{k: v for k, v in outcome.stats.items()}}
+    except Interrupted as exc:
+        outcome = Outcome(rec, {"steps": exc.steps}, False, str(exc), exc)
+    finally:
+        _restore_signals(previous)
+    attrs.update({"complete": outcome.complete, "error": outcome.error, **outcome.stats})
     if out:
         write_result(out, rec, attrs)
     if csv:
         write_csv(csv, rec)
-    if not outcome.complete and raise_on_failure:
+    if isinstance(outcome.failure, Interrupted) or (not outcome.complete and raise_on_failure):
         raise outcome.failure
     return outcome
+
+
+def _catch_signals(stepwise):
+    """SIGINT and SIGTERM set the stop flag (the current step finishes); main thread only."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def stop(signum, frame):
+        stepwise.signum = signum
+
+    return {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+
+
+def _restore_signals(previous):
+    for s, handler in (previous or {}).items():
+        signal.signal(s, handler)

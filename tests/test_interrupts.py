@@ -1,0 +1,72 @@
+"""Interrupted runs keep their work: SIGTERM/SIGINT finish the current step and write the
+result file marked incomplete; a SIGKILL leaves the last periodic flush, never a corrupt file."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from fibs.examples import paper_slider_crank
+from stepper.body_file import read_body
+from stepper.newmark import Newmark
+from stepper.results import Recorder
+from stepper.simulate import Interrupted, simulate
+
+ROOT = Path(__file__).parent.parent
+BODY = ROOT / "data" / "bodies" / "coupler-8el-k5.h5"
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_signal_ends_the_run_after_the_current_step_with_the_file_written(tmp_path, monkeypatch, signum):
+    ex = paper_slider_crank(read_body(BODY), "ffr-reduced", 1e-4, 0.05)
+    stop_at, record = 37, Recorder.__call__
+
+    def record_then_signal(self, step, t, Q, dQ, ddQ):  # the signal arrives during step 37
+        record(self, step, t, Q, dQ, ddQ)
+        if step == stop_at:
+            os.kill(os.getpid(), signum)
+
+    monkeypatch.setattr(Recorder, "__call__", record_then_signal)
+    out = tmp_path / "r.h5"
+    with pytest.raises(Interrupted) as info:
+        simulate(ex.problem, Newmark(1e-4), 0.05, ex.sensors, out=out, show_progress=False)
+    assert info.value.exit_code == 128 + signum and info.value.steps == stop_at
+    with h5py.File(out) as f:
+        assert not f.attrs["complete"] and signal.Signals(signum).name in f.attrs["error"]
+        assert f["time"].shape == (stop_at + 1,)  # the initial state and every finished step
+        assert np.isclose(f["time"][-1], stop_at * 1e-4)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.h5"]  # no temporary file left
+
+
+def test_sigkill_leaves_the_last_flush(tmp_path):
+    """A killed run keeps the steps of its last flush (here every 0.2 s of wall time), in a
+    file that opens, marked incomplete; nothing else is left behind once the next write runs."""
+    out = tmp_path / "r.h5"
+    script = f"""
+import sys
+sys.path.insert(0, {str(ROOT)!r})
+from fibs.examples import paper_slider_crank
+from stepper.body_file import read_body
+from stepper.newmark import Newmark
+from stepper.results import Recorder
+from stepper.simulate import simulate
+ex = paper_slider_crank(read_body({str(BODY)!r}), "ffr-reduced", 1e-4, 60.0)
+simulate(ex.problem, Newmark(1e-4), 60.0, ex.sensors, out={str(out)!r}, show_progress=False, flush_every=0.2)
+"""
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    deadline = time.time() + 120
+    while not out.exists() and time.time() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)
+    proc.kill()
+    proc.wait()
+    with h5py.File(out) as f:
+        steps = int(f.attrs["steps"])
+        assert not f.attrs["complete"] and steps > 0
+        assert f["time"].shape == (steps + 1,)
+        assert np.all(np.diff(f["time"][()]) > 0)
