@@ -18,6 +18,7 @@ from dolfinx.io import gmshio
 # the root level to INFO: keep its "building ..." chatter out of the user's terminal.
 for _handler in logging.getLogger().handlers:
     _handler.setLevel(logging.WARNING)
+logging.captureWarnings(False)  # FFCx routes every Python warning into logging; give them back
 
 DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
 _NEW_API = DOLFINX_VERSION >= (0, 7)

@@ -9,6 +9,7 @@ import threading
 import time
 from dataclasses import dataclass
 
+from stepper.effect_checks import effect_warnings
 from stepper.integrator import NewtonFailure, NewtonSettings, run
 from stepper.newmark import Newmark
 from stepper.progress import Progress
@@ -78,6 +79,7 @@ def simulate(problem, nm: Newmark, duration: float, sensors=(), method: str = ""
         outcome = Outcome(rec, {"steps": exc.steps}, False, str(exc), exc)
     finally:
         _restore_signals(previous)
+    effect_warnings(problem, rec)
     attrs.update({"complete": outcome.complete, "error": outcome.error, **outcome.stats})
     if out:
         write_result(out, rec, attrs)

@@ -2,6 +2,7 @@
 import copy
 import shutil
 import tomllib
+import warnings
 from pathlib import Path
 
 import h5py
@@ -362,3 +363,31 @@ def test_fuzzed_scenes_give_scene_errors_only(mutations):
         parse_scene(raw, "fuzz.toml")
     except SceneError:
         pass
+
+
+# --- effects a scene leaves out that the run shows to matter -----------------------------
+
+def _spin_up(name, duration):
+    scene = load_scene(SCENES / name, generator, {"duration": duration})
+    problem, sensors = build(scene)
+    return simulate(problem, scene.newmark, duration, sensors, show_progress=False)
+
+
+def test_spin_without_geometric_stiffening_is_warned_with_the_numbers():
+    """Kane's spin-up, w(t) = (W/T) (t - T/(2 pi) sin(2 pi t/T)), W = 6 rad/s, T = 15 s, at 6 s:
+    1.839 rad/s, 48 % of the cantilever's first frequency (3.8 rad/s, Kane's)."""
+    w = 6.0 / 15.0 * (6.0 - 15.0 / (2 * np.pi) * np.sin(2 * np.pi * 6.0 / 15.0))
+    with pytest.warns(UserWarning, match=rf"spin reached {w:.4g} rad/s, 4\d % of its first frequency \(3\.79"
+                                         r".*geometric_stiffening"):
+        _spin_up("spin-up-unstiffened.toml", 6.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # with the effect in, nothing to say
+        _spin_up("spin-up.toml", 6.0)
+
+
+def test_large_rotation_of_the_linear_model_is_warned():
+    with pytest.warns(UserWarning, match=r"turned by 1\.\d+ rad in the linear model .* stretches it by about"):
+        run_raw(beam_scene("linear", ALL, duration=0.8, dt=4e-4))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run_raw(beam_scene("ffr", ALL, duration=0.8, dt=4e-4))
