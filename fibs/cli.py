@@ -4,23 +4,54 @@ Offline subcommands (``irf``) import DOLFINx lazily; ``run``, ``info`` and ``com
 only numpy, scipy and h5py once the body files exist.
 """
 import argparse
+import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from fibs.body_sources import example_body, scene_generator
-from stepper.body_file import BodyFileError, read_body
+from fibs.boundary import guarded
+from fibs.preset_checks import check_preset
+from stepper.body_file import read_body
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
 DEMO_SWEEPS = {"paper-beam": DEMO_SWEEP, "paper-slider-crank": [3, 5, 8]}
 
 
+def _number(text, kind=float, low=None, open_low=False, high=None, open_high=False):
+    """One argument value, checked by argparse before anything runs: finite, within range."""
+    try:
+        value = kind(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number'}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not finite; give a finite number (SI units)")
+    if (low is not None and (value <= low if open_low else value < low)) or \
+            (high is not None and (value >= high if open_high else value > high)):
+        lo = "" if low is None else f"{'>' if open_low else '>='} {low:g}"
+        hi = "" if high is None else f"{'<' if open_high else '<='} {high:g}"
+        raise argparse.ArgumentTypeError(f"is {value:g}; give a value {' and '.join(x for x in (lo, hi) if x)}")
+    return value
+
+
+def _checked(**limits):
+    return lambda text: _number(text, **limits)
+
+
+FINITE = _checked()
+POSITIVE = _checked(low=0.0, open_low=True)
+STATIONS = _checked(kind=int, low=2)  # k of the reduction: both ends are stations
+COUNT = _checked(kind=int, low=1)
+
+
+def _list(check):
+    return lambda text: [check(v) for v in text.split(",") if v.strip()]
+
+
 def _floats(text):
-    return [float(v) for v in text.split(",") if v.strip()]
-
-
-def _ints(text):
-    return [int(v) for v in text.split(",") if v.strip()]
+    return _list(_checked(low=0.0))(text)
 
 
 def cmd_irf(args):
@@ -50,8 +81,8 @@ def info_text(path) -> str:
         a = body.attrs
         full = body.coordinates("full")
         lines = [f"{path}: {a['format']} v{a['version']} ({a['units']})",
-                 f"  body {a['name']!r}: {a['model']} model, length {a['length']:g} m, mass {a['mass']:.6g} kg",
-                 f"  material {a['material']}",
+                 f"  body {a.get('name', '(unnamed)')!r}: {a['model']} model, length {a['length']:g} m, mass {a['mass']:.6g} kg",
+                 f"  material {a.get('material', '(not recorded)')}",
                  f"  reference conditions {a['reference_conditions']}; {body.dof_node.size} free-free dofs, "
                  f"{full.n} flexible dofs",
                  "  first frequencies of the auxiliary structure (Hz): "
@@ -68,12 +99,22 @@ def info_text(path) -> str:
                          + ", ".join(f"{f:.4g}" for f in red.frequencies_hz[:4]))
         if body._file is not None and "measured" in body._file:
             m = body._file["measured/irf/H"]
-            lines.append(f"  measured-style IRF on {m.attrs['coordinates']}: H {m.shape}, rate {m.attrs['rate_hz']:g} Hz, "
-                         f"SNR {m.attrs['snr_db']:g} dB, seed {m.attrs['seed']}, low-pass {m.attrs['lowpass_hz']:g} Hz")
-        lines.append(f"  provenance: code {a['code_version']}, created {a['created']}, mesh sha256 {a['mesh_hash'][:12]}")
+            g = lambda key: _optional(m.attrs, key)  # noqa: E731
+            lines.append(f"  measured-style IRF on {g('coordinates')}: H {m.shape}, rate {g('rate_hz')} Hz, "
+                         f"SNR {g('snr_db')} dB, seed {g('seed')}, low-pass {g('lowpass_hz')} Hz")
+        lines.append(f"  provenance: code {_optional(a, 'code_version')}, created {_optional(a, 'created')}, "
+                     f"mesh sha256 {_optional(a, 'mesh_hash')[:12]}")
         return "\n".join(lines)
     finally:
         body.close()
+
+
+def _optional(attrs, key) -> str:
+    """An attribute the reader does not require (provenance), as text; absent is said so."""
+    if key not in attrs:
+        return "(not recorded)"
+    value = attrs[key]
+    return f"{value:g}" if isinstance(value, (float, np.floating)) else str(value)
 
 
 def cmd_info(args):
@@ -87,7 +128,7 @@ def run_scene(args):
     scene = load_scene(args.example, scene_generator,
                        {"method": args.method, "dt": args.dt, "duration": args.duration, "reduce": args.nodes})
     problem, sensors = build(scene)
-    configurations = _floats(args.configurations) if args.configurations else scene.output["configurations"]
+    configurations = args.configurations if args.configurations is not None else scene.output["configurations"]
     csv = args.csv or (str(Path(args.out).with_suffix(".csv")) if scene.output["csv"] else None)
     out = simulate(problem, scene.newmark, scene.solver["duration"], sensors, scene.solver["method"], args.out, csv,
                    configurations, newton=scene.newton, label=f"{scene.name} {scene.solver['method']}")
@@ -105,21 +146,33 @@ def cmd_run(args):
     from stepper.simulate import simulate
 
     if args.example.endswith(".toml"):
+        for option in ("beta", "gamma", "force_scale", "body_file"):
+            if getattr(args, option) is not None:
+                raise ValueError(f"argument --{option.replace('_', '-')}: does not apply to a scene file. Fix: set it "
+                                 "in the scene (solver.beta, solver.gamma, the loads, bodies.body_file; docs/scenes.md)")
         out = run_scene(args)
         s = out.stats
         print(f"{args.out}: {s['steps']} steps, {s['wall_s']:.2f} s wall, {s['mean_iterations']:.2f} Newton iterations/step")
         return
     if args.example not in EXAMPLES:
         raise ValueError(f"unknown example {args.example!r}: give one of {', '.join(EXAMPLES)} or a scene file (.toml)")
-    args.method, args.dt, args.nodes = args.method or "ibs", args.dt or 1e-4, args.nodes or 5
     spec = EXAMPLES[args.example]
-    duration = args.duration or spec.duration
+    # defaults only where an option is absent: a given 0 was refused by argparse, never replaced
+    args.method = "ibs" if args.method is None else args.method
+    args.dt = spec.dt if args.dt is None else args.dt
+    args.nodes = 5 if args.nodes is None else args.nodes
+    args.beta, args.gamma = (0.25 if args.beta is None else args.beta), (0.5 if args.gamma is None else args.gamma)
+    if args.force_scale is not None and args.example != "paper-beam":
+        raise ValueError(f"argument --force-scale: applies to paper-beam only, not {args.example}. Fix: leave it out")
+    duration = spec.duration if args.duration is None else args.duration
+    check_preset(args.example, spec, args.method, args.dt, duration, args.nodes, args.beta, args.gamma,
+                 args.body_file)
     body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file)
-    options = {"force_scale": args.force_scale} if args.example == "paper-beam" else {}
+    options = {"force_scale": 1.0 if args.force_scale is None else args.force_scale} if args.example == "paper-beam" else {}
     ex = spec.build(body, args.method, args.dt, duration, **options)
     nm = Newmark(args.dt, args.beta, args.gamma)
     out = simulate(ex.problem, nm, ex.duration, ex.sensors, args.method, args.out, args.csv,
-                   _floats(args.configurations or "0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8"),
+                   args.configurations if args.configurations is not None else [0.1 * i for i in range(9)],
                    label=f"{args.example} {args.method}")
     s = out.stats
     print(f"{args.out}: {s['steps']} steps, {s['wall_s']:.2f} s wall, {s['mean_iterations']:.2f} Newton iterations/step")
@@ -128,7 +181,7 @@ def cmd_run(args):
 def cmd_compare(args):
     from fibs.compare import compare
 
-    compare(args.example, args.json, args.plots, args.dt, args.duration, args.nodes, _ints(args.sweep))
+    compare(args.example, args.json, args.plots, args.dt, args.duration, args.nodes, args.sweep)
 
 
 def cmd_demo(args):
@@ -146,22 +199,22 @@ def parser():
     irf = sub.add_parser("irf", help="generate a body file (FE model, inertia data, IRFs); needs DOLFINx")
     irf.add_argument("body", choices=["paper-beam", "paper-coupler"])
     irf.add_argument("--out", required=True, help="body file to write (HDF5)")
-    irf.add_argument("--reduce", type=int, metavar="K", help="also store the Lagrange reduction with K stations")
-    irf.add_argument("--dt", type=float, default=1e-4, help="IRF time step, s (default 1e-4)")
-    irf.add_argument("--duration", type=float, default=0.8, help="IRF length, s (default 0.8)")
+    irf.add_argument("--reduce", type=STATIONS, metavar="K", help="also store the Lagrange reduction with K stations")
+    irf.add_argument("--dt", type=POSITIVE, default=1e-4, help="IRF time step, s (default 1e-4)")
+    irf.add_argument("--duration", type=POSITIVE, default=0.8, help="IRF length, s (default 0.8)")
     irf.add_argument("--method", choices=["newmark", "modal"], default="newmark")
-    irf.add_argument("--damping", type=float, default=0.0, help="modal damping ratio of every mode")
-    irf.add_argument("--elements", type=int, help="beam elements (default 41)")
+    irf.add_argument("--damping", type=_checked(low=0.0, high=1.0, open_high=True), default=0.0, help="modal damping ratio of every mode")
+    irf.add_argument("--elements", type=COUNT, help="beam elements (default 41)")
     irf.add_argument("--model", choices=["beam", "solid"], default="beam")
-    irf.add_argument("--element-size", type=float, help="solid mesh size, m (default the radius)")
+    irf.add_argument("--element-size", type=POSITIVE, help="solid mesh size, m (default the radius)")
     irf.add_argument("--no-full-irf", action="store_true", help="IRFs for the reduced coordinates only")
     irf.add_argument("--measured", action="store_true", help="add measured-style IRFs")
     irf.add_argument("--measured-on", choices=["full", "reduction"], default="reduction")
-    irf.add_argument("--measured-rate", type=float, help="sampling rate, Hz (default 1/dt)")
-    irf.add_argument("--measured-length", type=float, help="record length, s (default --duration)")
-    irf.add_argument("--measured-snr", type=float, default=40.0, help="signal-to-noise ratio, dB")
-    irf.add_argument("--measured-seed", type=int, default=0)
-    irf.add_argument("--measured-lowpass", type=float, help="anti-alias low-pass corner, Hz")
+    irf.add_argument("--measured-rate", type=POSITIVE, help="sampling rate, Hz (default 1/dt)")
+    irf.add_argument("--measured-length", type=POSITIVE, help="record length, s (default --duration)")
+    irf.add_argument("--measured-snr", type=FINITE, default=40.0, help="signal-to-noise ratio, dB")
+    irf.add_argument("--measured-seed", type=_checked(kind=int, low=0), default=0)
+    irf.add_argument("--measured-lowpass", type=POSITIVE, help="anti-alias low-pass corner, Hz")
     irf.set_defaults(func=cmd_irf)
 
     info = sub.add_parser("info", help="summarise a body file")
@@ -172,14 +225,14 @@ def parser():
     run.add_argument("example", help=f"a preset ({', '.join(EXAMPLE_NAMES)}) or a scene file SCENE.toml")
     run.add_argument("--method", choices=["linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced"],
                      help="default: ibs, or the scene's")
-    run.add_argument("--nodes", type=int, help="interpolation stations k for *-reduced (default 5, or the scene's)")
-    run.add_argument("--dt", type=float, help="time step, s (default 1e-4, or the scene's)")
-    run.add_argument("--duration", type=float, help="simulated time, s (default: the example's)")
-    run.add_argument("--beta", type=float, default=0.25, help="Newmark beta")
-    run.add_argument("--gamma", type=float, default=0.5, help="Newmark gamma")
-    run.add_argument("--force-scale", type=float, default=1.0, help="multiplies the Eq. 29 pulse")
+    run.add_argument("--nodes", type=STATIONS, help="interpolation stations k for *-reduced (default 5, or the scene's)")
+    run.add_argument("--dt", type=POSITIVE, help="time step, s (default 1e-4, or the scene's)")
+    run.add_argument("--duration", type=POSITIVE, help="simulated time, s (default: the example's)")
+    run.add_argument("--beta", type=FINITE, help="Newmark beta (default 0.25; presets only)")
+    run.add_argument("--gamma", type=FINITE, help="Newmark gamma (default 0.5; presets only)")
+    run.add_argument("--force-scale", type=FINITE, help="multiplies the Eq. 29 pulse (paper-beam only; default 1)")
     run.add_argument("--body-file", help="use this body file instead of the cached one")
-    run.add_argument("--configurations", help="times (s) at which to store deformed configurations "
+    run.add_argument("--configurations", type=_floats, help="times (s) at which to store deformed configurations "
                      "(default 0, 0.1, ..., 0.8, or the scene's)")
     run.add_argument("--out", required=True, help="result file (HDF5)")
     run.add_argument("--csv", help="also write the time series as CSV")
@@ -189,10 +242,10 @@ def parser():
     cmp_.add_argument("example", help=f"a preset ({', '.join(EXAMPLE_NAMES)}) or a scene file SCENE.toml")
     cmp_.add_argument("--json", required=True)
     cmp_.add_argument("--plots", required=True, help="folder for the figures")
-    cmp_.add_argument("--dt", type=float, help="s (default: the example's)")
-    cmp_.add_argument("--duration", type=float, help="s (default: the example's)")
-    cmp_.add_argument("--nodes", type=int, default=5, help="k of the ibs-reduced entry")
-    cmp_.add_argument("--sweep", default=",".join(map(str, DEMO_SWEEP)), help="k values of the reduction sweep")
+    cmp_.add_argument("--dt", type=POSITIVE, help="s (default: the example's)")
+    cmp_.add_argument("--duration", type=POSITIVE, help="s (default: the example's)")
+    cmp_.add_argument("--nodes", type=STATIONS, default=5, help="k of the ibs-reduced entry")
+    cmp_.add_argument("--sweep", type=_list(STATIONS), default=DEMO_SWEEP, help="k values of the reduction sweep")
     cmp_.set_defaults(func=cmd_compare)
 
     demo = sub.add_parser("demo", help="the paper's examples end to end (make demo)")
@@ -202,15 +255,12 @@ def parser():
 
 
 def main(argv=None):
-    from stepper.integrator import NewtonFailure
-
-    args = parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        args.func(args)
-    except (BodyFileError, ValueError, FileNotFoundError, NewtonFailure) as exc:
-        print(f"fibs: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+        args = parser().parse_args(argv)
+    except SystemExit as exc:  # argparse has printed usage and the bad argument
+        return exc.code
+    return guarded(args.func, args, argv)
 
 
 if __name__ == "__main__":

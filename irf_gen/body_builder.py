@@ -13,9 +13,9 @@ from irf_gen.inertia import floating_frame_inertia
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
 from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
-from stepper.body_file import FORMAT, INERTIA_KEYS, VERSION
+from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, VERSION
 from stepper.damping import damping_matrix, describe
-from stepper.h5io import atomic_h5, write_array, write_sparse
+from stepper.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
 
 
 @dataclass(frozen=True)
@@ -120,15 +120,15 @@ def _write_set(f, prefix: str, data: dict):
     g = f.require_group(prefix) if prefix else f
     write_sparse(g, "basis", data["basis"])
     mats = g.create_group("matrices")
-    mats["M_ff"], mats["K_ff"] = data["M_ff"], data["K_ff"]
-    if "K_geometric" in data:
-        mats["K_geometric"] = data["K_geometric"]
+    for key in ("M_ff", "K_ff", "K_geometric"):
+        if key in data:
+            write_array(mats, key, data[key])
     inertia = g.create_group("inertia")
     for key in INERTIA_KEYS:
-        inertia[key] = data[key]
-    g.create_group("modal")["frequencies_hz"] = data["frequencies_hz"]
+        write_array(inertia, key, data[key])
+    write_array(g.create_group("modal"), "frequencies_hz", data["frequencies_hz"])
     if "stations" in data:
-        g["stations"] = data["stations"]
+        write_array(g, "stations", data["stations"])
     if "H" in data:
         write_array(g.create_group("irf"), "H", data["H"], chunk_time=64, **data["H_attrs"])
 
@@ -136,17 +136,18 @@ def _write_set(f, prefix: str, data: dict):
 def write_body_file(path, body: dict, command: str = "") -> Path:
     """Write atomically: an interrupted run leaves no file under ``path``."""
     model: FEModel = body["model"]
-    with atomic_h5(path) as f:
+    with atomic_h5(path, libver=CHECKSUMMED_LIBVER) as f:
         f.attrs.update({
-            "format": FORMAT, "version": VERSION, "units": "SI", "name": body["name"],
+            "format": FORMAT, "version": VERSION, "units": "SI", "name": body["name"], "checksums": CHECKSUMS,
             "model": model.kind, "mass": body["full"]["mass"], "length": model.length,
             "reference_conditions": body["reference_conditions"], "material": json.dumps(model.material),
             "mesh_hash": model.mesh_hash, "code_version": code_version(), "command": command,
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         })
-        f.create_group("nodes")["coordinates"] = model.node_coords
+        write_array(f.create_group("nodes"), "coordinates", model.node_coords)
         dofs = f.create_group("dofs")
-        dofs["node"], dofs["component"] = model.dof_node, model.dof_component
+        write_array(dofs, "node", model.dof_node)
+        write_array(dofs, "component", model.dof_component)
         dofs.attrs["components"] = "0 = x, 1 = y, 2 = z (solid) or cross-section rotation about z (beam)"
         free = f.create_group("free")
         write_sparse(free, "M", model.M)

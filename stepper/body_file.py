@@ -4,6 +4,8 @@ A body file holds one flexible body: its free-free matrices, DOF map, and for ea
 elastic coordinates (``full`` at the root, ``reduction`` when reduced) the constrained
 auxiliary structure's matrices, floating-frame inertia data, frequencies and IRFs.
 """
+import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -11,10 +13,14 @@ import h5py
 import numpy as np
 import scipy.sparse as sp
 
-from stepper.h5io import read_sparse
+from stepper.h5io import has_checksum, read_array, read_sparse
 
 FORMAT = "floating-ibs body"
 VERSION = 1
+CHECKSUMS = "fletcher32"  # root attribute 'checksums' of files whose datasets all carry one
+MODELS = ("beam", "solid")
+REFERENCE_CONDITIONS = ("pinned-roller", "clamped")
+IRF_METHODS = ("newmark", "modal")
 INERTIA_KEYS = ("I0", "S1", "I02", "I03", "I04", "S2", "S3")
 
 
@@ -97,75 +103,159 @@ class Body:
             self._file.close()
 
 
-def _need(f, path, name, shape=None, finite=True):
-    if name not in f:
-        raise BodyFileError(path, f"dataset {name}", "is missing",
-                            "regenerate the file with `fibs irf`; a body file must hold every dataset in docs/file-format.md")
-    obj = f[name]
-    if isinstance(obj, h5py.Group):
-        return _need_sparse(f, path, name, shape)
-    if shape is not None:
-        expect = tuple(shape)
-        if obj.shape != expect:
-            raise BodyFileError(path, f"dataset {name}", f"has shape {obj.shape}, expected {expect}",
-                                "regenerate the file with `fibs irf`")
-    data = obj[()]
-    if finite and np.issubdtype(np.asarray(data).dtype, np.floating) and not np.all(np.isfinite(data)):
-        raise BodyFileError(path, f"dataset {name}", "contains NaN or Inf", "regenerate the file with `fibs irf`")
-    return data
+REGENERATE = "regenerate the file with `fibs irf`"
 
 
-def _need_sparse(f, path, name, shape=None):
-    """A CSR matrix stored as a group (data, indices, indptr, attribute shape), validated."""
-    for key in ("data", "indices", "indptr"):
-        if f"{name}/{key}" not in f:
-            raise BodyFileError(path, f"dataset {name}/{key}", "is missing (a sparse matrix needs data, indices, indptr)",
-                                "regenerate the file with `fibs irf`")
-    try:
-        A = read_sparse(f[name])
-    except (KeyError, ValueError, TypeError) as exc:
-        raise BodyFileError(path, f"sparse matrix {name}", f"is not a valid CSR matrix ({exc})",
-                            "regenerate the file with `fibs irf`") from None
-    if shape is not None and A.shape != tuple(shape):
-        raise BodyFileError(path, f"sparse matrix {name}", f"has shape {A.shape}, expected {tuple(shape)}",
-                            "regenerate the file with `fibs irf`")
-    if not np.all(np.isfinite(A.data)):
-        raise BodyFileError(path, f"dataset {name}/data", "contains NaN or Inf", "regenerate the file with `fibs irf`")
-    return A
+class BodyFileWarning(UserWarning):
+    """A body file that loads but cannot be fully verified (no checksums: written before them)."""
 
 
-def _read_set(f, path, prefix, name) -> CoordinateSet:
+class _Reader:
+    """One open body file: every dataset read through ``need``, which checks presence, type,
+    shape, finiteness and checksum, and names the dataset when anything is wrong."""
+
+    def __init__(self, f, path):
+        self.f, self.path = f, path
+        self.checksummed = f.attrs.get("checksums") == CHECKSUMS
+        self.unverified = []  # datasets without checksums (old files)
+
+    def fail(self, where, problem, fix=REGENERATE):
+        raise BodyFileError(self.path, where, problem, fix)
+
+    def need(self, name, shape=None, integer=False):
+        f = self.f
+        if name not in f:
+            self.fail(f"dataset {name}", "is missing",
+                      "regenerate the file with `fibs irf`; a body file must hold every dataset in docs/file-format.md")
+        obj = f[name]
+        if isinstance(obj, h5py.Group):
+            return self._sparse(name, shape)
+        if not isinstance(obj, h5py.Dataset):
+            self.fail(f"dataset {name}", "is not a dataset")
+        if shape is not None and obj.shape != tuple(shape):
+            self.fail(f"dataset {name}", f"has shape {obj.shape}, expected {tuple(shape)}")
+        data = self.read(name, obj)
+        self._dtype(name, data, integer)
+        if not integer and not np.all(np.isfinite(data)):
+            self.fail(f"dataset {name}", "contains NaN or Inf")
+        self._checksum(name, obj)
+        return data
+
+    def read(self, name, ds):
+        try:
+            return read_array(ds)
+        except ValueError as exc:
+            self.fail(f"dataset {name}", str(exc))
+
+    def _dtype(self, name, data, integer):
+        kind = np.asarray(data).dtype.kind
+        if kind not in ("iu" if integer else "f"):
+            self.fail(f"dataset {name}", f"has type {np.asarray(data).dtype}, not {'integer' if integer else 'real float'}")
+
+    def _checksum(self, name, ds):
+        if has_checksum(ds):
+            return
+        if self.checksummed:
+            self.fail(f"dataset {name}", "has no checksum although the file declares checksums (edited after writing?)")
+        self.unverified.append(name)
+
+    def _sparse(self, name, shape=None):
+        """A CSR matrix stored as a group (data, indices, indptr, attribute shape), validated."""
+        for key in ("data", "indices", "indptr"):
+            if f"{name}/{key}" not in self.f:
+                self.fail(f"dataset {name}/{key}", "is missing (a sparse matrix needs data, indices, indptr)")
+        try:
+            A = read_sparse(self.f[name])
+        except (KeyError, ValueError, TypeError) as exc:
+            shape_attr = self.f[name].attrs.get("shape")
+            self.fail(f"sparse matrix {name}", f"is not a valid CSR matrix with attribute shape {shape_attr} ({exc})")
+        if shape is not None and A.shape != tuple(shape):
+            self.fail(f"sparse matrix {name}", f"has shape {A.shape}, expected {tuple(shape)}")
+        for key in ("data", "indices", "indptr"):  # types, NaN and checksums of the parts
+            self.need(f"{name}/{key}", integer=key != "data")
+        return A
+
+    def attr(self, key, kind, choices=None):
+        """A root attribute of type ``kind`` (float > 0 and finite, int, or str in ``choices``)."""
+        if key not in self.f.attrs:
+            self.fail(f"root attribute '{key}'", "is missing")
+        value = self.f.attrs[key]
+        where = f"root attribute '{key}'"
+        if kind is str:
+            if not isinstance(value, str) or (choices and value not in choices):
+                self.fail(where, f"is {value!r}", f"it must be one of: {', '.join(choices)}; {REGENERATE}"
+                          if choices else REGENERATE)
+            return value
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+            self.fail(where, f"is {value!r}, not a number")
+        if kind is int:
+            if not float(value).is_integer():
+                self.fail(where, f"is {value!r}, not an integer")
+            return int(value)
+        if not (math.isfinite(value) and value > 0):
+            self.fail(where, f"is {value!r}; it must be a finite number > 0 (SI units)")
+        return float(value)
+
+    def positive_definite(self, name, A):
+        """Symmetric (to round-off) and positive definite: a Cholesky factorisation exists."""
+        scale = max(np.max(np.abs(A), initial=0.0), 1e-300)
+        if np.max(np.abs(A - A.T), initial=0.0) > 1e-10 * scale:
+            self.fail(f"dataset {name}", "is not symmetric")
+        try:
+            np.linalg.cholesky(A)
+        except np.linalg.LinAlgError:
+            self.fail(f"dataset {name}", "is not positive definite (a Cholesky factorisation fails)")
+
+    def irf(self, name, n, methods):
+        H = self.f[name]
+        if not isinstance(H, h5py.Dataset) or H.ndim != 3 or H.shape[:2] != (n, n):
+            self.fail(f"dataset {name}", f"has shape {getattr(H, 'shape', None)}, expected ({n}, {n}, n_t)",
+                      "regenerate the IRFs with `fibs irf`")
+        if H.dtype.kind != "f":
+            self.fail(f"dataset {name}", f"has type {H.dtype}, not real float")
+        dt = H.attrs.get("dt")
+        if not isinstance(dt, (float, np.floating)) or not (math.isfinite(dt) and dt > 0):
+            self.fail(f"dataset {name}", "has no positive attribute dt (s)", "regenerate the IRFs with `fibs irf --dt DT`")
+        method = H.attrs.get("method", "")
+        if method not in methods:
+            self.fail(f"dataset {name}", f"has attribute method {method!r}", f"it must be one of: {', '.join(methods)}; "
+                      f"{REGENERATE}")
+        self._checksum(name, H)
+        return IRF(H=H, dt=float(dt), method=str(method), attrs=dict(H.attrs))
+
+
+def _read_set(r: _Reader, prefix, name, n_dofs, mass, length) -> CoordinateSet:
     g = lambda key: f"{prefix}{key}"  # noqa: E731
-    M_ff = _need(f, path, g("matrices/M_ff"))
-    if M_ff.ndim != 2 or M_ff.shape[0] != M_ff.shape[1]:
-        raise BodyFileError(path, f"dataset {g('matrices/M_ff')}", f"has shape {M_ff.shape}, expected square",
-                            "regenerate the file with `fibs irf`")
+    M_ff = r.need(g("matrices/M_ff"))
+    if M_ff.ndim != 2 or M_ff.shape[0] != M_ff.shape[1] or M_ff.shape[0] < 1:
+        r.fail(f"dataset {g('matrices/M_ff')}", f"has shape {M_ff.shape}, expected square")
     n = M_ff.shape[0]
-    K_ff = _need(f, path, g("matrices/K_ff"), (n, n))
+    r.positive_definite(g("matrices/M_ff"), M_ff)
+    K_ff = r.need(g("matrices/K_ff"), (n, n))
+    r.positive_definite(g("matrices/K_ff"), K_ff)
     shapes = {"I0": (2,), "S1": (2, n), "I02": (), "I03": (n,), "I04": (n,), "S2": (n, n), "S3": (n, n)}
-    inertia = {k: _need(f, path, g(f"inertia/{k}"), shapes[k]) for k in INERTIA_KEYS}
-    basis = _need(f, path, g("basis"))
+    inertia = {k: r.need(g(f"inertia/{k}"), shapes[k]) for k in INERTIA_KEYS}
+    if not inertia["I02"] > 0:
+        r.fail(f"dataset {g('inertia/I02')}", f"is {inertia['I02']}; a body's second moment of mass must be > 0")
+    basis = r.need(g("basis"))
     if basis.shape[1] != n:
-        raise BodyFileError(path, f"dataset {g('basis')}", f"has {basis.shape[1]} columns for {n} coordinates",
-                            "regenerate the file with `fibs irf`")
-    if basis.shape[0] != f["dofs/node"].shape[0]:
-        raise BodyFileError(path, f"dataset {g('basis')}", f"has {basis.shape[0]} rows for "
-                            f"{f['dofs/node'].shape[0]} dofs", "regenerate the file with `fibs irf`")
-    irf = None
-    if g("irf/H") in f:
-        H = f[g("irf/H")]
-        if H.ndim != 3 or H.shape[:2] != (n, n):
-            raise BodyFileError(path, f"dataset {g('irf/H')}", f"has shape {H.shape}, expected ({n}, {n}, n_t)",
-                                "regenerate the IRFs with `fibs irf`")
-        if "dt" not in H.attrs or not float(H.attrs["dt"]) > 0:
-            raise BodyFileError(path, f"dataset {g('irf/H')}", "has no positive attribute dt (s)",
-                                "regenerate the IRFs with `fibs irf --dt DT`")
-        irf = IRF(H=H, dt=float(H.attrs["dt"]), method=str(H.attrs.get("method", "")), attrs=dict(H.attrs))
-    stations = _need(f, path, g("stations")) if g("stations") in f else None
-    K_geo = _need(f, path, g("matrices/K_geometric"), (n, n)) if g("matrices/K_geometric") in f else None
+        r.fail(f"dataset {g('basis')}", f"has {basis.shape[1]} columns for {n} coordinates")
+    if basis.shape[0] != n_dofs:
+        r.fail(f"dataset {g('basis')}", f"has {basis.shape[0]} rows for {n_dofs} dofs")
+    irf = r.irf(g("irf/H"), n, IRF_METHODS) if g("irf/H") in r.f else None
+    stations = None
+    if prefix:  # the reduction: k stations on [0, length], n = 2k - 3 coordinates
+        k = r.f[prefix.rstrip("/")].attrs.get("k", None)
+        if not isinstance(k, (int, np.integer)) or 2 * int(k) - 3 != n:
+            r.fail(f"group /{prefix.rstrip('/')} attribute 'k'", f"is {k!r}, not the station count of {n} = 2k - 3 "
+                   "coordinates")
+        stations = r.need(g("stations"), (int(k),))
+        if np.any(np.diff(stations) <= 0) or stations[0] < -1e-12 * length or stations[-1] > length * (1 + 1e-12):
+            r.fail(f"dataset {g('stations')}", f"is not increasing within [0, length = {length:g} m]")
+    K_geo = r.need(g("matrices/K_geometric"), (n, n)) if g("matrices/K_geometric") in r.f else None
     return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_geometric=K_geo,
-                         inertia=Inertia(mass=float(f.attrs["mass"]), **inertia),
-                         frequencies_hz=_need(f, path, g("modal/frequencies_hz")), irf=irf, stations=stations)
+                         inertia=Inertia(mass=mass, **inertia),
+                         frequencies_hz=r.need(g("modal/frequencies_hz"), (n,)), irf=irf, stations=stations)
 
 
 def read_body(path) -> Body:
@@ -178,34 +268,61 @@ def read_body(path) -> Body:
     except OSError as exc:
         raise BodyFileError(path, "file", f"is not an HDF5 file ({exc})", "pass a body file written by `fibs irf`") from None
     try:
-        fmt = f.attrs.get("format")
-        if fmt != FORMAT:
-            raise BodyFileError(path, "root attribute 'format'", f"is {fmt!r}, not {FORMAT!r}",
-                                "pass a body file written by `fibs irf`")
-        version = int(f.attrs.get("version", -1))
-        if version > VERSION:
-            raise BodyFileError(path, "root attribute 'version'", f"is {version}, newer than this reader ({VERSION})",
-                                "upgrade floating-ibs or regenerate the file with this version's `fibs irf`")
-        if version < 1:
-            raise BodyFileError(path, "root attribute 'version'", f"is {version}", "regenerate the file with `fibs irf`")
-        for key in ("mass", "length", "model", "units", "reference_conditions"):
-            if key not in f.attrs:
-                raise BodyFileError(path, f"root attribute '{key}'", "is missing", "regenerate the file with `fibs irf`")
-        if f.attrs["units"] != "SI":
-            raise BodyFileError(path, "root attribute 'units'", f"is {f.attrs['units']!r}", "body files are SI; regenerate it")
-        node_coords = _need(f, path, "nodes/coordinates")
-        n_dofs = _need(f, path, "dofs/node").shape[0]
-        body = Body(path=path, attrs=dict(f.attrs), node_coords=node_coords,
-                    dof_node=_need(f, path, "dofs/node"), dof_component=_need(f, path, "dofs/component", (n_dofs,)),
-                    free_M=_need(f, path, "free/M", (n_dofs, n_dofs)), free_K=_need(f, path, "free/K", (n_dofs, n_dofs)),
-                    _file=f)
-        body.sets["full"] = _read_set(f, path, "", "full")
-        if "reduction" in f:
-            body.sets["reduction"] = _read_set(f, path, "reduction/", "reduction")
-        return body
+        body = _read(_Reader(f, path))
     except BodyFileError:
         f.close()
         raise
+    except (OSError, KeyError, RuntimeError, ValueError, TypeError, AttributeError, IndexError) as exc:
+        f.close()  # damaged metadata that h5py reports in its own words
+        raise BodyFileError(path, "file", f"is damaged ({type(exc).__name__}: {exc})", REGENERATE) from None
+    return body
+
+
+def _read(r: _Reader) -> Body:
+    f, path = r.f, r.path
+    fmt = f.attrs.get("format")
+    if fmt != FORMAT:
+        r.fail("root attribute 'format'", f"is {fmt!r}, not {FORMAT!r}", "pass a body file written by `fibs irf`")
+    version = r.attr("version", int) if "version" in f.attrs else -1
+    if version > VERSION:
+        r.fail("root attribute 'version'", f"is {version}, newer than this reader ({VERSION})",
+               "upgrade floating-ibs or regenerate the file with this version's `fibs irf`")
+    if version < 1:
+        r.fail("root attribute 'version'", f"is {version}")
+    mass, length = r.attr("mass", float), r.attr("length", float)
+    r.attr("model", str, MODELS)
+    r.attr("units", str, ("SI",))
+    r.attr("reference_conditions", str, REFERENCE_CONDITIONS)
+    node_coords = r.need("nodes/coordinates")
+    if node_coords.ndim != 2 or node_coords.shape[1] != 3 or node_coords.shape[0] < 2:
+        r.fail("dataset nodes/coordinates", f"has shape {node_coords.shape}, expected (n_nodes >= 2, 3)")
+    dof_node = r.need("dofs/node", integer=True)
+    if dof_node.ndim != 1:
+        r.fail("dataset dofs/node", f"has shape {dof_node.shape}, expected (n_dofs,)")
+    n_dofs = dof_node.shape[0]
+    dof_component = r.need("dofs/component", (n_dofs,), integer=True)
+    for name, values, top in (("dofs/node", dof_node, node_coords.shape[0]), ("dofs/component", dof_component, 3)):
+        if values.size and (values.min() < 0 or values.max() >= top):
+            r.fail(f"dataset {name}", f"holds values outside [0, {top - 1}]")
+    body = Body(path=path, attrs=dict(f.attrs), node_coords=node_coords, dof_node=dof_node,
+                dof_component=dof_component, free_M=r.need("free/M", (n_dofs, n_dofs)),
+                free_K=r.need("free/K", (n_dofs, n_dofs)), _file=f)
+    body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length)
+    if "reduction" in f:
+        body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length)
+    if "measured/irf/H" in f:
+        H = f["measured/irf/H"]
+        on = H.attrs.get("coordinates", "")
+        if on not in body.sets:
+            r.fail("dataset measured/irf/H", f"has attribute coordinates {on!r}", "it must name a coordinate set of the "
+                   f"file ({', '.join(body.sets)}); {REGENERATE}")
+        r.irf("measured/irf/H", body.sets[on].n, ("measured-style",))
+    if r.unverified:
+        warnings.warn(BodyFileWarning(f"{path}: has no checksums ({len(r.unverified)} datasets, e.g. "
+                                      f"{r.unverified[0]}), so damaged bytes would go unnoticed. Fix: regenerate it "
+                                      "with `fibs irf` (files written since issue 13 carry Fletcher32 checksums)"),
+                      stacklevel=3)
+    return body
 
 
 def measured_irf(body: Body, coordinates: str) -> IRF:
@@ -241,7 +358,10 @@ def load_irf(body: Body, coordinates: str, n_samples: int | None = None, source:
         raise BodyFileError(body.path, where, f"holds {have} samples ({(have - 1) * irf.dt:g} s) but the run "
                             f"needs {n_samples} ({(n_samples - 1) * irf.dt:g} s)",
                             "regenerate with a longer `fibs irf --duration`, or shorten the run")
-    H = np.asarray(irf.H[:, :, : (n_samples or have)])
+    try:
+        H = np.asarray(irf.H[:, :, : (n_samples or have)])
+    except (OSError, RuntimeError, ValueError) as exc:  # Fletcher32 mismatch, damaged chunk index
+        raise BodyFileError(body.path, where, f"cannot be read, its bytes are damaged ({exc})", REGENERATE) from None
     if not np.all(np.isfinite(H)):
         raise BodyFileError(body.path, where, "contains NaN or Inf", "regenerate the IRFs with `fibs irf`")
     return H, irf.dt

@@ -1,5 +1,8 @@
-"""Small HDF5 helpers shared by every file this project writes: atomic writes, sparse matrices."""
+"""Small HDF5 helpers shared by every file this project writes: atomic writes, checksummed
+datasets, sparse matrices."""
+import glob
 import os
+import zlib
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -7,15 +10,44 @@ import h5py
 import numpy as np
 import scipy.sparse as sp
 
+PARTIAL = ".{name}.partial-"
+# Object headers v2 (HDF5 >= 1.8) carry checksums of the metadata, attributes included;
+# dataset bytes get Fletcher32 (or, for scalars, which cannot be chunked, a CRC-32 attribute).
+CHECKSUMMED_LIBVER = ("v108", "latest")
+SCALAR_CRC = "crc32"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def remove_stale_partials(path: Path) -> list:
+    """Temporary files of ``path`` left by writers that died (SIGKILL, power loss)."""
+    removed = []
+    for tmp in glob.glob(str(path.with_name(PARTIAL.format(name=glob.escape(path.name)) + "*"))):
+        pid = tmp.rsplit("-", 1)[-1]
+        if pid.isdigit() and (int(pid) == os.getpid() or not _alive(int(pid))):
+            Path(tmp).unlink(missing_ok=True)
+            removed.append(tmp)
+    return removed
+
 
 @contextmanager
-def atomic_h5(path):
-    """Open ``path`` for writing under a temporary name; rename into place only on success."""
+def atomic_h5(path, libver=None):
+    """Open ``path`` for writing under a temporary name; rename into place only on success.
+    Any exception (also KeyboardInterrupt, fibs's SIGTERM) removes the temporary file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
+    remove_stale_partials(path)
+    tmp = path.with_name(PARTIAL.format(name=path.name) + str(os.getpid()))
     try:
-        with h5py.File(tmp, "w") as f:
+        with h5py.File(tmp, "w", libver=libver) as f:
             yield f
         os.replace(tmp, path)
     finally:
@@ -29,21 +61,51 @@ def write_sparse(group: h5py.Group, name: str, matrix) -> None:
     g.attrs["format"] = "csr"
     g.attrs["shape"] = A.shape
     for key in ("data", "indices", "indptr"):
-        g.create_dataset(key, data=getattr(A, key))
+        write_array(g, key, getattr(A, key))
 
 
 def read_sparse(group: h5py.Group) -> sp.csr_matrix:
-    return sp.csr_matrix((group["data"][()], group["indices"][()], group["indptr"][()]),
-                         shape=tuple(int(s) for s in group.attrs["shape"]))
+    """A CSR matrix, its index arrays checked in range (scipy alone does not check them)."""
+    shape = tuple(int(s) for s in np.asarray(group.attrs["shape"]).reshape(-1))
+    if len(shape) != 2 or min(shape) < 0:
+        raise ValueError(f"attribute shape is {shape}, not two sizes >= 0")
+    A = sp.csr_matrix((read_array(group["data"]), read_array(group["indices"]), read_array(group["indptr"])),
+                      shape=shape)
+    A.check_format(full_check=True)
+    return A
 
 
 def write_array(group: h5py.Group, name: str, data, chunk_time=None, **attrs) -> h5py.Dataset:
-    """Plain dataset; 3D time series are chunked along time so windows read cheaply."""
+    """A checksummed dataset; 3D time series are chunked along time so windows read cheaply."""
     data = np.asarray(data)
     kw = {}
-    if chunk_time and data.ndim == 3:
-        kw["chunks"] = data.shape[:2] + (min(chunk_time, data.shape[2]),)
+    if data.ndim and data.size:
+        kw["fletcher32"] = True
+        if chunk_time and data.ndim == 3:
+            kw["chunks"] = data.shape[:2] + (min(chunk_time, data.shape[2]),)
     ds = group.create_dataset(name, data=data, **kw)
+    if not kw:
+        ds.attrs[SCALAR_CRC] = _crc(data)
     for k, v in attrs.items():
         ds.attrs[k] = v
     return ds
+
+
+def _crc(data) -> int:
+    return zlib.crc32(np.ascontiguousarray(data).tobytes())
+
+
+def has_checksum(ds: h5py.Dataset) -> bool:
+    return bool(ds.fletcher32) or SCALAR_CRC in ds.attrs
+
+
+def read_array(ds: h5py.Dataset):
+    """The dataset's data; a Fletcher32 failure (HDF5's OSError) or a CRC mismatch raises
+    ValueError (callers name the dataset)."""
+    try:
+        data = ds[()]
+    except OSError as exc:
+        raise ValueError(f"cannot be read, its bytes are damaged ({exc})") from None
+    if SCALAR_CRC in ds.attrs and int(ds.attrs[SCALAR_CRC]) != _crc(data):
+        raise ValueError("fails its CRC-32 checksum: its bytes are damaged")
+    return data

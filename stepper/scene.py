@@ -21,9 +21,12 @@ from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
 from stepper.loads import PointForce, Torque
 from stepper.methods import METHODS, coordinate_set_of, flexible_body
 from stepper.newmark import Newmark
+from stepper.preflight import dependent_joint, initial_coordinates, singular_body
+from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 from stepper.results import PointSensor
 from stepper.time_functions import PARAMETERS, TimeFunction
 
+REFERENCE_CONDITIONS = ("pinned-roller", "clamped")  # as irf_gen.reference_conditions
 EFFECTS = ("floating_frame", "elasticity", "centrifugal", "coriolis", "geometric_stiffening", "gravity", "damping")
 
 
@@ -97,14 +100,44 @@ def _table(path, where, data, spec):
     return out
 
 
-def _positive(path, where, value, what="must be > 0"):
-    if not value > 0:
-        raise SceneError(path, where, f"is {value}; it {what}", "give a positive value (SI units)")
+def _range(path, where, value, low=None, high=None, open_low=False, open_high=False, fix=None):
+    """``value`` within [low, high] (or open ends), else a SceneError saying the range."""
+    too_low = low is not None and (value <= low if open_low else value < low)
+    too_high = high is not None and (value >= high if open_high else value > high)
+    if too_low or too_high:
+        lo = "" if low is None else f"{'>' if open_low else '>='} {low:g}"
+        hi = "" if high is None else f"{'<' if open_high else '<='} {high:g}"
+        need = " and ".join(x for x in (lo, hi) if x)
+        raise SceneError(path, where, f"is {value:g}; it must be {need}", fix or f"give a value {need} (SI units)")
+
+
+def _positive(path, where, value):
+    _range(path, where, value, 0.0, open_low=True)
+
+
+def _only(path, where, data, allowed, kind):
+    """Keys given that the ``kind`` (of body, joint, load, ...) does not use: an error, not ignored."""
+    extra = sorted(set(data) - set(allowed))
+    if extra:
+        raise SceneError(path, f"{where}.{extra[0]}", f"does not apply to kind {kind!r}",
+                         f"remove it; kind {kind!r} takes: {', '.join(sorted(allowed))} (docs/scenes.md)")
+
+
+def _nonzero_vector(path, where, v):
+    if not math.hypot(*v) > 0:
+        raise SceneError(path, where, f"is {v}, a zero vector", "give a direction of non-zero length")
+
+
+def _unique(path, where, items):
+    names = [x["name"] for x in items]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise SceneError(path, where, f"has the repeated name {repeated[0]!r}", "give each entry its own name")
 
 
 SOLVER = {"method": (TEXT, "ffr"), "dt": (NUMBER, REQUIRED), "duration": (NUMBER, REQUIRED),
           "beta": (NUMBER, 0.25), "gamma": (NUMBER, 0.5), "newton_tolerance": (NUMBER, 1e-12),
-          "newton_max_iterations": (INT, 25), "history": (TEXT, "partitioned"), "reduce": (INT, 5),
+          "newton_max_iterations": (INT, 25), "history": (TEXT, "partitioned"), "reduce": (INT, None),
           "conserve_momenta": (BOOL, True), "irf": (TEXT, "computed")}
 GENERATE = {"model": (TEXT, "beam"), "length": (NUMBER, REQUIRED), "radius": (NUMBER, REQUIRED),
             "E": (NUMBER, REQUIRED), "rho": (NUMBER, REQUIRED), "nu": (NUMBER, 0.3), "elements": (INT, 41),
@@ -131,6 +164,17 @@ TOP = {"name": (TEXT, None), "description": (TEXT, ""), "units": (TEXT, "SI"), "
        "joints": (LIST_OF_TABLES, []), "loads": (LIST_OF_TABLES, []), "sensors": (LIST_OF_TABLES, []),
        "output": (TABLE, {}), "initial": (TABLE, {})}
 VELOCITY_COORDINATE = {"x_velocity": 0, "y_velocity": 1, "angular_velocity": 2}
+REDUCE_DEFAULT = 5
+# which keys each kind takes (the others are errors, not silently ignored)
+_COMMON = {"name", "kind"}
+BODY_KEYS = {"flexible": _COMMON | set(STATE) | {"body_file", "generate", "damping", "measured", "outline"},
+             "rigid": _COMMON | set(STATE) | {"mass", "inertia", "centre", "outline"},
+             "point_mass": _COMMON | {"mass", "position", "velocity"}}
+JOINT_KEYS = {"revolute": _COMMON | {"a", "b", "ground"}, "slider": _COMMON | {"a", "origin", "direction"},
+              "weld": _COMMON | {"a", "b", "angle"}, "angle_driver": _COMMON | {"body", "function"}}
+LOAD_KEYS = {"force": _COMMON | {"body", "point", "direction", "frame", "magnitude"},
+             "torque": _COMMON | {"body", "magnitude"}}
+DAMPING_KEYS = {"rayleigh": {"kind", "alpha", "beta"}, "modal": {"kind", "ratio"}}
 
 
 @dataclass
@@ -157,10 +201,13 @@ class Scene:
         return NewtonSettings(self.solver["newton_tolerance"], self.solver["newton_max_iterations"])
 
 
-def _function(path, where, data):
+def _function(path, where, data, solver):
+    """A time function (docs/scenes.md), checked so that it is finite over the run and
+    resolved by the time step (a sine above the Nyquist frequency 1/(2 dt) is aliased)."""
     kind = data.get("kind") if isinstance(data, dict) else None
-    if kind not in PARAMETERS:
-        raise SceneError(path, f"{where}.kind", f"is {kind!r}", f"use one of: {', '.join(sorted(PARAMETERS))}")
+    if not isinstance(kind, str) or kind not in PARAMETERS:
+        raise SceneError(path, f"{where}.kind", f"is {kind!r}",
+                         f"use one of the strings: {', '.join(sorted(PARAMETERS))}")
     required, optional = PARAMETERS[kind]
     spec = {"kind": (TEXT, REQUIRED)}
     for key in required | optional:
@@ -175,7 +222,31 @@ def _function(path, where, data):
     for key in ("rise", "duration", "time", "end"):
         if key in params and key in required:
             _positive(path, f"{where}.{key}", params[key] - (params.get("start", 0.0) if key == "end" else 0.0))
-    return TimeFunction(kind, params)
+    if kind == "sine":
+        _range(path, f"{where}.frequency", params["frequency"], 0.0, 0.5 / solver["dt"],
+               fix=f"give a frequency in Hz between 0 and the Nyquist frequency 1/(2 dt) = {0.5 / solver['dt']:g} Hz")
+    f = TimeFunction(kind, params)
+    _finite_over_run(path, where, f, params, solver)
+    return f
+
+
+def _finite_over_run(path, where, f, params, solver):
+    """Value, rate and acceleration finite at the instants where they peak or switch."""
+    times = {0.0, solver["duration"], *(v for k, v in params.items() if k in ("start", "end", "time"))}
+    times |= {params.get("start", 0.0) + params[k] * c for k in ("rise", "duration") if k in params
+              for c in (0.5, 1.0)}
+    times |= set(params.get("times", ()))
+    if params.get("frequency"):  # a sine's rate and acceleration peak a quarter period in
+        times |= {params.get("start", 0.0) + 0.25 / params["frequency"] * c for c in (0.0, 1.0)}
+    for t in sorted(times):
+        try:
+            with np.errstate(all="ignore"):
+                ok = all(math.isfinite(v) for v in (f.value(t), f.rate(t), f.acceleration(t)))
+        except (OverflowError, ZeroDivisionError):
+            ok = False
+        if not ok:
+            raise SceneError(path, where, f"is not finite at t = {t:g} s (value, rate or acceleration overflows)",
+                             "give parameters of a physically sized load or motion (SI units)")
 
 
 def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True) -> Scene:
@@ -185,9 +256,16 @@ def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True
     from mesh + material when a body says ``generate``; without it such scenes are refused."""
     path = Path(path)
     try:
-        raw = tomllib.loads(path.read_text())
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise SceneError(path, "file", "does not exist", "check the path") from None
+    except IsADirectoryError:
+        raise SceneError(path, "file", "is a directory, not a scene file", "give the path of a .toml file") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError(path, "file", f"is not UTF-8 text (byte {exc.start})",
+                         "save the scene as UTF-8 (TOML files must be UTF-8)") from None
+    except OSError as exc:
+        raise SceneError(path, "file", f"cannot be read ({exc.strerror})", "check the path and its permissions") from None
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(path, "file", f"is not valid TOML ({exc})", "fix the syntax") from None
     if solver_overrides and isinstance(raw.get("solver"), dict):
@@ -201,30 +279,18 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     top = _table(path, "", raw, TOP)
     if top["units"] != "SI":
         raise SceneError(path, "units", f"is {top['units']!r}", "scenes are in SI units: write units = \"SI\"")
-    solver = _table(path, "solver", top["solver"], SOLVER)
-    if solver["method"] not in METHODS:
-        raise SceneError(path, "solver.method", f"is {solver['method']!r}", f"use one of: {', '.join(METHODS)}")
-    if solver["irf"] not in ("computed", "measured"):
-        raise SceneError(path, "solver.irf", f"is {solver['irf']!r}", "use 'computed' or 'measured'")
-    if solver["history"] not in ("partitioned", "direct"):
-        raise SceneError(path, "solver.history", f"is {solver['history']!r}", "use 'partitioned' or 'direct'")
-    _positive(path, "solver.dt", solver["dt"])
-    if not solver["duration"] >= solver["dt"]:
-        raise SceneError(path, "solver.duration", f"is {solver['duration']} s, shorter than one step "
-                         f"(dt = {solver['dt']} s)", "give a duration of at least one time step")
-    try:
-        Newmark(solver["dt"], solver["beta"], solver["gamma"])
-    except ValueError as exc:
-        raise SceneError(path, "solver.beta", str(exc), "use beta = 0.25, gamma = 0.5") from None
+    solver = _check_solver(path, _table(path, "solver", top["solver"], SOLVER))
 
-    bodies = [_table(path, f"bodies[{i}]", b, BODY) for i, b in enumerate(top["bodies"])]
+    raw_bodies = top["bodies"]
+    bodies = [_table(path, f"bodies[{i}]", b, BODY) for i, b in enumerate(raw_bodies)]
     names = [b["name"] for b in bodies]
     if not bodies:
         raise SceneError(path, "bodies", "is empty", "describe at least one body with [[bodies]]")
-    if len(set(names)) != len(names):
-        raise SceneError(path, "bodies", f"has repeated names {names}", "give every body its own name")
+    _unique(path, "bodies", bodies)
+    kinds = {}
     for i, b in enumerate(bodies):
-        _check_body(path, f"bodies[{i}]", b)
+        _check_body(path, f"bodies[{i}]", b, raw_bodies[i], solver)
+        kinds[b["name"]] = b["kind"]
     damped = any(b["damping"] for b in bodies)
     spinning = any(b["kind"] == "flexible" for b in bodies)
     default = {"floating_frame", "elasticity", "centrifugal", "coriolis"} if spinning else set()
@@ -238,45 +304,75 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
         raise SceneError(path, "effects", f"names unknown effect {bad[0]!r}", f"use any of: {', '.join(EFFECTS)}")
 
     joints = [_table(path, f"joints[{i}]", j, JOINT) for i, j in enumerate(top["joints"])]
+    _unique(path, "joints", joints)
     for i, j in enumerate(joints):
-        _check_joint(path, f"joints[{i}]", j, names)
+        _check_joint(path, f"joints[{i}]", j, top["joints"][i], kinds, solver)
     loads = [_table(path, f"loads[{i}]", ld, LOAD) for i, ld in enumerate(top["loads"])]
+    _unique(path, "loads", loads)
     for i, ld in enumerate(loads):
-        where = f"loads[{i}]"
-        _known(path, f"{where}.body", ld["body"], names)
-        if ld["kind"] not in ("force", "torque"):
-            raise SceneError(path, f"{where}.kind", f"is {ld['kind']!r}", "use 'force' or 'torque'")
-        if ld["frame"] not in ("inertial", "body"):
-            raise SceneError(path, f"{where}.frame", f"is {ld['frame']!r}", "use 'inertial' or 'body'")
-        ld["magnitude"] = _function(path, f"{where}.magnitude", ld["magnitude"])
+        _check_load(path, f"loads[{i}]", ld, top["loads"][i], kinds, solver)
     sensors = [_table(path, f"sensors[{i}]", s, SENSOR) for i, s in enumerate(top["sensors"])]
+    _unique(path, "sensors", sensors)
     for i, s in enumerate(sensors):
-        _known(path, f"sensors[{i}].body", s["body"], names)
-        if s["chord"] is not None and len(s["chord"]) != 2:
-            raise SceneError(path, f"sensors[{i}].chord", "needs exactly two points", "give [[x_a, y_a], [x_b, y_b]]")
+        _check_sensor(path, f"sensors[{i}]", s, kinds)
     output = _table(path, "output", top["output"], OUTPUT)
     initial = _table(path, "initial", top["initial"], INITIAL)
     independent = []
     for entry in initial["independent_velocities"]:
         body, _, coordinate = entry.partition(".")
-        if body not in names or coordinate not in VELOCITY_COORDINATE:
+        usable = ("x_velocity", "y_velocity") if kinds.get(body) == "point_mass" else VELOCITY_COORDINATE
+        if body not in names or coordinate not in usable:
             raise SceneError(path, "initial.independent_velocities", f"entry {entry!r} is not BODY.COORDINATE",
-                             f"write e.g. \"{names[0]}.angular_velocity\" ({', '.join(VELOCITY_COORDINATE)})")
+                             f"write e.g. \"{names[0]}.x_velocity\" ({', '.join(VELOCITY_COORDINATE)}; "
+                             "a point mass has no angular_velocity)")
         independent.append((body, VELOCITY_COORDINATE[coordinate]))
     if joints and not independent:
         independent = [(b["name"], c) for b in bodies if b["kind"] != "point_mass"
                        for c, key in ((0, "velocity"), (1, "velocity"), (2, "angular_velocity"))
                        if (b[key][c] if key == "velocity" else b[key])]
+    if solver["method"] == "linear":
+        _check_linear(path, bodies, joints, loads)
+    _check_memory(path, "solver.duration", recorder_bytes(solver["steps"], len(bodies), len(sensors), len(joints)),
+                  "the recorded time series", "shorten solver.duration or lengthen solver.dt")
 
     scene = Scene(path, top["name"] or path.stem, frozenset(effects), tuple(top["gravity"]), solver, bodies, joints,
                   loads, sensors, output, tuple(independent))
     for i, b in enumerate(bodies):
         if b["kind"] == "flexible" and open_bodies:
             scene.body_files[b["name"]] = _open_body_file(scene, i, b, generate_body)
+    if solver["reduce"] is None:
+        solver["reduce"] = REDUCE_DEFAULT
     if top["effects"] is None and any(cs.K_geometric is None for bf in scene.body_files.values()
                                       for cs in bf.sets.values()):
         scene.effects -= {"geometric_stiffening"}  # not available for this body model
     return scene
+
+
+def _check_solver(path, solver):
+    for key, choices in (("method", METHODS), ("irf", ("computed", "measured")), ("history", ("partitioned", "direct"))):
+        if solver[key] not in choices:
+            raise SceneError(path, f"solver.{key}", f"is {solver[key]!r}", f"use one of: {', '.join(choices)}")
+    _positive(path, "solver.dt", solver["dt"])
+    if not solver["duration"] >= solver["dt"]:
+        raise SceneError(path, "solver.duration", f"is {solver['duration']} s, shorter than one step "
+                         f"(dt = {solver['dt']} s)", "give a duration of at least one time step")
+    try:
+        Newmark(solver["dt"], solver["beta"], solver["gamma"])
+    except ValueError as exc:
+        raise SceneError(path, "solver.beta", str(exc), "use beta = 0.25, gamma = 0.5") from None
+    _positive(path, "solver.newton_tolerance", solver["newton_tolerance"])
+    _range(path, "solver.newton_max_iterations", solver["newton_max_iterations"], 1,
+           fix="give at least 1 Newton iteration per step (default 25)")
+    if solver["reduce"] is not None:
+        _range(path, "solver.reduce", solver["reduce"], 2, fix="give k >= 2 stations (both ends are stations)")
+    solver["steps"] = int(round(solver["duration"] / solver["dt"]))
+    return solver
+
+
+def _check_memory(path, where, needed, what, fix):
+    problem = too_big(needed)
+    if problem:
+        raise SceneError(path, where, f"{what} {problem}", fix)
 
 
 def _known(path, where, name, names):
@@ -284,24 +380,37 @@ def _known(path, where, name, names):
         raise SceneError(path, where, f"names unknown body {name!r}", f"use one of the bodies: {', '.join(names)}")
 
 
-def _check_body(path, where, b):
+def _on_point_mass(path, where, kinds, body, point=(0.0, 0.0), needs_angle=False):
+    """A point mass has one point, [0, 0], and no frame angle."""
+    if kinds[body] != "point_mass":
+        return
+    if needs_angle:
+        raise SceneError(path, where, f"acts on the frame angle of point mass {body!r}, which has none",
+                         "make the body kind = \"rigid\" (with mass and inertia), or remove it")
+    if any(point):
+        raise SceneError(path, where, f"is {list(point)} on point mass {body!r}, whose only point is [0, 0]",
+                         "give point = [0, 0], or make the body kind = \"rigid\"")
+
+
+def _check_body(path, where, b, given, solver):
     kind = b["kind"]
-    if kind not in ("flexible", "rigid", "point_mass"):
+    if kind not in BODY_KEYS:
         raise SceneError(path, f"{where}.kind", f"is {kind!r}", "use 'flexible', 'rigid' or 'point_mass'")
+    _only(path, where, given, BODY_KEYS[kind], kind)
     if kind == "flexible":
         if (b["body_file"] is None) == (b["generate"] is None):
             raise SceneError(path, where, "needs exactly one of body_file and generate",
                              "give body_file = \"FILE.h5\" or a [bodies.generate] table with mesh and material")
         if b["generate"] is not None:
-            b["generate"] = _table(path, f"{where}.generate", b["generate"], GENERATE)
-            for key in ("length", "radius", "E", "rho"):
-                _positive(path, f"{where}.generate.{key}", b["generate"][key])
+            b["generate"] = _check_generate(path, f"{where}.generate", b["generate"], solver)
         if b["measured"] is not None:
-            b["measured"] = _table(path, f"{where}.measured", b["measured"], MEASURED)
+            b["measured"] = m = _table(path, f"{where}.measured", b["measured"], MEASURED)
+            _range(path, f"{where}.measured.seed", m["seed"], 0, 2**63 - 1)
+            if m["lowpass_hz"] is not None:
+                _range(path, f"{where}.measured.lowpass_hz", m["lowpass_hz"], 0.0, 0.5 / solver["dt"], open_low=True,
+                       fix=f"give a corner above 0 and at most the Nyquist frequency {0.5 / solver['dt']:g} Hz")
         if b["damping"] is not None:
-            b["damping"] = _table(path, f"{where}.damping", b["damping"], DAMPING)
-            if b["damping"]["kind"] not in ("rayleigh", "modal"):
-                raise SceneError(path, f"{where}.damping.kind", f"is {b['damping']['kind']!r}", "use 'rayleigh' or 'modal'")
+            b["damping"] = _check_damping(path, f"{where}.damping", b["damping"])
     else:
         if b["mass"] is None:
             raise SceneError(path, f"{where}.mass", "is missing", "give the mass in kg")
@@ -309,30 +418,114 @@ def _check_body(path, where, b):
         if kind == "rigid":
             if b["inertia"] is None:
                 raise SceneError(path, f"{where}.inertia", "is missing", "give the centroidal inertia in kg m^2")
-            if b["inertia"] < 0:
-                raise SceneError(path, f"{where}.inertia", f"is {b['inertia']}", "give an inertia >= 0 kg m^2")
+            # inertia = 0 makes the 3 x 3 mass matrix singular (a particle has no angle)
+            _range(path, f"{where}.inertia", b["inertia"], 0.0, open_low=True,
+                   fix="give a centroidal inertia > 0 kg m^2, or make it kind = \"point_mass\"")
 
 
-def _check_joint(path, where, j, names):
+def _check_generate(path, where, given, solver):
+    g = _table(path, where, given, GENERATE)
+    for key, choices in (("model", ("beam", "solid")), ("shear", ("timoshenko", "euler-bernoulli")),
+                         ("reference_conditions", REFERENCE_CONDITIONS)):
+        if g[key] not in choices:
+            raise SceneError(path, f"{where}.{key}", f"is {g[key]!r}", f"use one of: {', '.join(choices)}")
+    for key in ("radius", "E", "rho"):
+        _positive(path, f"{where}.{key}", g[key])
+    # a rod model needs a rod: shorter than its diameter, the FE matrices lose definiteness
+    _range(path, f"{where}.length", g["length"], 2 * g["radius"],
+           fix=f"give a length of at least the diameter 2 radius = {2 * g['radius']:g} m (a slender rod)")
+    _range(path, f"{where}.nu", g["nu"], -1.0, 0.5, open_low=True, open_high=True,
+           fix="give Poisson's ratio with -1 < nu < 0.5 (0.3 for most metals)")
+    _range(path, f"{where}.elements", g["elements"], 1, fix="give at least 1 element")
+    k = solver["reduce"] or REDUCE_DEFAULT
+    if g["model"] == "beam" and solver["method"].endswith("-reduced") and k > g["elements"] + 1:
+        raise SceneError(path, "solver.reduce", f"is {k}, more stations than the {g['elements'] + 1} nodes of "
+                         f"{where}", f"give solver.reduce <= {g['elements'] + 1} or more elements")
+    return g
+
+
+def _check_damping(path, where, given):
+    d = _table(path, where, given, DAMPING)
+    if d["kind"] not in DAMPING_KEYS:
+        raise SceneError(path, f"{where}.kind", f"is {d['kind']!r}", "use 'rayleigh' or 'modal'")
+    _only(path, where, given, DAMPING_KEYS[d["kind"]], d["kind"])
+    for key in ("alpha", "beta"):
+        _range(path, f"{where}.{key}", d[key], 0.0, fix="damping removes energy: give a value >= 0")
+    _range(path, f"{where}.ratio", d["ratio"], 0.0, 1.0, open_high=True,
+           fix="give a modal damping ratio 0 <= ratio < 1 (underdamped)")
+    return d
+
+
+def _check_joint(path, where, j, given, kinds, solver):
     kind = j["kind"]
-    kinds = ("revolute", "slider", "weld", "angle_driver")
-    if kind not in kinds:
-        raise SceneError(path, f"{where}.kind", f"is {kind!r}", f"use one of: {', '.join(kinds)}")
+    if kind not in JOINT_KEYS:
+        raise SceneError(path, f"{where}.kind", f"is {kind!r}", f"use one of: {', '.join(JOINT_KEYS)}")
+    _only(path, where, given, JOINT_KEYS[kind], kind)
+    names = list(kinds)
     if kind == "angle_driver":
         if j["body"] is None or j["function"] is None:
             raise SceneError(path, where, "an angle_driver needs body and function",
                              "give body = \"NAME\" and function = { kind = \"spin_up\", ... }")
         _known(path, f"{where}.body", j["body"], names)
-        j["function"] = _function(path, f"{where}.function", j["function"])
+        _on_point_mass(path, f"{where}.body", kinds, j["body"], needs_angle=True)
+        j["function"] = _function(path, f"{where}.function", j["function"], solver)
         return
     if j["a"] is None:
         raise SceneError(path, f"{where}.a", "is missing", "give a = { body = \"NAME\", point = [x, y] }")
+    if kind == "revolute" and "b" in given and "ground" in given:
+        raise SceneError(path, where, "gives both b and ground", "a revolute joins point a to b or to the ground")
     for side in ("a", "b"):
         if j[side] is not None:
             j[side] = _table(path, f"{where}.{side}", j[side], POINT)
             _known(path, f"{where}.{side}.body", j[side]["body"], names)
+            _on_point_mass(path, f"{where}.{side}.point", kinds, j[side]["body"], j[side]["point"], kind == "weld")
     if kind == "weld" and j["b"] is None:
         raise SceneError(path, f"{where}.b", "is missing", "a weld joins two bodies: give b = { body, point }")
+    if kind == "slider":
+        _nonzero_vector(path, f"{where}.direction", j["direction"])
+
+
+def _check_load(path, where, ld, given, kinds, solver):
+    _known(path, f"{where}.body", ld["body"], list(kinds))
+    if ld["kind"] not in LOAD_KEYS:
+        raise SceneError(path, f"{where}.kind", f"is {ld['kind']!r}", "use 'force' or 'torque'")
+    _only(path, where, given, LOAD_KEYS[ld["kind"]], ld["kind"])
+    if ld["frame"] not in ("inertial", "body"):
+        raise SceneError(path, f"{where}.frame", f"is {ld['frame']!r}", "use 'inertial' or 'body'")
+    _nonzero_vector(path, f"{where}.direction", ld["direction"])
+    _on_point_mass(path, f"{where}.point" if ld["kind"] == "force" else f"{where}.kind", kinds, ld["body"],
+                   ld["point"], ld["kind"] == "torque" or ld["frame"] == "body")
+    ld["magnitude"] = _function(path, f"{where}.magnitude", ld["magnitude"], solver)
+
+
+def _check_sensor(path, where, s, kinds):
+    _known(path, f"{where}.body", s["body"], list(kinds))
+    _on_point_mass(path, f"{where}.point", kinds, s["body"], s["point"], s["chord"] is not None)
+    if s["chord"] is not None:
+        if len(s["chord"]) != 2:
+            raise SceneError(path, f"{where}.chord", "needs exactly two points", "give [[x_a, y_a], [x_b, y_b]]")
+        (xa, ya), (xb, yb) = s["chord"]
+        if not math.hypot(xb - xa, yb - ya) > 0:
+            raise SceneError(path, f"{where}.chord", "has two equal points, so no direction (the deflection "
+                             "would be NaN)", "give two distinct points of the body")
+
+
+def _check_linear(path, bodies, joints, loads):
+    """The linear FE model (Eq. 28) has nodal coordinates only: no frame angle, no body frame."""
+    flexible = {b["name"] for b in bodies if b["kind"] == "flexible"}
+    fix = "use a floating method (ffr, ibs, ...) for this scene"
+    for i, b in enumerate(bodies):
+        if b["name"] in flexible and (any(b["velocity"]) or b["angular_velocity"]):
+            raise SceneError(path, f"bodies[{i}].velocity", "is not zero: the linear model starts at rest", fix)
+    for i, j in enumerate(joints):
+        on = {j["body"]} if j["kind"] == "angle_driver" else {p["body"] for p in (j["a"], j["b"]) if p}
+        if j["kind"] in ("weld", "angle_driver") and on & flexible:
+            raise SceneError(path, f"joints[{i}].kind", f"is {j['kind']!r} on a flexible body, which has no frame "
+                             "angle in the linear model", fix)
+    for i, ld in enumerate(loads):
+        if ld["body"] in flexible and (ld["kind"] == "torque" or ld["frame"] == "body"):
+            raise SceneError(path, f"loads[{i}].kind", "is a torque or a body-frame force on a flexible body; the "
+                             "linear model has no frame angle", fix)
 
 
 def _open_body_file(scene: Scene, i, b, generate_body):
@@ -340,21 +533,33 @@ def _open_body_file(scene: Scene, i, b, generate_body):
     method = scene.solver["method"]
     needs_irf = "elasticity" in scene.effects and method.startswith("ibs")
     damping = b["damping"] if "damping" in scene.effects else None
-    reduce_k = solver["reduce"] if coordinate_set_of(method) == "reduction" else None
+    cs_name = coordinate_set_of(method)
     if b["generate"] is not None:
         if generate_body is None:
             raise SceneError(scene.path, f"{where}.generate", "needs the offline generator (DOLFINx)",
                              "run the scene with `fibs run`, or give a body_file")
-        body = generate_body(b["generate"], solver["dt"], solver["duration"], reduce_k, method == "ibs", damping,
-                             b["measured"])
+        reduce_k = (solver["reduce"] or REDUCE_DEFAULT) if cs_name == "reduction" else None
+        _check_generation_memory(scene, where, b["generate"], reduce_k, needs_irf)
+        try:
+            body = generate_body(b["generate"], solver["dt"], solver["duration"], reduce_k, method == "ibs", damping,
+                                 b["measured"])
+        except np.linalg.LinAlgError as exc:  # the model's matrices are not definite: not a usable rod
+            raise SceneError(scene.path, f"{where}.generate", f"gives an FE model whose matrices are singular ({exc})",
+                             "give a slender rod (length >> radius) with realistic material data") from None
     else:
         file = (scene.path.parent / b["body_file"]).resolve()
         try:
             body = read_body(file)
         except BodyFileError as exc:
             raise SceneError(scene.path, f"{where}.body_file", str(exc), "point body_file at a valid body file") from None
+        if cs_name == "reduction":
+            _check_file_reduction(scene, where, body)
+    if needs_irf and cs_name in body.sets:
+        n = body.sets[cs_name].n
+        _check_memory(scene.path, "solver.duration", irf_history_bytes(n, n, solver["steps"]),
+                      f"the IBS history of {where} ({n} x {n} IRFs over {solver['steps']} steps)",
+                      "shorten solver.duration, lengthen solver.dt, or use ibs-reduced with fewer stations")
     if needs_irf:
-        cs_name = coordinate_set_of(method)
         if cs_name not in body.sets or body.sets[cs_name].irf is None:
             raise SceneError(scene.path, f"{where}.body_file", f"{body.path} has no IRFs for the {cs_name} coordinates "
                              f"that method {method!r} needs", "regenerate it with `fibs irf` (with --reduce K for "
@@ -377,6 +582,31 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             raise SceneError(scene.path, f"{where}.damping", f"is {describe(damping)} but the IRFs of {body.path} were "
                              f"made with {irf.attrs.get('damping', 'none')}", "generate the IRFs with the scene's damping")
     return body
+
+
+def _check_file_reduction(scene, where, body):
+    """A body file's reduction has its own k; a different solver.reduce must not be ignored."""
+    if "reduction" not in body.sets:
+        raise SceneError(scene.path, f"{where}.body_file", f"{body.path} has no reduction, which method "
+                         f"{scene.solver['method']!r} needs", "regenerate it with `fibs irf ... --reduce K`")
+    k = body.sets["reduction"].stations.size
+    if scene.solver["reduce"] not in (None, k):
+        raise SceneError(scene.path, "solver.reduce", f"is {scene.solver['reduce']} but the reduction of {body.path} "
+                         f"has k = {k} stations", f"set solver.reduce = {k} (or leave it out), or regenerate the body "
+                         f"file with `fibs irf ... --reduce {scene.solver['reduce']}`")
+    scene.solver["reduce"] = k
+
+
+def _check_generation_memory(scene, where, g, reduce_k, needs_irf):
+    """Dense FE matrices and IRFs of a generated beam (3 dofs per node, 3 held), before generating."""
+    if g["model"] != "beam":
+        return
+    n_full, samples = 3 * g["elements"], scene.solver["steps"] + 1
+    needed = irf_generation_bytes(n_full, samples if needs_irf and reduce_k is None else 0)
+    if reduce_k:
+        needed += irf_generation_bytes(2 * reduce_k - 3, samples if needs_irf else 0)
+    _check_memory(scene.path, f"{where}.generate", needed, f"generating the body ({n_full} coordinates, "
+                  f"{samples} IRF samples)", "use fewer elements, a shorter solver.duration or a longer solver.dt")
 
 
 def build(scene: Scene):
@@ -419,9 +649,28 @@ def build(scene: Scene):
     joints = [_joint(j) for j in scene.joints]
     problem = Problem(bodies, coords, joints, independent_velocities=scene.independent,
                       conserve_momenta=solver["conserve_momenta"])
+    _check_problem(scene, problem)
     sensors = [PointSensor(s["name"], s["body"], tuple(s["point"]),
                            None if s["chord"] is None else tuple(map(tuple, s["chord"]))) for s in scene.sensors]
     return problem, sensors
+
+
+def _check_problem(scene, problem):
+    """Singular mass matrices and dependent joint equations, found at t = 0 (stepper.preflight)."""
+    Q0 = initial_coordinates(problem)
+    i = singular_body(problem, Q0)
+    if i is not None:
+        b = scene.bodies[i]
+        raise SceneError(scene.path, f"bodies[{i}]", f"gives body {b['name']!r} a mass matrix at t = 0 that is not "
+                         "positive definite", "check its mass and inertia (kg, kg m^2) or its body file")
+    dependent = dependent_joint(problem, 0.0, Q0)
+    if dependent is not None:
+        k, rank, rows = dependent
+        j = scene.joints[k]
+        raise SceneError(scene.path, f"joints[{k}]", f"({j['name']!r}) repeats constraints of the joints before it: "
+                         f"the first {rows} joint equations have rank {rank}, so the joint forces are undetermined",
+                         "remove the redundant joint (e.g. a second revolute at the same point, or a second "
+                         "angle_driver on one body)")
 
 
 def _joint(j):

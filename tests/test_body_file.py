@@ -342,8 +342,15 @@ def test_irf_with_wrong_shape_or_no_dt(tmp_path, good_file):
         assert_body_error(e, path, "irf/H")
 
 
+def test_measured_irf_of_a_missing_coordinate_set(broken):
+    edit(broken, lambda f: f.__delitem__("reduction"))
+    with pytest.raises(BodyFileError) as e:
+        read_body(broken)
+    assert_body_error(e, broken, "measured/irf/H", "'reduction'")
+
+
 def test_missing_coordinate_set_or_irf(broken):
-    edit(broken, lambda f: (f.__delitem__("reduction"), f.__delitem__("irf")))
+    edit(broken, lambda f: (f.__delitem__("reduction"), f.__delitem__("measured"), f.__delitem__("irf")))
     b = read_body(broken)
     try:
         assert set(b.sets) == {"full"}

@@ -1,0 +1,39 @@
+"""Checks of a preset run's options (``fibs run paper-beam ...``) before any body file is
+generated or read: methods the example supports, a duration of at least one step, Newmark
+parameters, stations the model can hold, and the memory the run will need."""
+from fibs.presets import BODIES
+from stepper.methods import coordinate_set_of
+from stepper.newmark import Newmark
+from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
+
+PRESET_ENTITIES = 4  # bodies, sensors and joints of the presets, at most (the slider-crank)
+
+
+def _refuse(option, problem, fix):
+    raise ValueError(f"argument {option}: {problem}. Fix: {fix}")
+
+
+def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body_file=None):
+    allowed = spec.methods + ("ffr-reduced",)
+    if method not in allowed:
+        _refuse("--method", f"{method!r} is not available for {name}", f"use one of: {', '.join(allowed)}")
+    if duration < dt:
+        _refuse("--duration", f"{duration:g} s is shorter than one step (dt = {dt:g} s)", "give duration >= dt")
+    try:
+        Newmark(dt, beta, gamma)
+    except ValueError as exc:
+        _refuse("--beta", str(exc), "use --beta 0.25 --gamma 0.5 (the defaults)")
+    beam = BODIES[spec.body]
+    reduced = coordinate_set_of(method) == "reduction"
+    if reduced and body_file is None and k > beam.elements + 1:
+        _refuse("--nodes", f"{k} stations is more than the {beam.elements + 1} nodes of {spec.body}",
+                f"give --nodes <= {beam.elements + 1}")
+    steps = int(round(duration / dt))
+    n = 2 * k - 3 if reduced else 3 * beam.elements  # elastic coordinates (3 dofs per node, 3 held)
+    needed = recorder_bytes(steps, PRESET_ENTITIES, PRESET_ENTITIES, PRESET_ENTITIES)
+    if method.startswith("ibs"):
+        needed += max(irf_history_bytes(n, n, steps), irf_generation_bytes(n, steps + 1))
+    problem = too_big(needed)
+    if problem:
+        _refuse("--duration", f"{steps} steps of {name} {method} {problem}",
+                "shorten --duration, lengthen --dt, or use ibs-reduced with fewer --nodes")
