@@ -12,7 +12,7 @@ import numpy as np
 
 from fibs.body_sources import example_body, scene_generator
 from fibs.boundary import guarded
-from fibs.preset_checks import check_preset
+from fibs.preset_checks import check_irf_options, check_preset
 from stepper.body_file import read_body
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
@@ -60,6 +60,7 @@ def cmd_irf(args):
     from stepper.progress import Progress
 
     spec = BODIES[args.body]
+    check_irf_options(args, spec)
     damping = {"kind": "modal", "ratio": args.damping} if args.damping else None
     settings = IRFSettings(dt=args.dt, duration=args.duration, method=args.method, damping=damping)
     measured = None
@@ -103,7 +104,7 @@ def info_text(path) -> str:
             lines.append(f"  measured-style IRF on {g('coordinates')}: H {m.shape}, rate {g('rate_hz')} Hz, "
                          f"SNR {g('snr_db')} dB, seed {g('seed')}, low-pass {g('lowpass_hz')} Hz")
         lines.append(f"  provenance: code {_optional(a, 'code_version')}, created {_optional(a, 'created')}, "
-                     f"mesh sha256 {_optional(a, 'mesh_hash')[:12]}")
+                     f"mesh sha256 {a['mesh_hash'][:12] if 'mesh_hash' in a else _optional(a, 'mesh_hash')}")
         return "\n".join(lines)
     finally:
         body.close()

@@ -4,6 +4,7 @@ parameters, stations the model can hold, and the memory the run will need."""
 from fibs.presets import BODIES
 from stepper.methods import coordinate_set_of
 from stepper.newmark import Newmark
+from stepper.limits import stations_problem
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 
 PRESET_ENTITIES = 4  # bodies, sensors and joints of the presets, at most (the slider-crank)
@@ -25,9 +26,9 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
         _refuse("--beta", str(exc), "use --beta 0.25 --gamma 0.5 (the defaults)")
     beam = BODIES[spec.body]
     reduced = coordinate_set_of(method) == "reduction"
-    if reduced and body_file is None and k > beam.elements + 1:
-        _refuse("--nodes", f"{k} stations is more than the {beam.elements + 1} nodes of {spec.body}",
-                f"give --nodes <= {beam.elements + 1}")
+    bad = stations_problem(k, beam.elements + 1) if reduced and body_file is None else None
+    if bad:
+        _refuse("--nodes", bad[1], bad[2])
     steps = int(round(duration / dt))
     n = 2 * k - 3 if reduced else 3 * beam.elements  # elastic coordinates (3 dofs per node, 3 held)
     needed = recorder_bytes(steps, PRESET_ENTITIES, PRESET_ENTITIES, PRESET_ENTITIES)
@@ -37,3 +38,28 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
     if problem:
         _refuse("--duration", f"{steps} steps of {name} {method} {problem}",
                 "shorten --duration, lengthen --dt, or use ibs-reduced with fewer --nodes")
+
+
+def check_irf_options(args, spec):
+    """``fibs irf`` options that would fail only after the IRFs were computed, checked first."""
+    if args.duration < args.dt:
+        _refuse("--duration", f"{args.duration:g} s is shorter than one step (dt = {args.dt:g} s)", "give duration >= dt")
+    needs_reduction = args.no_full_irf or (args.measured and args.measured_on == "reduction")
+    if needs_reduction and not args.reduce:
+        _refuse("--reduce", "is missing, but --no-full-irf or --measured-on reduction needs the reduction",
+                "give --reduce K")
+    if args.model != "beam":
+        return
+    elements = args.elements or spec.elements
+    bad = stations_problem(args.reduce, elements + 1) if args.reduce else None
+    if bad:
+        _refuse("--reduce", bad[1], bad[2])
+    samples = int(round(args.duration / args.dt)) + 1
+    n = 3 * elements  # 3 dofs per node, 3 held by the reference conditions
+    needed = irf_generation_bytes(n, 0 if args.no_full_irf else samples)
+    if args.reduce:
+        needed += irf_generation_bytes(2 * args.reduce - 3, samples)
+    problem = too_big(needed)
+    if problem:
+        _refuse("--duration", f"IRFs of {n} coordinates over {samples} samples: {problem}",
+                "shorten --duration, lengthen --dt, use fewer --elements or --no-full-irf with --reduce K")

@@ -13,7 +13,7 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from irf_gen.fe_model import FEModel
+from irf_gen.fe_model import FEModel, check_rod
 from meshes.beam_line import beam_line_mesh
 
 
@@ -31,6 +31,9 @@ def planar_beam_model(length: float, radius: float, E: float, rho: float, nu: fl
                       elements: int = 41, shear: str = "timoshenko") -> FEModel:
     if shear not in ("timoshenko", "euler-bernoulli"):
         raise ValueError(f"shear must be 'timoshenko' or 'euler-bernoulli', got {shear!r}")
+    check_rod(length, radius, E, rho, nu)
+    if not (isinstance(elements, int) and elements >= 1):
+        raise ValueError(f"beam model: elements is {elements!r}. Fix: give at least 1 element")
     import ufl
 
     from irf_gen import dolfinx_compat as dc

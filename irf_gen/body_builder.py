@@ -136,7 +136,7 @@ def _write_set(f, prefix: str, data: dict):
 def write_body_file(path, body: dict, command: str = "") -> Path:
     """Write atomically: an interrupted run leaves no file under ``path``."""
     model: FEModel = body["model"]
-    with atomic_h5(path, libver=CHECKSUMMED_LIBVER) as f:
+    with atomic_h5(path, libver=CHECKSUMMED_LIBVER, sealed=True) as f:
         f.attrs.update({
             "format": FORMAT, "version": VERSION, "units": "SI", "name": body["name"], "checksums": CHECKSUMS,
             "model": model.kind, "mass": body["full"]["mass"], "length": model.length,

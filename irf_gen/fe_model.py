@@ -58,3 +58,12 @@ class FEModel:
         t = self.planar_translation
         X0[t] = self.node_coords[self.dof_node[t], self.dof_component[t]]
         return X0
+
+
+def check_rod(length, radius, E, rho, nu):
+    """The generator's inputs within physical limits (stepper.limits), else a ValueError."""
+    from stepper.limits import rod_problem
+
+    bad = rod_problem(length, radius, E, rho, nu)
+    if bad:
+        raise ValueError(f"rod {bad[0]} {bad[1]}. Fix: {bad[2]}")

@@ -86,6 +86,11 @@ def reduction(model: FEModel, k: int, reference_conditions: str) -> Reduction:
     agree with FFR on the same reduced coordinates, so its error is the reduction's alone.
     The subspace is the polynomials of degree k - 1, whatever the station positions.
     """
+    from stepper.limits import stations_problem
+
+    bad = stations_problem(k, np.unique(model.node_coords[:, 0]).size)
+    if bad:
+        raise ValueError(f"reduction: k {bad[1]}. Fix: {bad[2]}")
     stations = lagrange_stations(k, model.length)
     held = constrained_basis(station_constraints(stations, reference_conditions)).toarray()
     return Reduction(T=_section_kinematics(model, stations) @ held, stations=stations)

@@ -6,12 +6,13 @@ weights (the integral of each node's shape function over the face), which the re
 conditions use to hold the faces' mean motion.
 """
 import hashlib
+import math
 from pathlib import Path
 from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from irf_gen.fe_model import FEModel
+from irf_gen.fe_model import FEModel, check_rod
 from meshes.solid_beam import PHYSICAL, solid_beam_mesh
 
 
@@ -30,6 +31,9 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
         raise ValueError(f"solid_beam_model: degree must be 1 or 2, got {degree}")
     if not 0 <= nu < 0.5:
         raise ValueError(f"solid_beam_model: Poisson's ratio must be in [0, 0.5), got {nu}")
+    check_rod(length, radius, E, rho, nu)
+    if not (math.isfinite(element_size) and element_size > 0):
+        raise ValueError(f"solid_beam_model: element_size is {element_size}. Fix: give a mesh size > 0 m")
     import ufl
 
     from irf_gen import dolfinx_compat as dc

@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import scipy.sparse as sp
 
-from stepper.h5io import has_checksum, read_array, read_sparse
+from stepper.h5io import check_seal, has_checksum, read_array, read_sparse
 
 FORMAT = "floating-ibs body"
 VERSION = 1
@@ -114,8 +114,8 @@ class _Reader:
     """One open body file: every dataset read through ``need``, which checks presence, type,
     shape, finiteness and checksum, and names the dataset when anything is wrong."""
 
-    def __init__(self, f, path):
-        self.f, self.path = f, path
+    def __init__(self, f, path, sealed):
+        self.f, self.path, self.sealed = f, path, sealed
         self.checksummed = f.attrs.get("checksums") == CHECKSUMS
         self.unverified = []  # datasets without checksums (old files)
 
@@ -264,11 +264,17 @@ def read_body(path) -> Body:
     if not path.exists():
         raise BodyFileError(path, "file", "does not exist", "create it with `fibs irf paper-beam --out FILE` or check the path")
     try:
+        sealed = check_seal(path)  # before HDF5 parses a byte: it may crash on damaged files
+    except ValueError as exc:
+        raise BodyFileError(path, "file", str(exc), REGENERATE) from None
+    except OSError as exc:
+        raise BodyFileError(path, "file", f"cannot be read ({exc.strerror})", "check the path and its permissions") from None
+    try:
         f = h5py.File(path, "r")
     except OSError as exc:
         raise BodyFileError(path, "file", f"is not an HDF5 file ({exc})", "pass a body file written by `fibs irf`") from None
     try:
-        body = _read(_Reader(f, path))
+        body = _read(_Reader(f, path, sealed))
     except BodyFileError:
         f.close()
         raise
@@ -317,11 +323,13 @@ def _read(r: _Reader) -> Body:
             r.fail("dataset measured/irf/H", f"has attribute coordinates {on!r}", "it must name a coordinate set of the "
                    f"file ({', '.join(body.sets)}); {REGENERATE}")
         r.irf("measured/irf/H", body.sets[on].n, ("measured-style",))
-    if r.unverified:
-        warnings.warn(BodyFileWarning(f"{path}: has no checksums ({len(r.unverified)} datasets, e.g. "
-                                      f"{r.unverified[0]}), so damaged bytes would go unnoticed. Fix: regenerate it "
-                                      "with `fibs irf` (files written since issue 13 carry Fletcher32 checksums)"),
-                      stacklevel=3)
+    if r.checksummed and not r.sealed:
+        r.fail("file", "declares checksums but has no seal (its user block was removed?)")
+    if r.unverified or not r.sealed:
+        what = f"{len(r.unverified)} datasets, e.g. {r.unverified[0]}, and " if r.unverified else ""
+        warnings.warn(BodyFileWarning(f"{path}: has no checksums ({what}no seal), so damaged bytes would go "
+                                      "unnoticed. Fix: regenerate it with `fibs irf` (files written since issue 13 "
+                                      "carry a seal and Fletcher32 checksums)"), stacklevel=3)
     return body
 
 

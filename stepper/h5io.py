@@ -39,20 +39,72 @@ def remove_stale_partials(path: Path) -> list:
 
 
 @contextmanager
-def atomic_h5(path, libver=None):
+def atomic_h5(path, libver=None, sealed=False):
     """Open ``path`` for writing under a temporary name; rename into place only on success.
-    Any exception (also KeyboardInterrupt, fibs's SIGTERM) removes the temporary file."""
+    Any exception (also KeyboardInterrupt, fibs's SIGTERM) removes the temporary file.
+    ``sealed``: reserve a user block and write a checksum of the whole file into it (``seal``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_partials(path)
     tmp = path.with_name(PARTIAL.format(name=path.name) + str(os.getpid()))
     try:
-        with h5py.File(tmp, "w", libver=libver) as f:
+        with h5py.File(tmp, "w", libver=libver, userblock_size=SEAL_SIZE if sealed else 0) as f:
             yield f
+        if sealed:
+            seal(tmp)
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+# The seal: HDF5 skips a file's user block, so it can hold a CRC-32 of every byte after it.
+# Checked before HDF5 parses anything, it refuses damaged files that HDF5 itself would
+# misread silently (its fractal heaps carry no checksums) or even crash on.
+SEAL_SIZE = 512
+SEAL_MAGIC = b"floating-ibs sealed HDF5\n"
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+_BLOCK = 1 << 24
+
+
+def _crc_after_seal(fh) -> tuple[int, int]:
+    fh.seek(SEAL_SIZE)
+    crc, size = 0, 0
+    while block := fh.read(_BLOCK):
+        crc, size = zlib.crc32(block, crc), size + len(block)
+    return crc, size
+
+
+def seal(path) -> None:
+    """Write the checksum of ``path`` (made with a SEAL_SIZE user block) into its user block;
+    also after an intended edit with h5py, which otherwise reads as damage."""
+    with open(path, "r+b") as fh:
+        if fh.read(len(SEAL_MAGIC)) not in (SEAL_MAGIC, b"\0" * len(SEAL_MAGIC)):
+            raise ValueError(f"{path} has no user block of {SEAL_SIZE} bytes to seal")
+        crc, size = _crc_after_seal(fh)
+        fh.seek(0)
+        fh.write(SEAL_MAGIC + f"crc32 {crc:08x}\nbytes {size}\n".encode().ljust(SEAL_SIZE - len(SEAL_MAGIC), b"\0"))
+
+
+def check_seal(path) -> bool:
+    """True if ``path`` is sealed and intact, False if it is a plain HDF5 file (no seal);
+    ValueError if the seal is damaged or the bytes changed since it was written."""
+    with open(path, "rb") as fh:
+        head = fh.read(SEAL_SIZE)
+        if head.startswith(HDF5_SIGNATURE) or len(head) < SEAL_SIZE:
+            return False
+        try:
+            if not head.startswith(SEAL_MAGIC):
+                raise ValueError
+            fields = dict(line.split(" ") for line in head[len(SEAL_MAGIC):].rstrip(b"\0").decode().splitlines())
+            crc, size = int(fields["crc32"], 16), int(fields["bytes"])
+        except (ValueError, KeyError, UnicodeDecodeError):
+            raise ValueError("has a damaged seal (the checksum block at its start)") from None
+        actual = _crc_after_seal(fh)
+    if actual != (crc, size):
+        raise ValueError(f"has changed since it was written: CRC-32 {actual[0]:08x} over {actual[1]} bytes, "
+                         f"sealed {crc:08x} over {size} bytes (damaged, or edited without stepper.h5io.seal)")
+    return True
 
 
 def write_sparse(group: h5py.Group, name: str, matrix) -> None:

@@ -7,9 +7,9 @@ class Progress:
     """``Progress(label, total, unit)``; call with the count done. Quiet for short jobs."""
 
     def __init__(self, label: str, total: int, unit: str = "steps", dt: float | None = None,
-                 stream=sys.stderr, every: float = 1.0):
+                 stream=None, every: float = 1.0):
         self.label, self.total, self.unit, self.dt = label, total, unit, dt
-        self.stream = stream
+        self.stream = sys.stderr if stream is None else stream  # the current one, not the one at import
         self.tty = hasattr(stream, "isatty") and stream.isatty()
         self.every = every if self.tty else max(every, 10.0)  # logs get a line every 10 s
         self.start = self.last = time.perf_counter()

@@ -21,6 +21,7 @@ from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
 from stepper.loads import PointForce, Torque
 from stepper.methods import METHODS, coordinate_set_of, flexible_body
 from stepper.newmark import Newmark
+from stepper.limits import rod_problem, stations_problem
 from stepper.preflight import dependent_joint, initial_coordinates, singular_body
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 from stepper.results import PointSensor
@@ -429,18 +430,13 @@ def _check_generate(path, where, given, solver):
                          ("reference_conditions", REFERENCE_CONDITIONS)):
         if g[key] not in choices:
             raise SceneError(path, f"{where}.{key}", f"is {g[key]!r}", f"use one of: {', '.join(choices)}")
-    for key in ("radius", "E", "rho"):
-        _positive(path, f"{where}.{key}", g[key])
-    # a rod model needs a rod: shorter than its diameter, the FE matrices lose definiteness
-    _range(path, f"{where}.length", g["length"], 2 * g["radius"],
-           fix=f"give a length of at least the diameter 2 radius = {2 * g['radius']:g} m (a slender rod)")
-    _range(path, f"{where}.nu", g["nu"], -1.0, 0.5, open_low=True, open_high=True,
-           fix="give Poisson's ratio with -1 < nu < 0.5 (0.3 for most metals)")
+    bad = rod_problem(g["length"], g["radius"], g["E"], g["rho"], g["nu"])
+    if bad:
+        raise SceneError(path, f"{where}.{bad[0]}", *bad[1:])
     _range(path, f"{where}.elements", g["elements"], 1, fix="give at least 1 element")
-    k = solver["reduce"] or REDUCE_DEFAULT
-    if g["model"] == "beam" and solver["method"].endswith("-reduced") and k > g["elements"] + 1:
-        raise SceneError(path, "solver.reduce", f"is {k}, more stations than the {g['elements'] + 1} nodes of "
-                         f"{where}", f"give solver.reduce <= {g['elements'] + 1} or more elements")
+    bad = stations_problem(solver["reduce"] or REDUCE_DEFAULT, g["elements"] + 1)
+    if g["model"] == "beam" and solver["method"].endswith("-reduced") and bad:
+        raise SceneError(path, "solver.reduce", f"{bad[1]} ({where})", bad[2])
     return g
 
 

@@ -12,6 +12,7 @@ import scipy.sparse as sp
 
 from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
 from stepper.body_file import FORMAT, INERTIA_KEYS, VERSION, BodyFileError, load_irf, read_body
+from stepper.h5io import seal
 from tolerances import roundoff
 
 pytestmark = pytest.mark.dolfinx
@@ -163,8 +164,10 @@ def assert_body_error(exc_info, path, *words):
 
 
 def edit(path, change):
+    """An intended edit: the file is resealed, so the content checks (not the seal) must catch it."""
     with h5py.File(path, "r+") as f:
         change(f)
+    seal(path)
 
 
 def replace(f, name, data):

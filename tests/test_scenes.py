@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from fibs.cli import main as fibs_main
 from fibs.examples import paper_beam
 from stepper.body_file import BodyFileError
+from stepper.h5io import seal
 from stepper.metrics import r_squared
 from stepper.integrator import NewtonSettings
 from stepper.newmark import Newmark
@@ -129,6 +130,7 @@ def test_without_elasticity_the_irfs_are_never_read(tmp_path):
     shutil.copy(good, bad)
     with h5py.File(bad, "r+") as f:
         f["irf/H"][0, 0, 5] = np.nan
+    seal(bad)  # an intended edit: the IRF's content, not the file's checksum, is what is tested
     raw = beam_scene("ibs", ["floating_frame", "centrifugal", "coriolis"], duration=0.1)
     raw["bodies"][0] = {"name": "beam", "kind": "flexible", "body_file": str(bad)}
     rigid = run_raw(raw, tmp_path / "s.toml")

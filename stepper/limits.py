@@ -1,0 +1,28 @@
+"""Physical limits of the generator's inputs, in one place for every caller: the scene
+checker (which names the scene key) and the offline generator (``fibs irf``, Python use).
+Each function returns None or (key, problem, fix)."""
+import math
+
+
+def rod_problem(length, radius, E, rho, nu):
+    """A straight circular rod (m, m, Pa, kg/m^3, -): what the beam and solid models can mesh."""
+    for key, value in (("radius", radius), ("E", E), ("rho", rho)):
+        if not (math.isfinite(value) and value > 0):
+            return key, f"is {value:g}; it must be > 0", "give a positive value (SI units)"
+    # shorter than its diameter, a rod is no beam and the FE matrices lose definiteness
+    if not (math.isfinite(length) and length >= 2 * radius):
+        return "length", f"is {length:g}; it must be >= 2 radius = {2 * radius:g} m", \
+            "give a slender rod: a length of at least its diameter (m)"
+    if not (-1.0 < nu < 0.5):  # outside, the shear modulus E / (2 (1 + nu)) or the bulk modulus breaks
+        return "nu", f"is {nu:g}; Poisson's ratio must be > -1 and < 0.5", "give e.g. nu = 0.3 (metals)"
+    return None
+
+
+def stations_problem(k, nodes):
+    """k interpolation stations (ends included) on a model with ``nodes`` distinct axial positions."""
+    if k < 2:
+        return "reduce", f"is {k}; the reduction needs k >= 2 stations (both ends)", "give k >= 2"
+    if k > nodes:
+        return "reduce", f"is {k}, more stations than the model's {nodes} nodes along its axis", \
+            f"give k <= {nodes} or more elements"
+    return None
