@@ -12,8 +12,9 @@ import numpy as np
 
 from fibs.body_sources import example_body, scene_generator
 from fibs.boundary import guarded
-from fibs.preset_checks import check_irf_options, check_preset
+from fibs.preset_checks import check_compare, check_irf_options, check_preset
 from stepper.body_file import read_body
+from stepper.limits import outside
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
@@ -28,11 +29,9 @@ def _number(text, kind=float, low=None, open_low=False, high=None, open_high=Fal
         raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number'}") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{text!r} is not finite; give a finite number (SI units)")
-    if (low is not None and (value <= low if open_low else value < low)) or \
-            (high is not None and (value >= high if open_high else value > high)):
-        lo = "" if low is None else f"{'>' if open_low else '>='} {low:g}"
-        hi = "" if high is None else f"{'<' if open_high else '<='} {high:g}"
-        raise argparse.ArgumentTypeError(f"is {value:g}; give a value {' and '.join(x for x in (lo, hi) if x)}")
+    need = outside(value, low, high, open_low, open_high)
+    if need:
+        raise argparse.ArgumentTypeError(f"is {value:g}; give a value {need}")
     return value
 
 
@@ -182,6 +181,7 @@ def cmd_run(args):
 def cmd_compare(args):
     from fibs.compare import compare
 
+    check_compare(args.example, args.dt, args.duration, args.nodes, args.sweep)
     compare(args.example, args.json, args.plots, args.dt, args.duration, args.nodes, args.sweep)
 
 

@@ -24,9 +24,15 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
         Newmark(dt, beta, gamma)
     except ValueError as exc:
         _refuse("--beta", str(exc), "use --beta 0.25 --gamma 0.5 (the defaults)")
+    if method.startswith("ibs") and (beta, gamma) != (0.25, 0.5):
+        _refuse("--beta", f"beta = {beta:g}, gamma = {gamma:g}, but IBS convolves IRFs made with 1/4, 1/2",
+                "leave --beta and --gamma out with ibs methods")
+    if max(beta, gamma) > 1:
+        _refuse("--beta", f"beta = {beta:g}, gamma = {gamma:g}: above 1 the numerical damping swamps the physics",
+                "use --beta 0.25 --gamma 0.5 (the defaults)")
     beam = BODIES[spec.body]
     reduced = coordinate_set_of(method) == "reduction"
-    bad = stations_problem(k, beam.elements + 1) if reduced and body_file is None else None
+    bad = stations_problem(k, beam.elements + 1) if body_file is None else None  # also when unused: no silent k
     if bad:
         _refuse("--nodes", bad[1], bad[2])
     steps = int(round(duration / dt))
@@ -63,3 +69,24 @@ def check_irf_options(args, spec):
     if problem:
         _refuse("--duration", f"IRFs of {n} coordinates over {samples} samples: {problem}",
                 "shorten --duration, lengthen --dt, use fewer --elements or --no-full-irf with --reduce K")
+
+
+def check_compare(example, dt, duration, k, sweep):
+    """``fibs compare``'s options for every run it will make, before the first one."""
+    if example.endswith(".toml"):
+        from stepper.scene import load_scene
+
+        for method, kk in [("ffr", None), ("ibs", None)] + [("ibs-reduced", s) for s in sorted({k, *sweep})]:
+            load_scene(example, None, {"method": method, "dt": dt, "duration": duration, "reduce": kk},
+                       open_bodies=False)
+        return
+    from fibs.examples import EXAMPLES
+
+    if example not in EXAMPLES:
+        raise ValueError(f"unknown example {example!r}: give one of {', '.join(EXAMPLES)} or a scene file (.toml)")
+    spec = EXAMPLES[example]
+    dt = spec.dt if dt is None else dt
+    duration = spec.duration if duration is None else duration
+    for method in spec.methods:
+        for kk in sorted({k, *sweep}) if method == "ibs-reduced" else (k,):
+            check_preset(example, spec, method, dt, duration, kk)

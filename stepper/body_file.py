@@ -162,8 +162,12 @@ class _Reader:
     def _sparse(self, name, shape=None):
         """A CSR matrix stored as a group (data, indices, indptr, attribute shape), validated."""
         for key in ("data", "indices", "indptr"):
-            if f"{name}/{key}" not in self.f:
-                self.fail(f"dataset {name}/{key}", "is missing (a sparse matrix needs data, indices, indptr)")
+            part = f"{name}/{key}"
+            if part not in self.f:
+                self.fail(f"dataset {part}", "is missing (a sparse matrix needs data, indices, indptr)")
+            if not isinstance(self.f[part], h5py.Dataset) or self.f[part].dtype.kind not in ("f" if key == "data" else "iu"):
+                self.fail(f"dataset {part}", f"has type {getattr(self.f[part], 'dtype', 'group')}, not "
+                          f"{'real float' if key == 'data' else 'integer'}")
         try:
             A = read_sparse(self.f[name])
         except (KeyError, ValueError, TypeError) as exc:

@@ -4,6 +4,17 @@ Each function returns None or (key, problem, fix)."""
 import math
 
 
+def outside(value, low=None, high=None, open_low=False, open_high=False):
+    """None if ``value`` lies in the range, else the range in words (">= 1 and < 0.5")."""
+    too_low = low is not None and (value <= low if open_low else value < low)
+    too_high = high is not None and (value >= high if open_high else value > high)
+    if not (too_low or too_high or value != value):
+        return None
+    lo = "" if low is None else f"{'>' if open_low else '>='} {low:g}"
+    hi = "" if high is None else f"{'<' if open_high else '<='} {high:g}"
+    return " and ".join(x for x in (lo, hi) if x) or "a number"
+
+
 def rod_problem(length, radius, E, rho, nu):
     """A straight circular rod (m, m, Pa, kg/m^3, -): what the beam and solid models can mesh."""
     for key, value in (("radius", radius), ("E", E), ("rho", rho)):

@@ -9,6 +9,9 @@ naming the body or the joint.
 import numpy as np
 
 RANK_TOLERANCE = 1e-10  # relative to the largest singular value of the constraint rows
+# condition number of a mass matrix scaled to unit diagonal (units removed): beyond it, a
+# float64 solve keeps fewer than ~4 digits (e.g. a rigid body's centre 1e6 lengths away)
+CONDITION_LIMIT = 1e12
 
 
 def initial_coordinates(problem):
@@ -16,12 +19,21 @@ def initial_coordinates(problem):
 
 
 def singular_body(problem, Q):
-    """Index of the first body whose mass matrix at Q is not positive definite, or None."""
+    """(index, scaled condition number) of the first body whose mass matrix at Q is not
+    positive definite or is too ill-conditioned to solve with, or None."""
     for i, (body, Qb) in enumerate(zip(problem.bodies, problem.split(Q))):
+        M = np.asarray(body.mass_matrix(Qb), float)
+        d = np.diag(M)
+        if not np.all(d > 0):
+            return i, np.inf
+        scaled = M / np.sqrt(np.outer(d, d))
         try:
-            np.linalg.cholesky(body.mass_matrix(Qb))
+            np.linalg.cholesky(scaled)
         except np.linalg.LinAlgError:
-            return i
+            return i, np.inf
+        condition = np.linalg.cond(scaled)
+        if not condition <= CONDITION_LIMIT:
+            return i, condition
     return None
 
 
