@@ -12,6 +12,7 @@ import scipy.sparse as sp
 
 from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
 from stepper.body_file import FORMAT, INERTIA_KEYS, VERSION, BodyFileError, load_irf, read_body
+from stepper.h5io import seal
 from tolerances import roundoff
 
 pytestmark = pytest.mark.dolfinx
@@ -163,8 +164,10 @@ def assert_body_error(exc_info, path, *words):
 
 
 def edit(path, change):
+    """An intended edit: the file is resealed, so the content checks (not the seal) must catch it."""
     with h5py.File(path, "r+") as f:
         change(f)
+    seal(path)
 
 
 def replace(f, name, data):
@@ -342,8 +345,15 @@ def test_irf_with_wrong_shape_or_no_dt(tmp_path, good_file):
         assert_body_error(e, path, "irf/H")
 
 
+def test_measured_irf_of_a_missing_coordinate_set(broken):
+    edit(broken, lambda f: f.__delitem__("reduction"))
+    with pytest.raises(BodyFileError) as e:
+        read_body(broken)
+    assert_body_error(e, broken, "measured/irf/H", "'reduction'")
+
+
 def test_missing_coordinate_set_or_irf(broken):
-    edit(broken, lambda f: (f.__delitem__("reduction"), f.__delitem__("irf")))
+    edit(broken, lambda f: (f.__delitem__("reduction"), f.__delitem__("measured"), f.__delitem__("irf")))
     b = read_body(broken)
     try:
         assert set(b.sets) == {"full"}

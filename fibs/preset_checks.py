@@ -1,0 +1,92 @@
+"""Checks of a preset run's options (``fibs run paper-beam ...``) before any body file is
+generated or read: methods the example supports, a duration of at least one step, Newmark
+parameters, stations the model can hold, and the memory the run will need."""
+from fibs.presets import BODIES
+from stepper.methods import coordinate_set_of
+from stepper.newmark import Newmark
+from stepper.limits import stations_problem
+from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
+
+PRESET_ENTITIES = 4  # bodies, sensors and joints of the presets, at most (the slider-crank)
+
+
+def _refuse(option, problem, fix):
+    raise ValueError(f"argument {option}: {problem}. Fix: {fix}")
+
+
+def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body_file=None):
+    allowed = spec.methods + ("ffr-reduced",)
+    if method not in allowed:
+        _refuse("--method", f"{method!r} is not available for {name}", f"use one of: {', '.join(allowed)}")
+    if duration < dt:
+        _refuse("--duration", f"{duration:g} s is shorter than one step (dt = {dt:g} s)", "give duration >= dt")
+    try:
+        Newmark(dt, beta, gamma)
+    except ValueError as exc:
+        _refuse("--beta", str(exc), "use --beta 0.25 --gamma 0.5 (the defaults)")
+    if method.startswith("ibs") and (beta, gamma) != (0.25, 0.5):
+        _refuse("--beta", f"beta = {beta:g}, gamma = {gamma:g}, but IBS convolves IRFs made with 1/4, 1/2",
+                "leave --beta and --gamma out with ibs methods")
+    if max(beta, gamma) > 1:
+        _refuse("--beta", f"beta = {beta:g}, gamma = {gamma:g}: above 1 the numerical damping swamps the physics",
+                "use --beta 0.25 --gamma 0.5 (the defaults)")
+    beam = BODIES[spec.body]
+    reduced = coordinate_set_of(method) == "reduction"
+    bad = stations_problem(k, beam.elements + 1) if body_file is None else None  # also when unused: no silent k
+    if bad:
+        _refuse("--nodes", bad[1], bad[2])
+    steps = int(round(duration / dt))
+    n = 2 * k - 3 if reduced else 3 * beam.elements  # elastic coordinates (3 dofs per node, 3 held)
+    needed = recorder_bytes(steps, PRESET_ENTITIES, PRESET_ENTITIES, PRESET_ENTITIES)
+    if method.startswith("ibs"):
+        needed += max(irf_history_bytes(n, n, steps), irf_generation_bytes(n, steps + 1))
+    problem = too_big(needed)
+    if problem:
+        _refuse("--duration", f"{steps} steps of {name} {method} {problem}",
+                "shorten --duration, lengthen --dt, or use ibs-reduced with fewer --nodes")
+
+
+def check_irf_options(args, spec):
+    """``fibs irf`` options that would fail only after the IRFs were computed, checked first."""
+    if args.duration < args.dt:
+        _refuse("--duration", f"{args.duration:g} s is shorter than one step (dt = {args.dt:g} s)", "give duration >= dt")
+    needs_reduction = args.no_full_irf or (args.measured and args.measured_on == "reduction")
+    if needs_reduction and not args.reduce:
+        _refuse("--reduce", "is missing, but --no-full-irf or --measured-on reduction needs the reduction",
+                "give --reduce K")
+    if args.model != "beam":
+        return
+    elements = args.elements or spec.elements
+    bad = stations_problem(args.reduce, elements + 1) if args.reduce else None
+    if bad:
+        _refuse("--reduce", bad[1], bad[2])
+    samples = int(round(args.duration / args.dt)) + 1
+    n = 3 * elements  # 3 dofs per node, 3 held by the reference conditions
+    needed = irf_generation_bytes(n, 0 if args.no_full_irf else samples)
+    if args.reduce:
+        needed += irf_generation_bytes(2 * args.reduce - 3, samples)
+    problem = too_big(needed)
+    if problem:
+        _refuse("--duration", f"IRFs of {n} coordinates over {samples} samples: {problem}",
+                "shorten --duration, lengthen --dt, use fewer --elements or --no-full-irf with --reduce K")
+
+
+def check_compare(example, dt, duration, k, sweep):
+    """``fibs compare``'s options for every run it will make, before the first one."""
+    if example.endswith(".toml"):
+        from stepper.scene import load_scene
+
+        for method, kk in [("ffr", None), ("ibs", None)] + [("ibs-reduced", s) for s in sorted({k, *sweep})]:
+            load_scene(example, None, {"method": method, "dt": dt, "duration": duration, "reduce": kk},
+                       open_bodies=False)
+        return
+    from fibs.examples import EXAMPLES
+
+    if example not in EXAMPLES:
+        raise ValueError(f"unknown example {example!r}: give one of {', '.join(EXAMPLES)} or a scene file (.toml)")
+    spec = EXAMPLES[example]
+    dt = spec.dt if dt is None else dt
+    duration = spec.duration if duration is None else duration
+    for method in spec.methods:
+        for kk in sorted({k, *sweep}) if method == "ibs-reduced" else (k,):
+            check_preset(example, spec, method, dt, duration, kk)
