@@ -9,6 +9,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import h5py
 import pytest
 
 import fibs.cli as cli
@@ -152,5 +153,8 @@ def test_ctrl_c_during_a_run_is_one_line(tmp_path):
     child.send_signal(signal.SIGINT)
     _, err = child.communicate(timeout=30)
     assert child.returncode == 130 and "Traceback" not in err
-    assert err.strip().splitlines()[-1] == "fibs: interrupted (Ctrl-C); temporary files removed"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
+    last = err.strip().splitlines()[-1]  # the run ends after the current step, its steps written
+    assert last.startswith("fibs: stopped by SIGINT after step ") and last.endswith("marked incomplete")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml", "r.h5"]
+    with h5py.File(tmp_path / "r.h5") as f:
+        assert not f.attrs["complete"] and f["time"].shape == (int(f.attrs["steps"]) + 1,)

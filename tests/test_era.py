@@ -1,0 +1,55 @@
+"""ERA (irf_gen.era) against systems whose poles are known: exact realizations of Newmark IRFs
+recover Newmark's discrete frequencies and reproduce the IRF; from modal IRFs with noise the
+lowest frequencies come back within 1 %; bad requests are refused with the fix."""
+import numpy as np
+import pytest
+
+from irf_gen.era import IdentificationError, era, stabilisation
+from irf_gen.irf import measured_style_irf, modal_irf, newmark_irf, normal_modes
+
+RNG = np.random.default_rng(7)
+X = RNG.standard_normal((4, 4))
+M = X @ X.T + 4 * np.eye(4)
+K = 2e5 * (np.diag([1.0, 4.0, 9.0, 30.0]) + 0.2 * np.ones((4, 4)))
+W, PHI = normal_modes(M, K)
+
+
+def newmark_frequency(w, dt):
+    """Average acceleration's discrete frequency: 2 atan(w dt / 2) / dt (period elongation)."""
+    return 2 * np.arctan(w * dt / 2) / dt
+
+
+def test_era_of_newmark_irfs_is_exact():
+    dt, n = 1e-3, 300
+    H = newmark_irf(M, K, dt, n)
+    ident = era(H, dt, 8, block_rows=20)
+    assert np.allclose(2 * np.pi * ident.frequencies_hz, newmark_frequency(W, dt), rtol=1e-9)
+    assert np.all(np.abs(ident.damping_ratios) < 1e-9)
+    assert ident.fit_error.max() < 1e-8
+    assert ident.singular_values[8] < 1e-10 * ident.singular_values[0]  # order 8 = 2 x 4 modes: the gap
+
+
+def test_era_of_noisy_modal_irfs_finds_the_lowest_frequencies():
+    """40 dB of noise, 2 % damping: the lowest three frequencies within 1 %."""
+    rate, length = 1000.0, 0.6
+    H, _ = measured_style_irf(M, K, None, None, rate, length, snr_db=40.0, seed=1, damping_ratio=0.02)
+    orders = stabilisation(H, 1 / rate, range(8, 31, 2))
+    assert len(orders) >= 5
+    for freqs, zeta in orders.values():
+        physical = freqs[(zeta > 0) & (zeta < 0.1)]
+        for w in W[:3]:
+            assert np.min(np.abs(physical / (w / (2 * np.pi)) - 1)) < 0.01
+
+
+def test_era_refuses_what_cannot_be_identified():
+    dt = 1e-3
+    H = modal_irf(M, K, dt, 41)
+    with pytest.raises(IdentificationError, match="allows at most 20 block rows"):
+        era(H, dt, 8, block_rows=30)
+    with pytest.raises(IdentificationError, match="order 200 is outside 1..80"):
+        era(H, dt, 200, block_rows=20)
+    with pytest.raises(IdentificationError, match="exceeds the rank"):
+        era(newmark_irf(M, K, dt, 41), dt, 20, block_rows=20)  # 8 states only
+    growing = H * np.exp(40.0 * dt * np.arange(41))  # an unstable "structure"
+    with pytest.raises(IdentificationError, match="unstable"):
+        era(growing, dt, 8, block_rows=20)
