@@ -24,7 +24,7 @@ class NewtonSettings:
 
     tolerance: float = 1e-12  # m or rad
     max_iterations: int = 25
-    refresh_after: int = 2  # a step needing more iterations refactors the frozen elastic blocks for the next
+    refresh_after: int = 2  # iterations of a step after which the frozen elastic blocks are refactored
     relative: float = 1e-12  # of the largest |coordinate|
 
     def threshold(self, Q) -> float:
@@ -32,23 +32,28 @@ class NewtonSettings:
 
 
 class NewtonFailure(RuntimeError):
-    def __init__(self, step, t, residual_norm, iterations, changes=(), threshold=None):
+    def __init__(self, step, t, residual_norm, iterations, changes=(), threshold=None, scale=0.0):
         self.step, self.t, self.residual_norm = step, t, residual_norm
         super().__init__(f"Newton did not converge at step {step} (t = {t:.6g} s) after {iterations} iterations: "
-                         f"residual norm {residual_norm:.3e}. {diagnosis(changes, threshold)} (a partial result "
-                         "file is kept, marked incomplete)")
+                         f"residual norm {residual_norm:.3e}. {diagnosis(changes, threshold, scale)} (a partial "
+                         "result file is kept, marked incomplete)")
 
 
-def diagnosis(changes, threshold) -> str:
+ROUND_OFF_ULPS = 1e4  # increments below this many ulps of the coordinates are round-off
+
+
+def diagnosis(changes, threshold, scale) -> str:
     """The likely cause, from the increments the failing step saw."""
     if len(changes) < 3 or threshold is None:
         return "Fix: reduce dt, or check the loads and initial conditions"
-    last = changes[-3:]
-    if last[-1] > last[0]:
-        return (f"The increments grew ({last[0]:.2e} -> {last[-1]:.2e}): the step is too large for the motion. "
-                "Fix: reduce dt, or check the loads and initial conditions")
-    return (f"The increments stalled at {last[-1]:.2e}, above the convergence threshold {threshold:.2e} (m or rad): "
-            "round-off at this scale. Fix: raise solver.newton_tolerance (or NewtonSettings.relative)")
+    first, last = changes[-3], changes[-1]
+    if last <= ROUND_OFF_ULPS * np.finfo(float).eps * max(scale, 1.0) and last <= first:
+        return (f"The increments stalled at {last:.2e}, round-off of coordinates of {scale:.3g}, above the "
+                f"convergence threshold {threshold:.2e} (m or rad). Fix: raise solver.newton_tolerance")
+    trend = "grew" if last > first else "stopped shrinking"
+    return (f"The increments {trend} ({first:.2e} -> {last:.2e}, threshold {threshold:.2e}): the step is too "
+            "large for the motion, or the coupling is unstable. Fix: reduce dt, or check the loads, initial "
+            "conditions and IRFs")
 
 
 class DirectCoordinates:
@@ -351,7 +356,6 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     lam = problem.multipliers / scale
     iterations, max_violation = 0, 0.0
     newton_system = BorderedNewton(problem)
-    stale = True  # the frozen elastic blocks are (re)computed at the first iterate of a step
     for step in range(1, n_steps + 1):
         t = step * nm.dt
         a_int, v_int = nm.history_terms(Q, dQ, ddQ)
@@ -364,9 +368,8 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
             parts = list(zip(problem.coordinates, x, problem.split(Qn), problem.split(dQn), problem.split(ddQn)))
             terms = [c.newton_terms(t, *p, nm) for c, *p in parts]
             r = np.concatenate([tb[0] for tb in terms])
-            if stale:
+            if it == newton.refresh_after or (step == 1 and it == 0):  # slow: refactor the frozen blocks
                 newton_system.refresh(t, parts, nm)
-                stale = False
             C_Q = C_x = None
             if m:
                 C_Q = problem.constraint_jacobian(t, Qn)
@@ -383,8 +386,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
                 break
         else:
             raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations, changes,
-                                newton.threshold(Qn))
-        stale = it + 1 > newton.refresh_after  # slow convergence: refactor for the next step
+                                newton.threshold(Qn), float(np.max(np.abs(Qn))))
         Q_old, dQ_old = Q, dQ
         Q = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
         ddQ, dQ = nm.new_rates(Q, a_int, v_int)

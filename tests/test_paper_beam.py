@@ -168,5 +168,5 @@ def test_linear_at_a_thousand_times_the_pulse_converges_with_the_default_toleran
 
 def test_newton_failure_at_round_off_names_the_tolerance(beam_hard):
     """Increments that stall above an unreachable threshold point at the tolerance, not at dt."""
-    with pytest.raises(NewtonFailure, match=r"stalled.*newton_tolerance"):
+    with pytest.raises(NewtonFailure, match=r"stalled.*round-off.*newton_tolerance"):
         _run(beam_hard, "ffr", 4e-4, 0.1, newton=NewtonSettings(tolerance=0.0, relative=0.0))
