@@ -11,6 +11,7 @@ import argparse
 import os
 import sys
 import time
+import traceback
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -49,8 +50,8 @@ def main(argv=None):
         real_stderr, sys.stderr = sys.stderr, io.StringIO()
         try:
             test(_Capture()) if name == "test_fuzzed_command_lines" else test()
-        except Exception as exc:  # hypothesis re-raises the shrunk failure
-            failed = f"{name}: {type(exc).__name__}: {exc}"
+        except Exception as exc:  # hypothesis re-raises the shrunk failure(s), with the mutation as a note
+            failed = f"{name}: " + "".join(traceback.format_exception(exc))[-20000:]
         finally:
             sys.stderr = real_stderr
         timings[name] = round(time.perf_counter() - started, 2)
@@ -63,7 +64,7 @@ def main(argv=None):
                                 "failure": failed, "machine": machine()})
     for key, n in outcomes.items():
         log(f"  {key}: {n}")
-    log(f"{total} examples, {'FAILED: ' + failed if failed else '0 failures'}; wrote {args.out}")
+    log(f"{total} examples, {'FAILED: ' + failed if failed else '0 failures'}\nwrote {args.out}")
     return 1 if failed else 0
 
 

@@ -10,6 +10,7 @@ import os
 import signal
 import sys
 import traceback
+import warnings
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
@@ -61,7 +62,9 @@ def guarded(func, args, argv) -> int:
     from stepper.integrator import NewtonFailure
 
     try:
-        with terminate_as_exception():
+        with terminate_as_exception(), warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _one_line_warning  # restored on leaving catch_warnings
             func(args)
         return 0
     except Terminated:
@@ -75,8 +78,17 @@ def guarded(func, args, argv) -> int:
     except (BodyFileError, ValueError, FileNotFoundError, NewtonFailure) as exc:
         print(f"fibs: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the machine's, not the code's: permissions, disk space, a path
+        where = exc.filename or "a file"
+        print(f"fibs: error: {where}: {exc.strerror or exc}. Fix: check the path, its permissions and the free "
+              "disk space", file=sys.stderr)
+        return 2
     except Exception as exc:  # incl. MemoryError: one line, the traceback in the log
         return _internal(argv, exc)
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"fibs: warning: {message}", file=sys.stderr)
 
 
 def _internal(argv, exc) -> int:

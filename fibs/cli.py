@@ -45,6 +45,13 @@ STATIONS = _checked(kind=int, low=2)  # k of the reduction: both ends are statio
 COUNT = _checked(kind=int, low=1)
 
 
+def _output(text):
+    """A file to write: not an existing directory (checked before the run, not after it)."""
+    if not text or Path(text).is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a directory or empty; give a file name")
+    return text
+
+
 def _list(check):
     return lambda text: [check(v) for v in text.split(",") if v.strip()]
 
@@ -199,7 +206,7 @@ def parser():
 
     irf = sub.add_parser("irf", help="generate a body file (FE model, inertia data, IRFs); needs DOLFINx")
     irf.add_argument("body", choices=["paper-beam", "paper-coupler"])
-    irf.add_argument("--out", required=True, help="body file to write (HDF5)")
+    irf.add_argument("--out", required=True, type=_output, help="body file to write (HDF5)")
     irf.add_argument("--reduce", type=STATIONS, metavar="K", help="also store the Lagrange reduction with K stations")
     irf.add_argument("--dt", type=POSITIVE, default=1e-4, help="IRF time step, s (default 1e-4)")
     irf.add_argument("--duration", type=POSITIVE, default=0.8, help="IRF length, s (default 0.8)")
@@ -235,13 +242,13 @@ def parser():
     run.add_argument("--body-file", help="use this body file instead of the cached one")
     run.add_argument("--configurations", type=_floats, help="times (s) at which to store deformed configurations "
                      "(default 0, 0.1, ..., 0.8, or the scene's)")
-    run.add_argument("--out", required=True, help="result file (HDF5)")
-    run.add_argument("--csv", help="also write the time series as CSV")
+    run.add_argument("--out", required=True, type=_output, help="result file (HDF5)")
+    run.add_argument("--csv", type=_output, help="also write the time series as CSV")
     run.set_defaults(func=cmd_run)
 
     cmp_ = sub.add_parser("compare", help="run the methods and report accuracy against ffr, with figures")
     cmp_.add_argument("example", help=f"a preset ({', '.join(EXAMPLE_NAMES)}) or a scene file SCENE.toml")
-    cmp_.add_argument("--json", required=True)
+    cmp_.add_argument("--json", required=True, type=_output)
     cmp_.add_argument("--plots", required=True, help="folder for the figures")
     cmp_.add_argument("--dt", type=POSITIVE, help="s (default: the example's)")
     cmp_.add_argument("--duration", type=POSITIVE, help="s (default: the example's)")

@@ -12,6 +12,7 @@ RANK_TOLERANCE = 1e-10  # relative to the largest singular value of the constrai
 # condition number of a mass matrix scaled to unit diagonal (units removed): beyond it, a
 # float64 solve keeps fewer than ~4 digits (e.g. a rigid body's centre 1e6 lengths away)
 CONDITION_LIMIT = 1e12
+SPREAD_LIMIT = 1e15
 
 
 def initial_coordinates(problem):
@@ -26,15 +27,23 @@ def singular_body(problem, Q):
         d = np.diag(M)
         if not np.all(d > 0):
             return i, np.inf
-        scaled = M / np.sqrt(np.outer(d, d))
+        root = np.sqrt(d)
+        scaled = M / root[:, None] / root[None, :]  # not / sqrt(outer(d, d)): that underflows
         try:
             np.linalg.cholesky(scaled)
+            condition = np.linalg.cond(scaled)
         except np.linalg.LinAlgError:
             return i, np.inf
-        condition = np.linalg.cond(scaled)
         if not condition <= CONDITION_LIMIT:
             return i, condition
     return None
+
+
+def mass_spread(problem, Q):
+    """Largest over smallest diagonal entry of the problem's mass matrix: the Newton matrix is
+    scaled by the largest, so a spread of 1e15 leaves the lightest body about one digit."""
+    d = np.diag(problem.mass_matrix(Q))
+    return float(np.max(d) / np.min(d)) if d.size and np.min(d) > 0 else np.inf
 
 
 def dependent_joint(problem, t, Q):
@@ -45,7 +54,10 @@ def dependent_joint(problem, t, Q):
     row = 0
     for k, joint in enumerate(problem.joints):
         row += joint.n_eq
-        s = np.linalg.svd(C_Q[:row], compute_uv=False)
+        try:
+            s = np.linalg.svd(C_Q[:row], compute_uv=False)
+        except np.linalg.LinAlgError:  # NaN or Inf in the Jacobian: nothing to rank
+            return k, 0, row
         rank = int(np.sum(s > RANK_TOLERANCE * max(s[0], 1e-300))) if s.size else 0
         if rank < row:
             return k, rank, row

@@ -23,7 +23,7 @@ from stepper.loads import PointForce, Torque
 from stepper.methods import METHODS, coordinate_set_of, flexible_body
 from stepper.newmark import Newmark
 from stepper.limits import outside, rod_problem, stations_problem
-from stepper.preflight import dependent_joint, initial_coordinates, singular_body
+from stepper.preflight import SPREAD_LIMIT, dependent_joint, initial_coordinates, mass_spread, singular_body
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 from stepper.results import PointSensor
 from stepper.time_functions import PARAMETERS, TimeFunction
@@ -53,10 +53,11 @@ LIST_OF_VECTORS = "list of [x, y] pairs"
 
 
 def _check_type(value, kind):
-    if kind == NUMBER:
-        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if kind == NUMBER:  # TOML integers are int64; bigger Python ints would not convert to float64
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) \
+            and (isinstance(value, float) or abs(value) < 2**63)
     if kind == INT:
-        return isinstance(value, int) and not isinstance(value, bool)
+        return isinstance(value, int) and not isinstance(value, bool) and abs(value) < 2**63
     if kind == TEXT:
         return isinstance(value, str)
     if kind == BOOL:
@@ -176,6 +177,10 @@ TOP = {"name": (TEXT, None), "description": (TEXT, ""), "units": (TEXT, "SI"), "
        "output": (TABLE, {}), "initial": (TABLE, {})}
 VELOCITY_COORDINATE = {"x_velocity": 0, "y_velocity": 1, "angular_velocity": 2}
 REDUCE_DEFAULT = 5
+MIN_CHORD = 1e-6  # m
+# an electron to five Earths (kg): outside, squares of masses under- or overflow float64
+MASS_RANGE = (1e-30, 3e25)
+MASS_FIX = "give a mass in kg within (1e-30, 3e25]"
 # which keys each kind takes (the others are errors, not silently ignored)
 _COMMON = {"name", "kind"}
 BODY_KEYS = {"flexible": _COMMON | set(STATE) | {"body_file", "generate", "damping", "measured", "outline"},
@@ -327,6 +332,9 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     for i, s in enumerate(sensors):
         _check_sensor(path, f"sensors[{i}]", s, kinds)
     output = _table(path, "output", top["output"], OUTPUT)
+    for t in output["configurations"]:
+        # times after the end are dropped (a shortened run, --duration), times before 0 never come
+        _range(path, "output.configurations", t, 0.0, fix="give times >= 0 s")
     initial = _table(path, "initial", top["initial"], INITIAL)
     independent = []
     for entry in initial["independent_velocities"]:
@@ -370,13 +378,14 @@ def _check_solver(path, solver):
     if not solver["duration"] >= solver["dt"]:
         raise SceneError(path, "solver.duration", f"is {solver['duration']} s, shorter than one step "
                          f"(dt = {solver['dt']} s)", "give a duration of at least one time step")
+    # beyond 1, Newmark's numerical damping swamps the physics (and the IRFs are made with 1/4, 1/2)
+    for key in ("beta", "gamma"):
+        _range(path, f"solver.{key}", solver[key], high=1.0, fix="use beta = 0.25, gamma = 0.5 (the defaults)")
     try:
         Newmark(solver["dt"], solver["beta"], solver["gamma"])
     except ValueError as exc:
         raise SceneError(path, "solver.beta", str(exc), "use beta = 0.25, gamma = 0.5") from None
-    # beyond 1, Newmark's numerical damping swamps the physics (and the IRFs are made with 1/4, 1/2)
     for key, ibs_value in (("beta", 0.25), ("gamma", 0.5)):
-        _range(path, f"solver.{key}", solver[key], high=1.0, fix="use beta = 0.25, gamma = 0.5 (the defaults)")
         if solver["method"].startswith("ibs") and solver[key] != ibs_value:
             raise SceneError(path, f"solver.{key}", f"is {solver[key]:g}, but IBS convolves IRFs made with "
                              "beta = 1/4, gamma = 1/2", "use beta = 0.25, gamma = 0.5 with ibs methods")
@@ -434,12 +443,12 @@ def _check_body(path, where, b, given, solver):
     else:
         if b["mass"] is None:
             raise SceneError(path, f"{where}.mass", "is missing", "give the mass in kg")
-        _positive(path, f"{where}.mass", b["mass"])
+        _range(path, f"{where}.mass", b["mass"], *MASS_RANGE, open_low=True, fix=MASS_FIX)
         if kind == "rigid":
             if b["inertia"] is None:
                 raise SceneError(path, f"{where}.inertia", "is missing", "give the centroidal inertia in kg m^2")
             # inertia = 0 makes the 3 x 3 mass matrix singular (a particle has no angle)
-            _range(path, f"{where}.inertia", b["inertia"], 0.0, open_low=True,
+            _range(path, f"{where}.inertia", b["inertia"], 0.0, MASS_RANGE[1], open_low=True,
                    fix="give a centroidal inertia > 0 kg m^2, or make it kind = \"point_mass\"")
 
 
@@ -520,9 +529,11 @@ def _check_sensor(path, where, s, kinds):
         if len(s["chord"]) != 2:
             raise SceneError(path, f"{where}.chord", "needs exactly two points", "give [[x_a, y_a], [x_b, y_b]]")
         (xa, ya), (xb, yb) = s["chord"]
-        if not math.hypot(xb - xa, yb - ya) > 0:
-            raise SceneError(path, f"{where}.chord", "has two equal points, so no direction (the deflection "
-                             "would be NaN)", "give two distinct points of the body")
+        # shorter than a micrometre, the round-off of the two points' motion swamps its direction
+        if not math.hypot(xb - xa, yb - ya) >= MIN_CHORD:
+            raise SceneError(path, f"{where}.chord", f"has points {math.hypot(xb - xa, yb - ya):g} m apart, so no "
+                             "direction (the deflection would be NaN)",
+                             f"give two points of the body at least {MIN_CHORD:g} m apart")
 
 
 def _check_linear(path, bodies, joints, loads):
@@ -680,6 +691,11 @@ def _check_problem(scene, problem):
         raise SceneError(scene.path, f"bodies[{i}]", f"gives body {b['name']!r} a mass matrix at t = 0 that is not "
                          f"positive definite or too ill-conditioned to solve with (scaled condition {condition:.3g})",
                          "check its mass, inertia and centre (kg, kg m^2, m) or its body file")
+    spread = mass_spread(problem, Q0)
+    if not spread <= SPREAD_LIMIT:
+        raise SceneError(scene.path, "bodies", f"have masses and inertias {spread:.3g} times apart, beyond "
+                         f"{SPREAD_LIMIT:g}: the heaviest body's scale leaves the lightest without digits",
+                         "give the bodies masses (kg) and inertias (kg m^2) within 15 decades of each other")
     dependent = dependent_joint(problem, 0.0, Q0)
     if dependent is None:
         _check_initial_state(scene, problem, Q0)

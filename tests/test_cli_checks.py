@@ -154,3 +154,24 @@ def test_ctrl_c_during_a_run_is_one_line(tmp_path):
     assert child.returncode == 130 and "Traceback" not in err
     assert err.strip().splitlines()[-1] == "fibs: interrupted (Ctrl-C); temporary files removed"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
+
+
+def test_outputs_that_are_directories_and_warnings_in_one_line(tmp_path, capsys):
+    assert main(["run", "paper-beam", "--out", str(tmp_path)]) == 2
+    assert "argument --out" in capsys.readouterr().err
+    stored = Path(__file__).parent.parent / "data" / "bodies" / "coupler-8el-k5.h5"
+    assert main(["info", str(stored)]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("fibs: warning: ") and "no checksums" in err and err.count("\n") == 1, err
+
+
+def test_an_unwritable_output_is_one_line(tmp_path, capsys):
+    """A parent that is a file (unwritable even for root): one line naming it, exit 2."""
+    scene = tmp_path / "s.toml"
+    scene.write_text(RIGID.format(duration=0.01))
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["run", str(scene), "--out", str(blocker / "r.h5")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"fibs: error: {blocker}") and "Fix:" in err and err.count("\n") == 1, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "s.toml"]

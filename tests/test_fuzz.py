@@ -14,7 +14,7 @@ SCALE = float(os.environ.get("FIBS_FUZZ_SCALE", "1"))
 
 
 def fuzz_settings(n):
-    return settings(max_examples=int(n * SCALE), deadline=None, derandomize=SCALE == 1,
+    return settings(max_examples=int(n * SCALE), deadline=None, derandomize=SCALE == 1, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.function_scoped_fixture])
 

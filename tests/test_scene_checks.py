@@ -1,6 +1,7 @@
 """Issue 13's scene reproducers: each bad scene stops before any step with one SceneError
 that names the file, the key and the fix (no traceback from numpy, no silent acceptance)."""
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -195,3 +196,52 @@ def test_minimal_toml_round_trip(tmp_path):
     path.write_text(text)
     a, b = load_scene(path), parse_scene(tomllib.loads(text), path)
     assert a.bodies == b.bodies and a.solver == b.solver and np.isclose(a.bodies[0]["mass"], 2.0)
+
+
+STORED = Path(__file__).parent.parent / "data" / "bodies" / "coupler-8el-k5.h5"  # k = 5, reduced IRFs
+
+
+def stored_body_scene(**solver):
+    raw = scene(solver={"method": "ibs-reduced", "dt": 1e-4, "duration": 0.01, **solver})
+    raw["bodies"] = [{"name": "coupler", "kind": "flexible", "body_file": str(STORED)}]
+    return raw
+
+
+@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
+def test_solver_reduce_is_not_ignored_with_a_body_file():
+    refused(stored_body_scene(reduce=4), "solver.reduce", "k = 5")
+    s = parse_scene(stored_body_scene(), "ok.toml")  # left out: the file's k
+    assert s.solver["reduce"] == 5
+    assert parse_scene(stored_body_scene(reduce=5), "ok.toml").solver["reduce"] == 5
+
+
+@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
+def test_the_ibs_history_that_cannot_fit_is_refused(monkeypatch):
+    import stepper.resources as resources
+
+    monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 70_000)  # the recorder (66 kB) fits, the history not
+    message = refused(stored_body_scene(), "solver.duration", "IBS history of bodies[0]", "7 x 7 IRFs")
+    assert f"{2 * 7 * 7 * 100 * 8 / 1000:.3g} kB" in message
+
+
+def test_generator_inputs_are_checked_by_the_generator_itself():
+    """Python callers of irf_gen get the same limits as scenes (stepper.limits), before DOLFINx."""
+    from irf_gen.beam_model import planar_beam_model
+
+    for kwargs, key in (({"nu": -1.0}, "nu"), ({"length": 1e-9}, "length"), ({"E": 0.0}, "E")):
+        args = {"length": 1.0, "radius": 5e-3, "E": 70e9, "rho": 2780.0, "nu": 0.3, **kwargs}
+        with pytest.raises(ValueError, match=f"rod {key} is .*Fix:"):
+            planar_beam_model(args["length"], args["radius"], args["E"], args["rho"], args["nu"], 4)
+
+
+@pytest.mark.dolfinx
+def test_the_reduction_refuses_more_stations_than_nodes():
+    import dataclasses
+
+    from fibs.presets import PAPER_COUPLER, build_fe_model
+    from irf_gen.reduction import reduction
+
+    model = build_fe_model(dataclasses.replace(PAPER_COUPLER, elements=2, reference_conditions="clamped"))
+    with pytest.raises(ValueError, match="more stations than the model's 3 nodes"):
+        reduction(model, 5, "clamped")
+    assert reduction(model, 3, "clamped").T.shape == (9, 3)
