@@ -43,8 +43,8 @@ def main(argv=None):
 
     fuzzing.small_body_file()
     timings, failed = {}, None
-    for name in ("test_fuzzed_scenes", "test_fuzzed_command_lines", "test_fuzzed_body_file_bytes",
-                 "test_fuzzed_body_file_structure"):
+    for name in ("test_fuzzed_scenes", "test_fuzzed_flexible_scenes", "test_fuzzed_command_lines",
+                 "test_fuzzed_body_file_bytes", "test_fuzzed_body_file_structure"):
         test = getattr(test_fuzz, name)
         started = time.perf_counter()
         real_stderr, sys.stderr = sys.stderr, io.StringIO()

@@ -314,6 +314,12 @@ def _read(r: _Reader) -> Body:
     for name, values, top in (("dofs/node", dof_node, node_coords.shape[0]), ("dofs/component", dof_component, 3)):
         if values.size and (values.min() < 0 or values.max() >= top):
             r.fail(f"dataset {name}", f"holds values outside [0, {top - 1}]")
+    # the DOF map: every node has dofs, and each (node, component) pair is one dof
+    if np.unique(dof_node).size != node_coords.shape[0]:
+        r.fail("dataset dofs/node", f"gives dofs to {np.unique(dof_node).size} of the {node_coords.shape[0]} nodes "
+               "in nodes/coordinates")
+    if np.unique(dof_node * 3 + dof_component).size != n_dofs:
+        r.fail("dataset dofs/component", "repeats a (node, component) pair of dofs/node")
     body = Body(path=path, attrs=dict(f.attrs), node_coords=node_coords, dof_node=dof_node,
                 dof_component=dof_component, free_M=r.need("free/M", (n_dofs, n_dofs)),
                 free_K=r.need("free/K", (n_dofs, n_dofs)), _file=f)

@@ -72,11 +72,25 @@ def _at(node, path):
     return node
 
 
-@st.composite
-def scene_mutations(draw, max_mutations=3):
-    """A mutated copy of BASE_SCENE: values replaced by any type, keys deleted or added,
-    list entries duplicated (repeated names, redundant joints), numbers scaled to extremes."""
+def flexible_scene():
+    """BASE_SCENE with a flexible coupler from the small body file (0.3 m), IBS-ready."""
     raw = copy.deepcopy(BASE_SCENE)
+    raw["solver"].update(method="ibs", dt=1e-4, duration=0.003)
+    raw["bodies"][1] = {"name": "coupler", "kind": "flexible", "body_file": str(small_body_file()),
+                        "position": [0.2, 0.0]}
+    raw["bodies"][2]["position"] = [0.5, 0.0]
+    raw["joints"][2]["a"]["point"] = [0.3, 0.0]
+    raw["sensors"][0]["chord"] = [[0.0, 0.0], [0.3, 0.0]]
+    raw["loads"][1]["point"] = [0.15, 0.0]
+    return raw
+
+
+@st.composite
+def scene_mutations(draw, max_mutations=3, base=None):
+    """A mutated copy of BASE_SCENE (or ``base()``): values replaced by any type, keys deleted
+    or added, list entries duplicated (repeated names, redundant joints), numbers scaled to
+    extremes."""
+    raw = copy.deepcopy(BASE_SCENE) if base is None else base()
     for _ in range(draw(st.integers(1, max_mutations))):
         paths = [p for p in _paths(raw) if p]
         path = draw(st.sampled_from(paths))
@@ -116,7 +130,8 @@ def check_scene(raw, steps=3) -> str:
     try:
         return _check_scene(raw, steps)
     except BaseException as exc:
-        exc.add_note("mutation: " + "; ".join(changes(BASE_SCENE, raw)))
+        base = flexible_scene() if "body_file" in repr(raw) else BASE_SCENE
+        exc.add_note("mutation: " + "; ".join(changes(base, raw)))
         raise
 
 

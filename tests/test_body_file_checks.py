@@ -179,3 +179,12 @@ def test_stale_partial_files_of_dead_writers_are_removed(tmp_path):
         f["x"] = 1.0
     assert not dead.exists() and alive.exists() and other.exists() and target.exists()
     assert remove_stale_partials(tmp_path / "other.h5") == [str(other)]
+
+
+@pytest.mark.parametrize("name,data,words", [
+    ("nodes/coordinates", lambda a: np.vstack([a, a[-1:]]), ("dofs/node", "of the 6 nodes")),
+    ("dofs/component", lambda a: np.where(np.arange(a.size) == 1, 0, a), ("dofs/component", "repeats")),
+])
+def test_the_dof_map_covers_every_node_once(copy, name, data, words):
+    edit(copy, lambda f: replace(f, name, data(f[name][()])))
+    refused(copy, *words)

@@ -30,6 +30,16 @@ def test_fuzzed_scenes(raw):
     fuzzing.check_scene(raw)
 
 
+def test_the_flexible_base_scene_runs():
+    assert fuzzing.check_scene(fuzzing.flexible_scene(), steps=10) == "ran"
+
+
+@fuzz_settings(300)
+@given(fuzzing.scene_mutations(base=fuzzing.flexible_scene))
+def test_fuzzed_flexible_scenes(raw):
+    fuzzing.check_scene(raw)
+
+
 @fuzz_settings(300)
 @given(fuzzing.cli_mutations())
 def test_fuzzed_command_lines(capsys, case):

@@ -245,3 +245,27 @@ def test_the_reduction_refuses_more_stations_than_nodes():
     with pytest.raises(ValueError, match="more stations than the model's 3 nodes"):
         reduction(model, 5, "clamped")
     assert reduction(model, 3, "clamped").T.shape == (9, 3)
+
+
+def test_a_singular_newton_matrix_during_the_run_is_a_newton_failure(monkeypatch):
+    """numpy's LinAlgError from a step becomes a NewtonFailure with the step: the steps done
+    are kept and the run is marked incomplete (what the CLI reports in one line)."""
+    import stepper.integrator as integrator
+    from stepper.integrator import NewtonFailure
+
+    s = parse_scene(scene(), "ok.toml")
+    problem, sensors = build(s)
+    solve, calls = np.linalg.solve, []
+
+    def failing(A, b):  # the Newton solve of the third step fails
+        calls.append(1)
+        if len(calls) > 2 and A.shape[0] == 3:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return solve(A, b)
+
+    monkeypatch.setattr(integrator.np.linalg, "solve", failing)
+    out = simulate(problem, s.newmark, 0.01, sensors, show_progress=False, raise_on_failure=False)
+    assert not out.complete and "singular at step" in out.error and "Fix:" in out.error
+    assert out.recorder.arrays()["time"].size == out.stats["failed_step"]
+    with pytest.raises(NewtonFailure, match="singular"):
+        simulate(problem, s.newmark, 0.01, sensors, show_progress=False)
