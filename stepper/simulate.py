@@ -9,6 +9,8 @@ import threading
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from stepper.effect_checks import effect_warnings
 from stepper.integrator import NewtonFailure, NewtonSettings, run
 from stepper.newmark import Newmark
@@ -26,6 +28,18 @@ class Interrupted(RuntimeError):
         self.exit_code = 128 + signum  # 130 for SIGINT, 143 for SIGTERM
         super().__init__(f"stopped by {signal.Signals(signum).name} after step {steps} (t = {t:.6g} s); "
                          "the result file holds the steps done, marked incomplete")
+
+
+class SingularStep(NewtonFailure):
+    """A step whose Newton matrix became singular (numpy's LinAlgError): the motion left what
+    the model can follow, e.g. loads far beyond the structure's strength. Handled as a Newton
+    failure: the steps done are kept, the result is marked incomplete."""
+
+    def __init__(self, step, t, detail):
+        self.step, self.t, self.residual_norm = step, t, float("nan")
+        RuntimeError.__init__(self, f"the Newton matrix became singular at step {step} (t = {t:.6g} s): {detail}. "
+                              "Fix: check the loads, gravity and initial conditions for unphysical sizes, or reduce "
+                              "dt (a partial result file is kept, marked incomplete)")
 
 
 @dataclass
@@ -72,8 +86,11 @@ def simulate(problem, nm: Newmark, duration: float, sensors=(), method: str = ""
     try:
         stats = run(problem, nm, duration, newton, observe=rec, progress=stepwise)
         outcome = Outcome(rec, stats, True)
-    except NewtonFailure as exc:
-        outcome = Outcome(rec, {"steps": exc.step - 1, "failed_step": exc.step, "failed_time": exc.t,
+    except (NewtonFailure, np.linalg.LinAlgError) as exc:
+        if isinstance(exc, np.linalg.LinAlgError):
+            step = len(rec.series["time"])  # observed so far: the initial state and steps 1 .. step - 1
+            exc = SingularStep(step, step * nm.dt, str(exc))
+        outcome = Outcome(rec, {"steps": max(exc.step - 1, 0), "failed_step": exc.step, "failed_time": exc.t,
                                 "residual_norm": exc.residual_norm}, False, str(exc), exc)
     except Interrupted as exc:
         outcome = Outcome(rec, {"steps": exc.steps}, False, str(exc), exc)

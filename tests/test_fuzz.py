@@ -14,7 +14,7 @@ SCALE = float(os.environ.get("FIBS_FUZZ_SCALE", "1"))
 
 
 def fuzz_settings(n):
-    return settings(max_examples=int(n * SCALE), deadline=None, derandomize=SCALE == 1,
+    return settings(max_examples=int(n * SCALE), deadline=None, derandomize=SCALE == 1, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.function_scoped_fixture])
 
@@ -27,6 +27,16 @@ def test_the_base_scene_runs():
 @fuzz_settings(1000)
 @given(fuzzing.scene_mutations())
 def test_fuzzed_scenes(raw):
+    fuzzing.check_scene(raw)
+
+
+def test_the_flexible_base_scene_runs():
+    assert fuzzing.check_scene(fuzzing.flexible_scene(), steps=10) == "ran"
+
+
+@fuzz_settings(300)
+@given(fuzzing.scene_mutations(base=fuzzing.flexible_scene))
+def test_fuzzed_flexible_scenes(raw):
     fuzzing.check_scene(raw)
 
 
