@@ -20,10 +20,11 @@ def rod_problem(length, radius, E, rho, nu):
     for key, value in (("radius", radius), ("E", E), ("rho", rho)):
         if not (math.isfinite(value) and value > 0):
             return key, f"is {value:g}; it must be > 0", "give a positive value (SI units)"
-    # shorter than its diameter, a rod is no beam and the FE matrices lose definiteness
-    if not (math.isfinite(length) and length >= 2 * radius):
-        return "length", f"is {length:g}; it must be >= 2 radius = {2 * radius:g} m", \
-            "give a slender rod: a length of at least its diameter (m)"
+    # far shorter than its radius the rod is a disc: meshes and beam elements degenerate
+    # (at length = radius / 2 the beam's M is still definite with exactly 3 rigid modes)
+    if not (math.isfinite(length) and length >= radius):
+        return "length", f"is {length:g}; it must be >= the radius = {radius:g} m", \
+            "give a rod at least as long as its radius (m)"
     if not (-1.0 < nu < 0.5):  # outside, the shear modulus E / (2 (1 + nu)) or the bulk modulus breaks
         return "nu", f"is {nu:g}; Poisson's ratio must be > -1 and < 0.5", "give e.g. nu = 0.3 (metals)"
     return None

@@ -110,7 +110,7 @@ def test_paper_reduction_size(paper_beam):
 
 
 def test_reduction_rejects_bad_input(paper_beam):
-    with pytest.raises(ValueError, match="at least 2 stations"):
+    with pytest.raises(ValueError, match="k >= 2 stations"):
         reduction(paper_beam, 1, "pinned-roller")
     with pytest.raises(ValueError, match="unknown reference conditions"):
         reduction(paper_beam, 5, "sliding")
