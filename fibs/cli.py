@@ -14,6 +14,7 @@ from fibs.body_sources import example_body, scene_generator
 from fibs.boundary import guarded
 from fibs.preset_checks import check_compare, check_irf_options, check_preset
 from stepper.body_file import read_body
+from stepper.history import HISTORIES
 from stepper.limits import outside
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
@@ -109,6 +110,11 @@ def info_text(path) -> str:
             g = lambda key: _optional(m.attrs, key)  # noqa: E731
             lines.append(f"  measured-style IRF on {g('coordinates')}: H {m.shape}, rate {g('rate_hz')} Hz, "
                          f"SNR {g('snr_db')} dB, seed {g('seed')}, low-pass {g('lowpass_hz')} Hz")
+        if body._file is not None and "measured/realization" in body._file:
+            r = body._file["measured/realization"]
+            lines.append(f"  identified realization ({_optional(r.attrs, 'method')}): order {_optional(r.attrs, 'order')}, "
+                         f"{_optional(r.attrs, 'block_rows')} block rows, frequencies (Hz) "
+                         + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:4]))
         lines.append(f"  provenance: code {_optional(a, 'code_version')}, created {_optional(a, 'created')}, "
                      f"mesh sha256 {a['mesh_hash'][:12] if 'mesh_hash' in a else _optional(a, 'mesh_hash')}")
         return "\n".join(lines)
@@ -153,10 +159,11 @@ def cmd_run(args):
     from stepper.simulate import simulate
 
     if args.example.endswith(".toml"):
-        for option in ("beta", "gamma", "force_scale", "body_file"):
+        for option in ("beta", "gamma", "force_scale", "body_file", "history"):
             if getattr(args, option) is not None:
                 raise ValueError(f"argument --{option.replace('_', '-')}: does not apply to a scene file. Fix: set it "
-                                 "in the scene (solver.beta, solver.gamma, the loads, bodies.body_file; docs/scenes.md)")
+                                 "in the scene (solver.beta, solver.gamma, the loads, bodies.body_file, solver.history; "
+                                 "docs/scenes.md)")
         out = run_scene(args)
         s = out.stats
         print(f"{args.out}: {s['steps']} steps, {s['wall_s']:.2f} s wall, {s['mean_iterations']:.2f} Newton iterations/step")
@@ -174,15 +181,29 @@ def cmd_run(args):
     duration = spec.duration if args.duration is None else args.duration
     check_preset(args.example, spec, args.method, args.dt, duration, args.nodes, args.beta, args.gamma,
                  args.body_file)
-    body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file)
+    body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file, args.history)
     options = {"force_scale": 1.0 if args.force_scale is None else args.force_scale} if args.example == "paper-beam" else {}
-    ex = spec.build(body, args.method, args.dt, duration, **options)
+    ex = spec.build(body, args.method, args.dt, duration, history=args.history or "partitioned", **options)
     nm = Newmark(args.dt, args.beta, args.gamma)
     out = simulate(ex.problem, nm, ex.duration, ex.sensors, args.method, args.out, args.csv,
                    args.configurations if args.configurations is not None else [0.1 * i for i in range(9)],
                    label=f"{args.example} {args.method}")
     s = out.stats
     print(f"{args.out}: {s['steps']} steps, {s['wall_s']:.2f} s wall, {s['mean_iterations']:.2f} Newton iterations/step")
+
+
+def cmd_identify(args):
+    from irf_gen.identify import identify_body_file
+
+    ident = identify_body_file(args.file, args.order, args.block_rows)
+    S = ident.singular_values
+    print(f"{args.file}: identified order {args.order} from {ident.block_rows} block rows; singular values "
+          f"(of {S[0]:.3e}) at orders {args.order - 1}, {args.order}, {args.order + 1}: "
+          + ", ".join(f"{S[i] / S[0]:.2e}" for i in (args.order - 2, args.order - 1, args.order) if i < S.size))
+    print("  frequencies (Hz), damping: " + ", ".join(f"{f:.4g} ({z:.3g})" for f, z in
+                                                     zip(ident.frequencies_hz[:8], ident.damping_ratios[:8])))
+    print(f"  fit error of the IRFs: median {np.median(ident.fit_error):.2e}, worst {ident.fit_error.max():.2e}")
+    print(info_text(args.file))
 
 
 def cmd_compare(args):
@@ -240,6 +261,8 @@ def parser():
     run.add_argument("--gamma", type=FINITE, help="Newmark gamma (default 0.5; presets only)")
     run.add_argument("--force-scale", type=FINITE, help="multiplies the Eq. 29 pulse (paper-beam only; default 1)")
     run.add_argument("--body-file", help="use this body file instead of the cached one")
+    run.add_argument("--history", choices=list(HISTORIES), help="IBS history sum (default partitioned; presets only): "
+                     "recursive couples through the IRFs' exact realization, for any duration")
     run.add_argument("--configurations", type=_floats, help="times (s) at which to store deformed configurations "
                      "(default 0, 0.1, ..., 0.8, or the scene's)")
     run.add_argument("--out", required=True, type=_output, help="result file (HDF5)")
@@ -255,6 +278,13 @@ def parser():
     cmp_.add_argument("--nodes", type=STATIONS, default=5, help="k of the ibs-reduced entry")
     cmp_.add_argument("--sweep", type=_list(STATIONS), default=DEMO_SWEEP, help="k values of the reduction sweep")
     cmp_.set_defaults(func=cmd_compare)
+
+    ident = sub.add_parser("identify", help="identify a realization from a body file's measured IRFs (ERA) and "
+                           "store it there, for solver.irf = 'measured' with solver.history = 'recursive'")
+    ident.add_argument("file")
+    ident.add_argument("--order", required=True, type=COUNT, help="state dimension: twice the modes to keep")
+    ident.add_argument("--block-rows", type=COUNT, help="block rows of the Hankel matrix (default: all the record allows)")
+    ident.set_defaults(func=cmd_identify)
 
     demo = sub.add_parser("demo", help="the paper's examples end to end (make demo)")
     demo.add_argument("--out", default="out")

@@ -28,46 +28,80 @@ class Identified:
     singular_values: np.ndarray  # of H0, all of them (choose the order from their decay)
     frequencies_hz: np.ndarray  # identified poles, lowest first (one per complex pair)
     damping_ratios: np.ndarray
-    fit_error: np.ndarray  # (n_out, n_in): |H - C A^(j-1) B| / |H| over the record used
+    fit_error: np.ndarray  # (n_out, n_in): |H - C A^(j-1) B| over the record, relative to the largest |H|
     block_rows: int
 
 
-def hankel(H, first: int, s: int) -> np.ndarray:
-    """[H_{first+i+j}] for i, j = 0..s-1, (s n_out) x (s n_in)."""
+HANKEL_ROWS = 1500  # default budget: block rows x outputs (the SVD is cubic in it)
+
+
+def hankel(H, first: int, s: int, lag: int = 1) -> np.ndarray:
+    """[H_{first+(i+j) lag}] for i, j = 0..s-1, (s n_out) x (s n_in)."""
     n_out, n_in = H.shape[:2]
-    blocks = np.lib.stride_tricks.sliding_window_view(H[:, :, first:first + 2 * s - 1], s, axis=2)  # (o, i, s, s)
+    samples = H[:, :, first:first + (2 * s - 1) * lag:lag]
+    blocks = np.lib.stride_tricks.sliding_window_view(samples, s, axis=2)  # (o, i, s, s)
     return blocks.transpose(2, 0, 3, 1).reshape(s * n_out, s * n_in)
 
 
-def era(H, dt: float, order: int, block_rows: int | None = None, stability_margin: float = 1e-9) -> Identified:
+def _root(A, lag):
+    """The one-step transition from A = (one-step)^lag: principal root through A's eigenvectors."""
+    if lag == 1:
+        return A
+    z, V = np.linalg.eig(A)
+    return np.real(V @ np.diag(z.astype(complex) ** (1.0 / lag)) @ np.linalg.inv(V))
+
+
+MARGINAL = 1e-3  # poles this close outside the unit circle are an undamped mode plus noise
+
+
+def _onto_unit_disc(A):
+    """A with the poles just outside the unit circle (|z| <= 1 + MARGINAL) moved onto it:
+    lightly damped modes identified from noisy records; farther out is an error."""
+    z, V = np.linalg.eig(A)
+    if np.all(np.abs(z) <= 1.0):
+        return A
+    z = np.where(np.abs(z) > 1.0, z / np.abs(z), z)
+    return np.real(V @ np.diag(z) @ np.linalg.inv(V))
+
+
+def era(H, dt: float, order: int, block_rows: int | None = None, max_frequency_hz: float | None = None,
+        stability_margin: float = MARGINAL) -> Identified:
     """Identify a realization of ``order`` from H[n_out, n_in, n_t] (H_0 unused), sampled every
-    ``dt`` s. ``block_rows`` s: default as many as the record allows (2 s <= n_t - 1)."""
+    ``dt`` s. ``block_rows`` s: default as many as the record allows (2 s <= n_t - 1) within
+    HANKEL_ROWS. For IRFs without content above ``max_frequency_hz`` (low-passed) a longer
+    record is spanned with lags of several samples, kept below that frequency's Nyquist limit:
+    the identified transition is A^lag, whose principal root is the one-step A."""
     n_out, n_in, n_t = H.shape
     largest = (n_t - 1) // 2  # H1 reaches H_{2s}
-    s = largest if block_rows is None else int(block_rows)
+    s = min(largest, max(1, HANKEL_ROWS // max(n_out, n_in))) if block_rows is None else int(block_rows)
     if s < 1 or 2 * s > n_t - 1:
         raise IdentificationError(f"a record of {n_t} samples allows at most {largest} block rows, not {s}: "
                                   "record longer IRFs or ask for fewer block rows")
+    lag = 1
+    if max_frequency_hz:
+        lag = max(1, min((n_t - 2) // (2 * s), int(1 / (2 * dt * max_frequency_hz))))
     if not 1 <= order <= s * min(n_out, n_in):
         raise IdentificationError(f"order {order} is outside 1..{s * min(n_out, n_in)}, what {s} block rows of "
                                   f"a {n_out} x {n_in} IRF allow: ask for a lower order or a longer record")
-    H0, H1 = hankel(H, 1, s), hankel(H, 2, s)
+    H0, H1 = hankel(H, 1, s, lag), hankel(H, 1 + lag, s, lag)
     U, S, Vt = sl.svd(H0, full_matrices=False)
     if S[order - 1] <= S[0] * np.finfo(float).eps * max(H0.shape):
         raise IdentificationError(f"order {order} exceeds the rank of the Hankel matrix (singular value "
                                   f"{order} is {S[order - 1]:.3e} of {S[0]:.3e}): ask for a lower order")
     root = np.sqrt(S[:order])
-    A = (U[:, :order].T @ H1 @ Vt[:order].T) / np.outer(root, root)
+    A = _root((U[:, :order].T @ H1 @ Vt[:order].T) / np.outer(root, root), lag)
     B = (root[:, None] * Vt[:order])[:, :n_in]
     C = (U[:, :order] * root)[:n_out]
-    z = np.linalg.eigvals(A)
-    radius = np.max(np.abs(z))
+    radius = np.max(np.abs(np.linalg.eigvals(A)))
     if radius > 1 + stability_margin:
         raise IdentificationError(f"the identified realization is unstable (spectral radius {radius:.6f} > 1): "
                                   "lower the order, or low-pass and lengthen the record")
-    realization = Realization(A, B, C, dt, f"era(order={order}, block_rows={s})")
+    A = _onto_unit_disc(A)
+    z = np.linalg.eigvals(A)
+    realization = Realization(A, B, C, dt, f"era(order={order}, block_rows={s}, lag={lag})")
     fit = realization.samples(n_t)
-    error = np.sqrt(np.sum((fit - H) ** 2, axis=2) / np.maximum(np.sum(H**2, axis=2), np.finfo(float).tiny))
+    # per IRF, relative to the largest IRF's norm: pairs that do not couple (axial and bending) are zero
+    error = np.sqrt(np.sum((fit - H) ** 2, axis=2) / np.max(np.sum(H**2, axis=2)))
     frequencies, damping = poles(z, dt)
     return Identified(realization, S, frequencies, damping, error, s)
 

@@ -368,6 +368,26 @@ def measured_irf(body: Body, coordinates: str) -> IRF:
     return IRF(H=H, dt=float(H.attrs["dt"]), method=str(H.attrs.get("method", "")), attrs=dict(H.attrs))
 
 
+def measured_realization(body: Body, coordinates: str):
+    """The realization identified from the measured IRFs (`fibs identify`), for ``coordinates``."""
+    from stepper.realization import Realization
+
+    where = "group /measured/realization"
+    f = body._file
+    if f is None or "measured/realization" not in f:
+        raise BodyFileError(body.path, where, "is missing",
+                            "identify one from the measured IRFs with `fibs identify BODY.h5 --order R`")
+    g = f["measured/realization"]
+    A, B, C = (read_array(g[k]) for k in ("A", "B", "C"))
+    n, r = body.coordinates(coordinates).n, A.shape[0]
+    if g.attrs.get("coordinates") != coordinates or A.shape != (r, r) or B.shape != (r, n) or C.shape != (n, r):
+        raise BodyFileError(body.path, where, f"covers {g.attrs.get('coordinates')!r} with A {A.shape}, B {B.shape}, "
+                            f"C {C.shape}, not the {n} {coordinates!r} coordinates", "identify it again")
+    if not np.all(np.abs(np.linalg.eigvals(A)) <= 1 + 1e-9):
+        raise BodyFileError(body.path, where, "is unstable (spectral radius > 1)", "identify it at a lower order")
+    return Realization(A, B, C, float(g.attrs["dt"]), str(g.attrs["method"]))
+
+
 class StoredIRF:
     """An IRF left on disk: slices ``H[:, :, a:b]`` are read when asked for and checked finite,
     so a history can transform it segment by segment without a copy of the whole (0.97 GB for

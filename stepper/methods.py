@@ -7,7 +7,7 @@
 - ``ibs-reduced``: floating IBS with the reduced IRFs (Eq. 21-22).
 """
 from stepper.bodies import FloatingBody, LinearFEBody
-from stepper.body_file import Body, BodyFileError, load_irf
+from stepper.body_file import Body, BodyFileError, load_irf, measured_realization
 from stepper.damping import damping_matrix
 from stepper.integrator import ConvolutionCoordinates, DirectCoordinates
 from stepper.realization import Realization, newmark_realization
@@ -47,12 +47,16 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
 
 
 def exact_realization(body: Body, coordinates: str, irf_source: str, damping, dt) -> Realization:
-    """The realization of the Newmark IRFs of a coordinate set, exact (order 2n): built from
-    the constrained structure's M_ff, K_ff and damping, the data the IRFs were made from."""
+    """The realization the recursive history advances: for computed Newmark IRFs the exact one
+    (order 2n), built from the constrained structure's M_ff, K_ff and damping, the data the IRFs
+    were made from; for measured IRFs the one `fibs identify` stored."""
+    if irf_source == "measured":
+        realization = measured_realization(body, coordinates)
+        if not dt or abs(realization.dt - dt) > 1e-12 * dt:
+            raise BodyFileError(body.path, "group /measured/realization", f"is sampled at dt = {realization.dt} s, "
+                                f"the run at {dt} s", "measure at the run's rate, or run at the measurement's dt")
+        return realization
     where = f"{coordinates} IRFs"
-    if irf_source != "computed":
-        raise BodyFileError(body.path, where, "measured IRFs have no exact realization",
-                            "use the partitioned history for measured IRFs")
     irf = body.coordinates(coordinates).irf
     if irf is not None and irf.method != "newmark":
         raise BodyFileError(body.path, where, f"were made by {irf.method!r}, not Newmark integration",

@@ -63,3 +63,29 @@ def test_compare_a_scene_writes_table_json_and_figures(tmp_path, monkeypatch):
     assert summary["methods"]["ibs"]["r2_v"] >= 0.999999 and summary["methods"]["ibs-reduced"]["k"] == 4
     for figure in ("configurations", "histories", "spectra", "accuracy_vs_wall_time"):
         assert (tmp_path / "plots" / f"{figure}.png").stat().st_size > 10_000
+
+
+def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_file, tmp_path, capsys):
+    """ERA on the 30 dB measured-style IRFs (20 ms, 2 kHz low-pass) of the reduced coupler finds
+    its two lowest held frequencies within 2 %; refusals leave the file as it was."""
+    import shutil
+
+    from stepper.body_file import measured_realization, read_body
+
+    path = tmp_path / "ab.h5"
+    shutil.copyfile(coupler_file, path)
+    before = path.read_bytes()
+    assert main(["identify", str(path), "--order", "1000"]) == 2
+    assert "order 1000 is outside" in capsys.readouterr().err and path.read_bytes() == before
+    assert main(["identify", str(path), "--order", "10"]) == 0
+    assert "identified realization (era): order 10" in capsys.readouterr().out
+    body = read_body(path)
+    try:
+        realization = measured_realization(body, "reduction")
+        fe = body.coordinates("reduction").frequencies_hz
+        found = np.sort(np.abs(np.log(np.linalg.eigvals(realization.A).astype(complex)))) / (2 * np.pi * realization.dt)
+        for f in fe[:2]:
+            assert np.min(np.abs(found / f - 1)) < 0.02, (found, fe)
+        assert realization.order == 10 and realization.shape == (5, 5)
+    finally:
+        body.close()
