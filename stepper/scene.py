@@ -361,6 +361,7 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
             scene.body_files[b["name"]] = _open_body_file(scene, i, b, generate_body)
     if solver["reduce"] is None:
         solver["reduce"] = REDUCE_DEFAULT
+    _check_points_on_flexible(scene)
     if top["effects"] is None and any(cs.K_geometric is None for bf in scene.body_files.values()
                                       for cs in bf.sets.values()):
         scene.effects -= {"geometric_stiffening"}  # not available for this body model
@@ -608,6 +609,30 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             raise SceneError(scene.path, f"{where}.damping", f"is {describe(damping)} but the IRFs of {body.path} were "
                              f"made with {irf.attrs.get('damping', 'none')}", "generate the IRFs with the scene's damping")
     return body
+
+
+def _body_points(scene):
+    """(key, body name, [x, y]) of every point a joint, force or sensor puts on a body."""
+    for i, j in enumerate(scene.joints):
+        for side in ("a", "b"):
+            if j.get(side):
+                yield f"joints[{i}].{side}.point", j[side]["body"], j[side]["point"]
+    for i, ld in enumerate(scene.loads):
+        if ld["kind"] == "force":
+            yield f"loads[{i}].point", ld["body"], ld["point"]
+    for i, s in enumerate(scene.sensors):
+        yield f"sensors[{i}].point", s["body"], s["point"]
+        for c, point in enumerate(s["chord"] or ()):
+            yield f"sensors[{i}].chord[{c}]", s["body"], point
+
+
+def _check_points_on_flexible(scene):
+    """Points on a flexible body lie along it, 0 <= x <= length (its material points)."""
+    for key, name, (x, _) in _body_points(scene):
+        if name in scene.body_files:
+            length = scene.body_files[name].length
+            _range(scene.path, key, x, -1e-12 * length, length * (1 + 1e-12),
+                   fix=f"give x between 0 and the length {length:g} m of body {name!r}")
 
 
 def _check_file_reduction(scene, where, body):
