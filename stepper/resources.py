@@ -13,9 +13,10 @@ STEP_BYTES, BODY_STEP_BYTES, SENSOR_STEP_BYTES, JOINT_STEP_BYTES = 400, 250, 700
 
 
 def irf_history_bytes(n_out: int, n_in: int, n_steps: int) -> int:
-    """The IBS history of one body with full IRFs: the IRF samples in memory and the
-    history's (partitioned FFT) copy of them, 2 x n_out x n_in x n_steps doubles."""
-    return 2 * n_out * n_in * n_steps * DOUBLE
+    """The partitioned IBS history of one body (stepper.history): the longest kernel segment,
+    read from the file while it is transformed (half the IRF) and the kept spectra of the
+    short segments (at most 2 x 128 MB), bounded by one IRF's size, n_out x n_in x n_steps doubles."""
+    return n_out * n_in * n_steps * DOUBLE
 
 
 def irf_generation_bytes(n: int, n_samples: int) -> int:

@@ -184,9 +184,9 @@ def test_sizes_that_cannot_fit_are_refused_with_the_number(monkeypatch):
 def test_memory_estimate_of_the_ibs_history():
     from stepper.resources import irf_history_bytes, too_big
 
-    assert irf_history_bytes(123, 123, 8000) == 2 * 123 * 123 * 8000 * 8
+    assert irf_history_bytes(123, 123, 8000) == 123 * 123 * 8000 * 8
     assert too_big(10, available=20) is None
-    assert "1.21 GB" in too_big(irf_history_bytes(123, 123, 5000), available=10**9)
+    assert "1.21 GB" in too_big(irf_history_bytes(123, 123, 10000), available=10**9)
 
 
 def test_minimal_toml_round_trip(tmp_path):
@@ -219,9 +219,10 @@ def test_solver_reduce_is_not_ignored_with_a_body_file():
 def test_the_ibs_history_that_cannot_fit_is_refused(monkeypatch):
     import stepper.resources as resources
 
-    monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 70_000)  # the recorder (66 kB) fits, the history not
+    monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 30_000)  # below the history's 39 kB
+    monkeypatch.setattr("stepper.scene.recorder_bytes", lambda *sizes: 0)  # the recorder (66 kB) is checked first
     message = refused(stored_body_scene(), "solver.duration", "IBS history of bodies[0]", "7 x 7 IRFs")
-    assert f"{2 * 7 * 7 * 100 * 8 / 1000:.3g} kB" in message
+    assert f"{7 * 7 * 100 * 8 / 1000:.3g} kB" in message
 
 
 def test_generator_inputs_are_checked_by_the_generator_itself():
