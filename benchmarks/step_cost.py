@@ -1,0 +1,158 @@
+#!/usr/bin/env python3
+"""What a time step costs: every method and reduction size on both paper examples.
+
+    benchmarks/step_cost.py --out DIR [--quick]
+
+Each run is a fresh process (so its peak RSS is its own): the paper beam (0.8 s, 8000
+steps) and the slider-crank (0.5 s, 5000 steps) at dt = 1e-4 s, methods linear / ffr / ibs
+and ibs-reduced with k = 3, 5, 8, 12, 16. "cold" is the first process on an empty numba
+cache (the JIT compilation of stepper's kernels is in its set-up time), "warm" the same run
+again; "python" runs the same kernels uncompiled (FIBS_NO_JIT=1) for the ratio. Body files
+come from the cache (generated first, not timed). Also: the paper beam's `ibs` over 1.6 s
+against 0.8 s (the history sum is O(N log N)).
+
+Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per body).
+"""
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import ROOT, log, machine, write_json  # noqa: E402
+
+KS = (3, 5, 8, 12, 16)
+EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs-reduced"),
+            "paper-slider-crank": ("ffr", "ibs", "ibs-reduced")}
+TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
+           "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
+
+
+def child(example, method, k, duration):
+    """One timed run in this process; prints its JSON."""
+    t0 = time.perf_counter()
+    from fibs.body_sources import example_body
+    from fibs.examples import EXAMPLES as SPECS
+    from stepper.newmark import Newmark
+    from stepper.simulate import simulate
+
+    spec = SPECS[example]
+    body = example_body(spec.body, method, k, spec.dt, duration)
+    ex = spec.build(body, method, spec.dt, duration)
+    t1 = time.perf_counter()
+    out = simulate(ex.problem, Newmark(spec.dt), duration, ex.sensors, method, show_progress=False)
+    t2 = time.perf_counter()
+    unknowns = {b.name: b.n for b in ex.problem.bodies}
+    print(json.dumps({"setup_s": t1 - t0, "steps_s": out.stats["wall_s"], "run_s": t2 - t1, "total_s": t2 - t0,
+                      "steps": out.stats["steps"], "mean_iterations": out.stats["mean_iterations"],
+                      "us_per_step": 1e6 * out.stats["wall_s"] / out.stats["steps"],
+                      "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+                      "unknowns_per_body": unknowns}))
+
+
+def run_child(example, method, k, duration, env):
+    cmd = [sys.executable, __file__, "--child", example, method, str(k or 0), str(duration)]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=ROOT)
+    if proc.returncode:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def configurations(quick):
+    for example, methods in EXAMPLES.items():
+        for method in methods:
+            for k in (KS if method == "ibs-reduced" else (None,)):
+                if quick and k not in (None, 5):
+                    continue
+                yield example, method, k
+
+
+def label(method, k):
+    return method if k is None else f"{method} k={k}"
+
+
+def figure(results, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, example in zip(axes, EXAMPLES):
+        rows = [r for r in results if r["example"] == example]
+        for method in EXAMPLES[example]:
+            pts = sorted((max(r["warm"]["unknowns_per_body"].values()), r["warm"]["steps_s"], r["k"])
+                         for r in rows if r["method"] == method)
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-" if len(pts) > 1 else "o", label=method)
+            for n, t, k in pts:
+                if k:
+                    ax.annotate(f"k={k}", (n, t), textcoords="offset points", xytext=(3, 3), fontsize=7)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("unknowns of the flexible body")
+        ax.set_ylabel("wall time of the steps, warm (s)")
+        ax.set_title(example)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    log(f"wrote {path}")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", required=True)
+    p.add_argument("--quick", action="store_true", help="k = 5 only, no 1.6 s run")
+    p.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
+    args = p.parse_args(argv)
+    if args.child:
+        example, method, k, duration = args.child
+        return child(example, method, int(k) or None, float(duration))
+    out = Path(args.out)
+    from fibs.body_sources import example_body
+    from fibs.examples import EXAMPLES as SPECS
+
+    configs = list(configurations(args.quick))
+    log("step_cost: body files (generated once, cached) ...")
+    for example, method, k in configs:
+        spec = SPECS[example]
+        example_body(spec.body, method, k, spec.dt, spec.duration).close()
+    results = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, MPLBACKEND="Agg")
+        for i, (example, method, k) in enumerate(configs, 1):
+            duration = SPECS[example].duration
+            r = {"example": example, "method": method, "k": k}
+            for mode, mode_env in (("cold", env), ("warm", env), ("python", dict(env, FIBS_NO_JIT="1"))):
+                if mode == "python" and k not in (None, 5):
+                    continue
+                r[mode] = run_child(example, method, k, duration, mode_env)
+            w = r["warm"]
+            log(f"step_cost [{i}/{len(configs)}] {example} {label(method, k)}: warm {w['steps_s']:.3f} s "
+                f"({w['us_per_step']:.0f} us/step, {w['mean_iterations']:.2f} it/step), cold set-up "
+                f"{r['cold']['setup_s']:.2f} s, peak {w['peak_rss_bytes'] / 1e6:.0f} MB"
+                + (f", python {r['python']['steps_s']:.3f} s" if "python" in r else ""))
+            results.append(r)
+        doubling = None
+        if not args.quick:
+            log("step_cost: paper beam ibs over 1.6 s (twice the duration) ...")
+            example_body("paper-beam", "ibs", None, 1e-4, 1.6).close()
+            long = run_child("paper-beam", "ibs", None, 1.6, env)
+            short = next(r["warm"] for r in results if r["example"] == "paper-beam" and r["method"] == "ibs")
+            doubling = {"0.8 s": short, "1.6 s": long, "ratio": long["steps_s"] / short["steps_s"]}
+            log(f"step_cost: ibs 1.6 s / 0.8 s = {doubling['ratio']:.2f}")
+    summary = {"machine": machine(), "dt_s": 1e-4, "results": results, "ibs_doubling": doubling,
+               "targets_s": TARGETS}
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "step_cost.json", summary)
+    figure(results, out / "step_cost.png")
+    return summary
+
+
+if __name__ == "__main__":
+    main()
