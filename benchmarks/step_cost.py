@@ -16,7 +16,6 @@ Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per 
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -31,6 +30,13 @@ EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs-reduced"),
             "paper-slider-crank": ("ffr", "ibs", "ibs-reduced")}
 TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
            "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
+
+
+def peak_rss_bytes() -> int:
+    """This process's peak resident set (VmHWM): unlike ru_maxrss it does not carry over the
+    parent's peak across fork and exec."""
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmHWM:"))
 
 
 def child(example, method, k, duration):
@@ -51,7 +57,7 @@ def child(example, method, k, duration):
     print(json.dumps({"setup_s": t1 - t0, "steps_s": out.stats["wall_s"], "run_s": t2 - t1, "total_s": t2 - t0,
                       "steps": out.stats["steps"], "mean_iterations": out.stats["mean_iterations"],
                       "us_per_step": 1e6 * out.stats["wall_s"] / out.stats["steps"],
-                      "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+                      "peak_rss_bytes": peak_rss_bytes(),
                       "unknowns_per_body": unknowns}))
 
 
@@ -106,13 +112,15 @@ def figure(results, path):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", help="folder for step_cost.json and step_cost.png (required)")
     p.add_argument("--quick", action="store_true", help="k = 5 only, no 1.6 s run")
     p.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.child:
         example, method, k, duration = args.child
         return child(example, method, int(k) or None, float(duration))
+    if not args.out:
+        p.error("--out is required")
     out = Path(args.out)
     from fibs.body_sources import example_body
     from fibs.examples import EXAMPLES as SPECS
