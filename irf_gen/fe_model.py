@@ -60,10 +60,10 @@ class FEModel:
         return X0
 
 
-def check_rod(length, radius, E, rho, nu):
+def check_rod(length, radius, E, rho, nu, model="beam"):
     """The generator's inputs within physical limits (stepper.limits), else a ValueError."""
     from stepper.limits import rod_problem
 
-    bad = rod_problem(length, radius, E, rho, nu)
+    bad = rod_problem(length, radius, E, rho, nu, model)
     if bad:
         raise ValueError(f"rod {bad[0]} {bad[1]}. Fix: {bad[2]}")

@@ -31,7 +31,7 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
         raise ValueError(f"solid_beam_model: degree must be 1 or 2, got {degree}")
     if not 0 <= nu < 0.5:
         raise ValueError(f"solid_beam_model: Poisson's ratio must be in [0, 0.5), got {nu}")
-    check_rod(length, radius, E, rho, nu)
+    check_rod(length, radius, E, rho, nu, model="solid")
     if not (math.isfinite(element_size) and element_size > 0):
         raise ValueError(f"solid_beam_model: element_size is {element_size}. Fix: give a mesh size > 0 m")
     import ufl

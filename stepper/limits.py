@@ -15,24 +15,30 @@ def outside(value, low=None, high=None, open_low=False, open_high=False):
     return " and ".join(x for x in (lo, hi) if x) or "a number"
 
 
-def rod_problem(length, radius, E, rho, nu):
-    """A straight circular rod (m, m, Pa, kg/m^3, -): what the beam and solid models can mesh."""
+def rod_problem(length, radius, E, rho, nu, model="beam"):
+    """A straight circular rod (m, m, Pa, kg/m^3, -): what the beam and solid models can mesh.
+    Only the beam model needs a slender rod; the solid one meshes a stubby cylinder too."""
     for key, value in (("radius", radius), ("E", E), ("rho", rho)):
         if not (math.isfinite(value) and value > 0):
             return key, f"is {value:g}; it must be > 0", "give a positive value (SI units)"
     # shorter than its diameter, a rod is no beam and the FE matrices lose definiteness
-    if not (math.isfinite(length) and length >= 2 * radius):
-        return "length", f"is {length:g}; it must be >= 2 radius = {2 * radius:g} m", \
-            "give a slender rod: a length of at least its diameter (m)"
-    if not (-1.0 < nu < 0.5):  # outside, the shear modulus E / (2 (1 + nu)) or the bulk modulus breaks
-        return "nu", f"is {nu:g}; Poisson's ratio must be > -1 and < 0.5", "give e.g. nu = 0.3 (metals)"
+    shortest = 2 * radius if model == "beam" else 0.0
+    if not (math.isfinite(length) and length > 0 and length >= shortest):
+        return "length", f"is {length:g}; it must be > 0 and >= {shortest:g} m (2 radius for a beam)", \
+            "give a slender rod for the beam model: a length of at least its diameter (m)"
+    # outside, the shear modulus E / (2 (1 + nu)) or the bulk modulus breaks; the solid model
+    # (irf_gen.solid_model) takes 0 <= nu only
+    low = -1.0 if model == "beam" else 0.0
+    if not (low < nu < 0.5 or (model != "beam" and nu == 0.0)):
+        return "nu", f"is {nu:g}; Poisson's ratio must be {'> -1' if model == 'beam' else '>= 0'} and < 0.5", \
+            "give e.g. nu = 0.3 (metals)"
     return None
 
 
 def stations_problem(k, nodes):
     """k interpolation stations (ends included) on a model with ``nodes`` distinct axial positions."""
     if k < 2:
-        return "reduce", f"is {k}; the reduction needs k >= 2 stations (both ends)", "give k >= 2"
+        return "reduce", f"is {k}; the reduction needs at least 2 stations (both ends)", "give k >= 2"
     if k > nodes:
         return "reduce", f"is {k}, more stations than the model's {nodes} nodes along its axis", \
             f"give k <= {nodes} or more elements"

@@ -144,7 +144,7 @@ def check_generate(path, where, given, solver):
                          ("reference_conditions", REFERENCE_CONDITIONS)):
         if g[key] not in choices:
             raise SceneError(path, f"{where}.{key}", f"is {g[key]!r}", f"use one of: {', '.join(choices)}")
-    bad = rod_problem(g["length"], g["radius"], g["E"], g["rho"], g["nu"])
+    bad = rod_problem(g["length"], g["radius"], g["E"], g["rho"], g["nu"], g["model"])
     if bad:
         raise SceneError(path, f"{where}.{bad[0]}", *bad[1:])
     in_range(path, f"{where}.elements", g["elements"], 1, fix="give at least 1 element")
