@@ -49,6 +49,7 @@ class Scene:
     output: dict
     independent: tuple
     body_files: dict = field(default_factory=dict)  # body name -> Body (flexible)
+    memory: int = 0  # bytes the run will hold (stepper.resources), summed as bodies are opened
 
     @property
     def newmark(self) -> Newmark:
@@ -145,11 +146,12 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
                        if (b[key][c] if key == "velocity" else b[key])]
     if solver["method"] == "linear":
         check_linear(path, bodies, joints, loads)
-    check_memory(path, "solver.duration", recorder_bytes(solver["steps"], len(bodies), len(sensors), len(joints)),
-                  "the recorded time series", "shorten solver.duration or lengthen solver.dt")
+    records = recorder_bytes(solver["steps"], len(bodies), len(sensors), len(joints))
+    check_memory(path, "solver.duration", records, "the recorded time series",
+                 "shorten solver.duration or lengthen solver.dt")
 
     scene = Scene(path, top["name"] or path.stem, frozenset(effects), tuple(top["gravity"]), solver, bodies, joints,
-                  loads, sensors, output, tuple(independent))
+                  loads, sensors, output, tuple(independent), memory=records)
     for i, b in enumerate(bodies):
         if b["kind"] == "flexible" and open_bodies:
             scene.body_files[b["name"]] = _open_body_file(scene, i, b, generate_body)
@@ -191,9 +193,10 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             _check_file_reduction(scene, where, body)
     if needs_irf and cs_name in body.sets:
         n = body.sets[cs_name].n
-        check_memory(scene.path, "solver.duration", irf_history_bytes(n, n, solver["steps"]),
-                      f"the IBS history of {where} ({n} x {n} IRFs over {solver['steps']} steps)",
-                      "shorten solver.duration, lengthen solver.dt, or use ibs-reduced with fewer stations")
+        scene.memory += irf_history_bytes(n, n, solver["steps"])
+        check_memory(scene.path, "solver.duration", scene.memory, f"the run with the IBS history of {where} ({n} x "
+                     f"{n} IRFs over {solver['steps']} steps)", "shorten solver.duration, lengthen solver.dt, or use "
+                     "ibs-reduced with fewer stations")
     if needs_irf:
         if cs_name not in body.sets or body.sets[cs_name].irf is None:
             raise SceneError(scene.path, f"{where}.body_file", f"{body.path} has no IRFs for the {cs_name} coordinates "
@@ -264,8 +267,9 @@ def _check_generation_memory(scene, where, g, reduce_k, needs_irf):
     needed = irf_generation_bytes(n_full, samples if needs_irf and reduce_k is None else 0)
     if reduce_k:
         needed += irf_generation_bytes(2 * reduce_k - 3, samples if needs_irf else 0)
-    check_memory(scene.path, f"{where}.generate", needed, f"generating the body ({n_full} coordinates, "
-                  f"{samples} IRF samples)", "use fewer elements, a shorter solver.duration or a longer solver.dt")
+    check_memory(scene.path, f"{where}.generate", scene.memory + needed, f"generating the body ({n_full} "
+                 f"coordinates, {samples} IRF samples)", "use fewer elements, a shorter solver.duration or a longer "
+                 "solver.dt")
 
 
 def build(scene: Scene):

@@ -219,9 +219,10 @@ def test_solver_reduce_is_not_ignored_with_a_body_file():
 def test_the_ibs_history_that_cannot_fit_is_refused(monkeypatch):
     import stepper.resources as resources
 
-    monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 70_000)  # the recorder (66 kB) fits, the history not
+    monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 70_000)  # the recorder (66 kB) fits
     message = refused(stored_body_scene(), "solver.duration", "IBS history of bodies[0]", "7 x 7 IRFs")
-    assert f"{2 * 7 * 7 * 100 * 8 / 1000:.3g} kB" in message
+    records = resources.recorder_bytes(100, 1, 0, 0)
+    assert f"{(records + 2 * 7 * 7 * 100 * 8) / 1000:.3g} kB" in message  # the records and the history
 
 
 def test_generator_inputs_are_checked_by_the_generator_itself():
