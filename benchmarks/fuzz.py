@@ -36,6 +36,11 @@ def main(argv=None):
     args = p.parse_args(argv)
     os.environ["FIBS_FUZZ_SCALE"] = str(args.scale)
     import io
+    import tempfile
+
+    from hypothesis.configuration import set_hypothesis_home_dir
+
+    set_hypothesis_home_dir(os.path.join(tempfile.gettempdir(), "floating-ibs-hypothesis"))  # not the source tree
 
     import fuzzing
     import test_fuzz

@@ -9,9 +9,14 @@ Both on 41 two-node elements: 42 nodes x 3 dofs = 126 free-free dofs.
 import dataclasses
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as fibs does: small dense solves
+# hypothesis keeps caches in .hypothesis/ of the working directory: not in the source tree
+from hypothesis.configuration import set_hypothesis_home_dir  # noqa: E402
+
+set_hypothesis_home_dir(os.path.join(tempfile.gettempdir(), "floating-ibs-hypothesis"))
 sys.path.insert(0, str(Path(__file__).parent.parent / "data" / "reference"))  # independent references
 
 import pytest  # noqa: E402

@@ -342,7 +342,7 @@ def _mutations():
     return st.lists(st.tuples(paths, values), min_size=1, max_size=4)
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_mutations())
 def test_fuzzed_scenes_give_scene_errors_only(mutations):
     raw = copy.deepcopy(VALID)
