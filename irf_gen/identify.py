@@ -1,16 +1,13 @@
 """`fibs identify`: a realization identified from a body file's measured IRFs (ERA), stored
 beside them in /measured/realization with its provenance, so that a run can couple through it
 (solver.irf = "measured", solver.history = "recursive"). docs/file-format.md lists the datasets."""
-import os
-import shutil
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from irf_gen.era import Identified, era
 from stepper.body_file import BodyFileError, measured_irf, read_body
-from stepper.h5io import PARTIAL, check_seal, remove_stale_partials, seal, write_array
+from stepper.h5io import atomic_h5_edit, write_array
 
 GROUP = "measured/realization"
 
@@ -36,26 +33,15 @@ def identify_body_file(path, order: int, block_rows: int | None = None) -> Ident
 
 
 def _store(path: Path, ident: Identified, coordinates: str, samples: int) -> None:
-    sealed = check_seal(path)
-    remove_stale_partials(path)
-    tmp = path.with_name(PARTIAL.format(name=path.name) + str(os.getpid()))
-    try:
-        shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "r+") as f:
-            if GROUP in f:
-                del f[GROUP]
-            g = f.create_group(GROUP)
-            r = ident.realization
-            for name, data in (("A", r.A), ("B", r.B), ("C", r.C), ("singular_values", ident.singular_values),
-                               ("fit_error", ident.fit_error), ("frequencies_hz", ident.frequencies_hz),
-                               ("damping_ratios", ident.damping_ratios)):
-                write_array(g, name, data)
-            g.attrs.update({"method": "era", "order": r.order, "block_rows": ident.block_rows, "dt": r.dt,
-                            "coordinates": coordinates, "record_samples": samples,
-                            "units": "B: m/(N s) per state; frequencies Hz; dt s"})
-        if sealed:
-            seal(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_h5_edit(path) as f:
+        if GROUP in f:
+            del f[GROUP]
+        g = f.create_group(GROUP)
+        r = ident.realization
+        for name, data in (("A", r.A), ("B", r.B), ("C", r.C), ("singular_values", ident.singular_values),
+                           ("fit_error", ident.fit_error), ("frequencies_hz", ident.frequencies_hz),
+                           ("damping_ratios", ident.damping_ratios)):
+            write_array(g, name, data)
+        g.attrs.update({"method": "era", "order": r.order, "block_rows": ident.block_rows, "dt": r.dt,
+                        "coordinates": coordinates, "record_samples": samples,
+                        "units": "B: m/(N s) per state; frequencies Hz; dt s"})

@@ -2,6 +2,7 @@
 datasets, sparse matrices."""
 import glob
 import os
+import shutil
 import zlib
 from contextlib import contextmanager
 from pathlib import Path
@@ -39,23 +40,43 @@ def remove_stale_partials(path: Path) -> list:
 
 
 @contextmanager
-def atomic_h5(path, libver=None, sealed=False):
-    """Open ``path`` for writing under a temporary name; rename into place only on success.
-    Any exception (also KeyboardInterrupt, fibs's SIGTERM) removes the temporary file.
-    ``sealed``: reserve a user block and write a checksum of the whole file into it (``seal``)."""
+def _replacing(path):
+    """A temporary name beside ``path``, renamed onto it on success and removed otherwise
+    (also on KeyboardInterrupt and fibs's SIGTERM)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_partials(path)
     tmp = path.with_name(PARTIAL.format(name=path.name) + str(os.getpid()))
     try:
-        with h5py.File(tmp, "w", libver=libver, userblock_size=SEAL_SIZE if sealed else 0) as f:
-            yield f
-        if sealed:
-            seal(tmp)
+        yield tmp
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+@contextmanager
+def atomic_h5(path, libver=None, sealed=False):
+    """Open ``path`` for writing under a temporary name; rename into place only on success.
+    ``sealed``: reserve a user block and write a checksum of the whole file into it (``seal``)."""
+    with _replacing(path) as tmp:
+        with h5py.File(tmp, "w", libver=libver, userblock_size=SEAL_SIZE if sealed else 0) as f:
+            yield f
+        if sealed:
+            seal(tmp)
+
+
+@contextmanager
+def atomic_h5_edit(path):
+    """Edit an existing file atomically: a copy is opened read-write and renamed into place
+    on success (resealed if the file was sealed)."""
+    sealed = check_seal(path)
+    with _replacing(path) as tmp:
+        shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "r+") as f:
+            yield f
+        if sealed:
+            seal(tmp)
 
 
 # The seal: HDF5 skips a file's user block, so it can hold a CRC-32 of every byte after it.
