@@ -4,6 +4,7 @@ A run with a result file writes it every ``flush_every`` seconds of wall time wh
 (atomically, marked ``complete = False``), so a killed run keeps its steps up to the last
 flush; SIGTERM and SIGINT end the run after the current step with the file written.
 """
+import os
 import signal
 import threading
 import time
@@ -17,7 +18,7 @@ from stepper.newmark import Newmark
 from stepper.progress import Progress
 from stepper.results import Recorder, write_csv, write_result
 
-FLUSH_EVERY_S = 10.0
+FLUSH_EVERY_S = float(os.environ.get("FIBS_FLUSH_EVERY_S", 10.0))  # wall-time period of the result flushes, s
 
 
 class Interrupted(RuntimeError):
