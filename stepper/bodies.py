@@ -254,9 +254,6 @@ class PointMass:
         """Residual and Newton's matrix (all frame: R), as FloatingBody.newton_terms."""
         return self.residual(t, Q, dQ, ddQ), nm.c_a * self.M, np.zeros((2, 0)), np.zeros((0, 2))
 
-    def elastic_iteration_block(self, t, Q, dQ, ddQ, nm):
-        return np.zeros((0, 0))
-
     def point_state(self, h, Q, dQ, ddQ):
         return Q, dQ, ddQ
 
