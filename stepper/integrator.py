@@ -110,10 +110,8 @@ class ConvolutionCoordinates:
                              "elastic coordinates")
         self.body, self.kernel, self.dt, self.kind = body, kernel, dt, history
         self.G = first * dt / 2  # Eq. 17: q_{f,n+1} = q_hist + G lambda_{n+1}
-        try:
-            self.G_inverse = np.linalg.inv(self.G)
-        except np.linalg.LinAlgError:
-            self.G_inverse = None
+        # for the guess; a pseudo-inverse where H_1 is singular (a realization in fewer modes than coordinates)
+        self.G_inverse = np.linalg.pinv(self.G, rcond=1e-12) if np.all(np.isfinite(self.G)) else None
 
     def start(self, Q0, dQ0, ddQ0, nm, n_steps):
         if abs(nm.dt - self.dt) > 1e-12 * self.dt:
@@ -138,7 +136,7 @@ class ConvolutionCoordinates:
 
     def guess(self, Q_pred):
         """The lambda that puts q_f at Newmark's predictor, as FFR's first iterate (Eq. 17
-        solved for lambda); lambda_n where H_1 cannot be inverted."""
+        solved for lambda, least squares where H_1 is singular)."""
         if self.G_inverse is None:
             return np.concatenate([Q_pred[:3], self.lam])
         return np.concatenate([Q_pred[:3], self.G_inverse @ (Q_pred[3:] - self.q_known)])

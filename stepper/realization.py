@@ -37,13 +37,19 @@ class Realization:
         return H
 
 
-def newmark_realization(M, K, dt, C=None) -> Realization:
+def newmark_realization(M, K, dt, C=None, modes=None) -> Realization:
     """The exact realization of Newmark IRFs of M q'' + C q' + K q = lambda (irf_gen.irf's
     newmark_irf): state [q, q'], A = one free average-acceleration step, B = the state a unit
     impulse spread over the first interval leaves, [dt/2 S^-1; S^-1] with S = M + dt/2 C +
-    dt^2/4 K, and C = [I, 0]. Order 2n."""
+    dt^2/4 K, and C = [I, 0]. Order 2n; with ``modes`` the same in the lowest ``modes``
+    mass-normalised modes (q = Phi eta), order 2 modes: a truncation whose IRFs converge to the
+    full ones as modes -> n."""
     M, K = np.asarray(M, float), np.asarray(K, float)
     C = np.zeros_like(M) if C is None else np.asarray(C, float)
+    if modes is not None:
+        phi = sl.eigh(K, M, subset_by_index=[0, int(modes) - 1])[1]
+        r = newmark_realization(np.eye(phi.shape[1]), phi.T @ K @ phi, dt, phi.T @ C @ phi)
+        return Realization(r.A, r.B @ phi.T, phi @ r.C, dt, f"newmark (exact, {phi.shape[1]} modes)")
     n = M.shape[0]
     nm = Newmark(dt)
     # free step from every unit state [q, v] (a from the equation of motion)

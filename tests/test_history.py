@@ -70,3 +70,17 @@ def test_newmark_realization_reproduces_newmark_irf(damped):
         mu = rng.standard_normal(4)
         direct.push(mu)
         recursive.push(mu)
+
+
+def test_truncated_modal_realizations_converge_to_the_full_one():
+    """In the lowest m modes the realization's IRFs approach the full ones as m grows, and with
+    all modes they are the full ones (a change of coordinates)."""
+    rng = np.random.default_rng(11)
+    X = rng.standard_normal((6, 6))
+    M, K = X @ X.T + 6 * np.eye(6), 1e4 * np.diag([1.0, 2.0, 5.0, 9.0, 20.0, 40.0])
+    dt, n = 1e-3, 300
+    full = newmark_realization(M, K, dt).samples(n)
+    errors = [np.abs(newmark_realization(M, K, dt, modes=m).samples(n) - full).max() / np.abs(full).max()
+              for m in range(1, 7)]
+    assert all(b < a for a, b in zip(errors, errors[1:])), errors
+    assert errors[-1] < 1e-10 and errors[0] > 1e-2
