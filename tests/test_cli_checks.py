@@ -146,10 +146,12 @@ def test_sigkill_leaves_a_partial_that_the_next_write_removes(tmp_path):
 def test_ctrl_c_during_a_run_is_one_line(tmp_path):
     scene = tmp_path / "long.toml"
     scene.write_text(RIGID.format(duration=20.0))  # 200,000 steps: about a minute, 0.3 GB of records
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent.parent)}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent.parent), "FIBS_FLUSH_EVERY_S": "0.2"}
     child = subprocess.Popen([sys.executable, "-m", "fibs.cli", "run", str(scene), "--out", str(tmp_path / "r.h5")],
                              stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, env=env)
-    time.sleep(6)  # imports, checks, then stepping (slow on a loaded machine)
+    deadline = time.time() + 120  # imports, checks, compilation: wait for the run's first flush
+    while not (tmp_path / "r.h5").exists() and time.time() < deadline and child.poll() is None:
+        time.sleep(0.1)
     child.send_signal(signal.SIGINT)
     _, err = child.communicate(timeout=30)
     assert child.returncode == 130 and "Traceback" not in err, err
