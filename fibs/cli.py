@@ -195,7 +195,7 @@ def cmd_run(args):
 def cmd_identify(args):
     from irf_gen.identify import identify_body_file
 
-    ident = identify_body_file(args.file, args.order, args.block_rows)
+    ident = identify_body_file(args.file, args.order, args.block_rows, args.plot)
     S = ident.singular_values
     print(f"{args.file}: identified order {args.order} from {ident.block_rows} block rows; singular values "
           f"(of {S[0]:.3e}) at orders {args.order - 1}, {args.order}, {args.order + 1}: "
@@ -203,6 +203,8 @@ def cmd_identify(args):
     print("  frequencies (Hz), damping: " + ", ".join(f"{f:.4g} ({z:.3g})" for f, z in
                                                      zip(ident.frequencies_hz[:8], ident.damping_ratios[:8])))
     print(f"  fit error of the IRFs: median {np.median(ident.fit_error):.2e}, worst {ident.fit_error.max():.2e}")
+    if args.plot:
+        print(f"wrote {Path(args.plot) / 'stabilisation.png'}")
     print(info_text(args.file))
 
 
@@ -284,6 +286,7 @@ def parser():
     ident.add_argument("file")
     ident.add_argument("--order", required=True, type=COUNT, help="state dimension: twice the modes to keep")
     ident.add_argument("--block-rows", type=COUNT, help="block rows of the Hankel matrix (default: all the record allows)")
+    ident.add_argument("--plot", help="folder for the stabilisation diagram (stabilisation.png)")
     ident.set_defaults(func=cmd_identify)
 
     demo = sub.add_parser("demo", help="the paper's examples end to end (make demo)")

@@ -64,13 +64,18 @@ def _onto_unit_disc(A):
     return np.real(V @ np.diag(z) @ np.linalg.inv(V))
 
 
-def era(H, dt: float, order: int, block_rows: int | None = None, max_frequency_hz: float | None = None,
-        stability_margin: float = MARGINAL) -> Identified:
-    """Identify a realization of ``order`` from H[n_out, n_in, n_t] (H_0 unused), sampled every
-    ``dt`` s. ``block_rows`` s: default as many as the record allows (2 s <= n_t - 1) within
-    HANKEL_ROWS. For IRFs without content above ``max_frequency_hz`` (low-passed) a longer
-    record is spanned with lags of several samples, kept below that frequency's Nyquist limit:
-    the identified transition is A^lag, whose principal root is the one-step A."""
+@dataclass(frozen=True)
+class _Factored:
+    """The Hankel matrices' SVD, shared by every order identified from one record."""
+    H1: np.ndarray
+    U: np.ndarray
+    S: np.ndarray
+    Vt: np.ndarray
+    block_rows: int
+    lag: int
+
+
+def _factor(H, dt, block_rows=None, max_frequency_hz=None) -> _Factored:
     n_out, n_in, n_t = H.shape
     largest = (n_t - 1) // 2  # H1 reaches H_{2s}
     s = min(largest, max(1, HANKEL_ROWS // max(n_out, n_in))) if block_rows is None else int(block_rows)
@@ -80,29 +85,40 @@ def era(H, dt: float, order: int, block_rows: int | None = None, max_frequency_h
     lag = 1
     if max_frequency_hz:
         lag = max(1, min((n_t - 2) // (2 * s), int(1 / (2 * dt * max_frequency_hz))))
+    U, S, Vt = sl.svd(hankel(H, 1, s, lag), full_matrices=False)
+    return _Factored(hankel(H, 1 + lag, s, lag), U, S, Vt, s, lag)
+
+
+def era(H, dt: float, order: int, block_rows: int | None = None, max_frequency_hz: float | None = None,
+        stability_margin: float = MARGINAL, factored: _Factored | None = None) -> Identified:
+    """Identify a realization of ``order`` from H[n_out, n_in, n_t] (H_0 unused), sampled every
+    ``dt`` s. ``block_rows`` s: default as many as the record allows (2 s <= n_t - 1) within
+    HANKEL_ROWS. For IRFs without content above ``max_frequency_hz`` (low-passed) a longer
+    record is spanned with lags of several samples, kept below that frequency's Nyquist limit:
+    the identified transition is A^lag, whose principal root is the one-step A."""
+    n_out, n_in, n_t = H.shape
+    f = factored or _factor(H, dt, block_rows, max_frequency_hz)
+    s, lag, S = f.block_rows, f.lag, f.S
     if not 1 <= order <= s * min(n_out, n_in):
         raise IdentificationError(f"order {order} is outside 1..{s * min(n_out, n_in)}, what {s} block rows of "
                                   f"a {n_out} x {n_in} IRF allow: ask for a lower order or a longer record")
-    H0, H1 = hankel(H, 1, s, lag), hankel(H, 1 + lag, s, lag)
-    U, S, Vt = sl.svd(H0, full_matrices=False)
-    if S[order - 1] <= S[0] * np.finfo(float).eps * max(H0.shape):
+    if S[order - 1] <= S[0] * np.finfo(float).eps * max(f.U.shape[0], f.Vt.shape[1]):
         raise IdentificationError(f"order {order} exceeds the rank of the Hankel matrix (singular value "
                                   f"{order} is {S[order - 1]:.3e} of {S[0]:.3e}): ask for a lower order")
     root = np.sqrt(S[:order])
-    A = _root((U[:, :order].T @ H1 @ Vt[:order].T) / np.outer(root, root), lag)
-    B = (root[:, None] * Vt[:order])[:, :n_in]
-    C = (U[:, :order] * root)[:n_out]
+    A = _root((f.U[:, :order].T @ f.H1 @ f.Vt[:order].T) / np.outer(root, root), lag)
+    B = (root[:, None] * f.Vt[:order])[:, :n_in]
+    C = (f.U[:, :order] * root)[:n_out]
     radius = np.max(np.abs(np.linalg.eigvals(A)))
     if radius > 1 + stability_margin:
         raise IdentificationError(f"the identified realization is unstable (spectral radius {radius:.6f} > 1): "
                                   "lower the order, or low-pass and lengthen the record")
     A = _onto_unit_disc(A)
-    z = np.linalg.eigvals(A)
     realization = Realization(A, B, C, dt, f"era(order={order}, block_rows={s}, lag={lag})")
     fit = realization.samples(n_t)
     # per IRF, relative to the largest IRF's norm: pairs that do not couple (axial and bending) are zero
     error = np.sqrt(np.sum((fit - H) ** 2, axis=2) / np.max(np.sum(H**2, axis=2)))
-    frequencies, damping = poles(z, dt)
+    frequencies, damping = poles(np.linalg.eigvals(A), dt)
     return Identified(realization, S, frequencies, damping, error, s)
 
 
@@ -114,14 +130,41 @@ def poles(z, dt):
     return w[order] / (2 * np.pi), (-np.real(s) / np.maximum(w, np.finfo(float).tiny))[order]
 
 
-def stabilisation(H, dt, orders, block_rows=None):
-    """The identified frequencies (Hz) and damping ratios for each order: the data of a
-    stabilisation diagram (physical poles repeat across orders, noise poles wander)."""
+def stabilisation(H, dt, orders, block_rows=None, max_frequency_hz=None) -> dict:
+    """The identified frequencies (Hz) and damping ratios for each order that identifies, from
+    one factorisation: the data of a stabilisation diagram (physical poles repeat across
+    orders, noise poles wander)."""
+    factored = _factor(H, dt, block_rows, max_frequency_hz)
     out = {}
     for r in orders:
         try:
-            ident = era(H, dt, r, block_rows)
-            out[r] = (ident.frequencies_hz, ident.damping_ratios)
+            ident = era(H, dt, r, factored=factored)
         except IdentificationError:
             continue
+        out[r] = (ident.frequencies_hz, ident.damping_ratios)
     return out
+
+
+def stabilisation_figure(diagram: dict, reference_hz, path, title="") -> None:
+    """Identified frequencies against order, the FE frequencies as lines; lightly damped poles
+    (0 <= damping < 10 %, structural modes) filled, the others (mostly noise) open."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    top = 1.05 * max(f.max(initial=0.0) for f, _ in diagram.values())  # the band the record holds
+    for f in np.asarray(reference_hz)[np.asarray(reference_hz) <= top]:
+        ax.axvline(f, color="0.7", lw=0.8, ls="--")
+    for r, (f, z) in diagram.items():
+        damped = (z >= 0) & (z < 0.1)
+        ax.plot(f[damped], np.full(damped.sum(), r), "o", color="C0", ms=4)
+        ax.plot(f[~damped], np.full((~damped).sum(), r), "o", mfc="none", color="C1", ms=4)
+    ax.set_xlim(0, top)
+    ax.set_xlabel("frequency (Hz); dashed: FE frequencies of the coordinate set")
+    ax.set_ylabel("order")
+    ax.set_title((title + ": " if title else "") + "stabilisation diagram (filled: damping below 10 %)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

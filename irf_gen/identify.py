@@ -5,23 +5,30 @@ from pathlib import Path
 
 import numpy as np
 
-from irf_gen.era import Identified, era
+from irf_gen.era import Identified, era, stabilisation, stabilisation_figure
 from stepper.body_file import BodyFileError, measured_irf, read_body
 from stepper.h5io import atomic_h5_edit, write_array
 
 GROUP = "measured/realization"
 
 
-def identify_body_file(path, order: int, block_rows: int | None = None) -> Identified:
+def identify_body_file(path, order: int, block_rows: int | None = None, plot=None) -> Identified:
     """Identify a realization of ``order`` from ``path``'s measured IRFs and store it there
-    (the file is rewritten atomically; nothing is written if identification fails)."""
+    (the file is rewritten atomically; nothing is written if identification fails). ``plot``:
+    a folder for the stabilisation diagram of orders 2, 4, ..., twice ``order``."""
     path = Path(path)
     body = read_body(path)
     try:
         coordinates = str(body._file["measured/irf/H"].attrs.get("coordinates", "")) if body._file else ""
         irf = measured_irf(body, coordinates or "reduction")
         H = np.asarray(irf.H[()])
-        ident = era(H, irf.dt, order, block_rows, max_frequency_hz=float(irf.attrs.get("lowpass_hz", 0.0)) or None)
+        lowpass = float(irf.attrs.get("lowpass_hz", 0.0)) or None
+        ident = era(H, irf.dt, order, block_rows, max_frequency_hz=lowpass)
+        if plot:
+            Path(plot).mkdir(parents=True, exist_ok=True)
+            diagram = stabilisation(H, irf.dt, range(2, 2 * order + 1, 2), block_rows, lowpass)
+            stabilisation_figure(diagram, body.coordinates(coordinates or "reduction").frequencies_hz,
+                                 Path(plot) / "stabilisation.png", f"{path.name}: measured IRFs, ERA")
     except ValueError as exc:
         if isinstance(exc, BodyFileError):
             raise

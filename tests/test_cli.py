@@ -77,8 +77,9 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
     before = path.read_bytes()
     assert main(["identify", str(path), "--order", "1000"]) == 2
     assert "order 1000 is outside" in capsys.readouterr().err and path.read_bytes() == before
-    assert main(["identify", str(path), "--order", "10"]) == 0
+    assert main(["identify", str(path), "--order", "10", "--plot", str(tmp_path / "plots")]) == 0
     assert "identified realization (era): order 10" in capsys.readouterr().out
+    assert (tmp_path / "plots" / "stabilisation.png").stat().st_size > 0
     body = read_body(path)
     try:
         realization = measured_realization(body, "reduction")
