@@ -112,9 +112,9 @@ def info_text(path) -> str:
                          f"SNR {g('snr_db')} dB, seed {g('seed')}, low-pass {g('lowpass_hz')} Hz")
         if body._file is not None and "measured/realization" in body._file:
             r = body._file["measured/realization"]
-            lines.append(f"  identified realization ({_optional(r.attrs, 'method')}): order {_optional(r.attrs, 'order')}, "
-                         f"{_optional(r.attrs, 'block_rows')} block rows, frequencies (Hz) "
-                         + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:4]))
+            lines.append(f"  identified realization ({_optional(r.attrs, 'method')}): order {_optional(r.attrs, 'order')} "
+                         f"from ERA of order {_optional(r.attrs, 'era_order')}, modes (Hz) "
+                         + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:6]))
         lines.append(f"  provenance: code {_optional(a, 'code_version')}, created {_optional(a, 'created')}, "
                      f"mesh sha256 {a['mesh_hash'][:12] if 'mesh_hash' in a else _optional(a, 'mesh_hash')}")
         return "\n".join(lines)
@@ -195,14 +195,15 @@ def cmd_run(args):
 def cmd_identify(args):
     from irf_gen.identify import identify_body_file
 
-    ident = identify_body_file(args.file, args.order, args.block_rows, args.plot)
+    ident, fit = identify_body_file(args.file, args.order, args.block_rows, args.plot)
     S = ident.singular_values
-    print(f"{args.file}: identified order {args.order} from {ident.block_rows} block rows; singular values "
+    print(f"{args.file}: ERA of order {args.order} from {ident.block_rows} block rows; singular values "
           f"(of {S[0]:.3e}) at orders {args.order - 1}, {args.order}, {args.order + 1}: "
           + ", ".join(f"{S[i] / S[0]:.2e}" for i in (args.order - 2, args.order - 1, args.order) if i < S.size))
-    print("  frequencies (Hz), damping: " + ", ".join(f"{f:.4g} ({z:.3g})" for f, z in
-                                                     zip(ident.frequencies_hz[:8], ident.damping_ratios[:8])))
     print(f"  fit error of the IRFs: median {np.median(ident.fit_error):.2e}, worst {ident.fit_error.max():.2e}")
+    print("  structural modes kept (Hz, damping): " + ", ".join(f"{w / (2 * np.pi):.4g} ({z:.3g})" for w, z in
+                                                                zip(fit.omega, fit.damping_ratios)))
+    print("  poles rejected as noise (Hz): " + (", ".join(f"{f:.4g}" for f in fit.rejected_hz) or "none"))
     if args.plot:
         print(f"wrote {Path(args.plot) / 'stabilisation.png'}")
     print(info_text(args.file))

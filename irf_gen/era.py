@@ -168,3 +168,45 @@ def stabilisation_figure(diagram: dict, reference_hz, path, title="") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+@dataclass(frozen=True)
+class ModalFit:
+    """Structural modes fitted to an identified realization: mass-normalised in the measured
+    coordinates (the displacement IRF h(t) = sum phi phi^T e^(-zeta w t) sin(w_d t) / w_d)."""
+    omega: np.ndarray  # rad/s
+    damping_ratios: np.ndarray
+    shapes: np.ndarray  # (n, m), phi per column
+    rejected_hz: np.ndarray  # poles whose residues are no symmetric rank-1 matrix (noise)
+
+
+RANK_ONE = 0.01  # |second| / |first| eigenvalue of a residue: above it the pole is no structural mode
+
+
+def modal_fit(ident: Identified, max_hz: float | None = None, rank_tolerance: float = RANK_ONE) -> ModalFit:
+    """Reciprocal modes from ERA's poles and residues. For each pole s (z = e^(s dt)) the residue
+    C v w^T B is e^(s dt/2) phi phi^T / (2 i w_d) for a structural mode; with the phase that a
+    low-pass filter adds removed, its symmetric part must be rank one and positive: the mode
+    shape is its leading eigenvector. Poles failing that (noise), damped beyond 10 % or above
+    ``max_hz`` are rejected. Coupling through these modes is reciprocal, as the structure is."""
+    r = ident.realization
+    z, V = np.linalg.eig(r.A)
+    W = np.linalg.inv(V)
+    kept, rejected = [], []
+    for k in np.flatnonzero(np.imag(z) > 0):
+        s = np.log(z[k]) / r.dt
+        w, zeta = abs(s), -s.real / abs(s)
+        residue = np.outer(r.C @ V[:, k], W[k] @ r.B) * 2j * s.imag * np.exp(-s * r.dt / 2)
+        P = np.real(residue * np.exp(-1j * np.angle(np.trace(residue))))
+        values, vectors = np.linalg.eigh((P + P.T) / 2)
+        ok = values[-1] > 0 and abs(values[0]) <= rank_tolerance * values[-1] and 0 <= zeta < 0.1
+        if ok and (max_hz is None or w / (2 * np.pi) <= max_hz):
+            kept.append((w, zeta, np.sqrt(values[-1]) * vectors[:, -1]))
+        else:
+            rejected.append(w / (2 * np.pi))
+    if not kept:
+        raise IdentificationError("no pole of the realization has the rank-one residue of a structural mode: "
+                                  "raise the order, or record a longer, less noisy IRF")
+    kept.sort(key=lambda m: m[0])
+    return ModalFit(np.array([m[0] for m in kept]), np.array([m[1] for m in kept]),
+                    np.column_stack([m[2] for m in kept]), np.sort(rejected))

@@ -1,18 +1,24 @@
-"""`fibs identify`: a realization identified from a body file's measured IRFs (ERA), stored
-beside them in /measured/realization with its provenance, so that a run can couple through it
-(solver.irf = "measured", solver.history = "recursive"). docs/file-format.md lists the datasets."""
+"""`fibs identify`: structural modes identified from a body file's measured IRFs (ERA, then a
+reciprocal modal fit), stored beside them in /measured/realization as the Newmark realization
+of that modal model, with its provenance, so that a run can couple through it (solver.irf =
+"measured", solver.history = "recursive"). docs/file-format.md lists the datasets.
+
+Coupling a free floating body through the raw ERA realization diverges: its residues are not
+reciprocal, so the inertia it implies does not match the frame coupling's. Through the modal
+fit, Newmark-consistent, it is FFR of the identified modal model."""
 from pathlib import Path
 
 import numpy as np
 
-from irf_gen.era import Identified, era, stabilisation, stabilisation_figure
+from irf_gen.era import Identified, ModalFit, era, modal_fit, stabilisation, stabilisation_figure
 from stepper.body_file import BodyFileError, measured_irf, read_body
 from stepper.h5io import atomic_h5_edit, write_array
+from stepper.realization import modal_newmark_realization
 
 GROUP = "measured/realization"
 
 
-def identify_body_file(path, order: int, block_rows: int | None = None, plot=None) -> Identified:
+def identify_body_file(path, order: int, block_rows: int | None = None, plot=None) -> tuple[Identified, ModalFit]:
     """Identify a realization of ``order`` from ``path``'s measured IRFs and store it there
     (the file is rewritten atomically; nothing is written if identification fails). ``plot``:
     a folder for the stabilisation diagram of orders 2, 4, ..., twice ``order``."""
@@ -24,6 +30,7 @@ def identify_body_file(path, order: int, block_rows: int | None = None, plot=Non
         H = np.asarray(irf.H[()])
         lowpass = float(irf.attrs.get("lowpass_hz", 0.0)) or None
         ident = era(H, irf.dt, order, block_rows, max_frequency_hz=lowpass)
+        fit = modal_fit(ident)
         if plot:
             Path(plot).mkdir(parents=True, exist_ok=True)
             diagram = stabilisation(H, irf.dt, range(2, 2 * order + 1, 2), block_rows, lowpass)
@@ -32,23 +39,25 @@ def identify_body_file(path, order: int, block_rows: int | None = None, plot=Non
     except ValueError as exc:
         if isinstance(exc, BodyFileError):
             raise
-        raise BodyFileError(path, "dataset /measured/irf/H", str(exc).split(": ")[0], str(exc).split(": ")[-1]) from None
+        problem, _, fix = str(exc).rpartition(": ")
+        raise BodyFileError(path, "dataset /measured/irf/H", problem or str(exc), fix) from None
     finally:
         body.close()
-    _store(path, ident, coordinates, H.shape[2])
-    return ident
+    _store(path, ident, fit, coordinates, H.shape[2])
+    return ident, fit
 
 
-def _store(path: Path, ident: Identified, coordinates: str, samples: int) -> None:
+def _store(path: Path, ident: Identified, fit: ModalFit, coordinates: str, samples: int) -> None:
+    r = modal_newmark_realization(fit.omega, fit.damping_ratios, fit.shapes, ident.realization.dt)
     with atomic_h5_edit(path) as f:
         if GROUP in f:
             del f[GROUP]
         g = f.create_group(GROUP)
-        r = ident.realization
-        for name, data in (("A", r.A), ("B", r.B), ("C", r.C), ("singular_values", ident.singular_values),
-                           ("fit_error", ident.fit_error), ("frequencies_hz", ident.frequencies_hz),
-                           ("damping_ratios", ident.damping_ratios)):
+        for name, data in (("A", r.A), ("B", r.B), ("C", r.C), ("frequencies_hz", fit.omega / (2 * np.pi)),
+                           ("damping_ratios", fit.damping_ratios), ("mode_shapes", fit.shapes),
+                           ("rejected_hz", fit.rejected_hz), ("singular_values", ident.singular_values),
+                           ("fit_error", ident.fit_error)):
             write_array(g, name, data)
-        g.attrs.update({"method": "era", "order": r.order, "block_rows": ident.block_rows, "dt": r.dt,
-                        "coordinates": coordinates, "record_samples": samples,
-                        "units": "B: m/(N s) per state; frequencies Hz; dt s"})
+        g.attrs.update({"method": "era + modal fit, Newmark", "order": r.order, "era_order": ident.realization.order,
+                        "block_rows": ident.block_rows, "dt": r.dt, "coordinates": coordinates,
+                        "record_samples": samples, "units": "B: m/(N s) per state; frequencies Hz; dt s"})

@@ -48,8 +48,8 @@ def newmark_realization(M, K, dt, C=None, modes=None) -> Realization:
     C = np.zeros_like(M) if C is None else np.asarray(C, float)
     if modes is not None:
         phi = sl.eigh(K, M, subset_by_index=[0, int(modes) - 1])[1]
-        r = newmark_realization(np.eye(phi.shape[1]), phi.T @ K @ phi, dt, phi.T @ C @ phi)
-        return Realization(r.A, r.B @ phi.T, phi @ r.C, dt, f"newmark (exact, {phi.shape[1]} modes)")
+        return modal_newmark_realization(np.sqrt(np.clip(np.diag(phi.T @ K @ phi), 0, None)), None, phi, dt,
+                                         phi.T @ C @ phi, f"newmark (exact, {phi.shape[1]} modes)")
     n = M.shape[0]
     nm = Newmark(dt)
     # free step from every unit state [q, v] (a from the equation of motion)
@@ -62,3 +62,14 @@ def newmark_realization(M, K, dt, C=None, modes=None) -> Realization:
     B = np.vstack([dt / 2 * S_inv, S_inv])
     return Realization(np.vstack([q_next, v_next]), B, np.hstack([np.eye(n), np.zeros((n, n))]), dt,
                        "newmark (exact)")
+
+
+def modal_newmark_realization(omega, damping_ratios, shapes, dt, C_modal=None, method="modal") -> Realization:
+    """The Newmark realization of the modal model q = Phi eta, eta'' + C eta' + diag(omega^2) eta
+    = Phi^T lambda (mass-normalised shapes ``shapes`` = Phi, n x m; modal damping ratios, or a
+    modal damping matrix ``C_modal``): what IBS couples like FFR, for identified modes too."""
+    omega = np.asarray(omega, float)
+    if C_modal is None:
+        C_modal = np.diag(2 * np.asarray(damping_ratios, float) * omega) if damping_ratios is not None else None
+    r = newmark_realization(np.eye(omega.size), np.diag(omega**2), dt, C_modal)
+    return Realization(r.A, r.B @ shapes.T, shapes @ r.C, dt, method)

@@ -53,3 +53,20 @@ def test_era_refuses_what_cannot_be_identified():
     growing = H * np.exp(40.0 * dt * np.arange(41))  # an unstable "structure"
     with pytest.raises(IdentificationError, match="unstable"):
         era(growing, dt, 8, block_rows=20)
+
+
+def test_modal_fit_recovers_the_reciprocal_modes_and_rejects_noise():
+    """From 40 dB IRFs: each of the four modes comes back within 1 % with its mass-normalised
+    shape (MAC > 0.99, scale within 5 %); some noise poles are rejected."""
+    from irf_gen.era import modal_fit
+
+    rate, length = 1000.0, 0.6
+    H, _ = measured_style_irf(M, K, None, None, rate, length, snr_db=40.0, seed=1, damping_ratio=0.02)
+    fit = modal_fit(era(H, 1 / rate, 16))
+    assert fit.rejected_hz.size > 0
+    for i in range(4):
+        j = np.argmin(np.abs(fit.omega - W[i]))
+        assert abs(fit.omega[j] / W[i] - 1) < 0.01 and abs(fit.damping_ratios[j] - 0.02) < 0.005
+        phi, true = fit.shapes[:, j], PHI[:, i]
+        mac = (phi @ true) ** 2 / ((phi @ phi) * (true @ true))
+        assert mac > 0.99 and abs(np.linalg.norm(phi) / np.linalg.norm(true) - 1) < 0.05, (i, mac)

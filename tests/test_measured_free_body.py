@@ -1,0 +1,65 @@
+"""Issue 10: measured-style IRFs at the k = 8 reduction stations of the free paper beam drive
+it through `fibs identify`'s modal fit, stably, as the computed IRFs do.
+
+The reference is ibs-reduced through the exact realization of the computed Newmark IRFs (FFR on
+the same coordinates, tested elsewhere). A raw ERA realization, or exact modal IRFs, diverge
+within a few steps on this free body (issue 10's note): the modal fit's reciprocity is the fix.
+"""
+import numpy as np
+import pytest
+
+from fibs.presets import PAPER_BEAM, build_fe_model
+from stepper.body_file import read_body
+from stepper.integrator import Problem
+from stepper.loads import PointForce, paper_pulse
+from stepper.methods import flexible_body
+from stepper.metrics import r_squared
+from stepper.newmark import Newmark
+from stepper.results import PointSensor
+from stepper.simulate import simulate
+
+pytestmark = pytest.mark.dolfinx
+DT, T = 1e-4, 0.8
+
+
+@pytest.fixture(scope="module", params=[40.0, 30.0], ids=["40dB", "30dB"])
+def measured_beam(request, tmp_path_factory):
+    from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
+    from irf_gen.identify import identify_body_file
+
+    path = tmp_path_factory.mktemp("measured") / "beam.h5"
+    measured = MeasuredSettings("reduction", record_length=0.4, snr_db=request.param, seed=0, lowpass_hz=500.0)
+    body = build_body(build_fe_model(PAPER_BEAM), PAPER_BEAM.reference_conditions, IRFSettings(dt=DT, duration=T),
+                      reduce_k=8, measured=measured, irf_sets=("reduction",))
+    write_body_file(path, body)
+    _, fit = identify_body_file(path, 26)
+    return request.param, path, fit
+
+
+def _free_beam(body, irf_source):
+    beam, coords = flexible_body("ibs-reduced", "beam", body, int(round(T / DT)), history="recursive",
+                                 irf_source=irf_source, dt=DT)
+    beam.add_force(PointForce("beam", (1.0, 0.0), (0.0, 1.0), paper_pulse()))
+    return simulate(Problem([beam], [coords]), Newmark(DT), T, [PointSensor("tip", "beam", (1.0, 0.0))],
+                    show_progress=False)
+
+
+def test_measured_irfs_drive_the_free_beam(measured_beam):
+    snr, path, fit = measured_beam
+    body = read_body(path)
+    try:
+        fe = body.coordinates("reduction").frequencies_hz
+        found = fit.omega / (2 * np.pi)
+        assert abs(found[0] / fe[0] - 1) < 0.01  # the first mode, at either noise level
+        if snr >= 40:  # the lowest three within 1 %
+            assert all(np.min(np.abs(found / f - 1)) < 0.01 for f in fe[:3]), (found, fe[:3])
+        computed, measured = _free_beam(body, "computed"), _free_beam(body, "measured")
+    finally:
+        body.close()
+    assert measured.complete
+    v = [out.recorder.point("tip")["velocity"][:, 1] for out in (computed, measured)]
+    assert r_squared(*v) >= (0.99 if snr >= 40 else 0.98)
+    a = measured.recorder.arrays()
+    assert np.abs(a["linear"][-1] - [0.0, 0.1]).max() <= 1e-9 * 0.1  # the pulse's impulse, 0.1 N s
+    E = a["total"][a["time"] > 0.02 + 1e-9]
+    assert np.ptp(E) / np.mean(E) < 0.05  # bounded, no growth
