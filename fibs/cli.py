@@ -216,12 +216,46 @@ def cmd_compare(args):
     compare(args.example, args.json, args.plots, args.dt, args.duration, args.nodes, args.sweep)
 
 
+MEASURED_SCENE = Path(__file__).resolve().parent.parent / "data" / "scenes" / "paper-beam-measured.toml"
+
+
 def cmd_demo(args):
     from fibs.compare import compare
 
     out = Path(args.out)
     for name in EXAMPLE_NAMES:
         compare(name, out / name / "summary.json", out / name, None, None, 5, DEMO_SWEEPS[name])
+    demo_measured(MEASURED_SCENE, out / MEASURED_SCENE.stem)
+
+
+def demo_measured(scene_path, folder):
+    """The free paper beam through identified measured-style IRFs against the same run through
+    the computed IRFs (their exact realization): tip velocity R^2, momentum, energy."""
+    import json
+    import tomllib
+
+    from stepper.metrics import r_squared
+    from stepper.scene import build, parse_scene
+    from stepper.simulate import simulate
+
+    raw = tomllib.loads(Path(scene_path).read_text())
+    runs = {}
+    for source in ("measured", "computed"):
+        raw["solver"]["irf"] = source
+        scene = parse_scene(json.loads(json.dumps(raw)), scene_path, scene_generator)
+        problem, sensors = build(scene)
+        runs[source] = simulate(problem, scene.newmark, scene.solver["duration"], sensors, scene.solver["method"],
+                                folder / f"{source}.h5", label=f"{scene.name} ({source} IRFs)").recorder
+    tip = {s: r.point("tip")["velocity"][:, 1] for s, r in runs.items()}
+    a = runs["measured"].arrays()
+    late = a["total"][a["time"] >= a["time"][-1] / 2]  # after the load, whatever it is
+    summary = {"r2_tip_velocity": r_squared(tip["computed"], tip["measured"]),
+               "linear_momentum_end_Ns": a["linear"][-1].tolist(),
+               "energy_ptp_over_mean_second_half": float(np.ptp(late) / np.mean(late))}
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    print(f"{scene_path.name}: tip velocity R2 {summary['r2_tip_velocity']:.6f} against the computed IRFs, "
+          f"momentum {summary['linear_momentum_end_Ns'][1]:.12f} N s, energy spread "
+          f"{100 * summary['energy_ptp_over_mean_second_half']:.2f} % -> {folder}")
 
 
 def parser():

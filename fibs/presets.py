@@ -53,10 +53,11 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
                    damping: dict | None = None, measured: dict | None = None, log=print):
     """The body file of a beam spec (BeamSpec fields), generated on first use and cached
     under a hash of everything that shapes it (offline side: imports DOLFINx then).
-    ``measured`` (MeasuredSettings fields) adds measured-style IRFs of the IRF'd coordinates."""
+    ``measured`` (MeasuredSettings fields) adds measured-style IRFs of the IRF'd coordinates;
+    with ``identify_order`` also the modal realization `fibs identify` fits to them."""
     key = {"spec": spec, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping}
     if measured:
-        key["measured"] = measured
+        key["measured"] = measured = {k: v for k, v in measured.items() if v is not None}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     path = cache_dir() / f"body-{digest}.h5"
     if not path.exists():
@@ -67,9 +68,14 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
         body = build_body(build_fe_model(beam, spec.get("model", "beam")), beam.reference_conditions,
                           IRFSettings(dt=dt, duration=duration, damping=damping), reduce_k=reduce_k,
                           irf_sets=("full", "reduction") if full_irf else ("reduction",),
-                          measured=MeasuredSettings(coordinates="reduction" if reduce_k else "full", **measured)
+                          measured=MeasuredSettings(coordinates="reduction" if reduce_k else "full",
+                                                    **{k: v for k, v in measured.items() if k != "identify_order"})
                           if measured else None)
         write_body_file(path, body, command=f"generated_body({json.dumps(key, sort_keys=True)})")
+        if measured and measured.get("identify_order"):
+            from irf_gen.identify import identify_body_file
+
+            identify_body_file(path, measured["identify_order"])
     return read_body(path)
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from stepper.bodies import PointMass, rigid_body
-from stepper.body_file import BodyFileError, measured_irf, read_body
+from stepper.body_file import BodyFileError, measured_irf, measured_realization, read_body
 from stepper.damping import describe
 from stepper.integrator import DirectCoordinates, NewtonSettings, Problem, consistent_initial_state
 from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
@@ -193,7 +193,8 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             raise SceneError(scene.path, f"{where}.body_file", str(exc), "point body_file at a valid body file") from None
         if cs_name == "reduction":
             _check_file_reduction(scene, where, body)
-    if needs_irf and cs_name in body.sets:
+    recursive = solver["history"] == "recursive"  # through a realization: no IRF in memory, any duration
+    if needs_irf and not recursive and cs_name in body.sets:
         n = body.sets[cs_name].n
         scene.memory += irf_history_bytes(n, n, solver["steps"])
         check_memory(scene.path, "solver.duration", scene.memory, f"the run with the IBS history of {where} ({n} x "
@@ -214,7 +215,13 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         if abs(irf.dt - solver["dt"]) > 1e-12 * solver["dt"]:
             raise SceneError(scene.path, "solver.dt", f"is {solver['dt']} s but the IRFs of {body.path} have "
                              f"dt = {irf.dt} s", f"set solver.dt = {irf.dt} or regenerate with `fibs irf --dt {solver['dt']}`")
-        if irf.H.shape[2] < int(round(solver["duration"] / solver["dt"])) + 1:
+        if solver["irf"] == "measured" and recursive:
+            try:
+                measured_realization(body, cs_name)
+            except BodyFileError as exc:
+                raise SceneError(scene.path, f"{where}.measured", str(exc), "give bodies.measured.identify_order "
+                                 "(generated bodies) or run `fibs identify` on the body file") from None
+        elif irf.H.shape[2] < int(round(solver["duration"] / solver["dt"])) + 1:
             raise SceneError(scene.path, "solver.duration", f"is {solver['duration']} s but the IRFs of {body.path} "
                              f"cover {(irf.H.shape[2] - 1) * irf.dt:g} s", "shorten the run or regenerate with a "
                              "longer `fibs irf --duration`")

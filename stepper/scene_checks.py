@@ -125,6 +125,12 @@ def check_body(path, where, b, given, solver):
             if m["lowpass_hz"] is not None:
                 in_range(path, f"{where}.measured.lowpass_hz", m["lowpass_hz"], 0.0, 0.5 / solver["dt"], open_low=True,
                        fix=f"give a corner above 0 and at most the Nyquist frequency {0.5 / solver['dt']:g} Hz")
+            if m["record_length"] is not None:
+                in_range(path, f"{where}.measured.record_length", m["record_length"], 2 * solver["dt"],
+                         solver["duration"], fix="give a record of at least two steps and at most the duration (s)")
+            if m["identify_order"] is not None:
+                in_range(path, f"{where}.measured.identify_order", m["identify_order"], 2, 10_000,
+                         fix="give the ERA order: twice the modes to identify, e.g. 26")
         if b["damping"] is not None:
             b["damping"] = check_damping(path, f"{where}.damping", b["damping"])
     else:

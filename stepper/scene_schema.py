@@ -140,7 +140,8 @@ STATE = {"position": (vector(2), [0.0, 0.0]), "angle": (NUMBER, 0.0), "velocity"
 BODY = {"name": (TEXT, REQUIRED), "kind": (TEXT, REQUIRED), "body_file": (TEXT, None), "generate": (TABLE, None),
         "mass": (NUMBER, None), "inertia": (NUMBER, None), "centre": (vector(2), [0.0, 0.0]),
         "outline": (LIST_OF_VECTORS, None), "damping": (TABLE, None), "measured": (TABLE, None), **STATE}
-MEASURED = {"snr_db": (NUMBER, 40.0), "lowpass_hz": (NUMBER, None), "seed": (INT, 0)}
+MEASURED = {"snr_db": (NUMBER, 40.0), "lowpass_hz": (NUMBER, None), "seed": (INT, 0), "record_length": (NUMBER, None),
+            "identify_order": (INT, None)}
 DAMPING = {"kind": (TEXT, REQUIRED), "alpha": (NUMBER, 0.0), "beta": (NUMBER, 0.0), "ratio": (NUMBER, 0.0)}
 POINT = {"body": (TEXT, REQUIRED), "point": (vector(2), [0.0, 0.0])}
 JOINT = {"name": (TEXT, REQUIRED), "kind": (TEXT, REQUIRED), "a": (TABLE, None), "b": (TABLE, None),

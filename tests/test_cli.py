@@ -66,7 +66,7 @@ def test_compare_a_scene_writes_table_json_and_figures(tmp_path, monkeypatch):
 
 
 def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_file, tmp_path, capsys):
-    """ERA on the 30 dB measured-style IRFs (20 ms, 2 kHz low-pass) of the reduced coupler finds
+    """ERA and the modal fit on the 30 dB measured-style IRFs (20 ms, 2 kHz low-pass) of the reduced coupler find
     its two lowest held frequencies within 2 %; refusals leave the file as it was."""
     import shutil
 
@@ -78,7 +78,7 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
     assert main(["identify", str(path), "--order", "1000"]) == 2
     assert "order 1000 is outside" in capsys.readouterr().err and path.read_bytes() == before
     assert main(["identify", str(path), "--order", "10", "--plot", str(tmp_path / "plots")]) == 0
-    assert "identified realization (era): order 10" in capsys.readouterr().out
+    assert "from ERA of order 10" in capsys.readouterr().out
     assert (tmp_path / "plots" / "stabilisation.png").stat().st_size > 0
     body = read_body(path)
     try:
@@ -87,6 +87,6 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
         found = np.sort(np.abs(np.log(np.linalg.eigvals(realization.A).astype(complex)))) / (2 * np.pi * realization.dt)
         for f in fe[:2]:
             assert np.min(np.abs(found / f - 1)) < 0.02, (found, fe)
-        assert realization.order == 10 and realization.shape == (5, 5)
+        assert realization.order % 2 == 0 and realization.order <= 10 and realization.shape == (5, 5)
     finally:
         body.close()

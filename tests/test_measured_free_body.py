@@ -63,3 +63,45 @@ def test_measured_irfs_drive_the_free_beam(measured_beam):
     assert np.abs(a["linear"][-1] - [0.0, 0.1]).max() <= 1e-9 * 0.1  # the pulse's impulse, 0.1 N s
     E = a["total"][a["time"] > 0.02 + 1e-9]
     assert np.ptp(E) / np.mean(E) < 0.05  # bounded, no growth
+
+
+def test_the_bundled_measured_scene(tmp_path, monkeypatch):
+    """data/scenes/paper-beam-measured.toml, as `make demo` runs it: generated, identified and
+    coupled through the scene keys alone."""
+    import json
+
+    from fibs.cli import MEASURED_SCENE, demo_measured
+
+    monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
+    demo_measured(MEASURED_SCENE, tmp_path / "out")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["r2_tip_velocity"] >= 0.99
+    assert abs(summary["linear_momentum_end_Ns"][1] - 0.1) <= 1e-9 * 0.1
+    assert summary["energy_ptp_over_mean_second_half"] < 0.05
+
+
+def test_the_slider_crank_through_measured_coupler_irfs(tmp_path, monkeypatch):
+    """The coupler's k = 8 stations measured at 30 dB (2 kHz low-pass, 0.25 s record) and
+    identified: the crank angle at 0.5 s within 1e-3 rad of the run through computed IRFs."""
+    import json
+    import tomllib
+    from pathlib import Path
+
+    from fibs.body_sources import scene_generator
+    from stepper.scene import build, parse_scene
+
+    monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
+    path = Path(__file__).parent.parent / "data" / "scenes" / "paper-slider-crank.toml"
+    raw = tomllib.loads(path.read_text())
+    raw["solver"].update({"method": "ibs-reduced", "reduce": 8, "history": "recursive"})
+    coupler = next(b for b in raw["bodies"] if b["name"] == "coupler")
+    coupler["measured"] = {"snr_db": 30.0, "lowpass_hz": 2000.0, "record_length": 0.25, "identify_order": 26}
+    angles = {}
+    for source in ("computed", "measured"):
+        raw["solver"]["irf"] = source
+        scene = parse_scene(json.loads(json.dumps(raw)), path, scene_generator)
+        problem, sensors = build(scene)
+        out = simulate(problem, scene.newmark, 0.5, sensors, show_progress=False)
+        angles[source] = out.recorder.angle("crank")["angle"]
+    assert abs(angles["measured"][-1] - angles["computed"][-1]) < 1e-3
+    assert np.ptp(angles["computed"]) > 10.0  # the crank turns about two revolutions: not vacuous
