@@ -24,8 +24,8 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
                   damping=None, irf_source="computed", dt=None):
     """A flexible body solved by ``method``; ``effects`` as FloatingBody's, ``damping`` a spec
     (stepper.damping) applied by FFR directly and by IBS through its (damped) IRFs.
-    ``history`` (IBS): see stepper.history; ``recursive`` couples through the exact realization
-    of the set's Newmark IRFs (order 2n), which needs the run's time step ``dt`` (s)."""
+    ``history`` (IBS): see stepper.history; ``recursive`` couples through a realization
+    (coupling_realization), which needs the run's time step ``dt`` (s)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     if method == "linear":
@@ -39,14 +39,14 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
     C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and not method.startswith("ibs") else None
     b = FloatingBody(name, body, coords, R0, theta0, dR0, dtheta0, gravity=gravity, damping=C, **extra)
     if method.startswith("ibs") and history == "recursive":
-        return b, ConvolutionCoordinates(b, exact_realization(body, cs, irf_source, damping, dt), dt, history)
+        return b, ConvolutionCoordinates(b, coupling_realization(body, cs, irf_source, damping, dt), dt, history)
     if method.startswith("ibs"):
         H, irf_dt = load_irf(body, cs, n_steps + 1, irf_source, in_memory=history == "direct")
         return b, ConvolutionCoordinates(b, H, irf_dt, history)
     return b, DirectCoordinates(b)
 
 
-def exact_realization(body: Body, coordinates: str, irf_source: str, damping, dt) -> Realization:
+def coupling_realization(body: Body, coordinates: str, irf_source: str, damping, dt) -> Realization:
     """The realization the recursive history advances: for computed Newmark IRFs the exact one
     (order 2n), built from the constrained structure's M_ff, K_ff and damping, the data the IRFs
     were made from; for measured IRFs the one `fibs identify` stored."""
