@@ -98,7 +98,7 @@ class FloatingBody:
             if not hasattr(self, "_rows0"):
                 self._rows0 = ff.mass_rows(self.inertia, self.theta0, np.zeros(self.coords.n))
             return self._rows0
-        key = Q.tobytes()  # residual, iteration matrix and energies ask at the same Q
+        key = Q.tobytes()  # energies, momenta and the momentum projection ask at the same Q
         if getattr(self, "_rows_key", None) != key:
             self._rows_key, self._rows = key, ff.mass_rows(self.inertia, Q[2], Q[3:])
         return self._rows

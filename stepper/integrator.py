@@ -111,7 +111,7 @@ class ConvolutionCoordinates:
         self.body, self.kernel, self.dt, self.kind = body, kernel, dt, history
         self.G = first * dt / 2  # Eq. 17: q_{f,n+1} = q_hist + G lambda_{n+1}
         # for the guess; a pseudo-inverse where H_1 is singular (a realization in fewer modes than coordinates)
-        self.G_inverse = np.linalg.pinv(self.G, rcond=1e-12) if np.all(np.isfinite(self.G)) else None
+        self.G_inverse = np.linalg.pinv(self.G, rcond=1e-12)
 
     def start(self, Q0, dQ0, ddQ0, nm, n_steps):
         if abs(nm.dt - self.dt) > 1e-12 * self.dt:
@@ -137,8 +137,6 @@ class ConvolutionCoordinates:
     def guess(self, Q_pred):
         """The lambda that puts q_f at Newmark's predictor, as FFR's first iterate (Eq. 17
         solved for lambda, least squares where H_1 is singular)."""
-        if self.G_inverse is None:
-            return np.concatenate([Q_pred[:3], self.lam])
         return np.concatenate([Q_pred[:3], self.G_inverse @ (Q_pred[3:] - self.q_known)])
 
     def coordinates(self, x):

@@ -57,12 +57,12 @@ def coupling_realization(body: Body, coordinates: str, irf_source: str, damping,
                                 f"the run at {dt} s", "measure at the run's rate, or run at the measurement's dt")
         return realization
     where = f"{coordinates} IRFs"
-    irf = body.coordinates(coordinates).irf
+    coords = body.coordinates(coordinates)
+    irf = coords.irf
     if irf is not None and irf.method != "newmark":
         raise BodyFileError(body.path, where, f"were made by {irf.method!r}, not Newmark integration",
                             "regenerate with `fibs irf --method newmark`, or use the partitioned history")
     if not dt or (irf is not None and abs(irf.dt - dt) > 1e-12 * dt):
         raise ValueError(f"{body.path}: the recursive history needs the run's time step, equal to the IRFs' "
                          f"(dt = {None if irf is None else irf.dt} s)")
-    coords = body.coordinates(coordinates)
     return newmark_realization(coords.M_ff, coords.K_ff, dt, damping_matrix(coords.M_ff, coords.K_ff, damping))
