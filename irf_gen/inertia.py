@@ -22,9 +22,8 @@ def _component_selector(model: FEModel, component: int) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(cols.size), (rows, cols)), shape=(model.node_coords.shape[0], model.n_dofs))
 
 
-def floating_frame_inertia(model: FEModel, basis) -> dict:
-    """Inertia data (kg, kg m, kg m^2) for elastic coordinates q with u = basis @ q."""
-    B = basis.toarray() if sp.issparse(basis) else np.asarray(basis)
+def _planar_parts(model: FEModel):
+    """M_t, M_r, M_t ⊗ Ĩ and the unit x, y translation fields (see the module docstring)."""
     t = model.planar_translation.astype(float)
     r = model.rotation_z.astype(float)
     Mt = sp.diags(t) @ model.M @ sp.diags(t)
@@ -33,21 +32,32 @@ def floating_frame_inertia(model: FEModel, basis) -> dict:
     # M_t ⊗ Ĩ: couples x of one node with y of another through the scalar mass m_ab
     Mxy = Px.T @ (Px @ Mt @ Px.T) @ Py  # m_ab from x-x block, placed in (x_a, y_b)
     S3_full = Mxy - Mxy.T  # Ĩ = [[0, 1], [-1, 0]]
+    ex = t * (model.dof_component == X)
+    ey = t * (model.dof_component == Y)
+    return Mt, Mr, S3_full, ex, ey, r
+
+
+def momentum_rows(model: FEModel) -> np.ndarray:
+    """Rows (3 x n) giving the linear (x, y) and angular momentum about the frame origin that a
+    nodal velocity field carries relative to the frame: S1 = rows[:2] B, I04^T = rows[2] B."""
+    Mt, Mr, S3_full, ex, ey, r = _planar_parts(model)
+    return np.vstack([Mt @ ex, Mt @ ey, S3_full.T @ model.reference_positions() + Mr @ r])
+
+
+def floating_frame_inertia(model: FEModel, basis) -> dict:
+    """Inertia data (kg, kg m, kg m^2) for elastic coordinates q with u = basis @ q."""
+    B = basis.toarray() if sp.issparse(basis) else np.asarray(basis)
+    Mt, Mr, S3_full, ex, ey, r = _planar_parts(model)
     X0 = model.reference_positions()
-    ex, ey = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
-    ex[model.dof_component == X] = 1.0
-    ey[model.dof_component == Y] = 1.0
-    ex *= t
-    ey *= t
-    first = np.vstack([Mt @ ex, Mt @ ey])  # ∫ρ N as rows acting on nodal vectors (2 x n)
-    rotary = Mr @ r  # ∫ρI N_psi
+    momentum = momentum_rows(model)
+    first = momentum[:2]  # ∫ρ N as rows acting on nodal vectors (2 x n)
     return {
         "mass": float(ex @ Mt @ ex),
         "I0": first @ X0,
         "S1": first @ B,
         "I02": float(X0 @ Mt @ X0 + r @ Mr @ r),
         "I03": B.T @ (Mt @ X0),
-        "I04": B.T @ (S3_full.T @ X0 + rotary),
+        "I04": B.T @ momentum[2],
         "S2": B.T @ (Mt @ B),
         "S3": B.T @ (S3_full @ B),
         "M_ff": B.T @ (model.M @ B),

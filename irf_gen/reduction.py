@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
-from irf_gen.reference_conditions import constrained_basis
+from irf_gen.reference_conditions import constrained_basis, reference_constraints
 
 
 def lagrange_stations(k: int, length: float) -> np.ndarray:
@@ -59,18 +59,13 @@ def _section_kinematics(model: FEModel, stations: np.ndarray) -> np.ndarray:
     return np.hstack([u_part, v_part])
 
 
-def station_constraints(stations: np.ndarray, reference_conditions: str) -> np.ndarray:
-    """The reference conditions as constraints on the 2k station values."""
-    k = stations.size
-    row = lambda idx: np.eye(2 * k)[idx]  # noqa: E731
-    rows = [row(0), row(k)]  # u(0) = v(0) = 0
-    if reference_conditions == "pinned-roller":
-        rows.append(row(2 * k - 1))  # v(L) = 0
-    elif reference_conditions == "clamped":
-        rows.append(np.concatenate([np.zeros(k), lagrange_basis(stations, np.zeros(1), 1)[0]]))  # v'(0) = 0
-    else:
-        raise ValueError(f"unknown reference conditions {reference_conditions!r}")
-    return np.array(rows)
+def station_constraints(model: FEModel, stations: np.ndarray, reference_conditions: str) -> np.ndarray:
+    """The reference conditions as constraints on the 2k station values: C S (S the section
+    kinematics), reduced to its row space. A solid's out-of-plane rows vanish on the in-plane
+    station fields up to its mesh's asymmetry, so only directions above 1e-8 of the largest count."""
+    CS = reference_constraints(model, reference_conditions) @ _section_kinematics(model, stations)
+    _, s, Vt = np.linalg.svd(CS, full_matrices=False)
+    return Vt[: int(np.sum(s > 1e-8 * s[0]))]
 
 
 @dataclass(frozen=True)
@@ -92,5 +87,5 @@ def reduction(model: FEModel, k: int, reference_conditions: str) -> Reduction:
     if bad:
         raise ValueError(f"reduction: k {bad[1]}. Fix: {bad[2]}")
     stations = lagrange_stations(k, model.length)
-    held = constrained_basis(station_constraints(stations, reference_conditions)).toarray()
+    held = constrained_basis(station_constraints(model, stations, reference_conditions)).toarray()
     return Reduction(T=_section_kinematics(model, stations) @ held, stations=stations)

@@ -19,7 +19,7 @@ FORMAT = "floating-ibs body"
 VERSION = 1
 CHECKSUMS = "fletcher32"  # root attribute 'checksums' of files whose datasets all carry one
 MODELS = ("beam", "solid")
-REFERENCE_CONDITIONS = ("pinned-roller", "clamped")
+REFERENCE_CONDITIONS = ("pinned-roller", "clamped", "mean-axis")
 IRF_METHODS = ("newmark", "modal")
 INERTIA_KEYS = ("I0", "S1", "I02", "I03", "I04", "S2", "S3")
 

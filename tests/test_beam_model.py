@@ -9,7 +9,8 @@ import pytest
 import scipy.linalg as sl
 
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
-from tolerances import assert_symmetric
+from irf_gen.inertia import floating_frame_inertia
+from tolerances import assert_symmetric, generalized_eigenvalues, roundoff
 
 pytestmark = pytest.mark.dolfinx
 
@@ -127,7 +128,7 @@ def test_stiffness_symmetric_with_exactly_three_rigid_modes(model):
     assert np.abs(K @ rigid).max() <= 1e-9 * np.abs(K).max()
 
 
-@pytest.mark.parametrize("kind", ["pinned-roller", "clamped"])
+@pytest.mark.parametrize("kind", ["pinned-roller", "clamped", "mean-axis"])
 def test_reference_conditions_leave_123_flexible_dofs_and_no_rigid_mode(model, kind):
     B = constrained_basis(reference_constraints(model, kind))
     assert B.shape == (126, 123)
@@ -162,6 +163,21 @@ def test_free_free_frequencies_match_euler_bernoulli(model):
     for j in range(3, 6):
         shape = phi[:, j]
         assert np.abs(shape[ux]).max() < 1e-8 * np.abs(shape[model.dof_component == 1]).max()
+
+
+def test_mean_axis_holds_the_free_free_modes_and_no_relative_momentum(model):
+    """Tisserand frame: the held structure's spectrum is the free-free elastic one (rigid modes
+    M-orthogonally removed), and its coordinates carry no momentum relative to the frame."""
+    M_ff, K_ff = held(model, "mean-axis")
+    w2_held, bound = generalized_eigenvalues(K_ff, M_ff)
+    w2_free, bound_free = generalized_eigenvalues(model.K.toarray(), model.M.toarray())
+    assert np.all(np.abs(w2_held - w2_free[3:]) <= 10 * (bound + bound_free[3:]) + 1e-9 * w2_held)
+    f = np.sqrt(w2_held[:3]) / (2 * np.pi)
+    assert np.all(np.abs(f / euler_bernoulli_hz(model, BETA_L["free-free"]) - 1) < FREQ_TOL)
+    B = constrained_basis(reference_constraints(model, "mean-axis")).toarray()
+    data = floating_frame_inertia(model, B)
+    for key in ("S1", "I04"):
+        assert np.abs(data[key]).max() <= roundoff(data["M_ff"]) * model.length, key
 
 
 def test_clamped_first_frequency_matches_cantilever(model):

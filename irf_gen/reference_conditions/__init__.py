@@ -1,0 +1,51 @@
+"""Reference conditions: how the auxiliary structure is held so the floating frame is defined.
+
+Each kind (one module here) gives linear constraints ``C u = 0`` on the free-free dof vector
+``u`` that remove exactly the rigid modes; the flexible coordinates are ``u = B q_f`` with
+``C B = 0``. A solid is held through area-weighted means over its end faces (its centroids and
+mean rotations), plus the out-of-plane rigid modes a 3D body has. Adding a kind is one module
+with ``constraints(model) -> rows`` and a line in ``KINDS``.
+"""
+import numpy as np
+import scipy.linalg as sl
+import scipy.sparse as sp
+
+from irf_gen.fe_model import FEModel
+from irf_gen.reference_conditions import clamped, mean_axis, pinned_roller
+
+KINDS = {"pinned-roller": pinned_roller, "clamped": clamped, "mean-axis": mean_axis}
+REFERENCE_CONDITIONS = tuple(KINDS)
+
+
+def reference_constraints(model: FEModel, kind: str) -> np.ndarray:
+    """Constraint rows C (m x n) of the reference conditions ``kind``."""
+    if kind not in KINDS:
+        raise ValueError(f"unknown reference conditions {kind!r}; use one of {REFERENCE_CONDITIONS}")
+    return _normalised(KINDS[kind].constraints(model))
+
+
+def _normalised(rows) -> np.ndarray:
+    """Scale each constraint to unit largest coefficient (conditioning only)."""
+    C = np.array(rows)
+    return C / np.abs(C).max(axis=1, keepdims=True)
+
+
+def constrained_basis(C: np.ndarray) -> sp.csr_matrix:
+    """Sparse basis B (n x (n - m)) of the null space of C by eliminating m pivot dofs.
+
+    Pivots come from QR with column pivoting, so C_p is well conditioned; for constraints
+    on single dofs B is Boolean (the paper's B_2).
+    """
+    m, n = C.shape
+    pivots = sl.qr(C, pivoting=True, mode="r")[1][:m]
+    if np.linalg.matrix_rank(C[:, pivots]) < m:
+        raise ValueError("reference conditions are linearly dependent")
+    rest = np.setdiff1d(np.arange(n), pivots)
+    eliminated = -np.linalg.solve(C[:, pivots], C[:, rest])  # u_p = E u_rest
+    eliminated[np.abs(eliminated) < 1e-14] = 0.0
+    B = sp.lil_matrix((n, n - m))
+    B[rest, np.arange(n - m)] = 1.0
+    for i, p in enumerate(pivots):
+        nz = np.flatnonzero(eliminated[i])
+        B[p, nz] = eliminated[i, nz]
+    return B.tocsr()

@@ -1,0 +1,25 @@
+"""Area-weighted means over a body's end faces: the rows most reference conditions are made of."""
+import numpy as np
+
+from irf_gen.fe_model import FEModel, Y, Z_OR_ROTATION
+
+
+def face_mean(model: FEModel, end: str, component: int, factor=None) -> np.ndarray:
+    """Row of the (weighted) mean of one displacement component over end ``"a"`` (x = 0) or
+    ``"b"`` (x = length); ``factor`` multiplies each node's weight (e.g. by its y for a rotation)."""
+    nodes = model.end_a_nodes if end == "a" else model.end_b_nodes
+    weights = model.end_a_weights if end == "a" else model.end_b_weights
+    w = np.ones(len(nodes)) if weights is None else np.asarray(weights, float)
+    if factor is not None:
+        w = w * factor
+    row = np.zeros(model.n_dofs)
+    for node, wi in zip(nodes, w):
+        row[model.dof(int(node), component)] += wi
+    return row
+
+
+def mean_rotation_about_x(model: FEModel, end: str) -> np.ndarray:
+    """Row of a solid end face's mean rotation about the body axis (torsion)."""
+    nodes = model.end_a_nodes if end == "a" else model.end_b_nodes
+    y, z = model.node_coords[nodes, 1], model.node_coords[nodes, 2]
+    return face_mean(model, end, Z_OR_ROTATION, y) - face_mean(model, end, Y, z)

@@ -1,0 +1,13 @@
+"""``clamped``: end a fixed in position and rotation: the frame is tangent to the body at end a.
+A beam holds its section rotation; a solid its end face's mean rotations about all three axes."""
+from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
+from irf_gen.reference_conditions._faces import face_mean, mean_rotation_about_x
+
+
+def constraints(model: FEModel) -> list:
+    rows = [face_mean(model, "a", X), face_mean(model, "a", Y)]
+    if model.kind == "beam":
+        return rows + [face_mean(model, "a", Z_OR_ROTATION)]
+    ya, za = model.node_coords[model.end_a_nodes, 1], model.node_coords[model.end_a_nodes, 2]
+    return rows + [-face_mean(model, "a", X, ya), face_mean(model, "a", Z_OR_ROTATION),
+                   face_mean(model, "a", X, za), mean_rotation_about_x(model, "a")]
