@@ -196,6 +196,10 @@ def modal_fit(ident: Identified, max_hz: float | None = None, rank_tolerance: fl
     for k in np.flatnonzero(np.imag(z) > 0):
         s = np.log(z[k]) / r.dt
         w, zeta = abs(s), -s.real / abs(s)
+        # an undamped mode's pole sits on the unit circle (ERA or _onto_unit_disc): the sign of
+        # its damping is round-off, |z| - 1 of a few ulps per state
+        if abs(z[k]) <= 1 + 100 * r.order * np.finfo(float).eps:
+            zeta = max(zeta, 0.0)
         residue = np.outer(r.C @ V[:, k], W[k] @ r.B) * 2j * s.imag * np.exp(-s * r.dt / 2)
         P = np.real(residue * np.exp(-1j * np.angle(np.trace(residue))))
         values, vectors = np.linalg.eigh((P + P.T) / 2)

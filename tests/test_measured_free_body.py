@@ -2,8 +2,10 @@
 it through `fibs identify`'s modal fit, stably, as the computed IRFs do.
 
 The reference is ibs-reduced through the exact realization of the computed Newmark IRFs (FFR on
-the same coordinates, tested elsewhere). A raw ERA realization, or exact modal IRFs, diverge
-within a few steps on this free body (issue 10's note): the modal fit's reciprocity is the fix.
+the same coordinates, tested elsewhere). A raw ERA realization diverges within a few steps on
+this free body (its residues are not reciprocal), and so do exact modal IRFs convolved directly
+(Newmark's rate recursion on a non-Newmark q, see test_history); through the modal fit's
+Newmark realization both run.
 """
 import numpy as np
 import pytest
@@ -63,6 +65,36 @@ def test_measured_irfs_drive_the_free_beam(measured_beam):
     assert np.abs(a["linear"][-1] - [0.0, 0.1]).max() <= 1e-9 * 0.1  # the pulse's impulse, 0.1 N s
     E = a["total"][a["time"] > 0.02 + 1e-9]
     assert np.ptp(E) / np.mean(E) < 0.05  # bounded, no growth
+
+
+def test_exact_modal_irfs_drive_the_free_beam(tmp_path):
+    """Noise-free measured-style IRFs are the exact modal IRFs (sampled continuous responses,
+    not Newmark's): identified at full order, every mode is kept and the run matches the
+    Newmark-IRF one, which isolates the coupling from noise."""
+    from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
+    from irf_gen.identify import identify_body_file
+    from irf_gen.irf import modal_irf
+
+    body = build_body(build_fe_model(PAPER_BEAM), PAPER_BEAM.reference_conditions, IRFSettings(dt=DT, duration=T),
+                      reduce_k=8, measured=MeasuredSettings("reduction", record_length=0.4, snr_db=None),
+                      irf_sets=("reduction",))
+    cs = body["reduction"]
+    exact = modal_irf(cs["M_ff"], cs["K_ff"], DT, body["measured"]["H"].shape[2])
+    assert np.abs(body["measured"]["H"] - exact).max() <= 1e-12 * np.abs(exact).max()
+    write_body_file(tmp_path / "beam.h5", body)
+    _, fit = identify_body_file(tmp_path / "beam.h5", 2 * cs["M_ff"].shape[0])
+    assert fit.rejected_hz.size == 0
+    # modes above the Nyquist frequency (5 kHz) are sampled, so found, at their aliases
+    rate = 1 / DT
+    aliases = np.sort(np.abs(cs["frequencies_hz"] - np.round(cs["frequencies_hz"] / rate) * rate))
+    assert np.allclose(fit.omega / (2 * np.pi), aliases, rtol=1e-6, atol=0)
+    b = read_body(tmp_path / "beam.h5")
+    try:
+        computed, measured = _free_beam(b, "computed"), _free_beam(b, "measured")
+    finally:
+        b.close()
+    v = [out.recorder.point("tip")["velocity"][:, 1] for out in (computed, measured)]
+    assert r_squared(*v) >= 0.999
 
 
 def test_the_bundled_measured_scene(tmp_path, monkeypatch):
