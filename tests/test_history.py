@@ -84,3 +84,34 @@ def test_truncated_modal_realizations_converge_to_the_full_one():
               for m in range(1, 7)]
     assert all(b < a for a, b in zip(errors, errors[1:])), errors
     assert errors[-1] < 1e-10 and errors[0] > 1e-2
+
+
+def test_newmark_rates_of_a_non_newmark_displacement_grow_at_nyquist():
+    """Why exact modal IRFs cannot be convolved directly (issue 10): IBS recovers the elastic
+    rates from the convolved q by Newmark's recursion (Eq. 19), whose amplification given q is a
+    Jordan block at -1. For Newmark's own q the recovered acceleration is exact; for the exact
+    continuous free vibration of the same oscillator its error grows linearly with the step
+    count, at the Nyquist frequency, far beyond the acceleration itself."""
+    from stepper.newmark import Newmark
+
+    w, dt, n = 2 * np.pi * 300.0, 1e-4, 4000  # rad/s, s
+    nm = Newmark(dt)
+
+    def recovered_acceleration_error(q):
+        v, a, err = 1.0, 0.0, [0.0]  # the exact rates of sin(w t) / w at t = 0
+        for j in range(n):
+            a_int, v_int = nm.history_terms(q[j], v, a)
+            a, v = nm.new_rates(q[j + 1], a_int, v_int)
+            err.append(a + w**2 * q[j + 1])
+        return np.array(err)
+
+    q_newmark, v, a = np.zeros(n + 1), 1.0, 0.0
+    for j in range(n):
+        a_int, v_int = nm.history_terms(q_newmark[j], v, a)
+        q_newmark[j + 1] = -a_int / (nm.c_a + w**2)  # a_new = -w^2 q_new
+        a, v = nm.new_rates(q_newmark[j + 1], a_int, v_int)
+    assert np.abs(recovered_acceleration_error(q_newmark)).max() <= 1e-6 * w
+    err = recovered_acceleration_error(np.sin(w * dt * np.arange(n + 1)) / w)
+    half, full = np.abs(err[n // 2 - 10:n // 2]).max(), np.abs(err[-10:]).max()
+    assert full > 100 * w and 1.8 < full / half < 2.2  # linear growth
+    assert np.all(err[-10:-1] * err[-9:] < 0)  # alternating sign: the Nyquist frequency
