@@ -13,7 +13,7 @@ import numpy as np
 from fibs.body_sources import example_body, scene_generator
 from fibs.boundary import guarded
 from fibs.preset_checks import check_compare, check_irf_options, check_preset
-from stepper.body_file import read_body
+from stepper.body_file import read_body, realization_group
 from stepper.history import HISTORIES
 from stepper.limits import outside
 
@@ -110,11 +110,13 @@ def info_text(path) -> str:
             g = lambda key: _optional(m.attrs, key)  # noqa: E731
             lines.append(f"  measured-style IRF on {g('coordinates')}: H {m.shape}, rate {g('rate_hz')} Hz, "
                          f"SNR {g('snr_db')} dB, seed {g('seed')}, low-pass {g('lowpass_hz')} Hz")
-        if body._file is not None and "measured/realization" in body._file:
-            r = body._file["measured/realization"]
-            lines.append(f"  identified realization ({_optional(r.attrs, 'method')}): order {_optional(r.attrs, 'order')} "
-                         f"from ERA of order {_optional(r.attrs, 'era_order')}, modes (Hz) "
-                         + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:6]))
+        for source, cs in (("measured", ""), ("computed", "full"), ("computed", "reduction")):
+            group = realization_group(source, cs)
+            if body._file is not None and group in body._file:
+                r = body._file[group]
+                lines.append(f"  realization identified from the {source} IRFs ({_optional(r.attrs, 'method')}): "
+                             f"order {_optional(r.attrs, 'order')} from ERA of order {_optional(r.attrs, 'era_order')}, "
+                             "modes (Hz) " + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:6]))
         lines.append(f"  provenance: code {_optional(a, 'code_version')}, created {_optional(a, 'created')}, "
                      f"mesh sha256 {a['mesh_hash'][:12] if 'mesh_hash' in a else _optional(a, 'mesh_hash')}")
         return "\n".join(lines)
@@ -195,7 +197,7 @@ def cmd_run(args):
 def cmd_identify(args):
     from irf_gen.identify import identify_body_file
 
-    ident, fit = identify_body_file(args.file, args.order, args.block_rows, args.plot)
+    ident, fit = identify_body_file(args.file, args.order, args.block_rows, args.plot, args.irf)
     S = ident.singular_values
     print(f"{args.file}: ERA of order {args.order} from {ident.block_rows} block rows; singular values "
           f"(of {S[0]:.3e}) at orders {args.order - 1}, {args.order}, {args.order + 1}: "
@@ -322,6 +324,9 @@ def parser():
     ident.add_argument("--order", required=True, type=COUNT, help="state dimension: twice the modes to keep")
     ident.add_argument("--block-rows", type=COUNT, help="block rows of the Hankel matrix (default: all the record allows)")
     ident.add_argument("--plot", help="folder for the stabilisation diagram (stabilisation.png)")
+    ident.add_argument("--irf", choices=("measured", "computed"), default="measured",
+                       help="which IRFs: the measured-style ones, or the computed ones of the reduction (else the "
+                       "full set), e.g. modal IRFs, for --history recursive")
     ident.set_defaults(func=cmd_identify)
 
     demo = sub.add_parser("demo", help="the paper's examples end to end (make demo)")

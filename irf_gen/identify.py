@@ -1,7 +1,8 @@
 """`fibs identify`: structural modes identified from a body file's measured IRFs (ERA, then a
 reciprocal modal fit), stored beside them in /measured/realization as the Newmark realization
 of that modal model, with its provenance, so that a run can couple through it (solver.irf =
-"measured", solver.history = "recursive"). docs/file-format.md lists the datasets.
+"measured", solver.history = "recursive"). Computed IRFs that are not Newmark's (modal) are
+identified the same way into /[reduction/]irf/realization. docs/file-format.md lists the datasets.
 
 Coupling a free floating body through the raw ERA realization diverges: its residues are not
 reciprocal, so the inertia it implies does not match the frame coupling's. Through the modal
@@ -11,22 +12,32 @@ from pathlib import Path
 import numpy as np
 
 from irf_gen.era import Identified, ModalFit, era, modal_fit, stabilisation, stabilisation_figure
-from stepper.body_file import BodyFileError, measured_irf, read_body
+from stepper.body_file import BodyFileError, measured_irf, read_body, realization_group
 from stepper.h5io import atomic_h5_edit, write_array
 from stepper.realization import modal_newmark_realization
 
-GROUP = "measured/realization"
 
-
-def identify_body_file(path, order: int, block_rows: int | None = None, plot=None) -> tuple[Identified, ModalFit]:
-    """Identify a realization of ``order`` from ``path``'s measured IRFs and store it there
-    (the file is rewritten atomically; nothing is written if identification fails). ``plot``:
-    a folder for the stabilisation diagram of orders 2, 4, ..., twice ``order``."""
+def identify_body_file(path, order: int, block_rows: int | None = None, plot=None,
+                       source: str = "measured") -> tuple[Identified, ModalFit]:
+    """Identify a realization of ``order`` from ``path``'s measured IRFs (or, ``source =
+    "computed"``, the IRFs of its reduction, else its full set: e.g. modal IRFs, which Newmark's
+    rate recursion cannot use directly) and store it there (the file is rewritten atomically;
+    nothing is written if identification fails). ``plot``: a folder for the stabilisation
+    diagram of orders 2, 4, ..., twice ``order``."""
     path = Path(path)
     body = read_body(path)
+    dataset = "measured/irf/H"
     try:
-        coordinates = str(body._file["measured/irf/H"].attrs.get("coordinates", "")) if body._file else ""
-        irf = measured_irf(body, coordinates or "reduction")
+        if source == "measured":
+            coordinates = str(body._file["measured/irf/H"].attrs.get("coordinates", "")) if body._file else ""
+            coordinates = coordinates or "reduction"
+            irf = measured_irf(body, coordinates)
+        else:
+            coordinates = "reduction" if "reduction" in body.sets else "full"
+            dataset = "irf/H" if coordinates == "full" else f"{coordinates}/irf/H"
+            irf = body.coordinates(coordinates).irf
+            if irf is None:
+                raise BodyFileError(path, f"dataset /{dataset}", "is missing", "generate IRFs with `fibs irf`")
         H = np.asarray(irf.H[()])
         lowpass = float(irf.attrs.get("lowpass_hz", 0.0)) or None
         ident = era(H, irf.dt, order, block_rows, max_frequency_hz=lowpass)
@@ -40,19 +51,19 @@ def identify_body_file(path, order: int, block_rows: int | None = None, plot=Non
         if isinstance(exc, BodyFileError):
             raise
         problem, _, fix = str(exc).rpartition(": ")
-        raise BodyFileError(path, "dataset /measured/irf/H", problem or str(exc), fix) from None
+        raise BodyFileError(path, f"dataset /{dataset}", problem or str(exc), fix) from None
     finally:
         body.close()
-    _store(path, ident, fit, coordinates, H.shape[2])
+    _store(path, realization_group(source, coordinates), ident, fit, coordinates, H.shape[2])
     return ident, fit
 
 
-def _store(path: Path, ident: Identified, fit: ModalFit, coordinates: str, samples: int) -> None:
+def _store(path: Path, group: str, ident: Identified, fit: ModalFit, coordinates: str, samples: int) -> None:
     r = modal_newmark_realization(fit.omega, fit.damping_ratios, fit.shapes, ident.realization.dt)
     with atomic_h5_edit(path) as f:
-        if GROUP in f:
-            del f[GROUP]
-        g = f.create_group(GROUP)
+        if group in f:
+            del f[group]
+        g = f.create_group(group)
         for name, data in (("A", r.A), ("B", r.B), ("C", r.C), ("frequencies_hz", fit.omega / (2 * np.pi)),
                            ("damping_ratios", fit.damping_ratios), ("mode_shapes", fit.shapes),
                            ("rejected_hz", fit.rejected_hz), ("singular_values", ident.singular_values),

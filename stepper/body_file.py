@@ -368,16 +368,25 @@ def measured_irf(body: Body, coordinates: str) -> IRF:
     return IRF(H=H, dt=float(H.attrs["dt"]), method=str(H.attrs.get("method", "")), attrs=dict(H.attrs))
 
 
-def measured_realization(body: Body, coordinates: str):
-    """The realization identified from the measured IRFs (`fibs identify`), for ``coordinates``."""
+def realization_group(source: str, coordinates: str) -> str:
+    """Where `fibs identify` stores the realization identified from the ``source`` IRFs
+    ("measured", or "computed": e.g. modal IRFs, which are not Newmark-consistent)."""
+    if source == "measured":
+        return "measured/realization"
+    return "irf/realization" if coordinates == "full" else f"{coordinates}/irf/realization"
+
+
+def identified_realization(body: Body, coordinates: str, source: str = "measured"):
+    """The realization `fibs identify` stored for ``coordinates`` from the ``source`` IRFs."""
     from stepper.realization import Realization
 
-    where = "group /measured/realization"
+    group = realization_group(source, coordinates)
+    where = f"group /{group}"
     f = body._file
-    if f is None or "measured/realization" not in f:
-        raise BodyFileError(body.path, where, "is missing",
-                            "identify one from the measured IRFs with `fibs identify BODY.h5 --order R`")
-    g = f["measured/realization"]
+    if f is None or group not in f:
+        raise BodyFileError(body.path, where, "is missing", f"identify one from the {source} IRFs with "
+                            f"`fibs identify BODY.h5 --order R{' --irf computed' if source == 'computed' else ''}`")
+    g = f[group]
     A, B, C = (read_array(g[k]) for k in ("A", "B", "C"))
     n, r = body.coordinates(coordinates).n, A.shape[0]
     if g.attrs.get("coordinates") != coordinates or A.shape != (r, r) or B.shape != (r, n) or C.shape != (n, r):

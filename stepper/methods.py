@@ -7,7 +7,7 @@
 - ``ibs-reduced``: floating IBS with the reduced IRFs (Eq. 21-22).
 """
 from stepper.bodies import FloatingBody, LinearFEBody
-from stepper.body_file import Body, BodyFileError, load_irf, measured_realization
+from stepper.body_file import Body, BodyFileError, identified_realization, load_irf, realization_group
 from stepper.damping import damping_matrix
 from stepper.integrator import ConvolutionCoordinates, DirectCoordinates
 from stepper.realization import Realization, newmark_realization
@@ -49,19 +49,18 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
 def coupling_realization(body: Body, coordinates: str, irf_source: str, damping, dt) -> Realization:
     """The realization the recursive history advances: for computed Newmark IRFs the exact one
     (order 2n), built from the constrained structure's M_ff, K_ff and damping, the data the IRFs
-    were made from; for measured IRFs the one `fibs identify` stored."""
-    if irf_source == "measured":
-        realization = measured_realization(body, coordinates)
-        if not dt or abs(realization.dt - dt) > 1e-12 * dt:
-            raise BodyFileError(body.path, "group /measured/realization", f"is sampled at dt = {realization.dt} s, "
-                                f"the run at {dt} s", "measure at the run's rate, or run at the measurement's dt")
-        return realization
-    where = f"{coordinates} IRFs"
+    were made from; for measured IRFs, and computed ones that are not Newmark's (modal), the one
+    `fibs identify` stored."""
     coords = body.coordinates(coordinates)
     irf = coords.irf
-    if irf is not None and irf.method != "newmark":
-        raise BodyFileError(body.path, where, f"were made by {irf.method!r}, not Newmark integration",
-                            "regenerate with `fibs irf --method newmark`, or use the partitioned history")
+    if irf_source == "measured" or (irf is not None and irf.method != "newmark"):
+        source = "measured" if irf_source == "measured" else "computed"
+        realization = identified_realization(body, coordinates, source)
+        if not dt or abs(realization.dt - dt) > 1e-12 * dt:
+            raise BodyFileError(body.path, f"group /{realization_group(source, coordinates)}", f"is sampled at dt = "
+                                f"{realization.dt} s, the run at {dt} s", "identify it from IRFs at the run's rate, "
+                                "or run at their dt")
+        return realization
     if not dt or (irf is not None and abs(irf.dt - dt) > 1e-12 * dt):
         raise ValueError(f"{body.path}: the recursive history needs the run's time step, equal to the IRFs' "
                          f"(dt = {None if irf is None else irf.dt} s)")

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from stepper.bodies import PointMass, rigid_body
-from stepper.body_file import BodyFileError, measured_irf, measured_realization, read_body
+from stepper.body_file import BodyFileError, identified_realization, measured_irf, read_body
 from stepper.damping import describe
 from stepper.integrator import DirectCoordinates, NewtonSettings, Problem, consistent_initial_state
 from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
@@ -217,7 +217,7 @@ def _open_body_file(scene: Scene, i, b, generate_body):
                              f"dt = {irf.dt} s", f"set solver.dt = {irf.dt} or regenerate with `fibs irf --dt {solver['dt']}`")
         if solver["irf"] == "measured" and recursive:
             try:
-                measured_realization(body, cs_name)
+                identified_realization(body, cs_name)
             except BodyFileError as exc:
                 raise SceneError(scene.path, f"{where}.measured", str(exc), "give bodies.measured.identify_order "
                                  "(generated bodies) or run `fibs identify` on the body file") from None

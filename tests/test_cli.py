@@ -70,7 +70,7 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
     its two lowest held frequencies within 2 %; refusals leave the file as it was."""
     import shutil
 
-    from stepper.body_file import measured_realization, read_body
+    from stepper.body_file import identified_realization, read_body
 
     path = tmp_path / "ab.h5"
     shutil.copyfile(coupler_file, path)
@@ -82,7 +82,7 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
     assert (tmp_path / "plots" / "stabilisation.png").stat().st_size > 0
     body = read_body(path)
     try:
-        realization = measured_realization(body, "reduction")
+        realization = identified_realization(body, "reduction")
         fe = body.coordinates("reduction").frequencies_hz
         found = np.sort(np.abs(np.log(np.linalg.eigvals(realization.A).astype(complex)))) / (2 * np.pi * realization.dt)
         for f in fe[:2]:
@@ -90,3 +90,23 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
         assert realization.order % 2 == 0 and realization.order <= 10 and realization.shape == (5, 5)
     finally:
         body.close()
+
+
+def test_modal_irfs_drive_the_free_beam_through_their_identified_realization(tmp_path, capsys):
+    """Issue 10's commands: exact modal IRFs of the reduction (a 0.4 s record), identified at full
+    order, couple the free paper beam over 0.8 s as the Newmark IRFs do."""
+    from stepper.metrics import r_squared
+
+    body = tmp_path / "modal.h5"
+    assert main(["irf", "paper-beam", "--method", "modal", "--reduce", "8", "--no-full-irf", "--duration", "0.4",
+                 "--out", str(body)]) == 0
+    run = ["run", "paper-beam", "--method", "ibs-reduced", "--nodes", "8", "--duration", "0.8", "--body-file", str(body),
+           "--history", "recursive", "--out", str(tmp_path / "m.h5"), "--csv", str(tmp_path / "modal.csv")]
+    assert main(run) == 2  # not yet identified: refused, naming the group and the command
+    assert "/reduction/irf/realization: is missing" in capsys.readouterr().err
+    assert main(["identify", str(body), "--irf", "computed", "--order", "26"]) == 0
+    assert main(run) == 0
+    assert main(["run", "paper-beam", "--method", "ibs-reduced", "--nodes", "8", "--history", "recursive",
+                 "--out", str(tmp_path / "n.h5"), "--csv", str(tmp_path / "newmark.csv")]) == 0
+    modal, newmark = (np.genfromtxt(tmp_path / f, delimiter=",", names=True) for f in ("modal.csv", "newmark.csv"))
+    assert r_squared(modal["tipvelocity_y_m_per_s"], newmark["tipvelocity_y_m_per_s"]) >= 0.999
