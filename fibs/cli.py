@@ -13,7 +13,7 @@ import numpy as np
 from fibs.body_sources import example_body, scene_generator
 from fibs.boundary import guarded
 from fibs.preset_checks import check_compare, check_irf_options, check_preset
-from stepper.body_file import read_body, realization_group
+from stepper.body_file import REFERENCE_CONDITIONS, read_body, realization_group
 from stepper.history import HISTORIES
 from stepper.limits import outside
 
@@ -77,7 +77,8 @@ def cmd_irf(args):
                                     seed=args.measured_seed, lowpass_hz=args.measured_lowpass)
     model = build_fe_model(spec, args.model, args.elements, args.element_size)
     sets = ("reduction",) if args.no_full_irf else ("full", "reduction")
-    body = build_body(model, spec.reference_conditions, settings, args.reduce, measured, name=args.body,
+    body = build_body(model, args.reference_conditions or spec.reference_conditions, settings, args.reduce, measured,
+                      name=args.body,
                       progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets)
     write_body_file(args.out, body, command=" ".join(sys.argv))
     print(info_text(args.out))
@@ -275,6 +276,8 @@ def parser():
     irf.add_argument("--elements", type=COUNT, help="beam elements (default 41)")
     irf.add_argument("--model", choices=["beam", "solid"], default="beam")
     irf.add_argument("--element-size", type=POSITIVE, help="solid mesh size, m (default the radius)")
+    irf.add_argument("--reference-conditions", choices=REFERENCE_CONDITIONS,
+                     help="how the auxiliary structure is held (default: the preset's, pinned-roller)")
     irf.add_argument("--no-full-irf", action="store_true", help="IRFs for the reduced coordinates only")
     irf.add_argument("--measured", action="store_true", help="add measured-style IRFs")
     irf.add_argument("--measured-on", choices=["full", "reduction"], default="reduction")

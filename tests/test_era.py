@@ -70,3 +70,23 @@ def test_modal_fit_recovers_the_reciprocal_modes_and_rejects_noise():
         phi, true = fit.shapes[:, j], PHI[:, i]
         mac = (phi @ true) ** 2 / ((phi @ phi) * (true @ true))
         assert mac > 0.99 and abs(np.linalg.norm(phi) / np.linalg.norm(true) - 1) < 0.05, (i, mac)
+
+
+def test_modal_fit_refuses_a_record_without_a_structural_mode():
+    """Pure noise has poles but no symmetric rank-one residue: refused with the fix, not fitted."""
+    from irf_gen.era import modal_fit
+
+    noise = np.random.default_rng(3).standard_normal((4, 4, 301)) * 1e-6
+    with pytest.raises(IdentificationError, match="no pole of the realization has the rank-one residue"):
+        modal_fit(era(noise, 1e-3, 12, block_rows=20))
+
+
+def test_modal_fit_keeps_undamped_modes_whose_damping_is_round_off():
+    """Exact undamped modal IRFs: the poles sit on the unit circle; all four modes are kept
+    undamped with their frequencies to 1e-9 (before, round-off negative damping rejected some)."""
+    from irf_gen.era import modal_fit
+
+    dt = 1e-3
+    fit = modal_fit(era(modal_irf(M, K, dt, 301), dt, 8, block_rows=20))
+    assert fit.rejected_hz.size == 0 and np.all(fit.damping_ratios == np.maximum(fit.damping_ratios, 0))
+    assert np.allclose(fit.omega, W, rtol=1e-9) and np.all(fit.damping_ratios < 1e-9)
