@@ -137,3 +137,4 @@ def test_the_slider_crank_through_measured_coupler_irfs(tmp_path, monkeypatch):
         angles[source] = out.recorder.angle("crank")["angle"]
     assert abs(angles["measured"][-1] - angles["computed"][-1]) < 1e-3
     assert np.ptp(angles["computed"]) > 2 * np.pi  # the crank turns more than a revolution: not vacuous
+

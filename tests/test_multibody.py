@@ -398,3 +398,31 @@ def test_inconsistent_initial_positions_are_projected():
     # the crank's rate is kept (independent); the dependent velocities follow the projected joints
     assert abs(out.recorder.angle("crank")["angular_velocity"][0] - OMEGA0) < 1e-12
     assert np.max(np.abs(out.recorder.point("slider")["velocity"][:, 1])) < 1e-9
+
+
+def test_a_mean_axis_coupler_moves_the_slider_crank_as_the_pinned_roller_one(tmp_path, monkeypatch):
+    """The mean-axis frame holds no point of the coupler, so its joints act on elastic
+    displacements too: the same mechanism in two floating frames gives the same motion
+    (crank angle, mid-span deflection) to the frames' second-order difference."""
+    import json
+    import tomllib
+    from pathlib import Path
+
+    from fibs.body_sources import scene_generator
+    from stepper.scene import build, parse_scene
+
+    monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
+    path = Path(__file__).parent.parent / "data" / "scenes" / "paper-slider-crank.toml"
+    raw = tomllib.loads(path.read_text())
+    raw["solver"].update({"method": "ffr", "duration": 0.25})
+    coupler = next(b for b in raw["bodies"] if b["name"] == "coupler")
+    runs = {}
+    for kind in ("pinned-roller", "mean-axis"):
+        coupler["generate"]["reference_conditions"] = kind
+        scene = parse_scene(json.loads(json.dumps(raw)), path, scene_generator)
+        problem, sensors = build(scene)
+        runs[kind] = simulate(problem, scene.newmark, 0.25, sensors, show_progress=False).recorder
+    angle = [r.angle("crank")["angle"] for r in runs.values()]
+    deflection = [r.point("coupler_mid")["deflection"] for r in runs.values()]
+    assert abs(angle[1][-1] - angle[0][-1]) < 1e-4 and np.ptp(angle[0]) > 1.0
+    assert r_squared(deflection[1], deflection[0]) >= 0.9999
