@@ -38,12 +38,21 @@ def measured_beam(request, tmp_path_factory):
     return request.param, path, fit
 
 
-def _free_beam(body, irf_source):
-    beam, coords = flexible_body("ibs-reduced", "beam", body, int(round(T / DT)), history="recursive",
+def _free_beam(body, irf_source, duration=T):
+    beam, coords = flexible_body("ibs-reduced", "beam", body, int(round(duration / DT)), history="recursive",
                                  irf_source=irf_source, dt=DT)
     beam.add_force(PointForce("beam", (1.0, 0.0), (0.0, 1.0), paper_pulse()))
-    return simulate(Problem([beam], [coords]), Newmark(DT), T, [PointSensor("tip", "beam", (1.0, 0.0))],
+    return simulate(Problem([beam], [coords]), Newmark(DT), duration, [PointSensor("tip", "beam", (1.0, 0.0))],
                     show_progress=False)
+
+
+def _assert_momentum_and_bounded_energy(out):
+    a = out.recorder.arrays()
+    assert out.complete
+    assert np.abs(a["linear"][-1] - [0.0, 0.1]).max() <= 1e-9 * 0.1  # the pulse's impulse, 0.1 N s
+    E = a["total"][a["time"] > 0.02 + 1e-9]  # after the pulse
+    assert E.max() <= 1.01 * E[0]  # no growth: the identified damping (noise) only removes energy
+    assert E[-1] >= (0.95 if a["time"][-1] <= T else 0.8) * E[0]  # ... and little of it
 
 
 def test_measured_irfs_drive_the_free_beam(measured_beam):
@@ -52,19 +61,15 @@ def test_measured_irfs_drive_the_free_beam(measured_beam):
     try:
         fe = body.coordinates("reduction").frequencies_hz
         found = fit.omega / (2 * np.pi)
-        assert abs(found[0] / fe[0] - 1) < 0.01  # the first mode, at either noise level
-        if snr >= 40:  # the lowest three within 1 %
-            assert all(np.min(np.abs(found / f - 1)) < 0.01 for f in fe[:3]), (found, fe[:3])
+        assert all(np.min(np.abs(found / f - 1)) < 0.01 for f in fe[:3]), (found, fe[:3])  # the lowest three
         computed, measured = _free_beam(body, "computed"), _free_beam(body, "measured")
+        long = _free_beam(body, "measured", 10 * T) if snr < 40 else None  # 8 s: 20 records long
     finally:
         body.close()
-    assert measured.complete
     v = [out.recorder.point("tip")["velocity"][:, 1] for out in (computed, measured)]
     assert r_squared(*v) >= (0.99 if snr >= 40 else 0.98)
-    a = measured.recorder.arrays()
-    assert np.abs(a["linear"][-1] - [0.0, 0.1]).max() <= 1e-9 * 0.1  # the pulse's impulse, 0.1 N s
-    E = a["total"][a["time"] > 0.02 + 1e-9]
-    assert np.ptp(E) / np.mean(E) < 0.05  # bounded, no growth
+    for out in (measured, long) if long else (measured,):
+        _assert_momentum_and_bounded_energy(out)
 
 
 def test_exact_modal_irfs_drive_the_free_beam(tmp_path):
