@@ -6,6 +6,8 @@
 - ``ibs``: floating IBS, Eq. 17-20, with the full IRFs.
 - ``ibs-reduced``: floating IBS with the reduced IRFs (Eq. 21-22).
 """
+import warnings
+
 from stepper.bodies import FloatingBody, LinearFEBody
 from stepper.body_file import Body, BodyFileError, identified_realization, load_irf, realization_group
 from stepper.damping import damping_matrix
@@ -42,8 +44,23 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
         return b, ConvolutionCoordinates(b, coupling_realization(body, cs, irf_source, damping, dt), dt, history)
     if method.startswith("ibs"):
         H, irf_dt = load_irf(body, cs, n_steps + 1, irf_source, in_memory=history == "direct")
+        _warn_if_not_newmark(name, body, cs, irf_source)
         return b, ConvolutionCoordinates(b, H, irf_dt, history)
     return b, DirectCoordinates(b)
+
+
+def _warn_if_not_newmark(name: str, body: Body, coordinates: str, irf_source: str) -> None:
+    """Convolved directly, IRFs that are not Newmark's are stable only while the frame is driven:
+    Newmark's rate recursion (Eq. 19) grows their difference at the Nyquist frequency, and a free
+    or jointed frame feeds it back (tests/test_history.py)."""
+    irf = body.coordinates(coordinates).irf
+    made = "measured" if irf_source == "measured" else (irf.method if irf is not None else "newmark")
+    if made != "newmark":
+        source = "measured" if irf_source == "measured" else "computed"
+        warnings.warn(f"body {name!r}: its {coordinates} IRFs are {made}, not Newmark's; convolved directly they "
+                      "are stable only while its frame motion is prescribed. Fix for a free or jointed body: "
+                      f"`fibs identify {body.path} --irf {source} --order R` and the recursive history",
+                      stacklevel=3)
 
 
 def coupling_realization(body: Body, coordinates: str, irf_source: str, damping, dt) -> Realization:

@@ -104,6 +104,8 @@ def test_modal_irfs_drive_the_free_beam_through_their_identified_realization(tmp
            "--history", "recursive", "--out", str(tmp_path / "m.h5"), "--csv", str(tmp_path / "modal.csv")]
     assert main(run) == 2  # not yet identified: refused, naming the group and the command
     assert "/reduction/irf/realization: is missing" in capsys.readouterr().err
+    direct = run[:run.index("--duration") + 1] + ["0.001", "--body-file", str(body), "--out", str(tmp_path / "d.h5")]
+    assert main(direct) == 0 and "are modal, not Newmark's" in capsys.readouterr().err  # warned: it would diverge
     assert main(["identify", str(body), "--irf", "computed", "--order", "26"]) == 0
     assert main(run) == 0
     assert main(["run", "paper-beam", "--method", "ibs-reduced", "--nodes", "8", "--history", "recursive",
