@@ -1,0 +1,138 @@
+#!/usr/bin/env python3
+"""A compiled peer on paper example 4.1: Exudyn's planar ANCF cable (geometrically exact
+Euler-Bernoulli beam, compiled C++), when it is installed, beside this project's `ffr`.
+
+    benchmarks/peers.py --out DIR [--python PY] [--reference CSV]
+
+Exudyn is no dependency of the project: install it in a separate venv (``python3 -m venv
+/opt/exu && /opt/exu/bin/pip install exudyn``) and pass that interpreter with ``--python``
+(default: $FIBS_EXUDYN_PYTHON, else this one). If it cannot import exudyn the benchmark says
+so and skips the peer. Each peer point is a fresh process: the free beam (L = 1 m, r = 5 mm,
+E = 70 GPa, rho = 2780 kg/m^3) hit at its tip by Eq. 29's triangle pulse, 0.8 s, trapezoidal
+rule (generalised-alpha with spectral radius 1, Newmark beta = 1/4), at several element counts
+and time steps. Tip velocity and acceleration (y) are compared with the reference CSV (default:
+data/reference/paper_beam_converged.csv if present, else this project's `ffr` at dt = 1e-4 s)
+by R², interpolated onto the reference's times.
+
+Writes DIR/peers.json (one entry per point: elements, dt, wall time of the solve, R²).
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import ROOT, log, machine, write_json  # noqa: E402
+
+L, RADIUS, E, RHO = 1.0, 5e-3, 70e9, 2780.0  # m, m, Pa, kg/m^3 (paper section 4.1)
+POINTS = [(8, 1e-4), (16, 1e-4), (41, 1e-4), (41, 5e-5), (16, 2e-4)]  # (elements, dt s)
+DURATION = 0.8  # s
+
+
+def pulse(t):
+    """Eq. 29 (N): 1000 t up to 0.01 s, 20 - 1000 t up to 0.02 s."""
+    return 1000.0 * t if t <= 0.01 else (20.0 - 1000.0 * t if t <= 0.02 else 0.0)
+
+
+def child(elements, dt):
+    """One Exudyn run in this process; prints its JSON."""
+    import time
+
+    import exudyn as exu
+    from exudyn.itemInterface import LoadForceVector, MarkerNodePosition, NodePoint2DSlope1, ObjectANCFCable2D, SensorNode
+
+    area, second = np.pi * RADIUS**2, np.pi * RADIUS**4 / 4
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    h = L / elements
+    nodes = [mbs.AddNode(NodePoint2DSlope1(referenceCoordinates=[i * h, 0.0, 1.0, 0.0])) for i in range(elements + 1)]
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        mbs.AddObject(ObjectANCFCable2D(massPerLength=RHO * area, bendingStiffness=E * second,
+                                        axialStiffness=E * area, length=h, nodeNumbers=[a, b]))
+    tip = mbs.AddMarker(MarkerNodePosition(nodeNumber=nodes[-1]))
+    mbs.AddLoad(LoadForceVector(markerNumber=tip, loadVector=[0.0, 0.0, 0.0],
+                                loadVectorUserFunction=lambda mbs, t, load: [0.0, pulse(t), 0.0]))
+    sensors = {kind: mbs.AddSensor(SensorNode(nodeNumber=nodes[-1], storeInternal=True,
+                                              outputVariableType=getattr(exu.OutputVariableType, kind)))
+               for kind in ("Velocity", "Acceleration")}
+    mbs.Assemble()
+    s = exu.SimulationSettings()
+    s.timeIntegration.endTime = DURATION
+    s.timeIntegration.numberOfSteps = int(round(DURATION / dt))
+    s.timeIntegration.generalizedAlpha.spectralRadius = 1.0
+    s.timeIntegration.generalizedAlpha.useNewmark = True
+    s.timeIntegration.verboseMode = 0
+    s.timeIntegration.adaptiveStep = False
+    s.timeIntegration.newton.relativeTolerance = 1e-8
+    s.timeIntegration.newton.absoluteTolerance = 1e-6  # N: the axial forces round off at EA eps ~ 1e-9 N
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = dt
+    t0 = time.perf_counter()
+    exu.SolveDynamic(mbs, s)
+    wall = time.perf_counter() - t0
+    v, a = (mbs.GetSensorStoredData(sensors[k]) for k in ("Velocity", "Acceleration"))
+    print(json.dumps({"wall_s": wall, "time": v[:, 0].tolist(), "vy": v[:, 2].tolist(), "ay": a[:, 2].tolist(),
+                      "exudyn": exu.config.Version(), "dofs": 4 * (elements + 1)}))
+
+
+def reference(path):
+    """(time, vy, ay) of the reference: the CSV given, the stored converged one, or ffr now."""
+    default = ROOT / "data" / "reference" / "paper_beam_converged.csv"
+    if path is None and default.exists():
+        path = default
+    if path is None:
+        path = Path(tempfile.mkdtemp()) / "ffr.csv"
+        subprocess.run([sys.executable, "-m", "fibs.cli", "run", "paper-beam", "--method", "ffr", "--out",
+                        str(path.with_suffix(".h5")), "--csv", str(path)], check=True, cwd=ROOT, capture_output=True)
+    d = np.genfromtxt(path, delimiter=",", names=True)
+    names = d.dtype.names
+    pick = lambda *keys: next(d[k] for k in keys if k in names)  # noqa: E731
+    return (Path(path).name, d["time_s"], pick("tipvelocity_y_m_per_s", "tip_velocity_y_m_per_s"),
+            pick("tipacceleration_y_m_per_s2", "tip_acceleration_y_m_per_s2"))
+
+
+def r_squared(y, ref):
+    return float(1 - np.sum((y - ref) ** 2) / np.sum((ref - ref.mean()) ** 2))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--python", default=os.environ.get("FIBS_EXUDYN_PYTHON", sys.executable))
+    parser.add_argument("--reference", type=Path)
+    parser.add_argument("--child", nargs=2, type=float, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        return child(int(args.child[0]), args.child[1])
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    probe = subprocess.run([args.python, "-c", "import exudyn"], capture_output=True, text=True)
+    if probe.returncode:
+        log(f"peers: exudyn does not import with {args.python}; skipped (install it in a separate venv and pass "
+            "--python or set FIBS_EXUDYN_PYTHON)")
+        write_json(out / "peers.json", {"machine": machine(), "skipped": "exudyn not importable", "points": []})
+        return 0
+    name, t_ref, v_ref, a_ref = reference(args.reference)
+    points = []
+    for elements, dt in POINTS:
+        run = subprocess.run([args.python, __file__, "--out", str(out), "--child", str(elements), str(dt)],
+                             capture_output=True, text=True, check=True)
+        r = json.loads(run.stdout.strip().splitlines()[-1])
+        t = np.asarray(r["time"])
+        v, a = (np.interp(t_ref, t, np.asarray(r[k])) for k in ("vy", "ay"))
+        point = {"peer": f"exudyn {r['exudyn']} ANCFCable2D", "elements": elements, "dofs": r["dofs"], "dt_s": dt,
+                 "wall_s": r["wall_s"], "r2_v": r_squared(v, v_ref), "r2_a": r_squared(a, a_ref)}
+        points.append(point)
+        log(f"peers: {elements:3d} elements, dt {dt:g} s: {r['wall_s']:.3f} s, R²(V) {point['r2_v']:.6f}, "
+            f"R²(A) {point['r2_a']:.5f} against {name}")
+    write_json(out / "peers.json", {"machine": machine(), "reference": name, "points": points})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
