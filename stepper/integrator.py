@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import block_diag
 
+from stepper.blas import serial_blas
 from stepper.bordered_newton import BorderedNewton
 from stepper.history import HISTORIES, first_sample, samples_held
 from stepper.newmark import Newmark
@@ -326,6 +327,7 @@ def conserve_momenta(problem: Problem, nm: Newmark, t, Q_old, dQ_old, Q, dQ):
     return dQ
 
 
+@serial_blas()
 def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(), observe=None,
         progress=None):
     """Integrate from t = 0 to ``duration``; ``observe(step, t, Q, dQ, ddQ)`` after each step.
