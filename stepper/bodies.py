@@ -66,6 +66,8 @@ class FloatingBody:
             empty if self.K_spin is None else self.K_spin))
         self._no_coupling = np.zeros(0)
         self._points, self._shapes = np.zeros((0, 2)), np.zeros((0, 2, self.coords.n))
+        self._body_frame = np.zeros(0, dtype=bool)
+        self._loads_at = (None,)  # (t, forces, torque) of the last evaluation
 
     n_frame = 3  # R, theta
 
@@ -75,12 +77,15 @@ class FloatingBody:
 
     def add_force(self, force: PointForce) -> None:
         self.forces.append(force)
+        self._body_frame = np.append(self._body_frame, force.frame == "body")
+        self._loads_at = (None,)
         h = self.point(*force.point)
         self._points = np.vstack([self._points, h.p0[None]])
         self._shapes = np.ascontiguousarray(np.concatenate([self._shapes, h.N[None]]))
 
     def add_torque(self, torque) -> None:
         self.torques.append(torque)
+        self._loads_at = (None,)
 
     def point(self, x: float, y: float = 0.0) -> PointHandle:
         if self.body is None:  # rigid
@@ -111,18 +116,23 @@ class FloatingBody:
         return (Q[2], Q[3:]) if self.floating else (self.theta0, np.zeros(self.coords.n))
 
     def _loads(self, t, Q):
-        """Point forces (inertial, N) at time t, and the torque (N m)."""
-        forces = np.zeros((len(self.forces), 2))
-        for i, force in enumerate(self.forces):
-            forces[i] = force.magnitude(t) * np.asarray(force.direction, float)
-            if force.frame == "body":
-                forces[i] = ff.rotation(Q[2]) @ forces[i]
-        return forces, sum(torque.magnitude(t) for torque in self.torques)
+        """Point forces (inertial, N) at time t, and the torque (N m). The time functions are
+        evaluated once per time (the Newton iterations and the momentum balance ask again)."""
+        if self._loads_at[0] != t:
+            forces = np.zeros((len(self.forces), 2))
+            for i, force in enumerate(self.forces):
+                forces[i] = force.magnitude(t) * np.asarray(force.direction, float)
+            self._loads_at = (t, forces, float(sum(torque.magnitude(t) for torque in self.torques)))
+        _, forces, torque = self._loads_at
+        if self._body_frame.any():
+            forces = forces.copy()
+            forces[self._body_frame] = forces[self._body_frame] @ ff.rotation(Q[2]).T
+        return forces, torque
 
     def generalized_force(self, t, Q):
         forces, torque = self._loads(t, Q)
         return ff._generalized_force(*self.inertia.arrays, *self._frame(Q), self._points, self._shapes, forces,
-                                     float(torque), self.g)
+                                     torque, self.g)
 
     def newton_terms(self, t, Q, dQ, ddQ, nm, coupling=None):
         """Eq. 12 (or 15) as r = M Qdd + K Q - Q_v - F, and Newton's matrix c_a M + c_v D + K in

@@ -189,18 +189,24 @@ def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
     return r, v, a
 
 
+@kernel
+def _momentum_matrix(M, I0, S1, Q):
+    R = Q[:2]
+    c = rotation(Q[2]) @ (I0 + S1 @ Q[3:])  # m * (centre of mass - frame origin)
+    Pi = np.zeros((3, M.shape[1]))
+    Pi[:2] = M[:2]
+    Pi[2] = R[0] * M[1] - R[1] * M[0]
+    Pi[2, 0] -= c[1]
+    Pi[2, 1] += c[0]
+    Pi[2, 2:] += M[2, 2:]
+    return Pi
+
+
 def momentum_matrix(M: np.ndarray, inertia: Inertia, Q: np.ndarray) -> np.ndarray:
     """Pi (3 x n): [linear momentum (N s); angular momentum about the inertial origin (N m s)]
     = Pi Qdot, i.e. p = M_R. Qdot and J = R x p + (A m1) x Rdot + M_theta. Qdot.
     ``M``: the mass matrix or just its frame rows (mass_rows)."""
-    R = Q[:2]
-    c = rotation(Q[2]) @ first_moment(inertia, Q[3:])  # m * (centre of mass - frame origin)
-    Pi = np.zeros((3, M.shape[1]))
-    Pi[:2] = M[:2]
-    Pi[2] = R[0] * M[1] - R[1] * M[0]
-    Pi[2, :2] += [-c[1], c[0]]
-    Pi[2, 2:] += M[2, 2:]
-    return Pi
+    return _momentum_matrix(M, inertia.I0, inertia.S1, Q)
 
 
 def momenta(M: np.ndarray, inertia: Inertia, Q: np.ndarray, dQ: np.ndarray) -> tuple[np.ndarray, float]:

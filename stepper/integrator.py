@@ -310,21 +310,30 @@ def project_rates(problem: Problem, t, Q, dQ, ddQ):
     return dQ, ddQ
 
 
-def conserve_momenta(problem: Problem, nm: Newmark, t, Q_old, dQ_old, Q, dQ):
+class MomentumBalance:
     """Free floating bodies (no joints): correct the frame velocities so that linear and
     angular momentum change by exactly the trapezoidal impulse of the external loads.
     Newmark's rule conserves neither on Eq. 12 (the error is O(dt^2), 6e-6 relative on
     the paper beam); this projection onto the momentum balance (Hairer, Lubich & Wanner,
-    IV.4) removes it. Elastic rates are left alone, so IBS and FFR stay identical."""
-    dQ = dQ.copy()
-    for body, sl in zip(problem.bodies, problem.slices):
-        if not (hasattr(body, "momentum_matrix") and body.floating):
-            continue
-        target = (body.momentum_matrix(Q_old[sl]) @ dQ_old[sl]
-                  + nm.dt / 2 * (body.momentum_rate(t - nm.dt, Q_old[sl]) + body.momentum_rate(t, Q[sl])))
-        Pi = body.momentum_matrix(Q[sl])
-        dQ[sl.start:sl.start + 3] += np.linalg.solve(Pi[:, :3], target - Pi @ dQ[sl])
-    return dQ
+    IV.4) removes it. Elastic rates are left alone, so IBS and FFR stay identical. Each
+    body's momentum and load rate at the last step are kept for the next."""
+
+    def __init__(self, problem: Problem, nm: Newmark, t, Q, dQ):
+        self.dt = nm.dt
+        self.bodies = [(b, sl) for b, sl in zip(problem.bodies, problem.slices)
+                       if hasattr(b, "momentum_matrix") and b.floating]
+        self.last = [(b.momentum_matrix(Q[sl]) @ dQ[sl], b.momentum_rate(t, Q[sl])) for b, sl in self.bodies]
+
+    def correct(self, t, Q, dQ):
+        dQ = dQ.copy()
+        for i, (body, sl) in enumerate(self.bodies):
+            momentum, rate = self.last[i]
+            new_rate = body.momentum_rate(t, Q[sl])
+            Pi = body.momentum_matrix(Q[sl])
+            dQ[sl.start:sl.start + 3] += np.linalg.solve(Pi[:, :3], momentum + self.dt / 2 * (rate + new_rate)
+                                                         - Pi @ dQ[sl])
+            self.last[i] = (Pi @ dQ[sl], new_rate)
+        return dQ
 
 
 @serial_blas()
@@ -354,6 +363,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     lam = problem.multipliers / scale
     iterations, max_violation = 0, 0.0
     newton_system = BorderedNewton(problem)
+    balance = MomentumBalance(problem, nm, 0.0, Q, dQ) if problem.conserve_momenta and not m else None
     for step in range(1, n_steps + 1):
         t = step * nm.dt
         a_int, v_int = nm.history_terms(Q, dQ, ddQ)
@@ -385,11 +395,10 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
         else:
             raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations, changes,
                                 newton.threshold(Qn), float(np.max(np.abs(Qn))))
-        Q_old, dQ_old = Q, dQ
         Q = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
         ddQ, dQ = nm.new_rates(Q, a_int, v_int)
-        if problem.conserve_momenta and not m:
-            dQ = conserve_momenta(problem, nm, t, Q_old, dQ_old, Q, dQ)
+        if balance:
+            dQ = balance.correct(t, Q, dQ)
         if m:
             dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ)
             # reactions consistent with the projected accelerations (second order in dt)
