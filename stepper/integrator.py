@@ -194,6 +194,8 @@ class Problem:
         for j in self.joints:
             j.bind(self)
         self.n_constraints = sum(j.n_eq for j in self.joints)
+        ends = np.cumsum([j.n_eq for j in self.joints], dtype=int)
+        self.joint_rows = [slice(int(e - j.n_eq), int(e)) for j, e in zip(self.joints, ends)]
         self.multipliers = np.zeros(self.n_constraints)
 
     def split(self, v):
@@ -203,7 +205,10 @@ class Problem:
         return np.concatenate([j.value(t, Q) for j in self.joints]) if self.joints else np.zeros(0)
 
     def constraint_jacobian(self, t, Q):
-        return np.vstack([j.jacobian(t, Q) for j in self.joints]) if self.joints else np.zeros((0, self.n))
+        C_Q = np.zeros((self.n_constraints, self.n))
+        for j, rows in zip(self.joints, self.joint_rows):
+            j.add_jacobian(C_Q[rows], t, Q)
+        return C_Q
 
     def constraint_time_derivatives(self, t):
         if not self.joints:
@@ -221,6 +226,10 @@ class Problem:
 
     def mass_matrix(self, Q):
         return block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(self.bodies, self.split(Q))])
+
+    def frame_mass_matrix(self, Q):
+        """The mass matrix's rows and columns of the frame coordinates (rigid_mask)."""
+        return block_diag(*[b.mass_matrix(Qb)[:b.n_frame, :b.n_frame] for b, Qb in zip(self.bodies, self.split(Q))])
 
     def rigid_mask(self):
         """The frame coordinates (R, theta, or a point mass's R), not the elastic ones."""
@@ -291,15 +300,15 @@ def initial_accelerations(problem: Problem, t0, Q, dQ):
     return sol[: problem.n]
 
 
-def project_rates(problem: Problem, t, Q, dQ, ddQ):
+def project_rates(problem: Problem, t, Q, dQ, ddQ, C_Q):
     """Mass-orthogonal projection of the frame velocities and accelerations onto the
     constraints' first and second derivatives (Eq. 24, 25), after each step (Bayo & Ledesma
     1996). Index-3 Newmark with gamma = 1/2 leaves the velocity constraint violated by an
     undamped, sign-flipping error that shows as energy error; this removes it. Elastic
-    rates are left alone: in floating IBS they belong to the convolution."""
+    rates are left alone: in floating IBS they belong to the convolution. ``C_Q``: the
+    constraint Jacobian at (t, Q)."""
     f = problem.rigid_mask()
-    M = problem.mass_matrix(Q)[np.ix_(f, f)]
-    C_Q = problem.constraint_jacobian(t, Q)
+    M = problem.frame_mass_matrix(Q)
     C_t, _ = problem.constraint_time_derivatives(t)
     Cf = C_Q[:, f]
     MinvCT = np.linalg.solve(M, Cf.T)
@@ -400,11 +409,12 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
         if balance:
             dQ = balance.correct(t, Q, dQ)
         if m:
-            dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ)
+            C_Q = problem.constraint_jacobian(t, Q)
+            dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ, C_Q)
             # reactions consistent with the projected accelerations (second order in dt)
             r = np.concatenate([c.residual(t, xb, *p) for c, xb, p in
                                 zip(problem.coordinates, x, zip(problem.split(Q), problem.split(dQ), problem.split(ddQ)))])
-            problem.multipliers = np.linalg.lstsq(problem.constraint_jacobian(t, Q).T, -r, rcond=None)[0]
+            problem.multipliers = np.linalg.lstsq(C_Q.T, -r, rcond=None)[0]
         for c, xb, Qb in zip(problem.coordinates, x, problem.split(Q)):
             c.commit(xb, Qb)
         if m:

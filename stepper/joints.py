@@ -1,7 +1,8 @@
 """Joints as constraint equations C(Q, t) = 0 with analytic Jacobians (paper Eq. 23-24).
 
 A joint is bound to a Problem (``bind``) to find its bodies' coordinate slices; then
-``value(t, Q)`` gives C, ``jacobian(t, Q)`` gives C_Q (rows over all of Q) and
+``value(t, Q)`` gives C, ``add_jacobian(out, t, Q)`` adds C_Q into its rows ``out`` (over
+all of Q, zero where it has no entries) and
 ``time_derivatives(t)`` gives (C_t, C_tt) for drivers. Points on flexible bodies move with
 the deformation: their Jacobian includes the elastic coordinates (Eq. 9).
 """
@@ -28,19 +29,17 @@ class _PointJoint:
                 raise ValueError(f"joint {self.name!r} names unknown body {bp.body!r}; bodies: {names}")
             i = names.index(bp.body)
             body = problem.bodies[i]
-            self._where.append((body, problem.slices[i], body.point(*bp.point)))
-        self.n_total = problem.n
+            self._where.append((body, problem.slices[i], body.point(*bp.point), np.zeros(body.n)))
 
     def _position(self, k, Q):
-        body, sl, h = self._where[k]
-        Qb = Q[sl]
-        return body.point_state(h, Qb, np.zeros_like(Qb), np.zeros_like(Qb))[0]
+        body, sl, h, at_rest = self._where[k]
+        return body.point_state(h, Q[sl], at_rest, at_rest)[0]
 
-    def _jacobian(self, k, Q):
-        body, sl, h = self._where[k]
-        J = np.zeros((2, self.n_total))
-        J[:, sl] = body.point_jacobian(h, Q[sl])
-        return J
+    def _add_point_jacobian(self, out, k, Q, sign=1.0, direction=None):
+        """out[:, body's columns] += sign * d(point k)/dQ, or its component along ``direction``."""
+        body, sl, h, _ = self._where[k]
+        J = body.point_jacobian(h, Q[sl])
+        out[:, sl] += sign * (J if direction is None else direction @ J)
 
     def time_derivatives(self, t):
         return np.zeros(self.n_eq), np.zeros(self.n_eq)
@@ -63,9 +62,10 @@ class Revolute(_PointJoint):
         other = np.asarray(self.ground, float) if self.b is None else self._position(1, Q)
         return self._position(0, Q) - other
 
-    def jacobian(self, t, Q):
-        J = self._jacobian(0, Q)
-        return J if self.b is None else J - self._jacobian(1, Q)
+    def add_jacobian(self, out, t, Q):
+        self._add_point_jacobian(out, 0, Q)
+        if self.b is not None:
+            self._add_point_jacobian(out, 1, Q, -1.0)
 
 
 @dataclass
@@ -90,8 +90,8 @@ class PointOnLine(_PointJoint):
     def value(self, t, Q):
         return np.array([self.normal @ (self._position(0, Q) - np.asarray(self.origin, float))])
 
-    def jacobian(self, t, Q):
-        return self.normal[None, :] @ self._jacobian(0, Q)
+    def add_jacobian(self, out, t, Q):
+        self._add_point_jacobian(out, 0, Q, direction=self.normal)
 
 
 @dataclass
@@ -111,15 +111,12 @@ class AngleDriver:
             raise ValueError(f"driver {self.name!r} names unknown body {self.body!r}; bodies: {names}")
         i = names.index(self.body)
         self.index = problem.slices[i].start + 2  # theta of a floating or rigid body
-        self.n_total = problem.n
 
     def value(self, t, Q):
         return np.array([Q[self.index] - self.angle(t)])
 
-    def jacobian(self, t, Q):
-        J = np.zeros((1, self.n_total))
-        J[0, self.index] = 1.0
-        return J
+    def add_jacobian(self, out, t, Q):
+        out[0, self.index] += 1.0
 
     def time_derivatives(self, t):
         return np.array([-self.rate(t)]), np.array([-self.acceleration(t)])
@@ -151,8 +148,8 @@ class Weld(_PointJoint):
         return np.concatenate([self._position(0, Q) - self._position(1, Q),
                                [Q[self._theta[1]] - Q[self._theta[0]] - self.angle]])
 
-    def jacobian(self, t, Q):
-        J = np.zeros((3, self.n_total))
-        J[:2] = self._jacobian(0, Q) - self._jacobian(1, Q)
-        J[2, self._theta[1]], J[2, self._theta[0]] = 1.0, -1.0
-        return J
+    def add_jacobian(self, out, t, Q):
+        self._add_point_jacobian(out[:2], 0, Q)
+        self._add_point_jacobian(out[:2], 1, Q, -1.0)
+        out[2, self._theta[1]] += 1.0
+        out[2, self._theta[0]] -= 1.0
