@@ -8,7 +8,9 @@ steps) and the slider-crank (0.5 s, 5000 steps) at dt = 1e-4 s, methods linear /
 and ibs-reduced with k = 3, 5, 8, 12, 16. "cold" is the first process on an empty numba
 cache (the JIT compilation of stepper's kernels is in its set-up time), "warm" the same run
 again; "python" runs the same kernels uncompiled (FIBS_NO_JIT=1) for the ratio. Body files
-come from the cache (generated first, not timed). Also: the paper beam's `ibs` over 1.6 s
+come from the cache (generated first, not timed). On a shared machine the wall times carry the
+other processes' load: ``run_cpu_s`` (this process's CPU time over the run, all its threads)
+is the steadier measure of the work. Also: the paper beam's `ibs` over 1.6 s
 against 0.8 s (the history sum is O(N log N)).
 
 Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per body).
@@ -50,11 +52,12 @@ def child(example, method, k, duration):
     spec = SPECS[example]
     body = example_body(spec.body, method, k, spec.dt, duration)
     ex = spec.build(body, method, spec.dt, duration)
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     out = simulate(ex.problem, Newmark(spec.dt), duration, ex.sensors, method, show_progress=False)
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     unknowns = {b.name: b.n for b in ex.problem.bodies}
     print(json.dumps({"setup_s": t1 - t0, "steps_s": out.stats["wall_s"], "run_s": t2 - t1, "total_s": t2 - t0,
+                      "run_cpu_s": c2 - c1,
                       "steps": out.stats["steps"], "mean_iterations": out.stats["mean_iterations"],
                       "us_per_step": 1e6 * out.stats["wall_s"] / out.stats["steps"],
                       "peak_rss_bytes": peak_rss_bytes(),
@@ -142,7 +145,8 @@ def main(argv=None):
                 r[mode] = run_child(example, method, k, duration, mode_env)
             w = r["warm"]
             log(f"step_cost [{i}/{len(configs)}] {example} {label(method, k)}: warm {w['steps_s']:.3f} s "
-                f"({w['us_per_step']:.0f} us/step, {w['mean_iterations']:.2f} it/step), cold set-up "
+                f"({w['us_per_step']:.0f} us/step, cpu {w['run_cpu_s']:.3f} s, {w['mean_iterations']:.2f} it/step), "
+                f"cold set-up "
                 f"{r['cold']['setup_s']:.2f} s, peak {w['peak_rss_bytes'] / 1e6:.0f} MB"
                 + (f", python {r['python']['steps_s']:.3f} s" if "python" in r else ""))
             results.append(r)
