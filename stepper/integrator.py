@@ -25,7 +25,8 @@ class NewtonSettings:
 
     tolerance: float = 1e-12  # m or rad
     max_iterations: int = 25
-    refresh_after: int = 2  # iterations of a step after which the frozen elastic blocks are refactored
+    refresh_after: int = 2  # iterations of a step after which the frozen elastic blocks are refactored,
+    refresh_interval: int = 10  # if they are at least this many steps old (an inverse costs more than an iteration)
     relative: float = 1e-12  # of the largest |coordinate|
 
     def threshold(self, Q) -> float:
@@ -372,6 +373,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     lam = problem.multipliers / scale
     iterations, max_violation = 0, 0.0
     newton_system = BorderedNewton(problem)
+    refreshed = 1  # the step whose iterate the frozen blocks are from
     balance = MomentumBalance(problem, nm, 0.0, Q, dQ) if problem.conserve_momenta and not m else None
     for step in range(1, n_steps + 1):
         t = step * nm.dt
@@ -385,8 +387,9 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
             parts = list(zip(problem.coordinates, x, problem.split(Qn), problem.split(dQn), problem.split(ddQn)))
             terms = [c.newton_terms(t, *p, nm) for c, *p in parts]
             r = np.concatenate([tb[0] for tb in terms])
-            if it == newton.refresh_after or (step == 1 and it == 0):  # slow: refactor the frozen blocks
-                newton_system.refresh(t, parts, nm)
+            if (step == 1 and it == 0) or (it == newton.refresh_after and step - refreshed >= newton.refresh_interval):
+                newton_system.refresh(t, parts, nm)  # slow: refactor the frozen blocks
+                refreshed = step
             C_Q = C_x = None
             if m:
                 C_Q = problem.constraint_jacobian(t, Qn)
