@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import block_diag
 
+from stepper.blas import serial_blas
 from stepper.bordered_newton import BorderedNewton
 from stepper.history import HISTORIES, first_sample, samples_held
 from stepper.newmark import Newmark
@@ -24,7 +25,8 @@ class NewtonSettings:
 
     tolerance: float = 1e-12  # m or rad
     max_iterations: int = 25
-    refresh_after: int = 2  # iterations of a step after which the frozen elastic blocks are refactored
+    refresh_after: int = 2  # iterations of a step after which the frozen elastic blocks are refactored,
+    refresh_interval: int = 10  # if they are at least this many steps old (an inverse costs more than an iteration)
     relative: float = 1e-12  # of the largest |coordinate|
 
     def threshold(self, Q) -> float:
@@ -193,6 +195,8 @@ class Problem:
         for j in self.joints:
             j.bind(self)
         self.n_constraints = sum(j.n_eq for j in self.joints)
+        ends = np.cumsum([j.n_eq for j in self.joints], dtype=int)
+        self.joint_rows = [slice(int(e - j.n_eq), int(e)) for j, e in zip(self.joints, ends)]
         self.multipliers = np.zeros(self.n_constraints)
 
     def split(self, v):
@@ -202,7 +206,10 @@ class Problem:
         return np.concatenate([j.value(t, Q) for j in self.joints]) if self.joints else np.zeros(0)
 
     def constraint_jacobian(self, t, Q):
-        return np.vstack([j.jacobian(t, Q) for j in self.joints]) if self.joints else np.zeros((0, self.n))
+        C_Q = np.zeros((self.n_constraints, self.n))
+        for j, rows in zip(self.joints, self.joint_rows):
+            j.add_jacobian(C_Q[rows], t, Q)
+        return C_Q
 
     def constraint_time_derivatives(self, t):
         if not self.joints:
@@ -220,6 +227,10 @@ class Problem:
 
     def mass_matrix(self, Q):
         return block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(self.bodies, self.split(Q))])
+
+    def frame_mass_matrix(self, Q):
+        """The mass matrix's rows and columns of the frame coordinates (rigid_mask)."""
+        return block_diag(*[b.mass_matrix(Qb)[:b.n_frame, :b.n_frame] for b, Qb in zip(self.bodies, self.split(Q))])
 
     def rigid_mask(self):
         """The frame coordinates (R, theta, or a point mass's R), not the elastic ones."""
@@ -290,15 +301,15 @@ def initial_accelerations(problem: Problem, t0, Q, dQ):
     return sol[: problem.n]
 
 
-def project_rates(problem: Problem, t, Q, dQ, ddQ):
+def project_rates(problem: Problem, t, Q, dQ, ddQ, C_Q):
     """Mass-orthogonal projection of the frame velocities and accelerations onto the
     constraints' first and second derivatives (Eq. 24, 25), after each step (Bayo & Ledesma
     1996). Index-3 Newmark with gamma = 1/2 leaves the velocity constraint violated by an
     undamped, sign-flipping error that shows as energy error; this removes it. Elastic
-    rates are left alone: in floating IBS they belong to the convolution."""
+    rates are left alone: in floating IBS they belong to the convolution. ``C_Q``: the
+    constraint Jacobian at (t, Q)."""
     f = problem.rigid_mask()
-    M = problem.mass_matrix(Q)[np.ix_(f, f)]
-    C_Q = problem.constraint_jacobian(t, Q)
+    M = problem.frame_mass_matrix(Q)
     C_t, _ = problem.constraint_time_derivatives(t)
     Cf = C_Q[:, f]
     MinvCT = np.linalg.solve(M, Cf.T)
@@ -309,23 +320,33 @@ def project_rates(problem: Problem, t, Q, dQ, ddQ):
     return dQ, ddQ
 
 
-def conserve_momenta(problem: Problem, nm: Newmark, t, Q_old, dQ_old, Q, dQ):
+class MomentumBalance:
     """Free floating bodies (no joints): correct the frame velocities so that linear and
     angular momentum change by exactly the trapezoidal impulse of the external loads.
     Newmark's rule conserves neither on Eq. 12 (the error is O(dt^2), 6e-6 relative on
     the paper beam); this projection onto the momentum balance (Hairer, Lubich & Wanner,
-    IV.4) removes it. Elastic rates are left alone, so IBS and FFR stay identical."""
-    dQ = dQ.copy()
-    for body, sl in zip(problem.bodies, problem.slices):
-        if not (hasattr(body, "momentum_matrix") and body.floating):
-            continue
-        target = (body.momentum_matrix(Q_old[sl]) @ dQ_old[sl]
-                  + nm.dt / 2 * (body.momentum_rate(t - nm.dt, Q_old[sl]) + body.momentum_rate(t, Q[sl])))
-        Pi = body.momentum_matrix(Q[sl])
-        dQ[sl.start:sl.start + 3] += np.linalg.solve(Pi[:, :3], target - Pi @ dQ[sl])
-    return dQ
+    IV.4) removes it. Elastic rates are left alone, so IBS and FFR stay identical. Each
+    body's momentum and load rate at the last step are kept for the next."""
+
+    def __init__(self, problem: Problem, nm: Newmark, t, Q, dQ):
+        self.dt = nm.dt
+        self.bodies = [(b, sl) for b, sl in zip(problem.bodies, problem.slices)
+                       if hasattr(b, "momentum_matrix") and b.floating]
+        self.last = [(b.momentum_matrix(Q[sl]) @ dQ[sl], b.momentum_rate(t, Q[sl])) for b, sl in self.bodies]
+
+    def correct(self, t, Q, dQ):
+        dQ = dQ.copy()
+        for i, (body, sl) in enumerate(self.bodies):
+            momentum, rate = self.last[i]
+            new_rate = body.momentum_rate(t, Q[sl])
+            Pi = body.momentum_matrix(Q[sl])
+            dQ[sl.start:sl.start + 3] += np.linalg.solve(Pi[:, :3], momentum + self.dt / 2 * (rate + new_rate)
+                                                         - Pi @ dQ[sl])
+            self.last[i] = (Pi @ dQ[sl], new_rate)
+        return dQ
 
 
+@serial_blas()
 def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(), observe=None,
         progress=None):
     """Integrate from t = 0 to ``duration``; ``observe(step, t, Q, dQ, ddQ)`` after each step.
@@ -352,6 +373,8 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     lam = problem.multipliers / scale
     iterations, max_violation = 0, 0.0
     newton_system = BorderedNewton(problem)
+    refreshed = 1  # the step whose iterate the frozen blocks are from
+    balance = MomentumBalance(problem, nm, 0.0, Q, dQ) if problem.conserve_momenta and not m else None
     for step in range(1, n_steps + 1):
         t = step * nm.dt
         a_int, v_int = nm.history_terms(Q, dQ, ddQ)
@@ -364,8 +387,9 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
             parts = list(zip(problem.coordinates, x, problem.split(Qn), problem.split(dQn), problem.split(ddQn)))
             terms = [c.newton_terms(t, *p, nm) for c, *p in parts]
             r = np.concatenate([tb[0] for tb in terms])
-            if it == newton.refresh_after or (step == 1 and it == 0):  # slow: refactor the frozen blocks
-                newton_system.refresh(t, parts, nm)
+            if (step == 1 and it == 0) or (it == newton.refresh_after and step - refreshed >= newton.refresh_interval):
+                newton_system.refresh(t, parts, nm)  # slow: refactor the frozen blocks
+                refreshed = step
             C_Q = C_x = None
             if m:
                 C_Q = problem.constraint_jacobian(t, Qn)
@@ -383,17 +407,17 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
         else:
             raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations, changes,
                                 newton.threshold(Qn), float(np.max(np.abs(Qn))))
-        Q_old, dQ_old = Q, dQ
         Q = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
         ddQ, dQ = nm.new_rates(Q, a_int, v_int)
-        if problem.conserve_momenta and not m:
-            dQ = conserve_momenta(problem, nm, t, Q_old, dQ_old, Q, dQ)
+        if balance:
+            dQ = balance.correct(t, Q, dQ)
         if m:
-            dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ)
+            C_Q = problem.constraint_jacobian(t, Q)
+            dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ, C_Q)
             # reactions consistent with the projected accelerations (second order in dt)
             r = np.concatenate([c.residual(t, xb, *p) for c, xb, p in
                                 zip(problem.coordinates, x, zip(problem.split(Q), problem.split(dQ), problem.split(ddQ)))])
-            problem.multipliers = np.linalg.lstsq(problem.constraint_jacobian(t, Q).T, -r, rcond=None)[0]
+            problem.multipliers = np.linalg.lstsq(C_Q.T, -r, rcond=None)[0]
         for c, xb, Qb in zip(problem.coordinates, x, problem.split(Q)):
             c.commit(xb, Qb)
         if m:
