@@ -4,6 +4,7 @@ Offline subcommands (``irf``) import DOLFINx lazily; ``run``, ``info`` and ``com
 only numpy, scipy and h5py once the body files exist.
 """
 import argparse
+import json
 import math
 import sys
 from pathlib import Path
@@ -63,7 +64,8 @@ def _floats(text):
 
 def cmd_irf(args):
     from fibs.presets import BODIES, build_fe_model
-    from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
+    from irf_gen.body_builder import SPARSE_MODES, IRFSettings, MeasuredSettings, build_body, write_body_file
+    from irf_gen.stages import Stages
     from stepper.progress import Progress
 
     spec = BODIES[args.body]
@@ -75,11 +77,14 @@ def cmd_irf(args):
         measured = MeasuredSettings(coordinates=args.measured_on, rate=args.measured_rate,
                                     record_length=args.measured_length, snr_db=args.measured_snr,
                                     seed=args.measured_seed, lowpass_hz=args.measured_lowpass)
-    model = build_fe_model(spec, args.model, args.elements, args.element_size)
+    stages = Stages()
+    model = build_fe_model(spec, args.model, args.elements, args.element_size, stages=stages)
     sets = ("reduction",) if args.no_full_irf else ("full", "reduction")
     body = build_body(model, spec.reference_conditions, settings, args.reduce, measured, name=args.body,
-                      progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets)
-    write_body_file(args.out, body, command=" ".join(sys.argv))
+                      progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets,
+                      modes=args.modes or SPARSE_MODES, stages=stages)
+    with stages("write", str(args.out)):
+        write_body_file(args.out, body, command=" ".join(sys.argv))
     print(info_text(args.out))
 
 
@@ -92,7 +97,8 @@ def info_text(path) -> str:
                  f"  body {a.get('name', '(unnamed)')!r}: {a['model']} model, length {a['length']:g} m, mass {a['mass']:.6g} kg",
                  f"  material {a.get('material', '(not recorded)')}",
                  f"  reference conditions {a['reference_conditions']}; {body.dof_node.size} free-free dofs, "
-                 f"{full.n} flexible dofs",
+                 f"{full.n} flexible dofs" + (" (a sparse set: no n x n matrices stored, the lowest "
+                                              f"{full.frequencies_hz.size} frequencies)" if full.sparse else ""),
                  "  first frequencies of the auxiliary structure (Hz): "
                  + ", ".join(f"{f:.4g}" for f in full.frequencies_hz[:5])]
         for cs in body.sets.values():
@@ -115,6 +121,9 @@ def info_text(path) -> str:
             lines.append(f"  identified realization ({_optional(r.attrs, 'method')}): order {_optional(r.attrs, 'order')} "
                          f"from ERA of order {_optional(r.attrs, 'era_order')}, modes (Hz) "
                          + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:6]))
+        if "stages" in a:
+            lines.append("  stages (wall, peak RSS): " + ", ".join(
+                f"{r['stage']} {r['wall_s']:.3g} s {r['peak_rss_bytes'] / 2**20:.0f} MiB" for r in json.loads(a["stages"])))
         lines.append(f"  provenance: code {_optional(a, 'code_version')}, created {_optional(a, 'created')}, "
                      f"mesh sha256 {a['mesh_hash'][:12] if 'mesh_hash' in a else _optional(a, 'mesh_hash')}")
         return "\n".join(lines)
@@ -274,6 +283,8 @@ def parser():
     irf.add_argument("--model", choices=["beam", "solid"], default="beam")
     irf.add_argument("--element-size", type=POSITIVE, help="solid mesh size, m (default the radius)")
     irf.add_argument("--no-full-irf", action="store_true", help="IRFs for the reduced coordinates only")
+    irf.add_argument("--modes", type=COUNT, help="frequencies a sparse full set (a solid above 2000 dofs) "
+                     "stores: the lowest (default 12)")
     irf.add_argument("--measured", action="store_true", help="add measured-style IRFs")
     irf.add_argument("--measured-on", choices=["full", "reduction"], default="reduction")
     irf.add_argument("--measured-rate", type=POSITIVE, help="sampling rate, Hz (default 1/dt)")

@@ -29,7 +29,8 @@ PAPER_COUPLER = BeamSpec(0.3, 3e-3, 200e9, 7870.0, 0.3, "euler-bernoulli")
 BODIES = {"paper-beam": PAPER_BEAM, "paper-coupler": PAPER_COUPLER}
 
 
-def build_fe_model(spec: BeamSpec, model: str = "beam", elements: int | None = None, element_size: float | None = None):
+def build_fe_model(spec: BeamSpec, model: str = "beam", elements: int | None = None, element_size: float | None = None,
+                   stages=None):
     """The FE model of a spec (imports DOLFINx: offline side only)."""
     if model == "beam":
         from irf_gen.beam_model import planar_beam_model
@@ -40,7 +41,7 @@ def build_fe_model(spec: BeamSpec, model: str = "beam", elements: int | None = N
         from irf_gen.solid_model import solid_beam_model
 
         return solid_beam_model(spec.length, spec.radius, spec.E, spec.rho, spec.nu,
-                                element_size or spec.radius, degree=2, order=2)
+                                element_size or spec.radius, degree=2, order=2, stages=stages)
     raise ValueError(f"--model must be 'beam' or 'solid', got {model!r}")
 
 

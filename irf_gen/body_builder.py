@@ -12,7 +12,10 @@ from irf_gen.fe_model import FEModel
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
 from irf_gen.reduction import reduction
-from irf_gen.reference_conditions import constrained_basis, reference_constraints
+from irf_gen.reference_conditions import (constrained_basis, free_free_modes, reference_constraints, rigid_modes,
+                                         unheld_rigid_modes)
+from irf_gen.sparse_modes import lowest_eigenvalues
+from irf_gen.stages import Stages
 from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, VERSION
 from stepper.damping import damping_matrix, describe
 from stepper.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
@@ -62,40 +65,122 @@ def code_version() -> str:
     return f"0.1.0+{rev}" if rev else "0.1.0"
 
 
+DENSE_LIMIT = 2000  # coordinates: above it the full set is sparse (a dense n x n is 32 MB at 2000, eigh O(n^3))
+SPARSE_MODES = 12  # frequencies a sparse full set stores by default: the lowest ones
+SQUARE_KEYS = ("M_ff", "K_ff", "S2", "S3")  # the n x n entries of a coordinate set
+
+
+def _irf_data(M, K, irf: IRFSettings, progress=None) -> dict:
+    if irf.method == "newmark":
+        H = newmark_irf(M, K, irf.dt, irf.n_samples, progress=progress, C=damping_matrix(M, K, irf.damping))
+    else:
+        H = modal_irf(M, K, irf.dt, irf.n_samples, damping_ratio=irf.modal_ratios(normal_modes(M, K)[0]))
+    return {"H": H, "H_attrs": {"dt": irf.dt, "method": irf.method, "duration": irf.duration,
+                                "newmark_beta": IRF_BETA, "newmark_gamma": IRF_GAMMA,
+                                "damping": describe(irf.damping), "sample_time": "(j - 1/2) dt, H_0 = 0",
+                                "units": "m/(N s)"}}
+
+
+def _dense(A) -> np.ndarray:
+    return A.toarray() if sp.issparse(A) else np.asarray(A)
+
+
 def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None) -> dict:
-    """Everything the stepper needs for one basis of elastic coordinates."""
+    """Everything the stepper needs for one basis of elastic coordinates, dense (small sets)."""
     data = floating_frame_inertia(model, basis)
+    for key in SQUARE_KEYS:
+        data[key] = _dense(data[key])
     w, _ = normal_modes(data["M_ff"], data["K_ff"])
     data["frequencies_hz"] = w / (2 * np.pi)
     data["basis"] = basis
     if model.K_geometric is not None:
-        B = basis.toarray() if sp.issparse(basis) else np.asarray(basis)
-        data["K_geometric"] = B.T @ (model.K_geometric @ B)
+        data["K_geometric"] = _dense(basis.T @ (model.K_geometric @ basis))
     if irf is not None:
-        M, K = data["M_ff"], data["K_ff"]
-        if irf.method == "newmark":
-            data["H"] = newmark_irf(M, K, irf.dt, irf.n_samples, progress=progress, C=damping_matrix(M, K, irf.damping))
-        else:
-            data["H"] = modal_irf(M, K, irf.dt, irf.n_samples, damping_ratio=irf.modal_ratios(normal_modes(M, K)[0]))
-        data["H_attrs"] = {"dt": irf.dt, "method": irf.method, "duration": irf.duration,
-                           "newmark_beta": IRF_BETA, "newmark_gamma": IRF_GAMMA,
-                           "damping": describe(irf.damping), "sample_time": "(j - 1/2) dt, H_0 = 0",
-                           "units": "m/(N s)"}
+        data.update(_irf_data(data["M_ff"], data["K_ff"], irf, progress))
     return data
+
+
+def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_conditions: str, modes: int,
+                          stages=None) -> dict:
+    """A large full set by sparse products: its inertia vectors and its lowest ``modes``
+    frequencies (SLEPc shift-invert); its n x n matrices are left out of the body file (they
+    are basis^T free/M basis etc., docs/file-format.md), so it is used through a reduction."""
+    stages = stages or Stages(stream=False)
+    with stages("inertia", f"{basis.shape[1]} coordinates, sparse products"):
+        data = floating_frame_inertia(model, basis, square=False)
+    with stages("modes", f"lowest {modes}, SLEPc shift-invert with MUMPS"):
+        if free_free_modes(reference_conditions):  # eliminating dense mean-axis rows would fill in
+            lam = free_free_elastic_eigenvalues(model, modes)
+        else:
+            lam = lowest_eigenvalues(basis.T @ (model.K @ basis), basis.T @ (model.M @ basis), modes)
+    data["frequencies_hz"] = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    data["basis"] = basis
+    return data
+
+
+def free_free_elastic_eigenvalues(model: FEModel, count: int) -> np.ndarray:
+    """The lowest ``count`` elastic eigenvalues (rad^2/s^2) of the free-free model, its rigid modes
+    skipped. Shifted below zero, K - sigma M is positive definite; |sigma| = 1e-8 of the largest
+    nodal K/M ratio keeps it well conditioned while round-off leaves rigid eigenvalues near
+    eps of that ratio, far below |sigma| and below any elastic one of a body with L/h < 10^3."""
+    rigid = rigid_modes(model).shape[1]
+    shift = -1e-8 * float(np.max(model.K.diagonal() / model.M.diagonal()))
+    lam = lowest_eigenvalues(model.K, model.M, count + rigid, shift)
+    zero = int(np.sum(np.abs(lam) < 1e-6 * abs(shift)))
+    if zero != rigid:
+        raise ValueError(f"the free-free {model.kind} has {zero} zero-frequency modes, not its {rigid} rigid ones. "
+                         "Fix: mesh the body as one connected part (no loose or duplicate nodes)")
+    return lam[rigid:]
+
+
+def choose_algebra(model: FEModel, algebra: str | None) -> str:
+    """``"dense"`` for beams and small solids, ``"sparse"`` above DENSE_LIMIT coordinates."""
+    if algebra is None:
+        return "sparse" if model.kind == "solid" and model.n_dofs > DENSE_LIMIT else "dense"
+    if algebra not in ("dense", "sparse"):
+        raise ValueError(f"algebra must be 'dense' or 'sparse', got {algebra!r}")
+    return algebra
+
+
+def held_basis(model: FEModel, reference_conditions: str) -> sp.csr_matrix:
+    """The reference conditions' basis, after checking that they hold every rigid motion."""
+    C = reference_constraints(model, reference_conditions)
+    free = unheld_rigid_modes(model, C)
+    if free:
+        raise ValueError(f"reference conditions {reference_conditions!r}: they leave {free} rigid-body motion"
+                         f"{'s' if free > 1 else ''} of the {model.kind} free, so the held structure is singular. "
+                         "Fix: hold the frame on a face (a surface group, not a line or a point) or choose "
+                         "reference conditions that remove all rigid modes (mean-axis always does)")
+    return constrained_basis(C)
 
 
 def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | None = IRFSettings(),
                reduce_k: int | None = None, measured: MeasuredSettings | None = None,
-               name: str = "body", progress=None, irf_sets=("full", "reduction")) -> dict:
+               name: str = "body", progress=None, irf_sets=("full", "reduction"), algebra: str | None = None,
+               modes: int = SPARSE_MODES, stages=None) -> dict:
     """All data of a body file. ``irf_sets`` names the coordinate sets that get IRFs (the
-    full set's are large: 123 x 123 x 8001 doubles for the paper's beam)."""
-    C = reference_constraints(model, reference_conditions)
-    basis = constrained_basis(C)
-    full = coordinate_set(model, basis, irf if "full" in irf_sets else None, progress=progress)
-    body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full}
+    full set's are large: 123 x 123 x 8001 doubles for the paper's beam). ``algebra``:
+    ``"dense"`` or ``"sparse"`` for the full set (default by size, ``choose_algebra``); a
+    sparse full set keeps its lowest ``modes`` frequencies and no IRFs."""
+    stages = stages or Stages(stream=False)
+    algebra = choose_algebra(model, algebra)
+    if algebra == "sparse" and irf is not None and "full" in irf_sets:
+        raise ValueError(f"the full set of this {model.n_dofs}-dof {model.kind} is sparse: its IRFs would be "
+                         f"n^2 n_t doubles. Fix: give --no-full-irf with --reduce K (IRFs of the reduction)")
+    with stages("reference conditions", reference_conditions):
+        basis = held_basis(model, reference_conditions)
+    if algebra == "sparse":
+        full = sparse_coordinate_set(model, basis, reference_conditions, modes, stages)
+    else:
+        with stages("full set", f"{basis.shape[1]} coordinates, dense"):
+            full = coordinate_set(model, basis, irf if "full" in irf_sets else None, progress=progress)
+    body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full,
+            "stages": stages.records}
     if reduce_k:
-        red = reduction(model, reduce_k, reference_conditions)
-        body["reduction"] = coordinate_set(model, red.T, irf if "reduction" in irf_sets else None, progress=progress)
+        with stages("reduction", f"k = {reduce_k}, Ritz model and its IRFs"):
+            red = reduction(model, reduce_k, reference_conditions)
+            body["reduction"] = coordinate_set(model, red.T, irf if "reduction" in irf_sets else None,
+                                               progress=progress)
         body["reduction"]["stations"] = red.stations
         body["reduction_k"] = reduce_k
     if measured is not None:
@@ -107,6 +192,9 @@ def measured_irf(body: dict, settings: MeasuredSettings, irf: IRFSettings) -> di
     if settings.coordinates not in body:
         raise ValueError(f"measured IRFs on {settings.coordinates!r} need that coordinate set (use --reduce K)")
     cs = body[settings.coordinates]
+    if "M_ff" not in cs:
+        raise ValueError(f"measured IRFs on {settings.coordinates!r}: that set is sparse (no M_ff, K_ff). "
+                         "Fix: measure the reduction (--measured-on reduction)")
     rate = settings.rate or 1.0 / irf.dt
     record = settings.record_length or irf.duration
     H, made = measured_style_irf(cs["M_ff"], cs["K_ff"], None, None, rate, record, settings.snr_db,
@@ -125,7 +213,8 @@ def _write_set(f, prefix: str, data: dict):
             write_array(mats, key, data[key])
     inertia = g.create_group("inertia")
     for key in INERTIA_KEYS:
-        write_array(inertia, key, data[key])
+        if key in data:  # a sparse full set has no S2, S3
+            write_array(inertia, key, data[key])
     write_array(g.create_group("modal"), "frequencies_hz", data["frequencies_hz"])
     if "stations" in data:
         write_array(g, "stations", data["stations"])
@@ -136,13 +225,16 @@ def _write_set(f, prefix: str, data: dict):
 def write_body_file(path, body: dict, command: str = "") -> Path:
     """Write atomically: an interrupted run leaves no file under ``path``."""
     model: FEModel = body["model"]
+    # the lowest version that describes the file: older readers keep reading dense bodies
+    version = VERSION if "M_ff" not in body["full"] else 1
     with atomic_h5(path, libver=CHECKSUMMED_LIBVER, sealed=True) as f:
         f.attrs.update({
-            "format": FORMAT, "version": VERSION, "units": "SI", "name": body["name"], "checksums": CHECKSUMS,
+            "format": FORMAT, "version": version, "units": "SI", "name": body["name"], "checksums": CHECKSUMS,
             "model": model.kind, "mass": body["full"]["mass"], "length": model.length,
             "reference_conditions": body["reference_conditions"], "material": json.dumps(model.material),
             "mesh_hash": model.mesh_hash, "code_version": code_version(), "command": command,
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "stages": json.dumps(body.get("stages", [])),
         })
         write_array(f.create_group("nodes"), "coordinates", model.node_coords)
         dofs = f.create_group("dofs")

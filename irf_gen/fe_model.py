@@ -47,10 +47,19 @@ class FEModel:
         return np.zeros(self.n_dofs, dtype=bool)
 
     def dof(self, node: int, component: int) -> int:
-        hit = np.flatnonzero((self.dof_node == node) & (self.dof_component == component))
-        if hit.size != 1:
-            raise KeyError(f"no dof for node {node}, component {component}")
-        return int(hit[0])
+        return int(self.dofs(np.array([node]), component)[0])
+
+    def dofs(self, nodes: np.ndarray, component: int) -> np.ndarray:
+        """Dof index of ``component`` at each of ``nodes`` (vectorised: faces have 10^3 nodes)."""
+        table = self.__dict__.get("_dof_table")
+        if table is None:
+            table = np.full((self.node_coords.shape[0], 3), -1, dtype=np.int64)
+            table[self.dof_node, self.dof_component] = np.arange(self.n_dofs)
+            object.__setattr__(self, "_dof_table", table)
+        found = table[np.asarray(nodes, dtype=np.int64), component]
+        if np.any(found < 0):
+            raise KeyError(f"no dof for node {np.asarray(nodes)[found < 0][0]}, component {component}")
+        return found
 
     def reference_positions(self) -> np.ndarray:
         """Nodal vector X0 of reference positions: x, y in translation slots, 0 elsewhere."""

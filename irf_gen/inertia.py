@@ -44,22 +44,25 @@ def momentum_rows(model: FEModel) -> np.ndarray:
     return np.vstack([Mt @ ex, Mt @ ey, S3_full.T @ model.reference_positions() + Mr @ r])
 
 
-def floating_frame_inertia(model: FEModel, basis) -> dict:
-    """Inertia data (kg, kg m, kg m^2) for elastic coordinates q with u = basis @ q."""
-    B = basis.toarray() if sp.issparse(basis) else np.asarray(basis)
+def floating_frame_inertia(model: FEModel, basis, square: bool = True) -> dict:
+    """Inertia data (kg, kg m, kg m^2) for elastic coordinates q with u = basis @ q.
+
+    Sparse products throughout: for a sparse basis the n x n entries (M_ff, K_ff, S2, S3;
+    left out with ``square=False``) stay sparse, for a dense one (a reduction's T, n x 2k)
+    they are dense."""
+    B = basis if sp.issparse(basis) else np.asarray(basis)
     Mt, Mr, S3_full, ex, ey, r = _planar_parts(model)
     X0 = model.reference_positions()
     momentum = momentum_rows(model)
     first = momentum[:2]  # ∫ρ N as rows acting on nodal vectors (2 x n)
-    return {
+    data = {
         "mass": float(ex @ Mt @ ex),
         "I0": first @ X0,
-        "S1": first @ B,
+        "S1": np.asarray(first @ B),
         "I02": float(X0 @ Mt @ X0 + r @ Mr @ r),
-        "I03": B.T @ (Mt @ X0),
-        "I04": B.T @ momentum[2],
-        "S2": B.T @ (Mt @ B),
-        "S3": B.T @ (S3_full @ B),
-        "M_ff": B.T @ (model.M @ B),
-        "K_ff": B.T @ (model.K @ B),
+        "I03": np.asarray(B.T @ (Mt @ X0)),
+        "I04": np.asarray(B.T @ momentum[2]),
     }
+    if square:
+        data.update(S2=B.T @ (Mt @ B), S3=B.T @ (S3_full @ B), M_ff=B.T @ (model.M @ B), K_ff=B.T @ (model.K @ B))
+    return data

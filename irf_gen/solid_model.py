@@ -5,6 +5,7 @@ mass. Nodes are DOLFINx's: node j owns dofs 3j, 3j+1, 3j+2. The end faces carry 
 weights (the integral of each node's shape function over the face), which the reference
 conditions use to hold the faces' mean motion.
 """
+import dataclasses
 import hashlib
 import math
 from pathlib import Path
@@ -13,6 +14,7 @@ from tempfile import TemporaryDirectory
 import numpy as np
 
 from irf_gen.fe_model import FEModel, check_rod
+from irf_gen.stages import Stages
 from meshes.solid_beam import PHYSICAL, solid_beam_mesh
 
 
@@ -22,7 +24,7 @@ def lame_parameters(E: float, nu: float) -> tuple[float, float]:
 
 
 def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: float, element_size: float,
-                     degree: int = 1, order: int = 1) -> FEModel:
+                     degree: int = 1, order: int = 1, stages=None) -> FEModel:
     """Free-free FE model of a solid cylinder along x (m, Pa, kg/m^3); ``order`` is the geometry's.
 
     Use ``degree=2`` for bending: linear tetrahedra lock and need very fine meshes.
@@ -34,15 +36,27 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
     check_rod(length, radius, E, rho, nu, model="solid")
     if not (math.isfinite(element_size) and element_size > 0):
         raise ValueError(f"solid_beam_model: element_size is {element_size}. Fix: give a mesh size > 0 m")
+    stages = stages or Stages(stream=False)
+    with TemporaryDirectory() as tmp:
+        with stages("mesh", f"Gmsh, element size {element_size:g} m, order {order}"):
+            msh = solid_beam_mesh(length, radius, element_size, Path(tmp) / "solid.msh", order=order)
+        with stages("assembly", f"DOLFINx, degree {degree}"):
+            model = solid_model(msh, E, rho, nu, degree, PHYSICAL["end_a"], PHYSICAL["end_b"])
+    return dataclasses.replace(model, length=float(length), material={
+        "E": E, "rho": rho, "nu": nu, "radius": radius, "element_size": element_size, "degree": degree, "order": order})
+
+
+def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, end_a: int, end_b: int) -> FEModel:
+    """Free-free FE model of the solid in the Gmsh file ``msh`` (SI): consistent mass and
+    isotropic stiffness on vector Lagrange elements of ``degree``, with the nodes and area
+    weights of the facets tagged ``end_a`` and ``end_b`` (the faces reference conditions hold).
+    ``length`` is the extent along x of the nodes (the body runs from x = 0)."""
     import ufl
 
     from irf_gen import dolfinx_compat as dc
 
-    with TemporaryDirectory() as tmp:
-        msh = solid_beam_mesh(length, radius, element_size, Path(tmp) / "solid.msh", order=order)
-        mesh_hash = hashlib.sha256(msh.read_bytes()).hexdigest()
-        mesh, _, facet_tags = dc.read_msh(msh, gdim=3)
-
+    mesh_hash = hashlib.sha256(Path(msh).read_bytes()).hexdigest()
+    mesh, _, facet_tags = dc.read_msh(msh, gdim=3)
     V = dc.vector_space(mesh, degree, 3)
     if dc.block_size(V) != 3:
         raise RuntimeError(f"expected 3 dofs per node, DOLFINx gave block size {dc.block_size(V)}")
@@ -57,22 +71,18 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
     # of the same degree, so its face integrals are the nodes' area weights (m^2). For
     # degree 2 the corner weights are (near) zero and the edge midpoints carry the area.
     ds = dc.facet_measure(mesh, facet_tags)
-    ends = {}
-    for name in ("end_a", "end_b"):
-        nodes = dc.nodes_on_facets(V, facet_tags, PHYSICAL[name])
+    ends = []
+    for tag in (end_a, end_b):
+        nodes = dc.nodes_on_facets(V, facet_tags, tag)
         if nodes.size == 0:
-            raise RuntimeError(f"mesh has no facets tagged {name!r} ({PHYSICAL[name]}); check meshes/solid_beam.py")
-        weights = dc.assemble_vector(v[0] * ds(PHYSICAL[name]))[3 * nodes]
-        ends[name] = (nodes, weights)
+            raise RuntimeError(f"{msh}: no facets tagged {tag}")
+        ends.append((nodes, dc.assemble_vector(v[0] * ds(tag))[3 * nodes]))
 
     coords = dc.node_coordinates(V)
     dofs = np.arange(3 * len(coords))
     return FEModel(
         kind="solid", M=M, K=K, dof_node=dofs // 3, dof_component=dofs % 3,
-        node_coords=coords, length=float(length),
-        material={"E": E, "rho": rho, "nu": nu, "radius": radius, "element_size": element_size,
-                  "degree": degree, "order": order},
-        mesh_hash=mesh_hash,
-        end_a_nodes=ends["end_a"][0], end_b_nodes=ends["end_b"][0],
-        end_a_weights=ends["end_a"][1], end_b_weights=ends["end_b"][1],
+        node_coords=coords, length=float(coords[:, 0].max()),
+        material={"E": E, "rho": rho, "nu": nu, "degree": degree}, mesh_hash=mesh_hash,
+        end_a_nodes=ends[0][0], end_b_nodes=ends[1][0], end_a_weights=ends[0][1], end_b_weights=ends[1][1],
     )

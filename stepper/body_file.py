@@ -16,7 +16,8 @@ import scipy.sparse as sp
 from stepper.h5io import check_seal, has_checksum, read_array, read_sparse
 
 FORMAT = "floating-ibs body"
-VERSION = 1
+VERSION = 2  # 2: the full set may be sparse (no n x n datasets, lowest frequencies only)
+SPARSE_SET_VERSION = 2
 CHECKSUMS = "fletcher32"  # root attribute 'checksums' of files whose datasets all carry one
 MODELS = ("beam", "solid")
 REFERENCE_CONDITIONS = ("pinned-roller", "clamped", "mean-axis")
@@ -34,7 +35,8 @@ class BodyFileError(ValueError):
 
 @dataclass(frozen=True)
 class Inertia:
-    """Paper Eq. 12 constants for n elastic coordinates (kg, kg m, kg m^2)."""
+    """Paper Eq. 12 constants for n elastic coordinates (kg, kg m, kg m^2); S2 and S3 are None
+    for a sparse set."""
 
     mass: float
     I0: np.ndarray  # (2,)
@@ -42,8 +44,8 @@ class Inertia:
     I02: float
     I03: np.ndarray  # (n,)
     I04: np.ndarray  # (n,)
-    S2: np.ndarray  # (n, n)
-    S3: np.ndarray  # (n, n), skew
+    S2: np.ndarray | None  # (n, n)
+    S3: np.ndarray | None  # (n, n), skew
 
     @property
     def arrays(self) -> tuple:
@@ -65,10 +67,14 @@ class IRF:
 
 @dataclass(frozen=True)
 class CoordinateSet:
+    """One set of elastic coordinates. A sparse set (a large solid's full set, version 2) has
+    no M_ff, K_ff, S2, S3 (None) and only its lowest frequencies: it is simulated through a
+    reduction, and ``require_matrices`` says so to whoever would simulate it."""
+
     name: str
     basis: sp.csr_matrix  # nodal dofs = basis @ q
-    M_ff: np.ndarray
-    K_ff: np.ndarray
+    M_ff: np.ndarray | None
+    K_ff: np.ndarray | None
     inertia: Inertia
     frequencies_hz: np.ndarray
     irf: IRF | None
@@ -77,7 +83,19 @@ class CoordinateSet:
 
     @property
     def n(self) -> int:
-        return self.M_ff.shape[0]
+        return self.basis.shape[1] if self.sparse else self.M_ff.shape[0]  # rigid bodies have no basis
+
+    @property
+    def sparse(self) -> bool:
+        return self.M_ff is None
+
+    def require_matrices(self, path, use: str):
+        """Refuse, naming the file, to simulate a sparse set by ``use`` (a method's name)."""
+        if self.sparse:
+            raise BodyFileError(path, "group /matrices", f"is not stored: the {self.name} set of {self.n} "
+                                f"coordinates is sparse, too large for {use}",
+                                "use the file's reduction (method ibs-reduced or ffr-reduced), or regenerate it "
+                                "with `fibs irf ... --reduce K`")
 
 
 @dataclass
@@ -237,8 +255,10 @@ class _Reader:
         return IRF(H=H, dt=float(dt), method=str(method), attrs=dict(H.attrs))
 
 
-def _read_set(r: _Reader, prefix, name, n_dofs, mass, length) -> CoordinateSet:
+def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version) -> CoordinateSet:
     g = lambda key: f"{prefix}{key}"  # noqa: E731
+    if not prefix and version >= SPARSE_SET_VERSION and g("matrices/M_ff") not in r.f:
+        return _read_sparse_set(r, name, n_dofs, mass)
     M_ff = r.need(g("matrices/M_ff"))
     if M_ff.ndim != 2 or M_ff.shape[0] != M_ff.shape[1] or M_ff.shape[0] < 1:
         r.fail(f"dataset {g('matrices/M_ff')}", f"has shape {M_ff.shape}, expected square")
@@ -247,14 +267,8 @@ def _read_set(r: _Reader, prefix, name, n_dofs, mass, length) -> CoordinateSet:
     K_ff = r.need(g("matrices/K_ff"), (n, n))
     r.positive_definite(g("matrices/K_ff"), K_ff)
     shapes = {"I0": (2,), "S1": (2, n), "I02": (), "I03": (n,), "I04": (n,), "S2": (n, n), "S3": (n, n)}
-    inertia = {k: r.need(g(f"inertia/{k}"), shapes[k]) for k in INERTIA_KEYS}
-    if not inertia["I02"] > 0:
-        r.fail(f"dataset {g('inertia/I02')}", f"is {inertia['I02']}; a body's second moment of mass must be > 0")
-    basis = r.need(g("basis"))
-    if basis.shape[1] != n:
-        r.fail(f"dataset {g('basis')}", f"has {basis.shape[1]} columns for {n} coordinates")
-    if basis.shape[0] != n_dofs:
-        r.fail(f"dataset {g('basis')}", f"has {basis.shape[0]} rows for {n_dofs} dofs")
+    inertia = _read_inertia(r, prefix, shapes)
+    basis = _read_basis(r, prefix, n, n_dofs)
     irf = r.irf(g("irf/H"), n, IRF_METHODS) if g("irf/H") in r.f else None
     stations = None
     if prefix:  # the reduction: k stations on [0, length], n = 2k - 3 coordinates
@@ -269,6 +283,38 @@ def _read_set(r: _Reader, prefix, name, n_dofs, mass, length) -> CoordinateSet:
     return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_geometric=K_geo,
                          inertia=Inertia(mass=mass, **inertia),
                          frequencies_hz=r.need(g("modal/frequencies_hz"), (n,)), irf=irf, stations=stations)
+
+
+def _read_inertia(r: _Reader, prefix, shapes) -> dict:
+    inertia = {k: r.need(f"{prefix}inertia/{k}", shapes[k]) for k in shapes}
+    if not inertia["I02"] > 0:
+        r.fail(f"dataset {prefix}inertia/I02", f"is {inertia['I02']}; a body's second moment of mass must be > 0")
+    return inertia
+
+
+def _read_basis(r: _Reader, prefix, n, n_dofs) -> sp.csr_matrix:
+    basis = r.need(f"{prefix}basis")
+    if n is not None and basis.shape[1] != n:
+        r.fail(f"dataset {prefix}basis", f"has {basis.shape[1]} columns for {n} coordinates")
+    if basis.shape[0] != n_dofs:
+        r.fail(f"dataset {prefix}basis", f"has {basis.shape[0]} rows for {n_dofs} dofs")
+    return basis
+
+
+def _read_sparse_set(r: _Reader, name, n_dofs, mass) -> CoordinateSet:
+    """A full set without its n x n datasets (version 2): basis, inertia vectors, lowest frequencies."""
+    basis = _read_basis(r, "", None, n_dofs)
+    n = basis.shape[1]
+    for key in ("matrices/K_ff", "inertia/S2", "inertia/S3", "irf/H"):
+        if key in r.f:
+            r.fail(f"dataset {key}", "is stored although matrices/M_ff is not (a sparse set has neither)")
+    inertia = _read_inertia(r, "", {"I0": (2,), "S1": (2, n), "I02": (), "I03": (n,), "I04": (n,)})
+    freq = r.need("modal/frequencies_hz")
+    if freq.ndim != 1 or not 1 <= freq.size <= n or np.any(np.diff(freq) < 0) or freq[0] <= 0:
+        r.fail("dataset modal/frequencies_hz", f"has shape {freq.shape}; a sparse set stores its lowest frequencies "
+               f"(1 to {n}, ascending, > 0 Hz)")
+    return CoordinateSet(name=name, basis=basis, M_ff=None, K_ff=None, irf=None, frequencies_hz=freq,
+                         inertia=Inertia(mass=mass, S2=None, S3=None, **inertia))
 
 
 def read_body(path) -> Body:
@@ -332,9 +378,9 @@ def _read(r: _Reader) -> Body:
     body = Body(path=path, attrs=dict(f.attrs), node_coords=node_coords, dof_node=dof_node,
                 dof_component=dof_component, free_M=r.need("free/M", (n_dofs, n_dofs)),
                 free_K=r.need("free/K", (n_dofs, n_dofs)), _file=f)
-    body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length)
+    body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version)
     if "reduction" in f:
-        body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length)
+        body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version)
     if "measured/irf/H" in f:
         H = f["measured/irf/H"]
         on = H.attrs.get("coordinates", "")

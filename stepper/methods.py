@@ -35,6 +35,7 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
         return b, DirectCoordinates(b)
     cs = coordinate_set_of(method)
     coords = body.coordinates(cs)
+    coords.require_matrices(body.path, f"method {method!r}")
     extra = {} if effects is None else {"effects": frozenset(effects)}
     C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and not method.startswith("ibs") else None
     b = FloatingBody(name, body, coords, R0, theta0, dR0, dtheta0, gravity=gravity, damping=C, **extra)
@@ -58,6 +59,7 @@ def coupling_realization(body: Body, coordinates: str, irf_source: str, damping,
         return realization
     where = f"{coordinates} IRFs"
     coords = body.coordinates(coordinates)
+    coords.require_matrices(body.path, "the recursive history")
     irf = coords.irf
     if irf is not None and irf.method != "newmark":
         raise BodyFileError(body.path, where, f"were made by {irf.method!r}, not Newmark integration",

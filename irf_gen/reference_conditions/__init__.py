@@ -4,13 +4,15 @@ Each kind (one module here) gives linear constraints ``C u = 0`` on the free-fre
 ``u`` that remove exactly the rigid modes; the flexible coordinates are ``u = B q_f`` with
 ``C B = 0``. A solid is held through area-weighted means over its end faces (its centroids and
 mean rotations), plus the out-of-plane rigid modes a 3D body has. Adding a kind is one module
-with ``constraints(model) -> rows`` and a line in ``KINDS``.
+with ``constraints(model) -> rows`` and a line in ``KINDS``; a kind whose held modes are the
+free-free elastic modes says so with ``FREE_FREE_MODES = True`` (the sparse pipeline then
+finds them without the eliminated matrices, whose dense rows would fill in).
 """
 import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp
 
-from irf_gen.fe_model import FEModel
+from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
 from irf_gen.reference_conditions import clamped, mean_axis, pinned_roller
 
 KINDS = {"pinned-roller": pinned_roller, "clamped": clamped, "mean-axis": mean_axis}
@@ -22,6 +24,33 @@ def reference_constraints(model: FEModel, kind: str) -> np.ndarray:
     if kind not in KINDS:
         raise ValueError(f"unknown reference conditions {kind!r}; use one of {REFERENCE_CONDITIONS}")
     return _normalised(KINDS[kind].constraints(model))
+
+
+def free_free_modes(kind: str) -> bool:
+    """Whether the held structure's modes are the free-free elastic modes (mean axes)."""
+    return getattr(KINDS[kind], "FREE_FREE_MODES", False)
+
+
+def rigid_modes(model: FEModel) -> np.ndarray:
+    """Rigid-body motions of the free-free model (n x 3 for a planar beam, n x 6 for a solid):
+    translations, then rotations about z (and x, y), each in m per m or per rad."""
+    x, y, z = model.node_coords[model.dof_node].T
+    c = model.dof_component
+    if model.kind == "beam":  # u_x, u_y, section rotation psi (= the rigid rotation)
+        return np.column_stack([c == X, c == Y, np.where(c == X, -y, 0) + np.where(c == Y, x, 0)
+                                + (c == Z_OR_ROTATION)]).astype(float)
+    about = lambda a, b, ca, cb: np.where(c == ca, -b, 0) + np.where(c == cb, a, 0)  # noqa: E731
+    return np.column_stack([c == X, c == Y, c == Z_OR_ROTATION, about(x, y, X, Y), about(y, z, Y, Z_OR_ROTATION),
+                            about(z, x, Z_OR_ROTATION, X)]).astype(float)
+
+
+def unheld_rigid_modes(model: FEModel, C: np.ndarray) -> int:
+    """How many independent rigid motions satisfy C u = 0: a held structure is singular (its
+    stiffness cannot be factorised) unless this is 0. Checked before any factorisation."""
+    R = rigid_modes(model)
+    CR = C @ (R / np.linalg.norm(R, axis=0))
+    s = np.linalg.svd(CR, compute_uv=False)
+    return R.shape[1] - int(np.sum(s > 1e-9 * max(s.max(initial=0.0), 1e-300)))
 
 
 def _normalised(rows) -> np.ndarray:
@@ -43,9 +72,8 @@ def constrained_basis(C: np.ndarray) -> sp.csr_matrix:
     rest = np.setdiff1d(np.arange(n), pivots)
     eliminated = -np.linalg.solve(C[:, pivots], C[:, rest])  # u_p = E u_rest
     eliminated[np.abs(eliminated) < 1e-14] = 0.0
-    B = sp.lil_matrix((n, n - m))
-    B[rest, np.arange(n - m)] = 1.0
-    for i, p in enumerate(pivots):
-        nz = np.flatnonzero(eliminated[i])
-        B[p, nz] = eliminated[i, nz]
-    return B.tocsr()
+    piv_rows, piv_cols = np.nonzero(eliminated)
+    rows = np.concatenate([rest, pivots[piv_rows]])
+    cols = np.concatenate([np.arange(n - m), piv_cols])
+    values = np.concatenate([np.ones(n - m), eliminated[piv_rows, piv_cols]])
+    return sp.csr_matrix((values, (rows, cols)), shape=(n, n - m))

@@ -13,8 +13,7 @@ def face_mean(model: FEModel, end: str, component: int, factor=None) -> np.ndarr
     if factor is not None:
         w = w * factor
     row = np.zeros(model.n_dofs)
-    for node, wi in zip(nodes, w):
-        row[model.dof(int(node), component)] += wi
+    np.add.at(row, model.dofs(nodes, component), w)
     return row
 
 

@@ -8,6 +8,8 @@ import numpy as np
 from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
 from irf_gen.inertia import momentum_rows
 
+FREE_FREE_MODES = True  # the rows are M times the rigid modes: held modes = free-free elastic modes
+
 
 def constraints(model: FEModel) -> list:
     rows = list(momentum_rows(model))
