@@ -61,11 +61,19 @@ def _section_kinematics(model: FEModel, stations: np.ndarray) -> np.ndarray:
 
 def station_constraints(model: FEModel, stations: np.ndarray, reference_conditions: str) -> np.ndarray:
     """The reference conditions as constraints on the 2k station values: C S (S the section
-    kinematics), reduced to its row space. A solid's out-of-plane rows vanish on the in-plane
-    station fields up to its mesh's asymmetry, so only directions above 1e-8 of the largest count."""
+    kinematics), reduced to its leading row space of dimension 3, the station fields' rigid
+    motions (u = 1, v = 1, v = x). A solid's out-of-plane rows vanish on the in-plane station
+    fields but for its mesh's asymmetry (1e-7 of the others at 74,000 dofs): they are dropped."""
     CS = reference_constraints(model, reference_conditions) @ _section_kinematics(model, stations)
     _, s, Vt = np.linalg.svd(CS, full_matrices=False)
-    return Vt[: int(np.sum(s > 1e-8 * s[0]))]
+    k = stations.size
+    rigid = np.zeros((2 * k, 3))
+    rigid[:k, 0], rigid[k:, 1], rigid[k:, 2] = 1.0, 1.0, stations / stations[-1]
+    held = Vt[:3]
+    if s.size < 3 or np.linalg.svd(held @ rigid, compute_uv=False)[-1] < 1e-6:
+        raise ValueError(f"reduction: the reference conditions {reference_conditions!r} do not hold the station "
+                         "fields' rigid motions. Fix: choose reference conditions that hold the body in its plane")
+    return held
 
 
 @dataclass(frozen=True)
