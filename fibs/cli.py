@@ -62,14 +62,55 @@ def _floats(text):
     return _list(_checked(low=0.0))(text)
 
 
-def cmd_irf(args):
+MESH_ONLY = ("material", "frame", "roller", "reference_conditions", "interfaces", "degree", "name")
+PRESET_ONLY = ("model", "elements", "element_size")
+
+
+def _irf_body(text):
+    """A preset body name or a Gmsh mesh file."""
+    from fibs.presets import BODIES
+
+    if text in BODIES or text.endswith(".msh"):
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r} is neither a preset ({', '.join(BODIES)}) nor a Gmsh mesh file "
+                                     "(.msh); give one of them")
+
+
+def _only_for(args, options, what):
+    for option in options:
+        if getattr(args, option) is not None:
+            raise ValueError(f"argument --{option.replace('_', '-')}: applies to {what} only. Fix: leave it out")
+
+
+def irf_model(args, stages):
+    """(FE model, reference conditions, body name) of a preset or of the user's mesh."""
     from fibs.presets import BODIES, build_fe_model
+
+    if args.body in BODIES:
+        _only_for(args, MESH_ONLY, "a mesh body (fibs irf MESH.msh)")
+        spec = BODIES[args.body]
+        check_irf_options(args, spec)
+        model = build_fe_model(spec, args.model or "beam", args.elements, args.element_size, stages=stages)
+        return model, spec.reference_conditions, args.body
+    from irf_gen.user_mesh import MeshBody, mesh_model, parse_material
+
+    _only_for(args, PRESET_ONLY, "the presets (paper-beam, paper-coupler)")
+    check_irf_options(args, None)
+    if args.material is None:
+        raise ValueError("argument --material: is missing; a mesh needs its material. Fix: give e.g. "
+                         "--material E=70e9,rho=2700,nu=0.33 (Pa, kg/m^3)")
+    spec = MeshBody(Path(args.body), parse_material(args.material), args.reference_conditions or "pinned-roller",
+                    args.frame, args.roller, tuple(args.interfaces or ()), args.degree or 2)
+    return mesh_model(spec, stages), spec.reference_conditions, args.name or Path(args.body).stem
+
+
+def cmd_irf(args):
     from irf_gen.body_builder import SPARSE_MODES, IRFSettings, MeasuredSettings, build_body, write_body_file
     from irf_gen.stages import Stages
     from stepper.progress import Progress
 
-    spec = BODIES[args.body]
-    check_irf_options(args, spec)
+    stages = Stages()
+    model, reference_conditions, name = irf_model(args, stages)
     damping = {"kind": "modal", "ratio": args.damping} if args.damping else None
     settings = IRFSettings(dt=args.dt, duration=args.duration, method=args.method, damping=damping)
     measured = None
@@ -77,10 +118,8 @@ def cmd_irf(args):
         measured = MeasuredSettings(coordinates=args.measured_on, rate=args.measured_rate,
                                     record_length=args.measured_length, snr_db=args.measured_snr,
                                     seed=args.measured_seed, lowpass_hz=args.measured_lowpass)
-    stages = Stages()
-    model = build_fe_model(spec, args.model, args.elements, args.element_size, stages=stages)
     sets = ("reduction",) if args.no_full_irf else ("full", "reduction")
-    body = build_body(model, spec.reference_conditions, settings, args.reduce, measured, name=args.body,
+    body = build_body(model, reference_conditions, settings, args.reduce, measured, name=name,
                       progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets,
                       modes=args.modes or SPARSE_MODES, stages=stages)
     with stages("write", str(args.out)):
@@ -272,16 +311,26 @@ def parser():
     sub = p.add_subparsers(dest="command", required=True)
 
     irf = sub.add_parser("irf", help="generate a body file (FE model, inertia data, IRFs); needs DOLFINx")
-    irf.add_argument("body", choices=["paper-beam", "paper-coupler"])
+    irf.add_argument("body", type=_irf_body, help="paper-beam, paper-coupler, or a Gmsh mesh MESH.msh with physical "
+                     "groups (docs/user-meshes.md)")
     irf.add_argument("--out", required=True, type=_output, help="body file to write (HDF5)")
     irf.add_argument("--reduce", type=STATIONS, metavar="K", help="also store the Lagrange reduction with K stations")
     irf.add_argument("--dt", type=POSITIVE, default=1e-4, help="IRF time step, s (default 1e-4)")
     irf.add_argument("--duration", type=POSITIVE, default=0.8, help="IRF length, s (default 0.8)")
     irf.add_argument("--method", choices=["newmark", "modal"], default="newmark")
     irf.add_argument("--damping", type=_checked(low=0.0, high=1.0, open_high=True), default=0.0, help="modal damping ratio of every mode")
-    irf.add_argument("--elements", type=COUNT, help="beam elements (default 41)")
-    irf.add_argument("--model", choices=["beam", "solid"], default="beam")
-    irf.add_argument("--element-size", type=POSITIVE, help="solid mesh size, m (default the radius)")
+    irf.add_argument("--elements", type=COUNT, help="beam elements (default 41; presets)")
+    irf.add_argument("--model", choices=["beam", "solid"], help="presets: the beam (default) or the solid model")
+    irf.add_argument("--element-size", type=POSITIVE, help="solid mesh size, m (default the radius; presets)")
+    irf.add_argument("--material", help="mesh: E=PA,rho=KG_PER_M3,nu=POISSON, e.g. E=70e9,rho=2700,nu=0.33")
+    irf.add_argument("--reference-conditions", choices=["pinned-roller", "clamped", "mean-axis"],
+                     help="mesh: how the frame is defined (default pinned-roller)")
+    irf.add_argument("--frame", help="mesh: surface group at x = 0 held by the reference conditions (the frame's end)")
+    irf.add_argument("--roller", help="mesh: surface group held transversally (pinned-roller's far end)")
+    irf.add_argument("--interfaces", type=lambda t: [v.strip() for v in t.split(",") if v.strip()],
+                     help="mesh: more surface groups (comma separated) where joints and sensors attach")
+    irf.add_argument("--degree", type=int, choices=[1, 2], help="mesh: element degree (default 2: linear tets lock)")
+    irf.add_argument("--name", help="mesh: body name (default the file's stem)")
     irf.add_argument("--no-full-irf", action="store_true", help="IRFs for the reduced coordinates only")
     irf.add_argument("--modes", type=COUNT, help="frequencies a sparse full set (a solid above 2000 dofs) "
                      "stores: the lowest (default 12)")

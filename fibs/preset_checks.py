@@ -54,7 +54,7 @@ def check_irf_options(args, spec):
     if needs_reduction and not args.reduce:
         _refuse("--reduce", "is missing, but --no-full-irf or --measured-on reduction needs the reduction",
                 "give --reduce K")
-    if args.model != "beam":
+    if spec is None or (args.model or "beam") != "beam":  # a mesh or a solid: checked as they are built
         return
     elements = args.elements or spec.elements
     bad = stations_problem(args.reduce, elements + 1) if args.reduce else None

@@ -147,10 +147,12 @@ def held_basis(model: FEModel, reference_conditions: str) -> sp.csr_matrix:
     C = reference_constraints(model, reference_conditions)
     free = unheld_rigid_modes(model, C)
     if free:
-        raise ValueError(f"reference conditions {reference_conditions!r}: they leave {free} rigid-body motion"
-                         f"{'s' if free > 1 else ''} of the {model.kind} free, so the held structure is singular. "
-                         "Fix: hold the frame on a face (a surface group, not a line or a point) or choose "
-                         "reference conditions that remove all rigid modes (mean-axis always does)")
+        groups = ", ".join(f"--{k} {model.material[k]}" for k in ("frame", "roller") if model.material.get(k))
+        where = f"{model.material['mesh']}: " if "mesh" in model.material else ""
+        raise ValueError(f"{where}reference conditions {reference_conditions!r}{f' ({groups})' if groups else ''}: "
+                         f"they leave {free} rigid-body motion{'s' if free > 1 else ''} of the {model.kind} free, so "
+                         "the held structure is singular. Fix: hold the frame on a face and the roller on another "
+                         "face away from it, or choose reference conditions that remove all rigid modes (mean-axis)")
     return constrained_basis(C)
 
 
@@ -245,6 +247,12 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
         write_sparse(free, "M", model.M)
         write_sparse(free, "K", model.K)
         _write_set(f, "", body["full"])
+        if model.interfaces:
+            faces = f.create_group("interfaces")
+            for name, (nodes, weights) in model.interfaces.items():
+                g = faces.create_group(name)
+                write_array(g, "nodes", np.asarray(nodes, dtype=np.int64))
+                write_array(g, "weights", np.asarray(weights, dtype=float))
         if "reduction" in body:
             _write_set(f, "reduction", body["reduction"])
             f["reduction"].attrs["k"] = body["reduction_k"]

@@ -29,6 +29,7 @@ class FEModel:
     end_a_weights: np.ndarray = None  # area weights of end_a_nodes (solid), m^2
     end_b_weights: np.ndarray = None
     K_geometric: sp.csr_matrix = None  # geometric stiffness per unit spin rate^2 (kg m^2 ... N m s^2)
+    interfaces: dict = field(default_factory=dict)  # name -> (nodes, area weights m^2): faces joints act on
 
     @property
     def n_dofs(self) -> int:

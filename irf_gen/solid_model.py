@@ -41,16 +41,19 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
         with stages("mesh", f"Gmsh, element size {element_size:g} m, order {order}"):
             msh = solid_beam_mesh(length, radius, element_size, Path(tmp) / "solid.msh", order=order)
         with stages("assembly", f"DOLFINx, degree {degree}"):
-            model = solid_model(msh, E, rho, nu, degree, PHYSICAL["end_a"], PHYSICAL["end_b"])
+            model = solid_model(msh, E, rho, nu, degree, {"end_a": PHYSICAL["end_a"], "end_b": PHYSICAL["end_b"]},
+                                "end_a", "end_b")
     return dataclasses.replace(model, length=float(length), material={
         "E": E, "rho": rho, "nu": nu, "radius": radius, "element_size": element_size, "degree": degree, "order": order})
 
 
-def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, end_a: int, end_b: int) -> FEModel:
+def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: dict, end_a: str | None,
+                end_b: str | None) -> FEModel:
     """Free-free FE model of the solid in the Gmsh file ``msh`` (SI): consistent mass and
-    isotropic stiffness on vector Lagrange elements of ``degree``, with the nodes and area
-    weights of the facets tagged ``end_a`` and ``end_b`` (the faces reference conditions hold).
-    ``length`` is the extent along x of the nodes (the body runs from x = 0)."""
+    isotropic stiffness on vector Lagrange elements of ``degree``. ``faces`` maps names to
+    facet tags: each becomes an interface (its nodes and area weights, the faces' means are
+    what joints and reference conditions act on); ``end_a``/``end_b`` name the faces the
+    reference conditions hold (None for mean axes). ``length`` is the nodes' extent in x."""
     import ufl
 
     from irf_gen import dolfinx_compat as dc
@@ -71,18 +74,20 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, end_a: 
     # of the same degree, so its face integrals are the nodes' area weights (m^2). For
     # degree 2 the corner weights are (near) zero and the edge midpoints carry the area.
     ds = dc.facet_measure(mesh, facet_tags)
-    ends = []
-    for tag in (end_a, end_b):
+    interfaces = {}
+    for name, tag in faces.items():
         nodes = dc.nodes_on_facets(V, facet_tags, tag)
         if nodes.size == 0:
-            raise RuntimeError(f"{msh}: no facets tagged {tag}")
-        ends.append((nodes, dc.assemble_vector(v[0] * ds(tag))[3 * nodes]))
+            raise ValueError(f"{msh}: physical group {name!r} (tag {tag}) has no facets on the mesh's boundary. "
+                             "Fix: tag surfaces of the volume's boundary")
+        interfaces[name] = (nodes, dc.assemble_vector(v[0] * ds(tag))[3 * nodes])
 
     coords = dc.node_coordinates(V)
     dofs = np.arange(3 * len(coords))
+    a, b = (interfaces.get(end, (None, None)) for end in (end_a, end_b))
     return FEModel(
         kind="solid", M=M, K=K, dof_node=dofs // 3, dof_component=dofs % 3,
         node_coords=coords, length=float(coords[:, 0].max()),
         material={"E": E, "rho": rho, "nu": nu, "degree": degree}, mesh_hash=mesh_hash,
-        end_a_nodes=ends[0][0], end_b_nodes=ends[1][0], end_a_weights=ends[0][1], end_b_weights=ends[1][1],
+        end_a_nodes=a[0], end_b_nodes=b[0], end_a_weights=a[1], end_b_weights=b[1], interfaces=interfaces,
     )

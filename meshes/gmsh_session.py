@@ -33,3 +33,31 @@ def add_physical_group(gmsh, dim: int, entities, name: str, tag: int) -> int:
     gmsh.model.addPhysicalGroup(dim, list(entities), tag)
     gmsh.model.setPhysicalName(dim, tag, name)
     return tag
+
+
+DIMENSION_NAMES = {0: "point", 1: "curve", 2: "surface", 3: "volume"}
+
+
+def physical_groups(path: Path) -> dict:
+    """{name: (dimension, tag)} of the physical groups in a Gmsh file; unnamed groups as
+    ``"<dimension> <tag>"``. Raises ValueError naming the file if Gmsh cannot open it."""
+    import gmsh
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: file: does not exist. Fix: check the path of the Gmsh mesh (.msh)")
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        try:
+            gmsh.open(str(path))
+        except Exception as exc:  # gmsh raises a bare Exception with its log line
+            raise ValueError(f"{path}: file: Gmsh cannot read it ({exc}). Fix: pass a mesh written by Gmsh "
+                             "(MSH 2 or 4)") from None
+        groups = {}
+        for dim, tag in gmsh.model.getPhysicalGroups():
+            name = gmsh.model.getPhysicalName(dim, tag) or f"{DIMENSION_NAMES[dim]} {tag}"
+            groups[name] = (dim, tag)
+        return groups
+    finally:
+        gmsh.finalize()

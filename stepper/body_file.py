@@ -98,6 +98,15 @@ class CoordinateSet:
                                 "with `fibs irf ... --reduce K`")
 
 
+@dataclass(frozen=True)
+class Interface:
+    """A face of a solid that joints and sensors act on through its area-weighted mean motion."""
+
+    nodes: np.ndarray  # (p,) int
+    weights: np.ndarray  # (p,) area weights, m^2
+    centroid: np.ndarray  # (3,) m
+
+
 @dataclass
 class Body:
     path: Path
@@ -108,6 +117,7 @@ class Body:
     free_M: sp.csr_matrix
     free_K: sp.csr_matrix
     sets: dict = field(default_factory=dict)
+    interfaces: dict = field(default_factory=dict)  # name -> Interface (solids from meshes with groups)
     _file: h5py.File | None = None
 
     @property
@@ -317,6 +327,16 @@ def _read_sparse_set(r: _Reader, name, n_dofs, mass) -> CoordinateSet:
                          inertia=Inertia(mass=mass, S2=None, S3=None, **inertia))
 
 
+def _read_interface(r: _Reader, where, node_coords) -> Interface:
+    nodes = r.need(f"{where}/nodes", integer=True)
+    weights = r.need(f"{where}/weights", nodes.shape)
+    if nodes.ndim != 1 or nodes.size == 0 or nodes.min() < 0 or nodes.max() >= node_coords.shape[0]:
+        r.fail(f"dataset {where}/nodes", f"is not a list of nodes in [0, {node_coords.shape[0] - 1}]")
+    if not weights.sum() > 0 or np.any(weights < -1e-9 * weights.sum()):  # quadratic corners: 0 up to round-off
+        r.fail(f"dataset {where}/weights", "has negative weights or a zero area")
+    return Interface(nodes, weights, weights @ node_coords[nodes] / weights.sum())
+
+
 def read_body(path) -> Body:
     """Open and validate a body file; IRF matrices stay on disk until ``load_irf``."""
     path = Path(path)
@@ -381,6 +401,8 @@ def _read(r: _Reader) -> Body:
     body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version)
     if "reduction" in f:
         body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version)
+    for name in f["interfaces"] if "interfaces" in f else ():
+        body.interfaces[name] = _read_interface(r, f"interfaces/{name}", node_coords)
     if "measured/irf/H" in f:
         H = f["measured/irf/H"]
         on = H.attrs.get("coordinates", "")

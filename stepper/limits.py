@@ -15,23 +15,33 @@ def outside(value, low=None, high=None, open_low=False, open_high=False):
     return " and ".join(x for x in (lo, hi) if x) or "a number"
 
 
+def material_problem(E, rho, nu, model="solid"):
+    """An isotropic linear-elastic material (Pa, kg/m^3, -) the models can take."""
+    for key, value in (("E", E), ("rho", rho)):
+        if not (math.isfinite(value) and value > 0):
+            return key, f"is {value:g}; it must be > 0", "give a positive value (SI units: Pa, kg/m^3)"
+    # outside, the shear modulus E / (2 (1 + nu)) or the bulk modulus breaks; the solid model
+    # (irf_gen.solid_model) takes 0 <= nu only; at 0.5 its displacement formulation locks
+    low = -1.0 if model == "beam" else 0.0
+    if not (math.isfinite(nu) and (low < nu < 0.5 or (model != "beam" and nu == 0.0))):
+        return "nu", f"is {nu:g}; Poisson's ratio must be {'> -1' if model == 'beam' else '>= 0'} and < 0.5", \
+            "give e.g. nu = 0.3 (metals); a nearly incompressible solid (rubber) needs nu < 0.5 too"
+    return None
+
+
 def rod_problem(length, radius, E, rho, nu, model="beam"):
     """A straight circular rod (m, m, Pa, kg/m^3, -): what the beam and solid models can mesh.
     Only the beam model needs a slender rod; the solid one meshes a stubby cylinder too."""
-    for key, value in (("radius", radius), ("E", E), ("rho", rho)):
-        if not (math.isfinite(value) and value > 0):
-            return key, f"is {value:g}; it must be > 0", "give a positive value (SI units)"
+    if not (math.isfinite(radius) and radius > 0):
+        return "radius", f"is {radius:g}; it must be > 0", "give a positive value (SI units)"
+    bad = material_problem(E, rho, nu, model)
+    if bad:
+        return bad
     # beam theory needs a slender rod; the solid model meshes stubby cylinders too
     shortest = 2 * radius if model == "beam" else 0.0
     if not (math.isfinite(length) and length > 0 and length >= shortest):
         return "length", f"is {length:g}; it must be > 0 and >= {shortest:g} m (2 radius for a beam)", \
             "give a slender rod for the beam model: a length of at least its diameter (m)"
-    # outside, the shear modulus E / (2 (1 + nu)) or the bulk modulus breaks; the solid model
-    # (irf_gen.solid_model) takes 0 <= nu only
-    low = -1.0 if model == "beam" else 0.0
-    if not (low < nu < 0.5 or (model != "beam" and nu == 0.0)):
-        return "nu", f"is {nu:g}; Poisson's ratio must be {'> -1' if model == 'beam' else '>= 0'} and < 0.5", \
-            "give e.g. nu = 0.3 (metals)"
     return None
 
 

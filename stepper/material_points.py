@@ -8,7 +8,9 @@ def material_point(body: Body, cs: CoordinateSet, x: float, y: float = 0.0) -> t
     """Reference position p0 (2,) and displacement map N_p (2 x n) of the point (x, y).
 
     Beams interpolate nodal displacements linearly along the axis (the FE shape functions)
-    and carry an off-axis point with the section rotation; solids use the nearest node.
+    and carry an off-axis point with the section rotation; solids use the area-weighted mean
+    of an interface face whose centroid the point is (within 1e-6 of the length), else the
+    nearest node.
     """
     coords = body.node_coords
     basis = cs.basis.tocsr()
@@ -29,5 +31,16 @@ def material_point(body: Body, cs: CoordinateSet, x: float, y: float = 0.0) -> t
         shape = lambda comp: (1 - w) * rows(a, comp) + w * rows(b, comp)  # noqa: E731
         N_p = np.vstack([shape(0) - y * shape(2), shape(1)])
         return np.array([x, y]), N_p
+    for face in body.interfaces.values():
+        if np.hypot(face.centroid[0] - x, face.centroid[1] - y) <= 1e-6 * body.length:
+            w = face.weights / face.weights.sum()
+            return face.centroid[:2].copy(), np.vstack([w @ _rows(body, basis, face.nodes, c) for c in (0, 1)])
     node = int(np.argmin(np.hypot(coords[:, 0] - x, coords[:, 1] - y) + np.abs(coords[:, 2])))
     return coords[node, :2].copy(), np.vstack([rows(node, 0), rows(node, 1)])
+
+
+def _rows(body: Body, basis, nodes, component) -> np.ndarray:
+    """Basis rows (len(nodes) x n) of one displacement component at ``nodes`` (vectorised)."""
+    table = np.full((body.node_coords.shape[0], 3), -1, dtype=np.int64)
+    table[body.dof_node, body.dof_component] = np.arange(body.dof_node.size)
+    return basis[table[nodes, component]].toarray()

@@ -314,8 +314,8 @@ INVALID_DATA = ["nan", "inf", "complex", "text", "shape+1", "shape-1", "flat", "
                 "delete"]
 ROOT_ATTRS = {"mass": [0.0, -1.0, math.nan, "1", math.inf], "length": [0.0, -0.3, math.nan, math.inf],
               "model": ["shell", "", 3], "reference_conditions": ["free", "clamped ", 0],
-              "units": ["mm", "si"], "version": [0, 2, 1.5, "1"], "format": ["floating-ibs result"]}
-OPTIONAL_ATTRS = ["name", "material", "mesh_hash", "code_version", "command", "created"]
+              "units": ["mm", "si"], "version": [0, 3, 1.5, "1"], "format": ["floating-ibs result"]}
+OPTIONAL_ATTRS = ["name", "material", "mesh_hash", "code_version", "command", "created", "stages"]
 
 
 @st.composite
