@@ -6,6 +6,7 @@ only numpy, scipy and h5py once the body files exist.
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -105,12 +106,33 @@ def irf_model(args, stages):
 
 
 def cmd_irf(args):
+    """Under mpirun every rank assembles its part; rank 0 then builds and writes the body file
+    while the others serve its collective tasks (the modes) and print nothing."""
+    from irf_gen.distributed import done, world
+
+    comm = world()
+    if comm.size > 1 and not args.body.endswith(".msh") and (args.model or "beam") == "beam":
+        raise ValueError("mpirun: applies to solids (a mesh, or --model solid); the beam model is serial. "
+                         "Fix: run it without mpirun")
+    if comm.rank != 0:
+        sys.stdout = sys.stderr = open(os.devnull, "w")
+    try:
+        _irf(args, comm)
+    finally:
+        if comm.rank == 0:
+            done(comm)
+
+
+def _irf(args, comm):
     from irf_gen.body_builder import SPARSE_MODES, IRFSettings, MeasuredSettings, build_body, write_body_file
+    from irf_gen.distributed import serve
     from irf_gen.stages import Stages
     from stepper.progress import Progress
 
-    stages = Stages()
+    stages = Stages(stream=None if comm.rank == 0 else False)
     model, reference_conditions, name = irf_model(args, stages)
+    if comm.rank != 0:
+        return serve(comm)
     damping = {"kind": "modal", "ratio": args.damping} if args.damping else None
     settings = IRFSettings(dt=args.dt, duration=args.duration, method=args.method, damping=damping)
     measured = None

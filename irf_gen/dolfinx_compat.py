@@ -24,20 +24,25 @@ DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
 _NEW_API = DOLFINX_VERSION >= (0, 7)
 
 
-def read_msh(path, gdim: int):
-    """Mesh, cell tags and facet tags from a Gmsh ``.msh`` file (serial).
+def read_msh(path, gdim: int, comm=MPI.COMM_SELF):
+    """Mesh, cell tags and facet tags from a Gmsh ``.msh`` file, read on rank 0 of ``comm`` and
+    distributed over it.
 
     Opens the file in Gmsh and converts the model: 0.5.2's ``read_from_msh`` has a bug.
     """
     import gmsh
 
-    gmsh.initialize(readConfigFiles=False)
+    root = comm.rank == 0
+    if root:
+        gmsh.initialize(readConfigFiles=False)
     try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.open(str(path))
-        mesh, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, MPI.COMM_SELF, 0, gdim=gdim)[:3]
+        if root:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.open(str(path))
+        mesh, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=gdim)[:3]
     finally:
-        gmsh.finalize()
+        if root:
+            gmsh.finalize()
     return mesh, cell_tags, facet_tags
 
 
@@ -55,26 +60,42 @@ def scalar_space(mesh, family: str, degree: int):
 
 
 def assemble_matrix(a) -> sp.csr_matrix:
-    """Assemble a bilinear UFL form without boundary conditions into a SciPy CSR matrix."""
+    """Assemble a bilinear UFL form without boundary conditions into a SciPy CSR matrix (serial)."""
+    return assemble_owned_rows(a)[1]
+
+
+def assemble_owned_rows(a) -> tuple[int, sp.csr_matrix]:
+    """This rank's rows of an assembled bilinear form: (first global row, CSR rows x all
+    global columns), in PETSc's global numbering (all rows in serial)."""
     A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(a))
     A.assemble()
+    first, last = A.getOwnershipRange()
     indptr, indices, data = A.getValuesCSR()
-    shape = A.getSize()
+    shape = (last - first, A.getSize()[1])
     A.destroy()
-    return sp.csr_matrix((data, indices, indptr), shape=shape)
+    return first, sp.csr_matrix((data, indices, indptr), shape=shape)
 
 
 def assemble_vector(L) -> np.ndarray:
+    """This rank's owned entries of an assembled linear form (ghost contributions added)."""
+    from petsc4py import PETSc
+
     b = dolfinx.fem.petsc.assemble_vector(dolfinx.fem.form(L))
-    b.ghostUpdate()
+    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
     out = b.getArray().copy()
     b.destroy()
     return out
 
 
+def owned_nodes(V) -> tuple[int, int]:
+    """(first global node, count) of the nodes this rank owns; its local nodes 0..count-1."""
+    index_map = V.dofmap.index_map
+    return int(index_map.local_range[0]), int(index_map.size_local)
+
+
 def node_coordinates(V) -> np.ndarray:
-    """Reference coordinates (m) of the nodes of a blocked space, one row per node."""
-    return np.asarray(V.tabulate_dof_coordinates(), dtype=float).copy()
+    """Reference coordinates (m) of this rank's owned nodes of a blocked space, one row per node."""
+    return np.asarray(V.tabulate_dof_coordinates(), dtype=float)[: owned_nodes(V)[1]].copy()
 
 
 def block_size(V) -> int:
@@ -92,9 +113,10 @@ def facet_measure(mesh, facet_tags):
 
 
 def nodes_on_facets(V, facet_tags, tag: int) -> np.ndarray:
-    """Nodes (blocked dof indices) of ``V`` on the facets tagged ``tag``, sorted."""
+    """This rank's owned nodes (local blocked dof indices) of ``V`` on the facets tagged ``tag``, sorted."""
     mesh = V.mesh
     fdim = mesh.topology.dim - 1
     mesh.topology.create_connectivity(fdim, mesh.topology.dim)
     facets = facet_tags.indices[facet_tags.values == tag]
-    return np.sort(dolfinx.fem.locate_dofs_topological(V, fdim, facets)).astype(np.int64)
+    nodes = np.sort(dolfinx.fem.locate_dofs_topological(V, fdim, facets)).astype(np.int64)
+    return nodes[nodes < owned_nodes(V)[1]]

@@ -13,6 +13,7 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
+from irf_gen.distributed import gather_solid, world
 from irf_gen.fe_model import FEModel, check_rod
 from irf_gen.stages import Stages
 from meshes.solid_beam import PHYSICAL, solid_beam_mesh
@@ -37,12 +38,17 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
     if not (math.isfinite(element_size) and element_size > 0):
         raise ValueError(f"solid_beam_model: element_size is {element_size}. Fix: give a mesh size > 0 m")
     stages = stages or Stages(stream=False)
+    comm = world()
     with TemporaryDirectory() as tmp:
+        msh = Path(tmp) / "solid.msh"
         with stages("mesh", f"Gmsh, element size {element_size:g} m, order {order}"):
-            msh = solid_beam_mesh(length, radius, element_size, Path(tmp) / "solid.msh", order=order)
-        with stages("assembly", f"DOLFINx, degree {degree}"):
+            if comm.rank == 0:  # the mesh is made once and distributed by DOLFINx
+                solid_beam_mesh(length, radius, element_size, msh, order=order)
+        with stages("assembly", f"DOLFINx, degree {degree}, {comm.size} rank(s)"):
             model = solid_model(msh, E, rho, nu, degree, {"end_a": PHYSICAL["end_a"], "end_b": PHYSICAL["end_b"]},
                                 "end_a", "end_b")
+    if model is None:  # not rank 0
+        return None
     return dataclasses.replace(model, length=float(length), material={
         "E": E, "rho": rho, "nu": nu, "radius": radius, "element_size": element_size, "degree": degree, "order": order})
 
@@ -53,13 +59,15 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     isotropic stiffness on vector Lagrange elements of ``degree``. ``faces`` maps names to
     facet tags: each becomes an interface (its nodes and area weights, the faces' means are
     what joints and reference conditions act on); ``end_a``/``end_b`` name the faces the
-    reference conditions hold (None for mean axes). ``length`` is the nodes' extent in x."""
+    reference conditions hold (None for mean axes). ``length`` is the nodes' extent in x.
+    Collective over the MPI world: each rank assembles its part, rank 0 gets the model (nodes
+    in canonical order, irf_gen.distributed), the others None."""
     import ufl
 
     from irf_gen import dolfinx_compat as dc
 
-    mesh_hash = hashlib.sha256(Path(msh).read_bytes()).hexdigest()
-    mesh, _, facet_tags = dc.read_msh(msh, gdim=3)
+    comm = world()
+    mesh, _, facet_tags = dc.read_msh(msh, gdim=3, comm=comm)
     V = dc.vector_space(mesh, degree, 3)
     if dc.block_size(V) != 3:
         raise RuntimeError(f"expected 3 dofs per node, DOLFINx gave block size {dc.block_size(V)}")
@@ -67,27 +75,30 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     lam, mu = lame_parameters(E, nu)
     eps = lambda w: ufl.sym(ufl.grad(w))  # noqa: E731
     sigma = 2 * mu * eps(u) + lam * ufl.tr(eps(u)) * ufl.Identity(3)
-    K = dc.assemble_matrix(ufl.inner(sigma, eps(v)) * ufl.dx)
-    M = dc.assemble_matrix(rho * ufl.inner(u, v) * ufl.dx)
+    _, K = dc.assemble_owned_rows(ufl.inner(sigma, eps(v)) * ufl.dx)
+    _, M = dc.assemble_owned_rows(rho * ufl.inner(u, v) * ufl.dx)
 
     # Face weights: the x component of the vector test function is the scalar shape function
     # of the same degree, so its face integrals are the nodes' area weights (m^2). For
     # degree 2 the corner weights are (near) zero and the edge midpoints carry the area.
     ds = dc.facet_measure(mesh, facet_tags)
-    interfaces = {}
+    faces_here = {}
     for name, tag in faces.items():
         nodes = dc.nodes_on_facets(V, facet_tags, tag)
+        faces_here[name] = (nodes, dc.assemble_vector(v[0] * ds(tag))[3 * nodes])
+    g = gather_solid(comm, K, M, dc.node_coordinates(V), dc.owned_nodes(V)[0], faces_here)
+    if g is None:
+        return None
+    for name, (nodes, _) in g.faces.items():
         if nodes.size == 0:
-            raise ValueError(f"{msh}: physical group {name!r} (tag {tag}) has no facets on the mesh's boundary. "
-                             "Fix: tag surfaces of the volume's boundary")
-        interfaces[name] = (nodes, dc.assemble_vector(v[0] * ds(tag))[3 * nodes])
-
-    coords = dc.node_coordinates(V)
-    dofs = np.arange(3 * len(coords))
-    a, b = (interfaces.get(end, (None, None)) for end in (end_a, end_b))
+            raise ValueError(f"{msh}: physical group {name!r} (tag {faces[name]}) has no facets on the mesh's "
+                             "boundary. Fix: tag surfaces of the volume's boundary")
+    dofs = np.arange(3 * len(g.coords))
+    a, b = (g.faces.get(end, (None, None)) for end in (end_a, end_b))
     return FEModel(
-        kind="solid", M=M, K=K, dof_node=dofs // 3, dof_component=dofs % 3,
-        node_coords=coords, length=float(coords[:, 0].max()),
-        material={"E": E, "rho": rho, "nu": nu, "degree": degree}, mesh_hash=mesh_hash,
-        end_a_nodes=a[0], end_b_nodes=b[0], end_a_weights=a[1], end_b_weights=b[1], interfaces=interfaces,
+        kind="solid", M=g.M, K=g.K, dof_node=dofs // 3, dof_component=dofs % 3,
+        node_coords=g.coords, length=float(g.coords[:, 0].max()),
+        material={"E": E, "rho": rho, "nu": nu, "degree": degree},
+        mesh_hash=hashlib.sha256(Path(msh).read_bytes()).hexdigest(),
+        end_a_nodes=a[0], end_b_nodes=b[0], end_a_weights=a[1], end_b_weights=b[1], interfaces=g.faces,
     )

@@ -41,7 +41,6 @@ class Stages:
     stream: object = None  # None: stderr; False: silent
     records: list = field(default_factory=list)
     label: str = "fibs irf"
-    reduce_peak: object = None  # callable combining one number over MPI ranks (max), or None
 
     @contextmanager
     def __call__(self, name: str, detail: str = ""):
@@ -51,8 +50,6 @@ class Stages:
         yield
         wall = time.perf_counter() - start
         peak = peak_rss_bytes()
-        if self.reduce_peak is not None:
-            wall, peak = self.reduce_peak(wall), self.reduce_peak(peak)
         self.records.append({"stage": name, "wall_s": round(wall, 3), "peak_rss_bytes": int(peak),
                              "peak_of": "stage" if own_peak else "process so far"})
         self._say(f"{name} done in {wall:.2f} s, peak RSS {peak / 2**20:.0f} MiB")

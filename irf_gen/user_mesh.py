@@ -97,6 +97,8 @@ def mesh_model(spec: MeshBody, stages=None) -> FEModel:
     with stages("assembly", f"DOLFINx, degree {spec.degree}, {spec.path.name}"):
         m = spec.material
         model = solid_model(spec.path, m["E"], m["rho"], m["nu"], spec.degree, faces, spec.frame, spec.roller)
+    if model is None:  # an MPI rank other than 0: it took part in the assembly
+        return None
     x = model.node_coords[:, 0]
     if abs(x.min()) > 1e-9 * model.length:
         raise ValueError(f"{spec.path}: nodes: the body spans x = {x.min():g} to {x.max():g} m; it must start at "

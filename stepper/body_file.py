@@ -332,8 +332,8 @@ def _read_interface(r: _Reader, where, node_coords) -> Interface:
     weights = r.need(f"{where}/weights", nodes.shape)
     if nodes.ndim != 1 or nodes.size == 0 or nodes.min() < 0 or nodes.max() >= node_coords.shape[0]:
         r.fail(f"dataset {where}/nodes", f"is not a list of nodes in [0, {node_coords.shape[0] - 1}]")
-    if not weights.sum() > 0 or np.any(weights < -1e-9 * weights.sum()):  # quadratic corners: 0 up to round-off
-        r.fail(f"dataset {where}/weights", "has negative weights or a zero area")
+    if not weights.sum() > 0:  # a quadratic face's corner weights are 0, slightly negative when curved
+        r.fail(f"dataset {where}/weights", f"sum to {weights.sum():g} m^2; a face's area must be > 0")
     return Interface(nodes, weights, weights @ node_coords[nodes] / weights.sum())
 
 

@@ -25,21 +25,23 @@ def both(model, kind, reduce_k=None):
             for algebra in ("sparse", "dense")]
 
 
-def assert_same_full_set(sparse, dense):
+def assert_same_full_set(sparse, dense, length):
     from irf_gen.body_builder import SPARSE_MODES
 
     fs, fd = sparse["frequencies_hz"], dense["frequencies_hz"]
     assert fs.size == SPARSE_MODES and fd.size == dense["M_ff"].shape[0]
     np.testing.assert_allclose(fs, fd[:SPARSE_MODES], rtol=FREQUENCY_AGREEMENT, atol=0)
-    for key in ("S1", "I03", "I04"):  # the same sparse products: round-off apart
-        assert np.abs(sparse[key] - dense[key]).max() <= roundoff(dense[key], 64)
+    # the same sparse products, round-off apart: ulps of their terms' scale (mass; mass x
+    # extent), not of the entries, which are round-off themselves where S1 q = 0 (mean axes)
+    for key, scale in (("S1", dense["mass"]), ("I03", dense["mass"] * length), ("I04", dense["mass"] * length)):
+        assert np.abs(sparse[key] - dense[key]).max() <= roundoff(np.array([scale]), 64)
     assert not {"M_ff", "K_ff", "S2", "S3"} & set(sparse)
 
 
 @pytest.mark.parametrize("kind", ["pinned-roller", "clamped", "mean-axis"])
 def test_sparse_equals_dense_on_the_paper_coupler(paper_coupler, kind):
     sparse, dense = both(paper_coupler, kind, reduce_k=5)
-    assert_same_full_set(sparse["full"], dense["full"])
+    assert_same_full_set(sparse["full"], dense["full"], paper_coupler.length)
     Hs, Hd = sparse["reduction"]["H"], dense["reduction"]["H"]
     assert np.abs(Hs - Hd).max() <= 1e-8 * np.abs(Hd).max()
     np.testing.assert_allclose(sparse["reduction"]["frequencies_hz"], dense["reduction"]["frequencies_hz"], rtol=1e-8)
@@ -57,7 +59,7 @@ def stubby_solid():
 def test_sparse_equals_dense_on_a_solid(stubby_solid, kind):
     """Face-mean rows (eliminated, sparse) and mean axes (free-free modes, 6 rigid ones skipped)."""
     sparse, dense = both(stubby_solid, kind)
-    assert_same_full_set(sparse["full"], dense["full"])
+    assert_same_full_set(sparse["full"], dense["full"], stubby_solid.length)
 
 
 def test_sparse_body_file_is_version_2_and_refuses_full_set_methods(paper_coupler, tmp_path):

@@ -1,0 +1,84 @@
+"""MPI: what each rank assembled, gathered on rank 0 in an order that does not depend on the
+number of ranks, and the one collective task rank 0 hands out afterwards (the modes).
+
+DOLFINx numbers nodes by partition, so the same mesh on 1 or P ranks has its nodes in
+different orders. Rank 0 puts them in a canonical order, sorted by their coordinates
+(x, then y, then z, on a grid of 1e-9 of the body's extent, so that round-off in a node's
+coordinates cannot swap two nodes), and every later step runs on that, so the body file is
+the same for any P. A serial run takes the same path with one rank.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+
+def world():
+    from mpi4py import MPI
+
+    return MPI.COMM_WORLD
+
+
+def canonical_order(coords: np.ndarray) -> np.ndarray:
+    """Old node index of each new node: coordinates sorted lexicographically (x, y, z)."""
+    extent = max(float(np.ptp(coords, axis=0).max()), 1e-300)
+    grid = np.round((coords - coords.min(axis=0)) / (1e-9 * extent))
+    return np.lexsort((grid[:, 2], grid[:, 1], grid[:, 0]))
+
+
+@dataclass
+class Gathered:
+    """A solid's free-free data on rank 0, nodes in canonical order (blocked: node j has dofs 3j..3j+2)."""
+
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    coords: np.ndarray  # (n_nodes, 3)
+    faces: dict  # name -> (nodes, weights), nodes sorted
+
+
+def gather_solid(comm, K_rows, M_rows, coords, first_node, faces) -> Gathered | None:
+    """Gather each rank's owned rows (PETSc numbering: rank blocks in order), owned node
+    coordinates and owned face nodes (local indices; ``first_node`` their global offset) and
+    weights; return them in canonical order on rank 0, None elsewhere."""
+    local = (K_rows, M_rows, coords, {k: (first_node + n, w) for k, (n, w) in faces.items()})
+    parts = comm.gather(local, root=0) if comm.size > 1 else [local]
+    if comm.rank != 0:
+        return None
+    K, M = (sp.vstack([p[i] for p in parts], format="csr") for i in (0, 1))
+    all_coords = np.vstack([p[2] for p in parts])
+    order = canonical_order(all_coords)
+    new_of_old = np.empty_like(order)
+    new_of_old[order] = np.arange(order.size)
+    dofs = (3 * order[:, None] + np.arange(3)).ravel()  # old dof of each new dof
+    faces = {}
+    for name in parts[0][3]:
+        nodes = new_of_old[np.concatenate([p[3][name][0] for p in parts])]
+        weights = np.concatenate([p[3][name][1] for p in parts])
+        keep = np.argsort(nodes)
+        faces[name] = (nodes[keep], weights[keep])
+    return Gathered(K=_canonical(K, dofs), M=_canonical(M, dofs), coords=all_coords[order], faces=faces)
+
+
+def _canonical(A: sp.csr_matrix, dofs: np.ndarray) -> sp.csr_matrix:
+    """Rows and columns in the new order; stored zeros (partition-dependent) dropped, indices sorted."""
+    A = A[dofs][:, dofs].tocsr()
+    A.eliminate_zeros()
+    A.sort_indices()
+    return A
+
+
+def serve(comm) -> None:
+    """Ranks other than 0: take part in the collective tasks rank 0 broadcasts until it says done."""
+    from irf_gen.sparse_modes import distributed_eigenvalues
+
+    while True:
+        task = comm.bcast(None, root=0)
+        if task is None:
+            return
+        distributed_eigenvalues(comm, None, None, *task)
+
+
+def done(comm) -> None:
+    """Rank 0: release the other ranks from ``serve``."""
+    if comm.size > 1:
+        comm.bcast(None, root=0)

@@ -1,0 +1,78 @@
+"""`mpirun -n 2 fibs irf` writes the body file a serial run writes.
+
+Assembled over two partitions, the matrices' entries are summed in another order, so they
+agree to round-off (1e-16), not bitwise; every dataset must agree to 1e-10 relative to its
+largest entry. The IRFs are the exception that the physics sets: a relative change eps of
+the frequencies shifts the phase of mode m by eps omega_m t, so the samples may drift apart
+like eps omega_max t, which this test bounds with the frequencies' measured agreement.
+"""
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.dolfinx,
+              pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun (Open MPI)")]
+
+SAME = 1e-10
+# The paper coupler as a solid at 4371 dofs: above the dense limit, so the modes are SLEPc's
+# (MUMPS distributed over both ranks).
+ARGS = ["irf", "paper-coupler", "--model", "solid", "--element-size", "0.006", "--reduce", "5", "--no-full-irf",
+        "--duration", "0.02"]
+PROVENANCE = ("created", "command", "stages", "code_version")
+
+
+def fibs(tmp_path, name, ranks):
+    exe = str(Path(sys.executable).with_name("fibs"))
+    out = tmp_path / f"{name}.h5"
+    cmd = [exe, *ARGS, "--out", str(out)]
+    if ranks > 1:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(ranks), *cmd]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return out
+
+
+def datasets(f):
+    """name -> array (CSR groups as dense-comparable scipy matrices)."""
+    from stepper.h5io import read_sparse
+
+    out = {}
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Group) and obj.attrs.get("format") == "csr":
+            out[name] = read_sparse(obj)
+        elif isinstance(obj, h5py.Dataset) and not any(name.startswith(s + "/") for s in out):
+            out[name] = obj[()]
+
+    f.visititems(visit)
+    return out
+
+
+def test_two_ranks_write_the_serial_body_file(tmp_path):
+    with h5py.File(fibs(tmp_path, "serial", 1)) as a, h5py.File(fibs(tmp_path, "mpi", 2)) as b:
+        assert set(a.attrs) == set(b.attrs)
+        for key in set(a.attrs) - set(PROVENANCE):
+            x, y = a.attrs[key], b.attrs[key]
+            assert (abs(x - y) <= SAME * abs(x)) if isinstance(x, float) else str(x) == str(y), key
+        da, db = datasets(a), datasets(b)
+        assert da.keys() == db.keys()
+        f = da["reduction/modal/frequencies_hz"]
+        eps = np.abs(f - db["reduction/modal/frequencies_hz"]).max() / f.min()
+        for name, x in da.items():
+            y = db[name]
+            assert x.shape == y.shape, name
+            if name.endswith("irf/H"):
+                t = (np.arange(x.shape[2]) * a[name].attrs["dt"])
+                drift = np.abs(x - y).max(axis=(0, 1)) / np.abs(x).max()
+                bound = SAME + 10 * eps * 2 * np.pi * f.max() * t
+                assert np.all(drift <= bound), f"{name}: drift {drift.max():.2e} above {bound[drift.argmax()]:.2e}"
+            elif np.asarray(x).dtype.kind in "iu":
+                np.testing.assert_array_equal(x, y, err_msg=name)
+            else:
+                diff = abs(x - y).max() / max(abs(x).max(), 1e-300)
+                assert diff <= SAME, f"{name}: {diff:.2e}"
