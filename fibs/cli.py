@@ -108,7 +108,7 @@ def irf_model(args, stages):
 def cmd_irf(args):
     """Under mpirun every rank assembles its part; rank 0 then builds and writes the body file
     while the others serve its collective tasks (the modes) and print nothing."""
-    from irf_gen.distributed import done, world
+    from irf_gen.distributed import post, world
 
     comm = world()
     if comm.size > 1 and not args.body.endswith(".msh") and (args.model or "beam") == "beam":
@@ -120,7 +120,7 @@ def cmd_irf(args):
         _irf(args, comm)
     finally:
         if comm.rank == 0:
-            done(comm)
+            post(comm, None)  # done: release the other ranks
 
 
 def _irf(args, comm):

@@ -7,6 +7,7 @@ different orders. Rank 0 puts them in a canonical order, sorted by their coordin
 coordinates cannot swap two nodes), and every later step runs on that, so the body file is
 the same for any P. A serial run takes the same path with one rank.
 """
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,18 +68,33 @@ def _canonical(A: sp.csr_matrix, dofs: np.ndarray) -> sp.csr_matrix:
     return A
 
 
+TASK_TAG = 11  # point-to-point tag of rank 0's task messages
+
+
+def idle_barrier(comm) -> None:
+    """A barrier that sleeps while it waits: Open MPI's own spins, taking a core from rank 0's
+    serial work (gmsh, the reduction) on a machine with as many cores as ranks."""
+    if comm.size > 1:
+        request = comm.Ibarrier()
+        while not request.Test():
+            time.sleep(0.005)
+
+
 def serve(comm) -> None:
-    """Ranks other than 0: take part in the collective tasks rank 0 broadcasts until it says done."""
+    """Ranks other than 0: take part in the collective tasks rank 0 posts until it posts None,
+    sleeping in between."""
     from irf_gen.sparse_modes import distributed_eigenvalues
 
     while True:
-        task = comm.bcast(None, root=0)
+        while not comm.Iprobe(source=0, tag=TASK_TAG):
+            time.sleep(0.005)
+        task = comm.recv(source=0, tag=TASK_TAG)
         if task is None:
             return
         distributed_eigenvalues(comm, None, None, *task)
 
 
-def done(comm) -> None:
-    """Rank 0: release the other ranks from ``serve``."""
-    if comm.size > 1:
-        comm.bcast(None, root=0)
+def post(comm, task) -> None:
+    """Rank 0: hand a task (or None: done) to the other ranks in ``serve``."""
+    for rank in range(1, comm.size):
+        comm.send(task, dest=rank, tag=TASK_TAG)

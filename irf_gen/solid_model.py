@@ -13,7 +13,7 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from irf_gen.distributed import gather_solid, world
+from irf_gen.distributed import gather_solid, idle_barrier, world
 from irf_gen.fe_model import FEModel, check_rod
 from irf_gen.stages import Stages
 from meshes.solid_beam import PHYSICAL, solid_beam_mesh
@@ -44,6 +44,7 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
         with stages("mesh", f"Gmsh, element size {element_size:g} m, order {order}"):
             if comm.rank == 0:  # the mesh is made once and distributed by DOLFINx
                 solid_beam_mesh(length, radius, element_size, msh, order=order)
+            idle_barrier(comm)
         with stages("assembly", f"DOLFINx, degree {degree}, {comm.size} rank(s)"):
             model = solid_model(msh, E, rho, nu, degree, {"end_a": PHYSICAL["end_a"], "end_b": PHYSICAL["end_b"]},
                                 "end_a", "end_b")

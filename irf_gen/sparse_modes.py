@@ -32,11 +32,10 @@ def lowest_eigenvalues(K, M, count: int, shift: float = 0.0, comm=None) -> np.nd
     """The ``count`` eigenvalues of K x = lambda M x nearest above ``shift`` (which must lie below
     the lowest eigenvalue), ascending. K, M: SciPy sparse matrices on rank 0 of ``comm`` (MPI
     world by default), whose other ranks take part through ``irf_gen.distributed.serve``."""
-    from irf_gen.distributed import world
+    from irf_gen.distributed import post, world
 
     comm = comm or world()
-    if comm.size > 1:
-        comm.bcast((count, shift), root=0)  # the task the other ranks wait for
+    post(comm, (count, shift))  # the task the other ranks wait for
     return distributed_eigenvalues(comm, K, M, count, shift)
 
 
