@@ -39,6 +39,9 @@ def read_msh(path, gdim: int, comm=MPI.COMM_SELF):
         if root:
             gmsh.option.setNumber("General.Terminal", 0)
             gmsh.open(str(path))
+        # Interior facet integrals (sections) need the cells on both sides of a partition's
+        # facets: 0.5 ghosts them by default; 0.7+ wants partitioner=create_cell_partitioner(
+        # GhostMode.shared_facet) here.
         mesh, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=gdim)[:3]
     finally:
         if root:
@@ -107,9 +110,11 @@ def assemble_scalar(f) -> float:
     return float(dolfinx.fem.assemble_scalar(dolfinx.fem.form(f)))
 
 
-def facet_measure(mesh, facet_tags):
-    """Boundary measure ``ds`` whose ``ds(tag)`` integrates over the facets tagged ``tag``."""
-    return ufl.Measure("ds", domain=mesh, subdomain_data=facet_tags)
+def facet_measures(mesh, facet_tags):
+    """Boundary and interior facet measures ``ds``, ``dS``: ``ds(tag)`` integrates over the
+    boundary facets tagged ``tag``, ``dS(tag)`` over the interior ones (a section)."""
+    return (ufl.Measure("ds", domain=mesh, subdomain_data=facet_tags),
+            ufl.Measure("dS", domain=mesh, subdomain_data=facet_tags))
 
 
 def nodes_on_facets(V, facet_tags, tag: int) -> np.ndarray:

@@ -46,7 +46,7 @@ def solid_beam_model(length: float, radius: float, E: float, rho: float, nu: flo
                 solid_beam_mesh(length, radius, element_size, msh, order=order)
             idle_barrier(comm)
         with stages("assembly", f"DOLFINx, degree {degree}, {comm.size} rank(s)"):
-            model = solid_model(msh, E, rho, nu, degree, {"end_a": PHYSICAL["end_a"], "end_b": PHYSICAL["end_b"]},
+            model = solid_model(msh, E, rho, nu, degree, {k: PHYSICAL[k] for k in ("end_a", "end_b", "mid")},
                                 "end_a", "end_b")
     if model is None:  # not rank 0
         return None
@@ -82,11 +82,13 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     # Face weights: the x component of the vector test function is the scalar shape function
     # of the same degree, so its face integrals are the nodes' area weights (m^2). For
     # degree 2 the corner weights are (near) zero and the edge midpoints carry the area.
-    ds = dc.facet_measure(mesh, facet_tags)
+    # A face is on the boundary (ds) or inside the volume (dS, a section): both terms, one is 0.
+    ds, dS = dc.facet_measures(mesh, facet_tags)
     faces_here = {}
     for name, tag in faces.items():
         nodes = dc.nodes_on_facets(V, facet_tags, tag)
-        faces_here[name] = (nodes, dc.assemble_vector(v[0] * ds(tag))[3 * nodes])
+        weights = dc.assemble_vector(v[0] * ds(tag) + ufl.avg(v[0]) * dS(tag))
+        faces_here[name] = (nodes, weights[3 * nodes])
     g = gather_solid(comm, K, M, dc.node_coordinates(V), dc.owned_nodes(V)[0], faces_here)
     if g is None:
         return None

@@ -66,7 +66,9 @@ def constrained_basis(C: np.ndarray) -> sp.csr_matrix:
     on single dofs B is Boolean (the paper's B_2).
     """
     m, n = C.shape
-    pivots = sl.qr(C, pivoting=True, mode="r")[1][:m]
+    # pivots chosen on C rounded to 1e-9 of its largest entry: ties (a symmetric face's equal
+    # weights) then fall the same way whatever the round-off, e.g. on any number of MPI ranks
+    pivots = sl.qr(np.round(C / np.abs(C).max(), 9), pivoting=True, mode="r")[1][:m]
     if np.linalg.matrix_rank(C[:, pivots]) < m:
         raise ValueError("reference conditions are linearly dependent")
     rest = np.setdiff1d(np.arange(n), pivots)
