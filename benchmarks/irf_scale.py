@@ -9,7 +9,7 @@ curved geometry, meshed at each element size (m), each in a fresh process:
 dt = 1e-4 s over 0.8 s (8000 IRF steps of the k = 8 reduction's 13 coordinates, 13 inputs
 each), the lowest 12 frequencies of the full set, and the body file written. With
 `--ranks 1,2` each size also runs under `mpirun -n 2` (the parallel stages: assembly,
-reference conditions, inertia, modes).
+factorisation, modes; the others run on rank 0).
 
 Targets (issue 11), checked on the largest size of >= 100,000 dofs: serial wall <= 300 s,
 peak RSS <= 8 GB; mpirun -n 2 >= 1.6x faster than serial on the parallel stages. Timings
@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import ROOT, log, machine, write_json  # noqa: E402
 
 SIZES = (0.003, 0.0015, 0.0011, 0.00085)  # m: about 14k, 74k, 170k and 360k dofs
-PARALLEL_STAGES = ("assembly", "reference conditions", "inertia", "modes")
+PARALLEL_STAGES = ("assembly", "factorisation", "modes")  # distributed over the ranks
 TARGETS = {"min_dofs": 100_000, "serial_wall_s": 300.0, "peak_rss_bytes": 8 * 2**30, "speedup_parallel": 1.6}
 
 

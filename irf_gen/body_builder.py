@@ -108,24 +108,25 @@ def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_condit
     stages = stages or Stages(stream=False)
     with stages("inertia", f"{basis.shape[1]} coordinates, sparse products"):
         data = floating_frame_inertia(model, basis, square=False)
-    with stages("modes", f"lowest {modes}, SLEPc shift-invert with MUMPS"):
-        if free_free_modes(reference_conditions):  # eliminating dense mean-axis rows would fill in
-            lam = free_free_elastic_eigenvalues(model, modes)
-        else:
-            lam = lowest_eigenvalues(basis.T @ (model.K @ basis), basis.T @ (model.M @ basis), modes)
+    if free_free_modes(reference_conditions):  # eliminating dense mean-axis rows would fill in
+        lam = free_free_elastic_eigenvalues(model, modes, stages)
+    else:
+        with stages("held matrices", "basis^T K basis, basis^T M basis"):
+            K_ff, M_ff = basis.T @ (model.K @ basis), basis.T @ (model.M @ basis)
+        lam = lowest_eigenvalues(K_ff, M_ff, modes, stages=stages)
     data["frequencies_hz"] = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
     data["basis"] = basis
     return data
 
 
-def free_free_elastic_eigenvalues(model: FEModel, count: int) -> np.ndarray:
+def free_free_elastic_eigenvalues(model: FEModel, count: int, stages=None) -> np.ndarray:
     """The lowest ``count`` elastic eigenvalues (rad^2/s^2) of the free-free model, its rigid modes
     skipped. Shifted below zero, K - sigma M is positive definite; |sigma| = 1e-8 of the largest
     nodal K/M ratio keeps it well conditioned while round-off leaves rigid eigenvalues near
     eps of that ratio, far below |sigma| and below any elastic one of a body with L/h < 10^3."""
     rigid = rigid_modes(model).shape[1]
     shift = -1e-8 * float(np.max(model.K.diagonal() / model.M.diagonal()))
-    lam = lowest_eigenvalues(model.K, model.M, count + rigid, shift)
+    lam = lowest_eigenvalues(model.K, model.M, count + rigid, shift, stages=stages)
     zero = int(np.sum(np.abs(lam) < 1e-6 * abs(shift)))
     if zero != rigid:
         raise ValueError(f"the free-free {model.kind} has {zero} zero-frequency modes, not its {rigid} rigid ones. "
@@ -179,10 +180,13 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
     body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full,
             "stages": stages.records}
     if reduce_k:
-        with stages("reduction", f"k = {reduce_k}, Ritz model and its IRFs"):
+        with stages("reduction", f"k = {reduce_k}, Ritz model"):
             red = reduction(model, reduce_k, reference_conditions)
-            body["reduction"] = coordinate_set(model, red.T, irf if "reduction" in irf_sets else None,
-                                               progress=progress)
+            body["reduction"] = coordinate_set(model, red.T, None)
+        if irf is not None and "reduction" in irf_sets:
+            cs = body["reduction"]
+            with stages("IRF steps", f"{irf.n_samples - 1} steps, {cs['M_ff'].shape[0]} inputs"):
+                cs.update(_irf_data(cs["M_ff"], cs["K_ff"], irf, progress))
         body["reduction"]["stations"] = red.stations
         body["reduction_k"] = reduce_k
     if measured is not None:

@@ -28,15 +28,16 @@ def petsc_matrix(A: sp.spmatrix, comm=None, rows=None):
     return out
 
 
-def lowest_eigenvalues(K, M, count: int, shift: float = 0.0, comm=None) -> np.ndarray:
+def lowest_eigenvalues(K, M, count: int, shift: float = 0.0, comm=None, stages=None) -> np.ndarray:
     """The ``count`` eigenvalues of K x = lambda M x nearest above ``shift`` (which must lie below
     the lowest eigenvalue), ascending. K, M: SciPy sparse matrices on rank 0 of ``comm`` (MPI
-    world by default), whose other ranks take part through ``irf_gen.distributed.serve``."""
+    world by default), whose other ranks take part through ``irf_gen.distributed.serve``.
+    ``stages`` (irf_gen.stages) times the factorisation and the iterations."""
     from irf_gen.distributed import post, world
 
     comm = comm or world()
     post(comm, (count, shift))  # the task the other ranks wait for
-    return distributed_eigenvalues(comm, K, M, count, shift)
+    return distributed_eigenvalues(comm, K, M, count, shift, stages)
 
 
 def _row_blocks(n: int, parts: int) -> list:
@@ -44,27 +45,23 @@ def _row_blocks(n: int, parts: int) -> list:
     return list(zip(edges[:-1], edges[1:]))
 
 
-def distributed_eigenvalues(comm, K, M, count: int, shift: float) -> np.ndarray:
+def distributed_eigenvalues(comm, K, M, count: int, shift: float, stages=None) -> np.ndarray:
     """Collective: rank 0's K, M (SciPy) split by rows over ``comm``, solved by SLEPc with MUMPS."""
-    from petsc4py import PETSc
-
-    if comm.size == 1:
-        return _solve(petsc_matrix(K), petsc_matrix(M), count, shift)
-    blocks = _row_blocks(K.shape[0], comm.size) if comm.rank == 0 else None
-    mine = comm.scatter(blocks, root=0)
-    parts = []
-    for A in (K, M):
-        rows = [sp.csr_matrix(A)[a:b] for a, b in blocks] if comm.rank == 0 else None
-        parts.append(petsc_matrix(comm.scatter(rows, root=0), PETSc.Comm(comm), mine))
-    return _solve(*parts, count, shift)
-
-
-def _solve(A, B, count: int, shift: float) -> np.ndarray:
     from petsc4py import PETSc
     from slepc4py import SLEPc
 
-    eps = SLEPc.EPS().create(A.getComm())
-    try:
+    from irf_gen.stages import Stages
+
+    stages = stages or Stages(stream=False)
+    with stages("factorisation", f"MUMPS Cholesky of K - sigma M on {comm.size} rank(s)"):
+        if comm.size == 1:
+            A, B = petsc_matrix(K), petsc_matrix(M)
+        else:
+            blocks = _row_blocks(K.shape[0], comm.size) if comm.rank == 0 else None
+            mine = comm.scatter(blocks, root=0)
+            A, B = (petsc_matrix(comm.scatter([sp.csr_matrix(X)[a:b] for a, b in blocks] if comm.rank == 0
+                                              else None, root=0), PETSc.Comm(comm), mine) for X in (K, M))
+        eps = SLEPc.EPS().create(A.getComm())
         eps.setOperators(A, B)
         eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
         eps.setDimensions(nev=count, ncv=max(2 * count + 1, count + 16))
@@ -79,13 +76,15 @@ def _solve(A, B, count: int, shift: float) -> np.ndarray:
         pc = ksp.getPC()
         pc.setType(PETSc.PC.Type.CHOLESKY)
         pc.setFactorSolverType("mumps")
-        eps.solve()
+        eps.setUp()  # the factorisation of K - sigma M
+    try:
+        with stages("modes", f"lowest {count}, SLEPc shift-invert"):
+            eps.solve()
         found = eps.getConverged()
         if found < count:
             raise RuntimeError(f"SLEPc found {found} of the {count} lowest eigenvalues (reason {eps.getConvergedReason()})")
         values = np.sort([eps.getEigenvalue(i).real for i in range(found)])
     finally:
-        eps.destroy()
-        A.destroy()
-        B.destroy()
+        for obj in (eps, A, B):
+            obj.destroy()
     return values[:count]
