@@ -40,3 +40,10 @@ def write_json(path: Path, data: dict) -> Path:
     path.write_text(json.dumps(data, indent=2) + "\n")
     log(f"wrote {path}")
     return path
+
+
+def save_figure(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    log(f"wrote {path}")
+    return path

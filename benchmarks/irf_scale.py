@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import ROOT, log, machine, write_json  # noqa: E402
+from _common import ROOT, log, machine, save_figure, write_json  # noqa: E402
 
 SIZES = (0.003, 0.0015, 0.0011, 0.00085)  # m: about 14k, 74k, 170k and 360k dofs
 PARALLEL_STAGES = ("assembly", "factorisation", "modes")  # distributed over the ranks
@@ -108,9 +108,7 @@ def figure(results: list, path: Path):
     ax.set_ylabel("wall time (s)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    log(f"wrote {path}")
+    save_figure(fig, path)
 
 
 def main(argv=None):

@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import ROOT, log, machine, write_json  # noqa: E402
+from _common import ROOT, log, machine, save_figure, write_json  # noqa: E402
 
 KS = (3, 5, 8, 12, 16)
 EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs-reduced"),
@@ -105,9 +105,7 @@ def figure(results, path):
         ax.set_title(example)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    log(f"wrote {path}")
+    save_figure(fig, path)
 
 
 def main(argv=None):

@@ -8,8 +8,6 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from irf_gen.fe_model import FEModel
 from irf_gen.stages import Stages
 from meshes.gmsh_session import DIMENSION_NAMES, physical_groups
