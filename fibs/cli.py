@@ -107,7 +107,7 @@ def irf_model(args, stages):
 
 def cmd_irf(args):
     """Under mpirun every rank assembles its part; rank 0 then builds and writes the body file
-    while the others serve its collective tasks (the modes) and print nothing."""
+    while the others serve its collective tasks (the modes); they print internal errors only."""
     from irf_gen.distributed import post, world
 
     comm = world()
@@ -115,9 +115,13 @@ def cmd_irf(args):
         raise ValueError("mpirun: applies to solids (a mesh, or --model solid); the beam model is serial. "
                          "Fix: run it without mpirun")
     if comm.rank != 0:
-        sys.stdout = sys.stderr = open(os.devnull, "w")
+        sys.stdout = open(os.devnull, "w")
     try:
         _irf(args, comm)
+    except ValueError:
+        if comm.rank != 0:  # bad input: every rank finds it, rank 0 says it
+            sys.stderr = sys.stdout
+        raise
     finally:
         if comm.rank == 0:
             post(comm, None)  # done: release the other ranks
