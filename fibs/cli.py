@@ -186,6 +186,10 @@ def info_text(path) -> str:
             lines.append(f"  identified realization ({_optional(r.attrs, 'method')}): order {_optional(r.attrs, 'order')} "
                          f"from ERA of order {_optional(r.attrs, 'era_order')}, modes (Hz) "
                          + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:6]))
+        if body.interfaces:
+            lines.append("  interfaces (joints and sensors at their centroids act on the face mean): " + ", ".join(
+                f"{name} at x = {face.centroid[0]:.4g} m, {face.weights.sum():.4g} m^2"
+                for name, face in body.interfaces.items()))
         if "stages" in a:
             lines.append("  stages (wall, peak RSS): " + ", ".join(
                 f"{r['stage']} {r['wall_s']:.3g} s {r['peak_rss_bytes'] / 2**20:.0f} MiB" for r in json.loads(a["stages"])))

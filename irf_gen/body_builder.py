@@ -170,6 +170,9 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
     if algebra == "sparse" and irf is not None and "full" in irf_sets:
         raise ValueError(f"the full set of this {model.n_dofs}-dof {model.kind} is sparse: its IRFs would be "
                          f"n^2 n_t doubles. Fix: give --no-full-irf with --reduce K (IRFs of the reduction)")
+    if algebra == "sparse" and measured is not None and measured.coordinates == "full":
+        raise ValueError(f"measured IRFs on 'full': the full set of this {model.n_dofs}-dof {model.kind} is sparse "
+                         "(no M_ff, K_ff). Fix: measure the reduction (--measured-on reduction)")
     with stages("reference conditions", reference_conditions):
         basis = held_basis(model, reference_conditions)
     if algebra == "sparse":
@@ -198,9 +201,6 @@ def measured_irf(body: dict, settings: MeasuredSettings, irf: IRFSettings) -> di
     if settings.coordinates not in body:
         raise ValueError(f"measured IRFs on {settings.coordinates!r} need that coordinate set (use --reduce K)")
     cs = body[settings.coordinates]
-    if "M_ff" not in cs:
-        raise ValueError(f"measured IRFs on {settings.coordinates!r}: that set is sparse (no M_ff, K_ff). "
-                         "Fix: measure the reduction (--measured-on reduction)")
     rate = settings.rate or 1.0 / irf.dt
     record = settings.record_length or irf.duration
     H, made = measured_style_irf(cs["M_ff"], cs["K_ff"], None, None, rate, record, settings.snr_db,

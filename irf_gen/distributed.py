@@ -38,31 +38,39 @@ class Gathered:
 
 
 def gather_solid(comm, K_rows, M_rows, coords, first_node, faces) -> Gathered | None:
-    """Gather each rank's owned rows (PETSc numbering: rank blocks in order), owned node
-    coordinates and owned face nodes (local indices; ``first_node`` their global offset) and
-    weights; return them in canonical order on rank 0, None elsewhere."""
-    local = (K_rows, M_rows, coords, {k: (first_node + n, w) for k, (n, w) in faces.items()})
+    """Each rank's owned rows (PETSc numbering: rank blocks in order), owned node coordinates
+    and owned face nodes (local indices; ``first_node`` their global offset) with weights, in
+    canonical order on rank 0 (None elsewhere). Rank 0 finds the order from all coordinates;
+    each rank renumbers its own rows' columns, rank 0 only stacks and orders rows."""
+    every = comm.gather(coords, root=0) if comm.size > 1 else [coords]
+    order = canonical_order(np.vstack(every)) if comm.rank == 0 else None
+    new_of_old = np.empty_like(order) if comm.rank == 0 else None
+    if comm.rank == 0:
+        new_of_old[order] = np.arange(order.size)
+    if comm.size > 1:
+        new_of_old = comm.bcast(new_of_old, root=0)
+    mine = np.arange(first_node, first_node + coords.shape[0])
+    rows = (3 * new_of_old[mine][:, None] + np.arange(3)).ravel()  # new dof of each owned row
+    local = (rows, _renumbered(K_rows, new_of_old), _renumbered(M_rows, new_of_old),
+             {k: (new_of_old[first_node + n], w) for k, (n, w) in faces.items()})
     parts = comm.gather(local, root=0) if comm.size > 1 else [local]
     if comm.rank != 0:
         return None
-    K, M = (sp.vstack([p[i] for p in parts], format="csr") for i in (0, 1))
-    all_coords = np.vstack([p[2] for p in parts])
-    order = canonical_order(all_coords)
-    new_of_old = np.empty_like(order)
-    new_of_old[order] = np.arange(order.size)
-    dofs = (3 * order[:, None] + np.arange(3)).ravel()  # old dof of each new dof
+    by_row = np.argsort(np.concatenate([p[0] for p in parts]))
+    K, M = (sp.vstack([p[i] for p in parts], format="csr")[by_row] for i in (1, 2))
     faces = {}
     for name in parts[0][3]:
-        nodes = new_of_old[np.concatenate([p[3][name][0] for p in parts])]
+        nodes = np.concatenate([p[3][name][0] for p in parts])
         weights = np.concatenate([p[3][name][1] for p in parts])
         keep = np.argsort(nodes)
         faces[name] = (nodes[keep], weights[keep])
-    return Gathered(K=_canonical(K, dofs), M=_canonical(M, dofs), coords=all_coords[order], faces=faces)
+    return Gathered(K=K, M=M, coords=np.vstack(every)[order], faces=faces)
 
 
-def _canonical(A: sp.csr_matrix, dofs: np.ndarray) -> sp.csr_matrix:
-    """Rows and columns in the new order; stored zeros (partition-dependent) dropped, indices sorted."""
-    A = A[dofs][:, dofs].tocsr()
+def _renumbered(A: sp.csr_matrix, new_of_old: np.ndarray) -> sp.csr_matrix:
+    """Columns in the new order; stored zeros (partition-dependent) dropped, indices sorted."""
+    columns = 3 * new_of_old[A.indices // 3] + A.indices % 3
+    A = sp.csr_matrix((A.data.copy(), columns, A.indptr.copy()), shape=A.shape)
     A.eliminate_zeros()
     A.sort_indices()
     return A
