@@ -128,8 +128,9 @@ def cmd_irf(args):
 
 
 def _irf(args, comm):
-    from irf_gen.body_builder import SPARSE_MODES, IRFSettings, MeasuredSettings, build_body, write_body_file
+    from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
     from irf_gen.distributed import serve
+    from irf_gen.sparse_set import SPARSE_MODES
     from irf_gen.stages import Stages
     from stepper.progress import Progress
 

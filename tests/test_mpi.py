@@ -6,6 +6,7 @@ largest entry. The IRFs are the exception that the physics sets: a relative chan
 the frequencies shifts the phase of mode m by eps omega_m t, so the samples may drift apart
 like eps omega_max t, which this test bounds with the frequencies' measured agreement.
 """
+import os
 import shutil
 import subprocess
 import sys
@@ -32,7 +33,10 @@ def fibs(tmp_path, name, ranks):
     cmd = [exe, *ARGS, "--out", str(out)]
     if ranks > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(ranks), *cmd]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    # this process's MPI (DOLFINx's, a singleton) put Open MPI's variables in its environment:
+    # an mpirun that inherits them fails without a word
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "ORTE_", "OPAL_"))}
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     return out
 

@@ -26,7 +26,7 @@ def both(model, kind, reduce_k=None):
 
 
 def assert_same_full_set(sparse, dense, length):
-    from irf_gen.body_builder import SPARSE_MODES
+    from irf_gen.sparse_set import SPARSE_MODES
 
     fs, fd = sparse["frequencies_hz"], dense["frequencies_hz"]
     assert fs.size == SPARSE_MODES and fd.size == dense["M_ff"].shape[0]

@@ -1,0 +1,47 @@
+"""The full coordinate set of a large solid, by sparse algebra only (no n x n dense array):
+inertia vectors by sparse products and the lowest frequencies by SLEPc shift-invert. Its
+n x n matrices are not kept: the body is simulated through its reduction."""
+import numpy as np
+import scipy.sparse as sp
+
+from irf_gen.fe_model import FEModel
+from irf_gen.inertia import floating_frame_inertia
+from irf_gen.reference_conditions import free_free_modes, rigid_modes
+from irf_gen.sparse_modes import lowest_eigenvalues
+from irf_gen.stages import Stages
+
+SPARSE_MODES = 12  # frequencies a sparse full set stores by default: the lowest ones
+
+
+def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_conditions: str, modes: int,
+                          stages=None) -> dict:
+    """A large full set by sparse products: its inertia vectors and its lowest ``modes``
+    frequencies (SLEPc shift-invert); its n x n matrices are left out of the body file (they
+    are basis^T free/M basis etc., docs/file-format.md), so it is used through a reduction."""
+    stages = stages or Stages(stream=False)
+    with stages("inertia", f"{basis.shape[1]} coordinates, sparse products"):
+        data = floating_frame_inertia(model, basis, square=False)
+    if free_free_modes(reference_conditions):  # eliminating dense mean-axis rows would fill in
+        lam = free_free_elastic_eigenvalues(model, modes, stages)
+    else:
+        with stages("held matrices", "basis^T K basis, basis^T M basis"):
+            K_ff, M_ff = basis.T @ (model.K @ basis), basis.T @ (model.M @ basis)
+        lam = lowest_eigenvalues(K_ff, M_ff, modes, stages=stages)
+    data["frequencies_hz"] = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    data["basis"] = basis
+    return data
+
+
+def free_free_elastic_eigenvalues(model: FEModel, count: int, stages=None) -> np.ndarray:
+    """The lowest ``count`` elastic eigenvalues (rad^2/s^2) of the free-free model, its rigid modes
+    skipped. Shifted below zero, K - sigma M is positive definite; |sigma| = 1e-8 of the largest
+    nodal K/M ratio keeps it well conditioned while round-off leaves rigid eigenvalues near
+    eps of that ratio, far below |sigma| and below any elastic one of a body with L/h < 10^3."""
+    rigid = rigid_modes(model).shape[1]
+    shift = -1e-8 * float(np.max(model.K.diagonal() / model.M.diagonal()))
+    lam = lowest_eigenvalues(model.K, model.M, count + rigid, shift, stages=stages)
+    zero = int(np.sum(np.abs(lam) < 1e-6 * abs(shift)))
+    if zero != rigid:
+        raise ValueError(f"the free-free {model.kind} has {zero} zero-frequency modes, not its {rigid} rigid ones. "
+                         "Fix: mesh the body as one connected part (no loose or duplicate nodes)")
+    return lam[rigid:]
