@@ -133,7 +133,8 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
     algebra = choose_algebra(model, algebra)
     if algebra == "sparse" and irf is not None and "full" in irf_sets:
         raise ValueError(f"the full set of this {model.n_dofs}-dof {model.kind} is sparse: its IRFs would be "
-                         f"n^2 n_t doubles. Fix: give --no-full-irf with --reduce K (IRFs of the reduction)")
+                         f"n^2 n_t doubles. Fix: use its reduction's IRFs (`fibs irf ... --reduce K --no-full-irf`; "
+                         "in a scene, method ibs-reduced)")
     if algebra == "sparse" and measured is not None and measured.coordinates == "full":
         raise ValueError(f"measured IRFs on 'full': the full set of this {model.n_dofs}-dof {model.kind} is sparse "
                          "(no M_ff, K_ff). Fix: measure the reduction (--measured-on reduction)")
