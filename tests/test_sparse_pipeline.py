@@ -92,6 +92,26 @@ def test_sparse_body_file_is_version_2_and_refuses_full_set_methods(paper_couple
         dense.close()
 
 
+@pytest.mark.parametrize("damage", ["dense part", "frequencies unsorted"])
+def test_a_damaged_sparse_set_is_refused(paper_coupler, tmp_path, damage):
+    import h5py
+
+    from irf_gen.body_builder import build_body, write_body_file
+    from stepper.body_file import BodyFileError, read_body
+    from stepper.h5io import seal
+
+    path = write_body_file(tmp_path / "sparse.h5", build_body(paper_coupler, "pinned-roller", None, algebra="sparse"))
+    with h5py.File(path, "r+") as f:
+        if damage == "dense part":
+            f["inertia/S2"] = np.eye(f["basis"].attrs["shape"][1])
+        else:
+            freq = f["modal/frequencies_hz"][()]
+            f["modal/frequencies_hz"][...] = freq[::-1]
+    seal(path)
+    with pytest.raises(BodyFileError, match="inertia/S2" if damage == "dense part" else "modal/frequencies_hz"):
+        read_body(path)
+
+
 def test_the_full_irf_of_a_sparse_set_is_refused_before_any_work(paper_coupler):
     from irf_gen.body_builder import IRFSettings, build_body
 
