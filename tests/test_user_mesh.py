@@ -15,6 +15,7 @@ pytestmark = pytest.mark.dolfinx
 L, W, T, H = 0.2, 0.1, 0.01, 0.01  # panel length, width (along the hinge), thickness, element size (m)
 E, RHO, NU = 70e9, 2700.0, 0.33
 MATERIAL = f"E={E:g},rho={RHO:g},nu={NU:g}"
+SWING = 0.05  # s: the hinged panel falls from horizontal under gravity
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +57,7 @@ def panel_body(meshes, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("bodies") / "panel.h5"
     assert main(["irf", str(meshes["panel"]), "--material", MATERIAL, "--frame", "hinge", "--roller", "tip",
-                 "--reduce", "6", "--no-full-irf", "--duration", "0.01", "--out", str(out)]) == 0
+                 "--reduce", "6", "--no-full-irf", "--duration", str(SWING), "--out", str(out)]) == 0
     body = read_body(out)
     yield body
     body.close()
@@ -91,6 +92,43 @@ def test_a_point_at_an_interface_moves_with_the_face_mean(panel_body):
     y_rows = red.basis.toarray()[3 * face.nodes + 1]  # DOLFINx's blocked dofs: node j has 3j, 3j+1, 3j+2
     np.testing.assert_allclose(N[1], face.weights @ y_rows / face.weights.sum(), atol=1e-14)
     np.testing.assert_allclose(p0, [L, 0.0], atol=1e-12 * L)
+
+
+def test_hinged_panel_falls_like_the_rigid_pendulum(panel_body, tmp_path):
+    """A scene: the panel hinged at its hinge face's centroid (a revolute joint acting on the
+    face mean), gravity -y, from rest along x. Its frame is the chord hinge-tip, so the
+    panel's sag (tip 9 um, 5e-5 rad) does not turn it: the frame angle is the rigid box's,
+    theta'' = -g (L/2) cos(theta) / (L^2/3 + t^2/12)."""
+    import h5py
+    from scipy.integrate import solve_ivp
+
+    from fibs.cli import main
+
+    scene = tmp_path / "swing.toml"
+    scene.write_text(f'''name = "panel-swing"
+units = "SI"
+effects = ["floating_frame", "elasticity", "centrifugal", "coriolis", "gravity"]
+gravity = [0.0, -9.81]
+[solver]
+method = "ibs-reduced"
+dt = 1e-4
+duration = {SWING}
+[[bodies]]
+name = "panel"
+kind = "flexible"
+body_file = "{panel_body.path}"
+[[joints]]
+name = "hinge"
+kind = "revolute"
+a = {{ body = "panel", point = [0.0, 0.0] }}
+''')
+    assert main(["run", str(scene), "--out", str(tmp_path / "swing.h5")]) == 0
+    with h5py.File(tmp_path / "swing.h5") as f:
+        t, theta = f["time"][()], f["bodies/panel/angle"][()]
+    rigid = solve_ivp(lambda _, y: [y[1], -9.81 * L / 2 * math.cos(y[0]) / (L**2 / 3 + T**2 / 12)], (0.0, SWING),
+                      [0.0, 0.0], t_eval=t, rtol=1e-12, atol=1e-14).y[0]
+    assert theta[-1] < -0.09  # it does swing
+    assert np.abs(theta - rigid).max() < 1e-5
 
 
 BAD = {
