@@ -1,10 +1,12 @@
 """`mpirun -n 2 fibs irf` writes the body file a serial run writes.
 
 Assembled over two partitions, the matrices' entries are summed in another order, so they
-agree to round-off (1e-16), not bitwise; every dataset must agree to 1e-10 relative to its
-largest entry. The IRFs are the exception that the physics sets: a relative change eps of
-the frequencies shifts the phase of mode m by eps omega_m t, so the samples may drift apart
-like eps omega_max t, which this test bounds with the frequencies' measured agreement.
+agree to round-off (1e-16), not bitwise, and the reduction's Ritz products of near-rigid
+fields amplify that by their cancellation (the lowest frequencies agree to 1e-11, measured);
+every dataset must agree to 1e-10 relative to its largest entry. The IRFs are the exception
+that the physics sets: a frequency change df_m shifts mode m's phase by 2 pi df_m t, and its
+share of the largest sample is about f_1 / f_m, so the samples may drift apart like
+2 pi t max(df_m f_1 / f_m), which this test allows ten times over (measured 8e-11 at 0.02 s).
 """
 import os
 import shutil
@@ -66,14 +68,14 @@ def test_two_ranks_write_the_serial_body_file(tmp_path):
         da, db = datasets(a), datasets(b)
         assert da.keys() == db.keys()
         f = da["reduction/modal/frequencies_hz"]
-        eps = np.abs(f - db["reduction/modal/frequencies_hz"]).max() / f.min()
+        phase_rate = 2 * np.pi * np.max(np.abs(f - db["reduction/modal/frequencies_hz"]) * f[0] / f)  # 1/s
         for name, x in da.items():
             y = db[name]
             assert x.shape == y.shape, name
             if name.endswith("irf/H"):
                 t = (np.arange(x.shape[2]) * a[name].attrs["dt"])
                 drift = np.abs(x - y).max(axis=(0, 1)) / np.abs(x).max()
-                bound = SAME + 10 * eps * 2 * np.pi * f.max() * t
+                bound = SAME + 10 * phase_rate * t
                 assert np.all(drift <= bound), f"{name}: drift {drift.max():.2e} above {bound[drift.argmax()]:.2e}"
             elif np.asarray(x).dtype.kind in "iu":
                 np.testing.assert_array_equal(x, y, err_msg=name)
