@@ -9,6 +9,7 @@ from irf_gen.inertia import floating_frame_inertia
 from irf_gen.reference_conditions import free_free_modes, rigid_modes
 from irf_gen.sparse_modes import lowest_eigenvalues
 from irf_gen.stages import Stages
+from stepper.resources import sparse_modes_bytes, too_big
 
 SPARSE_MODES = 12  # frequencies a sparse full set stores by default: the lowest ones
 
@@ -18,6 +19,10 @@ def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_condit
     """A large full set by sparse products: its inertia vectors and its lowest ``modes``
     frequencies (SLEPc shift-invert); its n x n matrices are left out of the body file (they
     are basis^T free/M basis etc., docs/file-format.md), so it is used through a reduction."""
+    problem = too_big(sparse_modes_bytes(model.n_dofs))
+    if problem:  # before the factorisation fails in MUMPS, or the kernel kills the process
+        raise ValueError(f"the modes of this {model.n_dofs}-dof {model.kind} (a sparse Cholesky factorisation) "
+                         f"{problem}. Fix: a coarser mesh, or mpirun on machines with more memory")
     stages = stages or Stages(stream=False)
     with stages("inertia", f"{basis.shape[1]} coordinates, sparse products"):
         data = floating_frame_inertia(model, basis, square=False)

@@ -24,6 +24,14 @@ def irf_generation_bytes(n: int, n_samples: int) -> int:
     return n * n * n_samples * DOUBLE + 20 * n * n * DOUBLE
 
 
+def sparse_modes_bytes(n_dofs: int) -> int:
+    """The sparse full set of a solid of quadratic tetrahedra: the matrices and MUMPS's
+    Cholesky factor of K - sigma M, whose fill grows like n^(4/3) in 3D. Fitted above the
+    measured peaks of benchmarks/irf_scale.py (8 kB per dof at 77,000 dofs, 10 kB at
+    339,000, on top of the process's 0.25 GB)."""
+    return int(12e3 * n_dofs * max(1.0, n_dofs / 3e5) ** (1 / 3))
+
+
 def recorder_bytes(n_steps: int, n_bodies: int, n_sensors: int, n_joints: int) -> int:
     return (n_steps + 1) * (STEP_BYTES + n_bodies * BODY_STEP_BYTES + n_sensors * SENSOR_STEP_BYTES
                             + n_joints * JOINT_STEP_BYTES)

@@ -130,3 +130,14 @@ def test_reference_conditions_that_leave_rigid_modes_are_refused(stubby_solid):
     with pytest.raises(ValueError, match="leave 3 rigid-body motions"):
         held_basis(point, "clamped")
     assert held_basis(stubby_solid, "clamped").shape[1] == stubby_solid.n_dofs - 6
+
+
+def test_a_solid_too_large_for_the_memory_is_refused_before_the_factorisation(stubby_solid, monkeypatch):
+    """The estimate (stepper.resources.sparse_modes_bytes, 12 MB for 1041 dofs) against a
+    machine with 1 MB available."""
+    import stepper.resources
+    from irf_gen.body_builder import build_body
+
+    monkeypatch.setattr(stepper.resources, "available_bytes", lambda meminfo=None: 10**6)
+    with pytest.raises(ValueError, match="coarser mesh"):
+        build_body(stubby_solid, "pinned-roller", None, algebra="sparse")
