@@ -37,6 +37,7 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
         return b, DirectCoordinates(b)
     cs = coordinate_set_of(method)
     coords = body.coordinates(cs)
+    coords.require_matrices(body.path, f"method {method!r}")
     extra = {} if effects is None else {"effects": frozenset(effects)}
     C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and not method.startswith("ibs") else None
     b = FloatingBody(name, body, coords, R0, theta0, dR0, dtheta0, gravity=gravity, damping=C, **extra)
@@ -69,6 +70,7 @@ def coupling_realization(body: Body, coordinates: str, irf_source: str, damping,
     were made from; for measured IRFs, and computed ones that are not Newmark's (modal), the one
     `fibs identify` stored."""
     coords = body.coordinates(coordinates)
+    coords.require_matrices(body.path, "the recursive history")
     irf = coords.irf
     if irf_source == "measured" or (irf is not None and irf.method != "newmark"):
         source = "measured" if irf_source == "measured" else "computed"

@@ -1,0 +1,108 @@
+"""MPI: what each rank assembled, gathered on rank 0 in an order that does not depend on the
+number of ranks, and the one collective task rank 0 hands out afterwards (the modes).
+
+DOLFINx numbers nodes by partition, so the same mesh on 1 or P ranks has its nodes in
+different orders. Rank 0 puts them in a canonical order, sorted by their coordinates
+(x, then y, then z, on a grid of 1e-9 of the body's extent, so that round-off in a node's
+coordinates cannot swap two nodes), and every later step runs on that, so the body file is
+the same for any P. A serial run takes the same path with one rank.
+"""
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+
+def world():
+    from mpi4py import MPI
+
+    return MPI.COMM_WORLD
+
+
+def canonical_order(coords: np.ndarray) -> np.ndarray:
+    """Old node index of each new node: coordinates sorted lexicographically (x, y, z)."""
+    extent = max(float(np.ptp(coords, axis=0).max()), 1e-300)
+    grid = np.round((coords - coords.min(axis=0)) / (1e-9 * extent))
+    return np.lexsort((grid[:, 2], grid[:, 1], grid[:, 0]))
+
+
+@dataclass
+class Gathered:
+    """A solid's free-free data on rank 0, nodes in canonical order (blocked: node j has dofs 3j..3j+2)."""
+
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    coords: np.ndarray  # (n_nodes, 3)
+    faces: dict  # name -> (nodes, weights), nodes sorted
+
+
+def gather_solid(comm, K_rows, M_rows, coords, first_node, faces) -> Gathered | None:
+    """Each rank's owned rows (PETSc numbering: rank blocks in order), owned node coordinates
+    and owned face nodes (local indices; ``first_node`` their global offset) with weights, in
+    canonical order on rank 0 (None elsewhere). Rank 0 finds the order from all coordinates;
+    each rank renumbers its own rows' columns, rank 0 only stacks and orders rows."""
+    every = comm.gather(coords, root=0) if comm.size > 1 else [coords]
+    order = canonical_order(np.vstack(every)) if comm.rank == 0 else None
+    new_of_old = np.empty_like(order) if comm.rank == 0 else None
+    if comm.rank == 0:
+        new_of_old[order] = np.arange(order.size)
+    if comm.size > 1:
+        new_of_old = comm.bcast(new_of_old, root=0)
+    mine = np.arange(first_node, first_node + coords.shape[0])
+    rows = (3 * new_of_old[mine][:, None] + np.arange(3)).ravel()  # new dof of each owned row
+    local = (rows, _renumbered(K_rows, new_of_old), _renumbered(M_rows, new_of_old),
+             {k: (new_of_old[first_node + n], w) for k, (n, w) in faces.items()})
+    parts = comm.gather(local, root=0) if comm.size > 1 else [local]
+    if comm.rank != 0:
+        return None
+    by_row = np.argsort(np.concatenate([p[0] for p in parts]))
+    K, M = (sp.vstack([p[i] for p in parts], format="csr")[by_row] for i in (1, 2))
+    faces = {}
+    for name in parts[0][3]:
+        nodes = np.concatenate([p[3][name][0] for p in parts])
+        weights = np.concatenate([p[3][name][1] for p in parts])
+        keep = np.argsort(nodes)
+        faces[name] = (nodes[keep], weights[keep])
+    return Gathered(K=K, M=M, coords=np.vstack(every)[order], faces=faces)
+
+
+def _renumbered(A: sp.csr_matrix, new_of_old: np.ndarray) -> sp.csr_matrix:
+    """Columns in the new order; stored zeros (partition-dependent) dropped, indices sorted."""
+    columns = 3 * new_of_old[A.indices // 3] + A.indices % 3
+    A = sp.csr_matrix((A.data.copy(), columns, A.indptr.copy()), shape=A.shape)
+    A.eliminate_zeros()
+    A.sort_indices()
+    return A
+
+
+TASK_TAG = 11  # point-to-point tag of rank 0's task messages
+
+
+def idle_barrier(comm) -> None:
+    """A barrier that sleeps while it waits: Open MPI's own spins, taking a core from rank 0's
+    serial work (gmsh, the reduction) on a machine with as many cores as ranks."""
+    if comm.size > 1:
+        request = comm.Ibarrier()
+        while not request.Test():
+            time.sleep(0.005)
+
+
+def serve(comm) -> None:
+    """Ranks other than 0: take part in the collective tasks rank 0 posts until it posts None,
+    sleeping in between."""
+    from irf_gen.sparse_modes import distributed_eigenvalues
+
+    while True:
+        while not comm.Iprobe(source=0, tag=TASK_TAG):
+            time.sleep(0.005)
+        task = comm.recv(source=0, tag=TASK_TAG)
+        if task is None:
+            return
+        distributed_eigenvalues(comm, None, None, *task)
+
+
+def post(comm, task) -> None:
+    """Rank 0: hand a task (or None: done) to the other ranks in ``serve``."""
+    for rank in range(1, comm.size):
+        comm.send(task, dest=rank, tag=TASK_TAG)

@@ -1,0 +1,90 @@
+"""Lowest natural frequencies of large sparse models: SLEPc shift-invert, MUMPS Cholesky.
+
+K x = lambda M x with K, M symmetric, M positive definite. Shift-invert about a shift
+sigma below the lowest eigenvalue iterates with (K - sigma M)^-1 M, whose largest
+eigenvalues 1 / (lambda - sigma) are the wanted ones, so only one sparse Cholesky
+factorisation of K - sigma M is made (positive definite for such a sigma).
+"""
+import numpy as np
+import scipy.sparse as sp
+
+EIGEN_TOLERANCE = 1e-13  # relative residual of each eigenpair; frequencies then good to ~1e-13
+
+
+def petsc_matrix(A: sp.spmatrix, comm=None, rows=None):
+    """A PETSc AIJ matrix from this rank's CSR rows ``A`` (all rows on one rank); ``rows`` the
+    rows each rank holds, as (first, last) of this rank (the column split is the same)."""
+    from petsc4py import PETSc
+
+    A = sp.csr_matrix(A)
+    A.sort_indices()
+    csr = (A.indptr.astype(PETSc.IntType), A.indices.astype(PETSc.IntType), A.data)
+    if rows is None:
+        out = PETSc.Mat().createAIJ(size=A.shape, csr=csr, comm=comm or PETSc.COMM_SELF)
+    else:
+        local = rows[1] - rows[0]
+        out = PETSc.Mat().createAIJ(size=((local, A.shape[1]), (local, A.shape[1])), csr=csr, comm=comm)
+    out.assemble()
+    return out
+
+
+def lowest_eigenvalues(K, M, count: int, shift: float = 0.0, comm=None, stages=None) -> np.ndarray:
+    """The ``count`` eigenvalues of K x = lambda M x nearest above ``shift`` (which must lie below
+    the lowest eigenvalue), ascending. K, M: SciPy sparse matrices on rank 0 of ``comm`` (MPI
+    world by default), whose other ranks take part through ``irf_gen.distributed.serve``.
+    ``stages`` (irf_gen.stages) times the factorisation and the iterations."""
+    from irf_gen.distributed import post, world
+
+    comm = comm or world()
+    post(comm, (count, shift))  # the task the other ranks wait for
+    return distributed_eigenvalues(comm, K, M, count, shift, stages)
+
+
+def _row_blocks(n: int, parts: int) -> list:
+    edges = np.linspace(0, n, parts + 1).round().astype(int)
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def distributed_eigenvalues(comm, K, M, count: int, shift: float, stages=None) -> np.ndarray:
+    """Collective: rank 0's K, M (SciPy) split by rows over ``comm``, solved by SLEPc with MUMPS."""
+    from petsc4py import PETSc
+    from slepc4py import SLEPc
+
+    from irf_gen.stages import Stages
+
+    stages = stages or Stages(stream=False)
+    with stages("factorisation", f"MUMPS Cholesky of K - sigma M on {comm.size} rank(s)"):
+        if comm.size == 1:
+            A, B = petsc_matrix(K), petsc_matrix(M)
+        else:
+            blocks = _row_blocks(K.shape[0], comm.size) if comm.rank == 0 else None
+            mine = comm.scatter(blocks, root=0)
+            A, B = (petsc_matrix(comm.scatter([sp.csr_matrix(X)[a:b] for a, b in blocks] if comm.rank == 0
+                                              else None, root=0), PETSc.Comm(comm), mine) for X in (K, M))
+        eps = SLEPc.EPS().create(A.getComm())
+        eps.setOperators(A, B)
+        eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
+        eps.setDimensions(nev=count, ncv=max(2 * count + 1, count + 16))
+        eps.setTarget(shift)
+        eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_REAL)
+        eps.setTolerances(EIGEN_TOLERANCE, 500)
+        st = eps.getST()
+        st.setType(SLEPc.ST.Type.SINVERT)
+        st.setShift(shift)
+        ksp = st.getKSP()
+        ksp.setType(PETSc.KSP.Type.PREONLY)
+        pc = ksp.getPC()
+        pc.setType(PETSc.PC.Type.CHOLESKY)
+        pc.setFactorSolverType("mumps")
+        eps.setUp()  # the factorisation of K - sigma M
+    try:
+        with stages("modes", f"lowest {count}, SLEPc shift-invert"):
+            eps.solve()
+        found = eps.getConverged()
+        if found < count:
+            raise RuntimeError(f"SLEPc found {found} of the {count} lowest eigenvalues (reason {eps.getConvergedReason()})")
+        values = np.sort([eps.getEigenvalue(i).real for i in range(found)])
+    finally:
+        for obj in (eps, A, B):
+            obj.destroy()
+    return values[:count]
