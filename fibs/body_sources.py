@@ -9,9 +9,9 @@ def _log(message):
     print(message, file=sys.stderr)
 
 
-def example_body(body_name, method, k, dt, duration, body_file=None, history="partitioned"):
-    """The body file a method needs: the given one, or the cached preset (made on first use);
-    the recursive history needs no full IRFs."""
+def example_body(body_name, method, k, dt, duration, body_file=None, history="partitioned", **overrides):
+    """The body file a method needs: the given one, or the cached preset (made on first use,
+    ``overrides`` replacing its BeamSpec fields); the recursive history needs no full IRFs."""
     from fibs.presets import cached_body
     from stepper.methods import coordinate_set_of
 
@@ -19,7 +19,7 @@ def example_body(body_name, method, k, dt, duration, body_file=None, history="pa
         return read_body(body_file)
     reduced = coordinate_set_of(method) == "reduction"
     return cached_body(body_name, dt, duration, k if reduced else None, method == "ibs" and history != "recursive",
-                       log=_log)
+                       log=_log, **overrides)
 
 
 def scene_generator(spec, dt, duration, reduce_k, full_irf, damping, measured=None):

@@ -15,7 +15,7 @@ from fibs.boundary import guarded
 from fibs.preset_checks import check_compare, check_irf_options, check_preset
 from stepper.body_file import read_body
 from stepper.history import HISTORIES
-from stepper.limits import outside
+from stepper.limits import BASES, outside
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
@@ -43,6 +43,7 @@ def _checked(**limits):
 FINITE = _checked()
 POSITIVE = _checked(low=0.0, open_low=True)
 STATIONS = _checked(kind=int, low=2)  # k of the reduction: both ends are stations
+SIZE = _checked(kind=int, low=1)  # of a reduction: k stations (>= 2, checked per basis) or modes
 COUNT = _checked(kind=int, low=1)
 
 
@@ -78,7 +79,8 @@ def cmd_irf(args):
     model = build_fe_model(spec, args.model, args.elements, args.element_size)
     sets = ("reduction",) if args.no_full_irf else ("full", "reduction")
     body = build_body(model, spec.reference_conditions, settings, args.reduce, measured, name=args.body,
-                      progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets)
+                      progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets,
+                      basis=args.basis, static_correction=args.static_correction)
     write_body_file(args.out, body, command=" ".join(sys.argv))
     print(info_text(args.out))
 
@@ -102,8 +104,9 @@ def info_text(path) -> str:
                              f"{cs.irf.method}, {H.size * 8 / 1e6:.1f} MB")
         if "reduction" in body.sets:
             red = body.coordinates("reduction")
-            lines.append(f"  reduction: k = {red.stations.size} stations at "
-                         + ", ".join(f"{x:.3g}" for x in red.stations) + f" m, {red.n} coordinates, frequencies (Hz) "
+            where = (f"{red.size} modes + {red.n - red.size} static correction modes" if red.stations is None else f"k = {red.size} stations at "
+                     + ", ".join(f"{x:.3g}" for x in red.stations) + " m")
+            lines.append(f"  reduction ({red.basis_name}): {where}, {red.n} coordinates, frequencies (Hz) "
                          + ", ".join(f"{f:.4g}" for f in red.frequencies_hz[:4]))
         if body._file is not None and "measured" in body._file:
             m = body._file["measured/irf/H"]
@@ -139,7 +142,8 @@ def run_scene(args):
     from stepper.simulate import simulate
 
     scene = load_scene(args.example, scene_generator,
-                       {"method": args.method, "dt": args.dt, "duration": args.duration, "reduce": args.nodes})
+                       {"method": args.method, "dt": args.dt, "duration": args.duration, "reduce": args.nodes},
+                       generate_overrides={"basis": args.basis, "static_correction": args.static_correction or None})
     problem, sensors = build(scene)
     configurations = args.configurations if args.configurations is not None else scene.output["configurations"]
     csv = args.csv or (str(Path(args.out).with_suffix(".csv")) if scene.output["csv"] else None)
@@ -158,6 +162,9 @@ def cmd_run(args):
     from stepper.newmark import Newmark
     from stepper.simulate import simulate
 
+    if args.static_correction and (args.basis or "lagrange") != "modal" and not args.example.endswith(".toml"):
+        raise ValueError("argument --static-correction: applies to --basis modal only. Fix: add --basis modal or "
+                         "leave it out")
     if args.example.endswith(".toml"):
         for option in ("beta", "gamma", "force_scale", "body_file", "history"):
             if getattr(args, option) is not None:
@@ -179,9 +186,10 @@ def cmd_run(args):
     if args.force_scale is not None and args.example != "paper-beam":
         raise ValueError(f"argument --force-scale: applies to paper-beam only, not {args.example}. Fix: leave it out")
     duration = spec.duration if args.duration is None else args.duration
+    basis = {"basis": args.basis or "lagrange", "static_correction": args.static_correction}
     check_preset(args.example, spec, args.method, args.dt, duration, args.nodes, args.beta, args.gamma,
-                 args.body_file)
-    body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file, args.history)
+                 args.body_file, **basis)
+    body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file, args.history, **basis)
     options = {"force_scale": 1.0 if args.force_scale is None else args.force_scale} if args.example == "paper-beam" else {}
     ex = spec.build(body, args.method, args.dt, duration, history=args.history or "partitioned", **options)
     nm = Newmark(args.dt, args.beta, args.gamma)
@@ -258,6 +266,13 @@ def demo_measured(scene_path, folder):
           f"{100 * summary['energy_ptp_over_mean_second_half']:.2f} % -> {folder}")
 
 
+def _basis_arguments(p, default):
+    p.add_argument("--basis", choices=BASES, default=default, help="reduction basis (default lagrange, or the scene's "
+                   "generated bodies'): lagrange, hermite (values and slopes at the stations), modal (held modes)")
+    p.add_argument("--static-correction", action="store_true", help="basis modal: add static correction modes for "
+                   "unit loads at both ends")
+
+
 def parser():
     p = argparse.ArgumentParser(prog="fibs", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -265,7 +280,9 @@ def parser():
     irf = sub.add_parser("irf", help="generate a body file (FE model, inertia data, IRFs); needs DOLFINx")
     irf.add_argument("body", choices=["paper-beam", "paper-coupler"])
     irf.add_argument("--out", required=True, type=_output, help="body file to write (HDF5)")
-    irf.add_argument("--reduce", type=STATIONS, metavar="K", help="also store the Lagrange reduction with K stations")
+    irf.add_argument("--reduce", type=SIZE, metavar="K", help="also store the reduction with K stations (or modes, "
+                     "basis modal)")
+    _basis_arguments(irf, "lagrange")
     irf.add_argument("--dt", type=POSITIVE, default=1e-4, help="IRF time step, s (default 1e-4)")
     irf.add_argument("--duration", type=POSITIVE, default=0.8, help="IRF length, s (default 0.8)")
     irf.add_argument("--method", choices=["newmark", "modal"], default="newmark")
@@ -291,7 +308,9 @@ def parser():
     run.add_argument("example", help=f"a preset ({', '.join(EXAMPLE_NAMES)}) or a scene file SCENE.toml")
     run.add_argument("--method", choices=["linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced"],
                      help="default: ibs, or the scene's")
-    run.add_argument("--nodes", type=STATIONS, help="interpolation stations k for *-reduced (default 5, or the scene's)")
+    run.add_argument("--nodes", type=SIZE, help="stations k (modes, basis modal) for *-reduced (default 5, or the "
+                     "scene's)")
+    _basis_arguments(run, None)
     run.add_argument("--dt", type=POSITIVE, help="time step, s (default 1e-4, or the scene's)")
     run.add_argument("--duration", type=POSITIVE, help="simulated time, s (default: the example's)")
     run.add_argument("--beta", type=FINITE, help="Newmark beta (default 0.25; presets only)")

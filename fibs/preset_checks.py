@@ -4,7 +4,7 @@ parameters, stations the model can hold, and the memory the run will need."""
 from fibs.presets import BODIES
 from stepper.methods import coordinate_set_of
 from stepper.newmark import Newmark
-from stepper.limits import stations_problem
+from stepper.limits import STATIC_MODES_MAX, reduced_coordinates, size_problem
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 
 PRESET_ENTITIES = 4  # bodies, sensors and joints of the presets, at most (the slider-crank)
@@ -14,7 +14,8 @@ def _refuse(option, problem, fix):
     raise ValueError(f"argument {option}: {problem}. Fix: {fix}")
 
 
-def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body_file=None):
+def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body_file=None, basis="lagrange",
+                 static_correction=False):
     allowed = spec.methods + ("ffr-reduced",)
     if method not in allowed:
         _refuse("--method", f"{method!r} is not available for {name}", f"use one of: {', '.join(allowed)}")
@@ -32,11 +33,12 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
                 "use --beta 0.25 --gamma 0.5 (the defaults)")
     beam = BODIES[spec.body]
     reduced = coordinate_set_of(method) == "reduction"
-    bad = stations_problem(k, beam.elements + 1) if body_file is None else None  # also when unused: no silent k
+    bad = size_problem(basis, k, beam.elements + 1) if body_file is None else None  # also when unused: no silent k
     if bad:
         _refuse("--nodes", bad[1], bad[2])
     steps = int(round(duration / dt))
-    n = 2 * k - 3 if reduced else 3 * beam.elements  # elastic coordinates (3 dofs per node, 3 held)
+    # elastic coordinates (3 dofs per node, 3 held)
+    n = reduced_coordinates(basis, k, STATIC_MODES_MAX * static_correction) if reduced else 3 * beam.elements
     needed = recorder_bytes(steps, PRESET_ENTITIES, PRESET_ENTITIES, PRESET_ENTITIES)
     if method.startswith("ibs"):
         needed += max(irf_history_bytes(n, n, steps), irf_generation_bytes(n, steps + 1))
@@ -50,6 +52,8 @@ def check_irf_options(args, spec):
     """``fibs irf`` options that would fail only after the IRFs were computed, checked first."""
     if args.duration < args.dt:
         _refuse("--duration", f"{args.duration:g} s is shorter than one step (dt = {args.dt:g} s)", "give duration >= dt")
+    if args.static_correction and args.basis != "modal":
+        _refuse("--static-correction", f"applies to --basis modal, not {args.basis}", "add --basis modal or leave it out")
     needs_reduction = args.no_full_irf or (args.measured and args.measured_on == "reduction")
     if needs_reduction and not args.reduce:
         _refuse("--reduce", "is missing, but --no-full-irf or --measured-on reduction needs the reduction",
@@ -57,14 +61,15 @@ def check_irf_options(args, spec):
     if args.model != "beam":
         return
     elements = args.elements or spec.elements
-    bad = stations_problem(args.reduce, elements + 1) if args.reduce else None
+    bad = size_problem(args.basis, args.reduce, elements + 1) if args.reduce else None
     if bad:
         _refuse("--reduce", bad[1], bad[2])
     samples = int(round(args.duration / args.dt)) + 1
     n = 3 * elements  # 3 dofs per node, 3 held by the reference conditions
     needed = irf_generation_bytes(n, 0 if args.no_full_irf else samples)
     if args.reduce:
-        needed += irf_generation_bytes(2 * args.reduce - 3, samples)
+        needed += irf_generation_bytes(reduced_coordinates(args.basis, args.reduce,
+                                                           STATIC_MODES_MAX * args.static_correction), samples)
     problem = too_big(needed)
     if problem:
         _refuse("--duration", f"IRFs of {n} coordinates over {samples} samples: {problem}",

@@ -20,6 +20,8 @@ class BeamSpec:
     shear: str
     reference_conditions: str = "pinned-roller"
     elements: int = 41
+    basis: str = "lagrange"  # of the reduction (irf_gen.reduction.BASES)
+    static_correction: bool = False  # modal basis: add the ends' static correction modes
 
 
 # Paper 4.1: aluminium beam, 41 elements, 123 flexible dofs.
@@ -55,7 +57,9 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
     under a hash of everything that shapes it (offline side: imports DOLFINx then).
     ``measured`` (MeasuredSettings fields) adds measured-style IRFs of the IRF'd coordinates;
     with ``identify_order`` also the modal realization `fibs identify` fits to them."""
-    key = {"spec": spec, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping}
+    # the basis joined the spec later: Lagrange bodies keep the cache key they had before
+    shape = {k: v for k, v in spec.items() if (k, v) not in (("basis", "lagrange"), ("static_correction", False))}
+    key = {"spec": shape, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping}
     if measured:
         key["measured"] = measured = {k: v for k, v in measured.items() if v is not None}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
@@ -67,6 +71,7 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
         beam = BeamSpec(**{k: v for k, v in spec.items() if k != "model"})
         body = build_body(build_fe_model(beam, spec.get("model", "beam")), beam.reference_conditions,
                           IRFSettings(dt=dt, duration=duration, damping=damping), reduce_k=reduce_k,
+                          basis=beam.basis, static_correction=beam.static_correction,
                           irf_sets=("full", "reduction") if full_irf else ("reduction",),
                           measured=MeasuredSettings(coordinates="reduction" if reduce_k else "full",
                                                     **{k: v for k, v in measured.items() if k != "identify_order"})
@@ -79,6 +84,9 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
     return read_body(path)
 
 
-def cached_body(name: str, dt: float, duration: float, reduce_k: int | None, full_irf: bool, log=print):
-    """The body file of a preset body (paper-beam, paper-coupler)."""
-    return generated_body({"model": "beam", **asdict(BODIES[name])}, dt, duration, reduce_k, full_irf, log=log)
+def cached_body(name: str, dt: float, duration: float, reduce_k: int | None, full_irf: bool, log=print,
+                **overrides):
+    """The body file of a preset body (paper-beam, paper-coupler); ``overrides`` replace BeamSpec
+    fields (elements, reference_conditions, basis, static_correction)."""
+    return generated_body({"model": "beam", **asdict(BODIES[name]), **overrides}, dt, duration, reduce_k, full_irf,
+                          log=log)

@@ -86,18 +86,20 @@ def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None
 
 def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | None = IRFSettings(),
                reduce_k: int | None = None, measured: MeasuredSettings | None = None,
-               name: str = "body", progress=None, irf_sets=("full", "reduction")) -> dict:
+               name: str = "body", progress=None, irf_sets=("full", "reduction"), basis: str = "lagrange",
+               static_correction: bool = False) -> dict:
     """All data of a body file. ``irf_sets`` names the coordinate sets that get IRFs (the
-    full set's are large: 123 x 123 x 8001 doubles for the paper's beam)."""
+    full set's are large: 123 x 123 x 8001 doubles for the paper's beam). ``reduce_k`` is the
+    size of the reduction ``basis`` (irf_gen.reduction): k stations, or modes for ``modal``."""
     C = reference_constraints(model, reference_conditions)
-    basis = constrained_basis(C)
-    full = coordinate_set(model, basis, irf if "full" in irf_sets else None, progress=progress)
+    full = coordinate_set(model, constrained_basis(C), irf if "full" in irf_sets else None, progress=progress)
     body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full}
     if reduce_k:
-        red = reduction(model, reduce_k, reference_conditions)
+        red = reduction(model, reduce_k, reference_conditions, basis, static_correction)
         body["reduction"] = coordinate_set(model, red.T, irf if "reduction" in irf_sets else None, progress=progress)
-        body["reduction"]["stations"] = red.stations
-        body["reduction_k"] = reduce_k
+        if red.stations is not None:
+            body["reduction"]["stations"] = red.stations
+        body["reduction_attrs"] = {"basis": red.basis, **red.attrs}
     if measured is not None:
         body["measured"] = measured_irf(body, measured, irf)
     return body
@@ -155,7 +157,7 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
         _write_set(f, "", body["full"])
         if "reduction" in body:
             _write_set(f, "reduction", body["reduction"])
-            f["reduction"].attrs["k"] = body["reduction_k"]
+            f["reduction"].attrs.update(body["reduction_attrs"])
         if "measured" in body:
             write_array(f.create_group("measured").create_group("irf"), "H", body["measured"]["H"],
                         chunk_time=64, **body["measured"]["attrs"])

@@ -14,6 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from stepper.h5io import check_seal, has_checksum, read_array, read_sparse
+from stepper.limits import BASES, reduced_coordinates
 
 FORMAT = "floating-ibs body"
 VERSION = 1
@@ -74,6 +75,8 @@ class CoordinateSet:
     irf: IRF | None
     stations: np.ndarray | None = None
     K_geometric: np.ndarray | None = None  # centrifugal stiffening per unit spin rate^2
+    basis_name: str | None = None  # the reduction's basis (stepper.limits.BASES); None for the full set
+    size: int | None = None  # the reduction's k stations, or modes for basis "modal"
 
     @property
     def n(self) -> int:
@@ -256,19 +259,39 @@ def _read_set(r: _Reader, prefix, name, n_dofs, mass, length) -> CoordinateSet:
     if basis.shape[0] != n_dofs:
         r.fail(f"dataset {g('basis')}", f"has {basis.shape[0]} rows for {n_dofs} dofs")
     irf = r.irf(g("irf/H"), n, IRF_METHODS) if g("irf/H") in r.f else None
-    stations = None
-    if prefix:  # the reduction: k stations on [0, length], n = 2k - 3 coordinates
-        k = r.f[prefix.rstrip("/")].attrs.get("k", None)
-        if not isinstance(k, (int, np.integer)) or 2 * int(k) - 3 != n:
-            r.fail(f"group /{prefix.rstrip('/')} attribute 'k'", f"is {k!r}, not the station count of {n} = 2k - 3 "
-                   "coordinates")
-        stations = r.need(g("stations"), (int(k),))
-        if np.any(np.diff(stations) <= 0) or stations[0] < -1e-12 * length or stations[-1] > length * (1 + 1e-12):
-            r.fail(f"dataset {g('stations')}", f"is not increasing within [0, length = {length:g} m]")
+    basis_name, size, stations = _reduction_layout(r, prefix, n, length) if prefix else (None, None, None)
     K_geo = r.need(g("matrices/K_geometric"), (n, n)) if g("matrices/K_geometric") in r.f else None
     return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_geometric=K_geo,
                          inertia=Inertia(mass=mass, **inertia),
-                         frequencies_hz=r.need(g("modal/frequencies_hz"), (n,)), irf=irf, stations=stations)
+                         frequencies_hz=r.need(g("modal/frequencies_hz"), (n,)), irf=irf, stations=stations,
+                         basis_name=basis_name, size=size)
+
+
+def _reduction_layout(r: _Reader, prefix, n, length):
+    """Basis, size and stations of the reduction: k stations on [0, length] (lagrange: n = 2k - 3,
+    hermite: n = 3k - 3) or modes + static_modes = n (modal). Files older than the bases hold
+    no 'basis' attribute: they are lagrange."""
+    group = prefix.rstrip("/")
+    attrs = r.f[group].attrs
+    basis = attrs.get("basis", "lagrange")
+    basis = basis.decode() if isinstance(basis, bytes) else str(basis)
+    if basis not in BASES:
+        r.fail(f"group /{group} attribute 'basis'", f"is {basis!r}, not one of {', '.join(BASES)}")
+    if basis == "modal":
+        m, extra = attrs.get("modes"), attrs.get("static_modes", 0)
+        if not (isinstance(m, (int, np.integer)) and isinstance(extra, (int, np.integer)) and m >= 1 and extra >= 0
+                and m + extra == n):
+            r.fail(f"group /{group} attribute 'modes'", f"is {m!r} (static_modes {extra!r}), not a split of the "
+                   f"{n} coordinates")
+        return basis, int(m), None
+    k = attrs.get("k", None)
+    if not isinstance(k, (int, np.integer)) or k < 2 or reduced_coordinates(basis, int(k)) != n:
+        r.fail(f"group /{group} attribute 'k'", f"is {k!r}, not the station count of {n} coordinates of "
+               f"basis {basis!r}")
+    stations = r.need(f"{prefix}stations", (int(k),))
+    if np.any(np.diff(stations) <= 0) or stations[0] < -1e-12 * length or stations[-1] > length * (1 + 1e-12):
+        r.fail(f"dataset {prefix}stations", f"is not increasing within [0, length = {length:g} m]")
+    return basis, int(k), stations
 
 
 def read_body(path) -> Body:

@@ -43,3 +43,23 @@ def stations_problem(k, nodes):
         return "reduce", f"is {k}, more stations than the model's {nodes} nodes along its axis", \
             f"give k <= {nodes} or more elements"
     return None
+
+
+BASES = ("lagrange", "hermite", "modal")  # the reduction bases (irf_gen.reduction)
+STATIC_MODES_MAX = 6  # a planar beam's modal static correction: unit loads in x, y and moments at both ends
+
+
+def size_problem(basis, size, nodes):
+    """The reduction's size for ``basis`` on a planar beam with ``nodes`` nodes (3 dofs each, 3 held)."""
+    if basis != "modal":
+        return stations_problem(size, nodes)
+    held = 3 * (nodes - 1)
+    if not 1 <= size <= held:
+        return "reduce", f"is {size}; the modal basis takes 1 to {held} modes of this beam", \
+            f"give 1 <= modes <= {held} (or more elements)"
+    return None
+
+
+def reduced_coordinates(basis: str, size: int, static_modes: int = 0) -> int:
+    """Elastic coordinates of a planar reduction: k stations or m modes (+ static modes)."""
+    return {"lagrange": 2 * size - 3, "hermite": 3 * size - 3, "modal": size + static_modes}[basis]

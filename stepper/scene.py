@@ -24,6 +24,7 @@ from stepper.loads import PointForce, Torque
 from stepper.methods import coordinate_set_of, flexible_body
 from stepper.newmark import Newmark
 from stepper.preflight import SPREAD_LIMIT, dependent_joint, initial_coordinates, mass_spread, singular_body
+from stepper.limits import STATIC_MODES_MAX, reduced_coordinates
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes
 from stepper.results import PointSensor
 from stepper.scene_checks import check_body, check_joint, check_linear, check_load, check_sensor, check_solver
@@ -60,7 +61,7 @@ class Scene:
         return NewtonSettings(self.solver["newton_tolerance"], self.solver["newton_max_iterations"])
 
 
-def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True) -> Scene:
+def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True, generate_overrides=None) -> Scene:
     """Parse and validate a scene file; open (or generate) its body files. No stepping yet.
 
     ``generate_body(spec: dict, dt, duration, reduce_k, full_irf, damping)`` makes a body file
@@ -81,6 +82,10 @@ def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True
         raise SceneError(path, "file", f"is not valid TOML ({exc})", "fix the syntax") from None
     if solver_overrides and isinstance(raw.get("solver"), dict):
         raw["solver"].update({k: v for k, v in solver_overrides.items() if v is not None})
+    bodies = raw.get("bodies") if generate_overrides and isinstance(raw.get("bodies"), list) else ()
+    for b in bodies:  # e.g. the reduction basis of `fibs run --basis`
+        if isinstance(b, dict) and isinstance(b.get("generate"), dict):
+            b["generate"].update({k: v for k, v in generate_overrides.items() if v is not None})
     return parse_scene(raw, path, generate_body, open_bodies)
 
 
@@ -260,10 +265,11 @@ def _check_file_reduction(scene, where, body):
     if "reduction" not in body.sets:
         raise SceneError(scene.path, f"{where}.body_file", f"{body.path} has no reduction, which method "
                          f"{scene.solver['method']!r} needs", "regenerate it with `fibs irf ... --reduce K`")
-    k = body.sets["reduction"].stations.size
+    red = body.sets["reduction"]
+    k = red.size
     if scene.solver["reduce"] not in (None, k):
         raise SceneError(scene.path, "solver.reduce", f"is {scene.solver['reduce']} but the reduction of {body.path} "
-                         f"has k = {k} stations", f"set solver.reduce = {k} (or leave it out), or regenerate the body "
+                         f"has k = {k} ({'modes' if red.basis_name == 'modal' else 'stations'}, basis {red.basis_name})", f"set solver.reduce = {k} (or leave it out), or regenerate the body "
                          f"file with `fibs irf ... --reduce {scene.solver['reduce']}`")
     scene.solver["reduce"] = k
 
@@ -275,7 +281,8 @@ def _check_generation_memory(scene, where, g, reduce_k, needs_irf):
     n_full, samples = 3 * g["elements"], scene.solver["steps"] + 1
     needed = irf_generation_bytes(n_full, samples if needs_irf and reduce_k is None else 0)
     if reduce_k:
-        needed += irf_generation_bytes(2 * reduce_k - 3, samples if needs_irf else 0)
+        n_reduced = reduced_coordinates(g["basis"], reduce_k, STATIC_MODES_MAX * g["static_correction"])
+        needed += irf_generation_bytes(n_reduced, samples if needs_irf else 0)
     check_memory(scene.path, f"{where}.generate", scene.memory + needed, f"generating the body ({n_full} "
                  f"coordinates, {samples} IRF samples)", "use fewer elements, a shorter solver.duration or a longer "
                  "solver.dt")

@@ -7,7 +7,7 @@ import numpy as np
 
 from stepper.body_file import MODELS, REFERENCE_CONDITIONS
 from stepper.history import HISTORIES
-from stepper.limits import rod_problem, stations_problem
+from stepper.limits import BASES, rod_problem, size_problem
 from stepper.methods import METHODS
 from stepper.newmark import Newmark
 from stepper.scene_schema import (BODY_KEYS, DAMPING, DAMPING_KEYS, GENERATE, JOINT_KEYS, LIST_OF_NUMBERS,
@@ -91,7 +91,8 @@ def check_solver(path, solver):
     in_range(path, "solver.newton_max_iterations", solver["newton_max_iterations"], 1,
            fix="give at least 1 Newton iteration per step (default 25)")
     if solver["reduce"] is not None:
-        in_range(path, "solver.reduce", solver["reduce"], 2, fix="give k >= 2 stations (both ends are stations)")
+        in_range(path, "solver.reduce", solver["reduce"], 1,
+                 fix="give k >= 2 stations (lagrange, hermite: both ends are stations) or modes >= 1 (modal)")
     solver["steps"] = int(round(solver["duration"] / solver["dt"]))
     return solver
 
@@ -148,15 +149,18 @@ def check_body(path, where, b, given, solver):
 def check_generate(path, where, given, solver):
     g = table(path, where, given, GENERATE)
     for key, choices in (("model", MODELS), ("shear", ("timoshenko", "euler-bernoulli")),
-                         ("reference_conditions", REFERENCE_CONDITIONS)):
+                         ("reference_conditions", REFERENCE_CONDITIONS), ("basis", BASES)):
         if g[key] not in choices:
             raise SceneError(path, f"{where}.{key}", f"is {g[key]!r}", f"use one of: {', '.join(choices)}")
     bad = rod_problem(g["length"], g["radius"], g["E"], g["rho"], g["nu"], g["model"])
     if bad:
         raise SceneError(path, f"{where}.{bad[0]}", *bad[1:])
     in_range(path, f"{where}.elements", g["elements"], 1, fix="give at least 1 element")
-    bad = stations_problem(solver["reduce"] or REDUCE_DEFAULT, g["elements"] + 1)
-    if g["model"] == "beam" and solver["method"].endswith("-reduced") and bad:
+    if g["static_correction"] and g["basis"] != "modal":
+        raise SceneError(path, f"{where}.static_correction", f"applies to basis 'modal', not {g['basis']!r}",
+                         "leave it out, or set basis = \"modal\"")
+    bad = size_problem(g["basis"], solver["reduce"] or REDUCE_DEFAULT, g["elements"] + 1)
+    if g["model"] == "beam" and (solver["method"].endswith("-reduced") or solver["reduce"] is not None) and bad:
         raise SceneError(path, "solver.reduce", f"{bad[1]} ({where})", bad[2])
     return g
 

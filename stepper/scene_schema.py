@@ -134,7 +134,8 @@ SOLVER = {"method": (TEXT, "ffr"), "dt": (NUMBER, REQUIRED), "duration": (NUMBER
           "conserve_momenta": (BOOL, True), "irf": (TEXT, "computed")}
 GENERATE = {"model": (TEXT, "beam"), "length": (NUMBER, REQUIRED), "radius": (NUMBER, REQUIRED),
             "E": (NUMBER, REQUIRED), "rho": (NUMBER, REQUIRED), "nu": (NUMBER, 0.3), "elements": (INT, 41),
-            "shear": (TEXT, "timoshenko"), "reference_conditions": (TEXT, "pinned-roller")}
+            "shear": (TEXT, "timoshenko"), "reference_conditions": (TEXT, "pinned-roller"),
+            "basis": (TEXT, "lagrange"), "static_correction": (BOOL, False)}
 STATE = {"position": (vector(2), [0.0, 0.0]), "angle": (NUMBER, 0.0), "velocity": (vector(2), [0.0, 0.0]),
          "angular_velocity": (NUMBER, 0.0)}
 BODY = {"name": (TEXT, REQUIRED), "kind": (TEXT, REQUIRED), "body_file": (TEXT, None), "generate": (TABLE, None),

@@ -47,7 +47,7 @@ def test_a_valid_scene_still_runs():
 
 @pytest.mark.parametrize("solver,key", [({"newton_max_iterations": 0}, "solver.newton_max_iterations"),
                                         ({"newton_tolerance": 0.0}, "solver.newton_tolerance"),
-                                        ({"reduce": 1}, "solver.reduce"),
+                                        ({"reduce": 0}, "solver.reduce"),
                                         ({"dt": 0.0}, "solver.dt")])
 def test_solver_ranges(solver, key):
     refused(scene(solver=solver), key)
@@ -139,7 +139,8 @@ ROD = {"length": 1.0, "radius": 5e-3, "E": 70e9, "rho": 2780.0}
                                         ({"length": float("nan")}, "length"), ({"length": -1.0}, "length"),
                                         ({"model": "shell"}, "model"), ({"reference_conditions": "free"},
                                                                         "reference_conditions"),
-                                        ({"elements": 0}, "elements")])
+                                        ({"elements": 0}, "elements"), ({"basis": "bezier"}, "basis"),
+                                        ({"static_correction": True}, "static_correction")])
 def test_generator_input_ranges(change, key):
     raw = scene()
     raw["bodies"].append({"name": "rod", "kind": "flexible", "generate": {**ROD, **change}})
@@ -151,6 +152,17 @@ def test_clamped_rod_with_more_stations_than_nodes():
     raw["bodies"].append({"name": "rod", "kind": "flexible",
                           "generate": {**ROD, "elements": 2, "reference_conditions": "clamped"}})
     refused(raw, "solver.reduce", "3 nodes")
+
+
+@pytest.mark.parametrize("basis,reduce,words", [("lagrange", 1, "at least 2 stations"), ("hermite", 4, "3 nodes"),
+                                                ("modal", 7, "1 <= modes <= 6")])
+def test_reduction_size_per_basis(basis, reduce, words):
+    """solver.reduce counts stations (lagrange, hermite) or modes (modal): each basis its own range."""
+    raw = scene(solver={"method": "ffr-reduced", "reduce": reduce})
+    raw["bodies"].append({"name": "rod", "kind": "flexible", "generate": {**ROD, "elements": 2, "basis": basis}})
+    refused(raw, "solver.reduce", words)
+    raw["solver"]["reduce"] = 1 if basis == "modal" else 2
+    assert parse_scene(raw, "ok.toml", open_bodies=False).solver["reduce"] == raw["solver"]["reduce"]
 
 
 @pytest.mark.parametrize("part,key", [

@@ -1,0 +1,35 @@
+"""Reduction bases of the elastic coordinates (paper Eq. 21, q_f = T q̄_f): one module per basis.
+
+Each basis (one module here) gives ``reduce(model, size, reference_conditions, **options) ->
+Reduction``, a T whose columns hold the reference conditions exactly. The reduced model is the
+Ritz model T^T M T, T^T K T: its IRFs make ``ibs-reduced`` agree with FFR on the same reduced
+coordinates, so its error is the basis's alone. Adding a basis is one module and a line in
+``BASES`` (and its coordinate count in ``stepper.limits.reduced_coordinates``).
+
+- ``lagrange``: polynomials through k stations (the paper's), 2k - 3 coordinates.
+- ``hermite``: piecewise cubic Hermite v (value and slope at each station, so each station
+  carries its rotation), piecewise linear u, 3k - 3 coordinates.
+- ``modal``: the lowest m constrained modes of the held structure, optionally with static
+  correction modes for unit loads at both ends.
+"""
+from irf_gen.reduction import hermite, lagrange, modal
+from irf_gen.reduction._common import Reduction
+from stepper.limits import BASES as BASIS_NAMES
+
+BASES = {"lagrange": lagrange, "hermite": hermite, "modal": modal}
+assert tuple(BASES) == BASIS_NAMES  # the stepper validates names without importing irf_gen
+
+__all__ = ["BASES", "Reduction", "reduction"]
+
+
+def reduction(model, size: int, reference_conditions: str, basis: str = "lagrange",
+              static_correction: bool = False) -> Reduction:
+    """The reduction ``basis`` of ``size`` (k stations, or m modes for ``modal``)."""
+    if basis not in BASES:
+        raise ValueError(f"reduction: basis is {basis!r}. Fix: use one of {', '.join(BASES)}")
+    if basis == "modal":
+        return modal.reduce(model, size, reference_conditions, static_correction=static_correction)
+    if static_correction:
+        raise ValueError(f"reduction: static_correction applies to basis 'modal', not {basis!r}. Fix: leave it out "
+                         "or use basis 'modal'")
+    return BASES[basis].reduce(model, size, reference_conditions)

@@ -1,0 +1,63 @@
+"""What the station bases share: the section kinematics that map 1D axial and transverse
+fields u(x), v(x) to the nodal dofs, and the reference conditions applied to the station
+values. A solid's sections also contract by Poisson (Saint-Venant), which keeps its reduced
+axial and bending stiffness unlocked; the cross-section rotation is psi = v'(x), so bending
+cannot lock."""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
+from irf_gen.reference_conditions import constrained_basis, reference_constraints
+
+
+@dataclass(frozen=True)
+class Reduction:
+    T: np.ndarray  # (n_dofs x n_r): nodal dofs = T q_bar (Eq. 21)
+    stations: np.ndarray | None  # (k,) m, for the station bases
+    basis: str = "lagrange"
+    attrs: dict = field(default_factory=dict)  # the body file's /reduction attributes beside basis: k or modes
+
+
+def section_kinematics(model: FEModel, u_shapes, v_shapes) -> np.ndarray:
+    """Map from station values [u..., v...] to all nodal dofs (n x (n_u + n_v)); ``u_shapes(x, d)``
+    and ``v_shapes(x, d)`` are the d-th derivatives of the fields' shape functions at x."""
+    x = model.node_coords[model.dof_node][:, 0]
+    U0, U1 = (u_shapes(x, d) for d in range(2))
+    V0, V1, V2 = (v_shapes(x, d) for d in range(3))
+    comp = model.dof_component[:, None]
+    if model.kind == "beam":
+        u_part = np.where(comp == X, U0, np.zeros_like(U0))
+        v_part = np.where(comp == Y, V0, np.where(comp == Z_OR_ROTATION, V1, np.zeros_like(V0)))
+        return np.hstack([u_part, v_part])
+    nu = model.material["nu"]
+    xyz = model.node_coords[model.dof_node]
+    y, z = xyz[:, 1:2], xyz[:, 2:3]
+    # axial: u_x = u, lateral contraction -nu u' (y, z); bending: u_x = -y v', u_y = v,
+    # Poisson's anticlastic terms from curvature kappa = v''.
+    u_part = np.where(comp == X, U0, np.where(comp == Y, -nu * y * U1, -nu * z * U1))
+    v_part = np.where(comp == X, -y * V1,
+                      np.where(comp == Y, V0 + nu * (y**2 - z**2) / 2 * V2, nu * y * z * V2))
+    return np.hstack([u_part, v_part])
+
+
+def station_constraints(model: FEModel, S: np.ndarray, reference_conditions: str) -> np.ndarray:
+    """The reference conditions as constraints on the station values: C S (S the section
+    kinematics), reduced to its row space. A solid's out-of-plane rows vanish on the in-plane
+    station fields up to its mesh's asymmetry, so only directions above 1e-8 of the largest count."""
+    CS = reference_constraints(model, reference_conditions) @ S
+    _, s, Vt = np.linalg.svd(CS, full_matrices=False)
+    return Vt[: int(np.sum(s > 1e-8 * s[0]))]
+
+
+def held_fields(model: FEModel, S: np.ndarray, reference_conditions: str) -> np.ndarray:
+    """T = S B_s: the station fields that satisfy the reference conditions."""
+    return S @ constrained_basis(station_constraints(model, S, reference_conditions)).toarray()
+
+
+def check_stations(model: FEModel, k: int):
+    from stepper.limits import stations_problem
+
+    bad = stations_problem(k, np.unique(model.node_coords[:, 0]).size)
+    if bad:
+        raise ValueError(f"reduction: k {bad[1]}. Fix: {bad[2]}")
