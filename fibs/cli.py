@@ -224,6 +224,12 @@ def cmd_compare(args):
     compare(args.example, args.json, args.plots, args.dt, args.duration, args.nodes, args.sweep)
 
 
+def cmd_pareto(args):
+    from fibs.pareto import pareto
+
+    pareto(args.example, args.out)
+
+
 MEASURED_SCENE = Path(__file__).resolve().parent.parent / "data" / "scenes" / "paper-beam-measured.toml"
 
 
@@ -334,6 +340,14 @@ def parser():
     cmp_.add_argument("--nodes", type=STATIONS, default=5, help="k of the ibs-reduced entry")
     cmp_.add_argument("--sweep", type=_list(STATIONS), default=DEMO_SWEEP, help="k values of the reduction sweep")
     cmp_.set_defaults(func=cmd_compare)
+
+    front = sub.add_parser("pareto", help="sweep method x basis x size x reference conditions x dt x elements "
+                           "against the converged reference; table, JSON and the Pareto front of 1 - R² against "
+                           "wall time (an interrupted sweep resumes)")
+    front.add_argument("example", choices=EXAMPLE_NAMES)
+    front.add_argument("--out", required=True, help="folder: points/ (one JSON a finished point), pareto.json, "
+                       "table.txt, pareto.png")
+    front.set_defaults(func=cmd_pareto)
 
     ident = sub.add_parser("identify", help="identify a realization from a body file's measured IRFs (ERA) and "
                            "store it there, for solver.irf = 'measured' with solver.history = 'recursive'")

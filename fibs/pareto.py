@@ -1,0 +1,236 @@
+"""What accuracy costs in time: a sweep of method x reduction basis x size x reference
+conditions x time step x elements for a paper example, each point judged against the example's
+converged reference (data/reference/converged.py), and the Pareto front of 1 - R² against wall
+time.
+
+Each finished point is one JSON file in ``OUT/points/`` (written atomically), so an interrupted
+sweep resumes where it stopped. Wall time is that of ``simulate`` (set-up and steps) in a process
+already warmed up (numba kernels loaded); the IRF generation time is measured apart by computing
+the point's Newmark IRFs again from its matrices: an offline cost, its own column.
+"""
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fibs.reference import SIGNALS, csv_path, on_common_times, read_histories, run_example
+from stepper.integrator import NewtonFailure
+from stepper.metrics import r_squared, raae
+
+# paper Table 1 (R² against its own FE model, dt = 1e-4 s; no wall times given)
+PAPER_TABLE_1 = {"paper-beam": {"floating IBS (paper)": {"v": 1.00000, "a": 0.99842},
+                                "reduced floating IBS, k = 5 (paper)": {"v": 0.99835, "a": 0.88014}}}
+# the paper's two configurations as points of this sweep (41 elements, pinned-roller, dt = 1e-4 s)
+PAPER_POINTS = {"ibs/full/pinned-roller/41el/dt1e-04", "ibs-reduced/lagrange-5/pinned-roller/41el/dt1e-04"}
+FIGURE_SIGNALS = {"paper-beam": ("v", "a"), "paper-slider-crank": ("deflection", "a")}
+
+
+@dataclass(frozen=True)
+class Point:
+    method: str  # stepper.methods.METHODS
+    dt: float  # s
+    elements: int = 41
+    reference_conditions: str = "pinned-roller"
+    basis: str | None = None  # reduced methods: irf_gen.reduction.BASES
+    size: int | None = None  # k stations, or modes
+    static_correction: bool = False
+
+    @property
+    def key(self) -> str:
+        red = (f"{self.basis}{'+static' if self.static_correction else ''}-{self.size}" if self.basis else "full")
+        return f"{self.method}/{red}/{self.reference_conditions}/{self.elements}el/dt{self.dt:.0e}"
+
+    def body_options(self) -> dict:
+        options = {"elements": self.elements, "reference_conditions": self.reference_conditions}
+        if self.basis:
+            options.update(basis=self.basis, static_correction=self.static_correction)
+        return options
+
+
+KINDS = ("pinned-roller", "clamped", "mean-axis")
+# sizes per basis variant: k stations (lagrange, hermite) or modes (modal)
+SIZES = {"paper-beam": {("lagrange", False): (5, 8, 12, 16), ("hermite", False): (3, 4, 5, 6),
+                        ("modal", False): (2, 4, 8, 13), ("modal", True): (2, 4, 8)},
+         "paper-slider-crank": {("lagrange", False): (3, 5, 8), ("hermite", False): (2, 3, 4),
+                                ("modal", False): (1, 2, 4), ("modal", True): (1, 2)}}
+# blocks of reduced points: (time steps, elements, how many of each variant's largest sizes; None = all)
+# chosen to fit about 15 min (paper-beam) and 11 min (slider-crank) at the stepper's ~0.4 ms a step
+BLOCKS = {"paper-beam": [((1e-4, 2e-4), 41, None), ((5e-4, 5e-5), 41, 2), ((1e-4, 5e-5), 164, 2)],
+          "paper-slider-crank": [((1e-4,), 41, None), ((2e-4, 5e-4), 41, 2), ((5e-5,), 41, 1), ((1e-4,), 164, 1)]}
+FULL = {"paper-beam": [("ffr", dt, 41) for dt in (5e-4, 2e-4, 1e-4, 5e-5)] + [("ffr", 2e-4, 82), ("ffr", 1e-4, 82),
+                                                                              ("ibs", 1e-4, 41)],
+        "paper-slider-crank": [("ffr", dt, 41) for dt in (5e-4, 2e-4, 1e-4, 5e-5)] + [("ffr", 1e-4, 82),
+                                                                                      ("ibs", 1e-4, 41)]}
+
+
+def default_grid(example: str) -> list:
+    points = [Point(method, dt, elements=elements) for method, dt, elements in FULL[example]]
+    for dts, elements, largest in BLOCKS[example]:
+        for dt in dts:
+            for (basis, static), sizes in SIZES[example].items():
+                for size in (sizes if largest is None else sizes[-largest:]):
+                    points += [Point("ibs-reduced", dt, elements, kind, basis, size, static) for kind in KINDS]
+    return points
+
+
+def irf_seconds(run, dt: float, duration: float) -> float:
+    """Time to compute the run's Newmark IRFs from its matrices (the generator's offline work)."""
+    from irf_gen.irf import newmark_irf
+
+    t0 = time.perf_counter()
+    newmark_irf(run.M_ff, run.K_ff, dt, int(round(duration / dt)) + 1)
+    return time.perf_counter() - t0
+
+
+def measure(example: str, point: Point, reference: dict) -> dict:
+    from fibs.examples import EXAMPLES
+
+    duration = EXAMPLES[example].duration
+    run = run_example(example, point.method, point.dt, duration, point.size, **point.body_options())
+    ref, got = on_common_times(reference, run.signals)
+    entry = {**asdict(point), "key": point.key, "wall_s": run.wall_s, "steps": run.stats["steps"],
+             "newton_iterations_per_step": run.stats["mean_iterations"],
+             "elastic_dofs": None if run.M_ff is None else int(run.M_ff.shape[0]),
+             "irf_s": irf_seconds(run, point.dt, duration) if point.method.startswith("ibs") else 0.0}
+    for name, signal in SIGNALS[example].items():
+        y, yh = ref[signal.column], got[signal.column]
+        entry[f"r2_{name}"], entry[f"raae_{name}"] = r_squared(y, yh), raae(y, yh)
+    return entry
+
+
+def sweep(example: str, out: Path, points=None, log=lambda m: print(m, file=sys.stderr, flush=True)) -> list:
+    """Run every point not yet in ``out/points/``; return all entries."""
+    reference = read_histories(csv_path(example))
+    points = default_grid(example) if points is None else points
+    folder = out / "points"
+    folder.mkdir(parents=True, exist_ok=True)
+    files = {p.key: folder / (p.key.replace("/", "_") + ".json") for p in points}
+    todo = [p for p in points if not files[p.key].exists()]
+    log(f"{example}: {len(points)} points, {len(points) - len(todo)} done before, {len(todo)} to run")
+    if todo:  # warm up: load the compiled kernels, so no point pays for them
+        run_example(example, "ibs-reduced", 1e-4, 0.01, 5)
+    t_start = time.perf_counter()
+    for i, p in enumerate(todo, 1):
+        try:
+            entry = measure(example, p, reference)
+        except NewtonFailure as exc:  # a point the integrator cannot carry (too long a step): recorded as such
+            entry = {**asdict(p), "key": p.key, "failed": str(exc)}
+            log(f"[{i}/{len(todo)}] {p.key}: failed ({exc})")
+        tmp = files[p.key].with_suffix(".part")
+        tmp.write_text(json.dumps(entry, indent=1))
+        tmp.replace(files[p.key])
+        signals = list(SIGNALS[example])
+        if "failed" not in entry:
+            log(f"[{i}/{len(todo)}] {p.key:<48} " + " ".join(f"R2({s}) {entry[f'r2_{s}']:.6f}" for s in signals[:2])
+                + f"  {entry['wall_s']:.2f} s  (sweep {time.perf_counter() - t_start:.0f} s)")
+    return [json.loads(files[p.key].read_text()) for p in points]
+
+
+def pareto_front(entries: list, signal: str) -> list:
+    """The entries no other beats in both wall time and 1 - R² (sorted by wall time)."""
+    front, best = [], np.inf
+    for e in sorted(entries, key=lambda e: (e["wall_s"], 1 - e[f"r2_{signal}"])):
+        err = 1 - e[f"r2_{signal}"]
+        if err < best:
+            front.append(e)
+            best = err
+    return front
+
+
+def table_text(example: str, entries: list) -> str:
+    signals = list(SIGNALS[example])
+    head = "".join(f"{'R2 ' + s:>11}{'RAAE ' + s:>11}" for s in signals)
+    rows = [f"{example}: against the converged reference (data/reference/{csv_path(example).name}), by wall time",
+            f"{'point':<52}{'dofs':>5}{head}{'wall s':>8}{'IRF s':>8}"]
+    for e in sorted(entries, key=lambda e: e["wall_s"]):
+        cells = "".join(f"{e['r2_' + s]:11.6f}{e['raae_' + s]:11.2e}" for s in signals)
+        dofs = "" if e["elastic_dofs"] is None else e["elastic_dofs"]
+        rows.append(f"{e['key']:<52}{dofs:>5}{cells}{e['wall_s']:8.2f}{e['irf_s']:8.2f}")
+    return "\n".join(rows)
+
+
+def dofs_table(example: str, entries: list, dt: float = 1e-4) -> str:
+    """Each basis's R² against elastic dofs at one time step, per reference conditions."""
+    signals = FIGURE_SIGNALS[example]
+    rows = [f"{example}: R² against the converged reference by basis and elastic dofs (ibs-reduced, dt = {dt:g} s)",
+            f"{'basis':<16}{'reference conditions':<22}{'size':>5}{'dofs':>6}"
+            + "".join(f"{'R2 ' + s:>12}" for s in signals)]
+    chosen = [e for e in entries if e["method"] == "ibs-reduced" and abs(e["dt"] - dt) < 1e-12 * dt]
+    for e in sorted(chosen, key=lambda e: (e["basis"], e["static_correction"], e["reference_conditions"], e["size"])):
+        name = e["basis"] + ("+static" if e["static_correction"] else "")
+        rows.append(f"{name:<16}{e['reference_conditions']:<22}{e['size']:>5}{e['elastic_dofs']:>6}"
+                    + "".join(f"{e['r2_' + s]:12.6f}" for s in signals))
+    for e in entries:
+        if e["method"] in ("ffr", "ibs") and abs(e["dt"] - dt) < 1e-12 * dt and e["elements"] == 41:
+            rows.append(f"{e['method'] + ' (full)':<16}{e['reference_conditions']:<22}{'':>5}{e['elastic_dofs']:>6}"
+                        + "".join(f"{e['r2_' + s]:12.6f}" for s in signals))
+    return "\n".join(rows)
+
+
+def figure(example: str, entries: list, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    signals = FIGURE_SIGNALS[example]
+    colors = {"ffr": "k", "ibs": "C7", "lagrange": "C0", "hermite": "C1", "modal": "C2", "modal+static": "C3"}
+    markers = {5e-4: "v", 2e-4: "s", 1e-4: "o", 5e-5: "^"}
+    fig, axes = plt.subplots(1, len(signals), figsize=(7 * len(signals), 5.5), squeeze=False)
+    for ax, s in zip(axes[0], signals):
+        for e in entries:
+            group = e["method"] if e["basis"] is None else e["basis"] + ("+static" if e["static_correction"] else "")
+            err = max(1 - e[f"r2_{s}"], 1e-12)
+            ax.loglog(e["wall_s"], err, markers.get(e["dt"], "x"), color=colors[group], ms=5, alpha=0.7,
+                      mfc="none" if e["reference_conditions"] == "clamped" else None)
+            if e["key"] in PAPER_POINTS:
+                ax.loglog(e["wall_s"], err, "*", color="gold", ms=16, mec="k", zorder=5)
+        front = pareto_front(entries, s)
+        ax.step([e["wall_s"] for e in front], [max(1 - e[f"r2_{s}"], 1e-12) for e in front], "r-", where="post",
+                lw=1.2, label="Pareto front")
+        for e in front[-4:]:
+            ax.annotate(e["key"].replace("ibs-reduced/", ""), (e["wall_s"], max(1 - e[f"r2_{s}"], 1e-12)), fontsize=6)
+        for i, (label, values) in enumerate(PAPER_TABLE_1.get(example, {}).items()):
+            if s in values and values[s] < 1:
+                ax.axhline(1 - values[s], color="gold", ls="--", lw=1)
+                ax.annotate(f"paper Table 1: {label}", (ax.get_xlim()[0], 1 - values[s]), fontsize=7, va="bottom")
+        ax.set_xlabel("wall time of the run, warm (s)")
+        ax.set_ylabel(f"1 - R² ({SIGNALS[example][s].column}) against the converged reference")
+        ax.grid(alpha=0.3, which="both")
+        handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=g) for g, c in colors.items()]
+        handles += [plt.Line2D([], [], color="gray", marker=m, ls="", label=f"dt = {dt:g} s") for dt, m in markers.items()]
+        handles += [plt.Line2D([], [], color="gold", marker="*", mec="k", ms=12, ls="", label="paper's configurations"),
+                    plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="", label="clamped (hollow)"),
+                    plt.Line2D([], [], color="r", label="Pareto front")]
+        ax.legend(handles=handles, fontsize=7, loc="lower left")
+    fig.suptitle(f"{example}: accuracy against wall time")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True)) -> dict:
+    if example not in SIGNALS:
+        raise ValueError(f"unknown example {example!r}: the front needs a converged reference; give one of "
+                         f"{', '.join(SIGNALS)}")
+    if not csv_path(example).exists():
+        raise ValueError(f"{csv_path(example)} is missing. Fix: make it with "
+                         f"`python data/reference/converged.py {example}`")
+    out = Path(out)
+    t0 = time.perf_counter()
+    everything = sweep(example, out, log=log)
+    entries = [e for e in everything if "failed" not in e]
+    summary = {"example": example, "reference": str(csv_path(example).name), "units": "SI",
+               "sweep_wall_s_this_call": time.perf_counter() - t0, "points": entries,
+               "failed": [e for e in everything if "failed" in e],
+               "front": {s: [e["key"] for e in pareto_front(entries, s)] for s in SIGNALS[example]}}
+    (out / "pareto.json").write_text(json.dumps(summary, indent=1))
+    text = table_text(example, entries) + "\n\n" + dofs_table(example, entries) + "\n"
+    (out / "table.txt").write_text(text)
+    figure(example, entries, out / "pareto.png")
+    print(text)
+    log(f"wrote {out / 'pareto.json'}, {out / 'table.txt'}, {out / 'pareto.png'}")
+    return summary
