@@ -11,7 +11,8 @@ def _log(message):
 
 def example_body(body_name, method, k, dt, duration, body_file=None, history="partitioned", **overrides):
     """The body file a method needs: the given one, or the cached preset (made on first use,
-    ``overrides`` replacing its BeamSpec fields); the recursive history needs no full IRFs."""
+    ``overrides`` replacing its BeamSpec fields); the recursive history needs no full IRFs, and
+    ffr-reduced no IRFs at all."""
     from fibs.presets import cached_body
     from stepper.methods import coordinate_set_of
 
@@ -19,7 +20,7 @@ def example_body(body_name, method, k, dt, duration, body_file=None, history="pa
         return read_body(body_file)
     reduced = coordinate_set_of(method) == "reduction"
     return cached_body(body_name, dt, duration, k if reduced else None, method == "ibs" and history != "recursive",
-                       log=_log, **overrides)
+                       log=_log, reduced_irf=not reduced or method == "ibs-reduced", **overrides)
 
 
 def scene_generator(spec, dt, duration, reduce_k, full_irf, damping, measured=None):

@@ -156,16 +156,18 @@ def dofs_table(example: str, entries: list, dt: float = 1e-4) -> str:
     """Each basis's R² against elastic dofs at one time step, per reference conditions."""
     signals = FIGURE_SIGNALS[example]
     rows = [f"{example}: R² against the converged reference by basis and elastic dofs (ibs-reduced, dt = {dt:g} s)",
-            f"{'basis':<16}{'reference conditions':<22}{'size':>5}{'dofs':>6}"
+            f"{'basis':<16}{'reference conditions':<22}{'el':>5}{'size':>5}{'dofs':>6}"
             + "".join(f"{'R2 ' + s:>12}" for s in signals)]
     chosen = [e for e in entries if e["method"] == "ibs-reduced" and abs(e["dt"] - dt) < 1e-12 * dt]
-    for e in sorted(chosen, key=lambda e: (e["basis"], e["static_correction"], e["reference_conditions"], e["size"])):
+    order = lambda e: (e["basis"], e["static_correction"], e["reference_conditions"], e["elements"], e["size"])  # noqa: E731
+    for e in sorted(chosen, key=order):
         name = e["basis"] + ("+static" if e["static_correction"] else "")
-        rows.append(f"{name:<16}{e['reference_conditions']:<22}{e['size']:>5}{e['elastic_dofs']:>6}"
+        rows.append(f"{name:<16}{e['reference_conditions']:<22}{e['elements']:>5}{e['size']:>5}{e['elastic_dofs']:>6}"
                     + "".join(f"{e['r2_' + s]:12.6f}" for s in signals))
     for e in entries:
-        if e["method"] in ("ffr", "ibs") and abs(e["dt"] - dt) < 1e-12 * dt and e["elements"] == 41:
-            rows.append(f"{e['method'] + ' (full)':<16}{e['reference_conditions']:<22}{'':>5}{e['elastic_dofs']:>6}"
+        if e["method"] in ("ffr", "ibs") and abs(e["dt"] - dt) < 1e-12 * dt:
+            rows.append(f"{e['method'] + ' (full)':<16}{e['reference_conditions']:<22}{e['elements']:>5}{'':>5}"
+                        f"{e['elastic_dofs']:>6}"
                         + "".join(f"{e['r2_' + s]:12.6f}" for s in signals))
     return "\n".join(rows)
 

@@ -52,14 +52,17 @@ def cache_dir() -> Path:
 
 
 def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None, full_irf: bool,
-                   damping: dict | None = None, measured: dict | None = None, log=print):
+                   damping: dict | None = None, measured: dict | None = None, log=print, reduced_irf: bool = True):
     """The body file of a beam spec (BeamSpec fields), generated on first use and cached
     under a hash of everything that shapes it (offline side: imports DOLFINx then).
     ``measured`` (MeasuredSettings fields) adds measured-style IRFs of the IRF'd coordinates;
-    with ``identify_order`` also the modal realization `fibs identify` fits to them."""
+    with ``identify_order`` also the modal realization `fibs identify` fits to them. Without
+    ``reduced_irf`` the reduction gets no IRFs (ffr-reduced needs none)."""
     # the basis joined the spec later: Lagrange bodies keep the cache key they had before
     shape = {k: v for k, v in spec.items() if (k, v) not in (("basis", "lagrange"), ("static_correction", False))}
     key = {"spec": shape, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping}
+    if not reduced_irf:
+        key["reduced_irf"] = False
     if measured:
         key["measured"] = measured = {k: v for k, v in measured.items() if v is not None}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
@@ -72,7 +75,7 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
         body = build_body(build_fe_model(beam, spec.get("model", "beam")), beam.reference_conditions,
                           IRFSettings(dt=dt, duration=duration, damping=damping), reduce_k=reduce_k,
                           basis=beam.basis, static_correction=beam.static_correction,
-                          irf_sets=("full", "reduction") if full_irf else ("reduction",),
+                          irf_sets=("full",) * full_irf + ("reduction",) * reduced_irf,
                           measured=MeasuredSettings(coordinates="reduction" if reduce_k else "full",
                                                     **{k: v for k, v in measured.items() if k != "identify_order"})
                           if measured else None)
@@ -85,8 +88,8 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
 
 
 def cached_body(name: str, dt: float, duration: float, reduce_k: int | None, full_irf: bool, log=print,
-                **overrides):
+                reduced_irf: bool = True, **overrides):
     """The body file of a preset body (paper-beam, paper-coupler); ``overrides`` replace BeamSpec
     fields (elements, reference_conditions, basis, static_correction)."""
     return generated_body({"model": "beam", **asdict(BODIES[name]), **overrides}, dt, duration, reduce_k, full_irf,
-                          log=log)
+                          log=log, reduced_irf=reduced_irf)

@@ -1,0 +1,42 @@
+"""The converged references (data/reference/converged.py) are reproduced by their script: the
+finest level (164 elements, dt = 2.5e-5 s) recomputed over its first steps equals the stored
+histories within a bound derived from Newton's convergence threshold."""
+import json
+
+import numpy as np
+import pytest
+
+from fibs.reference import SIGNALS, csv_path, read_histories
+from stepper.integrator import NewtonSettings
+
+converged = pytest.importorskip("converged")  # data/reference/ is on the path (conftest)
+pytestmark = pytest.mark.dolfinx
+
+STEPS = 200
+
+
+def bound(kind: str, dt: float, largest: float) -> float:
+    """Newton stops once the increment is below delta = tol + 1e-12 |largest coordinate|; two
+    implementations may then differ by delta per step in position, and over n steps by at most
+    n delta (the Newmark map is stable), which Newmark turns into 2/dt (velocity) and 4/dt²
+    (acceleration) per unit of position."""
+    newton = NewtonSettings()
+    delta = newton.tolerance + newton.relative * largest
+    return STEPS * delta * {"position": 1.0, "velocity": 2 / dt, "acceleration": 4 / dt**2}[kind]
+
+
+@pytest.mark.parametrize("example", list(SIGNALS))
+def test_the_script_reproduces_the_stored_reference(example):
+    stored = read_histories(csv_path(example))
+    table = json.loads(csv_path(example).with_suffix(".json").read_text())
+    elements, dt = converged.FINEST
+    assert table["reference"] == {"elements": elements, "dt_s": dt}
+    again = converged.level(example, elements, dt, duration=STEPS * dt)
+    stride = int(round(table["stored_dt_s"] / dt))
+    rows = again["time_s"][::stride].size
+    assert np.allclose(stored["time_s"][:rows], again["time_s"][::stride], rtol=0, atol=1e-9 * dt)
+    for name, signal in SIGNALS[example].items():
+        y, y_again = stored[signal.column][:rows], again[signal.column][::stride]
+        tol = bound(signal.kind, dt, largest=1.0)  # the frames stay within 1 m (and 1 rad) of the origin here
+        assert np.abs(y_again - y).max() <= tol, (name, np.abs(y_again - y).max(), tol)
+        assert tol < 1e-2 * np.ptp(y), (name, tol, np.ptp(y))  # a sharp check: it resolves 1 % of the signal
