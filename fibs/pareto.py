@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fibs.reference import SIGNALS, csv_path, on_common_times, read_histories, run_example
+from fibs.reference import BAND_HZ, SIGNALS, band_split, csv_path, on_common_times, read_histories, run_example
 from stepper.integrator import NewtonFailure
 from stepper.metrics import r_squared, raae
 
@@ -56,23 +56,40 @@ SIZES = {"paper-beam": {("lagrange", False): (5, 8, 12, 16), ("hermite", False):
                         ("modal", False): (2, 4, 8, 13), ("modal", True): (2, 4, 8)},
          "paper-slider-crank": {("lagrange", False): (3, 5, 8), ("hermite", False): (2, 3, 4),
                                 ("modal", False): (1, 2, 4), ("modal", True): (1, 2)}}
-# blocks of reduced points: (time steps, elements, how many of each variant's largest sizes; None = all)
-# chosen to fit about 15 min (paper-beam) and 11 min (slider-crank) at the stepper's ~0.4 ms a step
-BLOCKS = {"paper-beam": [((1e-4, 2e-4), 41, None), ((5e-4, 5e-5), 41, 2), ((1e-4, 5e-5), 164, 2)],
-          "paper-slider-crank": [((1e-4,), 41, None), ((2e-4, 5e-4), 41, 2), ((5e-5,), 41, 1), ((1e-4,), 164, 1)]}
+MODAL = (("modal", False), ("modal", True))
+STATIONS = (("lagrange", False), ("hermite", False))
+
+
+@dataclass(frozen=True)
+class Block:
+    """Reduced points: each time step x variant (basis, static correction) x its sizes x kind."""
+    dts: tuple
+    elements: int = 41
+    largest: int | None = None  # how many of each variant's largest sizes; None = all
+    variants: tuple = MODAL + STATIONS
+    kinds: tuple = KINDS
+
+
+# chosen to fit about 15 min (paper-beam) and 10 min (slider-crank) at the stepper's ~0.4 ms a step
+# (unloaded); the bases of a finer mesh first, as they decide the front
+BLOCKS = {"paper-beam": [Block((1e-4, 5e-5, 2.5e-5), 164, variants=MODAL, kinds=("mean-axis",)),
+                         Block((1e-4, 2e-4)), Block((5e-4, 5e-5), largest=2),
+                         Block((1e-4, 5e-5), 164, largest=2, variants=STATIONS)],
+          "paper-slider-crank": [Block((1e-4,), 164, variants=MODAL, kinds=("mean-axis",)), Block((1e-4,)),
+                                 Block((2e-4, 5e-4, 5e-5), largest=1)]}
 FULL = {"paper-beam": [("ffr", dt, 41) for dt in (5e-4, 2e-4, 1e-4, 5e-5)] + [("ffr", 2e-4, 82), ("ffr", 1e-4, 82),
                                                                               ("ibs", 1e-4, 41)],
-        "paper-slider-crank": [("ffr", dt, 41) for dt in (5e-4, 2e-4, 1e-4, 5e-5)] + [("ffr", 1e-4, 82),
-                                                                                      ("ibs", 1e-4, 41)]}
+        "paper-slider-crank": [("ffr", dt, 41) for dt in (5e-4, 2e-4, 1e-4)] + [("ibs", 1e-4, 41)]}
 
 
 def default_grid(example: str) -> list:
     points = [Point(method, dt, elements=elements) for method, dt, elements in FULL[example]]
-    for dts, elements, largest in BLOCKS[example]:
-        for dt in dts:
-            for (basis, static), sizes in SIZES[example].items():
-                for size in (sizes if largest is None else sizes[-largest:]):
-                    points += [Point("ibs-reduced", dt, elements, kind, basis, size, static) for kind in KINDS]
+    for b in BLOCKS[example]:
+        for dt in b.dts:
+            for basis, static in b.variants:
+                sizes = SIZES[example][(basis, static)]
+                for size in (sizes if b.largest is None else sizes[-b.largest:]):
+                    points += [Point("ibs-reduced", dt, b.elements, kind, basis, size, static) for kind in b.kinds]
     return points
 
 
@@ -95,9 +112,12 @@ def measure(example: str, point: Point, reference: dict) -> dict:
              "newton_iterations_per_step": run.stats["mean_iterations"],
              "elastic_dofs": None if run.M_ff is None else int(run.M_ff.shape[0]),
              "irf_s": irf_seconds(run, point.dt, duration) if point.method.startswith("ibs") else 0.0}
+    step = ref["time_s"][1] - ref["time_s"][0]
     for name, signal in SIGNALS[example].items():
         y, yh = ref[signal.column], got[signal.column]
         entry[f"r2_{name}"], entry[f"raae_{name}"] = r_squared(y, yh), raae(y, yh)
+        # the content the reference resolves (data/reference/*_converged.json): at and below BAND_HZ
+        entry[f"r2_{name}_band"] = r_squared(band_split(y, step)[0], band_split(yh, step)[0])
     return entry
 
 

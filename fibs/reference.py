@@ -12,6 +12,15 @@ from pathlib import Path
 import numpy as np
 
 REFERENCE_DIR = Path(__file__).resolve().parent.parent / "data" / "reference"
+BAND_HZ = 500.0  # the paper's spectra (Fig. 7) end here; above it the pulse leaves undamped ringing
+
+
+def band_split(y: np.ndarray, dt: float, hz: float = BAND_HZ) -> tuple[np.ndarray, np.ndarray]:
+    """y's content at and below ``hz`` and above it (FFT over the record, no window)."""
+    spectrum = np.fft.rfft(y)
+    high = np.fft.rfftfreq(y.size, dt) > hz
+    low = np.fft.irfft(np.where(high, 0.0, spectrum), y.size)
+    return low, y - low
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The converged references (data/reference/converged.py) are reproduced by their script: the
-finest level (164 elements, dt = 2.5e-5 s) recomputed over its first steps equals the stored
-histories within a bound derived from Newton's convergence threshold."""
+reference level recomputed over its first steps equals the stored histories within a bound
+derived from Newton's convergence threshold."""
 import json
 
 import numpy as np
@@ -29,9 +29,10 @@ def bound(kind: str, dt: float, largest: float) -> float:
 def test_the_script_reproduces_the_stored_reference(example):
     stored = read_histories(csv_path(example))
     table = json.loads(csv_path(example).with_suffix(".json").read_text())
-    elements, dt = converged.FINEST
-    assert table["reference"] == {"elements": elements, "dt_s": dt}
-    again = converged.level(example, elements, dt, duration=STEPS * dt)
+    finest = converged.plan(example)[0]
+    dt = finest.dt
+    assert table["reference"] == finest.name
+    again = converged.level(example, finest, duration=STEPS * dt)
     stride = int(round(table["stored_dt_s"] / dt))
     rows = again["time_s"][::stride].size
     assert np.allclose(stored["time_s"][:rows], again["time_s"][::stride], rtol=0, atol=1e-9 * dt)

@@ -26,7 +26,7 @@ def test_the_grid_has_no_repeated_point_and_covers_every_basis_and_kind():
         grid = default_grid(example)
         assert {p.basis for p in grid} == {None, "lagrange", "hermite", "modal"}
         assert {p.reference_conditions for p in grid} == {"pinned-roller", "clamped", "mean-axis"}
-        assert {p.dt for p in grid} == {5e-4, 2e-4, 1e-4, 5e-5}
+        assert {5e-4, 2e-4, 1e-4, 5e-5} <= {p.dt for p in grid}
 
 
 def test_an_interrupted_sweep_resumes_with_its_finished_points(tmp_path, monkeypatch):
