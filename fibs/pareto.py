@@ -25,7 +25,8 @@ PAPER_TABLE_1 = {"paper-beam": {"floating IBS (paper)": {"v": 1.00000, "a": 0.99
                                 "reduced floating IBS, k = 5 (paper)": {"v": 0.99835, "a": 0.88014}}}
 # the paper's two configurations as points of this sweep (41 elements, pinned-roller, dt = 1e-4 s)
 PAPER_POINTS = {"ibs/full/pinned-roller/41el/dt1e-04", "ibs-reduced/lagrange-5/pinned-roller/41el/dt1e-04"}
-FIGURE_SIGNALS = {"paper-beam": ("v", "a"), "paper-slider-crank": ("deflection", "a")}
+# the front's panels: signals, and "_band" for their content at and below BAND_HZ
+FIGURE_SIGNALS = {"paper-beam": ("v", "a", "a_band"), "paper-slider-crank": ("deflection", "a", "a_band")}
 
 
 @dataclass(frozen=True)
@@ -41,7 +42,8 @@ class Point:
     @property
     def key(self) -> str:
         red = (f"{self.basis}{'+static' if self.static_correction else ''}-{self.size}" if self.basis else "full")
-        return f"{self.method}/{red}/{self.reference_conditions}/{self.elements}el/dt{self.dt:.0e}"
+        dt = f"{self.dt:.0e}" if float(f"{self.dt:.0e}") == self.dt else f"{self.dt:.1e}"  # 1e-04, 2.5e-05
+        return f"{self.method}/{red}/{self.reference_conditions}/{self.elements}el/dt{dt}"
 
     def body_options(self) -> dict:
         options = {"elements": self.elements, "reference_conditions": self.reference_conditions}
@@ -200,8 +202,8 @@ def figure(example: str, entries: list, path: Path):
 
     signals = FIGURE_SIGNALS[example]
     colors = {"ffr": "k", "ibs": "C7", "lagrange": "C0", "hermite": "C1", "modal": "C2", "modal+static": "C3"}
-    markers = {5e-4: "v", 2e-4: "s", 1e-4: "o", 5e-5: "^"}
-    fig, axes = plt.subplots(1, len(signals), figsize=(7 * len(signals), 5.5), squeeze=False)
+    markers = {5e-4: "v", 2e-4: "s", 1e-4: "o", 5e-5: "^", 2.5e-5: "D"}
+    fig, axes = plt.subplots(1, len(signals), figsize=(6 * len(signals), 5.5), squeeze=False)
     for ax, s in zip(axes[0], signals):
         for e in entries:
             group = e["method"] if e["basis"] is None else e["basis"] + ("+static" if e["static_correction"] else "")
@@ -216,11 +218,12 @@ def figure(example: str, entries: list, path: Path):
         for e in front[-4:]:
             ax.annotate(e["key"].replace("ibs-reduced/", ""), (e["wall_s"], max(1 - e[f"r2_{s}"], 1e-12)), fontsize=6)
         for i, (label, values) in enumerate(PAPER_TABLE_1.get(example, {}).items()):
-            if s in values and values[s] < 1:
+            if s in values and values[s] < 1:  # the paper's R² is of the whole signal
                 ax.axhline(1 - values[s], color="gold", ls="--", lw=1)
                 ax.annotate(f"paper Table 1: {label}", (ax.get_xlim()[0], 1 - values[s]), fontsize=7, va="bottom")
         ax.set_xlabel("wall time of the run, warm (s)")
-        ax.set_ylabel(f"1 - R² ({SIGNALS[example][s].column}) against the converged reference")
+        label = SIGNALS[example][s.removesuffix("_band")].column + (f" below {BAND_HZ:g} Hz" if s.endswith("_band") else "")
+        ax.set_ylabel(f"1 - R² against the reference: {label}")
         ax.grid(alpha=0.3, which="both")
         handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=g) for g, c in colors.items()]
         handles += [plt.Line2D([], [], color="gray", marker=m, ls="", label=f"dt = {dt:g} s") for dt, m in markers.items()]
@@ -248,7 +251,7 @@ def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True
     summary = {"example": example, "reference": str(csv_path(example).name), "units": "SI",
                "sweep_wall_s_this_call": time.perf_counter() - t0, "points": entries,
                "failed": [e for e in everything if "failed" in e],
-               "front": {s: [e["key"] for e in pareto_front(entries, s)] for s in SIGNALS[example]}}
+               "front": {s: [e["key"] for e in pareto_front(entries, s)] for s in FIGURE_SIGNALS[example]}}
     (out / "pareto.json").write_text(json.dumps(summary, indent=1))
     text = table_text(example, entries) + "\n\n" + dofs_table(example, entries) + "\n"
     (out / "table.txt").write_text(text)

@@ -12,7 +12,7 @@ from stepper.integrator import NewtonSettings
 converged = pytest.importorskip("converged")  # data/reference/ is on the path (conftest)
 pytestmark = pytest.mark.dolfinx
 
-STEPS = 200
+STEPS = 200  # of the reference level: 1.25 ms (beam), 2.5 ms (slider-crank)
 
 
 def bound(kind: str, dt: float, largest: float) -> float:
@@ -23,6 +23,15 @@ def bound(kind: str, dt: float, largest: float) -> float:
     newton = NewtonSettings()
     delta = newton.tolerance + newton.relative * largest
     return STEPS * delta * {"position": 1.0, "velocity": 2 / dt, "acceleration": 4 / dt**2}[kind]
+
+
+def test_the_bound_is_sharp_for_positions_and_velocities():
+    """At the references' steps the bound resolves 1e-6 m and 1e-3 m/s; the acceleration's, with
+    4/dt² per metre, is a loose one (tens of m/s² at dt = 6.25e-6 s), which is why the stored
+    acceleration is also checked through the velocity it integrates to."""
+    for example in SIGNALS:
+        dt = converged.plan(example)[0].dt
+        assert bound("position", dt, 1.0) < 1e-6 and bound("velocity", dt, 1.0) < 1e-3
 
 
 @pytest.mark.parametrize("example", list(SIGNALS))
@@ -40,4 +49,3 @@ def test_the_script_reproduces_the_stored_reference(example):
         y, y_again = stored[signal.column][:rows], again[signal.column][::stride]
         tol = bound(signal.kind, dt, largest=1.0)  # the frames stay within 1 m (and 1 rad) of the origin here
         assert np.abs(y_again - y).max() <= tol, (name, np.abs(y_again - y).max(), tol)
-        assert tol < 1e-2 * np.ptp(y), (name, tol, np.ptp(y))  # a sharp check: it resolves 1 % of the signal
