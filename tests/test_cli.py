@@ -90,3 +90,28 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
         assert realization.order % 2 == 0 and realization.order <= 10 and realization.shape == (5, 5)
     finally:
         body.close()
+
+
+def test_the_basis_is_chosen_on_the_command_line(tmp_path, monkeypatch, capsys):
+    """`fibs irf --basis`, `fibs run --basis` (a preset, and every generated body of a scene)."""
+    from pathlib import Path
+
+    from stepper.body_file import read_body
+
+    monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
+    body = tmp_path / "ab.h5"
+    assert main(["irf", "paper-coupler", "--out", str(body), "--elements", "6", "--duration", "0.01", "--reduce", "3",
+                 "--basis", "modal", "--static-correction", "--no-full-irf"]) == 0
+    assert "reduction (modal): 3 modes + 3 static correction modes, 6 coordinates" in capsys.readouterr().out
+    assert main(["run", "paper-beam", "--method", "ffr-reduced", "--basis", "hermite", "--nodes", "3",
+                 "--duration", "0.005", "--out", str(tmp_path / "r.h5")]) == 0
+    scene = Path(__file__).parent.parent / "data" / "scenes" / "double-pendulum.toml"
+    assert main(["run", str(scene), "--method", "ffr-reduced", "--basis", "modal", "--nodes", "2",
+                 "--duration", "0.005", "--out", str(tmp_path / "s.h5")]) == 0
+    cached = [read_body(p) for p in (tmp_path / "cache").glob("body-*.h5")]
+    assert sorted((b.coordinates("reduction").basis_name, b.coordinates("reduction").n) for b in cached) == [
+        ("hermite", 6), ("modal", 2)]  # the preset beam's 3k - 3 and the scene's link's modes
+    for b in cached:
+        b.close()
+    assert main(["run", "paper-beam", "--static-correction", "--out", str(tmp_path / "x.h5")]) == 2
+    assert "--static-correction" in capsys.readouterr().err
