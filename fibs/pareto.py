@@ -26,6 +26,7 @@ PAPER_TABLE_1 = {"paper-beam": {"floating IBS (paper)": {"v": 1.00000, "a": 0.99
 # the paper's two configurations as points of this sweep (41 elements, pinned-roller, dt = 1e-4 s)
 PAPER_POINTS = {"ibs/full/pinned-roller/41el/dt1e-04", "ibs-reduced/lagrange-5/pinned-roller/41el/dt1e-04"}
 # the front's panels: signals, and "_band" for their content at and below BAND_HZ
+HISTORY_DT = 5e-5  # s: the stored references' sampling
 FIGURE_SIGNALS = {"paper-beam": ("v", "a", "a_band"), "paper-slider-crank": ("deflection", "a", "a_band")}
 
 
@@ -72,16 +73,17 @@ class Block:
     kinds: tuple = KINDS
 
 
-# chosen to fit about 15 min (paper-beam) and 10 min (slider-crank) at the stepper's ~0.4 ms a step
-# (unloaded); the bases of a finer mesh first, as they decide the front
+# chosen to fit about 15 min (paper-beam, ~0.4 ms a step unloaded) and 12 min (slider-crank, ~2 ms a
+# step: three bodies, four joints); the beam's bases of a finer mesh first, as they decide its front
 BLOCKS = {"paper-beam": [Block((1e-4, 5e-5, 2.5e-5), 164, variants=MODAL, kinds=("mean-axis",)),
                          Block((1e-4, 2e-4)), Block((5e-4, 5e-5), largest=2),
                          Block((1e-4, 5e-5), 164, largest=2, variants=STATIONS)],
-          "paper-slider-crank": [Block((1e-4,), 164, variants=MODAL, kinds=("mean-axis",)), Block((1e-4,)),
-                                 Block((2e-4, 5e-4, 5e-5), largest=1)]}
+          "paper-slider-crank": [Block((1e-4,), kinds=("pinned-roller", "mean-axis")),
+                                 Block((1e-4,), 164, variants=MODAL, kinds=("mean-axis",)),
+                                 Block((5e-4, 2e-4, 5e-5), largest=1, variants=MODAL, kinds=("mean-axis",))]}
 FULL = {"paper-beam": [("ffr", dt, 41) for dt in (5e-4, 2e-4, 1e-4, 5e-5)] + [("ffr", 2e-4, 82), ("ffr", 1e-4, 82),
                                                                               ("ibs", 1e-4, 41)],
-        "paper-slider-crank": [("ffr", dt, 41) for dt in (5e-4, 2e-4, 1e-4)] + [("ibs", 1e-4, 41)]}
+        "paper-slider-crank": [("ffr", dt, 41) for dt in (5e-4, 1e-4)]}
 
 
 def default_grid(example: str) -> list:
@@ -104,28 +106,37 @@ def irf_seconds(run, dt: float, duration: float) -> float:
     return time.perf_counter() - t0
 
 
-def measure(example: str, point: Point, reference: dict) -> dict:
+def measure(example: str, point: Point) -> tuple[dict, dict]:
+    """Run one point: its entry (what it is, what it cost) and its sensor histories, kept every
+    HISTORY_DT at most (the references' sampling)."""
     from fibs.examples import EXAMPLES
 
     duration = EXAMPLES[example].duration
     run = run_example(example, point.method, point.dt, duration, point.size, **point.body_options())
-    ref, got = on_common_times(reference, run.signals)
     entry = {**asdict(point), "key": point.key, "wall_s": run.wall_s, "steps": run.stats["steps"],
              "newton_iterations_per_step": run.stats["mean_iterations"],
              "elastic_dofs": None if run.M_ff is None else int(run.M_ff.shape[0]),
              "irf_s": irf_seconds(run, point.dt, duration) if point.method.startswith("ibs") else 0.0}
+    stride = max(1, int(round(HISTORY_DT / point.dt)))
+    return entry, {k: np.asarray(v)[::stride] for k, v in run.signals.items()}
+
+
+def accuracy(example: str, histories: dict, reference: dict) -> dict:
+    """R² and RAAE of each signal against the reference on their shared samples, and R² of their
+    content at and below BAND_HZ (what the reference resolves: data/reference/*_converged.json)."""
+    ref, got = on_common_times(reference, histories)
     step = ref["time_s"][1] - ref["time_s"][0]
+    out = {}
     for name, signal in SIGNALS[example].items():
         y, yh = ref[signal.column], got[signal.column]
-        entry[f"r2_{name}"], entry[f"raae_{name}"] = r_squared(y, yh), raae(y, yh)
-        # the content the reference resolves (data/reference/*_converged.json): at and below BAND_HZ
-        entry[f"r2_{name}_band"] = r_squared(band_split(y, step)[0], band_split(yh, step)[0])
-    return entry
+        out[f"r2_{name}"], out[f"raae_{name}"] = r_squared(y, yh), raae(y, yh)
+        out[f"r2_{name}_band"] = r_squared(band_split(y, step)[0], band_split(yh, step)[0])
+    return out
 
 
 def sweep(example: str, out: Path, points=None, log=lambda m: print(m, file=sys.stderr, flush=True)) -> list:
-    """Run every point not yet in ``out/points/``; return all entries."""
-    reference = read_histories(csv_path(example))
+    """Run every point not yet in ``out/points/`` (its histories ``.npz``, then its entry ``.json``,
+    which marks it finished); return all entries. Needs no reference: ``evaluate`` judges them."""
     points = default_grid(example) if points is None else points
     folder = out / "points"
     folder.mkdir(parents=True, exist_ok=True)
@@ -137,18 +148,32 @@ def sweep(example: str, out: Path, points=None, log=lambda m: print(m, file=sys.
     t_start = time.perf_counter()
     for i, p in enumerate(todo, 1):
         try:
-            entry = measure(example, p, reference)
+            entry, histories = measure(example, p)
+            np.savez(files[p.key].with_suffix(".npz"), **histories)
+            line = f"{entry['elastic_dofs']} dofs, {entry['wall_s']:.2f} s"
         except NewtonFailure as exc:  # a point the integrator cannot carry (too long a step): recorded as such
             entry = {**asdict(p), "key": p.key, "failed": str(exc)}
-            log(f"[{i}/{len(todo)}] {p.key}: failed ({exc})")
+            line = f"failed ({exc})"
         tmp = files[p.key].with_suffix(".part")
         tmp.write_text(json.dumps(entry, indent=1))
         tmp.replace(files[p.key])
-        signals = list(SIGNALS[example])
-        if "failed" not in entry:
-            log(f"[{i}/{len(todo)}] {p.key:<48} " + " ".join(f"R2({s}) {entry[f'r2_{s}']:.6f}" for s in signals[:2])
-                + f"  {entry['wall_s']:.2f} s  (sweep {time.perf_counter() - t_start:.0f} s)")
+        log(f"[{i}/{len(todo)}] {p.key:<52} {line}  (sweep {time.perf_counter() - t_start:.0f} s)")
     return [json.loads(files[p.key].read_text()) for p in points]
+
+
+def evaluate(example: str, entries: list, folder: Path, reference: dict) -> list:
+    """The finished entries with their accuracy from their stored histories (entries written
+    before histories were kept carry theirs already)."""
+    judged = []
+    for e in entries:
+        if "failed" in e:
+            continue
+        histories = folder / (e["key"].replace("/", "_") + ".npz")
+        if histories.exists():
+            with np.load(histories) as h:
+                e = {**e, **accuracy(example, dict(h), reference)}
+        judged.append(e)
+    return judged
 
 
 def pareto_front(entries: list, signal: str) -> list:
@@ -241,13 +266,13 @@ def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True
     if example not in SIGNALS:
         raise ValueError(f"unknown example {example!r}: the front needs a converged reference; give one of "
                          f"{', '.join(SIGNALS)}")
-    if not csv_path(example).exists():
-        raise ValueError(f"{csv_path(example)} is missing. Fix: make it with "
-                         f"`python data/reference/converged.py {example}`")
     out = Path(out)
     t0 = time.perf_counter()
     everything = sweep(example, out, log=log)
-    entries = [e for e in everything if "failed" not in e]
+    if not csv_path(example).exists():
+        raise ValueError(f"{csv_path(example)} is missing (the sweep's points are kept in {out}). Fix: make it "
+                         f"with `python data/reference/converged.py {example}`, then run this again")
+    entries = evaluate(example, everything, out / "points", read_histories(csv_path(example)))
     summary = {"example": example, "reference": str(csv_path(example).name), "units": "SI",
                "sweep_wall_s_this_call": time.perf_counter() - t0, "points": entries,
                "failed": [e for e in everything if "failed" in e],

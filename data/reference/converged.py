@@ -10,7 +10,7 @@ the level before: data/reference/paper_beam_converged.json, "full_ffr").
 Studies, each over three levels refining one parameter up to the reference level (the last):
 - modes: m = 20, 40, 80 of the finest mesh at the finest step (slider-crank: 10, 20, 40),
 - mesh: 164, 328, 656 elements, 16x the paper's 41 (slider-crank: 82, 164, 328),
-- time: dt = 2.5e-5, 1.25e-5, 6.25e-6 s, 1/16 of the paper's 1e-4 s (slider-crank: 5e-5 ... 1.25e-5),
+- time: dt = 2.5e-5, 1.25e-5, 6.25e-6 s, 1/16 of the paper's 1e-4 s (slider-crank: 1e-4 ... 2.5e-5),
 and two comparisons at single levels: the frame (the same model held pinned-roller instead of
 mean-axis) and full ffr at 164 (slider-crank: 82) elements and dt = 2.5e-5 s against the modal
 model there (``plan``).
@@ -24,7 +24,7 @@ the JSON the convergence table. Each level's run is kept in $FIBS_CACHE/converge
 interrupted study resumes.
 
     python data/reference/converged.py paper-beam           # about 15 min on one core
-    python data/reference/converged.py paper-slider-crank
+    python data/reference/converged.py paper-slider-crank   # about 20 min
 """
 import argparse
 import json
@@ -56,12 +56,13 @@ class Level:
 
 
 def plan(example: str) -> tuple:
-    """(reference level, studies, comparisons) of an example. The slider-crank's step costs about
-    3x the beam's (three bodies, four joints), so its levels stop one refinement earlier."""
+    """(reference level, studies, comparisons) of an example. The slider-crank's step costs 5-10x
+    the beam's (three bodies, four joints, more Newton iterations at small steps), so its levels
+    stop earlier."""
     if example == "paper-beam":
         elements, dt, modes, full_elements = 656, 6.25e-6, 80, 164
     else:
-        elements, dt, modes, full_elements = 328, 1.25e-5, 40, 82
+        elements, dt, modes, full_elements = 328, 2.5e-5, 40, 82
     finest = Level(elements, dt, modes)
     studies = {"modes": [Level(elements, dt, modes // d) for d in (4, 2, 1)],
                "mesh": [Level(elements // d, dt, modes) for d in (4, 2, 1)],
