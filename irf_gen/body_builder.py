@@ -124,9 +124,10 @@ def held_basis(model: FEModel, reference_conditions: str) -> sp.csr_matrix:
 def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | None = IRFSettings(),
                reduce_k: int | None = None, measured: MeasuredSettings | None = None,
                name: str = "body", progress=None, irf_sets=("full", "reduction"), algebra: str | None = None,
-               modes: int = SPARSE_MODES, stages=None) -> dict:
+               modes: int = SPARSE_MODES, stages=None, basis: str = "lagrange", static_correction: bool = False) -> dict:
     """All data of a body file. ``irf_sets`` names the coordinate sets that get IRFs (the
-    full set's are large: 123 x 123 x 8001 doubles for the paper's beam). ``algebra``:
+    full set's are large: 123 x 123 x 8001 doubles for the paper's beam). ``reduce_k`` is the
+    size of the reduction ``basis`` (irf_gen.reduction): k stations, or modes for ``modal``. ``algebra``:
     ``"dense"`` or ``"sparse"`` for the full set (default by size, ``choose_algebra``); a
     sparse full set keeps its lowest ``modes`` frequencies and no IRFs."""
     stages = stages or Stages(stream=False)
@@ -139,24 +140,25 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
         raise ValueError(f"measured IRFs on 'full': the full set of this {model.n_dofs}-dof {model.kind} is sparse "
                          "(no M_ff, K_ff). Fix: measure the reduction (--measured-on reduction)")
     with stages("reference conditions", reference_conditions):
-        basis = held_basis(model, reference_conditions)
+        held = held_basis(model, reference_conditions)
     if algebra == "sparse":
-        full = sparse_coordinate_set(model, basis, reference_conditions, modes, stages)
+        full = sparse_coordinate_set(model, held, reference_conditions, modes, stages)
     else:
-        with stages("full set", f"{basis.shape[1]} coordinates, dense"):
-            full = coordinate_set(model, basis, irf if "full" in irf_sets else None, progress=progress)
+        with stages("full set", f"{held.shape[1]} coordinates, dense"):
+            full = coordinate_set(model, held, irf if "full" in irf_sets else None, progress=progress)
     body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full,
             "stages": stages.records}
     if reduce_k:
-        with stages("reduction", f"k = {reduce_k}, Ritz model"):
-            red = reduction(model, reduce_k, reference_conditions)
+        with stages("reduction", f"{basis} {reduce_k}, Ritz model"):
+            red = reduction(model, reduce_k, reference_conditions, basis, static_correction)
             body["reduction"] = coordinate_set(model, red.T, None)
         if irf is not None and "reduction" in irf_sets:
             cs = body["reduction"]
             with stages("IRF steps", f"{irf.n_samples - 1} steps, {cs['M_ff'].shape[0]} inputs"):
                 cs.update(_irf_data(cs["M_ff"], cs["K_ff"], irf, progress))
-        body["reduction"]["stations"] = red.stations
-        body["reduction_k"] = reduce_k
+        if red.stations is not None:
+            body["reduction"]["stations"] = red.stations
+        body["reduction_attrs"] = {"basis": red.basis, **red.attrs}
     if measured is not None:
         body["measured"] = measured_irf(body, measured, irf)
     return body
@@ -224,7 +226,7 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
                 write_array(g, "weights", np.asarray(weights, dtype=float))
         if "reduction" in body:
             _write_set(f, "reduction", body["reduction"])
-            f["reduction"].attrs["k"] = body["reduction_k"]
+            f["reduction"].attrs.update(body["reduction_attrs"])
         if "measured" in body:
             write_array(f.create_group("measured").create_group("irf"), "H", body["measured"]["H"],
                         chunk_time=64, **body["measured"]["attrs"])

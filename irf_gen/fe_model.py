@@ -62,6 +62,16 @@ class FEModel:
             raise KeyError(f"no dof for node {np.asarray(nodes)[found < 0][0]}, component {component}")
         return found
 
+    def planar_rigid_modes(self) -> np.ndarray:
+        """(n x 3) nodal fields of the in-plane rigid motions: x and y translation, rotation about z."""
+        modes = np.zeros((self.n_dofs, 3))
+        x, y = self.node_coords[self.dof_node, 0], self.node_coords[self.dof_node, 1]
+        c = self.dof_component
+        modes[c == X, 0] = 1.0
+        modes[c == Y, 1] = 1.0
+        modes[:, 2] = np.where(c == X, -y, np.where(c == Y, x, 1.0 if self.kind == "beam" else 0.0))
+        return modes
+
     def reference_positions(self) -> np.ndarray:
         """Nodal vector X0 of reference positions: x, y in translation slots, 0 elsewhere."""
         X0 = np.zeros(self.n_dofs)
