@@ -27,7 +27,8 @@ PAPER_TABLE_1 = {"paper-beam": {"floating IBS (paper)": {"v": 1.00000, "a": 0.99
 PAPER_POINTS = {"ibs/full/pinned-roller/41el/dt1e-04", "ibs-reduced/lagrange-5/pinned-roller/41el/dt1e-04"}
 # the front's panels: signals, and "_band" for their content at and below BAND_HZ
 HISTORY_DT = 5e-5  # s: the stored references' sampling
-FIGURE_SIGNALS = {"paper-beam": ("v", "a", "a_band"), "paper-slider-crank": ("deflection", "a", "a_band")}
+# (the slider-crank's coupler acceleration is 99 % ringing above BAND_HZ that no level converges)
+FIGURE_SIGNALS = {"paper-beam": ("v", "a", "a_band"), "paper-slider-crank": ("v_band", "a_band", "deflection_band")}
 
 
 @dataclass(frozen=True)
@@ -189,11 +190,13 @@ def pareto_front(entries: list, signal: str) -> list:
 
 def table_text(example: str, entries: list) -> str:
     signals = list(SIGNALS[example])
-    head = "".join(f"{'R2 ' + s:>11}{'RAAE ' + s:>11}" for s in signals)
-    rows = [f"{example}: against the converged reference (data/reference/{csv_path(example).name}), by wall time",
+    head = "".join(f"{'R2 ' + s:>11}{'RAAE ' + s:>11}" for s in signals) + "".join(f"{'R2 ' + s + '_b':>11}" for s in signals)
+    rows = [f"{example}: against the converged reference (data/reference/{csv_path(example).name}), by wall time; "
+            f"_b: R² of the content at and below {BAND_HZ:g} Hz",
             f"{'point':<52}{'dofs':>5}{head}{'wall s':>8}{'IRF s':>8}"]
     for e in sorted(entries, key=lambda e: e["wall_s"]):
         cells = "".join(f"{e['r2_' + s]:11.6f}{e['raae_' + s]:11.2e}" for s in signals)
+        cells += "".join(f"{e['r2_' + s + '_band']:11.6f}" for s in signals)
         dofs = "" if e["elastic_dofs"] is None else e["elastic_dofs"]
         rows.append(f"{e['key']:<52}{dofs:>5}{cells}{e['wall_s']:8.2f}{e['irf_s']:8.2f}")
     return "\n".join(rows)
@@ -204,18 +207,18 @@ def dofs_table(example: str, entries: list, dt: float = 1e-4) -> str:
     signals = FIGURE_SIGNALS[example]
     rows = [f"{example}: R² against the converged reference by basis and elastic dofs (ibs-reduced, dt = {dt:g} s)",
             f"{'basis':<16}{'reference conditions':<22}{'el':>5}{'size':>5}{'dofs':>6}"
-            + "".join(f"{'R2 ' + s:>12}" for s in signals)]
+            + "".join(f"{'R2 ' + s:>19}" for s in signals)]
     chosen = [e for e in entries if e["method"] == "ibs-reduced" and abs(e["dt"] - dt) < 1e-12 * dt]
     order = lambda e: (e["basis"], e["static_correction"], e["reference_conditions"], e["elements"], e["size"])  # noqa: E731
     for e in sorted(chosen, key=order):
         name = e["basis"] + ("+static" if e["static_correction"] else "")
         rows.append(f"{name:<16}{e['reference_conditions']:<22}{e['elements']:>5}{e['size']:>5}{e['elastic_dofs']:>6}"
-                    + "".join(f"{e['r2_' + s]:12.6f}" for s in signals))
+                    + "".join(f"{e['r2_' + s]:19.6f}" for s in signals))
     for e in entries:
         if e["method"] in ("ffr", "ibs") and abs(e["dt"] - dt) < 1e-12 * dt:
             rows.append(f"{e['method'] + ' (full)':<16}{e['reference_conditions']:<22}{e['elements']:>5}{'':>5}"
                         f"{e['elastic_dofs']:>6}"
-                        + "".join(f"{e['r2_' + s]:12.6f}" for s in signals))
+                        + "".join(f"{e['r2_' + s]:19.6f}" for s in signals))
     return "\n".join(rows)
 
 
@@ -240,7 +243,7 @@ def figure(example: str, entries: list, path: Path):
         front = pareto_front(entries, s)
         ax.step([e["wall_s"] for e in front], [max(1 - e[f"r2_{s}"], 1e-12) for e in front], "r-", where="post",
                 lw=1.2, label="Pareto front")
-        for e in front[-4:]:
+        for e in front[-3:]:
             ax.annotate(e["key"].replace("ibs-reduced/", ""), (e["wall_s"], max(1 - e[f"r2_{s}"], 1e-12)), fontsize=6)
         for i, (label, values) in enumerate(PAPER_TABLE_1.get(example, {}).items()):
             if s in values and values[s] < 1:  # the paper's R² is of the whole signal
@@ -250,14 +253,14 @@ def figure(example: str, entries: list, path: Path):
         label = SIGNALS[example][s.removesuffix("_band")].column + (f" below {BAND_HZ:g} Hz" if s.endswith("_band") else "")
         ax.set_ylabel(f"1 - R² against the reference: {label}")
         ax.grid(alpha=0.3, which="both")
-        handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=g) for g, c in colors.items()]
-        handles += [plt.Line2D([], [], color="gray", marker=m, ls="", label=f"dt = {dt:g} s") for dt, m in markers.items()]
-        handles += [plt.Line2D([], [], color="gold", marker="*", mec="k", ms=12, ls="", label="paper's configurations"),
-                    plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="", label="clamped (hollow)"),
-                    plt.Line2D([], [], color="r", label="Pareto front")]
-        ax.legend(handles=handles, fontsize=7, loc="lower left")
+    handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=g) for g, c in colors.items()]
+    handles += [plt.Line2D([], [], color="gray", marker=m, ls="", label=f"dt = {dt:g} s") for dt, m in markers.items()]
+    handles += [plt.Line2D([], [], color="gold", marker="*", mec="k", ms=12, ls="", label="paper's configurations"),
+                plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="", label="clamped (hollow)"),
+                plt.Line2D([], [], color="r", label="Pareto front")]
+    fig.legend(handles=handles, fontsize=8, loc="center right")
     fig.suptitle(f"{example}: accuracy against wall time")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 0.9, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -278,7 +281,7 @@ def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True
                "failed": [e for e in everything if "failed" in e],
                "front": {s: [e["key"] for e in pareto_front(entries, s)] for s in FIGURE_SIGNALS[example]}}
     (out / "pareto.json").write_text(json.dumps(summary, indent=1))
-    text = table_text(example, entries) + "\n\n" + dofs_table(example, entries) + "\n"
+    text = "\n\n".join([table_text(example, entries)] + [dofs_table(example, entries, dt) for dt in (1e-4, 5e-5)]) + "\n"
     (out / "table.txt").write_text(text)
     figure(example, entries, out / "pareto.png")
     print(text)
