@@ -430,3 +430,15 @@ def test_interrupted_write_leaves_no_file(body, tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         write_body_file(target, body)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("attrs,key,words", [({"basis": "bezier"}, "'basis'", ("'bezier'", "lagrange")),
+                                             ({"basis": "hermite"}, "'k'", ("basis 'hermite'",)),  # 5 != 3k - 3
+                                             ({"basis": "modal", "modes": 3, "static_modes": 1}, "'modes'",
+                                              ("not a split of the 5",))])
+def test_reduction_basis_and_size_must_match(broken, attrs, key, words):
+    """The reduction's /reduction@basis and its size attributes must describe its n coordinates."""
+    edit(broken, lambda f: f["reduction"].attrs.update(attrs))
+    with pytest.raises(BodyFileError) as e:
+        read_body(broken)
+    assert_body_error(e, broken, key, *words)
