@@ -2,7 +2,7 @@
 """A compiled peer on paper example 4.1: Exudyn's planar ANCF cable (geometrically exact
 Euler-Bernoulli beam, compiled C++), when it is installed, beside this project's `ffr`.
 
-    benchmarks/peers.py --out DIR [--python PY] [--reference CSV]
+    benchmarks/peers.py --out DIR [--python PY]
 
 Exudyn is no dependency of the project: install it in a separate venv (``python3 -m venv
 /opt/exu && /opt/exu/bin/pip install exudyn``) and pass that interpreter with ``--python``
@@ -10,24 +10,23 @@ Exudyn is no dependency of the project: install it in a separate venv (``python3
 so and skips the peer. Each peer point is a fresh process: the free beam (L = 1 m, r = 5 mm,
 E = 70 GPa, rho = 2780 kg/m^3) hit at its tip by Eq. 29's triangle pulse, 0.8 s, trapezoidal
 rule (generalised-alpha with spectral radius 1, Newmark beta = 1/4), at several element counts
-and time steps. Tip velocity and acceleration (y) are compared with the reference CSV (default:
-data/reference/paper_beam_converged.csv if present, else this project's `ffr` at dt = 1e-4 s)
-by R², interpolated onto the reference's times.
+and time steps. Its tip velocity and acceleration (y) are judged as `fibs pareto` judges every
+point (fibs.pareto.accuracy against data/reference/paper_beam_converged.csv).
 
-Writes DIR/peers.json (one entry per point: elements, dt, wall time of the solve, R²).
+Writes DIR/peers.json (one entry per point: elements, dt, wall time of the solve, R², RAAE),
+which `fibs pareto paper-beam --peers DIR/peers.json` draws into the front.
 """
 import argparse
 import json
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import ROOT, log, machine, write_json  # noqa: E402
+from _common import log, machine, write_json  # noqa: E402
 
 L, RADIUS, E, RHO = 1.0, 5e-3, 70e9, 2780.0  # m, m, Pa, kg/m^3 (paper section 4.1)
 POINTS = [(8, 1e-4), (16, 1e-4), (41, 1e-4), (41, 5e-5), (16, 2e-4)]  # (elements, dt s)
@@ -80,31 +79,10 @@ def child(elements, dt):
                       "exudyn": exu.config.Version(), "dofs": 4 * (elements + 1)}))
 
 
-def reference(path):
-    """(time, vy, ay) of the reference: the CSV given, the stored converged one, or ffr now."""
-    default = ROOT / "data" / "reference" / "paper_beam_converged.csv"
-    if path is None and default.exists():
-        path = default
-    if path is None:
-        path = Path(tempfile.mkdtemp()) / "ffr.csv"
-        subprocess.run([sys.executable, "-m", "fibs.cli", "run", "paper-beam", "--method", "ffr", "--out",
-                        str(path.with_suffix(".h5")), "--csv", str(path)], check=True, cwd=ROOT, capture_output=True)
-    d = np.genfromtxt(path, delimiter=",", names=True)
-    names = d.dtype.names
-    pick = lambda *keys: next(d[k] for k in keys if k in names)  # noqa: E731
-    return (Path(path).name, d["time_s"], pick("tipvelocity_y_m_per_s", "tip_velocity_y_m_per_s"),
-            pick("tipacceleration_y_m_per_s2", "tip_acceleration_y_m_per_s2"))
-
-
-def r_squared(y, ref):
-    return float(1 - np.sum((y - ref) ** 2) / np.sum((ref - ref.mean()) ** 2))
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True)
     parser.add_argument("--python", default=os.environ.get("FIBS_EXUDYN_PYTHON", sys.executable))
-    parser.add_argument("--reference", type=Path)
     parser.add_argument("--child", nargs=2, type=float, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -117,20 +95,23 @@ def main():
             "--python or set FIBS_EXUDYN_PYTHON)")
         write_json(out / "peers.json", {"machine": machine(), "skipped": "exudyn not importable", "points": []})
         return 0
-    name, t_ref, v_ref, a_ref = reference(args.reference)
+    from fibs.pareto import accuracy
+    from fibs.reference import csv_path, read_histories
+
+    reference = read_histories(csv_path("paper-beam"))
     points = []
     for elements, dt in POINTS:
         run = subprocess.run([args.python, __file__, "--out", str(out), "--child", str(elements), str(dt)],
                              capture_output=True, text=True, check=True)
         r = json.loads(run.stdout.strip().splitlines()[-1])
-        t = np.asarray(r["time"])
-        v, a = (np.interp(t_ref, t, np.asarray(r[k])) for k in ("vy", "ay"))
-        point = {"peer": f"exudyn {r['exudyn']} ANCFCable2D", "elements": elements, "dofs": r["dofs"], "dt_s": dt,
-                 "wall_s": r["wall_s"], "r2_v": r_squared(v, v_ref), "r2_a": r_squared(a, a_ref)}
+        histories = {"time_s": np.asarray(r["time"]), "tip_velocity_y_m_per_s": np.asarray(r["vy"]),
+                     "tip_acceleration_y_m_per_s2": np.asarray(r["ay"])}
+        point = {"peer": f"exudyn {r['exudyn']} ANCFCable2D", "elements": elements, "dofs": r["dofs"], "dt": dt,
+                 "wall_s": r["wall_s"], **accuracy("paper-beam", histories, reference)}
         points.append(point)
         log(f"peers: {elements:3d} elements, dt {dt:g} s: {r['wall_s']:.3f} s, R²(V) {point['r2_v']:.6f}, "
-            f"R²(A) {point['r2_a']:.5f} against {name}")
-    write_json(out / "peers.json", {"machine": machine(), "reference": name, "points": points})
+            f"R²(A) {point['r2_a']:.5f}, below 500 Hz {point['r2_a_band']:.5f}")
+    write_json(out / "peers.json", {"machine": machine(), "reference": csv_path("paper-beam").name, "points": points})
     return 0
 
 

@@ -308,7 +308,7 @@ def cmd_compare(args):
 def cmd_pareto(args):
     from fibs.pareto import pareto
 
-    pareto(args.example, args.out)
+    pareto(args.example, args.out, peers=args.peers)
 
 
 MEASURED_SCENE = Path(__file__).resolve().parent.parent / "data" / "scenes" / "paper-beam-measured.toml"
@@ -440,6 +440,8 @@ def parser():
     front.add_argument("example", choices=EXAMPLE_NAMES)
     front.add_argument("--out", required=True, help="folder: points/ (one JSON a finished point), pareto.json, "
                        "table.txt, pareto.png")
+    front.add_argument("--peers", type=Path, help="peers.json of benchmarks/peers.py (a compiled peer's points, "
+                       "judged against the same reference): drawn in the figure and listed in the table")
     front.set_defaults(func=cmd_pareto)
 
     ident = sub.add_parser("identify", help="identify a realization from a body file's measured IRFs (ERA) and "

@@ -222,7 +222,24 @@ def dofs_table(example: str, entries: list, dt: float = 1e-4) -> str:
     return "\n".join(rows)
 
 
-def figure(example: str, entries: list, path: Path):
+def read_peers(path) -> list:
+    """The points of benchmarks/peers.py's JSON (empty if it skipped its peer)."""
+    try:
+        return json.loads(Path(path).read_text())["points"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise ValueError(f"{path}: not a peers.json of benchmarks/peers.py ({exc}). Fix: run `python "
+                         "benchmarks/peers.py --out DIR` and pass DIR/peers.json") from None
+
+
+def peers_text(peers: list) -> str:
+    lines = ["peer points (compiled, judged against the same reference):",
+             f"{'peer':<34} {'elements':>8} {'dofs':>5} {'dt s':>8} {'wall s':>7} {'R2 v':>9} {'R2 a':>8} {'R2 a<500Hz':>10}"]
+    lines += [f"{p['peer']:<34} {p['elements']:>8} {p['dofs']:>5} {p['dt']:>8.1e} {p['wall_s']:>7.3f} "
+              f"{p['r2_v']:>9.6f} {p['r2_a']:>8.5f} {p['r2_a_band']:>10.5f}" for p in peers]
+    return "\n".join(lines)
+
+
+def figure(example: str, entries: list, path: Path, peers=()):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -240,6 +257,8 @@ def figure(example: str, entries: list, path: Path):
                       mfc="none" if e["reference_conditions"] == "clamped" else None)
             if e["key"] in PAPER_POINTS:
                 ax.loglog(e["wall_s"], err, "*", color="gold", ms=16, mec="k", zorder=5)
+        for p in peers:
+            ax.loglog(p["wall_s"], max(1 - p[f"r2_{s}"], 1e-12), "P", color="m", ms=8)
         front = pareto_front(entries, s)
         ax.step([e["wall_s"] for e in front], [max(1 - e[f"r2_{s}"], 1e-12) for e in front], "r-", where="post",
                 lw=1.2, label="Pareto front")
@@ -258,6 +277,8 @@ def figure(example: str, entries: list, path: Path):
     handles += [plt.Line2D([], [], color="gold", marker="*", mec="k", ms=12, ls="", label="paper's configurations"),
                 plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="", label="clamped (hollow)"),
                 plt.Line2D([], [], color="r", label="Pareto front")]
+    if peers:
+        handles.append(plt.Line2D([], [], color="m", marker="P", ls="", label=peers[0]["peer"].split(" ")[0] + " (peer)"))
     fig.legend(handles=handles, fontsize=8, loc="center right")
     fig.suptitle(f"{example}: accuracy against wall time")
     fig.tight_layout(rect=(0, 0, 0.9, 1))
@@ -265,11 +286,14 @@ def figure(example: str, entries: list, path: Path):
     plt.close(fig)
 
 
-def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True)) -> dict:
+def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True), peers=None) -> dict:
     if example not in SIGNALS:
         raise ValueError(f"unknown example {example!r}: the front needs a converged reference; give one of "
                          f"{', '.join(SIGNALS)}")
     out = Path(out)
+    peer_points = read_peers(peers) if peers else []
+    if peer_points and example != "paper-beam":
+        raise ValueError(f"--peers: the peer benchmark runs paper-beam, not {example}. Fix: leave --peers out")
     t0 = time.perf_counter()
     everything = sweep(example, out, log=log)
     if not csv_path(example).exists():
@@ -279,11 +303,13 @@ def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True
     summary = {"example": example, "reference": str(csv_path(example).name), "units": "SI",
                "sweep_wall_s_this_call": time.perf_counter() - t0, "points": entries,
                "failed": [e for e in everything if "failed" in e],
-               "front": {s: [e["key"] for e in pareto_front(entries, s)] for s in FIGURE_SIGNALS[example]}}
+               "front": {s: [e["key"] for e in pareto_front(entries, s)] for s in FIGURE_SIGNALS[example]},
+               "peers": peer_points}
     (out / "pareto.json").write_text(json.dumps(summary, indent=1))
-    text = "\n\n".join([table_text(example, entries)] + [dofs_table(example, entries, dt) for dt in (1e-4, 5e-5)]) + "\n"
+    text = "\n\n".join([table_text(example, entries)] + [dofs_table(example, entries, dt) for dt in (1e-4, 5e-5)]
+                       + ([peers_text(peer_points)] if peer_points else [])) + "\n"
     (out / "table.txt").write_text(text)
-    figure(example, entries, out / "pareto.png")
+    figure(example, entries, out / "pareto.png", peer_points)
     print(text)
     log(f"wrote {out / 'pareto.json'}, {out / 'table.txt'}, {out / 'pareto.png'}")
     return summary
