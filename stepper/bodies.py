@@ -103,7 +103,7 @@ class FloatingBody:
             if not hasattr(self, "_rows0"):
                 self._rows0 = ff.mass_rows(self.inertia, self.theta0, np.zeros(self.coords.n))
             return self._rows0
-        key = Q.tobytes()  # energies, momenta and the momentum projection ask at the same Q
+        key = Q.tobytes()  # the end of a step asks again at the same Q (momentum balance, rates)
         if getattr(self, "_rows_key", None) != key:
             self._rows_key, self._rows = key, ff.mass_rows(self.inertia, Q[2], Q[3:])
         return self._rows
@@ -175,18 +175,18 @@ class FloatingBody:
         theta, q = self._frame(Q)
         return ff.point_jacobian(theta, h.p0 + h.N @ q, h.N)
 
-    def angle(self, Q, dQ):
-        return Q[2], dQ[2]
+    def observables(self, Qs, dQs):
+        """Per state (rows): kinetic and potential (strain + gravity) energy (J), linear (2) and
+        angular momentum, frame angle and its rate (see OBSERVABLES)."""
+        rows0 = np.zeros((0, 0)) if self.floating else self.mass_rows(None)
+        em = ff.energies_momenta(*self.inertia.arrays, *self._elastic_matrices[:2], self.g, rows0, Qs, dQs)
+        return np.column_stack([em, Qs[:, 2], dQs[:, 2]])
 
-    def energies(self, Q, dQ):
-        """Kinetic and potential (strain + gravity) energy (J)."""
-        height = self.inertia.mass * Q[:2] + ff.rotation(Q[2]) @ ff.first_moment(self.inertia, Q[3:])
-        rows = self.mass_rows(Q)
-        kinetic = 0.5 * (dQ[:3] @ (rows @ dQ) + dQ[3:] @ (rows[:, 3:].T @ dQ[:3] + self.M_ff @ dQ[3:]))
-        return kinetic, 0.5 * Q[3:] @ self.K_ff @ Q[3:] - self.g @ height
-
-    def momenta(self, Q, dQ):
-        return ff.momenta(self.mass_rows(Q), self.inertia, Q, dQ)
+    def point_states(self, h: PointHandle, Qs, dQs, ddQs):
+        """point_state at each state (rows): positions, velocities, accelerations (3, rows, 2)."""
+        if not self.floating:
+            return _point_states_by_state(self, h, Qs, dQs, ddQs)
+        return ff.point_kinematics_series(h.p0, np.ascontiguousarray(h.N), Qs, dQs, ddQs)
 
     def momentum_matrix(self, Q):
         return ff.momentum_matrix(self.mass_rows(Q), self.inertia, Q)
@@ -280,8 +280,34 @@ class PointMass:
         p = self.mass * dQ
         return p, Q[0] * p[1] - Q[1] * p[0]
 
+    def observables(self, Qs, dQs):
+        return _observables_by_state(self, Qs, dQs)
+
+    def point_states(self, h, Qs, dQs, ddQs):
+        return np.stack([Qs, dQs, ddQs])
+
     def nodal_positions(self, Q):
         return Q[None, :].copy()
+
+
+OBSERVABLES = ("kinetic", "potential", "linear_x", "linear_y", "angular", "angle", "angular_velocity")
+
+
+def _observables_by_state(body, Qs, dQs):
+    """A body's observables (OBSERVABLES) per state, from its energies, momenta and angle."""
+    out = np.empty((len(Qs), len(OBSERVABLES)))
+    for i, (Q, dQ) in enumerate(zip(Qs, dQs)):
+        (kinetic, potential), (p, L), (a, w) = body.energies(Q, dQ), body.momenta(Q, dQ), body.angle(Q, dQ)
+        out[i] = kinetic, potential, p[0], p[1], L, a, w
+    return out
+
+
+def _point_states_by_state(body, h, Qs, dQs, ddQs):
+    """A body's point_state per state: (3, rows, 2)."""
+    out = np.empty((3, len(Qs), 2))
+    for i, state in enumerate(zip(Qs, dQs, ddQs)):
+        out[:, i] = body.point_state(h, *state)
+    return out
 
 
 def _nodal_positions(body: Body, u, A, R):
@@ -372,6 +398,12 @@ class LinearFEBody:
         L = np.sum(np.where(comp == 0, -r[:, 1], r[:, 0]) * p_nodal[t])
         L += p_nodal[self.body.dof_component == 2].sum() if self.body.kind == "beam" else 0.0
         return p, L + self.R0[0] * p[1] - self.R0[1] * p[0]
+
+    def observables(self, Qs, dQs):
+        return _observables_by_state(self, Qs, dQs)
+
+    def point_states(self, h, Qs, dQs, ddQs):
+        return _point_states_by_state(self, h, Qs, dQs, ddQs)
 
     def nodal_positions(self, Q):
         return _nodal_positions(self.body, Q, ff.rotation(self.theta0), np.asarray(self.R0, float))

@@ -27,11 +27,6 @@ def rotation_derivative(theta: float) -> np.ndarray:
     return np.array([[-s, -c], [c, -s]])
 
 
-def first_moment(inertia: Inertia, q: np.ndarray) -> np.ndarray:
-    """∫ rho (x0 + u) dV in the body frame (kg m)."""
-    return inertia.I0 + inertia.S1 @ q
-
-
 @kernel
 def _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q):
     A, A_t = rotation(theta), rotation_derivative(theta)
@@ -209,7 +204,29 @@ def momentum_matrix(M: np.ndarray, inertia: Inertia, Q: np.ndarray) -> np.ndarra
     return _momentum_matrix(M, inertia.I0, inertia.S1, Q)
 
 
-def momenta(M: np.ndarray, inertia: Inertia, Q: np.ndarray, dQ: np.ndarray) -> tuple[np.ndarray, float]:
-    """Linear momentum (N s) and angular momentum about the inertial origin (N m s)."""
-    h = momentum_matrix(M, inertia, Q) @ dQ
-    return h[:2], h[2]
+@kernel
+def energies_momenta(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, g, rows0, Qs, dQs):
+    """Per state (rows of Qs, dQs): kinetic energy, potential energy (strain + gravity) (J),
+    linear momentum (2, N s) and angular momentum about the inertial origin (N m s). The mass
+    rows are the state's, or ``rows0`` where given (the linear model's initial frame)."""
+    out = np.empty((Qs.shape[0], 5))
+    for i in range(Qs.shape[0]):
+        Q, dQ = Qs[i], dQs[i]
+        q, dq = Q[3:], dQ[3:]
+        rows = _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, Q[2], q) if rows0.size == 0 else rows0
+        height = mass * Q[:2] + rotation(Q[2]) @ (I0 + S1 @ q)
+        out[i, 0] = 0.5 * (dQ[:3] @ (rows @ dQ) + dq @ (np.ascontiguousarray(rows[:, 3:]).T @ dQ[:3] + M_ff @ dq))
+        out[i, 1] = 0.5 * (q @ K_ff) @ q - g @ height
+        out[i, 2:] = _momentum_matrix(rows, I0, S1, Q) @ dQ
+    return out
+
+
+@kernel
+def point_kinematics_series(p0, N_p, Qs, dQs, ddQs):
+    """point_kinematics of the material point p0 + N_p q at each state (rows): (3, rows, 2)."""
+    out = np.empty((3, Qs.shape[0], 2))
+    for i in range(Qs.shape[0]):
+        Q, dQ, ddQ = Qs[i], dQs[i], ddQs[i]
+        out[0, i], out[1, i], out[2, i] = point_kinematics(Q[2], dQ[2], ddQ[2], Q[:2], dQ[:2], ddQ[:2],
+                                                           p0 + N_p @ Q[3:], N_p, dQ[3:], ddQ[3:])
+    return out

@@ -7,8 +7,9 @@ cannot fit stops at once with the number instead of ending in a MemoryError hour
 from pathlib import Path
 
 DOUBLE = 8  # bytes
-# per recorded step: time, energies, momenta (~10 floats) and per-entity Python lists of
-# small arrays (~100 bytes of object overhead each): what the Recorder keeps in memory
+# per recorded step: time, energies, momenta (~10 floats) and a few floats per body, sensor
+# and joint: upper bounds of what the Recorder keeps (its derived series; it buffers the raw
+# states of a few hundred steps only)
 STEP_BYTES, BODY_STEP_BYTES, SENSOR_STEP_BYTES, JOINT_STEP_BYTES = 400, 250, 700, 150
 
 

@@ -1,6 +1,6 @@
 """Recording sensors during a run and writing result files (docs/file-format.md). SI units."""
 import csv
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,12 +23,15 @@ class PointSensor:
 
 @dataclass
 class Recorder:
-    """Collects time series from the integrator's ``observe`` callback."""
+    """Collects the run's states from the integrator's ``observe`` callback (time, Q, dQ, ddQ
+    and the joint multipliers) into a buffer and derives the recorded series from a full
+    buffer, or when asked, each body's in one call over the buffered states (bodies'
+    ``observables`` and ``point_states``): the step loop only copies its state."""
 
     problem: object
     sensors: list
     configuration_times: tuple = ()
-    rows: dict = field(default_factory=dict)
+    buffer_states: int = 512
 
     def __post_init__(self):
         self.bodies = {b.name: (b, s) for b, s in zip(self.problem.bodies, self.problem.slices)}
@@ -37,65 +40,86 @@ class Recorder:
                 raise ValueError(f"sensor {s.name!r} names unknown body {s.body!r}; bodies: {sorted(self.bodies)}")
         self.handles = [self.bodies[s.body][0].point(*s.point) for s in self.sensors]
         self.chords = {s.name: [self.bodies[s.body][0].point(*p) for p in s.chord] for s in self.sensors if s.chord}
-        self.deflections = {name: [] for name in self.chords}
-        self.local = {s.name: [] for s, h in zip(self.sensors, self.handles)
+        self.local = {s.name for s, h in zip(self.sensors, self.handles)
                       if h.N.shape[1] and h.N.shape[1] == self.bodies[s.body][0].n - self.bodies[s.body][0].n_frame}
-        self.reactions = {j.name: [] for j in self.problem.joints}
-        self.series = {k: [] for k in ("time", "kinetic", "potential", "linear", "angular")}
-        self.points = {s.name: ([], [], []) for s in self.sensors}
-        self.angles = {name: ([], []) for name in self.bodies}
+        n, m = self.problem.n, self.problem.n_constraints
+        self.columns = {"time": slice(0, 1), "Q": slice(1, 1 + n), "dQ": slice(1 + n, 1 + 2 * n),
+                        "ddQ": slice(1 + 2 * n, 1 + 3 * n), "multipliers": slice(1 + 3 * n, 1 + 3 * n + m)}
+        self.buffer = np.empty((self.buffer_states, 1 + 3 * n + m))
+        self.count = self.buffered = 0  # states recorded, and of those not yet derived
+        self.derived = {}  # name -> list of arrays, one per derivation
         self.configurations = {name: ([], []) for name in self.bodies}
         self._pending_times = sorted(self.configuration_times)
 
     def __call__(self, step, t, Q, dQ, ddQ):
-        self.series["time"].append(t)
-        kin = potential = 0.0
-        lin, ang = np.zeros(2), 0.0
-        for name, (body, sl) in self.bodies.items():
-            k, s = body.energies(Q[sl], dQ[sl])
-            p, L = body.momenta(Q[sl], dQ[sl])
-            kin, potential, lin, ang = kin + k, potential + s, lin + p, ang + L
-            a, w = body.angle(Q[sl], dQ[sl])
-            self.angles[name][0].append(a)
-            self.angles[name][1].append(w)
-        for key, value in zip(("kinetic", "potential", "linear", "angular"), (kin, potential, lin, ang)):
-            self.series[key].append(value)
-        for sensor, h in zip(self.sensors, self.handles):
-            body, sl = self.bodies[sensor.body]
-            for store, value in zip(self.points[sensor.name], body.point_state(h, Q[sl], dQ[sl], ddQ[sl])):
-                store.append(value)
-            if sensor.name in self.local:  # elastic displacement in the body frame
-                self.local[sensor.name].append(h.N @ Q[sl][body.n_frame:])
-            if sensor.name in self.chords:
-                a, b = (body.point_state(c, Q[sl], dQ[sl], ddQ[sl])[0] for c in self.chords[sensor.name])
-                p, d = self.points[sensor.name][0][-1] - a, b - a
-                self.deflections[sensor.name].append((d[0] * p[1] - d[1] * p[0]) / np.hypot(*d))
-        i = 0
-        for j in self.problem.joints:  # force on the joint's first body, inertial, N
-            self.reactions[j.name].append(-self.problem.multipliers[i:i + j.n_eq].copy())
-            i += j.n_eq
+        if self.buffered == self.buffer.shape[0]:
+            self._derive()
+        row, c = self.buffer[self.buffered], self.columns
+        row[0], row[c["Q"]], row[c["dQ"]], row[c["ddQ"]], row[c["multipliers"]] = t, Q, dQ, ddQ, self.problem.multipliers
+        self.count += 1
+        self.buffered += 1
         while self._pending_times and t >= self._pending_times[0] - 1e-12:
             self._pending_times.pop(0)
             for name, (body, sl) in self.bodies.items():
                 self.configurations[name][0].append(t)
                 self.configurations[name][1].append(body.nodal_positions(Q[sl]))
 
+    def _derive(self):
+        """The series of the buffered states, appended to ``derived``; empties the buffer."""
+        new = self.buffer[:self.buffered]
+        self.buffered = 0
+        Q, dQ, ddQ = (new[:, self.columns[k]] for k in ("Q", "dQ", "ddQ"))
+        parts = {"time": new[:, 0].copy()}  # the buffer is reused
+        totals = 0.0
+        for name, (body, sl) in self.bodies.items():
+            values = body.observables(np.ascontiguousarray(Q[:, sl]), np.ascontiguousarray(dQ[:, sl]))
+            totals = totals + values[:, :5]
+            parts[f"angle/{name}"] = values[:, 5:]
+        parts["kinetic"], parts["potential"] = totals[:, 0], totals[:, 1]
+        parts["linear"], parts["angular"] = totals[:, 2:4], totals[:, 4]
+        for sensor, h in zip(self.sensors, self.handles):
+            body, sl = self.bodies[sensor.body]
+            states = [np.ascontiguousarray(x[:, sl]) for x in (Q, dQ, ddQ)]
+            parts[f"point/{sensor.name}"] = body.point_states(h, *states)
+            if sensor.name in self.local:  # elastic displacement in the body frame
+                parts[f"local/{sensor.name}"] = states[0][:, body.n_frame:] @ h.N.T
+            if sensor.name in self.chords:
+                a, b = (body.point_states(c, *states)[0] for c in self.chords[sensor.name])
+                p, d = parts[f"point/{sensor.name}"][0] - a, b - a
+                parts[f"deflection/{sensor.name}"] = (d[:, 0] * p[:, 1] - d[:, 1] * p[:, 0]) / np.hypot(d[:, 0], d[:, 1])
+        multipliers = new[:, self.columns["multipliers"]]
+        for j, rows in zip(self.problem.joints, self.problem.joint_rows):  # force on the joint's first body, N
+            parts[f"reaction/{j.name}"] = -multipliers[:, rows]
+        for key, value in parts.items():
+            self.derived.setdefault(key, []).append(value)
+
+    def _series(self, key, axis=0):
+        if self.buffered or not self.derived:
+            self._derive()
+        return np.concatenate(self.derived[key], axis=axis)
+
     def arrays(self) -> dict:
-        a = {k: np.asarray(v) for k, v in self.series.items()}
+        a = {k: self._series(k) for k in ("time", "kinetic", "potential", "linear", "angular")}
         a["total"] = a["kinetic"] + a["potential"]
         return a
 
     def point(self, name) -> dict:
-        pos, vel, acc = (np.asarray(v) for v in self.points[name])
+        pos, vel, acc = self._series(f"point/{name}", axis=1)
         out = {"position": pos, "velocity": vel, "acceleration": acc}
-        if name in self.deflections:
-            out["deflection"] = np.asarray(self.deflections[name])
+        if name in self.chords:
+            out["deflection"] = self._series(f"deflection/{name}")
         if name in self.local:
-            out["displacement"] = np.asarray(self.local[name])
+            out["displacement"] = self._series(f"local/{name}")
         return out
 
     def angle(self, body) -> dict:
-        return {"angle": np.asarray(self.angles[body][0]), "angular_velocity": np.asarray(self.angles[body][1])}
+        values = self._series(f"angle/{body}")
+        return {"angle": values[:, 0], "angular_velocity": values[:, 1]}
+
+    @property
+    def reactions(self) -> dict:
+        """Per joint, the reaction on its first body (inertial, N), one row per state."""
+        return {j.name: self._series(f"reaction/{j.name}") for j in self.problem.joints}
 
 
 def write_result(path, rec: Recorder, attrs: dict) -> None:
@@ -115,7 +139,7 @@ def write_result(path, rec: Recorder, attrs: dict) -> None:
             for k, v in rec.point(s.name).items():
                 g[k] = v if k == "deflection" else v.reshape(-1, 2)
         for name, values in rec.reactions.items():
-            f[f"joints/{name}/reaction"] = np.asarray(values)
+            f[f"joints/{name}/reaction"] = values
         for name in rec.bodies:
             g = f.create_group(f"bodies/{name}")
             for k, v in rec.angle(name).items():

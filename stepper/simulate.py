@@ -89,7 +89,7 @@ def simulate(problem, nm: Newmark, duration: float, sensors=(), method: str = ""
         outcome = Outcome(rec, stats, True)
     except (NewtonFailure, np.linalg.LinAlgError) as exc:
         if isinstance(exc, np.linalg.LinAlgError):
-            step = len(rec.series["time"])  # observed so far: the initial state and steps 1 .. step - 1
+            step = rec.count  # observed so far: the initial state and steps 1 .. step - 1
             exc = SingularStep(step, step * nm.dt, str(exc))
         outcome = Outcome(rec, {"steps": max(exc.step - 1, 0), "failed_step": exc.step, "failed_time": exc.t,
                                 "residual_norm": exc.residual_norm}, False, str(exc), exc)
