@@ -13,7 +13,9 @@ factorisation, modes; the others run on rank 0).
 
 Targets (issue 11), checked on the largest size of >= 100,000 dofs: serial wall <= 300 s,
 peak RSS <= 8 GB; mpirun -n 2 >= 1.6x faster than serial on the parallel stages. Timings
-on a shared machine are noisy: the JSON records the load average before each run.
+on a shared machine are noisy: the JSON records the load average before each run, and the
+speedup also by rank 0's CPU time in those stages (Open MPI's waiting spins count as CPU), a
+guide to the wall time on a machine with a free core per rank.
 
 Writes DIR/irf_scale.json, DIR/irf_scale.md (the table) and DIR/irf_scale.png.
 """
@@ -60,7 +62,8 @@ def run(ranks: int, h: float, folder: Path) -> dict:
     return {"element_size_m": h, "ranks": ranks, "dofs": dofs, "wall_s": wall, "stages": stages,
             "peak_rss_bytes": max(s["peak_rss_bytes"] for s in stages), "file_bytes": size,
             "lowest_frequencies_hz": freq, "load_average_before": load,
-            "parallel_stages_s": sum(s["wall_s"] for s in stages if s["stage"] in PARALLEL_STAGES)}
+            "parallel_stages_s": sum(s["wall_s"] for s in stages if s["stage"] in PARALLEL_STAGES),
+            "parallel_stages_cpu_s": sum(s["cpu_s"] for s in stages if s["stage"] in PARALLEL_STAGES)}
 
 
 def verdict(results: list) -> dict:
@@ -75,6 +78,8 @@ def verdict(results: list) -> dict:
     if par:
         v["speedup_parallel_stages"] = big["parallel_stages_s"] / par[0]["parallel_stages_s"]
         v["speedup_ok"] = v["speedup_parallel_stages"] >= TARGETS["speedup_parallel"]
+        # rank 0's CPU time (MPI's waiting spins included): what the wall would be with a core per rank
+        v["speedup_parallel_stages_by_cpu"] = big["parallel_stages_cpu_s"] / par[0]["parallel_stages_cpu_s"]
     return v
 
 
@@ -124,7 +129,8 @@ def main(argv=None):
         for ranks in (int(x) for x in args.ranks.split(",")):
             r = run(ranks, h, out)
             log(f"irf_scale: h = {h:g} m, {r['dofs']:,} dofs, {ranks} rank(s): {r['wall_s']:.1f} s, peak "
-                f"{r['peak_rss_bytes'] / 2**20:.0f} MiB, parallel stages {r['parallel_stages_s']:.1f} s")
+                f"{r['peak_rss_bytes'] / 2**20:.0f} MiB, parallel stages {r['parallel_stages_s']:.1f} s "
+                f"(rank 0 CPU {r['parallel_stages_cpu_s']:.1f} s)")
             results.append(r)
     summary = {"machine": machine(), "targets": TARGETS, "verdict": verdict(results), "results": results}
     write_json(out / "irf_scale.json", summary)

@@ -76,7 +76,13 @@ def distributed_eigenvalues(comm, K, M, count: int, shift: float, stages=None) -
         pc = ksp.getPC()
         pc.setType(PETSc.PC.Type.CHOLESKY)
         pc.setFactorSolverType("mumps")
+        options = PETSc.Options()
+        if comm.size > 1:  # MUMPS's ordering in parallel (PT-Scotch), not on rank 0 alone
+            options.setValue("mat_mumps_icntl_28", 2)
+            options.setValue("mat_mumps_icntl_29", 2)
         eps.setUp()  # the factorisation of K - sigma M
+        for key in ("mat_mumps_icntl_28", "mat_mumps_icntl_29"):
+            options.delValue(key)
     try:
         with stages("modes", f"lowest {count}, SLEPc shift-invert"):
             eps.solve()
