@@ -62,15 +62,17 @@ class FEModel:
             raise KeyError(f"no dof for node {np.asarray(nodes)[found < 0][0]}, component {component}")
         return found
 
-    def planar_rigid_modes(self) -> np.ndarray:
-        """(n x 3) nodal fields of the in-plane rigid motions: x and y translation, rotation about z."""
-        modes = np.zeros((self.n_dofs, 3))
-        x, y = self.node_coords[self.dof_node, 0], self.node_coords[self.dof_node, 1]
+    def rigid_modes(self) -> np.ndarray:
+        """Rigid-body motions (n x 3 for a planar beam, n x 6 for a solid), in m per m or per rad:
+        the in-plane ones first (x, y translation, rotation about z), then a solid's out-of-plane
+        ones (z translation, rotations about x and y)."""
+        x, y, z = self.node_coords[self.dof_node].T
         c = self.dof_component
-        modes[c == X, 0] = 1.0
-        modes[c == Y, 1] = 1.0
-        modes[:, 2] = np.where(c == X, -y, np.where(c == Y, x, 1.0 if self.kind == "beam" else 0.0))
-        return modes
+        about = lambda a, b, ca, cb: np.where(c == ca, -b, 0) + np.where(c == cb, a, 0)  # noqa: E731
+        if self.kind == "beam":  # u_x, u_y, section rotation psi (= the rigid rotation)
+            return np.column_stack([c == X, c == Y, about(x, y, X, Y) + (c == Z_OR_ROTATION)]).astype(float)
+        return np.column_stack([c == X, c == Y, about(x, y, X, Y), c == Z_OR_ROTATION,
+                                about(y, z, Y, Z_OR_ROTATION), about(z, x, Z_OR_ROTATION, X)]).astype(float)
 
     def reference_positions(self) -> np.ndarray:
         """Nodal vector X0 of reference positions: x, y in translation slots, 0 elsewhere."""

@@ -6,7 +6,7 @@ import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
 from irf_gen.inertia import floating_frame_inertia
-from irf_gen.reference_conditions import free_free_modes, rigid_modes
+from irf_gen.reference_conditions import free_free_modes
 from irf_gen.sparse_modes import lowest_eigenvalues
 from irf_gen.stages import Stages
 from stepper.resources import sparse_modes_bytes, too_big
@@ -42,7 +42,7 @@ def free_free_elastic_eigenvalues(model: FEModel, count: int, stages=None) -> np
     skipped. Shifted below zero, K - sigma M is positive definite; |sigma| = 1e-8 of the largest
     nodal K/M ratio keeps it well conditioned while round-off leaves rigid eigenvalues near
     eps of that ratio, far below |sigma| and below any elastic one of a body with L/h < 10^3."""
-    rigid = rigid_modes(model).shape[1]
+    rigid = model.rigid_modes().shape[1]
     shift = -1e-8 * float(np.max(model.K.diagonal() / model.M.diagonal()))
     lam = lowest_eigenvalues(model.K, model.M, count + rigid, shift, stages=stages)
     zero = int(np.sum(np.abs(lam) < 1e-6 * abs(shift)))

@@ -54,13 +54,11 @@ def _warn_if_not_newmark(name: str, body: Body, coordinates: str, irf_source: st
     """Convolved directly, IRFs that are not Newmark's are stable only while the frame is driven:
     Newmark's rate recursion (Eq. 19) grows their difference at the Nyquist frequency, and a free
     or jointed frame feeds it back (tests/test_history.py)."""
-    irf = body.coordinates(coordinates).irf
-    made = "measured" if irf_source == "measured" else (irf.method if irf is not None else "newmark")
+    made = "measured" if irf_source == "measured" else body.coordinates(coordinates).irf.method
     if made != "newmark":
-        source = "measured" if irf_source == "measured" else "computed"
         warnings.warn(f"body {name!r}: its {coordinates} IRFs are {made}, not Newmark's; convolved directly they "
                       "are stable only while its frame motion is prescribed. Fix for a free or jointed body: "
-                      f"`fibs identify {body.path} --irf {source} --order R` and the recursive history",
+                      f"`fibs identify {body.path} --irf {irf_source} --order R` and the recursive history",
                       stacklevel=3)
 
 
@@ -73,10 +71,9 @@ def coupling_realization(body: Body, coordinates: str, irf_source: str, damping,
     coords.require_matrices(body.path, "the recursive history")
     irf = coords.irf
     if irf_source == "measured" or (irf is not None and irf.method != "newmark"):
-        source = "measured" if irf_source == "measured" else "computed"
-        realization = identified_realization(body, coordinates, source)
+        realization = identified_realization(body, coordinates, irf_source)
         if not dt or abs(realization.dt - dt) > 1e-12 * dt:
-            raise BodyFileError(body.path, f"group /{realization_group(source, coordinates)}", f"is sampled at dt = "
+            raise BodyFileError(body.path, f"group /{realization_group(irf_source, coordinates)}", f"is sampled at dt = "
                                 f"{realization.dt} s, the run at {dt} s", "identify it from IRFs at the run's rate, "
                                 "or run at their dt")
         return realization

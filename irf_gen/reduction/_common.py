@@ -50,7 +50,7 @@ def station_constraints(model: FEModel, S: np.ndarray, reference_conditions: str
     CS = reference_constraints(model, reference_conditions) @ S
     _, s, Vt = np.linalg.svd(CS, full_matrices=False)
     held = Vt[:3]
-    rigid = np.linalg.lstsq(S, model.planar_rigid_modes(), rcond=None)[0]
+    rigid = np.linalg.lstsq(S, model.rigid_modes()[:, :3], rcond=None)[0]  # the in-plane ones
     rigid /= np.linalg.norm(rigid, axis=0)
     if s.size < 3 or np.linalg.svd(held @ rigid, compute_uv=False)[-1] < 1e-6:
         raise ValueError(f"reduction: the reference conditions {reference_conditions!r} do not hold the station "

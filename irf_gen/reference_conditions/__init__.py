@@ -12,7 +12,7 @@ import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp
 
-from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
+from irf_gen.fe_model import FEModel
 from irf_gen.reference_conditions import clamped, mean_axis, pinned_roller
 
 KINDS = {"pinned-roller": pinned_roller, "clamped": clamped, "mean-axis": mean_axis}
@@ -31,23 +31,10 @@ def free_free_modes(kind: str) -> bool:
     return getattr(KINDS[kind], "FREE_FREE_MODES", False)
 
 
-def rigid_modes(model: FEModel) -> np.ndarray:
-    """Rigid-body motions of the free-free model (n x 3 for a planar beam, n x 6 for a solid):
-    translations, then rotations about z (and x, y), each in m per m or per rad."""
-    x, y, z = model.node_coords[model.dof_node].T
-    c = model.dof_component
-    if model.kind == "beam":  # u_x, u_y, section rotation psi (= the rigid rotation)
-        return np.column_stack([c == X, c == Y, np.where(c == X, -y, 0) + np.where(c == Y, x, 0)
-                                + (c == Z_OR_ROTATION)]).astype(float)
-    about = lambda a, b, ca, cb: np.where(c == ca, -b, 0) + np.where(c == cb, a, 0)  # noqa: E731
-    return np.column_stack([c == X, c == Y, c == Z_OR_ROTATION, about(x, y, X, Y), about(y, z, Y, Z_OR_ROTATION),
-                            about(z, x, Z_OR_ROTATION, X)]).astype(float)
-
-
 def unheld_rigid_modes(model: FEModel, C: np.ndarray) -> int:
     """How many independent rigid motions satisfy C u = 0: a held structure is singular (its
     stiffness cannot be factorised) unless this is 0. Checked before any factorisation."""
-    R = rigid_modes(model)
+    R = model.rigid_modes()
     CR = C @ (R / np.linalg.norm(R, axis=0))
     s = np.linalg.svd(CR, compute_uv=False)
     return R.shape[1] - int(np.sum(s > 1e-9 * max(s.max(initial=0.0), 1e-300)))

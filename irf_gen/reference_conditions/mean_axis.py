@@ -3,9 +3,7 @@ relative to the frame, S1 q = 0 and I04^T q = 0. The frame follows the body's me
 frame-elastic inertia coupling vanishes to first order, and the held structure's modes are the
 free-free elastic modes (its rigid modes M-orthogonally projected out). A solid's out-of-plane
 rigid modes (u_z, rotations about x and y) are projected out the same way."""
-import numpy as np
-
-from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
+from irf_gen.fe_model import FEModel
 from irf_gen.inertia import momentum_rows
 
 FREE_FREE_MODES = True  # the rows are M times the rigid modes: held modes = free-free elastic modes
@@ -13,11 +11,6 @@ FREE_FREE_MODES = True  # the rows are M times the rigid modes: held modes = fre
 
 def constraints(model: FEModel) -> list:
     rows = list(momentum_rows(model))
-    if model.kind == "solid":
-        x, y, z = model.node_coords[model.dof_node].T
-        comp = model.dof_component
-        out_of_plane = [(comp == Z_OR_ROTATION) * 1.0,  # u_z
-                        np.where(comp == Y, -z, 0) + np.where(comp == Z_OR_ROTATION, y, 0),  # about x
-                        np.where(comp == X, z, 0) - np.where(comp == Z_OR_ROTATION, x, 0)]  # about y
-        rows += [model.M @ mode for mode in out_of_plane]
+    if model.kind == "solid":  # u_z, rotations about x and y
+        rows += [model.M @ mode for mode in model.rigid_modes()[:, 3:].T]
     return rows
