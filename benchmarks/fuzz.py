@@ -69,7 +69,7 @@ def main(argv=None):
                                 "failure": failed, "machine": machine()})
     for key, n in outcomes.items():
         log(f"  {key}: {n}")
-    log(f"{total} examples, {'FAILED: ' + failed if failed else '0 failures'}\nwrote {args.out}")
+    log(f"{total} examples, {'FAILED: ' + failed if failed else '0 failures'}")
     return 1 if failed else 0
 
 

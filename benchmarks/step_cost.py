@@ -26,19 +26,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import ROOT, log, machine, save_figure, write_json  # noqa: E402
+from irf_gen.stages import peak_rss_bytes  # noqa: E402  (VmHWM: not carried over from the parent across exec)
 
 KS = (3, 5, 8, 12, 16)
 EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs-reduced"),
             "paper-slider-crank": ("ffr", "ibs", "ibs-reduced")}
 TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
            "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
-
-
-def peak_rss_bytes() -> int:
-    """This process's peak resident set (VmHWM): unlike ru_maxrss it does not carry over the
-    parent's peak across fork and exec."""
-    with open("/proc/self/status") as f:
-        return next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmHWM:"))
 
 
 def child(example, method, k, duration):

@@ -16,7 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fibs.reference import BAND_HZ, SIGNALS, band_split, csv_path, on_common_times, read_histories, run_example
+from fibs.reference import (BAND_HZ, SIGNALS, STORED_DT, band_split, csv_path, on_common_times, read_histories,
+                            run_example)
+from stepper.h5io import replacing
 from stepper.integrator import NewtonFailure
 from stepper.metrics import r_squared, raae
 
@@ -26,7 +28,6 @@ PAPER_TABLE_1 = {"paper-beam": {"floating IBS (paper)": {"v": 1.00000, "a": 0.99
 # the paper's two configurations as points of this sweep (41 elements, pinned-roller, dt = 1e-4 s)
 PAPER_POINTS = {"ibs/full/pinned-roller/41el/dt1e-04", "ibs-reduced/lagrange-5/pinned-roller/41el/dt1e-04"}
 # the front's panels: signals, and "_band" for their content at and below BAND_HZ
-HISTORY_DT = 5e-5  # s: the stored references' sampling
 # (the slider-crank's coupler acceleration is 99 % ringing above BAND_HZ that no level converges)
 FIGURE_SIGNALS = {"paper-beam": ("v", "a", "a_band"), "paper-slider-crank": ("v_band", "a_band", "deflection_band")}
 
@@ -109,7 +110,7 @@ def irf_seconds(run, dt: float, duration: float) -> float:
 
 def measure(example: str, point: Point) -> tuple[dict, dict]:
     """Run one point: its entry (what it is, what it cost) and its sensor histories, kept every
-    HISTORY_DT at most (the references' sampling)."""
+    STORED_DT at most (the references' sampling)."""
     from fibs.examples import EXAMPLES
 
     duration = EXAMPLES[example].duration
@@ -118,7 +119,7 @@ def measure(example: str, point: Point) -> tuple[dict, dict]:
              "newton_iterations_per_step": run.stats["mean_iterations"],
              "elastic_dofs": None if run.M_ff is None else int(run.M_ff.shape[0]),
              "irf_s": irf_seconds(run, point.dt, duration) if point.method.startswith("ibs") else 0.0}
-    stride = max(1, int(round(HISTORY_DT / point.dt)))
+    stride = max(1, int(round(STORED_DT / point.dt)))
     return entry, {k: np.asarray(v)[::stride] for k, v in run.signals.items()}
 
 
@@ -155,9 +156,8 @@ def sweep(example: str, out: Path, points=None, log=lambda m: print(m, file=sys.
         except NewtonFailure as exc:  # a point the integrator cannot carry (too long a step): recorded as such
             entry = {**asdict(p), "key": p.key, "failed": str(exc)}
             line = f"failed ({exc})"
-        tmp = files[p.key].with_suffix(".part")
-        tmp.write_text(json.dumps(entry, indent=1))
-        tmp.replace(files[p.key])
+        with replacing(files[p.key]) as tmp:  # the JSON marks the point finished: whole or absent
+            tmp.write_text(json.dumps(entry, indent=1))
         log(f"[{i}/{len(todo)}] {p.key:<52} {line}  (sweep {time.perf_counter() - t_start:.0f} s)")
     return [json.loads(files[p.key].read_text()) for p in points]
 

@@ -13,6 +13,7 @@ import numpy as np
 
 REFERENCE_DIR = Path(__file__).resolve().parent.parent / "data" / "reference"
 BAND_HZ = 500.0  # the paper's spectra (Fig. 7) end here; above it the pulse leaves undamped ringing
+STORED_DT = 5e-5  # s: the stored references' sampling, and the runs' histories kept to judge them
 
 
 def band_split(y: np.ndarray, dt: float, hz: float = BAND_HZ) -> tuple[np.ndarray, np.ndarray]:

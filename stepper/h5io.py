@@ -40,7 +40,7 @@ def remove_stale_partials(path: Path) -> list:
 
 
 @contextmanager
-def _replacing(path):
+def replacing(path):
     """A temporary name beside ``path``, renamed onto it on success and removed otherwise
     (also on KeyboardInterrupt and fibs's SIGTERM)."""
     path = Path(path)
@@ -59,7 +59,7 @@ def _replacing(path):
 def atomic_h5(path, libver=None, sealed=False):
     """Open ``path`` for writing under a temporary name; rename into place only on success.
     ``sealed``: reserve a user block and write a checksum of the whole file into it (``seal``)."""
-    with _replacing(path) as tmp:
+    with replacing(path) as tmp:
         with h5py.File(tmp, "w", libver=libver, userblock_size=SEAL_SIZE if sealed else 0) as f:
             yield f
         if sealed:
@@ -71,7 +71,7 @@ def atomic_h5_edit(path):
     """Edit an existing file atomically: a copy is opened read-write and renamed into place
     on success (resealed if the file was sealed)."""
     sealed = check_seal(path)
-    with _replacing(path) as tmp:
+    with replacing(path) as tmp:
         shutil.copyfile(path, tmp)
         with h5py.File(tmp, "r+") as f:
             yield f

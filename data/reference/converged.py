@@ -36,10 +36,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent.parent))
 from fibs.presets import cache_dir  # noqa: E402
-from fibs.reference import (BAND_HZ, SIGNALS, band_split, csv_path, on_common_times, read_histories,  # noqa: E402
-                            run_example, write_histories)
+from fibs.reference import (BAND_HZ, SIGNALS, STORED_DT, band_split, csv_path, on_common_times,  # noqa: E402
+                            read_histories, run_example, write_histories)
+from stepper.h5io import replacing  # noqa: E402
 
-STORE_DT = 5e-5  # s, the stored sampling
 
 
 @dataclass(frozen=True)
@@ -83,10 +83,8 @@ def level(example: str, lv: Level, duration: float | None = None, log=print) -> 
         log(f"{example}: {method} {lv.name} ...")
         run = run_example(example, method, lv.dt, None, lv.modes, **options)
         log(f"  {run.wall_s:.1f} s, {run.stats['steps']} steps")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".part")
-        write_histories(tmp, run.signals)
-        tmp.replace(path)
+        with replacing(path) as tmp:
+            write_histories(tmp, run.signals)
     return read_histories(path)
 
 
@@ -126,7 +124,7 @@ def study(example: str, log=print) -> dict:
     return {"example": example, "method": "ffr-reduced, basis modal", "reference": finest.name,
             "reference_level": {"elements": finest.elements, "dt_s": finest.dt, "modes": finest.modes,
                                 "reference_conditions": finest.reference_conditions},
-            "stored_dt_s": STORE_DT, "band_hz": BAND_HZ, "signals": {n: s.column for n, s in SIGNALS[example].items()},
+            "stored_dt_s": STORED_DT, "band_hz": BAND_HZ, "signals": {n: s.column for n, s in SIGNALS[example].items()},
             "measure": "e = ||y_coarse - y_fine|| / ||y_fine - mean||; e^2 = 1 - R^2", "convergence": table,
             "reference_histories": runs[finest]}
 
@@ -161,7 +159,7 @@ def main(argv=None):
     args = p.parse_args(argv)
     result = study(args.example, log=lambda m: print(m, file=sys.stderr, flush=True))
     histories = result.pop("reference_histories")
-    write_histories(csv_path(args.example), histories, int(round(STORE_DT / plan(args.example)[0].dt)))
+    write_histories(csv_path(args.example), histories, int(round(STORED_DT / plan(args.example)[0].dt)))
     csv_path(args.example).with_suffix(".json").write_text(json.dumps(result, indent=2) + "\n")
     print(table_text(result))
 
