@@ -62,7 +62,7 @@ def planar_beam_model(length: float, radius: float, E: float, rho: float, nu: fl
     # centrifugal pre-stress of a beam spinning about x = 0 at unit rate: N(x) = rho A (L^2 - x^2) / 2
     x = ufl.SpatialCoordinate(mesh)[0]
     k_geo = rho * A * (length**2 - x**2) / 2 * d(w[1]) * d(dw[1]) * dx
-    K, M, K_geo = dc.assemble_matrix(k), dc.assemble_matrix(m), dc.assemble_matrix(k_geo)
+    K, M, K_geo = (dc.assemble_owned_rows(form) for form in (k, m, k_geo))  # serial: all rows
 
     # Renumber nodes by x so the dof map reads naturally: node j at x_j, dofs 3j, 3j+1, 3j+2.
     x = dc.node_coordinates(V)[:, 0]

@@ -62,21 +62,16 @@ def scalar_space(mesh, family: str, degree: int):
     return dolfinx.fem.FunctionSpace(mesh, (family, degree))
 
 
-def assemble_matrix(a) -> sp.csr_matrix:
-    """Assemble a bilinear UFL form without boundary conditions into a SciPy CSR matrix (serial)."""
-    return assemble_owned_rows(a)[1]
-
-
-def assemble_owned_rows(a) -> tuple[int, sp.csr_matrix]:
-    """This rank's rows of an assembled bilinear form: (first global row, CSR rows x all
-    global columns), in PETSc's global numbering (all rows in serial)."""
+def assemble_owned_rows(a) -> sp.csr_matrix:
+    """This rank's rows of an assembled bilinear form (CSR, rows x all global columns), in
+    PETSc's global numbering (all rows in serial)."""
     A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(a))
     A.assemble()
     first, last = A.getOwnershipRange()
     indptr, indices, data = A.getValuesCSR()
     shape = (last - first, A.getSize()[1])
     A.destroy()
-    return first, sp.csr_matrix((data, indices, indptr), shape=shape)
+    return sp.csr_matrix((data, indices, indptr), shape=shape)
 
 
 def assemble_vector(L) -> np.ndarray:

@@ -47,9 +47,6 @@ class FEModel:
             return self.dof_component == Z_OR_ROTATION
         return np.zeros(self.n_dofs, dtype=bool)
 
-    def dof(self, node: int, component: int) -> int:
-        return int(self.dofs(np.array([node]), component)[0])
-
     def dofs(self, nodes: np.ndarray, component: int) -> np.ndarray:
         """Dof index of ``component`` at each of ``nodes`` (vectorised: faces have 10^3 nodes)."""
         table = self.__dict__.get("_dof_table")

@@ -37,10 +37,11 @@ def _planar_parts(model: FEModel):
     return Mt, Mr, S3_full, ex, ey, r
 
 
-def momentum_rows(model: FEModel) -> np.ndarray:
+def momentum_rows(model: FEModel, parts=None) -> np.ndarray:
     """Rows (3 x n) giving the linear (x, y) and angular momentum about the frame origin that a
-    nodal velocity field carries relative to the frame: S1 = rows[:2] B, I04^T = rows[2] B."""
-    Mt, Mr, S3_full, ex, ey, r = _planar_parts(model)
+    nodal velocity field carries relative to the frame: S1 = rows[:2] B, I04^T = rows[2] B.
+    ``parts``: _planar_parts(model), if already at hand."""
+    Mt, Mr, S3_full, ex, ey, r = parts or _planar_parts(model)
     return np.vstack([Mt @ ex, Mt @ ey, S3_full.T @ model.reference_positions() + Mr @ r])
 
 
@@ -51,9 +52,10 @@ def floating_frame_inertia(model: FEModel, basis, square: bool = True) -> dict:
     left out with ``square=False``) stay sparse, for a dense one (a reduction's T, n x 2k)
     they are dense."""
     B = basis if sp.issparse(basis) else np.asarray(basis)
-    Mt, Mr, S3_full, ex, ey, r = _planar_parts(model)
+    parts = _planar_parts(model)
+    Mt, Mr, S3_full, ex, ey, r = parts
     X0 = model.reference_positions()
-    momentum = momentum_rows(model)
+    momentum = momentum_rows(model, parts)
     first = momentum[:2]  # ∫ρ N as rows acting on nodal vectors (2 x n)
     data = {
         "mass": float(ex @ Mt @ ex),

@@ -76,8 +76,8 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     lam, mu = lame_parameters(E, nu)
     eps = lambda w: ufl.sym(ufl.grad(w))  # noqa: E731
     sigma = 2 * mu * eps(u) + lam * ufl.tr(eps(u)) * ufl.Identity(3)
-    _, K = dc.assemble_owned_rows(ufl.inner(sigma, eps(v)) * ufl.dx)
-    _, M = dc.assemble_owned_rows(rho * ufl.inner(u, v) * ufl.dx)
+    K = dc.assemble_owned_rows(ufl.inner(sigma, eps(v)) * ufl.dx)
+    M = dc.assemble_owned_rows(rho * ufl.inner(u, v) * ufl.dx)
 
     # Face weights: the x component of the vector test function is the scalar shape function
     # of the same degree, so its face integrals are the nodes' area weights (m^2). For

@@ -7,7 +7,6 @@ The peak is the stage's own: Linux resets a process's peak RSS (VmHWM) when "5" 
 to /proc/self/clear_refs. Where that is refused the peak is the process's so far, and the
 record says so.
 """
-import json
 import sys
 import time
 from contextlib import contextmanager
@@ -61,6 +60,3 @@ class Stages:
         stream = sys.stderr if self.stream is None else self.stream
         stream.write(f"{self.label}: {text}\n")
         stream.flush()
-
-    def to_json(self) -> str:
-        return json.dumps(self.records)
