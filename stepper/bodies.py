@@ -111,6 +111,10 @@ class FloatingBody:
     def mass_matrix(self, Q):
         return ff.assemble_symmetric(self.mass_rows(Q), self.M_ff)
 
+    def frame_mass_matrix(self, Q):
+        """The frame block of M(Q) (3 x 3), from its rows: no elastic block assembled."""
+        return self.mass_rows(Q)[:, :self.n_frame]
+
     def _frame(self, Q):
         """Angle and elastic coordinates at which the kinematics are evaluated (frozen if linear)."""
         return (Q[2], Q[3:]) if self.floating else (self.theta0, np.zeros(self.coords.n))
@@ -252,6 +256,8 @@ class PointMass:
     def mass_matrix(self, Q):
         return self.M
 
+    frame_mass_matrix = mass_matrix  # every coordinate is a frame one
+
     def residual(self, t, Q, dQ, ddQ):
         F = self.mass * np.asarray(self.gravity, float)
         for force in self.forces:
@@ -356,6 +362,8 @@ class LinearFEBody:
 
     def mass_matrix(self, Q):
         return self.M
+
+    frame_mass_matrix = mass_matrix  # every coordinate is a frame one
 
     def residual(self, t, Q, dQ, ddQ):
         r = self.M @ ddQ + self.K @ Q

@@ -230,7 +230,7 @@ class Problem:
 
     def frame_mass_matrix(self, Q):
         """The mass matrix's rows and columns of the frame coordinates (rigid_mask)."""
-        return block_diag(*[b.mass_matrix(Qb)[:b.n_frame, :b.n_frame] for b, Qb in zip(self.bodies, self.split(Q))])
+        return block_diag(*[b.frame_mass_matrix(Qb) for b, Qb in zip(self.bodies, self.split(Q))])
 
     def rigid_mask(self):
         """The frame coordinates (R, theta, or a point mass's R), not the elastic ones."""

@@ -15,9 +15,7 @@ def material_point(body: Body, cs: CoordinateSet, x: float, y: float = 0.0) -> t
     coords = body.node_coords
     basis = cs.basis.tocsr()
 
-    def rows(node, component):
-        hit = np.flatnonzero((body.dof_node == node) & (body.dof_component == component))
-        return basis[hit[0]].toarray()[0] if hit.size else np.zeros(cs.n)
+    rows = lambda node, component: _rows(body, basis, [node], component)[0]  # noqa: E731
 
     if body.kind == "beam":
         xs = coords[:, 0]
@@ -40,7 +38,11 @@ def material_point(body: Body, cs: CoordinateSet, x: float, y: float = 0.0) -> t
 
 
 def _rows(body: Body, basis, nodes, component) -> np.ndarray:
-    """Basis rows (len(nodes) x n) of one displacement component at ``nodes`` (vectorised)."""
+    """Basis rows (len(nodes) x n) of one displacement component at ``nodes`` (vectorised);
+    zero where a node has no such dof."""
     table = np.full((body.node_coords.shape[0], 3), -1, dtype=np.int64)
     table[body.dof_node, body.dof_component] = np.arange(body.dof_node.size)
-    return basis[table[nodes, component]].toarray()
+    dofs = table[np.asarray(nodes, dtype=np.int64), component]
+    out = basis[np.maximum(dofs, 0)].toarray()
+    out[dofs < 0] = 0.0
+    return out
