@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import scipy.sparse as sp
 
-from stepper.h5io import check_seal, has_checksum, read_array, read_sparse
+from stepper.h5io import check_seal, csr_from_parts, has_checksum, read_array
 from stepper.limits import BASES, reduced_coordinates
 
 FORMAT = "floating-ibs body"
@@ -208,15 +208,17 @@ class _Reader:
             if not isinstance(self.f[part], h5py.Dataset) or self.f[part].dtype.kind not in ("f" if key == "data" else "iu"):
                 self.fail(f"dataset {part}", f"has type {getattr(self.f[part], 'dtype', 'group')}, not "
                           f"{'real float' if key == 'data' else 'integer'}")
+        shape_attr = self.f[name].attrs.get("shape")
         try:
-            A = read_sparse(self.f[name])
+            A = csr_from_parts(shape_attr, *(read_array(self.f[f"{name}/{k}"]) for k in ("data", "indices", "indptr")))
         except (KeyError, ValueError, TypeError) as exc:
-            shape_attr = self.f[name].attrs.get("shape")
             self.fail(f"sparse matrix {name}", f"is not a valid CSR matrix with attribute shape {shape_attr} ({exc})")
         if shape is not None and A.shape != tuple(shape):
             self.fail(f"sparse matrix {name}", f"has shape {A.shape}, expected {tuple(shape)}")
-        for key in ("data", "indices", "indptr"):  # types, NaN and checksums of the parts
-            self.need(f"{name}/{key}", integer=key != "data")
+        if not np.all(np.isfinite(A.data)):
+            self.fail(f"dataset {name}/data", "contains NaN or Inf")
+        for key in ("data", "indices", "indptr"):  # checksums of the parts (their types are checked above)
+            self._checksum(f"{name}/{key}", self.f[f"{name}/{key}"])
         return A
 
     def attr(self, key, kind, choices=None):

@@ -139,11 +139,15 @@ def write_sparse(group: h5py.Group, name: str, matrix) -> None:
 
 def read_sparse(group: h5py.Group) -> sp.csr_matrix:
     """A CSR matrix, its index arrays checked in range (scipy alone does not check them)."""
-    shape = tuple(int(s) for s in np.asarray(group.attrs["shape"]).reshape(-1))
+    return csr_from_parts(group.attrs["shape"], *(read_array(group[k]) for k in ("data", "indices", "indptr")))
+
+
+def csr_from_parts(shape, data, indices, indptr) -> sp.csr_matrix:
+    """The CSR matrix of stored parts and attribute ``shape``, checked (ValueError if not valid)."""
+    shape = tuple(int(s) for s in np.asarray(shape).reshape(-1))
     if len(shape) != 2 or min(shape) < 0:
         raise ValueError(f"attribute shape is {shape}, not two sizes >= 0")
-    A = sp.csr_matrix((read_array(group["data"]), read_array(group["indices"]), read_array(group["indptr"])),
-                      shape=shape)
+    A = sp.csr_matrix((data, indices, indptr), shape=shape)
     A.check_format(full_check=True)
     return A
 
