@@ -82,7 +82,9 @@ def test_sparse_body_file_is_version_2_and_refuses_full_set_methods(paper_couple
     try:
         full = sparse.coordinates("full")
         assert full.sparse and full.n == dense.coordinates("full").n and full.frequencies_hz.size == 12
-        np.testing.assert_array_equal(full.inertia.S1, dense.coordinates("full").inertia.S1)
+        # two code paths (sparse and dense products): round-off apart, as in assert_same_full_set
+        S1_gap = np.abs(full.inertia.S1 - dense.coordinates("full").inertia.S1).max()
+        assert S1_gap <= roundoff(np.array([sparse.attrs["mass"]]), 64)
         with pytest.raises(BodyFileError, match="ibs-reduced"):
             flexible_body("ffr", "coupler", sparse, 10)
         reduced, _ = flexible_body("ibs-reduced", "coupler", sparse, 10)

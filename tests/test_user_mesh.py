@@ -10,6 +10,8 @@ import math
 import numpy as np
 import pytest
 
+from tolerances import roundoff
+
 pytestmark = pytest.mark.dolfinx
 
 L, W, T, H = 0.2, 0.1, 0.01, 0.01  # panel length, width (along the hinge), thickness, element size (m)
@@ -90,7 +92,9 @@ def test_a_point_at_an_interface_moves_with_the_face_mean(panel_body):
     face = panel_body.interfaces["tip"]
     p0, N = material_point(panel_body, red, L, 0.0)
     y_rows = red.basis.toarray()[3 * face.nodes + 1]  # DOLFINx's blocked dofs: node j has 3j, 3j+1, 3j+2
-    np.testing.assert_allclose(N[1], face.weights @ y_rows / face.weights.sum(), atol=1e-14)
+    # the same weighted mean summed in another order: a rounding per face node
+    np.testing.assert_allclose(N[1], face.weights @ y_rows / face.weights.sum(),
+                               atol=roundoff(y_rows, 2 * face.nodes.size))
     np.testing.assert_allclose(p0, [L, 0.0], atol=1e-12 * L)
 
 
