@@ -185,8 +185,9 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         reduce_k = (solver["reduce"] or REDUCE_DEFAULT) if cs_name == "reduction" else None
         _check_generation_memory(scene, where, b["generate"], reduce_k, needs_irf)
         try:
-            body = generate_body(b["generate"], solver["dt"], solver["duration"], reduce_k, method == "ibs", damping,
-                                 b["measured"])
+            # full IRFs only where they are convolved (not through the exact realization)
+            body = generate_body(b["generate"], solver["dt"], solver["duration"], reduce_k,
+                                 method == "ibs" and needs_irf, damping, b["measured"])
         except np.linalg.LinAlgError as exc:  # the model's matrices are not definite: not a usable rod
             raise SceneError(scene.path, f"{where}.generate", f"gives an FE model whose matrices are singular ({exc})",
                              "give a slender rod (length >> radius) with realistic material data") from None
