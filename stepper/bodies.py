@@ -13,8 +13,10 @@ import numpy as np
 
 from stepper import floating_frame as ff
 from stepper.body_file import Body, CoordinateSet, Inertia
+from stepper.compiled import kernel
 from stepper.loads import PointForce
 from stepper.material_points import material_point
+from stepper.tables import FRAME_BODY, LINEAR_FE, POINT_MASS
 
 
 BODY_EFFECTS = frozenset({"floating_frame", "centrifugal", "coriolis", "geometric_stiffening"})
@@ -25,6 +27,69 @@ RESIDUAL_ONLY = SimpleNamespace(c_a=0.0, c_v=0.0)  # Newton coefficients that le
 class PointHandle:
     p0: np.ndarray  # body-frame reference position (2,)
     N: np.ndarray  # displacement map (2, n_elastic)
+
+
+@kernel
+def point_position_jacobian(kind, floating, theta0, R0, p0, N, Q):
+    """Inertial position (2,) of the body point p0 + N q of a body of ``kind`` (stepper.tables)
+    and its Jacobian over the body's coordinates Q (2 x n), Eq. 9. Without the floating frame
+    the kinematics are linearised about the initial angle theta0 (Eq. 28)."""
+    if kind == POINT_MASS:
+        return Q[:2].copy(), np.eye(2)
+    if kind == LINEAR_FE:
+        A = ff.rotation(theta0)
+        return R0 + A @ (p0 + N @ Q), A @ N
+    if floating:
+        p = p0 + N @ Q[3:]
+        return Q[:2] + ff.rotation(Q[2]) @ p, ff.point_jacobian(Q[2], p, N)
+    J = ff.point_jacobian(theta0, p0, N)
+    return ff.rotation(theta0) @ p0 - J[:, 2] * theta0 + J @ Q, J
+
+
+def _linearised_point_state(body, h: PointHandle, Q, dQ, ddQ):
+    """Position, velocity and acceleration of a point whose position is linear in Q (r = r0 + J Q)."""
+    r, J = point_position_jacobian(body.table_kind, False, float(getattr(body, "theta0", 0.0)),
+                                   np.asarray(getattr(body, "R0", (0.0, 0.0)), float), h.p0,
+                                   np.ascontiguousarray(h.N, float), np.ascontiguousarray(Q, float))
+    return r, J @ dQ, J @ ddQ
+
+
+@kernel
+def applied_forces(nominal, body_frame, theta):
+    """Point forces (k x 2, N) in the inertial frame: the rows fixed in the body turned by theta."""
+    forces = nominal.copy()
+    A = ff.rotation(theta)
+    for i in range(forces.shape[0]):
+        if body_frame[i]:
+            forces[i] = A @ nominal[i]
+    return forces
+
+
+@kernel
+def linear_fe_residual(M, K, shapes, forces, Q, ddQ):
+    """Eq. 28: M Qdd + K Q minus the point forces' work, sum N_i^T f_i."""
+    r = M @ ddQ + K @ Q
+    for i in range(forces.shape[0]):
+        r -= shapes[i].T @ forces[i]
+    return r
+
+
+@kernel
+def point_mass_residual(mass, g, forces, ddQ):
+    r = mass * (ddQ - g)
+    for i in range(forces.shape[0]):
+        r -= forces[i]
+    return r
+
+
+def load_table(forces, torques, times):
+    """Point forces as given (directions in their frames, N) at each time (T x k x 2), and the
+    sum of the torques (T,) (N m): the step loop reads loads from this table."""
+    table = np.zeros((len(times), len(forces), 2))
+    for i, force in enumerate(forces):
+        table[:, i] = np.array([force.magnitude(t) for t in times])[:, None] * np.asarray(force.direction, float)
+    torque = np.array([sum(q.magnitude(t) for q in torques) for t in times]) if torques else np.zeros(len(times))
+    return table, torque
 
 
 @dataclass
@@ -70,6 +135,7 @@ class FloatingBody:
         self._loads_at = (None,)  # (t, forces, torque) of the last evaluation
 
     n_frame = 3  # R, theta
+    table_kind = FRAME_BODY
 
     @property
     def n(self) -> int:
@@ -123,15 +189,10 @@ class FloatingBody:
         """Point forces (inertial, N) at time t, and the torque (N m). The time functions are
         evaluated once per time (the Newton iterations and the momentum balance ask again)."""
         if self._loads_at[0] != t:
-            forces = np.zeros((len(self.forces), 2))
-            for i, force in enumerate(self.forces):
-                forces[i] = force.magnitude(t) * np.asarray(force.direction, float)
-            self._loads_at = (t, forces, float(sum(torque.magnitude(t) for torque in self.torques)))
+            forces, torque = load_table(self.forces, self.torques, [t])
+            self._loads_at = (t, forces[0], float(torque[0]))
         _, forces, torque = self._loads_at
-        if self._body_frame.any():
-            forces = forces.copy()
-            forces[self._body_frame] = forces[self._body_frame] @ ff.rotation(Q[2]).T
-        return forces, torque
+        return applied_forces(forces, self._body_frame, float(Q[2])), torque
 
     def generalized_force(self, t, Q):
         forces, torque = self._loads(t, Q)
@@ -155,29 +216,11 @@ class FloatingBody:
 
     n_border = 3  # the iteration matrix's rows and columns that change from step to step
 
-    def elastic_iteration_block(self, t, Q, dQ, ddQ, nm, coupling=False):
-        """The elastic block of c_a M + c_v D + K; with ``coupling`` without c_a M_ff + K_ff
-        (lambda stands for them)."""
-        J = np.zeros((self.coords.n, self.coords.n)) if coupling else nm.c_a * self.M_ff + self.K_ff
-        if not coupling and self.damping is not None:
-            J += nm.c_v * self.damping
-        if self.floating and self.terms["coriolis"]:
-            J -= nm.c_v * 2 * dQ[2] * self.inertia.S3
-        if self.K_spin is not None:
-            J += dQ[2] ** 2 * self.K_spin
-        return J
-
     def point_state(self, h: PointHandle, Q, dQ, ddQ):
         if not self.floating:  # kinematics linearised about the initial frame (Eq. 28)
-            J = ff.point_jacobian(self.theta0, h.p0, h.N)
-            r0 = ff.rotation(self.theta0) @ h.p0 - J[:, 2] * self.theta0
-            return r0 + J @ Q, J @ dQ, J @ ddQ
+            return _linearised_point_state(self, h, Q, dQ, ddQ)
         p = h.p0 + h.N @ Q[3:]
         return ff.point_kinematics(Q[2], dQ[2], ddQ[2], Q[:2], dQ[:2], ddQ[:2], p, h.N, dQ[3:], ddQ[3:])
-
-    def point_jacobian(self, h: PointHandle, Q):
-        theta, q = self._frame(Q)
-        return ff.point_jacobian(theta, h.p0 + h.N @ q, h.N)
 
     def observables(self, Qs, dQs):
         """Per state (rows): kinetic and potential (strain + gravity) energy (J), linear (2) and
@@ -197,8 +240,7 @@ class FloatingBody:
 
     def momentum_rate(self, t, Q):
         """d/dt [p, J] from the external loads: sum F and torque about the origin, R x F + F_theta."""
-        F = self.generalized_force(t, Q)
-        return np.array([F[0], F[1], Q[0] * F[1] - Q[1] * F[0] + F[2]])
+        return ff.momentum_rate(self.generalized_force(t, Q), Q)
 
     def nodal_positions(self, Q):
         """Inertial positions of all nodes (n_nodes x 2), m; a rigid body's outline points."""
@@ -236,6 +278,7 @@ class PointMass:
     forces: list = field(default_factory=list)
     gravity: tuple = (0.0, 0.0)
     n = n_frame = 2
+    table_kind = POINT_MASS
 
     def __post_init__(self):
         if self.mass <= 0:
@@ -259,10 +302,8 @@ class PointMass:
     frame_mass_matrix = mass_matrix  # every coordinate is a frame one
 
     def residual(self, t, Q, dQ, ddQ):
-        F = self.mass * np.asarray(self.gravity, float)
-        for force in self.forces:
-            F = F + force.magnitude(t) * np.asarray(force.direction, float)
-        return self.M @ ddQ - F
+        return point_mass_residual(float(self.mass), np.asarray(self.gravity, float),
+                                   load_table(self.forces, [], [t])[0][0], ddQ)
 
     n_border = 2
 
@@ -272,9 +313,6 @@ class PointMass:
 
     def point_state(self, h, Q, dQ, ddQ):
         return Q, dQ, ddQ
-
-    def point_jacobian(self, h, Q):
-        return np.eye(2)
 
     def angle(self, Q, dQ):
         return np.nan, np.nan
@@ -335,6 +373,8 @@ class LinearFEBody:
     theta0: float = 0.0
     forces: list = field(default_factory=list)
 
+    table_kind = LINEAR_FE
+
     def __post_init__(self):
         self.M, self.K = self.body.free_M.toarray(), self.body.free_K.toarray()
         self._force_points = []
@@ -366,10 +406,11 @@ class LinearFEBody:
     frame_mass_matrix = mass_matrix  # every coordinate is a frame one
 
     def residual(self, t, Q, dQ, ddQ):
-        r = self.M @ ddQ + self.K @ Q
-        for force, h in zip(self.forces, self._force_points):
-            r -= h.N.T @ (force.magnitude(t) * np.asarray(force.direction, float))
-        return r
+        return linear_fe_residual(self.M, self.K, self.force_shapes(), load_table(self.forces, [], [t])[0][0], Q, ddQ)
+
+    def force_shapes(self):
+        """The displacement maps of the forces' points (k x 2 x n)."""
+        return np.ascontiguousarray(np.array([h.N for h in self._force_points], float).reshape(-1, 2, self.n))
 
     n_border = 0  # constant M and K: the whole iteration matrix is one constant block
 
@@ -377,15 +418,8 @@ class LinearFEBody:
         """Residual, and no frame border: the constant block is all of Newton's matrix."""
         return self.residual(t, Q, dQ, ddQ), np.zeros((0, 0)), np.zeros((0, self.n)), np.zeros((self.n, 0))
 
-    def elastic_iteration_block(self, t, Q, dQ, ddQ, nm):
-        return nm.c_a * self.M + self.K
-
     def point_state(self, h, Q, dQ, ddQ):
-        A, R = ff.rotation(self.theta0), np.asarray(self.R0, float)
-        return R + A @ (h.p0 + h.N @ Q), A @ (h.N @ dQ), A @ (h.N @ ddQ)
-
-    def point_jacobian(self, h, Q):
-        return ff.rotation(self.theta0) @ h.N
+        return _linearised_point_state(self, h, Q, dQ, ddQ)
 
     def angle(self, Q, dQ):
         """Chord angle of the deformed body, end a to end b (rad)."""

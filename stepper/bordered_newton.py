@@ -12,6 +12,7 @@ multipliers is formed (its Schur complement) and solved.
 import numpy as np
 
 from stepper.compiled import kernel
+from stepper.tables import BORDER, O_INVERSE, SIZE, START
 
 
 @kernel
@@ -35,54 +36,54 @@ def _eliminate(A, rhs, b0, b1, nf, inverse, J_be, J_eb, r_e, C_Q_e, C_x_e, scale
     return X, X_m, y
 
 
-class BorderedNewton:
-    def __init__(self, problem):
-        self.problem = problem
-        starts = [sl.start for sl in problem.slices]
-        self.border = [slice(s, s + c.n_border) for s, c in zip(starts, problem.coordinates)]
-        self.elastic = [slice(s + c.n_border, sl.stop) for s, c, sl in zip(starts, problem.coordinates, problem.slices)]
-        offsets = np.concatenate([[0], np.cumsum([c.n_border for c in problem.coordinates])]).astype(int)
-        self.border_pos = [slice(a, b) for a, b in zip(offsets[:-1], offsets[1:])]  # positions in the small system
-        self.n_frame = int(offsets[-1])  # the small system: frame unknowns, then the multipliers
-        self.n_small = self.n_frame + problem.n_constraints
-        self.all_border = np.concatenate([np.arange(b.start, b.stop) for b in self.border]).astype(int)
-        self.inverses = [None] * len(self.border)
-        self._no_rows = [np.zeros((0, e.stop - e.start)) for e in self.elastic]  # constraint rows without joints
-
-    def refresh(self, t, parts, nm):
-        """Invert each body's elastic block at the given iterate (``parts`` as in solve)."""
-        for i, (c, *state) in enumerate(parts):
-            if self.elastic[i].start < self.elastic[i].stop:
-                self.inverses[i] = np.linalg.inv(c.elastic_iteration_block(t, *state, nm))
-
-    def solve(self, borders, r, C_Q=None, C_x=None, scale=1.0):
-        """The Newton increment dx for residual ``r`` (bodies' rows, then constraint rows).
-        ``borders``: per body (frame-frame, frame-elastic, elastic-frame) blocks; C_Q over
-        coordinates and C_x over unknowns are the constraint Jacobians (rows and columns
-        scaled by ``scale``). A body's elastic unknowns e couple to its own frame unknowns b
-        and to the multipliers m only, so eliminating them subtracts [J_be; C_x,e] inv
-        [J_eb, C_Q,e^T] from the (b, m) rows and columns."""
-        nf, n = self.n_frame, self.problem.n
-        m = self.n_small - nf
-        A = np.zeros((self.n_small, self.n_small))
-        rhs = np.empty(self.n_small)
-        rhs[:nf] = r[self.all_border]
-        rhs[nf:] = r[n:]
-        if m:
-            A[:nf, nf:] = scale * C_Q[:, self.all_border].T
-            A[nf:, :nf] = scale * C_x[:, self.all_border]
-        solutions = []
-        for i, (J_bb, J_be, J_eb) in enumerate(borders):
-            b, e = self.border_pos[i], self.elastic[i]
-            A[b, b] = J_bb
-            if e.start < e.stop:
-                C_Q_e, C_x_e = (C_Q[:, e], C_x[:, e]) if m else (self._no_rows[i], self._no_rows[i])
-                solutions.append((b, e, *_eliminate(A, rhs, b.start, b.stop, nf, self.inverses[i], J_be, J_eb, r[e],
-                                                    C_Q_e, C_x_e, float(scale))))
-        small = np.linalg.solve(A, -rhs)
-        dx = np.empty(n + m)
-        dx[self.all_border] = small[:nf]
-        dx[n:] = small[nf:]
-        for b, e, X, X_m, y in solutions:
-            dx[e] = -(y + X @ small[b] + X_m @ small[nf:])
-        return dx
+@kernel
+def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale):
+    """The Newton increment dx for residual ``r`` (bodies' rows, then constraint rows) of the
+    Problem in tables BI, F (stepper.tables; each body's frozen elastic inverse at O_INVERSE).
+    ``J_bb``, ``J_be``, ``J_eb``: per body its frame-frame, frame-elastic and elastic-frame
+    blocks; C_Q over coordinates and C_x over unknowns are the constraint Jacobians (rows and
+    columns scaled by ``scale``). A body's elastic unknowns e couple to its own frame unknowns b
+    and to the multipliers m only, so eliminating them subtracts [J_be; C_x,e] inv
+    [J_eb, C_Q,e^T] from the (b, m) rows and columns."""
+    nb, n, m = BI.shape[0], C_Q.shape[1], C_Q.shape[0]
+    nf = 0
+    for b in range(nb):
+        nf += BI[b, BORDER]
+    border = np.empty(nf, np.int64)  # the frame unknowns' indices, in the small system's order
+    at = 0
+    for b in range(nb):
+        for i in range(BI[b, BORDER]):
+            border[at + i] = BI[b, START] + i
+        at += BI[b, BORDER]
+    A = np.zeros((nf + m, nf + m))
+    rhs = np.empty(nf + m)
+    rhs[:nf] = r[border]
+    rhs[nf:] = r[n:]
+    for i in range(nf):
+        A[i, nf:] = scale * C_Q[:, border[i]]
+        A[nf:, i] = scale * C_x[:, border[i]]
+    X, X_m, y = ([np.zeros((0, 0)) for _ in range(nb)], [np.zeros((0, 0)) for _ in range(nb)],
+                 [np.zeros(0) for _ in range(nb)])
+    at = 0
+    for b in range(nb):
+        b0, b1 = at, at + BI[b, BORDER]
+        A[b0:b1, b0:b1] = J_bb[b]
+        e0, e1 = BI[b, START] + BI[b, BORDER], BI[b, START] + BI[b, SIZE]
+        if e1 > e0:
+            inverse = F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + (e1 - e0) ** 2].reshape((e1 - e0, e1 - e0))
+            X[b], X_m[b], y[b] = _eliminate(A, rhs, b0, b1, nf, inverse, J_be[b], J_eb[b], r[e0:e1],
+                                            np.ascontiguousarray(C_Q[:, e0:e1]), np.ascontiguousarray(C_x[:, e0:e1]),
+                                            scale)
+        at = b1
+    small = np.linalg.solve(A, -rhs) if nf + m else np.zeros(0)
+    dx = np.empty(n + m)
+    dx[border] = small[:nf]
+    dx[n:] = small[nf:]
+    at = 0
+    for b in range(nb):
+        b0, b1 = at, at + BI[b, BORDER]
+        e0, e1 = BI[b, START] + BI[b, BORDER], BI[b, START] + BI[b, SIZE]
+        if e1 > e0:
+            dx[e0:e1] = -(y[b] + X[b] @ small[b0:b1] + X_m[b] @ small[nf:])
+        at = b1
+    return dx

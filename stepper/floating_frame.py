@@ -14,17 +14,25 @@ I_TILDE = np.array([[0.0, 1.0], [-1.0, 0.0]])  # A_theta^T A
 
 
 @kernel
+def _matrix_2x2(a, b, c, d):
+    """[[a, b], [c, d]], filled in place (cheaper compiled than from nested lists)."""
+    M = np.empty((2, 2))
+    M[0, 0], M[0, 1], M[1, 0], M[1, 1] = a, b, c, d
+    return M
+
+
+@kernel
 def rotation(theta: float) -> np.ndarray:
     """A of Eq. 4."""
     c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
+    return _matrix_2x2(c, -s, s, c)
 
 
 @kernel
 def rotation_derivative(theta: float) -> np.ndarray:
     """A_theta = dA/dtheta (Eq. 9)."""
     c, s = np.cos(theta), np.sin(theta)
-    return np.array([[-s, -c], [c, -s]])
+    return _matrix_2x2(-s, -c, c, -s)
 
 
 @kernel
@@ -182,6 +190,13 @@ def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
     v = dR + dtheta * A_t @ p + A @ (N_p @ dq)
     a = ddR + ddtheta * A_t @ p - dtheta**2 * A @ p + 2 * dtheta * A_t @ (N_p @ dq) + A @ (N_p @ ddq)
     return r, v, a
+
+
+@kernel
+def momentum_rate(Q_e, Q):
+    """d/dt [p, J] from the generalized external force Q_e: the sum of forces, and the moment
+    about the inertial origin R x F + F_theta."""
+    return np.array([Q_e[0], Q_e[1], Q[0] * Q_e[1] - Q[1] * Q_e[0] + Q_e[2]])
 
 
 @kernel

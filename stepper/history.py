@@ -11,30 +11,25 @@ O(N log N) work. ``RecursiveHistory`` evaluates it from a state-space realizatio
 IRF (stepper.realization): O(order x inputs) per step, no IRF in memory, runs of any length.
 
 Each history is made as ``HISTORIES[name](kernel, capacity)`` (an IRF H[n_out, n_in, n_t],
-or a Realization for ``recursive``), and offers ``push(mu)`` and ``history()``.
+or a Realization for ``recursive``), and offers ``push(mu)`` and ``history()``. The step loop
+(stepper.step_kernel) evaluates the same compiled sums, ``near_history`` and the realization's
+recursion, over the histories' arrays, and returns to Python for ``far_update`` only.
 """
 import numpy as np
 import scipy.fft
 
+from stepper.compiled import kernel
 from stepper.realization import Realization
 
 
-class DirectHistory:
-    """Reference implementation: the literal sum, O(N) per step."""
-
-    def __init__(self, H: np.ndarray, capacity: int):
-        self.H = H
-        self.mu = np.zeros((capacity, H.shape[1]))
-        self.count = 0
-
-    def push(self, mu: np.ndarray) -> None:
-        self.mu[self.count] = mu
-        self.count += 1
-
-    def history(self) -> np.ndarray:
-        k = self.count
-        lags = np.arange(2, min(k + 1, self.H.shape[2] - 1) + 1)  # lags past the IRF's end add nothing
-        return np.einsum("oil,li->o", self.H[:, :, lags], self.mu[k + 1 - lags])
+@kernel
+def near_history(near, mu, far, k):
+    """The history after k inputs: the far part far[k + 1] plus lags 2 .. 1 + B summed directly,
+    near[r] (lag 2 + r) acting on input k - 1 - r."""
+    out = far[k + 1].copy()
+    for r in range(min(k, near.shape[0])):
+        out += near[r] @ mu[k - 1 - r]
+    return out
 
 
 class PartitionedHistory:
@@ -81,6 +76,10 @@ class PartitionedHistory:
     def push(self, mu: np.ndarray) -> None:
         self.mu[self.count] = mu
         self.count += 1
+        self.far_update()
+
+    def far_update(self) -> None:
+        """Add the far contributions of the input blocks that the last push completed."""
         for L, first, spectrum in self.segments:
             if self.count % L:
                 continue
@@ -95,10 +94,12 @@ class PartitionedHistory:
             self.acc[lo:hi] += np.fft.irfft(y, n=2 * L, axis=0)[: hi - lo]
 
     def history(self) -> np.ndarray:
-        k = self.count
-        recent = min(k, self.near.shape[0])  # lags 2 .. 1+recent act on inputs k-1, k-2, ...
-        near = np.einsum("roi,ri->o", self.near[:recent], self.mu[k - 1::-1][:recent]) if recent else 0.0
-        return self.acc[k + 1] + near
+        return near_history(self.near, self.mu, self.acc, self.count)
+
+
+def DirectHistory(H, capacity: int) -> PartitionedHistory:
+    """Reference implementation: the literal sum, O(N) per step (every lag summed directly)."""
+    return PartitionedHistory(H, capacity, block=max(H.shape[2] - 2, 1))
 
 
 class RecursiveHistory:
@@ -111,10 +112,15 @@ class RecursiveHistory:
         self.state = np.zeros(realization.order)
 
     def push(self, mu: np.ndarray) -> None:
-        self.state = self.A @ self.state + self.B @ mu
+        self.state = advance_state(self.A, self.B, self.state, mu)
 
     def history(self) -> np.ndarray:
         return self.CA @ self.state
+
+
+@kernel
+def advance_state(A, B, state, mu):
+    return A @ state + B @ mu
 
 
 HISTORIES = {"partitioned": PartitionedHistory, "direct": DirectHistory, "recursive": RecursiveHistory}

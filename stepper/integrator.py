@@ -11,10 +11,20 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import block_diag
 
+from stepper import joints as joint_equations
 from stepper.blas import serial_blas
-from stepper.bordered_newton import BorderedNewton
-from stepper.history import HISTORIES, first_sample, samples_held
+from stepper.bodies import load_table
+from stepper.history import HISTORIES, RecursiveHistory, first_sample, samples_held
+from stepper.joints import drives, joint_table
 from stepper.newmark import Newmark
+from stepper.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
+                                 S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL, S_RELATIVE, S_SCALE,
+                                 S_TOLERANCE, V_RESIDUAL, V_SCALE, V_THRESHOLD, V_VIOLATION, advance)
+from stepper.tables import (BALANCED, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FORCES, FRAME_BODY,
+                            GX, GY, HAS_DAMPING, HAS_SPIN, HISTORY, I02, LINEAR_FE, MASS, NEAR, O_A, O_ACC, O_B,
+                            O_BODY_FRAME, O_C, O_CA, O_FORCE_TABLE, O_G, O_GINV, O_I0, O_I03, O_I04, O_INVERSE, O_K,
+                            O_KNOWN, O_LAM, O_M, O_MOMENTUM, O_MU, O_NEAR, O_POINTS, O_RATE, O_S1, O_S2, O_S3, O_SHAPES, O_SPIN,
+                            O_STATE, O_TORQUE_TABLE, ORDER, SEGMENTED, STATE_SPACE, Buffer, body_rows)
 
 
 @dataclass(frozen=True)
@@ -28,9 +38,6 @@ class NewtonSettings:
     refresh_after: int = 2  # iterations of a step after which the frozen elastic blocks are refactored,
     refresh_interval: int = 10  # if they are at least this many steps old (an inverse costs more than an iteration)
     relative: float = 1e-12  # of the largest |coordinate|
-
-    def threshold(self, Q) -> float:
-        return self.tolerance + self.relative * float(np.max(np.abs(Q), initial=0.0))
 
 
 class NewtonFailure(RuntimeError):
@@ -61,47 +68,22 @@ def diagnosis(changes, threshold, scale) -> str:
 class DirectCoordinates:
     """The unknowns are the body's coordinates Q themselves."""
 
+    convolution = False
+
     def __init__(self, body):
         self.body = body
 
     def start(self, Q0, dQ0, ddQ0, nm, n_steps):
         pass
 
-    def guess(self, Q_pred):
-        return Q_pred
-
-    def coordinates(self, x):
-        return x
-
-    def residual(self, t, x, Q, dQ, ddQ):
-        return self.body.residual(t, Q, dQ, ddQ)
-
-    @property
-    def n_border(self):
-        return self.body.n_border
-
-    def newton_terms(self, t, x, Q, dQ, ddQ, nm):
-        """Residual and Newton's matrix in the frame rows and columns (the body's)."""
-        return self.body.newton_terms(t, Q, dQ, ddQ, nm)
-
-    def elastic_iteration_block(self, t, x, Q, dQ, ddQ, nm):
-        return self.body.elastic_iteration_block(t, Q, dQ, ddQ, nm)
-
-    def change(self, dx):
-        return dx
-
-    def in_unknowns(self, A):
-        """Columns over Q re-expressed over the unknowns: A dQ/dx."""
-        return A
-
-    def commit(self, x, Q):
-        pass
-
 
 class ConvolutionCoordinates:
     """Floating IBS (Eq. 14, 17, 18): q_f = history + H_1 dt/2 (lambda_n + lambda_{n+1}).
     ``kernel``: the IRF H[n, n, n_t] (array or StoredIRF) or a Realization; ``history`` names
-    the way Eq. 18's history sum is evaluated (stepper.history.HISTORIES)."""
+    the way Eq. 18's history sum is evaluated (stepper.history.HISTORIES). The unknowns are
+    [R, theta, lambda]; the step loop (stepper.step_kernel) evaluates Eq. 17-20 over G."""
+
+    convolution = True
 
     def __init__(self, body, kernel, dt: float, history="partitioned"):
         if history not in HISTORIES:
@@ -131,48 +113,6 @@ class ConvolutionCoordinates:
         self.history = HISTORIES[self.kind](self.kernel, n_steps + 1)
         self.kernel = None  # the history keeps what it needs (the IRF itself stays in the file)
         self.lam = self.body.M_ff @ ddQ0[3:]  # lambda_0: q_f0 = 0, so M_ff q_f'' = lambda
-        self._prepare()
-
-    def _prepare(self):
-        self.q_known = self.history.history() + self.G @ self.lam  # Eq. 18, q underline
-
-    def guess(self, Q_pred):
-        """The lambda that puts q_f at Newmark's predictor, as FFR's first iterate (Eq. 17
-        solved for lambda, least squares where H_1 is singular)."""
-        return np.concatenate([Q_pred[:3], self.G_inverse @ (Q_pred[3:] - self.q_known)])
-
-    def coordinates(self, x):
-        return np.concatenate([x[:3], self.q_known + self.G @ x[3:]])  # Eq. 17
-
-    def residual(self, t, x, Q, dQ, ddQ):
-        return self.body.residual(t, Q, dQ, ddQ, coupling=x[3:])
-
-    n_border = 3
-
-    def newton_terms(self, t, x, Q, dQ, ddQ, nm):
-        """Residual with lambda = x[3:] and Eq. 20's matrix (scaled by 1/(beta dt^2)),
-        d residual / d(q_t, lambda), in the frame rows and columns."""
-        r, J_bb, J_be, J_eb = self.body.newton_terms(t, Q, dQ, ddQ, nm, coupling=x[3:])
-        return r, J_bb, J_be @ self.G, J_eb
-
-    def elastic_iteration_block(self, t, x, Q, dQ, ddQ, nm):
-        """Eq. 20's lambda block. For Newmark-consistent IRFs (M_ff/(beta dt^2) + K_ff) H_1 dt/2
-        = I, the identity, plus the spin terms through G."""
-        J = self.body.elastic_iteration_block(t, Q, dQ, ddQ, nm, coupling=True) @ self.G
-        J[np.diag_indices_from(J)] += 1.0
-        return J
-
-    def change(self, dx):
-        return np.concatenate([dx[:3], self.G @ dx[3:]])
-
-    def in_unknowns(self, A):
-        return np.hstack([A[:, :3], A[:, 3:] @ self.G])
-
-    def commit(self, x, Q):
-        lam_new = x[3:]
-        self.history.push((self.lam + lam_new) * self.dt / 2)
-        self.lam = lam_new
-        self._prepare()
 
 
 @dataclass
@@ -192,8 +132,8 @@ class Problem:
             raise ValueError(f"body names must be unique, got {names}")
         self.slices = [slice(int(s - n), int(s)) for s, n in zip(np.cumsum(sizes), sizes)]
         self.n = int(sum(sizes))
-        for j in self.joints:
-            j.bind(self)
+        self.body_table = body_rows(self.bodies, [sl.start for sl in self.slices])
+        self.joint_table = joint_table(self.joints, self.bodies, [sl.start for sl in self.slices])
         self.n_constraints = sum(j.n_eq for j in self.joints)
         ends = np.cumsum([j.n_eq for j in self.joints], dtype=int)
         self.joint_rows = [slice(int(e - j.n_eq), int(e)) for j, e in zip(self.joints, ends)]
@@ -202,35 +142,30 @@ class Problem:
     def split(self, v):
         return [v[s] for s in self.slices]
 
+    def _tables(self):
+        return (*self.body_table, *self.joint_table)
+
     def constraints(self, t, Q):
-        return np.concatenate([j.value(t, Q) for j in self.joints]) if self.joints else np.zeros(0)
+        C = np.zeros(self.n_constraints)
+        joint_equations.constraint_values(*self._tables(), drives(self.joints, t), np.ascontiguousarray(Q, float), C)
+        return C
 
     def constraint_jacobian(self, t, Q):
         C_Q = np.zeros((self.n_constraints, self.n))
-        for j, rows in zip(self.joints, self.joint_rows):
-            j.add_jacobian(C_Q[rows], t, Q)
+        joint_equations.constraint_jacobian(*self._tables(), np.ascontiguousarray(Q, float), C_Q)
         return C_Q
 
     def constraint_time_derivatives(self, t):
-        if not self.joints:
-            return np.zeros(0), np.zeros(0)
-        parts = [j.time_derivatives(t) for j in self.joints]
-        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+        return joint_equations.constraint_time_derivatives(self.joint_table[0], drives(self.joints, t),
+                                                           self.n_constraints)
 
     def constraint_acceleration_rhs(self, t, Q, dQ):
-        """tau of Eq. 26: C_Q Qdd = tau = -C_tt - (d C_Q/dt) Qdot, the Jacobian's rate by
-        central differences along Qdot."""
-        _, C_tt = self.constraint_time_derivatives(t)
-        h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
-        dC_dt = (self.constraint_jacobian(t, Q + h * dQ) - self.constraint_jacobian(t, Q - h * dQ)) / (2 * h)
-        return -C_tt - dC_dt @ dQ
+        return joint_equations.constraint_acceleration_rhs(*self._tables(), drives(self.joints, t),
+                                                           np.ascontiguousarray(Q, float),
+                                                           np.ascontiguousarray(dQ, float), self.n_constraints)
 
     def mass_matrix(self, Q):
         return block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(self.bodies, self.split(Q))])
-
-    def frame_mass_matrix(self, Q):
-        """The mass matrix's rows and columns of the frame coordinates (rigid_mask)."""
-        return block_diag(*[b.frame_mass_matrix(Qb) for b, Qb in zip(self.bodies, self.split(Q))])
 
     def rigid_mask(self):
         """The frame coordinates (R, theta, or a point mass's R), not the elastic ones."""
@@ -301,55 +236,73 @@ def initial_accelerations(problem: Problem, t0, Q, dQ):
     return sol[: problem.n]
 
 
-def project_rates(problem: Problem, t, Q, dQ, ddQ, C_Q):
-    """Mass-orthogonal projection of the frame velocities and accelerations onto the
-    constraints' first and second derivatives (Eq. 24, 25), after each step (Bayo & Ledesma
-    1996). Index-3 Newmark with gamma = 1/2 leaves the velocity constraint violated by an
-    undamped, sign-flipping error that shows as energy error; this removes it. Elastic
-    rates are left alone: in floating IBS they belong to the convolution. ``C_Q``: the
-    constraint Jacobian at (t, Q)."""
-    f = problem.rigid_mask()
-    M = problem.frame_mass_matrix(Q)
-    C_t, _ = problem.constraint_time_derivatives(t)
-    Cf = C_Q[:, f]
-    MinvCT = np.linalg.solve(M, Cf.T)
-    S = Cf @ MinvCT
-    dQ, ddQ = dQ.copy(), ddQ.copy()
-    dQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ dQ + C_t)
-    ddQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ ddQ - problem.constraint_acceleration_rhs(t, Q, dQ))
-    return dQ, ddQ
+CHUNK_SECONDS = 0.05  # wall time per call of the compiled loop: progress, flushes and signals in between
+MAX_CHUNK = 4096  # steps per call at most (the buffer of their states)
 
 
-class MomentumBalance:
-    """Free floating bodies (no joints): correct the frame velocities so that linear and
-    angular momentum change by exactly the trapezoidal impulse of the external loads.
-    Newmark's rule conserves neither on Eq. 12 (the error is O(dt^2), 6e-6 relative on
-    the paper beam); this projection onto the momentum balance (Hairer, Lubich & Wanner,
-    IV.4) removes it. Elastic rates are left alone, so IBS and FFR stay identical. Each
-    body's momentum and load rate at the last step are kept for the next."""
-
-    def __init__(self, problem: Problem, nm: Newmark, t, Q, dQ):
-        self.dt = nm.dt
-        self.bodies = [(b, sl) for b, sl in zip(problem.bodies, problem.slices)
-                       if hasattr(b, "momentum_matrix") and b.floating]
-        self.last = [(b.momentum_matrix(Q[sl]) @ dQ[sl], b.momentum_rate(t, Q[sl])) for b, sl in self.bodies]
-
-    def correct(self, t, Q, dQ):
-        dQ = dQ.copy()
-        for i, (body, sl) in enumerate(self.bodies):
-            momentum, rate = self.last[i]
-            new_rate = body.momentum_rate(t, Q[sl])
-            Pi = body.momentum_matrix(Q[sl])
-            dQ[sl.start:sl.start + 3] += np.linalg.solve(Pi[:, :3], momentum + self.dt / 2 * (rate + new_rate)
-                                                         - Pi @ dQ[sl])
-            self.last[i] = (Pi @ dQ[sl], new_rate)
-        return dQ
+def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
+    """BI, BF, F (stepper.tables) of the problem for a run of ``n_steps`` from (Q, dQ): the
+    bodies' constant arrays, load tables on the time grid, history buffers. The histories'
+    buffers are views into F afterwards, so their far parts (Python) and the step loop share them."""
+    BI, BF = (a.copy() for a in problem.body_table)
+    buf, views = Buffer(), []
+    times = np.arange(n_steps + 1) * nm.dt
+    balance = problem.conserve_momenta and not problem.n_constraints
+    for i, (body, coords, sl) in enumerate(zip(problem.bodies, problem.coordinates, problem.slices)):
+        n, kind = body.n, body.table_kind
+        if kind == FRAME_BODY:
+            inertia = body.inertia
+            BF[i, MASS], BF[i, I02] = inertia.mass, inertia.I02
+            for column, a in zip((O_I0, O_S1, O_I03, O_I04, O_S2, O_S3), (inertia.I0, inertia.S1, inertia.I03,
+                                                                         inertia.I04, inertia.S2, inertia.S3)):
+                BI[i, column] = buf.add(a)
+            M_ff, K_ff, C_ff, K_spin = body._elastic_matrices
+            BI[i, O_M], BI[i, O_K], BI[i, O_C], BI[i, O_SPIN] = (buf.add(a) for a in (M_ff, K_ff, C_ff, K_spin))
+            BI[i, HAS_DAMPING], BI[i, HAS_SPIN] = C_ff.size > 0, K_spin.size > 0
+            BF[i, CENTRIFUGAL], BF[i, CORIOLIS] = body.terms["centrifugal"], body.terms["coriolis"]
+            BF[i, GX], BF[i, GY] = body.g
+            BI[i, O_POINTS], BI[i, O_SHAPES] = buf.add(body._points), buf.add(body._shapes)
+            frame_flags, torques = body._body_frame, body.torques
+            if balance and body.floating:
+                BI[i, BALANCED] = True
+                BI[i, O_MOMENTUM] = buf.add(body.momentum_matrix(Q[sl]) @ dQ[sl])
+                BI[i, O_RATE] = buf.add(body.momentum_rate(0.0, Q[sl]))
+        elif kind == LINEAR_FE:
+            BI[i, O_M], BI[i, O_K], BI[i, O_SHAPES] = buf.add(body.M), buf.add(body.K), buf.add(body.force_shapes())
+            frame_flags, torques = np.zeros(len(body.forces)), []
+        else:
+            BF[i, MASS], (BF[i, GX], BF[i, GY]) = body.mass, body.gravity
+            frame_flags, torques = np.zeros(len(body.forces)), []
+        forces, torque = load_table(body.forces, torques, times)
+        BI[i, FORCES] = len(body.forces)
+        BI[i, O_BODY_FRAME], BI[i, O_FORCE_TABLE], BI[i, O_TORQUE_TABLE] = (buf.add(a) for a in (frame_flags, forces,
+                                                                                              torque))
+        BI[i, O_INVERSE] = buf.add(np.zeros((n - body.n_border,) * 2))
+        if coords.convolution:
+            BI[i, CONVOLUTION] = True
+            BI[i, O_G], BI[i, O_GINV] = buf.add(coords.G), buf.add(coords.G_inverse)
+            BI[i, O_LAM], BI[i, O_KNOWN] = buf.add(coords.lam), buf.add(np.zeros(n - 3))
+            h = coords.history
+            if isinstance(h, RecursiveHistory):
+                BI[i, HISTORY], BI[i, ORDER] = STATE_SPACE, h.state.size
+                BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (buf.add(a) for a in (h.A, h.B, h.CA, h.state))
+            else:
+                BI[i, HISTORY], BI[i, NEAR], BI[i, CAPACITY] = FIR, h.near.shape[0], h.mu.shape[0]
+                BI[i, SEGMENTED] = bool(h.segments)
+                BI[i, O_NEAR], BI[i, O_MU], BI[i, O_ACC] = buf.add(h.near), buf.add(h.mu), buf.add(h.acc)
+                views.append((i, h))
+    F = buf.array()
+    for i, h in views:  # the history's buffers, now F's
+        h.mu = F[BI[i, O_MU]:BI[i, O_MU] + h.mu.size].reshape(h.mu.shape)
+        h.acc = F[BI[i, O_ACC]:BI[i, O_ACC] + h.acc.size].reshape(h.acc.shape)
+    return BI, BF, F, views
 
 
 @serial_blas()
 def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(), observe=None,
         progress=None):
-    """Integrate from t = 0 to ``duration``; ``observe(step, t, Q, dQ, ddQ)`` after each step.
+    """Integrate from t = 0 to ``duration``; ``observe(times, states)`` after the steps of each
+    call of the compiled loop (stepper.step_kernel), rows [Q, dQ, ddQ, multipliers].
 
     Joints are enforced at position level (index-3 Newmark, Eq. 27 with C(Q_{n+1}) = 0 in
     place of its acceleration form), so constraints do not drift. Returns statistics;
@@ -366,66 +319,46 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     for c, Qb, dQb, ddQb in zip(problem.coordinates, problem.split(Q), problem.split(dQ), problem.split(ddQ)):
         c.start(Qb, dQb, ddQb, nm, n_steps)
     if observe:
-        observe(0, 0.0, Q, dQ, ddQ)
-    m = problem.n_constraints
+        observe(np.zeros(1), np.concatenate([Q, dQ, ddQ, problem.multipliers])[None])
     # constraint rows and multipliers scaled like the inertia terms (conditioning)
     scale = nm.c_a * max(np.max(np.abs(np.diag(b.mass_matrix(Qb)))) for b, Qb in zip(problem.bodies, problem.split(Q)))
-    lam = problem.multipliers / scale
-    iterations, max_violation = 0, 0.0
-    newton_system = BorderedNewton(problem)
-    refreshed = 1  # the step whose iterate the frozen blocks are from
-    balance = MomentumBalance(problem, nm, 0.0, Q, dQ) if problem.conserve_momenta and not m else None
-    for step in range(1, n_steps + 1):
-        t = step * nm.dt
-        a_int, v_int = nm.history_terms(Q, dQ, ddQ)
-        Q_pred = nm.predictor(Q, dQ, ddQ)
-        x = [c.guess(Qp) for c, Qp in zip(problem.coordinates, problem.split(Q_pred))]
-        changes = []
-        for it in range(newton.max_iterations):
-            Qn = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
-            ddQn, dQn = nm.new_rates(Qn, a_int, v_int)
-            parts = list(zip(problem.coordinates, x, problem.split(Qn), problem.split(dQn), problem.split(ddQn)))
-            terms = [c.newton_terms(t, *p, nm) for c, *p in parts]
-            r = np.concatenate([tb[0] for tb in terms])
-            if (step == 1 and it == 0) or (it == newton.refresh_after and step - refreshed >= newton.refresh_interval):
-                newton_system.refresh(t, parts, nm)  # slow: refactor the frozen blocks
-                refreshed = step
-            C_Q = C_x = None
-            if m:
-                C_Q = problem.constraint_jacobian(t, Qn)
-                C_x = np.hstack([c.in_unknowns(C_Q[:, sl]) for c, sl in zip(problem.coordinates, problem.slices)])
-                r = np.concatenate([r + scale * C_Q.T @ lam, scale * problem.constraints(t, Qn)])
-            dx = newton_system.solve([tb[1:] for tb in terms], r, C_Q, C_x, scale)
-            iterations += 1
-            dxs = problem.split(dx[: problem.n])
-            x = [xb + d for xb, d in zip(x, dxs)]
-            lam = lam + dx[problem.n:]
-            change = max(np.max(np.abs(c.change(d)), initial=0.0) for c, d in zip(problem.coordinates, dxs))
-            changes.append(change)
-            if change <= newton.threshold(Qn):
-                break
-        else:
-            raise NewtonFailure(step, t, float(np.linalg.norm(r)), newton.max_iterations, changes,
-                                newton.threshold(Qn), float(np.max(np.abs(Qn))))
-        Q = np.concatenate([c.coordinates(xb) for c, xb in zip(problem.coordinates, x)])
-        ddQ, dQ = nm.new_rates(Q, a_int, v_int)
-        if balance:
-            dQ = balance.correct(t, Q, dQ)
-        if m:
-            C_Q = problem.constraint_jacobian(t, Q)
-            dQ, ddQ = project_rates(problem, t, Q, dQ, ddQ, C_Q)
-            # reactions consistent with the projected accelerations (second order in dt)
-            r = np.concatenate([c.residual(t, xb, *p) for c, xb, p in
-                                zip(problem.coordinates, x, zip(problem.split(Q), problem.split(dQ), problem.split(ddQ)))])
-            problem.multipliers = np.linalg.lstsq(C_Q.T, -r, rcond=None)[0]
-        for c, xb, Qb in zip(problem.coordinates, x, problem.split(Q)):
-            c.commit(xb, Qb)
-        if m:
-            max_violation = max(max_violation, float(np.max(np.abs(problem.constraints(t, Q)))))
-        if observe:
-            observe(step, t, Q, dQ, ddQ)
+    BI, BF, F, histories = _pack(problem, nm, n_steps, Q, dQ)
+    drive = np.array([drives(problem.joints, t) for t in np.arange(n_steps + 1) * nm.dt]).reshape(
+        n_steps + 1, len(problem.joints), 3)
+    settings = np.zeros(9)
+    settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
+              S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, scale,
+                                      newton.max_iterations, newton.refresh_after, newton.refresh_interval)
+    counters, values = np.zeros(5, dtype=np.int64), np.zeros(4)
+    counters[C_REFRESHED] = 1
+    changes = np.zeros(newton.max_iterations)
+    Q, dQ, ddQ, lam = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ, problem.multipliers / scale))
+    reactions = problem.multipliers.astype(float).copy()
+    out = np.empty((min(MAX_CHUNK, n_steps), 3 * problem.n + problem.n_constraints))
+    step, chunk = 1, 16
+    while step <= n_steps:
+        called = _time.perf_counter()
+        try:
+            advance(BI, BF, F, *problem.joint_table, drive, settings, Q, dQ, ddQ, lam, reactions, step,
+                    min(step + chunk, n_steps + 1), out, counters, values, changes)
+        finally:  # the steps done, also before a singular matrix's LinAlgError
+            done = int(counters[C_DONE])
+            problem.multipliers = reactions.copy()
+            if observe and done >= step:
+                observe(np.arange(step, done + 1) * nm.dt, out[:done + 1 - step])
+        if counters[C_FAILED]:
+            failed = int(counters[C_FAILED])
+            raise NewtonFailure(failed, failed * nm.dt, float(values[V_RESIDUAL]), newton.max_iterations,
+                                list(changes), float(values[V_THRESHOLD]), float(values[V_SCALE]))
+        for i, h in histories:
+            h.count = int(BI[i, COUNT])
+            h.far_update()
         if progress:
-            progress(step, n_steps)
+            progress(done, n_steps)
+        per_step = (_time.perf_counter() - called) / max(done + 1 - step, 1)
+        chunk = int(np.clip(CHUNK_SECONDS / max(per_step, 1e-9), 16, MAX_CHUNK))
+        step = done + 1
     wall = _time.perf_counter() - started
-    return {"steps": n_steps, "newton_iterations": iterations, "wall_s": wall,
-            "mean_iterations": iterations / n_steps, "max_constraint_violation": max_violation}
+    return {"steps": n_steps, "newton_iterations": int(counters[C_ITERATIONS]), "wall_s": wall,
+            "mean_iterations": int(counters[C_ITERATIONS]) / n_steps,
+            "max_constraint_violation": float(values[V_VIOLATION])}

@@ -1,15 +1,22 @@
 """Joints as constraint equations C(Q, t) = 0 with analytic Jacobians (paper Eq. 23-24).
 
-A joint is bound to a Problem (``bind``) to find its bodies' coordinate slices; then
-``value(t, Q)`` gives C, ``add_jacobian(out, t, Q)`` adds C_Q into its rows ``out`` (over
-all of Q, zero where it has no entries) and
-``time_derivatives(t)`` gives (C_t, C_tt) for drivers. Points on flexible bodies move with
-the deformation: their Jacobian includes the elastic coordinates (Eq. 9).
+A joint describes itself as one row of the joint table (stepper.tables) when a Problem is
+made: its kind, its body points and constants. The equations are evaluated by the compiled
+functions below over that table, for the Python callers (initial state, checks) and the step
+loop alike. Points on flexible bodies move with the deformation: their Jacobian includes the
+elastic coordinates (Eq. 9). Drivers take their prescribed angle, rate and acceleration from
+``drive`` (one row per joint), evaluated at the time asked for.
 """
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+from stepper.bodies import point_position_jacobian
+from stepper.compiled import kernel
+from stepper.tables import (ANGLE_DRIVER, FLOATING, J_A, J_ANGLE, J_B, J_KIND, J_NX, J_NY, J_ROW, J_THETA_A,
+                            J_THETA_B, J_X, J_Y, KIND, P_BODY, P_COLUMNS, P_SHAPE, POINT_ON_LINE, R0X, R0Y, REVOLUTE,
+                            SIZE, START, THETA0, WELD)
 
 
 @dataclass(frozen=True)
@@ -18,35 +25,8 @@ class BodyPoint:
     point: tuple = (0.0, 0.0)  # body-frame reference coordinates, m
 
 
-class _PointJoint:
-    """Shared machinery: inertial positions and Jacobians of body points."""
-
-    def bind(self, problem):
-        names = [b.name for b in problem.bodies]
-        self._where = []
-        for bp in self.points():
-            if bp.body not in names:
-                raise ValueError(f"joint {self.name!r} names unknown body {bp.body!r}; bodies: {names}")
-            i = names.index(bp.body)
-            body = problem.bodies[i]
-            self._where.append((body, problem.slices[i], body.point(*bp.point), np.zeros(body.n)))
-
-    def _position(self, k, Q):
-        body, sl, h, at_rest = self._where[k]
-        return body.point_state(h, Q[sl], at_rest, at_rest)[0]
-
-    def _add_point_jacobian(self, out, k, Q, sign=1.0, direction=None):
-        """out[:, body's columns] += sign * d(point k)/dQ, or its component along ``direction``."""
-        body, sl, h, _ = self._where[k]
-        J = body.point_jacobian(h, Q[sl])
-        out[:, sl] += sign * (J if direction is None else direction @ J)
-
-    def time_derivatives(self, t):
-        return np.zeros(self.n_eq), np.zeros(self.n_eq)
-
-
 @dataclass
-class Revolute(_PointJoint):
+class Revolute:
     """Point ``a`` coincides with point ``b`` of another body, or with ``ground`` (m)."""
 
     name: str
@@ -54,22 +34,17 @@ class Revolute(_PointJoint):
     b: BodyPoint | None = None
     ground: tuple = (0.0, 0.0)
     n_eq = 2
+    kind = REVOLUTE
 
     def points(self):
         return [self.a] if self.b is None else [self.a, self.b]
 
-    def value(self, t, Q):
-        other = np.asarray(self.ground, float) if self.b is None else self._position(1, Q)
-        return self._position(0, Q) - other
-
-    def add_jacobian(self, out, t, Q):
-        self._add_point_jacobian(out, 0, Q)
-        if self.b is not None:
-            self._add_point_jacobian(out, 1, Q, -1.0)
+    def constants(self):
+        return tuple(self.ground)
 
 
 @dataclass
-class PointOnLine(_PointJoint):
+class PointOnLine:
     """Slider: point ``a`` stays on the ground line through ``origin`` along ``direction``."""
 
     name: str
@@ -77,6 +52,7 @@ class PointOnLine(_PointJoint):
     origin: tuple = (0.0, 0.0)
     direction: tuple = (1.0, 0.0)
     n_eq = 1
+    kind = POINT_ON_LINE
 
     def __post_init__(self):
         d = np.asarray(self.direction, float)
@@ -87,11 +63,8 @@ class PointOnLine(_PointJoint):
     def points(self):
         return [self.a]
 
-    def value(self, t, Q):
-        return np.array([self.normal @ (self._position(0, Q) - np.asarray(self.origin, float))])
-
-    def add_jacobian(self, out, t, Q):
-        self._add_point_jacobian(out, 0, Q, direction=self.normal)
+    def constants(self):
+        return (*self.origin, *self.normal)
 
 
 @dataclass
@@ -104,26 +77,23 @@ class AngleDriver:
     rate: Callable[[float], float]
     acceleration: Callable[[float], float]
     n_eq = 1
+    kind = ANGLE_DRIVER
 
-    def bind(self, problem):
-        names = [b.name for b in problem.bodies]
-        if self.body not in names:
-            raise ValueError(f"driver {self.name!r} names unknown body {self.body!r}; bodies: {names}")
-        i = names.index(self.body)
-        self.index = problem.slices[i].start + 2  # theta of a floating or rigid body
+    def points(self):
+        return []
 
-    def value(self, t, Q):
-        return np.array([Q[self.index] - self.angle(t)])
+    def angle_bodies(self):
+        return [self.body]
 
-    def add_jacobian(self, out, t, Q):
-        out[0, self.index] += 1.0
+    def constants(self):
+        return ()
 
-    def time_derivatives(self, t):
-        return np.array([-self.rate(t)]), np.array([-self.acceleration(t)])
+    def drive(self, t):
+        return self.angle(t), self.rate(t), self.acceleration(t)
 
 
 @dataclass
-class Weld(_PointJoint):
+class Weld:
     """Point ``a`` coincides with point ``b`` and the frames keep the relative angle ``angle``
     (rad): a clamp, e.g. an appendage on a hub."""
 
@@ -132,24 +102,129 @@ class Weld(_PointJoint):
     b: BodyPoint
     angle: float = 0.0
     n_eq = 3
+    kind = WELD
 
     def points(self):
         return [self.a, self.b]
 
-    def bind(self, problem):
-        super().bind(problem)
-        names = [b.name for b in problem.bodies]
-        self._theta = [problem.slices[names.index(p.body)].start + 2 for p in (self.a, self.b)]
-        for p in (self.a, self.b):
-            if problem.bodies[names.index(p.body)].n_frame < 3:
-                raise ValueError(f"weld {self.name!r}: body {p.body!r} has no frame angle (a point mass?)")
+    def angle_bodies(self):
+        return [self.a.body, self.b.body]
 
-    def value(self, t, Q):
-        return np.concatenate([self._position(0, Q) - self._position(1, Q),
-                               [Q[self._theta[1]] - Q[self._theta[0]] - self.angle]])
+    def constants(self):
+        return (0.0, 0.0, 0.0, 0.0, self.angle)
 
-    def add_jacobian(self, out, t, Q):
-        self._add_point_jacobian(out[:2], 0, Q)
-        self._add_point_jacobian(out[:2], 1, Q, -1.0)
-        out[2, self._theta[1]] += 1.0
-        out[2, self._theta[0]] -= 1.0
+
+def joint_table(joints, bodies, starts):
+    """JI, JF, PI, PF, JN (stepper.tables) of ``joints`` on ``bodies`` whose coordinates start
+    at ``starts``; errors name the joint and the unknown body."""
+    names = [b.name for b in bodies]
+    JI, JF = np.zeros((len(joints), 6), dtype=np.int64), np.zeros((len(joints), 5))
+    PI, PF, shapes, offset = [], [], [], 0
+    row = 0
+    for j, joint in enumerate(joints):
+        JI[j, J_KIND], JI[j, J_ROW], JI[j, J_B] = joint.kind, row, -1
+        row += joint.n_eq
+        for column, bp in zip((J_A, J_B), joint.points()):
+            if bp.body not in names:
+                raise ValueError(f"joint {joint.name!r} names unknown body {bp.body!r}; bodies: {names}")
+            body = bodies[names.index(bp.body)]
+            h = body.point(*bp.point)
+            JI[j, column] = len(PI)
+            PI.append((names.index(bp.body), offset, h.N.shape[1]))
+            PF.append(h.p0)
+            shapes.append(np.ascontiguousarray(h.N, float).ravel())
+            offset += h.N.size
+        for column, name in zip((J_THETA_A, J_THETA_B), getattr(joint, "angle_bodies", lambda: [])()):
+            if name not in names:
+                raise ValueError(f"driver {joint.name!r} names unknown body {name!r}; bodies: {names}")
+            if bodies[names.index(name)].n_frame < 3:
+                raise ValueError(f"joint {joint.name!r}: body {name!r} has no frame angle (a point mass?)")
+            JI[j, column] = starts[names.index(name)] + 2
+        constants = joint.constants()
+        JF[j, :len(constants)] = constants
+    return (JI, JF, np.array(PI, dtype=np.int64).reshape(-1, 3), np.array(PF, float).reshape(-1, 2),
+            np.concatenate(shapes) if shapes else np.zeros(0))
+
+
+def drives(joints, t) -> np.ndarray:
+    """Per joint, a driver's prescribed (angle, rate, acceleration) at t (zero for the others)."""
+    out = np.zeros((len(joints), 3))
+    for j, joint in enumerate(joints):
+        if joint.kind == ANGLE_DRIVER:
+            out[j] = joint.drive(t)
+    return out
+
+
+@kernel
+def _point(BI, BF, PI, PF, JN, p, Q):
+    """A joint point's inertial position (2,) and Jacobian over its body's coordinates (2, n)."""
+    b, o = PI[p, P_BODY], PI[p, P_SHAPE]
+    s, n = BI[b, START], BI[b, SIZE]
+    N = JN[o:o + 2 * PI[p, P_COLUMNS]].reshape((2, PI[p, P_COLUMNS]))
+    R0 = np.array([BF[b, R0X], BF[b, R0Y]])
+    return point_position_jacobian(BI[b, KIND], BI[b, FLOATING] != 0, BF[b, THETA0], R0, PF[p], N, Q[s:s + n])
+
+
+@kernel
+def constraint_values(BI, BF, JI, JF, PI, PF, JN, drive, Q, C):
+    """C(Q, t) of every joint into C (m,)."""
+    for j in range(JI.shape[0]):
+        kind, row = JI[j, J_KIND], JI[j, J_ROW]
+        if kind == ANGLE_DRIVER:
+            C[row] = Q[JI[j, J_THETA_A]] - drive[j, 0]
+            continue
+        ra = _point(BI, BF, PI, PF, JN, JI[j, J_A], Q)[0]
+        if kind == POINT_ON_LINE:
+            C[row] = JF[j, J_NX] * (ra[0] - JF[j, J_X]) + JF[j, J_NY] * (ra[1] - JF[j, J_Y])
+            continue
+        if JI[j, J_B] < 0:
+            C[row], C[row + 1] = ra[0] - JF[j, J_X], ra[1] - JF[j, J_Y]
+        else:
+            rb = _point(BI, BF, PI, PF, JN, JI[j, J_B], Q)[0]
+            C[row], C[row + 1] = ra[0] - rb[0], ra[1] - rb[1]
+        if kind == WELD:
+            C[row + 2] = Q[JI[j, J_THETA_B]] - Q[JI[j, J_THETA_A]] - JF[j, J_ANGLE]
+
+
+@kernel
+def constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Q, C_Q):
+    """C_Q (m x n) of every joint into the zeroed C_Q."""
+    for j in range(JI.shape[0]):
+        kind, row = JI[j, J_KIND], JI[j, J_ROW]
+        if kind == ANGLE_DRIVER:
+            C_Q[row, JI[j, J_THETA_A]] += 1.0
+            continue
+        for point, sign in ((JI[j, J_A], 1.0), (JI[j, J_B], -1.0)):
+            if point < 0:
+                continue
+            J = _point(BI, BF, PI, PF, JN, point, Q)[1]
+            s = BI[PI[point, P_BODY], START]
+            if kind == POINT_ON_LINE:
+                C_Q[row, s:s + J.shape[1]] += JF[j, J_NX] * J[0] + JF[j, J_NY] * J[1]
+            else:
+                C_Q[row:row + 2, s:s + J.shape[1]] += sign * J
+        if kind == WELD:
+            C_Q[row + 2, JI[j, J_THETA_B]] += 1.0
+            C_Q[row + 2, JI[j, J_THETA_A]] -= 1.0
+
+
+@kernel
+def constraint_time_derivatives(JI, drive, m):
+    """(C_t, C_tt), nonzero in the drivers' rows."""
+    C_t, C_tt = np.zeros(m), np.zeros(m)
+    for j in range(JI.shape[0]):
+        if JI[j, J_KIND] == ANGLE_DRIVER:
+            C_t[JI[j, J_ROW]], C_tt[JI[j, J_ROW]] = -drive[j, 1], -drive[j, 2]
+    return C_t, C_tt
+
+
+@kernel
+def constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m):
+    """tau of Eq. 26: C_Q Qdd = tau = -C_tt - (d C_Q/dt) Qdot, the Jacobian's rate by
+    central differences along Qdot."""
+    C_tt = constraint_time_derivatives(JI, drive, m)[1]
+    h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
+    plus, minus = np.zeros((m, Q.size)), np.zeros((m, Q.size))
+    constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Q + h * dQ, plus)
+    constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Q - h * dQ, minus)
+    return -C_tt - ((plus - minus) / (2 * h)) @ dQ

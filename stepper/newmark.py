@@ -3,6 +3,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stepper.compiled import kernel
+
 
 @dataclass(frozen=True)
 class Newmark:
@@ -28,16 +30,30 @@ class Newmark:
         return self.gamma / (self.beta * self.dt)
 
     def history_terms(self, q, v, a):
-        """Eq. 19: the parts of the new acceleration and velocity known from step n."""
-        b, g, dt = self.beta, self.gamma, self.dt
-        a_int = -q / (b * dt**2) - v / (b * dt) - (1 / (2 * b) - 1) * a
-        v_int = -q * g / (b * dt) + (1 - g / b) * v + (1 - g / (2 * b)) * a * dt
-        return a_int, v_int
+        return history_terms(q, v, a, self.dt, self.beta, self.gamma)
 
     def new_rates(self, q_new, a_int, v_int):
-        """Eq. 19: acceleration and velocity at step n+1 from its displacement."""
-        return self.c_a * q_new + a_int, self.c_v * q_new + v_int
+        return new_rates(q_new, a_int, v_int, self.dt, self.beta, self.gamma)
 
     def predictor(self, q, v, a) -> np.ndarray:
-        """Displacement guess for step n+1 with zero new acceleration increment (a_{n+1} = a_n)."""
-        return q + self.dt * v + self.dt**2 * 0.5 * a
+        return predictor(q, v, a, self.dt)
+
+
+@kernel
+def history_terms(q, v, a, dt, b, g):
+    """Eq. 19: the parts of the new acceleration and velocity known from step n."""
+    a_int = -q / (b * dt**2) - v / (b * dt) - (1 / (2 * b) - 1) * a
+    v_int = -q * g / (b * dt) + (1 - g / b) * v + (1 - g / (2 * b)) * a * dt
+    return a_int, v_int
+
+
+@kernel
+def new_rates(q_new, a_int, v_int, dt, b, g):
+    """Eq. 19: acceleration and velocity at step n+1 from its displacement."""
+    return q_new / (b * dt**2) + a_int, g / (b * dt) * q_new + v_int
+
+
+@kernel
+def predictor(q, v, a, dt):
+    """Displacement guess for step n+1 with zero new acceleration increment (a_{n+1} = a_n)."""
+    return q + dt * v + dt**2 * 0.5 * a

@@ -23,8 +23,8 @@ class PointSensor:
 
 @dataclass
 class Recorder:
-    """Collects the run's states from the integrator's ``observe`` callback (time, Q, dQ, ddQ
-    and the joint multipliers) into a buffer and derives the recorded series from a full
+    """Collects the run's states from the integrator's ``observe`` callback (times, and rows of
+    Q, dQ, ddQ and the joint multipliers) into a buffer and derives the recorded series from a full
     buffer, or when asked, each body's in one call over the buffered states (bodies'
     ``observables`` and ``point_states``): the step loop only copies its state."""
 
@@ -51,18 +51,24 @@ class Recorder:
         self.configurations = {name: ([], []) for name in self.bodies}
         self._pending_times = sorted(self.configuration_times)
 
-    def __call__(self, step, t, Q, dQ, ddQ):
-        if self.buffered == self.buffer.shape[0]:
-            self._derive()
-        row, c = self.buffer[self.buffered], self.columns
-        row[0], row[c["Q"]], row[c["dQ"]], row[c["ddQ"]], row[c["multipliers"]] = t, Q, dQ, ddQ, self.problem.multipliers
-        self.count += 1
-        self.buffered += 1
-        while self._pending_times and t >= self._pending_times[0] - 1e-12:
-            self._pending_times.pop(0)
+    def __call__(self, times, states):
+        """Record states (rows [Q, dQ, ddQ, multipliers]) at ``times`` (s)."""
+        at = 0
+        while at < len(times):
+            if self.buffered == self.buffer.shape[0]:
+                self._derive()
+            k = min(len(times) - at, self.buffer.shape[0] - self.buffered)
+            self.buffer[self.buffered:self.buffered + k, 0] = times[at:at + k]
+            self.buffer[self.buffered:self.buffered + k, 1:] = states[at:at + k]
+            self.count += k
+            self.buffered += k
+            at += k
+        n = self.problem.n
+        while self._pending_times and times[-1] >= self._pending_times[0] - 1e-12:
+            i = int(np.argmax(np.asarray(times) >= self._pending_times.pop(0) - 1e-12))
             for name, (body, sl) in self.bodies.items():
-                self.configurations[name][0].append(t)
-                self.configurations[name][1].append(body.nodal_positions(Q[sl]))
+                self.configurations[name][0].append(times[i])
+                self.configurations[name][1].append(body.nodal_positions(states[i, :n][sl]))
 
     def _derive(self):
         """The series of the buffered states, appended to ``derived``; empties the buffer."""

@@ -22,24 +22,27 @@ BODY = ROOT / "data" / "bodies" / "coupler-8el-k5.h5"
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
-def test_signal_ends_the_run_after_the_current_step_with_the_file_written(tmp_path, monkeypatch, signum):
+def test_signal_ends_the_run_after_the_current_steps_with_the_file_written(tmp_path, monkeypatch, signum):
+    """The compiled step loop returns to Python every few tens of ms (CHUNK_SECONDS); the signal
+    is acted on there, with every finished step recorded."""
     ex = paper_slider_crank(read_body(BODY), "ffr-reduced", 1e-4, 0.05)
     stop_at, record = 37, Recorder.__call__
 
-    def record_then_signal(self, step, t, Q, dQ, ddQ):  # the signal arrives during step 37
-        record(self, step, t, Q, dQ, ddQ)
-        if step == stop_at:
+    def record_then_signal(self, times, states):  # the signal arrives once step 37 is done
+        record(self, times, states)
+        if times[0] <= stop_at * 1e-4 <= times[-1] + 1e-12:
             os.kill(os.getpid(), signum)
 
     monkeypatch.setattr(Recorder, "__call__", record_then_signal)
     out = tmp_path / "r.h5"
     with pytest.raises(Interrupted) as info:
         simulate(ex.problem, Newmark(1e-4), 0.05, ex.sensors, out=out, show_progress=False)
-    assert info.value.exit_code == 128 + signum and info.value.steps == stop_at
+    steps = info.value.steps
+    assert info.value.exit_code == 128 + signum and stop_at <= steps < 500
     with h5py.File(out) as f:
         assert not f.attrs["complete"] and signal.Signals(signum).name in f.attrs["error"]
-        assert f["time"].shape == (stop_at + 1,)  # the initial state and every finished step
-        assert np.isclose(f["time"][-1], stop_at * 1e-4)
+        assert f["time"].shape == (steps + 1,)  # the initial state and every finished step
+        assert np.allclose(f["time"], np.arange(steps + 1) * 1e-4, rtol=0, atol=1e-12)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.h5"]  # no temporary file left
 
 

@@ -261,24 +261,32 @@ def test_the_reduction_refuses_more_stations_than_nodes():
 
 
 def test_a_singular_newton_matrix_during_the_run_is_a_newton_failure(monkeypatch):
-    """numpy's LinAlgError from a step becomes a NewtonFailure with the step: the steps done
-    are kept and the run is marked incomplete (what the CLI reports in one line)."""
+    """A singular matrix in the compiled step loop raises numpy's LinAlgError; from a step it
+    becomes a NewtonFailure with the step: the steps done are kept and the run is marked
+    incomplete (what the CLI reports in one line)."""
     import stepper.integrator as integrator
+    from stepper.bordered_newton import bordered_solve
     from stepper.integrator import NewtonFailure
+    from stepper.tables import BI_COLUMNS, BORDER, SIZE
 
+    BI = np.zeros((1, BI_COLUMNS), dtype=np.int64)
+    BI[0, SIZE] = BI[0, BORDER] = 3  # a rigid body whose frame block is singular
+    with pytest.raises(np.linalg.LinAlgError):
+        bordered_solve(BI, np.zeros(1), np.ones(3), [np.zeros((3, 3))], [np.zeros((3, 0))], [np.zeros((0, 3))],
+                       np.zeros((0, 3)), np.zeros((0, 3)), 1.0)
     s = parse_scene(scene(), "ok.toml")
     problem, sensors = build(s)
-    solve, calls = np.linalg.solve, []
+    advance = integrator.advance
 
-    def failing(A, b):  # the Newton solve of the third step fails
-        calls.append(1)
-        if len(calls) > 2 and A.shape[0] == 3:
+    def failing(*args):  # the third step's solve fails
+        last, counters = args[16], args[18]
+        advance(*args[:16], min(last, 3), *args[17:])
+        if counters[0] == 2:
             raise np.linalg.LinAlgError("Singular matrix")
-        return solve(A, b)
 
-    monkeypatch.setattr(integrator.np.linalg, "solve", failing)
+    monkeypatch.setattr(integrator, "advance", failing)
     out = simulate(problem, s.newmark, 0.01, sensors, show_progress=False, raise_on_failure=False)
     assert not out.complete and "singular at step" in out.error and "Fix:" in out.error
-    assert out.recorder.arrays()["time"].size == out.stats["failed_step"]
+    assert out.stats["failed_step"] == 3 and out.recorder.arrays()["time"].size == 3
     with pytest.raises(NewtonFailure, match="singular"):
         simulate(problem, s.newmark, 0.01, sensors, show_progress=False)

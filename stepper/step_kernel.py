@@ -1,0 +1,377 @@
+"""The step loop of stepper.integrator.run, compiled: for steps [first, last) of a Problem laid
+out as tables (stepper.tables), Newmark's predictor, Newton's iterations with the bordered
+solve, the momentum balance or the rate projection, the history commit and the recorded
+state, in one call. Python is re-entered between calls only, for the far part of a
+partitioned history (its FFT blocks), progress and the recorder.
+
+Each formula is the one the Python side uses: the bodies' terms (stepper.floating_frame,
+stepper.bodies), the joints' equations (stepper.joints), Newmark's rule (stepper.newmark), the
+history sums (stepper.history) and the bordered elimination (stepper.bordered_newton).
+"""
+import numpy as np
+
+from stepper import floating_frame as ff
+from stepper.bodies import applied_forces, linear_fe_residual, point_mass_residual
+from stepper.bordered_newton import bordered_solve
+from stepper.compiled import kernel
+from stepper.history import advance_state, near_history
+from stepper.joints import constraint_acceleration_rhs, constraint_jacobian, constraint_time_derivatives, \
+    constraint_values
+from stepper.newmark import history_terms, new_rates, predictor
+from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FLOATING, FORCES,
+                            FRAME, FRAME_BODY, GX, GY, HAS_DAMPING, HAS_SPIN, HISTORY, I02, KIND, LINEAR_FE, MASS,
+                            NEAR, O_A, O_ACC, O_B, O_BODY_FRAME, O_C, O_CA, O_FORCE_TABLE, O_G, O_GINV, O_I0, O_I03,
+                            O_I04, O_INVERSE, O_K, O_KNOWN, O_LAM, O_M, O_MOMENTUM, O_MU, O_NEAR, O_POINTS, O_RATE,
+                            O_S1, O_S2, O_S3, O_SHAPES, O_SPIN, O_STATE, O_TORQUE_TABLE, ORDER, POINT_MASS,
+                            SEGMENTED, SIZE, START, THETA0)
+
+# settings (float array): Newmark's dt, beta, gamma; Newton's tolerance, relative tolerance,
+# constraint scale, iteration limit, refresh_after, refresh_interval
+S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL = \
+    range(9)
+# counters (int array), read and written: last step done, Newton iterations, step of the frozen
+# blocks, failed step (0: none), iterations of the failed step
+C_DONE, C_ITERATIONS, C_REFRESHED, C_FAILED, C_FAILED_ITERATIONS = range(5)
+# values (float array), written: largest constraint violation, and of a failed step its residual
+# norm, convergence threshold and coordinate scale
+V_VIOLATION, V_RESIDUAL, V_THRESHOLD, V_SCALE = range(4)
+
+
+@kernel
+def _vector(F, o, n):
+    return F[o:o + n]
+
+
+@kernel
+def _matrix(F, o, rows, columns):
+    return F[o:o + rows * columns].reshape((rows, columns))
+
+
+@kernel
+def _inertia(BI, BF, F, b):
+    """The inertia arrays of a frame body (stepper.body_file.Inertia.arrays)."""
+    n = BI[b, SIZE] - 3
+    return (BF[b, MASS], _vector(F, BI[b, O_I0], 2), _matrix(F, BI[b, O_S1], 2, n), BF[b, I02],
+            _vector(F, BI[b, O_I03], n), _vector(F, BI[b, O_I04], n), _matrix(F, BI[b, O_S2], n, n),
+            _matrix(F, BI[b, O_S3], n, n))
+
+
+@kernel
+def _frame(BI, BF, b, Qb):
+    """Angle and elastic coordinates at which the kinematics are evaluated (frozen if linear)."""
+    if BI[b, FLOATING]:
+        return Qb[2], Qb[3:].copy()
+    return BF[b, THETA0], np.zeros(Qb.size - 3)
+
+
+@kernel
+def _forces(BI, F, b, step, theta):
+    """Point forces (inertial, N) and torque (N m) of body b at a step, from its load table."""
+    k = BI[b, FORCES]
+    nominal = _matrix(F, BI[b, O_FORCE_TABLE] + step * 2 * k, k, 2)
+    return applied_forces(nominal, _vector(F, BI[b, O_BODY_FRAME], k), theta), F[BI[b, O_TORQUE_TABLE] + step]
+
+
+@kernel
+def _generalized_force(BI, BF, F, b, step, Qb):
+    """Q_e of a frame body (stepper.floating_frame._generalized_force) at a step."""
+    mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
+    n, k = Qb.size - 3, BI[b, FORCES]
+    theta, q = _frame(BI, BF, b, Qb)
+    forces, torque = _forces(BI, F, b, step, Qb[2])
+    points = _matrix(F, BI[b, O_POINTS], k, 2)
+    shapes = F[BI[b, O_SHAPES]:BI[b, O_SHAPES] + k * 2 * n].reshape((k, 2, n))
+    return ff._generalized_force(mass, I0, S1, I02, I03, I04, S2, S3, theta, q, points, shapes, forces, torque,
+                                 np.array([BF[b, GX], BF[b, GY]]))
+
+
+@kernel
+def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v):
+    """Residual of body b and Newton's matrix in its frame rows and columns (frame-frame,
+    frame-elastic over the unknowns, elastic-frame), as the bodies' newton_terms."""
+    n = BI[b, SIZE]
+    if BI[b, KIND] == LINEAR_FE:
+        k = BI[b, FORCES]
+        forces = _forces(BI, F, b, step, 0.0)[0]
+        shapes = F[BI[b, O_SHAPES]:BI[b, O_SHAPES] + k * 2 * n].reshape((k, 2, n))
+        r = linear_fe_residual(_matrix(F, BI[b, O_M], n, n), _matrix(F, BI[b, O_K], n, n), shapes, forces, Qb, ddQb)
+        return r, np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0))
+    if BI[b, KIND] == POINT_MASS:
+        forces = _forces(BI, F, b, step, 0.0)[0]
+        r = point_mass_residual(BF[b, MASS], np.array([BF[b, GX], BF[b, GY]]), forces, ddQb)
+        return r, c_a * BF[b, MASS] * np.eye(2), np.zeros((2, 0)), np.zeros((0, 2))
+    ne = n - 3
+    mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
+    damping = _matrix(F, BI[b, O_C], ne, ne) if BI[b, HAS_DAMPING] else np.zeros((0, 0))
+    spin = _matrix(F, BI[b, O_SPIN], ne, ne) if BI[b, HAS_SPIN] else np.zeros((0, 0))
+    coupling = xb[3:].copy() if BI[b, CONVOLUTION] else np.zeros(0)
+    theta, q = _frame(BI, BF, b, Qb)
+    Q_e = _generalized_force(BI, BF, F, b, step, Qb)
+    r, J_bb, J_be, J_eb = ff._newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, _matrix(F, BI[b, O_M], ne, ne),
+                                           _matrix(F, BI[b, O_K], ne, ne), damping, spin, BI[b, FLOATING] != 0,
+                                           BF[b, CENTRIFUGAL], BF[b, CORIOLIS], theta, q, Qb, dQb, ddQb, coupling,
+                                           Q_e, c_a, c_v)
+    if BI[b, CONVOLUTION]:
+        J_be = J_be @ _matrix(F, BI[b, O_G], ne, ne)  # over lambda (Eq. 20)
+    return r, J_bb, J_be, J_eb
+
+
+@kernel
+def _elastic_block(BI, BF, F, b, dQb, c_a, c_v):
+    """The elastic block of c_a M + c_v D + K; in floating IBS over lambda (Eq. 20): for
+    Newmark-consistent IRFs (M_ff/(beta dt^2) + K_ff) H_1 dt/2 = I, plus the spin terms through G."""
+    n = BI[b, SIZE]
+    if BI[b, KIND] == LINEAR_FE:
+        return c_a * _matrix(F, BI[b, O_M], n, n) + _matrix(F, BI[b, O_K], n, n)
+    ne = n - 3
+    if BI[b, CONVOLUTION]:
+        J = np.zeros((ne, ne))
+    else:
+        J = c_a * _matrix(F, BI[b, O_M], ne, ne) + _matrix(F, BI[b, O_K], ne, ne)
+        if BI[b, HAS_DAMPING]:
+            J += c_v * _matrix(F, BI[b, O_C], ne, ne)
+    if BF[b, CORIOLIS] != 0.0:
+        J -= c_v * 2 * dQb[2] * _matrix(F, BI[b, O_S3], ne, ne)
+    if BI[b, HAS_SPIN]:
+        J += dQb[2] ** 2 * _matrix(F, BI[b, O_SPIN], ne, ne)
+    if BI[b, CONVOLUTION]:
+        J = J @ _matrix(F, BI[b, O_G], ne, ne)
+        for i in range(ne):
+            J[i, i] += 1.0
+    return J
+
+
+@kernel
+def _coordinates(BI, F, x):
+    """Q from the unknowns: q_f = q underline + G lambda in floating IBS (Eq. 17)."""
+    Q = x.copy()
+    for b in range(BI.shape[0]):
+        if BI[b, CONVOLUTION]:
+            s, ne = BI[b, START], BI[b, SIZE] - 3
+            Q[s + 3:s + 3 + ne] = _vector(F, BI[b, O_KNOWN], ne) + _matrix(F, BI[b, O_G], ne, ne) @ x[s + 3:s + 3 + ne]
+    return Q
+
+
+@kernel
+def _prepare_histories(BI, F, Q_pred, x):
+    """q underline = history + G lambda_n (Eq. 18) of each convolution body, and the lambda that
+    puts q_f at the predictor as the first iterate (least squares where H_1 is singular)."""
+    for b in range(BI.shape[0]):
+        if not BI[b, CONVOLUTION]:
+            continue
+        s, ne = BI[b, START], BI[b, SIZE] - 3
+        if BI[b, HISTORY] == FIR:
+            B = BI[b, NEAR]
+            capacity = BI[b, CAPACITY]
+            near = F[BI[b, O_NEAR]:BI[b, O_NEAR] + B * ne * ne].reshape((B, ne, ne))
+            mu = _matrix(F, BI[b, O_MU], capacity, ne)
+            acc = _matrix(F, BI[b, O_ACC], capacity + 2, ne)
+            history = near_history(near, mu, acc, BI[b, COUNT])
+        else:
+            r = BI[b, ORDER]
+            history = _matrix(F, BI[b, O_CA], ne, r) @ _vector(F, BI[b, O_STATE], r)
+        known = _vector(F, BI[b, O_KNOWN], ne)
+        known[:] = history + _matrix(F, BI[b, O_G], ne, ne) @ _vector(F, BI[b, O_LAM], ne)
+        x[s + 3:s + 3 + ne] = _matrix(F, BI[b, O_GINV], ne, ne) @ (Q_pred[s + 3:s + 3 + ne] - known)
+
+
+@kernel
+def _commit_histories(BI, F, x, dt):
+    """Push mu_n = (lambda_n + lambda_{n+1}) dt/2 into each history (Eq. 18); True when a
+    partitioned history completed an input block (its far part is Python's)."""
+    block_done = False
+    for b in range(BI.shape[0]):
+        if not BI[b, CONVOLUTION]:
+            continue
+        s, ne = BI[b, START], BI[b, SIZE] - 3
+        lam = _vector(F, BI[b, O_LAM], ne)
+        mu = (lam + x[s + 3:s + 3 + ne]) * dt / 2
+        lam[:] = x[s + 3:s + 3 + ne]
+        if BI[b, HISTORY] == FIR:
+            F[BI[b, O_MU] + BI[b, COUNT] * ne:BI[b, O_MU] + (BI[b, COUNT] + 1) * ne] = mu
+        else:
+            r = BI[b, ORDER]
+            state = _vector(F, BI[b, O_STATE], r)
+            state[:] = advance_state(_matrix(F, BI[b, O_A], r, r), _matrix(F, BI[b, O_B], r, ne), state.copy(), mu)
+        BI[b, COUNT] += 1
+        if BI[b, SEGMENTED] and BI[b, COUNT] % BI[b, NEAR] == 0:
+            block_done = True
+    return block_done
+
+
+@kernel
+def _change(BI, F, dx):
+    """The largest coordinate change of a Newton increment (lambda's through G)."""
+    change = 0.0
+    for b in range(BI.shape[0]):
+        s, n = BI[b, START], BI[b, SIZE]
+        if BI[b, CONVOLUTION]:
+            ne = n - 3
+            change = max(change, np.max(np.abs(dx[s:s + 3])),
+                         np.max(np.abs(_matrix(F, BI[b, O_G], ne, ne) @ dx[s + 3:s + n])) if ne else 0.0)
+        elif n:
+            change = max(change, np.max(np.abs(dx[s:s + n])))
+    return change
+
+
+@kernel
+def _in_unknowns(BI, F, C_Q):
+    """Constraint Jacobian over the unknowns: a convolution body's columns through G."""
+    C_x = C_Q.copy()
+    for b in range(BI.shape[0]):
+        if BI[b, CONVOLUTION]:
+            s, ne = BI[b, START], BI[b, SIZE] - 3
+            C_x[:, s + 3:s + 3 + ne] = np.ascontiguousarray(C_Q[:, s + 3:s + 3 + ne]) @ _matrix(F, BI[b, O_G], ne, ne)
+    return C_x
+
+
+@kernel
+def _balance_momenta(BI, BF, F, step, Q, dQ, dt):
+    """Free floating bodies: frame velocities corrected so that linear and angular momentum
+    change by exactly the trapezoidal impulse of the external loads (Hairer, Lubich & Wanner,
+    IV.4): Newmark's rule conserves neither on Eq. 12. Each body keeps its last momentum and
+    load rate."""
+    for b in range(BI.shape[0]):
+        if not BI[b, BALANCED]:
+            continue
+        s, n = BI[b, START], BI[b, SIZE]
+        Qb = Q[s:s + n]
+        mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
+        rows = ff._mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, Qb[2], Qb[3:].copy())
+        Pi = ff._momentum_matrix(rows, I0, S1, Qb)
+        rate = ff.momentum_rate(_generalized_force(BI, BF, F, b, step, Qb), Qb)
+        momentum, last_rate = _vector(F, BI[b, O_MOMENTUM], 3), _vector(F, BI[b, O_RATE], 3)
+        dQ[s:s + 3] += np.linalg.solve(np.ascontiguousarray(Pi[:, :3]),
+                                       momentum + dt / 2 * (last_rate + rate) - Pi @ dQ[s:s + n])
+        momentum[:] = Pi @ dQ[s:s + n]
+        last_rate[:] = rate
+
+
+@kernel
+def frame_mass(BI, BF, F, Q):
+    """The mass matrix's block over the frame coordinates (R, theta; a point mass's R; all of a
+    linear FE model's), and those coordinates' indices."""
+    size = 0
+    for b in range(BI.shape[0]):
+        size += BI[b, FRAME]
+    M, index, at = np.zeros((size, size)), np.empty(size, np.int64), 0
+    for b in range(BI.shape[0]):
+        s, n, nf = BI[b, START], BI[b, SIZE], BI[b, FRAME]
+        for i in range(nf):
+            index[at + i] = s + i
+        if BI[b, KIND] == FRAME_BODY:
+            mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
+            theta, q = _frame(BI, BF, b, Q[s:s + n])
+            M[at:at + 3, at:at + 3] = ff._mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q)[:, :3]
+        elif BI[b, KIND] == LINEAR_FE:
+            M[at:at + n, at:at + n] = _matrix(F, BI[b, O_M], n, n)
+        else:
+            M[at, at] = M[at + 1, at + 1] = BF[b, MASS]
+        at += nf
+    return M, index
+
+
+@kernel
+def _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q):
+    """Mass-orthogonal projection of the frame velocities and accelerations onto the
+    constraints' first and second derivatives (Eq. 24, 25), after each step (Bayo & Ledesma
+    1996). Index-3 Newmark with gamma = 1/2 leaves the velocity constraint violated by an
+    undamped, sign-flipping error that shows as energy error; this removes it. Elastic
+    rates are left alone: in floating IBS they belong to the convolution."""
+    m = C_Q.shape[0]
+    M, f = frame_mass(BI, BF, F, Q)
+    C_t = constraint_time_derivatives(JI, drive, m)[0]
+    Cf = np.empty((m, f.size))
+    for i in range(f.size):
+        Cf[:, i] = C_Q[:, f[i]]
+    MinvCT = np.linalg.solve(M, np.ascontiguousarray(Cf.T))
+    S = Cf @ MinvCT
+    dQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ dQ + C_t)
+    tau = constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m)
+    ddQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ ddQ - tau)
+
+
+@kernel
+def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, reactions, first, last, out,
+            counters, values, changes):
+    """Steps first .. last - 1 from the state (Q, dQ, ddQ) of step first - 1, in place. ``lam``:
+    the scaled multipliers of Newton's unknowns; ``reactions`` the joints' multipliers; ``drives``
+    the drivers' (angle, rate, acceleration) per step; ``out`` rows [Q, dQ, ddQ, reactions] per
+    step done. Returns at ``last``, at a failed step (counters[C_FAILED]) or after a step that
+    completed a partitioned history's input block."""
+    dt, beta, gamma = settings[S_DT], settings[S_BETA], settings[S_GAMMA]
+    scale = settings[S_SCALE]
+    c_a, c_v = 1.0 / (beta * dt**2), gamma / (beta * dt)
+    n, m, nb = Q.size, lam.size, BI.shape[0]
+    for step in range(first, last):
+        drive = drives[step]
+        a_int, v_int = history_terms(Q, dQ, ddQ, dt, beta, gamma)
+        x = predictor(Q, dQ, ddQ, dt)
+        _prepare_histories(BI, F, x.copy(), x)
+        r = np.zeros(n + m)
+        converged, threshold, Qn = False, 0.0, x
+        for it in range(int(settings[S_MAX_ITERATIONS])):
+            Qn = _coordinates(BI, F, x)
+            ddQn, dQn = new_rates(Qn, a_int, v_int, dt, beta, gamma)
+            J_bb = [np.zeros((0, 0)) for _ in range(nb)]
+            J_be = [np.zeros((0, 0)) for _ in range(nb)]
+            J_eb = [np.zeros((0, 0)) for _ in range(nb)]
+            for b in range(nb):
+                s, nn = BI[b, START], BI[b, SIZE]
+                r_b, J_bb[b], J_be[b], J_eb[b] = _body_terms(BI, BF, F, b, step, Qn[s:s + nn], dQn[s:s + nn],
+                                                             ddQn[s:s + nn], x[s:s + nn], c_a, c_v)
+                r[s:s + nn] = r_b
+            if (step == 1 and it == 0) or (it == int(settings[S_REFRESH_AFTER]) and
+                                           step - counters[C_REFRESHED] >= int(settings[S_REFRESH_INTERVAL])):
+                for b in range(nb):  # slow: refactor the frozen blocks
+                    ne = BI[b, SIZE] - BI[b, BORDER]
+                    if ne:
+                        s = BI[b, START]
+                        inverse = np.linalg.inv(_elastic_block(BI, BF, F, b, dQn[s:s + BI[b, SIZE]], c_a, c_v))
+                        F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + ne * ne] = inverse.ravel()
+                counters[C_REFRESHED] = step
+            C_Q = np.zeros((m, n))
+            if m:
+                constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Qn, C_Q)
+                C = np.zeros(m)
+                constraint_values(BI, BF, JI, JF, PI, PF, JN, drive, Qn, C)
+                r[:n] += scale * (C_Q.T @ lam)
+                r[n:] = scale * C
+            dx = bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, _in_unknowns(BI, F, C_Q), scale)
+            counters[C_ITERATIONS] += 1
+            x += dx[:n]
+            lam += dx[n:]
+            change = _change(BI, F, dx)
+            changes[it] = change
+            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * np.max(np.abs(Qn))
+            if change <= threshold:
+                converged = True
+                break
+        if not converged:
+            counters[C_FAILED], counters[C_FAILED_ITERATIONS] = step, int(settings[S_MAX_ITERATIONS])
+            values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
+            values[V_SCALE] = np.max(np.abs(Qn))
+            return
+        Q[:] = _coordinates(BI, F, x)
+        ddQ[:], dQ[:] = new_rates(Q, a_int, v_int, dt, beta, gamma)
+        _balance_momenta(BI, BF, F, step, Q, dQ, dt)
+        if m:
+            C_Q = np.zeros((m, n))
+            constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Q, C_Q)
+            _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q)
+            # reactions consistent with the projected accelerations (second order in dt)
+            for b in range(nb):
+                s, nn = BI[b, START], BI[b, SIZE]
+                r[s:s + nn] = _body_terms(BI, BF, F, b, step, Q[s:s + nn], dQ[s:s + nn], ddQ[s:s + nn], x[s:s + nn],
+                                          0.0, 0.0)[0]
+            reactions[:] = np.linalg.lstsq(np.ascontiguousarray(C_Q.T), -r[:n], np.finfo(np.float64).eps * n)[0]
+        block_done = _commit_histories(BI, F, x, dt)
+        if m:
+            C = np.zeros(m)
+            constraint_values(BI, BF, JI, JF, PI, PF, JN, drive, Q, C)
+            values[V_VIOLATION] = max(values[V_VIOLATION], np.max(np.abs(C)))
+        row = out[step - first]
+        row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:] = Q, dQ, ddQ, reactions
+        counters[C_DONE] = step
+        if block_done:
+            return
