@@ -92,8 +92,35 @@ def owned_nodes(V) -> tuple[int, int]:
 
 
 def node_coordinates(V) -> np.ndarray:
-    """Reference coordinates (m) of this rank's owned nodes of a blocked space, one row per node."""
-    return np.asarray(V.tabulate_dof_coordinates(), dtype=float)[: owned_nodes(V)[1]].copy()
+    """Reference coordinates (m) of this rank's owned nodes of a blocked space, one row per node,
+    the same to the bit on any number of ranks.
+
+    ``tabulate_dof_coordinates`` pushes each node's reference point forward through one of its
+    cells, with round-off (2.5e-16 m on the paper coupler) that depends on the cell, hence on
+    the partition; the reduction's near-rigid Ritz products amplify that 10^5 times (the lowest
+    reduced frequency moved 1.6e-11 between 1 and 2 ranks). So a node that is a node of the
+    geometry takes the mesh's (Gmsh's) coordinates, and a node inside a straight simplex's edge
+    (degree 2 on an order-1 mesh) the exact barycentric sum of the edge's vertices (0.5 a + 0.5 b
+    rounds the same whichever cell sums it). Other nodes keep the tabulated coordinates."""
+    import basix
+
+    x = np.asarray(V.tabulate_dof_coordinates(), dtype=float).copy()
+    geometry = V.mesh.geometry
+    points = np.asarray(V.element.interpolation_points())  # reference point of each of a cell's nodes
+    cell_nodes = V.dofmap.list.array.reshape(-1, points.shape[0])
+    geometry_nodes = geometry.dofmap.array.reshape(cell_nodes.shape[0], -1)
+    cell = getattr(basix.CellType, V.mesh.topology.cell_type.name)
+    geometry_points = basix.create_element(basix.ElementFamily.P, cell, geometry.cmap.degree,
+                                           basix.LagrangeVariant.gll_warped).points
+    simplex = cell.name in ("interval", "triangle", "tetrahedron")
+    for i, p in enumerate(points):
+        same = np.flatnonzero(np.all(geometry_points == p, axis=1))
+        if same.size:
+            x[cell_nodes[:, i]] = geometry.x[geometry_nodes[:, same[0]]]
+        elif simplex and geometry.cmap.degree == 1:
+            weights = np.concatenate([[1 - p.sum()], p])  # barycentric: exact on a degree-2 lattice
+            x[cell_nodes[:, i]] = sum(w * geometry.x[geometry_nodes[:, k]] for k, w in enumerate(weights) if w)
+    return x[: owned_nodes(V)[1]]
 
 
 def block_size(V) -> int:
