@@ -1,5 +1,6 @@
 """MPI: what each rank assembled, gathered on rank 0 in an order that does not depend on the
-number of ranks, and the one collective task rank 0 hands out afterwards (the modes).
+number of ranks, and the collective tasks rank 0 hands out afterwards (the modes, and the
+stiffness's action on the reduction's fields, irf_gen.solid_model).
 
 DOLFINx numbers nodes by partition, so the same mesh on 1 or P ranks has its nodes in
 different orders. Rank 0 puts them in a canonical order, sorted by their coordinates
@@ -28,6 +29,29 @@ def canonical_order(coords: np.ndarray) -> np.ndarray:
 
 
 @dataclass
+class Numbering:
+    """This rank's owned nodes in the canonical order (``canonical_order``), known on every rank."""
+
+    new_of_old: np.ndarray  # canonical node of each global (DOLFINx) node
+    rows: np.ndarray  # canonical dof of each of this rank's owned rows (3 per owned node)
+    coords: np.ndarray | None  # (n_nodes, 3) all node coordinates in canonical order, on rank 0
+
+
+def canonical_numbering(comm, coords, first_node) -> Numbering:
+    """From each rank's owned node coordinates (``first_node`` its first global node)."""
+    every = comm.gather(coords, root=0) if comm.size > 1 else [coords]
+    order = canonical_order(np.vstack(every)) if comm.rank == 0 else None
+    new_of_old = np.empty_like(order) if comm.rank == 0 else None
+    if comm.rank == 0:
+        new_of_old[order] = np.arange(order.size)
+    if comm.size > 1:
+        new_of_old = comm.bcast(new_of_old, root=0)
+    mine = np.arange(first_node, first_node + coords.shape[0])
+    rows = (3 * new_of_old[mine][:, None] + np.arange(3)).ravel()
+    return Numbering(new_of_old, rows, np.vstack(every)[order] if comm.rank == 0 else None)
+
+
+@dataclass
 class Gathered:
     """A solid's free-free data on rank 0, nodes in canonical order (blocked: node j has dofs 3j..3j+2)."""
 
@@ -37,21 +61,13 @@ class Gathered:
     faces: dict  # name -> (nodes, weights), nodes sorted
 
 
-def gather_solid(comm, K_rows, M_rows, coords, first_node, faces) -> Gathered | None:
-    """Each rank's owned rows (PETSc numbering: rank blocks in order), owned node coordinates
-    and owned face nodes (local indices; ``first_node`` their global offset) with weights, in
-    canonical order on rank 0 (None elsewhere). Rank 0 finds the order from all coordinates;
-    each rank renumbers its own rows' columns, rank 0 only stacks and orders rows."""
-    every = comm.gather(coords, root=0) if comm.size > 1 else [coords]
-    order = canonical_order(np.vstack(every)) if comm.rank == 0 else None
-    new_of_old = np.empty_like(order) if comm.rank == 0 else None
-    if comm.rank == 0:
-        new_of_old[order] = np.arange(order.size)
-    if comm.size > 1:
-        new_of_old = comm.bcast(new_of_old, root=0)
-    mine = np.arange(first_node, first_node + coords.shape[0])
-    rows = (3 * new_of_old[mine][:, None] + np.arange(3)).ravel()  # new dof of each owned row
-    local = (rows, _renumbered(K_rows, new_of_old), _renumbered(M_rows, new_of_old),
+def gather_solid(comm, K_rows, M_rows, numbering: Numbering, first_node, faces) -> Gathered | None:
+    """Each rank's owned rows (PETSc numbering: rank blocks in order) and owned face nodes
+    (local indices; ``first_node`` their global offset) with weights, in canonical order on
+    rank 0 (None elsewhere). Each rank renumbers its own rows' columns, rank 0 only stacks and
+    orders rows."""
+    new_of_old = numbering.new_of_old
+    local = (numbering.rows, _renumbered(K_rows, new_of_old), _renumbered(M_rows, new_of_old),
              {k: (new_of_old[first_node + n], w) for k, (n, w) in faces.items()})
     parts = comm.gather(local, root=0) if comm.size > 1 else [local]
     if comm.rank != 0:
@@ -64,7 +80,38 @@ def gather_solid(comm, K_rows, M_rows, coords, first_node, faces) -> Gathered | 
         weights = np.concatenate([p[3][name][1] for p in parts])
         keep = np.argsort(nodes)
         faces[name] = (nodes[keep], weights[keep])
-    return Gathered(K=K, M=M, coords=np.vstack(every)[order], faces=faces)
+    return Gathered(K=K, M=M, coords=numbering.coords, faces=faces)
+
+
+ROW_TASKS = {}  # name -> this rank's part of a RowOperator (ranks other than 0, for ``serve``)
+
+
+class RowOperator:
+    """A linear operator that each rank applies to its own rows, e.g. a stiffness action
+    assembled cell by cell, called on rank 0 with dense columns in canonical order: rank 0
+    scatters each rank its rows, gathers the results back in canonical order. Collective:
+    rank 0 posts the task, the other ranks join it in ``serve``."""
+
+    def __init__(self, comm, name: str, rows: np.ndarray, apply):
+        self.comm, self.name, self.apply = comm, name, apply  # apply: own rows (r x c) -> own rows
+        self.every_rows = comm.gather(rows, root=0)
+        if comm.rank != 0:
+            ROW_TASKS[name] = lambda: self._run(None)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        post(self.comm, (self.name,))
+        return self._run(np.asarray(X, float))
+
+    def _run(self, X):
+        comm = self.comm
+        mine = comm.scatter([X[r] for r in self.every_rows] if comm.rank == 0 else None, root=0)
+        parts = comm.gather(self.apply(mine), root=0)
+        if comm.rank != 0:
+            return None
+        out = np.empty_like(X)
+        for rows, part in zip(self.every_rows, parts):
+            out[rows] = part
+        return out
 
 
 def _renumbered(A: sp.csr_matrix, new_of_old: np.ndarray) -> sp.csr_matrix:
@@ -89,17 +136,18 @@ def idle_barrier(comm) -> None:
 
 
 def serve(comm) -> None:
-    """Ranks other than 0: take part in the collective tasks rank 0 posts until it posts None,
-    sleeping in between."""
+    """Ranks other than 0: take part in the collective tasks rank 0 posts, (name, *arguments),
+    until it posts None, sleeping in between."""
     from irf_gen.sparse_modes import distributed_eigenvalues
 
+    tasks = {"modes": lambda count, shift: distributed_eigenvalues(comm, None, None, count, shift)}
     while True:
         while not comm.Iprobe(source=0, tag=TASK_TAG):
             time.sleep(0.005)
         task = comm.recv(source=0, tag=TASK_TAG)
         if task is None:
             return
-        distributed_eigenvalues(comm, None, None, *task)
+        (tasks.get(task[0]) or ROW_TASKS[task[0]])(*task[1:])
 
 
 def post(comm, task) -> None:

@@ -75,14 +75,33 @@ def assemble_owned_rows(a) -> sp.csr_matrix:
 
 
 def assemble_vector(L) -> np.ndarray:
-    """This rank's owned entries of an assembled linear form (ghost contributions added)."""
+    """This rank's owned entries of an assembled linear form (UFL or compiled; ghost
+    contributions added)."""
     from petsc4py import PETSc
 
-    b = dolfinx.fem.petsc.assemble_vector(dolfinx.fem.form(L))
+    b = dolfinx.fem.petsc.assemble_vector(dolfinx.fem.form(L) if isinstance(L, ufl.Form) else L)
     b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
     out = b.getArray().copy()
     b.destroy()
     return out
+
+
+def action_assembler(a, V):
+    """``apply(U) -> A U`` for this rank's owned dof values U (rows x columns) of fields in V:
+    the bilinear form ``a``'s action assembled cell by cell (ghost values exchanged first),
+    this rank's owned rows of the result."""
+    field = dolfinx.fem.Function(V)
+    L = dolfinx.fem.form(ufl.action(a, field))
+
+    def apply(U: np.ndarray) -> np.ndarray:
+        out = np.empty_like(U)
+        for c in range(U.shape[1]):
+            field.x.array[: U.shape[0]] = U[:, c]
+            field.x.scatter_forward()
+            out[:, c] = assemble_vector(L)
+        return out
+
+    return apply
 
 
 def owned_nodes(V) -> tuple[int, int]:

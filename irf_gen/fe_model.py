@@ -1,4 +1,5 @@
 """The unconstrained linear FE model of one body: the data every later step starts from."""
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,6 +31,8 @@ class FEModel:
     end_b_weights: np.ndarray = None
     K_geometric: sp.csr_matrix = None  # geometric stiffness per unit spin rate^2 (kg m^2 ... N m s^2)
     interfaces: dict = field(default_factory=dict)  # name -> (nodes, area weights m^2): faces joints act on
+    # X (n x c, dense) -> K X assembled cell by cell (a solid's, irf_gen.solid_model), or None
+    stiffness_action: Callable | None = field(default=None, compare=False, repr=False)
 
     @property
     def n_dofs(self) -> int:
@@ -58,6 +61,17 @@ class FEModel:
         if np.any(found < 0):
             raise KeyError(f"no dof for node {np.asarray(nodes)[found < 0][0]}, component {component}")
         return found
+
+    def stiffness_times(self, X):
+        """K X (N/m times the fields' m). For a few dense fields (a reduction's T) of a solid, by
+        its element-wise action: T's columns are smooth, nearly rigid on each cell, so the
+        assembled K's rounding (1e-16 of its entries, in an order that depends on the MPI
+        partition) reaches T^T K T amplified 10^6 times, while the action cancels the rigid part
+        within each cell before summing (measured on the paper coupler: the lowest reduced
+        frequency moved 2.9e-12 between 1 and 2 ranks through K X, 1e-15 through the action)."""
+        if self.stiffness_action is None or sp.issparse(X):
+            return self.K @ X
+        return self.stiffness_action(X)
 
     def rigid_modes(self) -> np.ndarray:
         """Rigid-body motions (n x 3 for a planar beam, n x 6 for a solid), in m per m or per rad:

@@ -66,5 +66,5 @@ def floating_frame_inertia(model: FEModel, basis, square: bool = True) -> dict:
         "I04": np.asarray(B.T @ momentum[2]),
     }
     if square:
-        data.update(S2=B.T @ (Mt @ B), S3=B.T @ (S3_full @ B), M_ff=B.T @ (model.M @ B), K_ff=B.T @ (model.K @ B))
+        data.update(S2=B.T @ (Mt @ B), S3=B.T @ (S3_full @ B), M_ff=B.T @ (model.M @ B), K_ff=B.T @ model.stiffness_times(B))
     return data

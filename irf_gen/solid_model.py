@@ -13,7 +13,7 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from irf_gen.distributed import gather_solid, idle_barrier, world
+from irf_gen.distributed import RowOperator, canonical_numbering, gather_solid, idle_barrier, world
 from irf_gen.fe_model import FEModel, check_rod
 from irf_gen.stages import Stages
 from meshes.solid_beam import PHYSICAL, solid_beam_mesh
@@ -76,7 +76,8 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     lam, mu = lame_parameters(E, nu)
     eps = lambda w: ufl.sym(ufl.grad(w))  # noqa: E731
     sigma = 2 * mu * eps(u) + lam * ufl.tr(eps(u)) * ufl.Identity(3)
-    K = dc.assemble_owned_rows(ufl.inner(sigma, eps(v)) * ufl.dx)
+    stiffness = ufl.inner(sigma, eps(v)) * ufl.dx
+    K = dc.assemble_owned_rows(stiffness)
     M = dc.assemble_owned_rows(rho * ufl.inner(u, v) * ufl.dx)
 
     # Face weights: the x component of the vector test function is the scalar shape function
@@ -89,7 +90,12 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
         nodes = dc.nodes_on_facets(V, facet_tags, tag)
         weights = dc.assemble_vector(v[0] * ds(tag) + ufl.avg(v[0]) * dS(tag))
         faces_here[name] = (nodes, weights[3 * nodes])
-    g = gather_solid(comm, K, M, dc.node_coordinates(V), dc.owned_nodes(V)[0], faces_here)
+    first_node = dc.owned_nodes(V)[0]
+    numbering = canonical_numbering(comm, dc.node_coordinates(V), first_node)
+    g = gather_solid(comm, K, M, numbering, first_node, faces_here)
+    # K X for the reduction's few fields, assembled cell by cell: X's near-rigid part cancels
+    # inside each cell, before the partition-dependent sums (inertia.stiffness_times)
+    action = RowOperator(comm, "stiffness action", numbering.rows, dc.action_assembler(stiffness, V))
     if g is None:
         return None
     for name, (nodes, _) in g.faces.items():
@@ -104,4 +110,5 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
         material={"E": E, "rho": rho, "nu": nu, "degree": degree},
         mesh_hash=hashlib.sha256(Path(msh).read_bytes()).hexdigest(),
         end_a_nodes=a[0], end_b_nodes=b[0], end_a_weights=a[1], end_b_weights=b[1], interfaces=g.faces,
+        stiffness_action=action,
     )

@@ -36,7 +36,7 @@ def lowest_eigenvalues(K, M, count: int, shift: float = 0.0, comm=None, stages=N
     from irf_gen.distributed import post, world
 
     comm = comm or world()
-    post(comm, (count, shift))  # the task the other ranks wait for
+    post(comm, ("modes", count, shift))  # the task the other ranks wait for
     return distributed_eigenvalues(comm, K, M, count, shift, stages)
 
 

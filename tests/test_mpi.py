@@ -1,12 +1,13 @@
 """`mpirun -n 2 fibs irf` writes the body file a serial run writes.
 
 Assembled over two partitions, the matrices' entries are summed in another order, so they
-agree to round-off (1e-16), not bitwise, and the reduction's Ritz products of near-rigid
-fields amplify that by their cancellation (the lowest frequencies agree to 1e-11, measured);
-every dataset must agree to 1e-10 relative to its largest entry. The IRFs are the exception
-that the physics sets: a frequency change df_m shifts mode m's phase by 2 pi df_m t, and its
-share of the largest sample is about f_1 / f_m, so the samples may drift apart like
-2 pi t max(df_m f_1 / f_m), which this test allows ten times over (measured 8e-11 at 0.02 s).
+agree to round-off (1e-16), not bitwise; every dataset must agree to 1e-10 relative to its
+largest entry, the reduced IRFs over the paper's 0.8 s (8000 steps) too. That needs the
+reduction's Ritz products to be insensitive to that round-off: its fields are nearly rigid on
+each cell, so T^T K T with the assembled K, and T from DOLFINx's tabulated node coordinates
+(2.5e-16 m apart between partitions), moved the lowest reduced frequency by 1.1e-11 and the
+IRFs by 3.8e-9 at 0.8 s (a phase drift 2 pi df t). Node coordinates now come from the mesh
+and K T from the element-wise action (FEModel.stiffness_times): 5e-15 and 2.4e-12, measured.
 """
 import os
 import shutil
@@ -25,7 +26,7 @@ SAME = 1e-10
 # The paper coupler as a solid at 4371 dofs: above the dense limit, so the modes are SLEPc's
 # (MUMPS distributed over both ranks).
 ARGS = ["irf", "paper-coupler", "--model", "solid", "--element-size", "0.006", "--reduce", "5", "--no-full-irf",
-        "--duration", "0.02"]
+        "--duration", "0.8"]
 PROVENANCE = ("created", "command", "stages", "code_version")
 
 
@@ -67,17 +68,10 @@ def test_two_ranks_write_the_serial_body_file(tmp_path):
             assert (abs(x - y) <= SAME * abs(x)) if isinstance(x, float) else str(x) == str(y), key
         da, db = datasets(a), datasets(b)
         assert da.keys() == db.keys()
-        f = da["reduction/modal/frequencies_hz"]
-        phase_rate = 2 * np.pi * np.max(np.abs(f - db["reduction/modal/frequencies_hz"]) * f[0] / f)  # 1/s
         for name, x in da.items():
             y = db[name]
             assert x.shape == y.shape, name
-            if name.endswith("irf/H"):
-                t = (np.arange(x.shape[2]) * a[name].attrs["dt"])
-                drift = np.abs(x - y).max(axis=(0, 1)) / np.abs(x).max()
-                bound = SAME + 10 * phase_rate * t
-                assert np.all(drift <= bound), f"{name}: drift {drift.max():.2e} above {bound[drift.argmax()]:.2e}"
-            elif np.asarray(x).dtype.kind in "iu":
+            if np.asarray(x).dtype.kind in "iu":
                 np.testing.assert_array_equal(x, y, err_msg=name)
             else:
                 diff = abs(x - y).max() / max(abs(x).max(), 1e-300)
