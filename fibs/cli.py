@@ -4,6 +4,7 @@ Offline subcommands (``irf``) import DOLFINx lazily; ``run``, ``info`` and ``com
 only numpy, scipy and h5py once the body files exist.
 """
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -65,17 +66,23 @@ def _floats(text):
 
 
 MESH_ONLY = ("material", "frame", "roller", "interfaces", "degree", "name")
-PRESET_ONLY = ("model", "elements", "element_size")
+PRESET_ONLY = ("model", "elements")
+
+
+def _is_geometry(text: str) -> bool:
+    from meshes.geometry_file import GEOMETRY_SUFFIXES
+
+    return Path(text).suffix.lower() in GEOMETRY_SUFFIXES
 
 
 def _irf_body(text):
-    """A preset body name or a Gmsh mesh file."""
+    """A preset body name, a Gmsh mesh file or a geometry file Gmsh meshes."""
     from fibs.presets import BODIES
 
-    if text in BODIES or text.endswith(".msh"):
+    if text in BODIES or text.endswith(".msh") or _is_geometry(text):
         return text
-    raise argparse.ArgumentTypeError(f"{text!r} is neither a preset ({', '.join(BODIES)}) nor a Gmsh mesh file "
-                                     "(.msh); give one of them")
+    raise argparse.ArgumentTypeError(f"{text!r} is neither a preset ({', '.join(BODIES)}), a Gmsh mesh file (.msh) "
+                                     "nor a geometry file (.step, .stp, .iges, .igs, .brep, .geo); give one of them")
 
 
 def _only_for(args, options, what):
@@ -89,21 +96,28 @@ def irf_model(args, stages):
     from fibs.presets import BODIES, build_fe_model
 
     if args.body in BODIES:
-        _only_for(args, MESH_ONLY, "a mesh body (fibs irf MESH.msh)")
+        _only_for(args, MESH_ONLY + ("group",), "a mesh body (fibs irf MESH.msh)")
         spec = BODIES[args.body]
         check_irf_options(args, spec)
         model = build_fe_model(spec, args.model or "beam", args.elements, args.element_size, stages=stages)
         return model, args.reference_conditions or spec.reference_conditions, args.body
-    from irf_gen.user_mesh import MeshBody, mesh_model, parse_material
+    from irf_gen.user_mesh import MeshBody, geometry_mesh, mesh_model, parse_material
 
     _only_for(args, PRESET_ONLY, "the presets (paper-beam, paper-coupler)")
+    if not _is_geometry(args.body):
+        _only_for(args, ("element_size", "group"), "the presets and geometry files (.step ...); a .msh is already meshed")
     check_irf_options(args, None)
     if args.material is None:
         raise ValueError("argument --material: is missing; a mesh needs its material. Fix: give e.g. "
                          "--material E=70e9,rho=2700,nu=0.33 (Pa, kg/m^3)")
     spec = MeshBody(Path(args.body), parse_material(args.material), args.reference_conditions or "pinned-roller",
                     args.frame, args.roller, tuple(args.interfaces or ()), args.degree or 2)
-    return mesh_model(spec, stages), spec.reference_conditions, args.name or Path(args.body).stem
+    name = args.name or Path(args.body).stem
+    if not _is_geometry(args.body):
+        return mesh_model(spec, stages), spec.reference_conditions, name
+    with geometry_mesh(spec.path, args.element_size, args.group or [], spec.degree, stages) as msh:
+        model = mesh_model(dataclasses.replace(spec, path=msh, source=spec.path), stages)
+    return model, spec.reference_conditions, name
 
 
 def cmd_irf(args):
@@ -112,7 +126,7 @@ def cmd_irf(args):
     from irf_gen.distributed import post, world
 
     comm = world()
-    if comm.size > 1 and not args.body.endswith(".msh") and (args.model or "beam") == "beam":
+    if comm.size > 1 and not (args.body.endswith(".msh") or _is_geometry(args.body)) and (args.model or "beam") == "beam":
         raise ValueError("mpirun: applies to solids (a mesh, or --model solid); the beam model is serial. "
                          "Fix: run it without mpirun")
     if comm.rank != 0:
@@ -365,8 +379,9 @@ def parser():
     sub = p.add_subparsers(dest="command", required=True)
 
     irf = sub.add_parser("irf", help="generate a body file (FE model, inertia data, IRFs); needs DOLFINx")
-    irf.add_argument("body", type=_irf_body, help="paper-beam, paper-coupler, or a Gmsh mesh MESH.msh with physical "
-                     "groups (docs/user-meshes.md)")
+    irf.add_argument("body", type=_irf_body, help="paper-beam, paper-coupler, a Gmsh mesh MESH.msh with physical "
+                     "groups, or a geometry file (PART.step, .stp, .iges, .brep, .geo) meshed at --element-size "
+                     "(docs/user-meshes.md)")
     irf.add_argument("--out", required=True, type=_output, help="body file to write (HDF5)")
     irf.add_argument("--reduce", type=SIZE, metavar="K", help="also store the reduction with K stations (or modes, "
                      "basis modal)")
@@ -377,7 +392,11 @@ def parser():
     irf.add_argument("--damping", type=_checked(low=0.0, high=1.0, open_high=True), default=0.0, help="modal damping ratio of every mode")
     irf.add_argument("--elements", type=COUNT, help="beam elements (default 41; presets)")
     irf.add_argument("--model", choices=["beam", "solid"], help="presets: the beam (default) or the solid model")
-    irf.add_argument("--element-size", type=POSITIVE, help="solid mesh size, m (default the radius; presets)")
+    irf.add_argument("--element-size", type=POSITIVE, help="solid mesh size, m (presets: default the radius; "
+                     "a geometry file: required)")
+    irf.add_argument("--group", action="append", metavar="NAME=SELECTOR",
+                     help="geometry file: name a face group: NAME=x=VALUE (faces in that plane, m; also y=, z=), "
+                     "NAME=box:XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX or NAME=faces:T1,T2 (Gmsh's face tags); repeatable")
     irf.add_argument("--material", help="mesh: E=PA,rho=KG_PER_M3,nu=POISSON, e.g. E=70e9,rho=2700,nu=0.33")
     irf.add_argument("--reference-conditions", choices=REFERENCE_CONDITIONS,
                      help="how the auxiliary structure is held, so the frame defined (default pinned-roller)")

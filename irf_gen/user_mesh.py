@@ -5,9 +5,12 @@ Every check names the file and the group or key at fault, with the fix, before D
 converts the mesh.
 """
 import dataclasses
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from tempfile import TemporaryDirectory
 
+from irf_gen.distributed import idle_barrier
 from irf_gen.fe_model import FEModel
 from irf_gen.stages import Stages
 from meshes.gmsh_session import DIMENSION_NAMES, physical_groups
@@ -27,6 +30,12 @@ class MeshBody:
     roller: str | None = None  # surface held transversally (pinned-roller's end b)
     interfaces: tuple = field(default_factory=tuple)  # more surfaces for joints and sensors
     degree: int = 2
+    source: Path | None = None  # the geometry file (STEP ...) ``path`` was meshed from: messages name it
+
+    @property
+    def shown(self) -> Path:
+        """The file the user gave: the geometry file, else the mesh."""
+        return self.source or self.path
 
 
 # which of frame / roller each kind of reference conditions holds
@@ -65,21 +74,23 @@ def check_groups(spec: MeshBody) -> dict:
     groups = physical_groups(spec.path)
     have = ", ".join(f"{n} ({DIMENSION_NAMES[d]})" for n, (d, _) in groups.items()) or "none"
     if not any(d == 3 for d, _ in groups.values()):
-        raise ValueError(f"{spec.path}: physical groups: none is a volume (it has: {have}). Fix: add a physical "
+        raise ValueError(f"{spec.shown}: physical groups: none is a volume (it has: {have}). Fix: add a physical "
                          "volume holding every tetrahedron of the body (Gmsh: Physical Volume)")
     for role in NEEDS[spec.reference_conditions]:
         if getattr(spec, role) is None:
             raise ValueError(f"argument --{role}: is missing; {spec.reference_conditions} reference conditions hold "
-                             f"the body on it. Fix: name a surface group of {spec.path} (it has: {have})")
+                             f"the body on it. Fix: name a surface group of {spec.shown} (it has: {have})")
     named = [(role, getattr(spec, role)) for role in ("frame", "roller") if getattr(spec, role)]
     faces = {}
     for role, name in named + [("interfaces", n) for n in spec.interfaces]:
         if name not in groups:
-            raise ValueError(f"{spec.path}: physical group {name!r} (--{role}): is not in the mesh (it has: {have}). "
-                             f"Fix: name one of its surface groups, or add it in Gmsh (Physical Surface)")
+            raise ValueError(f"{spec.shown}: physical group {name!r} (--{role}): is not in the mesh (it has: {have}). "
+                             "Fix: name one of its surface groups, or add it "
+                             + (f"(--group {name}=x=VALUE or =box:... or =faces:...)" if spec.source
+                                else "in Gmsh (Physical Surface)"))
         dim, tag = groups[name]
         if dim != 2:
-            raise ValueError(f"{spec.path}: physical group {name!r} (--{role}): is a {DIMENSION_NAMES[dim]} "
+            raise ValueError(f"{spec.shown}: physical group {name!r} (--{role}): is a {DIMENSION_NAMES[dim]} "
                              f"(dimension {dim}), not a surface. Fix: tag the face it lies on as a Physical Surface "
                              "(a hinge line: the face through it); its area-weighted mean is what is held or joined")
         faces[name] = tag
@@ -92,19 +103,45 @@ def mesh_model(spec: MeshBody, stages=None) -> FEModel:
 
     faces = check_groups(spec)
     stages = stages or Stages(stream=False)
-    with stages("assembly", f"DOLFINx, degree {spec.degree}, {spec.path.name}"):
+    with stages("assembly", f"DOLFINx, degree {spec.degree}, {spec.shown.name}"):
         m = spec.material
         model = solid_model(spec.path, m["E"], m["rho"], m["nu"], spec.degree, faces, spec.frame, spec.roller)
     if model is None:  # an MPI rank other than 0: it took part in the assembly
         return None
     x = model.node_coords[:, 0]
     if abs(x.min()) > 1e-9 * model.length:
-        raise ValueError(f"{spec.path}: nodes: the body spans x = {x.min():g} to {x.max():g} m; it must start at "
+        raise ValueError(f"{spec.shown}: nodes: the body spans x = {x.min():g} to {x.max():g} m; it must start at "
                          "x = 0 (its axis is x, the frame sits at x = 0). Fix: translate the mesh in Gmsh")
     if spec.frame is not None:
         centre = model.end_a_weights @ model.node_coords[model.end_a_nodes] / model.end_a_weights.sum()
         if abs(centre[0]) > 1e-6 * model.length:
-            raise ValueError(f"{spec.path}: physical group {spec.frame!r} (--frame): its centroid is at x = "
+            raise ValueError(f"{spec.shown}: physical group {spec.frame!r} (--frame): its centroid is at x = "
                              f"{centre[0]:g} m, not at x = 0 where the frame sits. Fix: name the face at x = 0")
-    return dataclasses.replace(model, material={**spec.material, "degree": spec.degree, "mesh": spec.path.name,
+    return dataclasses.replace(model, material={**spec.material, "degree": spec.degree, "mesh": spec.shown.name,
                                                 "frame": spec.frame, "roller": spec.roller})
+
+
+@contextmanager
+def geometry_mesh(path: Path, element_size: float | None, groups: list, degree: int, stages=None):
+    """Yield the .msh that Gmsh makes of the geometry file ``path`` (rank 0 meshes it, every MPI
+    rank gets its path or the same ValueError), removed afterwards."""
+    from irf_gen.distributed import world
+    from meshes.geometry_file import mesh_geometry
+
+    if element_size is None:
+        raise ValueError(f"argument --element-size: is missing; {path} is a geometry file, meshed at that size. "
+                         "Fix: give the tetrahedra's size in m, e.g. --element-size 0.005")
+    comm, stages = world(), stages or Stages(stream=False)
+    with TemporaryDirectory() as tmp:
+        result = None
+        if comm.rank == 0:
+            try:
+                with stages("mesh", f"Gmsh, {path.name}, element size {element_size:g} m, order {degree}"):
+                    result = mesh_geometry(path, element_size, groups, Path(tmp) / f"{path.stem}.msh", degree)
+            except ValueError as exc:
+                result = exc
+        result = comm.bcast(result, root=0) if comm.size > 1 else result
+        if isinstance(result, ValueError):
+            raise result
+        yield result
+        idle_barrier(comm)  # every rank has read the mesh before rank 0 removes it
