@@ -12,6 +12,7 @@ from tempfile import TemporaryDirectory
 
 from irf_gen.distributed import idle_barrier
 from irf_gen.fe_model import FEModel
+from irf_gen.reference_conditions import REFERENCE_CONDITIONS, held_faces
 from irf_gen.stages import Stages
 from meshes.gmsh_session import DIMENSION_NAMES, physical_groups
 from stepper.limits import material_problem
@@ -36,10 +37,6 @@ class MeshBody:
     def shown(self) -> Path:
         """The file the user gave: the geometry file, else the mesh."""
         return self.source or self.path
-
-
-# which of frame / roller each kind of reference conditions holds
-NEEDS = {"pinned-roller": ("frame", "roller"), "clamped": ("frame",), "mean-axis": ()}
 
 
 def parse_material(text: str) -> dict:
@@ -68,15 +65,15 @@ def parse_material(text: str) -> dict:
 
 def check_groups(spec: MeshBody) -> dict:
     """The named groups, each a surface of the mesh, and a volume to mesh: {name: tag}."""
-    if spec.reference_conditions not in NEEDS:
+    if spec.reference_conditions not in REFERENCE_CONDITIONS:
         raise ValueError(f"argument --reference-conditions: {spec.reference_conditions!r} is unknown. Fix: give "
-                         f"one of {', '.join(NEEDS)}")
+                         f"one of {', '.join(REFERENCE_CONDITIONS)}")
     groups = physical_groups(spec.path)
     have = ", ".join(f"{n} ({DIMENSION_NAMES[d]})" for n, (d, _) in groups.items()) or "none"
     if not any(d == 3 for d, _ in groups.values()):
         raise ValueError(f"{spec.shown}: physical groups: none is a volume (it has: {have}). Fix: add a physical "
                          "volume holding every tetrahedron of the body (Gmsh: Physical Volume)")
-    for role in NEEDS[spec.reference_conditions]:
+    for role in held_faces(spec.reference_conditions):
         if getattr(spec, role) is None:
             raise ValueError(f"argument --{role}: is missing; {spec.reference_conditions} reference conditions hold "
                              f"the body on it. Fix: name a surface group of {spec.shown} (it has: {have})")

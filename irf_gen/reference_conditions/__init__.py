@@ -2,9 +2,11 @@
 
 Each kind (one module here) gives linear constraints ``C u = 0`` on the free-free dof vector
 ``u`` that remove exactly the rigid modes; the flexible coordinates are ``u = B q_f`` with
-``C B = 0``. A solid is held through area-weighted means over its end faces (its centroids and
+``C B = 0``. ``HELD_FACES`` names the mesh groups it holds (``frame`` at end a, ``roller`` at
+end b). A solid is held through area-weighted means over its end faces (its centroids and
 mean rotations), plus the out-of-plane rigid modes a 3D body has. Adding a kind is one module
-with ``constraints(model) -> rows`` and a line in ``KINDS``; a kind whose held modes are the
+with ``constraints(model) -> rows`` and ``HELD_FACES``, a line in ``KINDS`` and its name in
+``stepper.body_file.REFERENCE_CONDITIONS`` (which the stepper validates without irf_gen); a kind whose held modes are the
 free-free elastic modes says so with ``FREE_FREE_MODES = True`` (the sparse pipeline then
 finds them without the eliminated matrices, whose dense rows would fill in).
 """
@@ -14,9 +16,10 @@ import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
 from irf_gen.reference_conditions import clamped, mean_axis, pinned_roller
+from stepper.body_file import REFERENCE_CONDITIONS
 
 KINDS = {"pinned-roller": pinned_roller, "clamped": clamped, "mean-axis": mean_axis}
-REFERENCE_CONDITIONS = tuple(KINDS)
+assert tuple(KINDS) == REFERENCE_CONDITIONS  # the stepper validates names without importing irf_gen
 
 
 def reference_constraints(model: FEModel, kind: str) -> np.ndarray:
@@ -24,6 +27,11 @@ def reference_constraints(model: FEModel, kind: str) -> np.ndarray:
     if kind not in KINDS:
         raise ValueError(f"unknown reference conditions {kind!r}; use one of {REFERENCE_CONDITIONS}")
     return _normalised(KINDS[kind].constraints(model))
+
+
+def held_faces(kind: str) -> tuple:
+    """The mesh groups (``frame``, ``roller``) that the reference conditions ``kind`` hold."""
+    return KINDS[kind].HELD_FACES
 
 
 def free_free_modes(kind: str) -> bool:

@@ -3,6 +3,8 @@ A beam holds its section rotation; a solid its end face's mean rotations about a
 from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
 from irf_gen.reference_conditions._faces import face_mean, mean_rotation_about_x
 
+HELD_FACES = ("frame",)  # a mesh's group for end a (irf_gen.user_mesh)
+
 
 def constraints(model: FEModel) -> list:
     rows = [face_mean(model, "a", X), face_mean(model, "a", Y)]

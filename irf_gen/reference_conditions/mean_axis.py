@@ -6,6 +6,7 @@ rigid modes (u_z, rotations about x and y) are projected out the same way."""
 from irf_gen.fe_model import FEModel
 from irf_gen.inertia import momentum_rows
 
+HELD_FACES = ()  # no face: the body's mean motion
 FREE_FREE_MODES = True  # the rows are M times the rigid modes: held modes = free-free elastic modes
 
 

@@ -4,6 +4,8 @@ torsion at end a."""
 from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
 from irf_gen.reference_conditions._faces import face_mean, mean_rotation_about_x
 
+HELD_FACES = ("frame", "roller")  # a mesh's groups for end a and end b (irf_gen.user_mesh)
+
 
 def constraints(model: FEModel) -> list:
     rows = [face_mean(model, "a", X), face_mean(model, "a", Y), face_mean(model, "b", Y)]
