@@ -138,9 +138,9 @@ def idle_barrier(comm) -> None:
 def serve(comm) -> None:
     """Ranks other than 0: take part in the collective tasks rank 0 posts, (name, *arguments),
     until it posts None, sleeping in between."""
-    from irf_gen.sparse_modes import distributed_eigenvalues
+    from irf_gen.sparse_modes import distributed_modes
 
-    tasks = {"modes": lambda count, shift: distributed_eigenvalues(comm, None, None, count, shift)}
+    tasks = {"modes": lambda count, shift: distributed_modes(comm, None, None, count, shift)}
     while True:
         while not comm.Iprobe(source=0, tag=TASK_TAG):
             time.sleep(0.005)

@@ -28,16 +28,17 @@ def petsc_matrix(A: sp.spmatrix, comm=None, rows=None):
     return out
 
 
-def lowest_eigenvalues(K, M, count: int, shift: float = 0.0, comm=None, stages=None) -> np.ndarray:
-    """The ``count`` eigenvalues of K x = lambda M x nearest above ``shift`` (which must lie below
-    the lowest eigenvalue), ascending. K, M: SciPy sparse matrices on rank 0 of ``comm`` (MPI
-    world by default), whose other ranks take part through ``irf_gen.distributed.serve``.
-    ``stages`` (irf_gen.stages) times the factorisation and the iterations."""
+def lowest_modes(K, M, count: int, shift: float = 0.0, comm=None, stages=None) -> tuple[np.ndarray, np.ndarray]:
+    """The ``count`` eigenpairs of K x = lambda M x nearest above ``shift`` (which must lie below
+    the lowest eigenvalue), ascending: (eigenvalues, vectors as columns). K, M: SciPy sparse
+    matrices on rank 0 of ``comm`` (MPI world by default), whose other ranks take part through
+    ``irf_gen.distributed.serve``. ``stages`` (irf_gen.stages) times the factorisation and the
+    iterations."""
     from irf_gen.distributed import post, world
 
     comm = comm or world()
     post(comm, ("modes", count, shift))  # the task the other ranks wait for
-    return distributed_eigenvalues(comm, K, M, count, shift, stages)
+    return distributed_modes(comm, K, M, count, shift, stages)
 
 
 def _row_blocks(n: int, parts: int) -> list:
@@ -45,7 +46,7 @@ def _row_blocks(n: int, parts: int) -> list:
     return list(zip(edges[:-1], edges[1:]))
 
 
-def distributed_eigenvalues(comm, K, M, count: int, shift: float, stages=None) -> np.ndarray:
+def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
     """Collective: rank 0's K, M (SciPy) split by rows over ``comm``, solved by SLEPc with MUMPS."""
     from petsc4py import PETSc
     from slepc4py import SLEPc
@@ -89,8 +90,16 @@ def distributed_eigenvalues(comm, K, M, count: int, shift: float, stages=None) -
         found = eps.getConverged()
         if found < count:
             raise RuntimeError(f"SLEPc found {found} of the {count} lowest eigenvalues (reason {eps.getConvergedReason()})")
-        values = np.sort([eps.getEigenvalue(i).real for i in range(found)])
+        vector = A.createVecRight()
+        pairs = []
+        for i in range(found):
+            value = eps.getEigenpair(i, vector).real
+            rows = comm.gather(vector.getArray().copy(), root=0) if comm.size > 1 else [vector.getArray().copy()]
+            pairs.append((value, np.concatenate(rows) if comm.rank == 0 else None))
+        vector.destroy()
     finally:
         for obj in (eps, A, B):
             obj.destroy()
-    return values[:count]
+    pairs = sorted(pairs, key=lambda pair: pair[0])[:count]
+    values = np.array([v for v, _ in pairs])
+    return values, (np.column_stack([x for _, x in pairs]) if comm.rank == 0 else None)

@@ -7,7 +7,7 @@ import scipy.sparse as sp
 from irf_gen.fe_model import FEModel
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.reference_conditions import free_free_modes
-from irf_gen.sparse_modes import lowest_eigenvalues
+from irf_gen.sparse_modes import lowest_modes
 from irf_gen.stages import Stages
 from stepper.resources import sparse_modes_bytes, too_big
 
@@ -27,26 +27,38 @@ def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_condit
     with stages("inertia", f"{basis.shape[1]} coordinates, sparse products"):
         data = floating_frame_inertia(model, basis, square=False)
     if free_free_modes(reference_conditions):  # eliminating dense mean-axis rows would fill in
-        lam = free_free_elastic_eigenvalues(model, modes, stages)
+        fields = free_free_elastic_modes(model, modes, stages)
     else:
         with stages("held matrices", "basis^T K basis, basis^T M basis"):
             K_ff, M_ff = basis.T @ (model.K @ basis), basis.T @ (model.M @ basis)
-        lam = lowest_eigenvalues(K_ff, M_ff, modes, stages=stages)
+        fields = basis @ lowest_modes(K_ff, M_ff, modes, stages=stages)[1]
+    with stages("Rayleigh quotients", f"{modes} modes, K by {'element-wise action' if model.stiffness_action else 'K'}"):
+        lam = np.sort(rayleigh_quotients(model, fields))
     data["frequencies_hz"] = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
     data["basis"] = basis
     return data
 
 
-def free_free_elastic_eigenvalues(model: FEModel, count: int, stages=None) -> np.ndarray:
-    """The lowest ``count`` elastic eigenvalues (rad^2/s^2) of the free-free model, its rigid modes
+def rayleigh_quotients(model: FEModel, fields: np.ndarray) -> np.ndarray:
+    """u^T K u / u^T M u (rad^2/s^2) of each mode shape u (columns, nodal): the eigenvalues
+    again, with K u by the element-wise action (FEModel.stiffness_times). SLEPc's eigenvalues
+    carry K's rounding amplified by the modes' near-rigid cells and the solver's partition-
+    dependent round-off (the paper coupler's first frequency: 4e-11 apart between 1 and 2 ranks);
+    a Rayleigh quotient is stationary, so the shapes' errors enter it squared."""
+    return np.einsum("ij,ij->j", fields, model.stiffness_times(fields)) / np.einsum("ij,ij->j", fields,
+                                                                                    model.M @ fields)
+
+
+def free_free_elastic_modes(model: FEModel, count: int, stages=None) -> np.ndarray:
+    """The lowest ``count`` elastic mode shapes (columns) of the free-free model, its rigid modes
     skipped. Shifted below zero, K - sigma M is positive definite; |sigma| = 1e-8 of the largest
     nodal K/M ratio keeps it well conditioned while round-off leaves rigid eigenvalues near
     eps of that ratio, far below |sigma| and below any elastic one of a body with L/h < 10^3."""
     rigid = model.rigid_modes().shape[1]
     shift = -1e-8 * float(np.max(model.K.diagonal() / model.M.diagonal()))
-    lam = lowest_eigenvalues(model.K, model.M, count + rigid, shift, stages=stages)
+    lam, shapes = lowest_modes(model.K, model.M, count + rigid, shift, stages=stages)
     zero = int(np.sum(np.abs(lam) < 1e-6 * abs(shift)))
     if zero != rigid:
         raise ValueError(f"the free-free {model.kind} has {zero} zero-frequency modes, not its {rigid} rigid ones. "
                          "Fix: mesh the body as one connected part (no loose or duplicate nodes)")
-    return lam[rigid:]
+    return shapes[:, rigid:]

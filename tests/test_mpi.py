@@ -8,6 +8,8 @@ each cell, so T^T K T with the assembled K, and T from DOLFINx's tabulated node 
 (2.5e-16 m apart between partitions), moved the lowest reduced frequency by 1.1e-11 and the
 IRFs by 3.8e-9 at 0.8 s (a phase drift 2 pi df t). Node coordinates now come from the mesh
 and K T from the element-wise action (FEModel.stiffness_times): 5e-15 and 2.4e-12, measured.
+The full set's lowest frequencies (SLEPc, MUMPS on 1 or 2 ranks) were 3.9e-11 apart in f_1;
+as Rayleigh quotients of SLEPc's shapes with that action they are 3e-15 apart.
 """
 import os
 import shutil
