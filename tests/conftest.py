@@ -47,6 +47,26 @@ def coupler_8():
 
 
 @pytest.fixture(scope="session")
+def cli_body_file(tmp_path_factory):
+    """``make(name, args)``: run `fibs irf ARGS --out NAME.h5` in a temporary folder and reopen the
+    body file (closed at the session's end)."""
+    from fibs.cli import main
+    from stepper.body_file import read_body
+
+    opened = []
+
+    def make(name, args):
+        out = tmp_path_factory.mktemp("bodies") / f"{name}.h5"
+        assert main(["irf", *args, "--out", str(out)]) == 0
+        opened.append(read_body(out))
+        return opened[-1]
+
+    yield make
+    for body in opened:
+        body.close()
+
+
+@pytest.fixture(scope="session")
 def make_body_file(tmp_path_factory):
     """``make(name, spec, dt, duration, reduce_k=None, irf_sets=...)``: write and reopen a
     body file of a fibs.presets.BeamSpec (offline side, DOLFINx)."""

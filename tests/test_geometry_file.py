@@ -45,19 +45,12 @@ def step_file(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def bar_body(step_file, tmp_path_factory):
-    from fibs.cli import main
-    from stepper.body_file import read_body
-
+def bar_body(step_file, cli_body_file):
     path, top = step_file
-    out = tmp_path_factory.mktemp("bodies") / "bar.h5"
-    assert main(["irf", str(path), "--element-size", str(H), "--material", MATERIAL,
-                 "--group", "hinge=x=0", "--group", f"tip=box:{L},-1,-1,{L},1,1", "--group", f"top=faces:{top}",
-                 "--frame", "hinge", "--roller", "tip", "--interfaces", "top",
-                 "--reduce", "6", "--no-full-irf", "--duration", "0.01", "--out", str(out)]) == 0
-    body = read_body(out)
-    yield body
-    body.close()
+    return cli_body_file("bar", [str(path), "--element-size", str(H), "--material", MATERIAL,
+                                 "--group", "hinge=x=0", "--group", f"tip=box:{L},-1,-1,{L},1,1",
+                                 "--group", f"top=faces:{top}", "--frame", "hinge", "--roller", "tip",
+                                 "--interfaces", "top", "--reduce", "6", "--no-full-irf", "--duration", "0.01"])
 
 
 def test_mass_and_faces_are_the_bar_s_in_metres(bar_body):

@@ -53,16 +53,9 @@ def meshes(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def panel_body(meshes, tmp_path_factory):
-    from fibs.cli import main
-    from stepper.body_file import read_body
-
-    out = tmp_path_factory.mktemp("bodies") / "panel.h5"
-    assert main(["irf", str(meshes["panel"]), "--material", MATERIAL, "--frame", "hinge", "--roller", "tip",
-                 "--reduce", "6", "--no-full-irf", "--duration", str(SWING), "--out", str(out)]) == 0
-    body = read_body(out)
-    yield body
-    body.close()
+def panel_body(meshes, cli_body_file):
+    return cli_body_file("panel", [str(meshes["panel"]), "--material", MATERIAL, "--frame", "hinge", "--roller",
+                                   "tip", "--reduce", "6", "--no-full-irf", "--duration", str(SWING)])
 
 
 def test_mass_and_interfaces_are_the_box_s(panel_body):
