@@ -1,6 +1,6 @@
 """MPI: what each rank assembled, gathered on rank 0 in an order that does not depend on the
 number of ranks, and the collective tasks rank 0 hands out afterwards (the modes, and the
-stiffness's action on the reduction's fields, irf_gen.solid_model).
+stiffness's element-wise action on a few fields, irf_gen.solid_model).
 
 DOLFINx numbers nodes by partition, so the same mesh on 1 or P ranks has its nodes in
 different orders. Rank 0 puts them in a canonical order, sorted by their coordinates

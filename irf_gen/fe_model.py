@@ -63,12 +63,12 @@ class FEModel:
         return found
 
     def stiffness_times(self, X):
-        """K X (N/m times the fields' m). For a few dense fields (a reduction's T) of a solid, by
-        its element-wise action: T's columns are smooth, nearly rigid on each cell, so the
-        assembled K's rounding (1e-16 of its entries, in an order that depends on the MPI
+        """K X (N/m times the fields' m). For a few dense fields of a solid (a reduction's T, mode
+        shapes) by its element-wise action: smooth fields are nearly rigid on each cell, so the
+        assembled K's rounding (1e-16 of its entries, summed in an order that depends on the MPI
         partition) reaches T^T K T amplified 10^6 times, while the action cancels the rigid part
         within each cell before summing (measured on the paper coupler: the lowest reduced
-        frequency moved 2.9e-12 between 1 and 2 ranks through K X, 1e-15 through the action)."""
+        frequency moved 2.9e-12 between 1 and 2 ranks through K X, 5e-15 through the action)."""
         if self.stiffness_action is None or sp.issparse(X):
             return self.K @ X
         return self.stiffness_action(X)

@@ -93,8 +93,9 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     first_node = dc.owned_nodes(V)[0]
     numbering = canonical_numbering(comm, dc.node_coordinates(V), first_node)
     g = gather_solid(comm, K, M, numbering, first_node, faces_here)
-    # K X for the reduction's few fields, assembled cell by cell: X's near-rigid part cancels
-    # inside each cell, before the partition-dependent sums (inertia.stiffness_times)
+    # K X for a few fields (the reduction's, mode shapes), assembled cell by cell: their
+    # near-rigid part cancels inside each cell, before the partition-dependent sums
+    # (FEModel.stiffness_times)
     action = RowOperator(comm, "stiffness action", numbering.rows, dc.action_assembler(stiffness, V))
     if g is None:
         return None
