@@ -114,3 +114,17 @@ def test_slender_solid_bends_like_a_beam():
     for f in f_solid:
         assert f == pytest.approx(f_beam, rel=0.03)
         assert f == pytest.approx(f_euler_bernoulli, rel=0.03)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_element_wise_stiffness_action_is_the_assembled_k_s(stubby, variant):
+    """FEModel.stiffness_times (K X summed cell by cell) against the assembled K times X, for
+    random fields and the rigid modes: the same sums in another order, so they agree to a
+    rounding per summed term of |K| |X|, entry by entry (the node order is the canonical one)."""
+    from tolerances import EPS
+
+    model = stubby[variant]
+    X = np.hstack([np.random.default_rng(0).standard_normal((model.n_dofs, 3)), model.rigid_modes()])
+    terms = np.diff(model.K.indptr).max()
+    bound = terms * EPS * (abs(model.K) @ np.abs(X))
+    assert np.all(np.abs(model.stiffness_times(X) - model.K @ X) <= bound)
