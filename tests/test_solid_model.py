@@ -128,3 +128,28 @@ def test_element_wise_stiffness_action_is_the_assembled_k_s(stubby, variant):
     terms = np.diff(model.K.indptr).max()
     bound = terms * EPS * (abs(model.K) @ np.abs(X))
     assert np.all(np.abs(model.stiffness_times(X) - model.K @ X) <= bound)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_node_coordinates_are_the_mesh_s_own(stubby, tmp_path, variant):
+    """Every node of these meshes is a Gmsh node, so its coordinates are Gmsh's, copied: the
+    claim is bitwise (DOLFINx's tabulated ones are off by round-off that depends on the cell,
+    so on the MPI partition)."""
+    import gmsh
+
+    from irf_gen.distributed import canonical_order
+    from meshes.solid_beam import solid_beam_mesh
+
+    case = CASES[variant]
+    msh = solid_beam_mesh(case["length"], case["radius"], case["element_size"], tmp_path / "s.msh", variant[1])
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(str(msh))
+        _, xyz, _ = gmsh.model.mesh.getNodes(3, -1, includeBoundary=True, returnParametricCoord=False)
+    finally:
+        gmsh.finalize()
+    nodes = np.unique(xyz.reshape(-1, 3), axis=0)  # the volume's nodes (boundary ones repeated)
+    model = stubby[variant]
+    assert model.mesh_hash == hashlib.sha256(msh.read_bytes()).hexdigest()
+    np.testing.assert_array_equal(model.node_coords, nodes[canonical_order(nodes)])
