@@ -96,7 +96,8 @@ def irf_model(args, stages):
     from fibs.presets import BODIES, build_fe_model
 
     if args.body in BODIES:
-        _only_for(args, MESH_ONLY + ("group",), "a mesh body (fibs irf MESH.msh)")
+        _only_for(args, MESH_ONLY, "a mesh body (fibs irf MESH.msh)")
+        _only_for(args, ("group",), "a geometry file (fibs irf PART.step)")
         spec = BODIES[args.body]
         check_irf_options(args, spec)
         model = build_fe_model(spec, args.model or "beam", args.elements, args.element_size, stages=stages)
@@ -105,7 +106,8 @@ def irf_model(args, stages):
 
     _only_for(args, PRESET_ONLY, "the presets (paper-beam, paper-coupler)")
     if not _is_geometry(args.body):
-        _only_for(args, ("element_size", "group"), "the presets and geometry files (.step ...); a .msh is already meshed")
+        _only_for(args, ("group",), "a geometry file (fibs irf PART.step)")
+        _only_for(args, ("element_size",), "the presets and geometry files (a .msh is meshed already)")
     check_irf_options(args, None)
     if args.material is None:
         raise ValueError("argument --material: is missing; a mesh needs its material. Fix: give e.g. "

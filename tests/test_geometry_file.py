@@ -93,3 +93,17 @@ def test_bad_selector_is_named_with_its_fix(step_file, tmp_path, capsys, case):
     errors = [line for line in capsys.readouterr().err.splitlines() if line.startswith("fibs: error: ")]
     assert len(errors) == 1 and expected in errors[0] and "Fix:" in errors[0], errors
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("body, option", [("paper-coupler", ["--group", "a=x=0"]),
+                                          ("panel.msh", ["--group", "a=x=0"]),
+                                          ("panel.msh", ["--element-size", "0.01"])])
+def test_geometry_options_elsewhere_are_refused(tmp_path, capsys, body, option):
+    from fibs.cli import main
+
+    mesh = ["--material", MATERIAL, "--frame", "hinge", "--roller", "tip"] if body.endswith(".msh") else []
+    assert main(["irf", str(tmp_path / body) if body.endswith(".msh") else body, *option, *mesh,
+                 "--out", str(tmp_path / "body.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert f"argument {option[0]}: applies to" in err and "Fix: leave it out" in err, err
+    assert not list(tmp_path.iterdir())
