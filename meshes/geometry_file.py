@@ -6,7 +6,8 @@ drawing: ``NAME=x=VALUE`` (every face lying in the plane x = VALUE, m; y and z a
 ``NAME=box:XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX`` (every face inside that box, m) or
 ``NAME=faces:T1,T2`` (the geometry's face tags, as Gmsh's GUI shows them). STEP and IGES are
 read in metres whatever length unit the file declares; BREP and .geo coordinates are taken as
-metres. Without a physical volume in the file, all its volumes become the volume ``body``.
+metres. A CAD file must hold one solid; without a physical volume in the file, all its
+volumes become the volume ``body``.
 """
 from pathlib import Path
 
@@ -80,6 +81,10 @@ def mesh_geometry(path: Path, element_size: float, groups: list, out: Path, orde
         if not volumes:
             raise ValueError(f"{path}: geometry: holds no solid (only surfaces or curves). Fix: export the "
                              "part as a solid body")
+        if len(volumes) > 1 and path.suffix.lower() != ".geo":  # a CAD assembly: its parts mesh apart
+            raise ValueError(f"{path}: geometry: holds {len(volumes)} solids; fibs meshes one body, and separate "
+                             "solids would be loose parts. Fix: fuse them into one solid in the CAD tool (or "
+                             "export one part)")
         named = {gmsh.model.getPhysicalName(d, t) for d, t in gmsh.model.getPhysicalGroups()}
         for text in groups:
             try:

@@ -81,6 +81,28 @@ BAD = {
 }
 
 
+def test_an_assembly_of_two_solids_is_refused(tmp_path, capsys):
+    import gmsh
+
+    from fibs.cli import main
+
+    path = tmp_path / "two.step"
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.occ.addBox(0, 0, 0, 100, 10, 10)
+        gmsh.model.occ.addBox(200, 0, 0, 100, 10, 10)
+        gmsh.model.occ.synchronize()
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+    assert main(["irf", str(path), "--element-size", str(H), "--material", MATERIAL, "--reference-conditions",
+                 "mean-axis", "--out", str(tmp_path / "body.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "two.step: geometry: holds 2 solids" in err and "Fix:" in err, err
+    assert not (tmp_path / "body.h5").exists()
+
+
 @pytest.mark.parametrize("case", list(BAD))
 def test_bad_selector_is_named_with_its_fix(step_file, tmp_path, capsys, case):
     from fibs.cli import main
