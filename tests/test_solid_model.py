@@ -114,3 +114,42 @@ def test_slender_solid_bends_like_a_beam():
     for f in f_solid:
         assert f == pytest.approx(f_beam, rel=0.03)
         assert f == pytest.approx(f_euler_bernoulli, rel=0.03)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_element_wise_stiffness_action_is_the_assembled_k_s(stubby, variant):
+    """FEModel.stiffness_times (K X summed cell by cell) against the assembled K times X, for
+    random fields and the rigid modes: the same sums in another order, so they agree to a
+    rounding per summed term of |K| |X|, entry by entry (the node order is the canonical one)."""
+    from tolerances import EPS
+
+    model = stubby[variant]
+    X = np.hstack([np.random.default_rng(0).standard_normal((model.n_dofs, 3)), model.rigid_modes()])
+    terms = np.diff(model.K.indptr).max()
+    bound = terms * EPS * (abs(model.K) @ np.abs(X))
+    assert np.all(np.abs(model.stiffness_times(X) - model.K @ X) <= bound)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_node_coordinates_are_the_mesh_s_own(stubby, tmp_path, variant):
+    """Every node of these meshes is a Gmsh node, so its coordinates are Gmsh's, copied: the
+    claim is bitwise (DOLFINx's tabulated ones are off by round-off that depends on the cell,
+    so on the MPI partition)."""
+    import gmsh
+
+    from irf_gen.distributed import canonical_order
+    from meshes.solid_beam import solid_beam_mesh
+
+    case = CASES[variant]
+    msh = solid_beam_mesh(case["length"], case["radius"], case["element_size"], tmp_path / "s.msh", variant[1])
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(str(msh))
+        _, xyz, _ = gmsh.model.mesh.getNodes(3, -1, includeBoundary=True, returnParametricCoord=False)
+    finally:
+        gmsh.finalize()
+    nodes = np.unique(xyz.reshape(-1, 3), axis=0)  # the volume's nodes (boundary ones repeated)
+    model = stubby[variant]
+    assert model.mesh_hash == hashlib.sha256(msh.read_bytes()).hexdigest()
+    np.testing.assert_array_equal(model.node_coords, nodes[canonical_order(nodes)])
