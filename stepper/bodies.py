@@ -46,12 +46,13 @@ def point_position_jacobian(kind, floating, theta0, R0, p0, N, Q):
     return ff.rotation(theta0) @ p0 - J[:, 2] * theta0 + J @ Q, J
 
 
-def _linearised_point_state(body, h: PointHandle, Q, dQ, ddQ):
-    """Position, velocity and acceleration of a point whose position is linear in Q (r = r0 + J Q)."""
-    r, J = point_position_jacobian(body.table_kind, False, float(getattr(body, "theta0", 0.0)),
-                                   np.asarray(getattr(body, "R0", (0.0, 0.0)), float), h.p0,
-                                   np.ascontiguousarray(h.N, float), np.ascontiguousarray(Q, float))
-    return r, J @ dQ, J @ ddQ
+def _linear_point_states(body, h: PointHandle, Qs, dQs, ddQs):
+    """Positions, velocities and accelerations (3, rows, 2) at each state (rows) of a point whose
+    position is linear in Q, r = r0 + J Q (kinematics linearised about the initial frame)."""
+    r0, J = point_position_jacobian(body.table_kind, False, float(getattr(body, "theta0", 0.0)),
+                                    np.asarray(getattr(body, "R0", (0.0, 0.0)), float), h.p0,
+                                    np.ascontiguousarray(h.N, float), np.zeros(body.n))
+    return np.stack([r0 + Qs @ J.T, dQs @ J.T, ddQs @ J.T])
 
 
 @kernel
@@ -218,7 +219,7 @@ class FloatingBody:
 
     def point_state(self, h: PointHandle, Q, dQ, ddQ):
         if not self.floating:  # kinematics linearised about the initial frame (Eq. 28)
-            return _linearised_point_state(self, h, Q, dQ, ddQ)
+            return tuple(_linear_point_states(self, h, Q[None], dQ[None], ddQ[None])[:, 0])
         p = h.p0 + h.N @ Q[3:]
         return ff.point_kinematics(Q[2], dQ[2], ddQ[2], Q[:2], dQ[:2], ddQ[:2], p, h.N, dQ[3:], ddQ[3:])
 
@@ -232,7 +233,7 @@ class FloatingBody:
     def point_states(self, h: PointHandle, Qs, dQs, ddQs):
         """point_state at each state (rows): positions, velocities, accelerations (3, rows, 2)."""
         if not self.floating:
-            return _point_states_by_state(self, h, Qs, dQs, ddQs)
+            return _linear_point_states(self, h, Qs, dQs, ddQs)
         return ff.point_kinematics_series(h.p0, np.ascontiguousarray(h.N), Qs, dQs, ddQs)
 
     def momentum_matrix(self, Q):
@@ -314,18 +315,11 @@ class PointMass:
     def point_state(self, h, Q, dQ, ddQ):
         return Q, dQ, ddQ
 
-    def angle(self, Q, dQ):
-        return np.nan, np.nan
-
-    def energies(self, Q, dQ):
-        return 0.5 * self.mass * dQ @ dQ, -self.mass * np.asarray(self.gravity, float) @ Q
-
-    def momenta(self, Q, dQ):
-        p = self.mass * dQ
-        return p, Q[0] * p[1] - Q[1] * p[0]
-
     def observables(self, Qs, dQs):
-        return _observables_by_state(self, Qs, dQs)
+        """Per state (rows), OBSERVABLES: energies (J), momenta, and no angle (NaN)."""
+        p = self.mass * dQs
+        return np.column_stack([0.5 * self.mass * np.sum(dQs**2, axis=1), -self.mass * Qs @ np.asarray(self.gravity),
+                                p, Qs[:, 0] * p[:, 1] - Qs[:, 1] * p[:, 0], np.full((len(Qs), 2), np.nan)])
 
     def point_states(self, h, Qs, dQs, ddQs):
         return np.stack([Qs, dQs, ddQs])
@@ -337,28 +331,12 @@ class PointMass:
 OBSERVABLES = ("kinetic", "potential", "linear_x", "linear_y", "angular", "angle", "angular_velocity")
 
 
-def _observables_by_state(body, Qs, dQs):
-    """A body's observables (OBSERVABLES) per state, from its energies, momenta and angle."""
-    out = np.empty((len(Qs), len(OBSERVABLES)))
-    for i, (Q, dQ) in enumerate(zip(Qs, dQs)):
-        (kinetic, potential), (p, L), (a, w) = body.energies(Q, dQ), body.momenta(Q, dQ), body.angle(Q, dQ)
-        out[i] = kinetic, potential, p[0], p[1], L, a, w
-    return out
-
-
-def _point_states_by_state(body, h, Qs, dQs, ddQs):
-    """A body's point_state per state: (3, rows, 2)."""
-    out = np.empty((3, len(Qs), 2))
-    for i, state in enumerate(zip(Qs, dQs, ddQs)):
-        out[:, i] = body.point_state(h, *state)
-    return out
-
-
 def _nodal_positions(body: Body, u, A, R):
-    local = body.node_coords[:, :2].copy()
+    """Inertial node positions (..., n_nodes, 2) for displacements u (..., n_dofs) of the body's dofs."""
+    local = np.broadcast_to(body.node_coords[:, :2], u.shape[:-1] + (body.node_coords.shape[0], 2)).copy()
     for comp in (0, 1):
         sel = body.dof_component == comp
-        local[body.dof_node[sel], comp] += u[sel]
+        local[..., body.dof_node[sel], comp] += u[..., sel]
     return R + local @ A.T
 
 
@@ -419,33 +397,26 @@ class LinearFEBody:
         return self.residual(t, Q, dQ, ddQ), np.zeros((0, 0)), np.zeros((0, self.n)), np.zeros((self.n, 0))
 
     def point_state(self, h, Q, dQ, ddQ):
-        return _linearised_point_state(self, h, Q, dQ, ddQ)
-
-    def angle(self, Q, dQ):
-        """Chord angle of the deformed body, end a to end b (rad)."""
-        pos = self.nodal_positions(Q)
-        d = pos[-1] - pos[0]
-        return np.arctan2(d[1], d[0]), np.nan
-
-    def energies(self, Q, dQ):
-        return 0.5 * dQ @ self.M @ dQ, 0.5 * Q @ self.K @ Q
-
-    def momenta(self, Q, dQ):
-        pos = self.nodal_positions(Q) - np.asarray(self.R0)
-        t = self.body.dof_component < 2
-        p_nodal = self.M @ dQ
-        p = np.array([p_nodal[self.body.dof_component == c].sum() for c in (0, 1)])
-        r = pos[self.body.dof_node[t]]
-        comp = self.body.dof_component[t]
-        L = np.sum(np.where(comp == 0, -r[:, 1], r[:, 0]) * p_nodal[t])
-        L += p_nodal[self.body.dof_component == 2].sum() if self.body.kind == "beam" else 0.0
-        return p, L + self.R0[0] * p[1] - self.R0[1] * p[0]
+        return tuple(_linear_point_states(self, h, Q[None], dQ[None], ddQ[None])[:, 0])
 
     def observables(self, Qs, dQs):
-        return _observables_by_state(self, Qs, dQs)
+        """Per state (rows), OBSERVABLES: energies (J), momenta about the inertial origin, and
+        the chord angle of the deformed body, end a to end b (rad; no rate: NaN)."""
+        pos = self.nodal_positions(Qs)
+        d = pos[:, -1] - pos[:, 0]
+        component, node = self.body.dof_component, self.body.dof_node
+        p_nodal = dQs @ self.M
+        p = np.column_stack([p_nodal[:, component == c].sum(axis=1) for c in (0, 1)])
+        t = component < 2
+        r = pos[:, node[t]] - np.asarray(self.R0)
+        L = np.sum(np.where(component[t] == 0, -r[..., 1], r[..., 0]) * p_nodal[:, t], axis=1)
+        L += p_nodal[:, component == 2].sum(axis=1) if self.body.kind == "beam" else 0.0
+        L += self.R0[0] * p[:, 1] - self.R0[1] * p[:, 0]
+        return np.column_stack([0.5 * np.sum(p_nodal * dQs, axis=1), 0.5 * np.sum((Qs @ self.K) * Qs, axis=1), p, L,
+                                np.arctan2(d[:, 1], d[:, 0]), np.full(len(Qs), np.nan)])
 
     def point_states(self, h, Qs, dQs, ddQs):
-        return _point_states_by_state(self, h, Qs, dQs, ddQs)
+        return _linear_point_states(self, h, Qs, dQs, ddQs)
 
     def nodal_positions(self, Q):
         return _nodal_positions(self.body, Q, ff.rotation(self.theta0), np.asarray(self.R0, float))

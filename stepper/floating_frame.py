@@ -13,26 +13,23 @@ from stepper.compiled import kernel
 I_TILDE = np.array([[0.0, 1.0], [-1.0, 0.0]])  # A_theta^T A
 
 
-@kernel
-def _matrix_2x2(a, b, c, d):
-    """[[a, b], [c, d]], filled in place (cheaper compiled than from nested lists)."""
-    M = np.empty((2, 2))
-    M[0, 0], M[0, 1], M[1, 0], M[1, 1] = a, b, c, d
-    return M
-
-
+# 2 x 2 matrices are filled in place: compiled, that is cheaper than building them from nested lists
 @kernel
 def rotation(theta: float) -> np.ndarray:
     """A of Eq. 4."""
     c, s = np.cos(theta), np.sin(theta)
-    return _matrix_2x2(c, -s, s, c)
+    A = np.empty((2, 2))
+    A[0, 0], A[0, 1], A[1, 0], A[1, 1] = c, -s, s, c
+    return A
 
 
 @kernel
 def rotation_derivative(theta: float) -> np.ndarray:
     """A_theta = dA/dtheta (Eq. 9)."""
     c, s = np.cos(theta), np.sin(theta)
-    return _matrix_2x2(-s, -c, c, -s)
+    A_t = np.empty((2, 2))
+    A_t[0, 0], A_t[0, 1], A_t[1, 0], A_t[1, 1] = -s, -c, c, -s
+    return A_t
 
 
 @kernel
@@ -69,14 +66,23 @@ def mass_matrix(inertia: Inertia, M_ff: np.ndarray, theta: float, q: np.ndarray)
 
 
 @kernel
-def _quadratic_velocity(mass, I0, S1, I02, I03, I04, S2, S3, theta, dtheta, q, dq, c, k):
+def _gyroscopic(mass, I0, S1, I02, I03, I04, S2, S3, theta, dtheta, q, dq, c, k):
+    """Eq. 12, right: Q_v, and -dQ_v/dQdot where it changes with the state (its frame rows and
+    the elastic rows' theta column), from one set of the shape products."""
     A, A_t = rotation(theta), rotation_derivative(theta)
     spin = I03 + S2 @ q  # B^T M_t (x0 + u)
+    S1q, S1dq, S3dq = S1 @ q, S1 @ dq, S3 @ dq
     Qv = np.empty(3 + q.size)
-    Qv[:2] = dtheta**2 * A @ (I0 + c * (S1 @ q)) - k * 2 * dtheta * A_t @ (S1 @ dq)
+    Qv[:2] = dtheta**2 * A @ (I0 + c * S1q) - k * 2 * dtheta * A_t @ S1dq
     Qv[2] = -k * 2 * dtheta * (dq @ spin)
-    Qv[3:] = c * dtheta**2 * spin + k * 2 * dtheta * (S3 @ dq)
-    return Qv
+    Qv[3:] = c * dtheta**2 * spin + k * 2 * dtheta * S3dq
+    rows = np.zeros((3, 3 + q.size))
+    rows[:2, 2] = -(2 * dtheta * A @ (I0 + c * S1q) - k * 2 * A_t @ S1dq)
+    rows[:2, 3:] = k * 2 * dtheta * A_t @ S1
+    rows[2, 3:] = k * 2 * dtheta * spin
+    rows[2, 2] = k * 2 * (dq @ spin)
+    theta_column = -(c * 2 * dtheta * spin + k * 2 * S3dq)
+    return Qv, rows, theta_column
 
 
 def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
@@ -85,29 +91,14 @@ def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndar
 
     The switches drop the terms that couple the spin with the deformation; the rigid
     body's own centrifugal force theta_dot^2 A I0 always stays."""
-    return _quadratic_velocity(*inertia.arrays, float(theta), float(dtheta), q, dq, float(centrifugal),
-                               float(coriolis))
-
-
-@kernel
-def _velocity_jacobian_border(mass, I0, S1, I02, I03, I04, S2, S3, theta, dtheta, q, dq, c, k):
-    A, A_t = rotation(theta), rotation_derivative(theta)
-    spin = I03 + S2 @ q
-    rows = np.zeros((3, 3 + q.size))
-    rows[:2, 2] = -(2 * dtheta * A @ (I0 + c * (S1 @ q)) - k * 2 * A_t @ (S1 @ dq))
-    rows[:2, 3:] = k * 2 * dtheta * A_t @ S1
-    rows[2, 3:] = k * 2 * dtheta * spin
-    rows[2, 2] = k * 2 * (dq @ spin)
-    theta_column = -(c * 2 * dtheta * spin + k * 2 * (S3 @ dq))
-    return rows, theta_column
+    return _gyroscopic(*inertia.arrays, float(theta), float(dtheta), q, dq, float(centrifugal), float(coriolis))[0]
 
 
 def velocity_jacobian_border(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
                              centrifugal: bool = True, coriolis: bool = True):
     """-dQ_v/dQdot where it changes with the state: the frame rows (3 x (3+n)) and the
     elastic rows' theta column (n,); the elastic block is -2 theta_dot S3 (coriolis)."""
-    return _velocity_jacobian_border(*inertia.arrays, float(theta), float(dtheta), q, dq, float(centrifugal),
-                                     float(coriolis))
+    return _gyroscopic(*inertia.arrays, float(theta), float(dtheta), q, dq, float(centrifugal), float(coriolis))[1:]
 
 
 def velocity_jacobian(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
@@ -164,9 +155,8 @@ def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin,
     J_rows = c_a * rows
     J_column = c_a * coupling_rows.T.copy()
     if floating:
-        r -= _quadratic_velocity(mass, I0, S1, I02, I03, I04, S2, S3, Q[2], dQ[2], Q[3:], dQ[3:], c, k)
-        d_rows, d_column = _velocity_jacobian_border(mass, I0, S1, I02, I03, I04, S2, S3, Q[2], dQ[2], Q[3:],
-                                                     dQ[3:], c, k)
+        Qv, d_rows, d_column = _gyroscopic(mass, I0, S1, I02, I03, I04, S2, S3, Q[2], dQ[2], Q[3:], dQ[3:], c, k)
+        r -= Qv
         J_rows += c_v * d_rows
         J_column[:, 2] += c_v * d_column
     if coupling.size:

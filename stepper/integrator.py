@@ -145,15 +145,17 @@ class Problem:
     def _tables(self):
         return (*self.body_table, *self.joint_table)
 
+    def constraint_terms(self, t, Q):
+        """C(Q, t) and C_Q."""
+        C, C_Q = np.zeros(self.n_constraints), np.zeros((self.n_constraints, self.n))
+        joint_equations.constraint_terms(*self._tables(), drives(self.joints, t), np.ascontiguousarray(Q, float), C, C_Q)
+        return C, C_Q
+
     def constraints(self, t, Q):
-        C = np.zeros(self.n_constraints)
-        joint_equations.constraint_values(*self._tables(), drives(self.joints, t), np.ascontiguousarray(Q, float), C)
-        return C
+        return self.constraint_terms(t, Q)[0]
 
     def constraint_jacobian(self, t, Q):
-        C_Q = np.zeros((self.n_constraints, self.n))
-        joint_equations.constraint_jacobian(*self._tables(), np.ascontiguousarray(Q, float), C_Q)
-        return C_Q
+        return self.constraint_terms(t, Q)[1]
 
     def constraint_time_derivatives(self, t):
         return joint_equations.constraint_time_derivatives(self.joint_table[0], drives(self.joints, t),

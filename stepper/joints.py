@@ -166,44 +166,33 @@ def _point(BI, BF, PI, PF, JN, p, Q):
 
 
 @kernel
-def constraint_values(BI, BF, JI, JF, PI, PF, JN, drive, Q, C):
-    """C(Q, t) of every joint into C (m,)."""
+def constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q):
+    """C(Q, t) (m,) into C and C_Q (m x n) into the zeroed C_Q, each point evaluated once."""
     for j in range(JI.shape[0]):
         kind, row = JI[j, J_KIND], JI[j, J_ROW]
         if kind == ANGLE_DRIVER:
             C[row] = Q[JI[j, J_THETA_A]] - drive[j, 0]
-            continue
-        ra = _point(BI, BF, PI, PF, JN, JI[j, J_A], Q)[0]
-        if kind == POINT_ON_LINE:
-            C[row] = JF[j, J_NX] * (ra[0] - JF[j, J_X]) + JF[j, J_NY] * (ra[1] - JF[j, J_Y])
-            continue
-        if JI[j, J_B] < 0:
-            C[row], C[row + 1] = ra[0] - JF[j, J_X], ra[1] - JF[j, J_Y]
-        else:
-            rb = _point(BI, BF, PI, PF, JN, JI[j, J_B], Q)[0]
-            C[row], C[row + 1] = ra[0] - rb[0], ra[1] - rb[1]
-        if kind == WELD:
-            C[row + 2] = Q[JI[j, J_THETA_B]] - Q[JI[j, J_THETA_A]] - JF[j, J_ANGLE]
-
-
-@kernel
-def constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Q, C_Q):
-    """C_Q (m x n) of every joint into the zeroed C_Q."""
-    for j in range(JI.shape[0]):
-        kind, row = JI[j, J_KIND], JI[j, J_ROW]
-        if kind == ANGLE_DRIVER:
             C_Q[row, JI[j, J_THETA_A]] += 1.0
             continue
+        r = np.zeros(2)
         for point, sign in ((JI[j, J_A], 1.0), (JI[j, J_B], -1.0)):
-            if point < 0:
+            if point < 0:  # the ground point or line origin
+                r[0] -= JF[j, J_X]
+                r[1] -= JF[j, J_Y]
                 continue
-            J = _point(BI, BF, PI, PF, JN, point, Q)[1]
+            position, J = _point(BI, BF, PI, PF, JN, point, Q)
+            r += sign * position
             s = BI[PI[point, P_BODY], START]
             if kind == POINT_ON_LINE:
                 C_Q[row, s:s + J.shape[1]] += JF[j, J_NX] * J[0] + JF[j, J_NY] * J[1]
             else:
                 C_Q[row:row + 2, s:s + J.shape[1]] += sign * J
+        if kind == POINT_ON_LINE:
+            C[row] = JF[j, J_NX] * r[0] + JF[j, J_NY] * r[1]
+            continue
+        C[row], C[row + 1] = r[0], r[1]
         if kind == WELD:
+            C[row + 2] = Q[JI[j, J_THETA_B]] - Q[JI[j, J_THETA_A]] - JF[j, J_ANGLE]
             C_Q[row + 2, JI[j, J_THETA_B]] += 1.0
             C_Q[row + 2, JI[j, J_THETA_A]] -= 1.0
 
@@ -224,7 +213,7 @@ def constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m):
     central differences along Qdot."""
     C_tt = constraint_time_derivatives(JI, drive, m)[1]
     h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
-    plus, minus = np.zeros((m, Q.size)), np.zeros((m, Q.size))
-    constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Q + h * dQ, plus)
-    constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Q - h * dQ, minus)
+    plus, minus, C = np.zeros((m, Q.size)), np.zeros((m, Q.size)), np.zeros(m)
+    constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q + h * dQ, C, plus)
+    constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q - h * dQ, C, minus)
     return -C_tt - ((plus - minus) / (2 * h)) @ dQ

@@ -15,8 +15,7 @@ from stepper.bodies import applied_forces, linear_fe_residual, point_mass_residu
 from stepper.bordered_newton import bordered_solve
 from stepper.compiled import kernel
 from stepper.history import advance_state, near_history
-from stepper.joints import constraint_acceleration_rhs, constraint_jacobian, constraint_time_derivatives, \
-    constraint_values
+from stepper.joints import constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives
 from stepper.newmark import history_terms, new_rates, predictor
 from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FLOATING, FORCES,
                             FRAME, FRAME_BODY, GX, GY, HAS_DAMPING, HAS_SPIN, HISTORY, I02, KIND, LINEAR_FE, MASS,
@@ -330,11 +329,9 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                         inverse = np.linalg.inv(_elastic_block(BI, BF, F, b, dQn[s:s + BI[b, SIZE]], c_a, c_v))
                         F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + ne * ne] = inverse.ravel()
                 counters[C_REFRESHED] = step
-            C_Q = np.zeros((m, n))
+            C, C_Q = np.zeros(m), np.zeros((m, n))
             if m:
-                constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Qn, C_Q)
-                C = np.zeros(m)
-                constraint_values(BI, BF, JI, JF, PI, PF, JN, drive, Qn, C)
+                constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Qn, C, C_Q)
                 r[:n] += scale * (C_Q.T @ lam)
                 r[n:] = scale * C
             dx = bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, _in_unknowns(BI, F, C_Q), scale)
@@ -356,8 +353,9 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         ddQ[:], dQ[:] = new_rates(Q, a_int, v_int, dt, beta, gamma)
         _balance_momenta(BI, BF, F, step, Q, dQ, dt)
         if m:
-            C_Q = np.zeros((m, n))
-            constraint_jacobian(BI, BF, JI, JF, PI, PF, JN, Q, C_Q)
+            C, C_Q = np.zeros(m), np.zeros((m, n))
+            constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q)
+            values[V_VIOLATION] = max(values[V_VIOLATION], np.max(np.abs(C)))
             _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q)
             # reactions consistent with the projected accelerations (second order in dt)
             for b in range(nb):
@@ -366,10 +364,6 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                                           0.0, 0.0)[0]
             reactions[:] = np.linalg.lstsq(np.ascontiguousarray(C_Q.T), -r[:n], np.finfo(np.float64).eps * n)[0]
         block_done = _commit_histories(BI, F, x, dt)
-        if m:
-            C = np.zeros(m)
-            constraint_values(BI, BF, JI, JF, PI, PF, JN, drive, Q, C)
-            values[V_VIOLATION] = max(values[V_VIOLATION], np.max(np.abs(C)))
         row = out[step - first]
         row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:] = Q, dQ, ddQ, reactions
         counters[C_DONE] = step
