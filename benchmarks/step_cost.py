@@ -6,11 +6,12 @@
 Each run is a fresh process (so its peak RSS is its own): the paper beam (0.8 s, 8000
 steps) and the slider-crank (0.5 s, 5000 steps) at dt = 1e-4 s, methods linear / ffr / ibs
 and ibs-reduced with k = 3, 5, 8, 12, 16. "cold" is the first process on an empty numba
-cache (the JIT compilation of stepper's kernels is in its set-up time), "warm" the same run
-again; "python" runs the same kernels uncompiled (FIBS_NO_JIT=1) for the ratio. Body files
+cache, "warm" the median of three runs of the same again; "python" runs the same kernels uncompiled (FIBS_NO_JIT=1) for the ratio. Body files
 come from the cache (generated first, not timed). On a shared machine the wall times carry the
 other processes' load: ``run_cpu_s`` (this process's CPU time over the run, all its threads)
-is the steadier measure of the work. Also: the paper beam's `ibs` over 1.6 s
+is the steadier measure of the work. Each process first runs one step, timed apart as
+``first_call_s``: the kernels' compilation (cold) or their loading from the cache (warm), paid
+once per process; the timed run follows. Also: the paper beam's `ibs` over 1.6 s
 against 0.8 s (the history sum is O(N log N)).
 
 Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per body).
@@ -29,28 +30,36 @@ from _common import ROOT, log, machine, save_figure, write_json  # noqa: E402
 from irf_gen.stages import peak_rss_bytes  # noqa: E402  (VmHWM: not carried over from the parent across exec)
 
 KS = (3, 5, 8, 12, 16)
-EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs-reduced"),
-            "paper-slider-crank": ("ffr", "ibs", "ibs-reduced")}
+WARM_RUNS = 3  # warm processes per configuration; the median is reported
+EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs/recursive", "ibs-reduced"),
+            "paper-slider-crank": ("ffr", "ibs", "ibs/recursive", "ibs-reduced")}  # method/history
 TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
            "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
 
 
 def child(example, method, k, duration):
-    """One timed run in this process; prints its JSON."""
+    """One timed run in this process; prints its JSON. ``method``: a fibs method, or
+    method/history (ibs/recursive: the full IRFs' exact realization)."""
     t0 = time.perf_counter()
+    method, _, history = method.partition("/")
+    history = history or "partitioned"
     from fibs.body_sources import example_body
     from fibs.examples import EXAMPLES as SPECS
     from stepper.newmark import Newmark
     from stepper.simulate import simulate
 
     spec = SPECS[example]
-    body = example_body(spec.body, method, k, spec.dt, duration)
-    ex = spec.build(body, method, spec.dt, duration)
+    body = example_body(spec.body, method, k, spec.dt, duration, history=history)
+    t1 = time.perf_counter()  # one step first: the kernels' compilation (cold) or loading from the cache (warm)
+    simulate(spec.build(body, method, spec.dt, spec.dt, history=history).problem, Newmark(spec.dt), spec.dt,
+             show_progress=False)
+    first_call = time.perf_counter() - t1
+    ex = spec.build(body, method, spec.dt, duration, history=history)
     t1, c1 = time.perf_counter(), time.process_time()
     out = simulate(ex.problem, Newmark(spec.dt), duration, ex.sensors, method, show_progress=False)
     t2, c2 = time.perf_counter(), time.process_time()
     unknowns = {b.name: b.n for b in ex.problem.bodies}
-    print(json.dumps({"setup_s": t1 - t0, "steps_s": out.stats["wall_s"], "run_s": t2 - t1, "total_s": t2 - t0,
+    print(json.dumps({"setup_s": t1 - t0 - first_call, "first_call_s": first_call, "steps_s": out.stats["wall_s"], "run_s": t2 - t1, "total_s": t2 - t0,
                       "run_cpu_s": c2 - c1,
                       "steps": out.stats["steps"], "mean_iterations": out.stats["mean_iterations"],
                       "us_per_step": 1e6 * out.stats["wall_s"] / out.stats["steps"],
@@ -124,7 +133,7 @@ def main(argv=None):
     log("step_cost: body files (generated once, cached) ...")
     for example, method, k in configs:
         spec = SPECS[example]
-        example_body(spec.body, method, k, spec.dt, spec.duration).close()
+        example_body(spec.body, method.partition("/")[0], k, spec.dt, spec.duration).close()
     results = []
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, MPLBACKEND="Agg")
@@ -135,11 +144,13 @@ def main(argv=None):
                 if mode == "python" and k not in (None, 5):
                     continue
                 r[mode] = run_child(example, method, k, duration, mode_env)
+            repeats = [r["warm"]] + [run_child(example, method, k, duration, env) for _ in range(WARM_RUNS - 1)]
+            r["warm"] = sorted(repeats, key=lambda w: w["steps_s"])[WARM_RUNS // 2]  # the median run
+            r["warm_steps_s"] = [w["steps_s"] for w in repeats]
             w = r["warm"]
             log(f"step_cost [{i}/{len(configs)}] {example} {label(method, k)}: warm {w['steps_s']:.3f} s "
                 f"({w['us_per_step']:.0f} us/step, cpu {w['run_cpu_s']:.3f} s, {w['mean_iterations']:.2f} it/step), "
-                f"cold set-up "
-                f"{r['cold']['setup_s']:.2f} s, peak {w['peak_rss_bytes'] / 1e6:.0f} MB"
+                f"first call {w['first_call_s']:.2f} s (cold, compiling: {r['cold']['first_call_s']:.1f} s), peak {w['peak_rss_bytes'] / 1e6:.0f} MB"
                 + (f", python {r['python']['steps_s']:.3f} s" if "python" in r else ""))
             results.append(r)
         doubling = None

@@ -3,7 +3,7 @@ generated or read: methods the example supports, a duration of at least one step
 parameters, stations the model can hold, and the memory the run will need."""
 from fibs.presets import BODIES
 from stepper.methods import coordinate_set_of
-from stepper.newmark import Newmark
+from stepper.newmark import parameter_problem
 from stepper.limits import STATIC_MODES_MAX, reduced_coordinates, size_problem
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 
@@ -21,16 +21,9 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
         _refuse("--method", f"{method!r} is not available for {name}", f"use one of: {', '.join(allowed)}")
     if duration < dt:
         _refuse("--duration", f"{duration:g} s is shorter than one step (dt = {dt:g} s)", "give duration >= dt")
-    try:
-        Newmark(dt, beta, gamma)
-    except ValueError as exc:
-        _refuse("--beta", str(exc), "use --beta 0.25 --gamma 0.5 (the defaults)")
-    if method.startswith("ibs") and (beta, gamma) != (0.25, 0.5):
-        _refuse("--beta", f"beta = {beta:g}, gamma = {gamma:g}, but IBS convolves IRFs made with 1/4, 1/2",
-                "leave --beta and --gamma out with ibs methods")
-    if max(beta, gamma) > 1:
-        _refuse("--beta", f"beta = {beta:g}, gamma = {gamma:g}: above 1 the numerical damping swamps the physics",
-                "use --beta 0.25 --gamma 0.5 (the defaults)")
+    bad = parameter_problem(dt, beta, gamma, method)
+    if bad:
+        _refuse(f"--{bad[0]}", f"{bad[0]} {bad[1]}", bad[2].replace("beta = ", "--beta ").replace("gamma = ", "--gamma "))
     beam = BODIES[spec.body]
     reduced = coordinate_set_of(method) == "reduction"
     bad = size_problem(basis, k, beam.elements + 1) if body_file is None else None  # also when unused: no silent k

@@ -35,27 +35,28 @@ def near_history(near, mu, far, k):
 class PartitionedHistory:
     """Same sum as DirectHistory, by partitioned FFT convolution.
 
-    ``H`` may be a StoredIRF (stepper.body_file), read segment by segment and never held
-    whole. The kernel spectra of the short segments (used often) are kept; a segment whose
-    spectrum would exceed ``keep_bytes`` (the long ones, used a few times in a run) is
-    transformed again from H at each use. The paper beam (123 x 123 x 8001 samples, 0.97 GB)
-    keeps 0.25 GB where all spectra would take 1.94 GB.
+    ``H`` may be a StoredIRF (stepper.body_file), read in slabs of input columns and never
+    held whole. The kernel spectrum of a segment that the run uses more than once is kept, the
+    shortest (most used) first, while the kept spectra fit ``keep_bytes``; the others are
+    transformed from H at each use (the longest segment is used once). The paper beam (123 x 123
+    x 8001 samples, 0.97 GB) keeps 0.5 GB of the 1.94 GB that all spectra would take.
     """
 
     SLAB_BYTES = 2**27  # a segment is transformed in slabs of input columns of at most this size
 
-    def __init__(self, H, capacity: int, block: int = 16, keep_bytes: int = 2**27):
+    def __init__(self, H, capacity: int, block: int = 16, keep_bytes: int = 3 * 2**28):
         n_out, n_in, n_t = H.shape
         self.H, self.block, self.count = H, block, 0
         self.mu = np.zeros((capacity, n_in))
         self.acc = np.zeros((capacity + 2, n_out))  # far-field contributions per output index
         self.near = np.ascontiguousarray(np.moveaxis(H[:, :, 2:2 + block], 2, 0))  # (B, o, i), lag 2+r
         self.segments = []  # (length L, first lag, kernel spectrum (L+1, o, i) or None: transform at use)
-        L, first = block, 2 + block
+        L, first, kept = block, 2 + block, 0
         while first < min(n_t, capacity + 2):
-            spectrum = None
-            if (L + 1) * n_out * n_in * 16 <= keep_bytes:
-                spectrum = np.empty((L + 1, n_out, n_in), complex)
+            spectrum, size = None, (L + 1) * n_out * n_in * 16
+            uses = sum(1 for end in range(L, capacity + 1, L) if end - L + first < capacity + 2)
+            if uses > 1 and kept + size <= keep_bytes:
+                spectrum, kept = np.empty((L + 1, n_out, n_in), complex), kept + size
                 for columns, part in self._spectrum_slabs(L, first):
                     spectrum[:, :, columns] = part
             self.segments.append((L, first, spectrum))
@@ -64,14 +65,13 @@ class PartitionedHistory:
 
     def _spectrum_slabs(self, L, first):
         """The kernel spectrum of lags [first, first + L), zero-padded to 2L, by frequency:
-        (input columns, (L+1, o, columns)) slab by slab."""
-        segment = self.H[:, :, first:first + L]
-        n_out, n_in = segment.shape[:2]
+        (input columns, (L+1, o, columns)) slab by slab, each read from H as it is needed."""
+        n_out, n_in = self.H.shape[:2]
         width = max(1, self.SLAB_BYTES // (16 * n_out * (L + 1)))
         for i0 in range(0, n_in, width):
             # transform along H's contiguous time axis, then order by frequency
-            part = scipy.fft.rfft(segment[:, i0:i0 + width], n=2 * L, axis=-1, workers=-1)
-            yield slice(i0, i0 + width), np.moveaxis(part, 2, 0)
+            part = scipy.fft.rfft(self.H[:, i0:i0 + width, first:first + L], n=2 * L, axis=-1, workers=-1)
+            yield slice(i0, min(i0 + width, n_in)), np.moveaxis(part, 2, 0)
 
     def push(self, mu: np.ndarray) -> None:
         self.mu[self.count] = mu

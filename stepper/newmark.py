@@ -39,6 +39,26 @@ class Newmark:
         return predictor(q, v, a, self.dt)
 
 
+DEFAULTS_FIX = "use beta = 0.25, gamma = 0.5 (the defaults)"
+
+
+def parameter_problem(dt: float, beta: float, gamma: float, method: str):
+    """(parameter, problem, fix) for Newmark parameters a run of ``method`` cannot use, or None.
+    Beyond 1 the numerical damping swamps the physics; IBS convolves IRFs made with 1/4, 1/2."""
+    for key, value in (("beta", beta), ("gamma", gamma)):
+        if value > 1:
+            return key, f"is {value:g}: above 1 the numerical damping swamps the physics", DEFAULTS_FIX
+    try:
+        Newmark(dt, beta, gamma)
+    except ValueError as exc:
+        return "beta", str(exc), DEFAULTS_FIX
+    for key, value, ibs_value in (("beta", beta, 0.25), ("gamma", gamma, 0.5)):
+        if method.startswith("ibs") and value != ibs_value:
+            return key, (f"is {value:g}, but IBS convolves IRFs made with beta = 1/4, gamma = 1/2"), \
+                "use beta = 0.25, gamma = 0.5 with ibs methods"
+    return None
+
+
 @kernel
 def history_terms(q, v, a, dt, b, g):
     """Eq. 19: the parts of the new acceleration and velocity known from step n."""

@@ -9,7 +9,7 @@ from stepper.body_file import MODELS, REFERENCE_CONDITIONS
 from stepper.history import HISTORIES
 from stepper.limits import BASES, rod_problem, size_problem
 from stepper.methods import METHODS
-from stepper.newmark import Newmark
+from stepper.newmark import parameter_problem
 from stepper.scene_schema import (BODY_KEYS, DAMPING, DAMPING_KEYS, GENERATE, JOINT_KEYS, LIST_OF_NUMBERS,
                                   LOAD_KEYS, MASS_FIX, MASS_RANGE, MEASURED, MIN_CHORD, NUMBER, POINT,
                                   REDUCE_DEFAULT, REQUIRED, TEXT, SceneError, in_range, known_body,
@@ -76,17 +76,9 @@ def check_solver(path, solver):
     if not solver["duration"] >= solver["dt"]:
         raise SceneError(path, "solver.duration", f"is {solver['duration']} s, shorter than one step "
                          f"(dt = {solver['dt']} s)", "give a duration of at least one time step")
-    # beyond 1, Newmark's numerical damping swamps the physics (and the IRFs are made with 1/4, 1/2)
-    for key in ("beta", "gamma"):
-        in_range(path, f"solver.{key}", solver[key], high=1.0, fix="use beta = 0.25, gamma = 0.5 (the defaults)")
-    try:
-        Newmark(solver["dt"], solver["beta"], solver["gamma"])
-    except ValueError as exc:
-        raise SceneError(path, "solver.beta", str(exc), "use beta = 0.25, gamma = 0.5") from None
-    for key, ibs_value in (("beta", 0.25), ("gamma", 0.5)):
-        if solver["method"].startswith("ibs") and solver[key] != ibs_value:
-            raise SceneError(path, f"solver.{key}", f"is {solver[key]:g}, but IBS convolves IRFs made with "
-                             "beta = 1/4, gamma = 1/2", "use beta = 0.25, gamma = 0.5 with ibs methods")
+    bad = parameter_problem(solver["dt"], solver["beta"], solver["gamma"], solver["method"])
+    if bad:
+        raise SceneError(path, f"solver.{bad[0]}", bad[1], bad[2])
     positive(path, "solver.newton_tolerance", solver["newton_tolerance"])
     in_range(path, "solver.newton_max_iterations", solver["newton_max_iterations"], 1,
            fix="give at least 1 Newton iteration per step (default 25)")

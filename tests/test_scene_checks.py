@@ -290,3 +290,19 @@ def test_a_singular_newton_matrix_during_the_run_is_a_newton_failure(monkeypatch
     assert out.stats["failed_step"] == 3 and out.recorder.arrays()["time"].size == 3
     with pytest.raises(NewtonFailure, match="singular"):
         simulate(problem, s.newmark, 0.01, sensors, show_progress=False)
+
+
+@pytest.mark.parametrize("method, beta, gamma, key, words", [
+    ("ffr", 1.5, 0.5, "beta", "above 1"),
+    ("ffr", 0.1, 0.5, "beta", "not unconditionally stable"),
+    ("ffr", 0.5, 1.2, "gamma", "above 1"),
+    ("ibs", 0.31, 0.6, "beta", "IBS convolves IRFs")])
+def test_scenes_and_presets_refuse_the_same_newmark_parameters(capsys, method, beta, gamma, key, words):
+    """One rule for both: a scene's solver table and `fibs run PRESET --beta --gamma`."""
+    from fibs.cli import main
+
+    refused(scene(solver={"method": method, "beta": beta, "gamma": gamma}), f"solver.{key}", words)
+    assert main(["run", "paper-beam", "--method", method, "--beta", str(beta), "--gamma", str(gamma),
+                 "--out", "/nonexistent/r.h5"]) == 2
+    err = capsys.readouterr().err
+    assert f"argument --{key}: {key} " in err and words in err and "Fix:" in err, err
