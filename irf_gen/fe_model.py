@@ -5,6 +5,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from stepper.material_points import dof_table
+
 # dof components
 X, Y, Z_OR_ROTATION = 0, 1, 2
 
@@ -54,8 +56,7 @@ class FEModel:
         """Dof index of ``component`` at each of ``nodes`` (vectorised: faces have 10^3 nodes)."""
         table = self.__dict__.get("_dof_table")
         if table is None:
-            table = np.full((self.node_coords.shape[0], 3), -1, dtype=np.int64)
-            table[self.dof_node, self.dof_component] = np.arange(self.n_dofs)
+            table = dof_table(self.dof_node, self.dof_component, self.node_coords.shape[0])
             object.__setattr__(self, "_dof_table", table)
         found = table[np.asarray(nodes, dtype=np.int64), component]
         if np.any(found < 0):

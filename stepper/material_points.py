@@ -40,9 +40,16 @@ def material_point(body: Body, cs: CoordinateSet, x: float, y: float = 0.0) -> t
 def _rows(body: Body, basis, nodes, component) -> np.ndarray:
     """Basis rows (len(nodes) x n) of one displacement component at ``nodes`` (vectorised);
     zero where a node has no such dof."""
-    table = np.full((body.node_coords.shape[0], 3), -1, dtype=np.int64)
-    table[body.dof_node, body.dof_component] = np.arange(body.dof_node.size)
+    table = dof_table(body.dof_node, body.dof_component, body.node_coords.shape[0])
     dofs = table[np.asarray(nodes, dtype=np.int64), component]
     out = basis[np.maximum(dofs, 0)].toarray()
     out[dofs < 0] = 0.0
     return out
+
+
+def dof_table(dof_node, dof_component, n_nodes: int) -> np.ndarray:
+    """The dof index of each node's component (n_nodes x 3), -1 where the node has none: the one
+    map from the body files' (dof_node, dof_component) lists, for the stepper and irf_gen."""
+    table = np.full((n_nodes, 3), -1, dtype=np.int64)
+    table[dof_node, dof_component] = np.arange(len(dof_node))
+    return table

@@ -2,7 +2,8 @@
 
 A run with a result file writes it every ``flush_every`` seconds of wall time while it goes
 (atomically, marked ``complete = False``), so a killed run keeps its steps up to the last
-flush; SIGTERM and SIGINT end the run after the current step with the file written.
+flush; SIGTERM and SIGINT end the run after the steps of the current call of the compiled loop
+(stepper.integrator.CHUNK_SECONDS) with the file written.
 """
 import os
 import signal
@@ -53,7 +54,8 @@ class Outcome:
 
 
 class _Stepwise:
-    """Called after each step: progress, periodic flushes, and the stop flag set by a signal."""
+    """Called between calls of the compiled step loop: progress, periodic flushes, and the stop
+    flag set by a signal."""
 
     def __init__(self, progress, flush, flush_every, dt):
         self.progress, self.flush, self.flush_every, self.dt = progress, flush, flush_every, dt
