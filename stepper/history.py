@@ -43,6 +43,7 @@ class PartitionedHistory:
     """
 
     SLAB_BYTES = 2**27  # a segment is transformed in slabs of input columns of at most this size
+    READ_BYTES = 2**28  # and read from H in blocks of input columns of at most this size
 
     def __init__(self, H, capacity: int, block: int = 16, keep_bytes: int = 3 * 2**28):
         n_out, n_in, n_t = H.shape
@@ -65,13 +66,18 @@ class PartitionedHistory:
 
     def _spectrum_slabs(self, L, first):
         """The kernel spectrum of lags [first, first + L), zero-padded to 2L, by frequency:
-        (input columns, (L+1, o, columns)) slab by slab, each read from H as it is needed."""
+        (input columns, (L+1, o, columns)) slab by slab. H is read in blocks of input columns of
+        at most READ_BYTES (a stored IRF's chunks hold all columns, so each block read costs a
+        pass over the segment), each transformed in slabs of spectra of at most SLAB_BYTES."""
         n_out, n_in = self.H.shape[:2]
         width = max(1, self.SLAB_BYTES // (16 * n_out * (L + 1)))
-        for i0 in range(0, n_in, width):
-            # transform along H's contiguous time axis, then order by frequency
-            part = scipy.fft.rfft(self.H[:, i0:i0 + width, first:first + L], n=2 * L, axis=-1, workers=-1)
-            yield slice(i0, min(i0 + width, n_in)), np.moveaxis(part, 2, 0)
+        block = width * max(1, self.READ_BYTES // (8 * n_out * L * width))
+        for b0 in range(0, n_in, block):
+            H = self.H[:, b0:b0 + block, first:first + L]
+            for i0 in range(0, H.shape[1], width):
+                # transform along H's contiguous time axis, then order by frequency
+                part = scipy.fft.rfft(H[:, i0:i0 + width], n=2 * L, axis=-1, workers=-1)
+                yield slice(b0 + i0, b0 + i0 + part.shape[1]), np.moveaxis(part, 2, 0)
 
     def push(self, mu: np.ndarray) -> None:
         self.mu[self.count] = mu
