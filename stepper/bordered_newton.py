@@ -37,14 +37,15 @@ def _eliminate(A, rhs, b0, b1, nf, inverse, J_be, J_eb, r_e, C_Q_e, C_x_e, scale
 
 
 @kernel
-def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale):
+def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale, X, X_m, y):
     """The Newton increment dx for residual ``r`` (bodies' rows, then constraint rows) of the
     Problem in tables BI, F (stepper.tables; each body's frozen elastic inverse at O_INVERSE).
     ``J_bb``, ``J_be``, ``J_eb``: per body its frame-frame, frame-elastic and elastic-frame
     blocks; C_Q over coordinates and C_x over unknowns are the constraint Jacobians (rows and
     columns scaled by ``scale``). A body's elastic unknowns e couple to its own frame unknowns b
     and to the multipliers m only, so eliminating them subtracts [J_be; C_x,e] inv
-    [J_eb, C_Q,e^T] from the (b, m) rows and columns."""
+    [J_eb, C_Q,e^T] from the (b, m) rows and columns. ``X``, ``X_m``, ``y``: lists of one entry
+    per body that receive each body's responses (given by the caller, which reuses them)."""
     nb, n, m = BI.shape[0], C_Q.shape[1], C_Q.shape[0]
     nf = 0
     for b in range(nb):
@@ -62,8 +63,6 @@ def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale):
     for i in range(nf):
         A[i, nf:] = scale * C_Q[:, border[i]]
         A[nf:, i] = scale * C_x[:, border[i]]
-    X, X_m, y = ([np.zeros((0, 0)) for _ in range(nb)], [np.zeros((0, 0)) for _ in range(nb)],
-                 [np.zeros(0) for _ in range(nb)])
     at = 0
     for b in range(nb):
         b0, b1 = at, at + BI[b, BORDER]

@@ -302,6 +302,11 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
     scale = settings[S_SCALE]
     c_a, c_v = 1.0 / (beta * dt**2), gamma / (beta * dt)
     n, m, nb = Q.size, lam.size, BI.shape[0]
+    # each body's Newton blocks and elastic responses, replaced every iteration (lists cost)
+    J_bb, J_be, J_eb = [np.zeros((0, 0)) for _ in range(nb)], [np.zeros((0, 0)) for _ in range(nb)], \
+        [np.zeros((0, 0)) for _ in range(nb)]
+    X, X_m = [np.zeros((0, 0)) for _ in range(nb)], [np.zeros((0, 0)) for _ in range(nb)]
+    y = [np.zeros(0) for _ in range(nb)]
     for step in range(first, last):
         drive = drives[step]
         a_int, v_int = history_terms(Q, dQ, ddQ, dt, beta, gamma)
@@ -312,9 +317,6 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         for it in range(int(settings[S_MAX_ITERATIONS])):
             Qn = _coordinates(BI, F, x)
             ddQn, dQn = new_rates(Qn, a_int, v_int, dt, beta, gamma)
-            J_bb = [np.zeros((0, 0)) for _ in range(nb)]
-            J_be = [np.zeros((0, 0)) for _ in range(nb)]
-            J_eb = [np.zeros((0, 0)) for _ in range(nb)]
             for b in range(nb):
                 s, nn = BI[b, START], BI[b, SIZE]
                 r_b, J_bb[b], J_be[b], J_eb[b] = _body_terms(BI, BF, F, b, step, Qn[s:s + nn], dQn[s:s + nn],
@@ -334,7 +336,8 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                 constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Qn, C, C_Q)
                 r[:n] += scale * (C_Q.T @ lam)
                 r[n:] = scale * C
-            dx = bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, _in_unknowns(BI, F, C_Q), scale)
+            dx = bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, _in_unknowns(BI, F, C_Q) if m else C_Q, scale,
+                                X, X_m, y)
             counters[C_ITERATIONS] += 1
             x += dx[:n]
             lam += dx[n:]
