@@ -5,7 +5,7 @@ Exit codes: 0 done, 2 bad input (the message names the file, key or dataset and 
 1 an internal error (the log file has the traceback), 130 SIGINT, 143 SIGTERM. Temporary
 files are removed on the way out: SIGTERM raises ``Terminated`` so every ``finally`` (the
 atomic writers in stepper.h5io) runs, as it does for Ctrl-C's KeyboardInterrupt. During a
-time-stepping run (stepper.simulate) both signals instead end the run after the current step,
+time-stepping run (stepper.simulate) both signals instead end the run after the steps in progress,
 with the result file written and marked incomplete.
 """
 import os

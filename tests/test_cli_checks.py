@@ -155,7 +155,7 @@ def test_ctrl_c_during_a_run_is_one_line(tmp_path):
     child.send_signal(signal.SIGINT)
     _, err = child.communicate(timeout=30)
     assert child.returncode == 130 and "Traceback" not in err, err
-    last = err.strip().splitlines()[-1]  # the run ends after the current step, its steps written
+    last = err.strip().splitlines()[-1]  # the run ends after the steps in progress, its steps written
     assert last.startswith("fibs: stopped by SIGINT after step ") and last.endswith("marked incomplete")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml", "r.h5"]
     with h5py.File(tmp_path / "r.h5") as f:

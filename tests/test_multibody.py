@@ -217,7 +217,7 @@ def test_flexible_crank_reactions_balance_momentum(flexible_cranks, coupler_full
     assert scale > 1.0  # -1.79 N: far from the rigid coupler's -14.08 N, since the undeformed coupler
     # carries no force yet: its far end (and the slider) do not feel the crank at t = 0
     # Later the reactions are the Newton solve's multipliers while the recorded accelerations are
-    # projected (project_rates): the balance then holds to O(dt), 0.22 % of the peak at dt = 1e-4 s.
+    # projected (step_kernel._project_rates): the balance then holds to O(dt), 0.22 % of the peak at dt = 1e-4 s.
     assert np.max(np.abs(external - inertia)) < 5e-3 * np.max(np.abs(external))
 
 
