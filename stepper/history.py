@@ -37,16 +37,18 @@ class PartitionedHistory:
 
     ``H`` may be a StoredIRF (stepper.body_file), read in slabs of input columns and never
     held whole. The kernel spectrum of a segment that the run uses more than once is kept, the
-    shortest (most used) first, while the kept spectra fit ``keep_bytes``; the others are
-    transformed from H at each use (the longest segment is used once). The paper beam (123 x 123
-    x 8001 samples, 0.97 GB) keeps 0.5 GB of the 1.94 GB that all spectra would take.
+    shortest (most used) first, while the kept spectra fit ``keep_bytes`` (default: the size of
+    the IRF the run convolves, n_out x n_in x capacity doubles); the others are transformed from H
+    at each use (the longest segment is used once). The paper beam over 0.8 s (123 x 123 x 8001
+    samples, 0.97 GB) keeps 0.5 GB of the 1.94 GB that all spectra would take.
     """
 
     SLAB_BYTES = 2**27  # a segment is transformed in slabs of input columns of at most this size
     READ_BYTES = 2**28  # and read from H in blocks of input columns of at most this size
 
-    def __init__(self, H, capacity: int, block: int = 16, keep_bytes: int = 3 * 2**28):
+    def __init__(self, H, capacity: int, block: int = 16, keep_bytes: int | None = None):
         n_out, n_in, n_t = H.shape
+        keep_bytes = n_out * n_in * capacity * 8 if keep_bytes is None else keep_bytes
         self.H, self.block, self.count = H, block, 0
         self.mu = np.zeros((capacity, n_in))
         self.acc = np.zeros((capacity + 2, n_out))  # far-field contributions per output index

@@ -14,9 +14,10 @@ STEP_BYTES, BODY_STEP_BYTES, SENSOR_STEP_BYTES, JOINT_STEP_BYTES = 400, 250, 700
 
 
 def irf_history_bytes(n_out: int, n_in: int, n_steps: int) -> int:
-    """The partitioned IBS history of one body (stepper.history): the longest kernel segment,
-    read from the file while it is transformed (half the IRF) and the kept spectra of the
-    short segments (at most 2 x 128 MB), bounded by one IRF's size, n_out x n_in x n_steps doubles."""
+    """The partitioned IBS history of one body (stepper.history): the kept spectra of the
+    segments used more than once, bounded by one IRF's size, n_out x n_in x n_steps doubles
+    (PartitionedHistory's default budget); a long segment's block being transformed (at most
+    384 MB) comes on top while it lasts."""
     return n_out * n_in * n_steps * DOUBLE
 
 
