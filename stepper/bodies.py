@@ -178,10 +178,6 @@ class FloatingBody:
     def mass_matrix(self, Q):
         return ff.assemble_symmetric(self.mass_rows(Q), self.M_ff)
 
-    def frame_mass_matrix(self, Q):
-        """The frame block of M(Q) (3 x 3), from its rows: no elastic block assembled."""
-        return self.mass_rows(Q)[:, :self.n_frame]
-
     def _frame(self, Q):
         """Angle and elastic coordinates at which the kinematics are evaluated (frozen if linear)."""
         return (Q[2], Q[3:]) if self.floating else (self.theta0, np.zeros(self.coords.n))
@@ -300,17 +296,11 @@ class PointMass:
     def mass_matrix(self, Q):
         return self.M
 
-    frame_mass_matrix = mass_matrix  # every coordinate is a frame one
-
     def residual(self, t, Q, dQ, ddQ):
         return point_mass_residual(float(self.mass), np.asarray(self.gravity, float),
                                    load_table(self.forces, [], [t])[0][0], ddQ)
 
     n_border = 2
-
-    def newton_terms(self, t, Q, dQ, ddQ, nm):
-        """Residual and Newton's matrix (all frame: R), as FloatingBody.newton_terms."""
-        return self.residual(t, Q, dQ, ddQ), nm.c_a * self.M, np.zeros((2, 0)), np.zeros((0, 2))
 
     def point_state(self, h, Q, dQ, ddQ):
         return Q, dQ, ddQ
@@ -381,8 +371,6 @@ class LinearFEBody:
     def mass_matrix(self, Q):
         return self.M
 
-    frame_mass_matrix = mass_matrix  # every coordinate is a frame one
-
     def residual(self, t, Q, dQ, ddQ):
         return linear_fe_residual(self.M, self.K, self.force_shapes(), load_table(self.forces, [], [t])[0][0], Q, ddQ)
 
@@ -391,10 +379,6 @@ class LinearFEBody:
         return np.ascontiguousarray(np.array([h.N for h in self._force_points], float).reshape(-1, 2, self.n))
 
     n_border = 0  # constant M and K: the whole iteration matrix is one constant block
-
-    def newton_terms(self, t, Q, dQ, ddQ, nm):
-        """Residual, and no frame border: the constant block is all of Newton's matrix."""
-        return self.residual(t, Q, dQ, ddQ), np.zeros((0, 0)), np.zeros((0, self.n)), np.zeros((self.n, 0))
 
     def point_state(self, h, Q, dQ, ddQ):
         return tuple(_linear_point_states(self, h, Q[None], dQ[None], ddQ[None])[:, 0])
