@@ -331,7 +331,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
               S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, scale,
                                       newton.max_iterations, newton.refresh_after, newton.refresh_interval)
-    counters, values = np.zeros(5, dtype=np.int64), np.zeros(4)
+    counters, values = np.zeros(4, dtype=np.int64), np.zeros(4)
     counters[C_REFRESHED] = 1
     changes = np.zeros(newton.max_iterations)
     Q, dQ, ddQ, lam = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ, problem.multipliers / scale))

@@ -29,8 +29,8 @@ from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION
 S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL = \
     range(9)
 # counters (int array), read and written: last step done, Newton iterations, step of the frozen
-# blocks, failed step (0: none), iterations of the failed step
-C_DONE, C_ITERATIONS, C_REFRESHED, C_FAILED, C_FAILED_ITERATIONS = range(5)
+# blocks, failed step (0: none)
+C_DONE, C_ITERATIONS, C_REFRESHED, C_FAILED = range(4)
 # values (float array), written: largest constraint violation, and of a failed step its residual
 # norm, convergence threshold and coordinate scale
 V_VIOLATION, V_RESIDUAL, V_THRESHOLD, V_SCALE = range(4)
@@ -116,6 +116,16 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v):
 
 
 @kernel
+def _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, c_a, c_v, r, J_bb, J_be, J_eb):
+    """Every body's _body_terms: residuals into r (the bodies' rows), blocks into the lists."""
+    for b in range(BI.shape[0]):
+        s, n = BI[b, START], BI[b, SIZE]
+        r_b, J_bb[b], J_be[b], J_eb[b] = _body_terms(BI, BF, F, b, step, Q[s:s + n], dQ[s:s + n], ddQ[s:s + n],
+                                                     x[s:s + n], c_a, c_v)
+        r[s:s + n] = r_b
+
+
+@kernel
 def _elastic_block(BI, BF, F, b, dQb, c_a, c_v):
     """The elastic block of c_a M + c_v D + K; in floating IBS over lambda (Eq. 20): for
     Newmark-consistent IRFs (M_ff/(beta dt^2) + K_ff) H_1 dt/2 = I, plus the spin terms through G."""
@@ -191,7 +201,7 @@ def _commit_histories(BI, F, x, dt):
         else:
             r = BI[b, ORDER]
             state = _vector(F, BI[b, O_STATE], r)
-            state[:] = advance_state(_matrix(F, BI[b, O_A], r, r), _matrix(F, BI[b, O_B], r, ne), state.copy(), mu)
+            state[:] = advance_state(_matrix(F, BI[b, O_A], r, r), _matrix(F, BI[b, O_B], r, ne), state, mu)
         BI[b, COUNT] += 1
         if BI[b, SEGMENTED] and BI[b, COUNT] % BI[b, NEAR] == 0:
             block_done = True
@@ -317,11 +327,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         for it in range(int(settings[S_MAX_ITERATIONS])):
             Qn = _coordinates(BI, F, x)
             ddQn, dQn = new_rates(Qn, a_int, v_int, dt, beta, gamma)
-            for b in range(nb):
-                s, nn = BI[b, START], BI[b, SIZE]
-                r_b, J_bb[b], J_be[b], J_eb[b] = _body_terms(BI, BF, F, b, step, Qn[s:s + nn], dQn[s:s + nn],
-                                                             ddQn[s:s + nn], x[s:s + nn], c_a, c_v)
-                r[s:s + nn] = r_b
+            _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb)
             if (step == 1 and it == 0) or (it == int(settings[S_REFRESH_AFTER]) and
                                            step - counters[C_REFRESHED] >= int(settings[S_REFRESH_INTERVAL])):
                 for b in range(nb):  # slow: refactor the frozen blocks
@@ -348,7 +354,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                 converged = True
                 break
         if not converged:
-            counters[C_FAILED], counters[C_FAILED_ITERATIONS] = step, int(settings[S_MAX_ITERATIONS])
+            counters[C_FAILED] = step
             values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
             values[V_SCALE] = np.max(np.abs(Qn))
             return
@@ -360,11 +366,9 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q)
             values[V_VIOLATION] = max(values[V_VIOLATION], np.max(np.abs(C)))
             _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q)
-            # reactions consistent with the projected accelerations (second order in dt)
-            for b in range(nb):
-                s, nn = BI[b, START], BI[b, SIZE]
-                r[s:s + nn] = _body_terms(BI, BF, F, b, step, Q[s:s + nn], dQ[s:s + nn], ddQ[s:s + nn], x[s:s + nn],
-                                          0.0, 0.0)[0]
+            # reactions consistent with the projected accelerations (second order in dt); the
+            # blocks are recomputed by the next step's first iteration
+            _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, 0.0, 0.0, r, J_bb, J_be, J_eb)
             reactions[:] = np.linalg.lstsq(np.ascontiguousarray(C_Q.T), -r[:n], np.finfo(np.float64).eps * n)[0]
         block_done = _commit_histories(BI, F, x, dt)
         row = out[step - first]
