@@ -190,17 +190,16 @@ def consistent_initial_state(problem: Problem, t0, Q, dQ, tolerance=1e-10, proje
     if not problem.joints:
         return Q, dQ
     free = problem.rigid_mask()
-    C = problem.constraints(t0, Q)
+    C, C_Q = problem.constraint_terms(t0, Q)
     if np.max(np.abs(C)) > tolerance:
         if not project:
             raise ValueError(f"initial positions violate the joints by {np.max(np.abs(C)):.3e} m; "
                              "fix the initial positions or allow projection")
         violation = np.max(np.abs(C))
         for _ in range(50):
-            J = problem.constraint_jacobian(t0, Q)[:, free]
             Q = Q.copy()
-            Q[free] -= np.linalg.lstsq(J, C, rcond=None)[0]
-            C = problem.constraints(t0, Q)
+            Q[free] -= np.linalg.lstsq(C_Q[:, free], C, rcond=None)[0]
+            C, C_Q = problem.constraint_terms(t0, Q)
             if np.max(np.abs(C)) <= tolerance:
                 break
         else:
@@ -210,7 +209,6 @@ def consistent_initial_state(problem: Problem, t0, Q, dQ, tolerance=1e-10, proje
     for body, coordinate in problem.independent_velocities:
         fixed[problem.index(body, coordinate)] = True
     unknown = free & ~fixed
-    C_Q = problem.constraint_jacobian(t0, Q)
     C_t, _ = problem.constraint_time_derivatives(t0)
     rhs = -C_t - C_Q[:, ~unknown] @ dQ[~unknown]
     sol, *_ = np.linalg.lstsq(C_Q[:, unknown], rhs, rcond=None)

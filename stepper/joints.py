@@ -39,6 +39,9 @@ class Revolute:
     def points(self):
         return [self.a] if self.b is None else [self.a, self.b]
 
+    def angle_bodies(self):
+        return []
+
     def constants(self):
         return tuple(self.ground)
 
@@ -62,6 +65,9 @@ class PointOnLine:
 
     def points(self):
         return [self.a]
+
+    def angle_bodies(self):
+        return []
 
     def constants(self):
         return (*self.origin, *self.normal)
@@ -134,7 +140,7 @@ def joint_table(joints, bodies, starts):
             PF.append(h.p0)
             shapes.append(np.ascontiguousarray(h.N, float).ravel())
             offset += h.N.size
-        for column, name in zip((J_THETA_A, J_THETA_B), getattr(joint, "angle_bodies", lambda: [])()):
+        for column, name in zip((J_THETA_A, J_THETA_B), joint.angle_bodies()):
             if name not in names:
                 raise ValueError(f"driver {joint.name!r} names unknown body {name!r}; bodies: {names}")
             if bodies[names.index(name)].n_frame < 3:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import stepper.integrator as integrator
-from fibs.examples import paper_beam, paper_slider_crank
+from fibs.examples import paper_slider_crank
 from stepper.body_file import read_body
 from stepper.newmark import Newmark
 
