@@ -1,0 +1,44 @@
+"""The kernels' cache follows every source it compiles in: numba alone would keep running a
+cached kernel whose callee, in another file, has changed (stepper.compiled)."""
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from stepper import compiled
+
+pytestmark = pytest.mark.skipif(not compiled.ENABLED, reason="numba not available or FIBS_NO_JIT set")
+
+CALLER = """from package.compiled import kernel
+from package.callee import g
+
+
+@kernel
+def f(x):
+    return g(x) + 1.0
+"""
+
+
+def _run(root: Path) -> float:
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    out = subprocess.run([sys.executable, "-c", "from package.caller import f; print(f(2.0))"], cwd=root,
+                         env=env, capture_output=True, text=True, check=True)
+    return float(out.stdout)
+
+
+def test_a_changed_callee_in_another_file_is_recompiled(tmp_path):
+    package = tmp_path / "package"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    shutil.copy(compiled.__file__, package / "compiled.py")
+    (package / "caller.py").write_text(CALLER)
+    callee = package / "callee.py"
+    callee.write_text("from package.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x\n")
+    assert _run(tmp_path) == 5.0
+    assert _run(tmp_path) == 5.0  # from the cache
+    callee.write_text("from package.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x * x\n")
+    assert _run(tmp_path) == 9.0
+    assert len(list((package / "__pycache__").glob("numba-*"))) == 1  # the old version's cache is gone
