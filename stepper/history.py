@@ -23,13 +23,20 @@ from stepper.realization import Realization
 
 
 @kernel
-def near_history(near, mu, far, k):
+def near_history(window, mu, far, k):
     """The history after k inputs: the far part far[k + 1] plus lags 2 .. 1 + B summed directly,
-    near[r] (lag 2 + r) acting on input k - 1 - r."""
-    out = far[k + 1].copy()
-    for r in range(min(k, near.shape[0])):
-        out += near[r] @ mu[k - 1 - r]
-    return out
+    as one product of ``window`` (n_out, B n_in: lag B + 1 - s acting on input k - B + s, for
+    s = 0 .. B - 1) with the last B inputs, which lie contiguous in mu."""
+    B, n_in = window.shape[1] // mu.shape[1], mu.shape[1]
+    if k >= B:
+        return far[k + 1] + window @ mu[k - B:k].ravel()
+    return far[k + 1] + window[:, (B - k) * n_in:] @ mu[:k].ravel()  # the first B steps: fewer inputs
+
+
+def near_block(n_out: int, n_in: int) -> int:
+    """Lags summed directly each step: enough for a few thousand multiply-adds, so that a small
+    (reduced) IRF returns to the FFT blocks (Python) every 64-256 steps, not every 16."""
+    return int(np.clip(2 ** np.round(np.log2(4096 / (n_out * n_in))), 16, 256))
 
 
 class PartitionedHistory:
@@ -46,13 +53,17 @@ class PartitionedHistory:
     SLAB_BYTES = 2**27  # a segment is transformed in slabs of input columns of at most this size
     READ_BYTES = 2**28  # and read from H in blocks of input columns of at most this size
 
-    def __init__(self, H, capacity: int, block: int = 16, keep_bytes: int | None = None):
+    def __init__(self, H, capacity: int, block: int | None = None, keep_bytes: int | None = None):
         n_out, n_in, n_t = H.shape
+        block = near_block(n_out, n_in) if block is None else block
         keep_bytes = n_out * n_in * capacity * 8 if keep_bytes is None else keep_bytes
         self.H, self.block, self.count = H, block, 0
         self.mu = np.zeros((capacity, n_in))
         self.acc = np.zeros((capacity + 2, n_out))  # far-field contributions per output index
-        self.near = np.ascontiguousarray(np.moveaxis(H[:, :, 2:2 + block], 2, 0))  # (B, o, i), lag 2+r
+        near = np.asarray(H[:, :, 2:2 + block])  # lags 2 .. 1 + B
+        if near.shape[2] < block:  # an IRF shorter than the block: its missing lags are zero
+            near = np.concatenate([near, np.zeros((n_out, n_in, block - near.shape[2]))], axis=2)
+        self.window = np.ascontiguousarray(near[:, :, ::-1].transpose(0, 2, 1)).reshape(n_out, block * n_in)
         self.segments = []  # (length L, first lag, kernel spectrum (L+1, o, i) or None: transform at use)
         L, first, kept = block, 2 + block, 0
         while first < min(n_t, capacity + 2):
@@ -102,7 +113,7 @@ class PartitionedHistory:
             self.acc[lo:hi] += np.fft.irfft(y, n=2 * L, axis=0)[: hi - lo]
 
     def history(self) -> np.ndarray:
-        return near_history(self.near, self.mu, self.acc, self.count)
+        return near_history(self.window, self.mu, self.acc, self.count)
 
 
 def DirectHistory(H, capacity: int) -> PartitionedHistory:

@@ -287,9 +287,9 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
                 BI[i, HISTORY], BI[i, ORDER] = STATE_SPACE, h.state.size
                 BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (buf.add(a) for a in (h.A, h.B, h.CA, h.state))
             else:
-                BI[i, HISTORY], BI[i, NEAR], BI[i, CAPACITY] = FIR, h.near.shape[0], h.mu.shape[0]
+                BI[i, HISTORY], BI[i, NEAR], BI[i, CAPACITY] = FIR, h.block, h.mu.shape[0]
                 BI[i, SEGMENTED] = bool(h.segments)
-                BI[i, O_NEAR], BI[i, O_MU], BI[i, O_ACC] = buf.add(h.near), buf.add(h.mu), buf.add(h.acc)
+                BI[i, O_NEAR], BI[i, O_MU], BI[i, O_ACC] = buf.add(h.window), buf.add(h.mu), buf.add(h.acc)
                 views.append((i, h))
     F = buf.array()
     for i, h in views:  # the history's buffers, now F's

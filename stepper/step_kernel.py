@@ -170,12 +170,11 @@ def _prepare_histories(BI, F, Q_pred, x):
             continue
         s, ne = BI[b, START], BI[b, SIZE] - 3
         if BI[b, HISTORY] == FIR:
-            B = BI[b, NEAR]
             capacity = BI[b, CAPACITY]
-            near = F[BI[b, O_NEAR]:BI[b, O_NEAR] + B * ne * ne].reshape((B, ne, ne))
+            window = _matrix(F, BI[b, O_NEAR], ne, BI[b, NEAR] * ne)
             mu = _matrix(F, BI[b, O_MU], capacity, ne)
             acc = _matrix(F, BI[b, O_ACC], capacity + 2, ne)
-            history = near_history(near, mu, acc, BI[b, COUNT])
+            history = near_history(window, mu, acc, BI[b, COUNT])
         else:
             r = BI[b, ORDER]
             history = _matrix(F, BI[b, O_CA], ne, r) @ _vector(F, BI[b, O_STATE], r)

@@ -8,7 +8,8 @@ from stepper.realization import newmark_realization
 
 @pytest.mark.parametrize("keep_bytes", [2**28, 2**12])  # all spectra kept; long segments transformed at use
 @pytest.mark.parametrize("n_out,n_in,n_t,block", [(3, 3, 200, 4), (4, 2, 1000, 16), (2, 5, 37, 16), (1, 1, 5, 2),
-                                                  (2, 3, 10, 16)])  # shorter than the near field (3-16 steps)
+                                                  (2, 3, 10, 16),  # shorter than the near field (3-16 steps)
+                                                  (3, 3, 200, None), (4, 2, 1000, None)])  # the size's own block
 def test_partitioned_equals_direct(n_out, n_in, n_t, block, keep_bytes):
     rng = np.random.default_rng(n_t)
     H = rng.standard_normal((n_out, n_in, n_t))
