@@ -59,10 +59,10 @@ def _linear_point_states(body, h: PointHandle, Qs, dQs, ddQs):
 def applied_forces(nominal, body_frame, theta):
     """Point forces (k x 2, N) in the inertial frame: the rows fixed in the body turned by theta."""
     forces = nominal.copy()
-    A = ff.rotation(theta)
+    c, s = np.cos(theta), np.sin(theta)
     for i in range(forces.shape[0]):
         if body_frame[i]:
-            forces[i] = A @ nominal[i]
+            forces[i] = ff._turn(c, s, nominal[i])
     return forces
 
 

@@ -20,9 +20,13 @@ def _eliminate(A, rhs, b0, b1, nf, inverse, J_be, J_eb, r_e, C_Q_e, C_x_e, scale
     """Eliminate one body's elastic unknowns from the small system (A, rhs) in place: its
     frame unknowns are positions b0:b1, the multipliers nf: on. Returns the elastic
     unknowns' response to the frame unknowns X, to the multipliers X_m, and to r_e, y."""
-    X = inverse @ J_eb
-    y = inverse @ r_e
-    X_m = inverse @ (scale * C_Q_e.T)
+    nb, m = J_eb.shape[1], C_Q_e.shape[0]
+    columns = np.empty((r_e.size, nb + m + 1))  # one product, one pass over the inverse
+    columns[:, :nb] = J_eb
+    columns[:, nb:nb + m] = scale * C_Q_e.T
+    columns[:, nb + m] = r_e
+    responses = inverse @ columns
+    X, X_m, y = responses[:, :nb].copy(), responses[:, nb:nb + m].copy(), responses[:, nb + m].copy()
     if b1 > b0:
         A[b0:b1, b0:b1] -= J_be @ X
         rhs[b0:b1] -= J_be @ y

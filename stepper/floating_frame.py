@@ -33,16 +33,35 @@ def rotation_derivative(theta: float) -> np.ndarray:
 
 
 @kernel
-def _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q):
-    A, A_t = rotation(theta), rotation_derivative(theta)
-    rows = np.zeros((3, 3 + q.size))
+def _turn(c, s, v):
+    """A v for A = [[c, -s], [s, c]], in scalars: A_theta v is _turn(-s, c, v) (Eq. 9). A 2 x 2
+    product through BLAS costs more than its arithmetic."""
+    out = np.empty(2)
+    out[0], out[1] = c * v[0] - s * v[1], s * v[0] + c * v[1]
+    return out
+
+
+@kernel
+def _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q):
+    """_mass_rows with the shape products S1 q and S2 q given (shared with _gyroscopic_from)."""
+    c, s = np.cos(theta), np.sin(theta)
+    n = q.size
+    rows = np.zeros((3, 3 + n))
     rows[0, 0] = rows[1, 1] = mass
-    rows[:2, 2] = A_t @ (I0 + S1 @ q)
-    rows[2, :2] = rows[:2, 2]
-    rows[:2, 3:] = A @ S1
-    rows[2, 2] = I02 + 2 * (I03 @ q) + q @ (S2 @ q)
+    m1 = _turn(-s, c, I0 + S1q)  # A_theta (I0 + S1 q)
+    rows[0, 2] = rows[2, 0] = m1[0]
+    rows[1, 2] = rows[2, 1] = m1[1]
+    for j in range(n):  # A S1
+        rows[0, 3 + j] = c * S1[0, j] - s * S1[1, j]
+        rows[1, 3 + j] = s * S1[0, j] + c * S1[1, j]
+    rows[2, 2] = I02 + 2 * (I03 @ q) + q @ S2q
     rows[2, 3:] = I04 + q @ S3
     return rows
+
+
+@kernel
+def _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q):
+    return _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1 @ q, S2 @ q)
 
 
 def mass_rows(inertia: Inertia, theta: float, q: np.ndarray) -> np.ndarray:
@@ -66,23 +85,36 @@ def mass_matrix(inertia: Inertia, M_ff: np.ndarray, theta: float, q: np.ndarray)
 
 
 @kernel
-def _gyroscopic(mass, I0, S1, I02, I03, I04, S2, S3, theta, dtheta, q, dq, c, k):
+def _gyroscopic_from(I0, S1, I03, S3, theta, dtheta, q, dq, S1q, S2q, c, k):
     """Eq. 12, right: Q_v, and -dQ_v/dQdot where it changes with the state (its frame rows and
-    the elastic rows' theta column), from one set of the shape products."""
-    A, A_t = rotation(theta), rotation_derivative(theta)
-    spin = I03 + S2 @ q  # B^T M_t (x0 + u)
-    S1q, S1dq, S3dq = S1 @ q, S1 @ dq, S3 @ dq
-    Qv = np.empty(3 + q.size)
-    Qv[:2] = dtheta**2 * A @ (I0 + c * S1q) - k * 2 * dtheta * A_t @ S1dq
+    the elastic rows' theta column), with the shape products S1 q and S2 q given."""
+    cos, sin = np.cos(theta), np.sin(theta)
+    spin = I03 + S2q  # B^T M_t (x0 + u)
+    S1dq, S3dq = S1 @ dq, S3 @ dq
+    centre = _turn(cos, sin, I0 + c * S1q)  # A (I0 + c S1 q)
+    coriolis = _turn(-sin, cos, S1dq)  # A_theta S1 dq
+    n = q.size
+    Qv = np.empty(3 + n)
+    Qv[0] = dtheta**2 * centre[0] - k * 2 * dtheta * coriolis[0]
+    Qv[1] = dtheta**2 * centre[1] - k * 2 * dtheta * coriolis[1]
     Qv[2] = -k * 2 * dtheta * (dq @ spin)
     Qv[3:] = c * dtheta**2 * spin + k * 2 * dtheta * S3dq
-    rows = np.zeros((3, 3 + q.size))
-    rows[:2, 2] = -(2 * dtheta * A @ (I0 + c * S1q) - k * 2 * A_t @ S1dq)
-    rows[:2, 3:] = k * 2 * dtheta * A_t @ S1
-    rows[2, 3:] = k * 2 * dtheta * spin
+    rows = np.zeros((3, 3 + n))
+    rows[0, 2] = -(2 * dtheta * centre[0] - k * 2 * coriolis[0])
+    rows[1, 2] = -(2 * dtheta * centre[1] - k * 2 * coriolis[1])
+    w = k * 2 * dtheta
+    for j in range(n):  # 2 k theta_dot A_theta S1
+        rows[0, 3 + j] = w * (-sin * S1[0, j] - cos * S1[1, j])
+        rows[1, 3 + j] = w * (cos * S1[0, j] - sin * S1[1, j])
+    rows[2, 3:] = w * spin
     rows[2, 2] = k * 2 * (dq @ spin)
     theta_column = -(c * 2 * dtheta * spin + k * 2 * S3dq)
     return Qv, rows, theta_column
+
+
+@kernel
+def _gyroscopic(mass, I0, S1, I02, I03, I04, S2, S3, theta, dtheta, q, dq, c, k):
+    return _gyroscopic_from(I0, S1, I03, S3, theta, dtheta, q, dq, S1 @ q, S2 @ q, c, k)
 
 
 def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
@@ -115,10 +147,13 @@ def velocity_jacobian(inertia: Inertia, theta: float, dtheta: float, q: np.ndarr
 @kernel
 def point_jacobian(theta: float, p: np.ndarray, N_p: np.ndarray) -> np.ndarray:
     """d r_P / dQ for a material point at body-frame position p = p0 + N_p q (Eq. 9)."""
+    c, s = np.cos(theta), np.sin(theta)
     J = np.zeros((2, 3 + N_p.shape[1]))
     J[0, 0] = J[1, 1] = 1.0
-    J[:, 2] = rotation_derivative(theta) @ p
-    J[:, 3:] = rotation(theta) @ N_p
+    J[:, 2] = _turn(-s, c, p)
+    for j in range(N_p.shape[1]):  # A N_p
+        J[0, 3 + j] = c * N_p[0, j] - s * N_p[1, j]
+        J[1, 3 + j] = s * N_p[0, j] + c * N_p[1, j]
     return J
 
 
@@ -126,15 +161,21 @@ def point_jacobian(theta: float, p: np.ndarray, N_p: np.ndarray) -> np.ndarray:
 def _generalized_force(mass, I0, S1, I02, I03, I04, S2, S3, theta, q, points, shapes, forces, torque, g):
     """Q_e of Eq. 12 at (theta, q): inertial point forces ``forces`` (k x 2, N) at body points
     p0 + N q (``points`` k x 2, ``shapes`` k x 2 x n), a torque (N m), gravity ``g`` (m/s^2)."""
+    c, s = np.cos(theta), np.sin(theta)
     F = np.zeros(3 + q.size)
-    for i in range(points.shape[0]):
-        F += point_jacobian(theta, points[i] + shapes[i] @ q, shapes[i]).T @ forces[i]
+    for i in range(points.shape[0]):  # point_jacobian(theta, p, N)^T f, without forming it
+        f = forces[i]
+        p = points[i] + shapes[i] @ q
+        body_f = _turn(c, -s, f)  # A^T f
+        F[0] += f[0]
+        F[1] += f[1]
+        F[2] += (-s * p[0] - c * p[1]) * f[0] + (c * p[0] - s * p[1]) * f[1]
+        F[3:] += body_f @ shapes[i]
     F[2] += torque
     if g[0] != 0.0 or g[1] != 0.0:  # virtual work of rho g over the body
-        A, A_t = rotation(theta), rotation_derivative(theta)
         F[:2] += mass * g
-        F[2] += g @ (A_t @ (I0 + S1 @ q))
-        F[3:] += S1.T @ (A.T @ g)
+        F[2] += g @ _turn(-s, c, I0 + S1 @ q)
+        F[3:] += _turn(c, -s, g) @ S1
     return F
 
 
@@ -147,7 +188,8 @@ def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin,
     Eq. 14) it stands for the elastic force M_ff q_f'' + C_ff q_f' + K_ff q_f. An empty
     C_ff or K_spin leaves that term out."""
     n = q.size
-    rows = _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q)
+    S1q, S2q = S1 @ q, S2 @ q  # shared by the mass rows and, floating (q is Q[3:]), Q_v
+    rows = _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q)
     coupling_rows = np.ascontiguousarray(rows[:, 3:])  # M_R,f and M_theta,f
     r = np.empty(3 + n)
     r[:3] = rows @ ddQ
@@ -155,7 +197,7 @@ def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin,
     J_rows = c_a * rows
     J_column = c_a * coupling_rows.T.copy()
     if floating:
-        Qv, d_rows, d_column = _gyroscopic(mass, I0, S1, I02, I03, I04, S2, S3, Q[2], dQ[2], Q[3:], dQ[3:], c, k)
+        Qv, d_rows, d_column = _gyroscopic_from(I0, S1, I03, S3, theta, dQ[2], q, dQ[3:], S1q, S2q, c, k)
         r -= Qv
         J_rows += c_v * d_rows
         J_column[:, 2] += c_v * d_column
@@ -192,7 +234,7 @@ def momentum_rate(Q_e, Q):
 @kernel
 def _momentum_matrix(M, I0, S1, Q):
     R = Q[:2]
-    c = rotation(Q[2]) @ (I0 + S1 @ Q[3:])  # m * (centre of mass - frame origin)
+    c = _turn(np.cos(Q[2]), np.sin(Q[2]), I0 + S1 @ Q[3:])  # m * (centre of mass - frame origin)
     Pi = np.zeros((3, M.shape[1]))
     Pi[:2] = M[:2]
     Pi[2] = R[0] * M[1] - R[1] * M[0]
