@@ -42,19 +42,28 @@ def _turn(c, s, v):
 
 
 @kernel
+def _frame_block(mass, I0, I02, I03, theta, q, S1q, S2q):
+    """The mass matrix's block over (R, theta) (Eq. 12), from the shape products S1 q, S2 q."""
+    c, s = np.cos(theta), np.sin(theta)
+    M = np.zeros((3, 3))
+    M[0, 0] = M[1, 1] = mass
+    m1 = _turn(-s, c, I0 + S1q)  # A_theta (I0 + S1 q)
+    M[0, 2] = M[2, 0] = m1[0]
+    M[1, 2] = M[2, 1] = m1[1]
+    M[2, 2] = I02 + 2 * (I03 @ q) + q @ S2q
+    return M
+
+
+@kernel
 def _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q):
     """_mass_rows with the shape products S1 q and S2 q given (shared with _gyroscopic_from)."""
     c, s = np.cos(theta), np.sin(theta)
     n = q.size
-    rows = np.zeros((3, 3 + n))
-    rows[0, 0] = rows[1, 1] = mass
-    m1 = _turn(-s, c, I0 + S1q)  # A_theta (I0 + S1 q)
-    rows[0, 2] = rows[2, 0] = m1[0]
-    rows[1, 2] = rows[2, 1] = m1[1]
+    rows = np.empty((3, 3 + n))
+    rows[:, :3] = _frame_block(mass, I0, I02, I03, theta, q, S1q, S2q)
     for j in range(n):  # A S1
         rows[0, 3 + j] = c * S1[0, j] - s * S1[1, j]
         rows[1, 3 + j] = s * S1[0, j] + c * S1[1, j]
-    rows[2, 2] = I02 + 2 * (I03 @ q) + q @ S2q
     rows[2, 3:] = I04 + q @ S3
     return rows
 

@@ -270,7 +270,7 @@ def frame_mass(BI, BF, F, Q):
         if BI[b, KIND] == FRAME_BODY:
             mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
             theta, q = _frame(BI, BF, b, Q[s:s + n])
-            M[at:at + 3, at:at + 3] = ff._mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q)[:, :3]
+            M[at:at + 3, at:at + 3] = ff._frame_block(mass, I0, I02, I03, theta, q, S1 @ q, S2 @ q)
         elif BI[b, KIND] == LINEAR_FE:
             M[at:at + n, at:at + n] = _matrix(F, BI[b, O_M], n, n)
         else:
@@ -368,7 +368,9 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             # reactions consistent with the projected accelerations (second order in dt); the
             # blocks are recomputed by the next step's first iteration
             _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, 0.0, 0.0, r, J_bb, J_be, J_eb)
-            reactions[:] = np.linalg.lstsq(np.ascontiguousarray(C_Q.T), -r[:n], np.finfo(np.float64).eps * n)[0]
+            # least squares by the normal equations: C_Q has full row rank here (Newton's small
+            # system would be singular otherwise), and an SVD costs 20 us on the slider-crank
+            reactions[:] = np.linalg.solve(C_Q @ np.ascontiguousarray(C_Q.T), -(C_Q @ r[:n]))
         block_done = _commit_histories(BI, F, x, dt)
         row = out[step - first]
         row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:] = Q, dQ, ddQ, reactions
