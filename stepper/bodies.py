@@ -127,12 +127,15 @@ class FloatingBody:
                                  "matrices/K_geometric (beam models); regenerate it with `fibs irf`")
             self.K_spin = self.coords.K_geometric
         empty = np.zeros((0, 0))
-        self._elastic_matrices = tuple(np.ascontiguousarray(m, dtype=float) for m in (
+        # the arrays the step loop's tables take (stepper.integrator._pack): M_ff, K_ff, C_ff,
+        # K_spin (empty when absent); the applied forces' body points p0 (k x 2, m), their shape
+        # rows N (k x 2 x n) and which of them turn with the body
+        self.elastic_matrices = tuple(np.ascontiguousarray(m, dtype=float) for m in (
             self.M_ff, self.K_ff, empty if self.damping is None else self.damping,
             empty if self.K_spin is None else self.K_spin))
         self._no_coupling = np.zeros(0)
-        self._points, self._shapes = np.zeros((0, 2)), np.zeros((0, 2, self.coords.n))
-        self._body_frame = np.zeros(0, dtype=bool)
+        self.force_points, self.force_shapes = np.zeros((0, 2)), np.zeros((0, 2, self.coords.n))
+        self.force_in_body_frame = np.zeros(0, dtype=bool)
         self._loads_at = (None,)  # (t, forces, torque) of the last evaluation
 
     n_frame = 3  # R, theta
@@ -144,11 +147,11 @@ class FloatingBody:
 
     def add_force(self, force: PointForce) -> None:
         self.forces.append(force)
-        self._body_frame = np.append(self._body_frame, force.frame == "body")
+        self.force_in_body_frame = np.append(self.force_in_body_frame, force.frame == "body")
         self._loads_at = (None,)
         h = self.point(*force.point)
-        self._points = np.vstack([self._points, h.p0[None]])
-        self._shapes = np.ascontiguousarray(np.concatenate([self._shapes, h.N[None]]))
+        self.force_points = np.vstack([self.force_points, h.p0[None]])
+        self.force_shapes = np.ascontiguousarray(np.concatenate([self.force_shapes, h.N[None]]))
 
     def add_torque(self, torque) -> None:
         self.torques.append(torque)
@@ -189,12 +192,12 @@ class FloatingBody:
             forces, torque = load_table(self.forces, self.torques, [t])
             self._loads_at = (t, forces[0], float(torque[0]))
         _, forces, torque = self._loads_at
-        return applied_forces(forces, self._body_frame, float(Q[2])), torque
+        return applied_forces(forces, self.force_in_body_frame, float(Q[2])), torque
 
     def generalized_force(self, t, Q):
         forces, torque = self._loads(t, Q)
-        return ff._generalized_force(*self.inertia.arrays, *self._frame(Q), self._points, self._shapes, forces,
-                                     torque, self.g)
+        return ff._generalized_force(*self.inertia.arrays, *self._frame(Q), self.force_points, self.force_shapes,
+                                     forces, torque, self.g)
 
     def newton_terms(self, t, Q, dQ, ddQ, nm, coupling=None):
         """Eq. 12 (or 15) as r = M Qdd + K Q - Q_v - F, and Newton's matrix c_a M + c_v D + K in
@@ -203,7 +206,7 @@ class FloatingBody:
         Newton converges in a few iterations. With ``coupling`` (floating IBS, Eq. 14) the
         elastic structure's own force is the coupling factor lambda, whose response the IRFs give."""
         theta, q = self._frame(Q)
-        return ff._newton_terms(*self.inertia.arrays, *self._elastic_matrices, self.floating,
+        return ff._newton_terms(*self.inertia.arrays, *self.elastic_matrices, self.floating,
                                 float(self.terms["centrifugal"]), float(self.terms["coriolis"]), float(theta), q,
                                 Q, dQ, ddQ, self._no_coupling if coupling is None else coupling,
                                 self.generalized_force(t, Q), nm.c_a, nm.c_v)
@@ -223,7 +226,7 @@ class FloatingBody:
         """Per state (rows): kinetic and potential (strain + gravity) energy (J), linear (2) and
         angular momentum, frame angle and its rate (see OBSERVABLES)."""
         rows0 = np.zeros((0, 0)) if self.floating else self.mass_rows(None)
-        em = ff.energies_momenta(*self.inertia.arrays, *self._elastic_matrices[:2], self.g, rows0, Qs, dQs)
+        em = ff.energies_momenta(*self.inertia.arrays, *self.elastic_matrices[:2], self.g, rows0, Qs, dQs)
         return np.column_stack([em, Qs[:, 2], dQs[:, 2]])
 
     def point_states(self, h: PointHandle, Qs, dQs, ddQs):
@@ -372,10 +375,11 @@ class LinearFEBody:
         return self.M
 
     def residual(self, t, Q, dQ, ddQ):
-        return linear_fe_residual(self.M, self.K, self.force_shapes(), load_table(self.forces, [], [t])[0][0], Q, ddQ)
+        return linear_fe_residual(self.M, self.K, self.force_shapes, load_table(self.forces, [], [t])[0][0], Q, ddQ)
 
+    @property
     def force_shapes(self):
-        """The displacement maps of the forces' points (k x 2 x n)."""
+        """The displacement maps of the forces' points (k x 2 x n), as FloatingBody's."""
         return np.ascontiguousarray(np.array([h.N for h in self._force_points], float).reshape(-1, 2, self.n))
 
     n_border = 0  # constant M and K: the whole iteration matrix is one constant block

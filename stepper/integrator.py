@@ -256,19 +256,19 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
             for column, a in zip((O_I0, O_S1, O_I03, O_I04, O_S2, O_S3), (inertia.I0, inertia.S1, inertia.I03,
                                                                          inertia.I04, inertia.S2, inertia.S3)):
                 BI[i, column] = buf.add(a)
-            M_ff, K_ff, C_ff, K_spin = body._elastic_matrices
+            M_ff, K_ff, C_ff, K_spin = body.elastic_matrices
             BI[i, O_M], BI[i, O_K], BI[i, O_C], BI[i, O_SPIN] = (buf.add(a) for a in (M_ff, K_ff, C_ff, K_spin))
             BI[i, HAS_DAMPING], BI[i, HAS_SPIN] = C_ff.size > 0, K_spin.size > 0
             BF[i, CENTRIFUGAL], BF[i, CORIOLIS] = body.terms["centrifugal"], body.terms["coriolis"]
             BF[i, GX], BF[i, GY] = body.g
-            BI[i, O_POINTS], BI[i, O_SHAPES] = buf.add(body._points), buf.add(body._shapes)
-            frame_flags, torques = body._body_frame, body.torques
+            BI[i, O_POINTS], BI[i, O_SHAPES] = buf.add(body.force_points), buf.add(body.force_shapes)
+            frame_flags, torques = body.force_in_body_frame, body.torques
             if balance and body.floating:
                 BI[i, BALANCED] = True
                 BI[i, O_MOMENTUM] = buf.add(body.momentum_matrix(Q[sl]) @ dQ[sl])
                 BI[i, O_RATE] = buf.add(body.momentum_rate(0.0, Q[sl]))
         elif kind == LINEAR_FE:
-            BI[i, O_M], BI[i, O_K], BI[i, O_SHAPES] = buf.add(body.M), buf.add(body.K), buf.add(body.force_shapes())
+            BI[i, O_M], BI[i, O_K], BI[i, O_SHAPES] = buf.add(body.M), buf.add(body.K), buf.add(body.force_shapes)
             frame_flags, torques = np.zeros(len(body.forces)), []
         else:
             BF[i, MASS], (BF[i, GX], BF[i, GY]) = body.mass, body.gravity
