@@ -129,3 +129,46 @@ def test_geometry_options_elsewhere_are_refused(tmp_path, capsys, body, option):
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert f"argument {option[0]}: applies to" in err and "Fix: leave it out" in err, err
     assert not list(tmp_path.iterdir())
+
+
+GEO_SCRIPT = f"""SetFactory("OpenCASCADE");
+Box(1) = {{0, {-T / 2}, {-W / 2}, {L}, {T}, {W}}};
+Physical Surface("hinge") = {{1}};
+Physical Surface("tip") = {{2}};
+Physical Volume("body") = {{1}};
+"""  # OpenCASCADE numbers a box's faces x = 0, x = L, y-, y+, z-, z+
+
+
+@pytest.fixture(scope="module", params=["brep", "geo"])
+def other_format_body(request, tmp_path_factory, cli_body_file):
+    """The bar as BREP and as a .geo script (both in m); the .geo names its own end faces. (IGES
+    goes through the same OpenCASCADE reader as STEP, but Debian's Gmsh 4.8 cannot write one.)"""
+    import gmsh
+
+    path = tmp_path_factory.mktemp("cad") / f"bar.{request.param}"
+    if request.param == "geo":
+        path.write_text(GEO_SCRIPT)
+    else:
+        gmsh.initialize(readConfigFiles=False)
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.model.occ.addBox(0.0, -T / 2, -W / 2, L, T, W)
+            gmsh.model.occ.synchronize()
+            gmsh.write(str(path))
+        finally:
+            gmsh.finalize()
+    groups = [] if request.param == "geo" else ["--group", "hinge=x=0", "--group", f"tip=x={L}"]
+    return cli_body_file(f"bar-{request.param}", [str(path), "--element-size", str(H), "--material", MATERIAL,
+                                                  *groups, "--frame", "hinge", "--roller", "tip", "--reduce", "6",
+                                                  "--no-full-irf", "--duration", "0.01"])
+
+
+def test_brep_and_geo_give_the_bar(other_format_body):
+    """Each format: the bar's mass and end faces in metres, and Euler-Bernoulli's f1 within 1 %."""
+    b = other_format_body
+    assert b.attrs["mass"] == pytest.approx(RHO * L * T * W, rel=1e-10)
+    for name, centroid in (("hinge", [0.0, 0.0, 0.0]), ("tip", [L, 0.0, 0.0])):
+        assert b.interfaces[name].weights.sum() == pytest.approx(T * W, rel=1e-10), name
+        np.testing.assert_allclose(b.interfaces[name].centroid, centroid, atol=1e-12 * L, err_msg=name)
+    f_eb = math.pi / (2 * L**2) * math.sqrt(E * T**2 / (12 * RHO))
+    assert b.coordinates("full").frequencies_hz[0] == pytest.approx(f_eb, rel=0.01)
