@@ -51,36 +51,69 @@ def canonical_numbering(comm, coords, first_node) -> Numbering:
     return Numbering(new_of_old, rows, np.vstack(every)[order] if comm.rank == 0 else None)
 
 
-@dataclass
-class Gathered:
-    """A solid's free-free data on rank 0, nodes in canonical order (blocked: node j has dofs 3j..3j+2)."""
+def gather_rows(comm, A: sp.csr_matrix, numbering: Numbering) -> sp.csr_matrix | None:
+    """This rank's rows ``A`` of a blocked matrix (PETSc numbering, global columns) in canonical
+    order on rank 0 (None elsewhere), stored zeros (partition-dependent) dropped, columns sorted;
+    ``A`` is renumbered in place. Each rank renumbers its own rows, and MPI receives them straight
+    into their canonical place (an indexed datatype per rank): rank 0 allocates the matrix once,
+    no pickles, stacked or permuted copies. Fresh memory is what a gather costs most here (a VM
+    pays a host page fault per page, one at a time for all ranks), more than the copying."""
+    from mpi4py import MPI
 
-    K: sp.csr_matrix
-    M: sp.csr_matrix
-    coords: np.ndarray  # (n_nodes, 3)
-    faces: dict  # name -> (nodes, weights), nodes sorted
-
-
-def gather_solid(comm, K_rows, M_rows, numbering: Numbering, first_node, faces) -> Gathered | None:
-    """Each rank's owned rows (PETSc numbering: rank blocks in order) and owned face nodes
-    (local indices; ``first_node`` their global offset) with weights, in canonical order on
-    rank 0 (None elsewhere). Each rank renumbers its own rows' columns, rank 0 only stacks and
-    orders rows."""
     new_of_old = numbering.new_of_old
-    local = (numbering.rows, _renumbered(K_rows, new_of_old), _renumbered(M_rows, new_of_old),
-             {k: (new_of_old[first_node + n], w) for k, (n, w) in faces.items()})
+    A.indices = (3 * new_of_old[A.indices // 3] + A.indices % 3).astype(A.indices.dtype)
+    A.eliminate_zeros()
+    A.sort_indices()
+    every = comm.gather((numbering.rows, np.diff(A.indptr)), root=0)
+    sends = [comm.Isend(A.indices, dest=0, tag=ROW_TAG), comm.Isend(A.data, dest=0, tag=ROW_TAG + 1)]
+    out = _receive_rows(comm, every, A.indices.dtype, A.data.dtype) if comm.rank == 0 else None
+    MPI.Request.Waitall(sends)
+    return out
+
+
+ROW_TAG = 12  # point-to-point tags of gather_rows' column indices and values (and 13)
+
+
+def _receive_rows(comm, every: list, index_dtype, value_dtype) -> sp.csr_matrix:
+    """Rank 0 of ``gather_rows``: each rank's (canonical rows, row lengths) in ``every``."""
+    from mpi4py import MPI
+    from mpi4py.util.dtlib import from_numpy_dtype
+
+    n = sum(rows.size for rows, _ in every)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    for rows, lengths in every:
+        indptr[rows + 1] = lengths
+    np.cumsum(indptr, out=indptr)
+    if indptr[-1] >= 2**31:  # MPI's displacements are C ints
+        raise ValueError(f"gather_rows: {indptr[-1]} stored entries, more than MPI can place (2^31)")
+    indices, data = np.empty(indptr[-1], index_dtype), np.empty(indptr[-1], value_dtype)
+    types, requests = [], []
+    for rank, (rows, lengths) in enumerate(every):
+        for tag, buffer in enumerate((indices, data)):
+            placed = from_numpy_dtype(buffer.dtype).Create_indexed(lengths.astype(np.intc),
+                                                                   indptr[rows].astype(np.intc)).Commit()
+            types.append(placed)
+            requests.append(comm.Irecv([buffer, 1, placed], source=rank, tag=ROW_TAG + tag))
+    MPI.Request.Waitall(requests)
+    for placed in types:
+        placed.Free()
+    return sp.csr_matrix((data, indices, indptr.astype(index_dtype)), shape=(n, n))
+
+
+def gather_faces(comm, numbering: Numbering, first_node: int, faces: dict) -> dict | None:
+    """Each rank's owned face nodes (local indices; ``first_node`` their global offset) with
+    weights, name -> (canonical nodes sorted, weights) on rank 0 (None elsewhere)."""
+    local = {k: (numbering.new_of_old[first_node + n], w) for k, (n, w) in faces.items()}
     parts = comm.gather(local, root=0) if comm.size > 1 else [local]
     if comm.rank != 0:
         return None
-    by_row = np.argsort(np.concatenate([p[0] for p in parts]))
-    K, M = (sp.vstack([p[i] for p in parts], format="csr")[by_row] for i in (1, 2))
-    faces = {}
-    for name in parts[0][3]:
-        nodes = np.concatenate([p[3][name][0] for p in parts])
-        weights = np.concatenate([p[3][name][1] for p in parts])
+    out = {}
+    for name in local:
+        nodes = np.concatenate([p[name][0] for p in parts])
+        weights = np.concatenate([p[name][1] for p in parts])
         keep = np.argsort(nodes)
-        faces[name] = (nodes[keep], weights[keep])
-    return Gathered(K=K, M=M, coords=numbering.coords, faces=faces)
+        out[name] = (nodes[keep], weights[keep])
+    return out
 
 
 ROW_TASKS = {}  # name -> this rank's part of a RowOperator (ranks other than 0, for ``serve``)
@@ -112,15 +145,6 @@ class RowOperator:
         for rows, part in zip(self.every_rows, parts):
             out[rows] = part
         return out
-
-
-def _renumbered(A: sp.csr_matrix, new_of_old: np.ndarray) -> sp.csr_matrix:
-    """Columns in the new order; stored zeros (partition-dependent) dropped, indices sorted."""
-    columns = 3 * new_of_old[A.indices // 3] + A.indices % 3
-    A = sp.csr_matrix((A.data.copy(), columns, A.indptr.copy()), shape=A.shape)
-    A.eliminate_zeros()
-    A.sort_indices()
-    return A
 
 
 TASK_TAG = 11  # point-to-point tag of rank 0's task messages

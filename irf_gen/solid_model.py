@@ -13,7 +13,7 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from irf_gen.distributed import RowOperator, canonical_numbering, gather_solid, idle_barrier, world
+from irf_gen.distributed import RowOperator, canonical_numbering, gather_faces, gather_rows, idle_barrier, world
 from irf_gen.fe_model import FEModel, check_rod
 from irf_gen.stages import Stages
 from meshes.solid_beam import PHYSICAL, solid_beam_mesh
@@ -72,13 +72,16 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     V = dc.vector_space(mesh, degree, 3)
     if dc.block_size(V) != 3:
         raise RuntimeError(f"expected 3 dofs per node, DOLFINx gave block size {dc.block_size(V)}")
+    first_node = dc.owned_nodes(V)[0]
+    numbering = canonical_numbering(comm, dc.node_coordinates(V), first_node)
     u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
     lam, mu = lame_parameters(E, nu)
     eps = lambda w: ufl.sym(ufl.grad(w))  # noqa: E731
     sigma = 2 * mu * eps(u) + lam * ufl.tr(eps(u)) * ufl.Identity(3)
     stiffness = ufl.inner(sigma, eps(v)) * ufl.dx
-    K = dc.assemble_owned_rows(stiffness)
-    M = dc.assemble_owned_rows(rho * ufl.inner(u, v) * ufl.dx)
+    # each gathered as soon as it is assembled: the second reuses the first's memory
+    K, M = (gather_rows(comm, dc.assemble_owned_rows(a), numbering)
+            for a in (stiffness, rho * ufl.inner(u, v) * ufl.dx))
 
     # Face weights: the x component of the vector test function is the scalar shape function
     # of the same degree, so its face integrals are the nodes' area weights (m^2). For
@@ -90,26 +93,25 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
         nodes = dc.nodes_on_facets(V, facet_tags, tag)
         weights = dc.assemble_vector(v[0] * ds(tag) + ufl.avg(v[0]) * dS(tag))
         faces_here[name] = (nodes, weights[3 * nodes])
-    first_node = dc.owned_nodes(V)[0]
-    numbering = canonical_numbering(comm, dc.node_coordinates(V), first_node)
-    g = gather_solid(comm, K, M, numbering, first_node, faces_here)
+    interfaces = gather_faces(comm, numbering, first_node, faces_here)
     # K X for a few fields (the reduction's, mode shapes), assembled cell by cell: their
     # near-rigid part cancels inside each cell, before the partition-dependent sums
     # (FEModel.stiffness_times)
     action = RowOperator(comm, "stiffness action", numbering.rows, dc.action_assembler(stiffness, V))
-    if g is None:
+    if comm.rank != 0:
         return None
-    for name, (nodes, _) in g.faces.items():
+    for name, (nodes, _) in interfaces.items():
         if nodes.size == 0:
             raise ValueError(f"{msh}: physical group {name!r} (tag {faces[name]}) has no facets on the mesh's "
                              "boundary. Fix: tag surfaces of the volume's boundary")
-    dofs = np.arange(3 * len(g.coords))
-    a, b = (g.faces.get(end, (None, None)) for end in (end_a, end_b))
+    coords = numbering.coords
+    dofs = np.arange(3 * len(coords))
+    a, b = (interfaces.get(end, (None, None)) for end in (end_a, end_b))
     return FEModel(
-        kind="solid", M=g.M, K=g.K, dof_node=dofs // 3, dof_component=dofs % 3,
-        node_coords=g.coords, length=float(g.coords[:, 0].max()),
+        kind="solid", M=M, K=K, dof_node=dofs // 3, dof_component=dofs % 3,
+        node_coords=coords, length=float(coords[:, 0].max()),
         material={"E": E, "rho": rho, "nu": nu, "degree": degree},
         mesh_hash=hashlib.sha256(Path(msh).read_bytes()).hexdigest(),
-        end_a_nodes=a[0], end_b_nodes=b[0], end_a_weights=a[1], end_b_weights=b[1], interfaces=g.faces,
+        end_a_nodes=a[0], end_b_nodes=b[0], end_a_weights=a[1], end_b_weights=b[1], interfaces=interfaces,
         stiffness_action=action,
     )
