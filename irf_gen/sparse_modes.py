@@ -18,7 +18,7 @@ def petsc_matrix(A: sp.spmatrix, comm=None, rows=None):
 
     A = sp.csr_matrix(A)
     A.sort_indices()
-    csr = (A.indptr.astype(PETSc.IntType), A.indices.astype(PETSc.IntType), A.data)
+    csr = (A.indptr.astype(PETSc.IntType, copy=False), A.indices.astype(PETSc.IntType, copy=False), A.data)
     if rows is None:
         out = PETSc.Mat().createAIJ(size=A.shape, csr=csr, comm=comm or PETSc.COMM_SELF)
     else:
@@ -46,6 +46,32 @@ def _row_blocks(n: int, parts: int) -> list:
     return list(zip(edges[:-1], edges[1:]))
 
 
+def _scatter_rows(comm, X, blocks) -> sp.csr_matrix:
+    """Rows ``blocks[r]`` (first, last) of rank 0's CSR matrix ``X`` on rank r, by MPI into
+    place: views of X on rank 0, no sliced or pickled copies (fresh memory is what a scatter
+    costs most here, irf_gen.distributed.gather_rows)."""
+    from mpi4py import MPI
+    from mpi4py.util.dtlib import from_numpy_dtype
+
+    if comm.rank == 0:
+        X = sp.csr_matrix(X)
+        X.sort_indices()
+        starts = [int(X.indptr[a]) for a, _ in blocks]
+        counts = [int(X.indptr[b]) - start for (_, b), start in zip(blocks, starts)]
+        heads = [(X.indptr[a:b + 1] - X.indptr[a], X.shape[1], X.indices.dtype) for a, b in blocks]
+    indptr, columns, index_dtype = comm.scatter(heads if comm.rank == 0 else None, root=0)
+    arrays = []
+    for name, dtype in (("indices", index_dtype), ("data", np.dtype(float))):
+        if comm.rank == 0:
+            full = getattr(X, name)
+            comm.Scatterv([full, counts, starts, from_numpy_dtype(full.dtype)], MPI.IN_PLACE, root=0)
+            arrays.append(full[starts[0]:starts[0] + counts[0]])
+        else:
+            arrays.append(np.empty(indptr[-1], dtype))
+            comm.Scatterv(None, arrays[-1], root=0)
+    return sp.csr_matrix((arrays[1], arrays[0], indptr), shape=(indptr.size - 1, columns))
+
+
 def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
     """Collective: rank 0's K, M (SciPy) split by rows over ``comm``, solved by SLEPc with MUMPS."""
     from petsc4py import PETSc
@@ -60,8 +86,7 @@ def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
         else:
             blocks = _row_blocks(K.shape[0], comm.size) if comm.rank == 0 else None
             mine = comm.scatter(blocks, root=0)
-            A, B = (petsc_matrix(comm.scatter([sp.csr_matrix(X)[a:b] for a, b in blocks] if comm.rank == 0
-                                              else None, root=0), PETSc.Comm(comm), mine) for X in (K, M))
+            A, B = (petsc_matrix(_scatter_rows(comm, X, blocks), PETSc.Comm(comm), mine) for X in (K, M))
         eps = SLEPc.EPS().create(A.getComm())
         eps.setOperators(A, B)
         eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
