@@ -103,11 +103,15 @@ def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
         pc.setType(PETSc.PC.Type.CHOLESKY)
         pc.setFactorSolverType("mumps")
         options = PETSc.Options()
-        if comm.size > 1:  # MUMPS's ordering in parallel (PT-Scotch), not on rank 0 alone
-            options.setValue("mat_mumps_icntl_28", 2)
-            options.setValue("mat_mumps_icntl_29", 2)
+        mumps = {}
+        if comm.size > 1:  # MUMPS's ordering in parallel (PT-Scotch), not on rank 0 alone, and the
+            # root front without ScaLAPACK: a solid's root separator (a cross-section) is small, and
+            # ScaLAPACK's 1 x 2 grid took 339k dofs' numeric factorisation from 3.6 to 5.5 s on 2 ranks
+            mumps = {"mat_mumps_icntl_28": 2, "mat_mumps_icntl_29": 2, "mat_mumps_icntl_13": 1}
+        for key, value in mumps.items():
+            options.setValue(key, value)
         eps.setUp()  # the factorisation of K - sigma M
-        for key in ("mat_mumps_icntl_28", "mat_mumps_icntl_29"):
+        for key in mumps:
             options.delValue(key)
     try:
         with stages("modes", f"lowest {count}, SLEPc shift-invert"):
