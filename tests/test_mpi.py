@@ -10,6 +10,9 @@ IRFs by 3.8e-9 at 0.8 s (a phase drift 2 pi df t). Node coordinates now come fro
 and K T from the element-wise action (FEModel.stiffness_times): 5e-15 and 2.4e-12, measured.
 The full set's lowest frequencies (SLEPc, MUMPS on 1 or 2 ranks) were 3.9e-11 apart in f_1;
 as Rayleigh quotients of SLEPc's shapes with that action they are 3e-15 apart.
+
+Both the preset's pinned-roller conditions and mean-axis ones (a free body's frame) are run;
+under mean-axis, S1 and I04 are zero by construction and are compared to a physical scale.
 """
 import os
 import shutil
@@ -32,10 +35,10 @@ ARGS = ["irf", "paper-coupler", "--model", "solid", "--element-size", "0.006", "
 PROVENANCE = ("created", "command", "stages", "code_version")
 
 
-def fibs(tmp_path, name, ranks):
+def fibs(tmp_path, name, ranks, extra=()):
     exe = str(Path(sys.executable).with_name("fibs"))
     out = tmp_path / f"{name}.h5"
-    cmd = [exe, *ARGS, "--out", str(out)]
+    cmd = [exe, *ARGS, *extra, "--out", str(out)]
     if ranks > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(ranks), *cmd]
     # this process's MPI (DOLFINx's, a singleton) put Open MPI's variables in its environment:
@@ -62,8 +65,22 @@ def datasets(f):
     return out
 
 
-def test_two_ranks_write_the_serial_body_file(tmp_path):
-    with h5py.File(fibs(tmp_path, "serial", 1)) as a, h5py.File(fibs(tmp_path, "mpi", 2)) as b:
+# Under mean-axis conditions (Tisserand frame) S1 q = 0 and I04 q = 0 hold by construction: those
+# datasets are round-off, compared to the scale they have for a held body, mass (kg) and mass
+# times length (kg m), not to their own largest entry.
+ZERO_BY_CONSTRUCTION = {"mean-axis": {"inertia/S1": lambda f: f.attrs["mass"],
+                                      "inertia/I04": lambda f: f.attrs["mass"] * f.attrs["length"]}}
+
+
+def _scale(f, name, x, conditions):
+    floors = [scale(f) for suffix, scale in ZERO_BY_CONSTRUCTION.get(conditions, {}).items() if name.endswith(suffix)]
+    return max([abs(x).max(), 1e-300, *floors])
+
+
+@pytest.mark.parametrize("conditions", [None, "mean-axis"])  # the preset's pinned-roller; the free body's
+def test_two_ranks_write_the_serial_body_file(tmp_path, conditions):
+    extra = [] if conditions is None else ["--reference-conditions", conditions]
+    with h5py.File(fibs(tmp_path, "serial", 1, extra)) as a, h5py.File(fibs(tmp_path, "mpi", 2, extra)) as b:
         assert set(a.attrs) == set(b.attrs)
         for key in set(a.attrs) - set(PROVENANCE):
             x, y = a.attrs[key], b.attrs[key]
@@ -76,5 +93,5 @@ def test_two_ranks_write_the_serial_body_file(tmp_path):
             if np.asarray(x).dtype.kind in "iu":
                 np.testing.assert_array_equal(x, y, err_msg=name)
             else:
-                diff = abs(x - y).max() / max(abs(x).max(), 1e-300)
+                diff = abs(x - y).max() / _scale(a, name, x, conditions)
                 assert diff <= SAME, f"{name}: {diff:.2e}"
