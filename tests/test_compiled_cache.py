@@ -4,6 +4,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -39,6 +40,11 @@ def test_a_changed_callee_in_another_file_is_recompiled(tmp_path):
     callee.write_text("from package.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x\n")
     assert _run(tmp_path) == 5.0
     assert _run(tmp_path) == 5.0  # from the cache
+    (first,) = (package / "__pycache__").glob("numba-*")
     callee.write_text("from package.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x * x\n")
     assert _run(tmp_path) == 9.0
-    assert len(list((package / "__pycache__").glob("numba-*"))) == 1  # the old version's cache is gone
+    assert first.exists()  # another version's, recently used: kept
+    hour_ago = time.time() - 2 * compiled.STALE_AFTER_S
+    os.utime(first, (hour_ago, hour_ago))
+    assert _run(tmp_path) == 9.0
+    assert list((package / "__pycache__").glob("numba-*")) != [first] and not first.exists()  # stale: removed
