@@ -19,7 +19,7 @@ from stepper.joints import drives, joint_table
 from stepper.newmark import Newmark
 from stepper.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
                                  S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL, S_RELATIVE, S_SCALE,
-                                 S_TOLERANCE, V_RESIDUAL, V_SCALE, V_THRESHOLD, V_VIOLATION, advance)
+                                 S_TOLERANCE, V_CONTRACTION, V_RESIDUAL, V_SCALE, V_THRESHOLD, V_VIOLATION, advance)
 from stepper.tables import (BALANCED, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FORCES, FRAME_BODY,
                             GX, GY, HAS_DAMPING, HAS_SPIN, HISTORY, I02, LINEAR_FE, MASS, NEAR, O_A, O_ACC, O_B,
                             O_BODY_FRAME, O_C, O_CA, O_FORCE_TABLE, O_G, O_GINV, O_I0, O_I03, O_I04, O_INVERSE, O_K,
@@ -329,8 +329,9 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
               S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, scale,
                                       newton.max_iterations, newton.refresh_after, newton.refresh_interval)
-    counters, values = np.zeros(4, dtype=np.int64), np.zeros(4)
+    counters, values = np.zeros(5, dtype=np.int64), np.zeros(5)
     counters[C_REFRESHED] = 1
+    values[V_CONTRACTION] = 1.0  # none measured yet
     changes = np.zeros(newton.max_iterations)
     Q, dQ, ddQ, lam = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ, problem.multipliers / scale))
     reactions = problem.multipliers.astype(float).copy()

@@ -29,11 +29,12 @@ from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION
 S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL = \
     range(9)
 # counters (int array), read and written: last step done, Newton iterations, step of the frozen
-# blocks, failed step (0: none)
-C_DONE, C_ITERATIONS, C_REFRESHED, C_FAILED = range(4)
+# blocks, failed step (0: none), step of the last measured contraction
+C_DONE, C_ITERATIONS, C_REFRESHED, C_FAILED, C_MEASURED = range(5)
 # values (float array), written: largest constraint violation, and of a failed step its residual
-# norm, convergence threshold and coordinate scale
-V_VIOLATION, V_RESIDUAL, V_THRESHOLD, V_SCALE = range(4)
+# norm, convergence threshold and coordinate scale; the last measured contraction (1: none yet)
+V_VIOLATION, V_RESIDUAL, V_THRESHOLD, V_SCALE, V_CONTRACTION = range(5)
+CONTRACTION_AGE = 10  # steps a measured contraction is trusted; then a step iterates to measure it again
 
 
 @kernel
@@ -223,6 +224,16 @@ def _change(BI, F, dx):
 
 
 @kernel
+def _remaining_error(change, rho):
+    """The iterate's distance from the solution after an increment ``change``, rho / (1 - rho)
+    |dx|, for the frozen matrix's contraction rho = |dx_k| / |dx_k-1| measured at k >= 2 on a
+    recent step (Hairer & Wanner, Solving ODEs II, IV.8). The first ratio (from the predictor's
+    correction) understates rho: with it the paper beam's energy drifted 25x more. inf if
+    not contracting."""
+    return rho / (1.0 - rho) * change if rho < 1.0 else np.inf
+
+
+@kernel
 def _in_unknowns(BI, F, C_Q):
     """Constraint Jacobian over the unknowns: a convolution body's columns through G."""
     C_x = C_Q.copy()
@@ -349,7 +360,10 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             change = _change(BI, F, dx)
             changes[it] = change
             threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * np.max(np.abs(Qn))
-            if change <= threshold:
+            if it >= 2 and changes[it - 1] > 0.0:
+                values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
+            if change <= threshold or (it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
+                                       _remaining_error(change, values[V_CONTRACTION]) <= threshold):
                 converged = True
                 break
         if not converged:
