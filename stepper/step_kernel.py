@@ -338,7 +338,10 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             Qn = _coordinates(BI, F, x)
             ddQn, dQn = new_rates(Qn, a_int, v_int, dt, beta, gamma)
             _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb)
-            if (step == 1 and it == 0) or (it == int(settings[S_REFRESH_AFTER]) and
+            # slow convergence refactors the frozen blocks; a step that iterates on only to
+            # measure the contraction again (CONTRACTION_AGE) is not slow
+            measuring = step - counters[C_MEASURED] >= CONTRACTION_AGE
+            if (step == 1 and it == 0) or (it == int(settings[S_REFRESH_AFTER]) and not measuring and
                                            step - counters[C_REFRESHED] >= int(settings[S_REFRESH_INTERVAL])):
                 for b in range(nb):  # slow: refactor the frozen blocks
                     ne = BI[b, SIZE] - BI[b, BORDER]
