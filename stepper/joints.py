@@ -12,7 +12,7 @@ from typing import Callable
 
 import numpy as np
 
-from stepper.bodies import point_position_jacobian
+from stepper.bodies import point_jacobian_rate, point_position_jacobian
 from stepper.compiled import kernel
 from stepper.tables import (ANGLE_DRIVER, FLOATING, J_A, J_ANGLE, J_B, J_KIND, J_NX, J_NY, J_ROW, J_THETA_A,
                             J_THETA_B, J_X, J_Y, KIND, P_BODY, P_COLUMNS, P_SHAPE, POINT_ON_LINE, R0X, R0Y, REVOLUTE,
@@ -215,11 +215,24 @@ def constraint_time_derivatives(JI, drive, m):
 
 @kernel
 def constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m):
-    """tau of Eq. 26: C_Q Qdd = tau = -C_tt - (d C_Q/dt) Qdot, the Jacobian's rate by
-    central differences along Qdot."""
-    C_tt = constraint_time_derivatives(JI, drive, m)[1]
-    h = 1e-7 / max(1.0, np.max(np.abs(dQ)))
-    plus, minus, C = np.zeros((m, Q.size)), np.zeros((m, Q.size)), np.zeros(m)
-    constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q + h * dQ, C, plus)
-    constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q - h * dQ, C, minus)
-    return -C_tt - ((plus - minus) / (2 * h)) @ dQ
+    """tau of Eq. 26: C_Q Qdd = tau = -C_tt - (d C_Q/dt) Qdot, the Jacobian's rate from each
+    point's acceleration at Qdd = 0 (stepper.bodies.point_jacobian_rate); angle rows are linear."""
+    tau = -constraint_time_derivatives(JI, drive, m)[1]
+    for j in range(JI.shape[0]):
+        kind, row = JI[j, J_KIND], JI[j, J_ROW]
+        if kind == ANGLE_DRIVER:
+            continue
+        a = np.zeros(2)
+        for point, sign in ((JI[j, J_A], 1.0), (JI[j, J_B], -1.0)):
+            if point >= 0:  # not the ground
+                b, o = PI[point, P_BODY], PI[point, P_SHAPE]
+                s, n = BI[b, START], BI[b, SIZE]
+                N = JN[o:o + 2 * PI[point, P_COLUMNS]].reshape((2, PI[point, P_COLUMNS]))
+                a += sign * point_jacobian_rate(BI[b, KIND], BI[b, FLOATING] != 0, PF[point], N, Q[s:s + n],
+                                                dQ[s:s + n])
+        if kind == POINT_ON_LINE:
+            tau[row] -= JF[j, J_NX] * a[0] + JF[j, J_NY] * a[1]
+        else:
+            tau[row] -= a[0]
+            tau[row + 1] -= a[1]
+    return tau

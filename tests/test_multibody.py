@@ -426,3 +426,21 @@ def test_a_mean_axis_coupler_moves_the_slider_crank_as_the_pinned_roller_one(tmp
     deflection = [r.point("coupler_mid")["deflection"] for r in runs.values()]
     assert abs(angle[1][-1] - angle[0][-1]) < 1e-4 and np.ptp(angle[0]) > 1.0
     assert r_squared(deflection[1], deflection[0]) >= 0.9999
+
+
+@pytest.mark.dolfinx
+def test_constraint_acceleration_rhs_is_the_jacobian_rate(coupler_full):
+    """tau = -C_tt - (dC_Q/dt) Qdot (Eq. 26), evaluated analytically from the points'
+    accelerations at Qdd = 0, equals the central difference of C_Q along Qdot at a random state
+    of the flexible slider-crank: revolutes to ground and between bodies, the slider's
+    point-on-line, the driver; a flexible coupler (rotation and deformation terms) and a rigid crank."""
+    problem = paper_slider_crank(coupler_full, "ffr", 1e-4, 0.01).problem
+    rng = np.random.default_rng(7)
+    Q, dQ = rng.standard_normal(problem.n), 20 * rng.standard_normal(problem.n)
+    h, t = 1e-5, 0.003
+    rate = (problem.constraint_jacobian(t, Q + h * dQ) - problem.constraint_jacobian(t, Q - h * dQ)) / (2 * h)
+    expected = -problem.constraint_time_derivatives(t)[1] - rate @ dQ
+    tau = problem.constraint_acceleration_rhs(t, Q, dQ)
+    err = np.max(np.abs(tau - expected)) / np.max(np.abs(expected))
+    assert err <= 1e-7, err  # central difference: 8e-9 measured (its truncation, (h |dQ|)^2)
+    assert np.max(np.abs(rate @ dQ)) > 1.0  # the rate terms are there to be checked (m/s^2)
