@@ -25,7 +25,8 @@ BODY = ROOT / "data" / "bodies" / "coupler-8el-k5.h5"
 def test_signal_ends_the_run_after_the_current_steps_with_the_file_written(tmp_path, monkeypatch, signum):
     """The compiled step loop returns to Python every few tens of ms (CHUNK_SECONDS); the signal
     is acted on there, with every finished step recorded."""
-    ex = paper_slider_crank(read_body(BODY), "ffr-reduced", 1e-4, 0.05)
+    n_steps = 2000  # several compiled calls after the signal's (each ~0.05 s, ~500 steps here)
+    ex = paper_slider_crank(read_body(BODY), "ffr-reduced", 1e-4, n_steps * 1e-4)
     stop_at, record = 37, Recorder.__call__
 
     def record_then_signal(self, times, states):  # the signal arrives once step 37 is done
@@ -36,9 +37,9 @@ def test_signal_ends_the_run_after_the_current_steps_with_the_file_written(tmp_p
     monkeypatch.setattr(Recorder, "__call__", record_then_signal)
     out = tmp_path / "r.h5"
     with pytest.raises(Interrupted) as info:
-        simulate(ex.problem, Newmark(1e-4), 0.05, ex.sensors, out=out, show_progress=False)
+        simulate(ex.problem, Newmark(1e-4), n_steps * 1e-4, ex.sensors, out=out, show_progress=False)
     steps = info.value.steps
-    assert info.value.exit_code == 128 + signum and stop_at <= steps < 500
+    assert info.value.exit_code == 128 + signum and stop_at <= steps < n_steps
     with h5py.File(out) as f:
         assert not f.attrs["complete"] and signal.Signals(signum).name in f.attrs["error"]
         assert f["time"].shape == (steps + 1,)  # the initial state and every finished step
