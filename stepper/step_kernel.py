@@ -34,7 +34,8 @@ C_DONE, C_ITERATIONS, C_REFRESHED, C_FAILED, C_MEASURED = range(5)
 # values (float array), written: largest constraint violation, and of a failed step its residual
 # norm, convergence threshold and coordinate scale; the last measured contraction (1: none yet)
 V_VIOLATION, V_RESIDUAL, V_THRESHOLD, V_SCALE, V_CONTRACTION = range(5)
-CONTRACTION_AGE = 10  # steps a measured contraction is trusted; then a step iterates to measure it again
+CONTRACTION_AGE = 20  # steps a measured contraction is trusted; then a step iterates to measure it again
+KAPPA = 0.01  # the estimated remaining error must be this far below the threshold (Hairer & Wanner's kappa)
 
 
 @kernel
@@ -366,7 +367,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             if it >= 2 and changes[it - 1] > 0.0:
                 values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
             if change <= threshold or (it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
-                                       _remaining_error(change, values[V_CONTRACTION]) <= threshold):
+                                       _remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
                 converged = True
                 break
         if not converged:
