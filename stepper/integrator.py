@@ -29,9 +29,11 @@ from stepper.tables import (BALANCED, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOL
 
 @dataclass(frozen=True)
 class NewtonSettings:
-    """A step has converged when no coordinate changes by more than
+    """A step has converged when no coordinate changes by more than the threshold
     tolerance + relative * (the largest coordinate magnitude of the step): the absolute floor
-    (m or rad) for bodies near the origin, the relative part for round-off at large motions."""
+    (m or rad) for bodies near the origin, the relative part for round-off at large motions; or,
+    from the second iteration, when the frozen matrix's contraction measured on a recent step
+    bounds the remaining error a hundredth of the threshold (stepper.step_kernel)."""
 
     tolerance: float = 1e-12  # m or rad
     max_iterations: int = 25
