@@ -48,14 +48,12 @@ def point_position_jacobian(kind, floating, theta0, R0, p0, N, Q):
 
 @kernel
 def point_jacobian_rate(kind, floating, p0, N, Q, dQ):
-    """(d/dt J) Qdot of point_position_jacobian's point: its acceleration at Qdd = 0, the
-    centripetal -theta_dot^2 A p plus the Coriolis 2 theta_dot A_theta N q_dot (m/s^2); zero
-    where J is constant (point mass, linear FE model, a frozen frame)."""
+    """(d/dt J) Qdot of point_position_jacobian's point: its acceleration at Qdd = 0
+    (floating_frame.velocity_acceleration, m/s^2); zero where J is constant (point mass, linear
+    FE model, a frozen frame)."""
     if kind == POINT_MASS or kind == LINEAR_FE or not floating:
         return np.zeros(2)
-    c, s = np.cos(Q[2]), np.sin(Q[2])
-    Ap, A_t_Ndq = ff._turn(c, s, p0 + N @ Q[3:]), ff._turn(-s, c, N @ dQ[3:])
-    return -dQ[2] ** 2 * Ap + 2 * dQ[2] * A_t_Ndq
+    return ff.velocity_acceleration(Q[2], dQ[2], p0 + N @ Q[3:], N @ dQ[3:])
 
 
 def _linear_point_states(body, h: PointHandle, Qs, dQs, ddQs):

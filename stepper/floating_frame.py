@@ -42,6 +42,15 @@ def _turn(c, s, v):
 
 
 @kernel
+def _turn_rows(c, s, M):
+    """A M for a 2 x n matrix M (shape rows: A S1, A N_p), column by column as _turn."""
+    out = np.empty((2, M.shape[1]))
+    for j in range(M.shape[1]):
+        out[0, j], out[1, j] = c * M[0, j] - s * M[1, j], s * M[0, j] + c * M[1, j]
+    return out
+
+
+@kernel
 def _frame_block(mass, I0, I02, I03, theta, q, S1q, S2q):
     """The mass matrix's block over (R, theta) (Eq. 12), from the shape products S1 q, S2 q."""
     c, s = np.cos(theta), np.sin(theta)
@@ -61,9 +70,7 @@ def _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q):
     n = q.size
     rows = np.empty((3, 3 + n))
     rows[:, :3] = _frame_block(mass, I0, I02, I03, theta, q, S1q, S2q)
-    for j in range(n):  # A S1
-        rows[0, 3 + j] = c * S1[0, j] - s * S1[1, j]
-        rows[1, 3 + j] = s * S1[0, j] + c * S1[1, j]
+    rows[:2, 3:] = _turn_rows(c, s, S1)
     rows[2, 3:] = I04 + q @ S3
     return rows
 
@@ -112,9 +119,7 @@ def _gyroscopic_from(I0, S1, I03, S3, theta, dtheta, q, dq, S1q, S2q, c, k):
     rows[0, 2] = -(2 * dtheta * centre[0] - k * 2 * coriolis[0])
     rows[1, 2] = -(2 * dtheta * centre[1] - k * 2 * coriolis[1])
     w = k * 2 * dtheta
-    for j in range(n):  # 2 k theta_dot A_theta S1
-        rows[0, 3 + j] = w * (-sin * S1[0, j] - cos * S1[1, j])
-        rows[1, 3 + j] = w * (cos * S1[0, j] - sin * S1[1, j])
+    rows[:2, 3:] = w * _turn_rows(-sin, cos, S1)  # 2 k theta_dot A_theta S1
     rows[2, 3:] = w * spin
     rows[2, 2] = k * 2 * (dq @ spin)
     theta_column = -(c * 2 * dtheta * spin + k * 2 * S3dq)
@@ -160,9 +165,7 @@ def point_jacobian(theta: float, p: np.ndarray, N_p: np.ndarray) -> np.ndarray:
     J = np.zeros((2, 3 + N_p.shape[1]))
     J[0, 0] = J[1, 1] = 1.0
     J[:, 2] = _turn(-s, c, p)
-    for j in range(N_p.shape[1]):  # A N_p
-        J[0, 3 + j] = c * N_p[0, j] - s * N_p[1, j]
-        J[1, 3 + j] = s * N_p[0, j] + c * N_p[1, j]
+    J[:, 3:] = _turn_rows(c, s, N_p)
     return J
 
 
@@ -224,12 +227,21 @@ def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin,
 
 
 @kernel
+def velocity_acceleration(theta, dtheta, p, N_dq):
+    """The part of a material point's acceleration that the velocities make, its acceleration at
+    Qdd = 0: centripetal -theta_dot^2 A p and Coriolis 2 theta_dot A_theta N q_dot (m/s^2)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return -dtheta**2 * _turn(c, s, p) + 2 * dtheta * _turn(-s, c, N_dq)
+
+
+@kernel
 def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
     """Inertial position, velocity, acceleration of a material point (m, m/s, m/s^2)."""
     A, A_t = rotation(theta), rotation_derivative(theta)
+    N_dq = N_p @ dq
     r = R + A @ p
-    v = dR + dtheta * A_t @ p + A @ (N_p @ dq)
-    a = ddR + ddtheta * A_t @ p - dtheta**2 * A @ p + 2 * dtheta * A_t @ (N_p @ dq) + A @ (N_p @ ddq)
+    v = dR + dtheta * A_t @ p + A @ N_dq
+    a = ddR + ddtheta * A_t @ p + A @ (N_p @ ddq) + velocity_acceleration(theta, dtheta, p, N_dq)
     return r, v, a
 
 
