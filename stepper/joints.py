@@ -162,11 +162,16 @@ def drives(joints, t) -> np.ndarray:
 
 
 @kernel
+def _point_body(BI, PI, JN, p):
+    """A joint point's body, that body's coordinates (start, size) and the point's shape rows N."""
+    b, o = PI[p, P_BODY], PI[p, P_SHAPE]
+    return b, BI[b, START], BI[b, SIZE], JN[o:o + 2 * PI[p, P_COLUMNS]].reshape((2, PI[p, P_COLUMNS]))
+
+
+@kernel
 def _point(BI, BF, PI, PF, JN, p, Q):
     """A joint point's inertial position (2,) and Jacobian over its body's coordinates (2, n)."""
-    b, o = PI[p, P_BODY], PI[p, P_SHAPE]
-    s, n = BI[b, START], BI[b, SIZE]
-    N = JN[o:o + 2 * PI[p, P_COLUMNS]].reshape((2, PI[p, P_COLUMNS]))
+    b, s, n, N = _point_body(BI, PI, JN, p)
     R0 = np.array([BF[b, R0X], BF[b, R0Y]])
     return point_position_jacobian(BI[b, KIND], BI[b, FLOATING] != 0, BF[b, THETA0], R0, PF[p], N, Q[s:s + n])
 
@@ -225,9 +230,7 @@ def constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m):
         a = np.zeros(2)
         for point, sign in ((JI[j, J_A], 1.0), (JI[j, J_B], -1.0)):
             if point >= 0:  # not the ground
-                b, o = PI[point, P_BODY], PI[point, P_SHAPE]
-                s, n = BI[b, START], BI[b, SIZE]
-                N = JN[o:o + 2 * PI[point, P_COLUMNS]].reshape((2, PI[point, P_COLUMNS]))
+                b, s, n, N = _point_body(BI, PI, JN, point)
                 a += sign * point_jacobian_rate(BI[b, KIND], BI[b, FLOATING] != 0, PF[point], N, Q[s:s + n],
                                                 dQ[s:s + n])
         if kind == POINT_ON_LINE:
