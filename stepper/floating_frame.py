@@ -42,12 +42,11 @@ def _turn(c, s, v):
 
 
 @kernel
-def _turn_rows(c, s, M):
-    """A M for a 2 x n matrix M (shape rows: A S1, A N_p), column by column as _turn."""
-    out = np.empty((2, M.shape[1]))
+def _turn_rows(c, s, M, out):
+    """out = A M for a 2 x n matrix M (shape rows: A S1, A N_p), column by column as _turn;
+    written in place (a view of the rows it belongs to), as a fresh array costs more here."""
     for j in range(M.shape[1]):
         out[0, j], out[1, j] = c * M[0, j] - s * M[1, j], s * M[0, j] + c * M[1, j]
-    return out
 
 
 @kernel
@@ -70,7 +69,7 @@ def _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q):
     n = q.size
     rows = np.empty((3, 3 + n))
     rows[:, :3] = _frame_block(mass, I0, I02, I03, theta, q, S1q, S2q)
-    rows[:2, 3:] = _turn_rows(c, s, S1)
+    _turn_rows(c, s, S1, rows[:2, 3:])
     rows[2, 3:] = I04 + q @ S3
     return rows
 
@@ -119,7 +118,7 @@ def _gyroscopic_from(I0, S1, I03, S3, theta, dtheta, q, dq, S1q, S2q, c, k):
     rows[0, 2] = -(2 * dtheta * centre[0] - k * 2 * coriolis[0])
     rows[1, 2] = -(2 * dtheta * centre[1] - k * 2 * coriolis[1])
     w = k * 2 * dtheta
-    rows[:2, 3:] = w * _turn_rows(-sin, cos, S1)  # 2 k theta_dot A_theta S1
+    _turn_rows(-w * sin, w * cos, S1, rows[:2, 3:])  # 2 k theta_dot A_theta S1
     rows[2, 3:] = w * spin
     rows[2, 2] = k * 2 * (dq @ spin)
     theta_column = -(c * 2 * dtheta * spin + k * 2 * S3dq)
@@ -165,7 +164,7 @@ def point_jacobian(theta: float, p: np.ndarray, N_p: np.ndarray) -> np.ndarray:
     J = np.zeros((2, 3 + N_p.shape[1]))
     J[0, 0] = J[1, 1] = 1.0
     J[:, 2] = _turn(-s, c, p)
-    J[:, 3:] = _turn_rows(c, s, N_p)
+    _turn_rows(c, s, N_p, J[:, 3:])
     return J
 
 
