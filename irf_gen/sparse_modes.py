@@ -104,9 +104,11 @@ def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
         pc.setFactorSolverType("mumps")
         options = PETSc.Options()
         mumps = {}
-        if comm.size > 1:  # MUMPS's ordering in parallel (PT-Scotch), not on rank 0 alone, and the
-            # root front without ScaLAPACK: a solid's root separator (a cross-section) is small, and
-            # ScaLAPACK's 1 x 2 grid took 339k dofs' numeric factorisation from 3.6 to 5.5 s on 2 ranks
+        if comm.size > 1:  # MUMPS's analysis in parallel with ParMETIS (ICNTL 28, 29 = 2) where MUMPS
+            # has it (Debian's has not: the analysis then stays sequential, 2.1 s on 1 and 2 ranks at
+            # 339k dofs), and the root front without ScaLAPACK: a solid's root separator (a
+            # cross-section) is small, and ScaLAPACK's 1 x 2 grid took 339k dofs' numeric
+            # factorisation from 3.6 to 5.5 s on 2 ranks
             mumps = {"mat_mumps_icntl_28": 2, "mat_mumps_icntl_29": 2, "mat_mumps_icntl_13": 1}
         for key, value in mumps.items():
             options.setValue(key, value)
