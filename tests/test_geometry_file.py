@@ -21,21 +21,32 @@ E, RHO, NU = 70e9, 2700.0, 0.33
 MATERIAL = f"E={E:g},rho={RHO:g},nu={NU:g}"
 
 
+def _write_cad(path, *boxes):
+    """OpenCASCADE boxes (x, y, z, dx, dy, dz) written to ``path``, the format by its suffix."""
+    import gmsh
+
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        for box in boxes:
+            gmsh.model.occ.addBox(*box)
+        gmsh.model.occ.synchronize()
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+
+
 @pytest.fixture(scope="module")
 def step_file(tmp_path_factory):
     """The bar as a STEP file in mm, and the tag Gmsh gives its face y = +T/2 on reading it."""
     import gmsh
 
     path = tmp_path_factory.mktemp("cad") / "bar.step"
+    mm = 1e3
+    _write_cad(path, (0.0, -T / 2 * mm, -W / 2 * mm, L * mm, T * mm, W * mm))
     gmsh.initialize(readConfigFiles=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add("bar")
-        mm = 1e3
-        gmsh.model.occ.addBox(0.0, -T / 2 * mm, -W / 2 * mm, L * mm, T * mm, W * mm)
-        gmsh.model.occ.synchronize()
-        gmsh.write(str(path))
-        gmsh.clear()
         gmsh.open(str(path))
         top = next(t for _, t in gmsh.model.getEntities(2)
                    if abs(gmsh.model.occ.getCenterOfMass(2, t)[1] - T / 2 * mm) < 1e-6 * mm)
@@ -82,20 +93,10 @@ BAD = {
 
 
 def test_an_assembly_of_two_solids_is_refused(tmp_path, capsys):
-    import gmsh
-
     from fibs.cli import main
 
     path = tmp_path / "two.step"
-    gmsh.initialize(readConfigFiles=False)
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.occ.addBox(0, 0, 0, 100, 10, 10)
-        gmsh.model.occ.addBox(200, 0, 0, 100, 10, 10)
-        gmsh.model.occ.synchronize()
-        gmsh.write(str(path))
-    finally:
-        gmsh.finalize()
+    _write_cad(path, (0, 0, 0, 100, 10, 10), (200, 0, 0, 100, 10, 10))
     assert main(["irf", str(path), "--element-size", str(H), "--material", MATERIAL, "--reference-conditions",
                  "mean-axis", "--out", str(tmp_path / "body.h5")]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
@@ -143,20 +144,11 @@ Physical Volume("body") = {{1}};
 def other_format_body(request, tmp_path_factory, cli_body_file):
     """The bar as BREP and as a .geo script (both in m); the .geo names its own end faces. (IGES
     goes through the same OpenCASCADE reader as STEP, but Debian's Gmsh 4.8 cannot write one.)"""
-    import gmsh
-
     path = tmp_path_factory.mktemp("cad") / f"bar.{request.param}"
     if request.param == "geo":
         path.write_text(GEO_SCRIPT)
     else:
-        gmsh.initialize(readConfigFiles=False)
-        try:
-            gmsh.option.setNumber("General.Terminal", 0)
-            gmsh.model.occ.addBox(0.0, -T / 2, -W / 2, L, T, W)
-            gmsh.model.occ.synchronize()
-            gmsh.write(str(path))
-        finally:
-            gmsh.finalize()
+        _write_cad(path, (0.0, -T / 2, -W / 2, L, T, W))
     groups = [] if request.param == "geo" else ["--group", "hinge=x=0", "--group", f"tip=x={L}"]
     return cli_body_file(f"bar-{request.param}", [str(path), "--element-size", str(H), "--material", MATERIAL,
                                                   *groups, "--frame", "hinge", "--roller", "tip", "--reduce", "6",
