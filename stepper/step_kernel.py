@@ -328,6 +328,11 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         [np.zeros((0, 0)) for _ in range(nb)]
     X, X_m = [np.zeros((0, 0)) for _ in range(nb)], [np.zeros((0, 0)) for _ in range(nb)]
     y = [np.zeros(0) for _ in range(nb)]
+    # linear FE models and point masses without joints: the residual is affine in the unknowns
+    # and their frozen matrix exact (constant), so the first increment lands on the solution
+    affine = m == 0
+    for b in range(nb):
+        affine = affine and BI[b, KIND] != FRAME_BODY
     for step in range(first, last):
         drive = drives[step]
         a_int, v_int = history_terms(Q, dQ, ddQ, dt, beta, gamma)
@@ -366,7 +371,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * np.max(np.abs(Qn))
             if it >= 2 and changes[it - 1] > 0.0:
                 values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
-            if change <= threshold or (it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
+            if change <= threshold or (affine and np.isfinite(change)) or (it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
                                        _remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
                 converged = True
                 break
