@@ -17,6 +17,7 @@ from stepper.compiled import kernel
 from stepper.loads import PointForce
 from stepper.material_points import material_point
 from stepper.tables import FRAME_BODY, LINEAR_FE, POINT_MASS
+from stepper.time_functions import series
 
 
 BODY_EFFECTS = frozenset({"floating_frame", "centrifugal", "coriolis", "geometric_stiffening"})
@@ -98,8 +99,8 @@ def load_table(forces, torques, times):
     sum of the torques (T,) (N m): the step loop reads loads from this table."""
     table = np.zeros((len(times), len(forces), 2))
     for i, force in enumerate(forces):
-        table[:, i] = np.array([force.magnitude(t) for t in times])[:, None] * np.asarray(force.direction, float)
-    torque = np.array([sum(q.magnitude(t) for q in torques) for t in times]) if torques else np.zeros(len(times))
+        table[:, i] = series(force.magnitude, times)[:, None] * np.asarray(force.direction, float)
+    torque = sum(series(q.magnitude, times) for q in torques) if torques else np.zeros(len(times))
     return table, torque
 
 

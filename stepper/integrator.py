@@ -325,8 +325,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     # constraint rows and multipliers scaled like the inertia terms (conditioning)
     scale = nm.c_a * max(np.max(np.abs(np.diag(b.mass_matrix(Qb)))) for b, Qb in zip(problem.bodies, problem.split(Q)))
     BI, BF, F, histories = _pack(problem, nm, n_steps, Q, dQ)
-    drive = np.array([drives(problem.joints, t) for t in np.arange(n_steps + 1) * nm.dt]).reshape(
-        n_steps + 1, len(problem.joints), 3)
+    drive = drives(problem.joints, np.arange(n_steps + 1) * nm.dt)
     settings = np.zeros(9)
     settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
               S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, scale,

@@ -17,6 +17,7 @@ from stepper.compiled import kernel
 from stepper.tables import (ANGLE_DRIVER, FLOATING, J_A, J_ANGLE, J_B, J_KIND, J_NX, J_NY, J_ROW, J_THETA_A,
                             J_THETA_B, J_X, J_Y, KIND, P_BODY, P_COLUMNS, P_SHAPE, POINT_ON_LINE, R0X, R0Y, REVOLUTE,
                             SIZE, START, THETA0, WELD)
+from stepper.time_functions import series
 
 
 @dataclass(frozen=True)
@@ -94,8 +95,9 @@ class AngleDriver:
     def constants(self):
         return ()
 
-    def drive(self, t):
-        return self.angle(t), self.rate(t), self.acceleration(t)
+    def drive(self, times):
+        """(angle, rate, acceleration) at each of ``times``, (times, 3)."""
+        return np.column_stack([series(f, times) for f in (self.angle, self.rate, self.acceleration)])
 
 
 @dataclass
@@ -153,12 +155,14 @@ def joint_table(joints, bodies, starts):
 
 
 def drives(joints, t) -> np.ndarray:
-    """Per joint, a driver's prescribed (angle, rate, acceleration) at t (zero for the others)."""
-    out = np.zeros((len(joints), 3))
+    """Per joint, a driver's prescribed (angle, rate, acceleration) at t (zero for the others);
+    for an array of times, at each: (times, joints, 3)."""
+    times = np.atleast_1d(np.asarray(t, float))
+    out = np.zeros((times.size, len(joints), 3))
     for j, joint in enumerate(joints):
         if joint.kind == ANGLE_DRIVER:
-            out[j] = joint.drive(t)
-    return out
+            out[:, j] = joint.drive(times)
+    return out if np.ndim(t) else out[0]
 
 
 @kernel
