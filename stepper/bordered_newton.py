@@ -18,38 +18,36 @@ from stepper.tables import BORDER, O_INVERSE, SIZE, START
 @kernel
 def _eliminate(A, rhs, b0, b1, nf, inverse, J_be, J_eb, r_e, C_Q_e, C_x_e, scale):
     """Eliminate one body's elastic unknowns from the small system (A, rhs) in place: its
-    frame unknowns are positions b0:b1, the multipliers nf: on. Returns the elastic
-    unknowns' response to the frame unknowns X, to the multipliers X_m, and to r_e, y."""
-    nb, m = J_eb.shape[1], C_Q_e.shape[0]
-    columns = np.empty((r_e.size, nb + m + 1))  # one product, one pass over the inverse
+    frame unknowns are positions b0:b1, the multipliers nf: on. Returns the elastic unknowns'
+    responses inv [J_eb, scale C_Q,e^T, r_e] (to the frame unknowns, the multipliers, r_e)."""
+    nb, m, ne = J_eb.shape[1], C_Q_e.shape[0], r_e.size
+    columns = np.empty((ne, nb + m + 1))  # one product, one pass over the inverse
     columns[:, :nb] = J_eb
     columns[:, nb:nb + m] = scale * C_Q_e.T
     columns[:, nb + m] = r_e
     responses = inverse @ columns
-    X, X_m, y = responses[:, :nb].copy(), responses[:, nb:nb + m].copy(), responses[:, nb + m].copy()
-    if b1 > b0:
-        A[b0:b1, b0:b1] -= J_be @ X
-        rhs[b0:b1] -= J_be @ y
-    if C_x_e.shape[0]:
-        C_e = scale * C_x_e
-        if b1 > b0:
-            A[b0:b1, nf:] -= J_be @ X_m
-            A[nf:, b0:b1] -= C_e @ X
-        A[nf:, nf:] -= C_e @ X_m
-        rhs[nf:] -= C_e @ y
-    return X, X_m, y
+    rows = np.empty((b1 - b0 + m, ne))  # [J_be; scale C_x,e]: the rows that couple to e
+    rows[:b1 - b0] = J_be
+    rows[b1 - b0:] = scale * C_x_e
+    update = rows @ responses  # the Schur complement's part and the rhs's, in one product
+    for i in range(b1 - b0 + m):
+        ai = b0 + i if i < b1 - b0 else nf + i - (b1 - b0)
+        for j in range(nb + m):
+            A[ai, b0 + j if j < nb else nf + j - nb] -= update[i, j]
+        rhs[ai] -= update[i, nb + m]
+    return responses
 
 
 @kernel
-def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale, X, X_m, y):
+def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale, responses):
     """The Newton increment dx for residual ``r`` (bodies' rows, then constraint rows) of the
     Problem in tables BI, F (stepper.tables; each body's frozen elastic inverse at O_INVERSE).
     ``J_bb``, ``J_be``, ``J_eb``: per body its frame-frame, frame-elastic and elastic-frame
     blocks; C_Q over coordinates and C_x over unknowns are the constraint Jacobians (rows and
     columns scaled by ``scale``). A body's elastic unknowns e couple to its own frame unknowns b
     and to the multipliers m only, so eliminating them subtracts [J_be; C_x,e] inv
-    [J_eb, C_Q,e^T] from the (b, m) rows and columns. ``X``, ``X_m``, ``y``: lists of one entry
-    per body that receive each body's responses (given by the caller, which reuses them)."""
+    [J_eb, C_Q,e^T] from the (b, m) rows and columns. ``responses``: a list of one entry per
+    body that receives each body's responses (given by the caller, which reuses it)."""
     nb, n, m = BI.shape[0], C_Q.shape[1], C_Q.shape[0]
     nf = 0
     for b in range(nb):
@@ -74,7 +72,7 @@ def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale, X, X_m, y):
         e0, e1 = BI[b, START] + BI[b, BORDER], BI[b, START] + BI[b, SIZE]
         if e1 > e0:
             inverse = F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + (e1 - e0) ** 2].reshape((e1 - e0, e1 - e0))
-            X[b], X_m[b], y[b] = _eliminate(A, rhs, b0, b1, nf, inverse, J_be[b], J_eb[b], r[e0:e1],
+            responses[b] = _eliminate(A, rhs, b0, b1, nf, inverse, J_be[b], J_eb[b], r[e0:e1],
                                             np.ascontiguousarray(C_Q[:, e0:e1]), np.ascontiguousarray(C_x[:, e0:e1]),
                                             scale)
         at = b1
@@ -86,7 +84,11 @@ def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale, X, X_m, y):
     for b in range(nb):
         b0, b1 = at, at + BI[b, BORDER]
         e0, e1 = BI[b, START] + BI[b, BORDER], BI[b, START] + BI[b, SIZE]
-        if e1 > e0:
-            dx[e0:e1] = -(y[b] + X[b] @ small[b0:b1] + X_m[b] @ small[nf:])
+        if e1 > e0:  # dx_e = -(y + X dx_b + X_m dx_m) = -responses [dx_b; dx_m; 1]
+            weights = np.empty(b1 - b0 + m + 1)
+            weights[:b1 - b0] = small[b0:b1]
+            weights[b1 - b0:b1 - b0 + m] = small[nf:]
+            weights[b1 - b0 + m] = 1.0
+            dx[e0:e1] = -(responses[b] @ weights)
         at = b1
     return dx

@@ -326,8 +326,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
     # each body's Newton blocks and elastic responses, replaced every iteration (lists cost)
     J_bb, J_be, J_eb = [np.zeros((0, 0)) for _ in range(nb)], [np.zeros((0, 0)) for _ in range(nb)], \
         [np.zeros((0, 0)) for _ in range(nb)]
-    X, X_m = [np.zeros((0, 0)) for _ in range(nb)], [np.zeros((0, 0)) for _ in range(nb)]
-    y = [np.zeros(0) for _ in range(nb)]
+    responses = [np.zeros((0, 0)) for _ in range(nb)]
     # linear FE models and point masses without joints: the residual is affine in the unknowns
     # and their frozen matrix exact (constant), so the first increment lands on the solution
     affine = m == 0
@@ -362,7 +361,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                 r[:n] += scale * (C_Q.T @ lam)
                 r[n:] = scale * C
             dx = bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, _in_unknowns(BI, F, C_Q) if m else C_Q, scale,
-                                X, X_m, y)
+                                responses)
             counters[C_ITERATIONS] += 1
             x += dx[:n]
             lam += dx[n:]
