@@ -27,6 +27,36 @@ ENABLED = numba is not None and os.environ.get("FIBS_NO_JIT", "") in ("", "0")
 STALE_AFTER_S = 3600.0  # s: another version's cache untouched this long is removed
 
 
+def _plain_reference_counts() -> bool:
+    """Have numba's runtime count array references with plain increments instead of
+    lock-prefixed atomic ones. The kernels' small arrays make those counts the largest cost:
+    perf put 45 % of the slider-crank's ibs-reduced step loop in them. Plain counts are exact
+    where no two threads run numba code at once: every kernel here holds the GIL (numba's
+    default) and the stepper starts no threads. Only a whole process can choose this (the
+    counts serve every numba function in it), so it is opt-in: FIBS_PLAIN_REFCOUNTS=1, which
+    the fibs command sets (fibs/__init__.py). It must be chosen before numba builds its runtime,
+    at the first compiled function; returns whether it took effect."""
+    from numba.core.runtime import nrt, nrtdynmod
+    if nrt.rtsys._init or not hasattr(nrtdynmod, "_define_atomic_inc_dec"):
+        return False
+    from llvmlite import ir
+
+    def plain_inc_dec(module, op, ordering):  # nrtdynmod's signature; returns the new count
+        word = nrtdynmod._word_type
+        function = ir.Function(module, ir.FunctionType(word, [word.as_pointer()]), name=f"nrt_atomic_{op}")
+        builder = ir.IRBuilder(function.append_basic_block())
+        count = getattr(builder, op)(builder.load(function.args[0]), ir.Constant(word, 1))
+        builder.store(count, function.args[0])
+        builder.ret(count)
+        return function
+
+    nrtdynmod._define_atomic_inc_dec = plain_inc_dec
+    return True
+
+
+PLAIN_REFCOUNTS = ENABLED and os.environ.get("FIBS_PLAIN_REFCOUNTS", "") == "1" and _plain_reference_counts()
+
+
 def _versioned_cache_dir() -> Path:
     sources = sorted(Path(__file__).parent.glob("*.py"))
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
