@@ -9,6 +9,7 @@ import numpy as np
 
 from stepper.body_file import Inertia
 from stepper.compiled import kernel
+from stepper.dense import matvec, vecmat
 
 I_TILDE = np.array([[0.0, 1.0], [-1.0, 0.0]])  # A_theta^T A
 
@@ -50,33 +51,35 @@ def _turn_rows(c, s, M, out):
 
 
 @kernel
-def _frame_block(mass, I0, I02, I03, theta, q, S1q, S2q):
-    """The mass matrix's block over (R, theta) (Eq. 12), from the shape products S1 q, S2 q."""
+def _frame_block_into(M, mass, I0, I02, I03, theta, q, S1q, S2q):
+    """The mass matrix's block over (R, theta) (Eq. 12) into M (3 x 3), from the shape products
+    S1 q, S2 q."""
     c, s = np.cos(theta), np.sin(theta)
-    M = np.zeros((3, 3))
+    v0, v1 = I0[0] + S1q[0], I0[1] + S1q[1]
     M[0, 0] = M[1, 1] = mass
-    m1 = _turn(-s, c, I0 + S1q)  # A_theta (I0 + S1 q)
-    M[0, 2] = M[2, 0] = m1[0]
-    M[1, 2] = M[2, 1] = m1[1]
+    M[0, 1] = M[1, 0] = 0.0
+    M[0, 2] = M[2, 0] = -s * v0 - c * v1  # A_theta (I0 + S1 q)
+    M[1, 2] = M[2, 1] = c * v0 - s * v1
     M[2, 2] = I02 + 2 * (I03 @ q) + q @ S2q
-    return M
 
 
 @kernel
-def _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q):
-    """_mass_rows with the shape products S1 q and S2 q given (shared with _gyroscopic_from)."""
+def _mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q):
+    """_mass_rows into ``rows`` (3 x (3+n)), with the shape products S1 q and S2 q given (shared
+    with _gyroscopic_into)."""
     c, s = np.cos(theta), np.sin(theta)
-    n = q.size
-    rows = np.empty((3, 3 + n))
-    rows[:, :3] = _frame_block(mass, I0, I02, I03, theta, q, S1q, S2q)
+    _frame_block_into(rows[:, :3], mass, I0, I02, I03, theta, q, S1q, S2q)
     _turn_rows(c, s, S1, rows[:2, 3:])
-    rows[2, 3:] = I04 + q @ S3
-    return rows
+    vecmat(q, S3, rows[2, 3:])
+    for j in range(q.size):
+        rows[2, 3 + j] += I04[j]
 
 
 @kernel
 def _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, theta, q):
-    return _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1 @ q, S2 @ q)
+    rows = np.empty((3, 3 + q.size))
+    _mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, theta, q, S1 @ q, S2 @ q)
+    return rows
 
 
 def mass_rows(inertia: Inertia, theta: float, q: np.ndarray) -> np.ndarray:
@@ -100,34 +103,42 @@ def mass_matrix(inertia: Inertia, M_ff: np.ndarray, theta: float, q: np.ndarray)
 
 
 @kernel
-def _gyroscopic_from(I0, S1, I03, S3, theta, dtheta, q, dq, S1q, S2q, c, k):
-    """Eq. 12, right: Q_v, and -dQ_v/dQdot where it changes with the state (its frame rows and
-    the elastic rows' theta column), with the shape products S1 q and S2 q given."""
+def _gyroscopic_into(Qv, rows, theta_column, spin, S3dq, I0, S1, I03, S3, theta, dtheta, q, dq, S1q, S2q, c, k):
+    """Eq. 12, right: Q_v (3+n) into Qv, and -dQ_v/dQdot where it changes with the state, its
+    frame rows (3 x (3+n)) and the elastic rows' theta column (n), with the shape products
+    S1 q and S2 q given; ``spin``, ``S3dq``: workspace (n)."""
     cos, sin = np.cos(theta), np.sin(theta)
-    spin = I03 + S2q  # B^T M_t (x0 + u)
-    S1dq, S3dq = S1 @ dq, S3 @ dq
-    centre = _turn(cos, sin, I0 + c * S1q)  # A (I0 + c S1 q)
-    coriolis = _turn(-sin, cos, S1dq)  # A_theta S1 dq
     n = q.size
-    Qv = np.empty(3 + n)
-    Qv[0] = dtheta**2 * centre[0] - k * 2 * dtheta * coriolis[0]
-    Qv[1] = dtheta**2 * centre[1] - k * 2 * dtheta * coriolis[1]
-    Qv[2] = -k * 2 * dtheta * (dq @ spin)
-    Qv[3:] = c * dtheta**2 * spin + k * 2 * dtheta * S3dq
-    rows = np.zeros((3, 3 + n))
-    rows[0, 2] = -(2 * dtheta * centre[0] - k * 2 * coriolis[0])
-    rows[1, 2] = -(2 * dtheta * centre[1] - k * 2 * coriolis[1])
+    for i in range(n):
+        spin[i] = I03[i] + S2q[i]  # B^T M_t (x0 + u)
+    matvec(S3, dq, S3dq)
+    S1dq0, S1dq1 = S1[0] @ dq, S1[1] @ dq
+    v0, v1 = I0[0] + c * S1q[0], I0[1] + c * S1q[1]
+    centre0, centre1 = cos * v0 - sin * v1, sin * v0 + cos * v1  # A (I0 + c S1 q)
+    coriolis0, coriolis1 = -sin * S1dq0 - cos * S1dq1, cos * S1dq0 - sin * S1dq1  # A_theta S1 dq
+    dq_spin = dq @ spin
+    Qv[0] = dtheta**2 * centre0 - k * 2 * dtheta * coriolis0
+    Qv[1] = dtheta**2 * centre1 - k * 2 * dtheta * coriolis1
+    Qv[2] = -k * 2 * dtheta * dq_spin
     w = k * 2 * dtheta
+    for i in range(n):
+        Qv[3 + i] = c * dtheta**2 * spin[i] + w * S3dq[i]
+        theta_column[i] = -(c * 2 * dtheta * spin[i] + k * 2 * S3dq[i])
+        rows[2, 3 + i] = w * spin[i]
+    rows[:, :3] = 0.0
+    rows[0, 2] = -(2 * dtheta * centre0 - k * 2 * coriolis0)
+    rows[1, 2] = -(2 * dtheta * centre1 - k * 2 * coriolis1)
+    rows[2, 2] = k * 2 * dq_spin
     _turn_rows(-w * sin, w * cos, S1, rows[:2, 3:])  # 2 k theta_dot A_theta S1
-    rows[2, 3:] = w * spin
-    rows[2, 2] = k * 2 * (dq @ spin)
-    theta_column = -(c * 2 * dtheta * spin + k * 2 * S3dq)
-    return Qv, rows, theta_column
 
 
 @kernel
 def _gyroscopic(mass, I0, S1, I02, I03, I04, S2, S3, theta, dtheta, q, dq, c, k):
-    return _gyroscopic_from(I0, S1, I03, S3, theta, dtheta, q, dq, S1 @ q, S2 @ q, c, k)
+    n = q.size
+    Qv, rows, theta_column = np.empty(3 + n), np.empty((3, 3 + n)), np.empty(n)
+    _gyroscopic_into(Qv, rows, theta_column, np.empty(n), np.empty(n), I0, S1, I03, S3, theta, dtheta, q, dq,
+                     S1 @ q, S2 @ q, c, k)
+    return Qv, rows, theta_column
 
 
 def quadratic_velocity(inertia: Inertia, theta: float, dtheta: float, q: np.ndarray, dq: np.ndarray,
@@ -169,60 +180,116 @@ def point_jacobian(theta: float, p: np.ndarray, N_p: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def _generalized_force(mass, I0, S1, I02, I03, I04, S2, S3, theta, q, points, shapes, forces, torque, g):
-    """Q_e of Eq. 12 at (theta, q): inertial point forces ``forces`` (k x 2, N) at body points
-    p0 + N q (``points`` k x 2, ``shapes`` k x 2 x n), a torque (N m), gravity ``g`` (m/s^2)."""
+def _generalized_force_into(F, mass, I0, S1, theta, q, points, shapes, forces, torque, g):
+    """Q_e of Eq. 12 at (theta, q) into F (3+n): inertial point forces ``forces`` (k x 2, N) at
+    body points p0 + N q (``points`` k x 2, ``shapes`` k x 2 x n), a torque (N m), gravity ``g``
+    (m/s^2)."""
     c, s = np.cos(theta), np.sin(theta)
-    F = np.zeros(3 + q.size)
+    F[:] = 0.0
+    n = q.size
     for i in range(points.shape[0]):  # point_jacobian(theta, p, N)^T f, without forming it
-        f = forces[i]
-        p = points[i] + shapes[i] @ q
-        body_f = _turn(c, -s, f)  # A^T f
-        F[0] += f[0]
-        F[1] += f[1]
-        F[2] += (-s * p[0] - c * p[1]) * f[0] + (c * p[0] - s * p[1]) * f[1]
-        F[3:] += body_f @ shapes[i]
+        f0, f1 = forces[i, 0], forces[i, 1]
+        p0, p1 = points[i, 0] + shapes[i, 0] @ q, points[i, 1] + shapes[i, 1] @ q
+        b0, b1 = c * f0 + s * f1, -s * f0 + c * f1  # A^T f
+        F[0] += f0
+        F[1] += f1
+        F[2] += (-s * p0 - c * p1) * f0 + (c * p0 - s * p1) * f1
+        for j in range(n):
+            F[3 + j] += b0 * shapes[i, 0, j] + b1 * shapes[i, 1, j]
     F[2] += torque
     if g[0] != 0.0 or g[1] != 0.0:  # virtual work of rho g over the body
-        F[:2] += mass * g
-        F[2] += g @ _turn(-s, c, I0 + S1 @ q)
-        F[3:] += _turn(c, -s, g) @ S1
+        F[0] += mass * g[0]
+        F[1] += mass * g[1]
+        v0, v1 = I0[0] + S1[0] @ q, I0[1] + S1[1] @ q
+        F[2] += g[0] * (-s * v0 - c * v1) + g[1] * (c * v0 - s * v1)  # g . A_theta (I0 + S1 q)
+        h0, h1 = c * g[0] + s * g[1], -s * g[0] + c * g[1]  # A^T g
+        for j in range(n):
+            F[3 + j] += h0 * S1[0, j] + h1 * S1[1, j]
+
+
+@kernel
+def _generalized_force(mass, I0, S1, I02, I03, I04, S2, S3, theta, q, points, shapes, forces, torque, g):
+    F = np.empty(3 + q.size)
+    _generalized_force_into(F, mass, I0, S1, theta, q, points, shapes, forces, torque, g)
     return F
+
+
+@kernel
+def newton_work_size(n):
+    """Doubles of workspace _newton_terms_into takes for n elastic coordinates."""
+    return 12 * n + 23
+
+
+@kernel
+def _newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin,
+                       floating, c, k, theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v):
+    """Residual r = M Qdd + K Q - Q_v - Q_e of Eq. 12/15 and the frame border of Newton's
+    matrix c_a M + c_v D + K, into r (3+n), J_bb (3 x 3), J_be (3 x n) and J_eb (n x 3), with
+    the mass matrix and kinematics at (theta, q) (the state's, or the initial frame's for the
+    linear model). With ``coupling`` (size n, floating IBS, Eq. 14) it stands for the elastic
+    force M_ff q_f'' + C_ff q_f' + K_ff q_f. An empty C_ff or K_spin leaves that term out.
+    ``work``: newton_work_size(n) doubles."""
+    n = q.size
+    S1q, S2q, Qv, theta_column = work[:2], work[2:2 + n], work[2 + n:5 + 2 * n], work[5 + 2 * n:5 + 3 * n]
+    spin, S3dq, temporary = work[5 + 3 * n:5 + 4 * n], work[5 + 4 * n:5 + 5 * n], work[5 + 5 * n:5 + 6 * n]
+    rows = work[5 + 6 * n:14 + 9 * n].reshape((3, 3 + n))
+    d_rows = work[14 + 9 * n:23 + 12 * n].reshape((3, 3 + n))
+    matvec(S1, q, S1q)  # shared by the mass rows and, floating (q is Q[3:]), Q_v
+    matvec(S2, q, S2q)
+    _mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q)
+    for i in range(3):
+        r[i] = rows[i] @ ddQ
+        for j in range(3):
+            J_bb[i, j] = c_a * rows[i, j]
+        for j in range(n):
+            J_be[i, j] = c_a * rows[i, 3 + j]
+    for j in range(n):  # the elastic rows' frame part: M_R,f^T and M_theta,f^T
+        r[3 + j] = rows[0, 3 + j] * ddQ[0] + rows[1, 3 + j] * ddQ[1] + rows[2, 3 + j] * ddQ[2]
+        for i in range(3):
+            J_eb[j, i] = c_a * rows[i, 3 + j]
+    if floating:
+        _gyroscopic_into(Qv, d_rows, theta_column, spin, S3dq, I0, S1, I03, S3, theta, dQ[2], q, dQ[3:], S1q, S2q,
+                         c, k)
+        for i in range(3 + n):
+            r[i] -= Qv[i]
+        for i in range(3):
+            for j in range(3):
+                J_bb[i, j] += c_v * d_rows[i, j]
+            for j in range(n):
+                J_be[i, j] += c_v * d_rows[i, 3 + j]
+        for j in range(n):
+            J_eb[j, 2] += c_v * theta_column[j]
+    if coupling.size:
+        for j in range(n):
+            r[3 + j] += coupling[j]
+    else:
+        matvec(M_ff, ddQ[3:], temporary)
+        for j in range(n):
+            r[3 + j] += temporary[j]
+        matvec(K_ff, Q[3:], temporary)
+        for j in range(n):
+            r[3 + j] += temporary[j]
+        if C_ff.size:
+            matvec(C_ff, dQ[3:], temporary)
+            for j in range(n):
+                r[3 + j] += temporary[j]
+    if K_spin.size:  # axial pre-stress of the spin (not in Eq. 12)
+        matvec(K_spin, Q[3:], temporary)
+        for j in range(n):
+            r[3 + j] += dQ[2] ** 2 * temporary[j]
+            J_eb[j, 2] += c_v * 2 * dQ[2] * temporary[j]
+    for i in range(3 + n):
+        r[i] -= Q_e[i]
 
 
 @kernel
 def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin, floating, c, k,
                   theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v):
-    """Residual r = M Qdd + K Q - Q_v - Q_e of Eq. 12/15 and the frame border of Newton's
-    matrix c_a M + c_v D + K, with the mass matrix and kinematics at (theta, q) (the state's,
-    or the initial frame's for the linear model). With ``coupling`` (size n, floating IBS,
-    Eq. 14) it stands for the elastic force M_ff q_f'' + C_ff q_f' + K_ff q_f. An empty
-    C_ff or K_spin leaves that term out."""
     n = q.size
-    S1q, S2q = S1 @ q, S2 @ q  # shared by the mass rows and, floating (q is Q[3:]), Q_v
-    rows = _mass_rows_from(mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q)
-    coupling_rows = np.ascontiguousarray(rows[:, 3:])  # M_R,f and M_theta,f
-    r = np.empty(3 + n)
-    r[:3] = rows @ ddQ
-    r[3:] = coupling_rows.T @ ddQ[:3]
-    J_rows = c_a * rows
-    J_column = c_a * coupling_rows.T.copy()
-    if floating:
-        Qv, d_rows, d_column = _gyroscopic_from(I0, S1, I03, S3, theta, dQ[2], q, dQ[3:], S1q, S2q, c, k)
-        r -= Qv
-        J_rows += c_v * d_rows
-        J_column[:, 2] += c_v * d_column
-    if coupling.size:
-        r[3:] += coupling
-    else:
-        r[3:] += M_ff @ ddQ[3:] + K_ff @ Q[3:]
-        if C_ff.size:
-            r[3:] += C_ff @ dQ[3:]
-    if K_spin.size:  # axial pre-stress of the spin (not in Eq. 12)
-        r[3:] += dQ[2] ** 2 * (K_spin @ Q[3:])
-        J_column[:, 2] += c_v * 2 * dQ[2] * (K_spin @ Q[3:])
-    r -= Q_e
-    return r, J_rows[:, :3].copy(), J_rows[:, 3:].copy(), J_column
+    r, J_bb, J_be, J_eb = np.empty(3 + n), np.empty((3, 3)), np.empty((3, n)), np.empty((n, 3))
+    _newton_terms_into(r, J_bb, J_be, J_eb, np.empty(newton_work_size(n)), mass, I0, S1, I02, I03, I04, S2, S3,
+                       M_ff, K_ff, C_ff, K_spin, floating, c, k, theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v)
+    return r, J_bb, J_be, J_eb
 
 
 @kernel

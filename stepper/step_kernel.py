@@ -14,6 +14,7 @@ from stepper import floating_frame as ff
 from stepper.bodies import applied_forces, linear_fe_residual, point_mass_residual
 from stepper.bordered_newton import bordered_solve
 from stepper.compiled import kernel
+from stepper.dense import matmul
 from stepper.history import advance_state, near_history
 from stepper.joints import constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives
 from stepper.newmark import history_terms, new_rates, predictor
@@ -61,7 +62,7 @@ def _inertia(BI, BF, F, b):
 def _frame(BI, BF, b, Qb):
     """Angle and elastic coordinates at which the kinematics are evaluated (frozen if linear)."""
     if BI[b, FLOATING]:
-        return Qb[2], Qb[3:].copy()
+        return Qb[2], Qb[3:]
     return BF[b, THETA0], np.zeros(Qb.size - 3)
 
 
@@ -74,57 +75,82 @@ def _forces(BI, F, b, step, theta):
 
 
 @kernel
-def _generalized_force(BI, BF, F, b, step, Qb):
-    """Q_e of a frame body (stepper.floating_frame._generalized_force) at a step."""
-    mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
+def _generalized_force(BI, BF, F, b, step, Qb, out):
+    """Q_e of a frame body (stepper.floating_frame._generalized_force_into) at a step, into out."""
     n, k = Qb.size - 3, BI[b, FORCES]
     theta, q = _frame(BI, BF, b, Qb)
     forces, torque = _forces(BI, F, b, step, Qb[2])
     points = _matrix(F, BI[b, O_POINTS], k, 2)
     shapes = F[BI[b, O_SHAPES]:BI[b, O_SHAPES] + k * 2 * n].reshape((k, 2, n))
-    return ff._generalized_force(mass, I0, S1, I02, I03, I04, S2, S3, theta, q, points, shapes, forces, torque,
-                                 np.array([BF[b, GX], BF[b, GY]]))
+    ff._generalized_force_into(out, BF[b, MASS], _vector(F, BI[b, O_I0], 2), _matrix(F, BI[b, O_S1], 2, n), theta, q,
+                               points, shapes, forces, torque, BF[b, GX:GY + 1])
 
 
 @kernel
-def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v):
-    """Residual of body b and Newton's matrix in its frame rows and columns (frame-frame,
-    frame-elastic over the unknowns, elastic-frame), as the bodies' newton_terms."""
+def body_work_size(BI):
+    """Doubles of workspace _body_terms takes for the largest body: Q_e, J_be before G, and
+    floating_frame._newton_terms_into's."""
+    size = 0
+    for b in range(BI.shape[0]):
+        ne = BI[b, SIZE] - 3
+        size = max(size, 3 + ne + 3 * ne + ff.newton_work_size(ne))
+    return size
+
+
+@kernel
+def newton_blocks(BI):
+    """Each body's Newton blocks (frame-frame, frame-elastic, elastic-frame), filled in place by
+    _body_terms every iteration."""
+    J_bb, J_be, J_eb = [np.zeros((0, 0)) for _ in range(0)], [np.zeros((0, 0)) for _ in range(0)], \
+        [np.zeros((0, 0)) for _ in range(0)]
+    for b in range(BI.shape[0]):
+        n, nb = BI[b, SIZE], BI[b, BORDER]
+        J_bb.append(np.zeros((nb, nb)))
+        J_be.append(np.zeros((nb, n - nb)))
+        J_eb.append(np.zeros((n - nb, nb)))
+    return J_bb, J_be, J_eb
+
+
+@kernel
+def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, J_eb, work):
+    """Residual of body b into r and Newton's matrix in its frame rows and columns (frame-frame,
+    frame-elastic over the unknowns, elastic-frame) into the blocks, as the bodies' newton_terms."""
     n = BI[b, SIZE]
     if BI[b, KIND] == LINEAR_FE:
         k = BI[b, FORCES]
         forces = _forces(BI, F, b, step, 0.0)[0]
         shapes = F[BI[b, O_SHAPES]:BI[b, O_SHAPES] + k * 2 * n].reshape((k, 2, n))
-        r = linear_fe_residual(_matrix(F, BI[b, O_M], n, n), _matrix(F, BI[b, O_K], n, n), shapes, forces, Qb, ddQb)
-        return r, np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0))
+        r[:] = linear_fe_residual(_matrix(F, BI[b, O_M], n, n), _matrix(F, BI[b, O_K], n, n), shapes, forces, Qb, ddQb)
+        return
     if BI[b, KIND] == POINT_MASS:
         forces = _forces(BI, F, b, step, 0.0)[0]
-        r = point_mass_residual(BF[b, MASS], np.array([BF[b, GX], BF[b, GY]]), forces, ddQb)
-        return r, c_a * BF[b, MASS] * np.eye(2), np.zeros((2, 0)), np.zeros((0, 2))
+        r[:] = point_mass_residual(BF[b, MASS], BF[b, GX:GY + 1], forces, ddQb)
+        J_bb[0, 0], J_bb[0, 1], J_bb[1, 0], J_bb[1, 1] = c_a * BF[b, MASS], 0.0, 0.0, c_a * BF[b, MASS]
+        return
     ne = n - 3
     mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
-    damping = _matrix(F, BI[b, O_C], ne, ne) if BI[b, HAS_DAMPING] else np.zeros((0, 0))
-    spin = _matrix(F, BI[b, O_SPIN], ne, ne) if BI[b, HAS_SPIN] else np.zeros((0, 0))
-    coupling = xb[3:].copy() if BI[b, CONVOLUTION] else np.zeros(0)
+    none = _matrix(F, 0, 0, 0)
+    damping = _matrix(F, BI[b, O_C], ne, ne) if BI[b, HAS_DAMPING] else none
+    spin = _matrix(F, BI[b, O_SPIN], ne, ne) if BI[b, HAS_SPIN] else none
+    coupling = xb[3:] if BI[b, CONVOLUTION] else F[0:0]
     theta, q = _frame(BI, BF, b, Qb)
-    Q_e = _generalized_force(BI, BF, F, b, step, Qb)
-    r, J_bb, J_be, J_eb = ff._newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, _matrix(F, BI[b, O_M], ne, ne),
-                                           _matrix(F, BI[b, O_K], ne, ne), damping, spin, BI[b, FLOATING] != 0,
-                                           BF[b, CENTRIFUGAL], BF[b, CORIOLIS], theta, q, Qb, dQb, ddQb, coupling,
-                                           Q_e, c_a, c_v)
+    Q_e, J_be_q = work[:n], work[n:n + 3 * ne].reshape((3, ne))
+    _generalized_force(BI, BF, F, b, step, Qb, Q_e)
+    ff._newton_terms_into(r, J_bb, J_be_q if BI[b, CONVOLUTION] else J_be, J_eb, work[n + 3 * ne:], mass, I0, S1, I02,
+                          I03, I04, S2, S3, _matrix(F, BI[b, O_M], ne, ne), _matrix(F, BI[b, O_K], ne, ne), damping,
+                          spin, BI[b, FLOATING] != 0, BF[b, CENTRIFUGAL], BF[b, CORIOLIS], theta, q, Qb, dQb, ddQb,
+                          coupling, Q_e, c_a, c_v)
     if BI[b, CONVOLUTION]:
-        J_be = J_be @ _matrix(F, BI[b, O_G], ne, ne)  # over lambda (Eq. 20)
-    return r, J_bb, J_be, J_eb
+        matmul(J_be_q, _matrix(F, BI[b, O_G], ne, ne), J_be)  # over lambda (Eq. 20)
 
 
 @kernel
-def _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, c_a, c_v, r, J_bb, J_be, J_eb):
+def _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, c_a, c_v, r, J_bb, J_be, J_eb, work):
     """Every body's _body_terms: residuals into r (the bodies' rows), blocks into the lists."""
     for b in range(BI.shape[0]):
         s, n = BI[b, START], BI[b, SIZE]
-        r_b, J_bb[b], J_be[b], J_eb[b] = _body_terms(BI, BF, F, b, step, Q[s:s + n], dQ[s:s + n], ddQ[s:s + n],
-                                                     x[s:s + n], c_a, c_v)
-        r[s:s + n] = r_b
+        _body_terms(BI, BF, F, b, step, Q[s:s + n], dQ[s:s + n], ddQ[s:s + n], x[s:s + n], c_a, c_v, r[s:s + n],
+                    J_bb[b], J_be[b], J_eb[b], work)
 
 
 @kernel
@@ -259,7 +285,9 @@ def _balance_momenta(BI, BF, F, step, Q, dQ, dt):
         mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
         rows = ff._mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, Qb[2], Qb[3:].copy())
         Pi = ff._momentum_matrix(rows, I0, S1, Qb)
-        rate = ff.momentum_rate(_generalized_force(BI, BF, F, b, step, Qb), Qb)
+        Q_e = np.empty(n)
+        _generalized_force(BI, BF, F, b, step, Qb, Q_e)
+        rate = ff.momentum_rate(Q_e, Qb)
         momentum, last_rate = _vector(F, BI[b, O_MOMENTUM], 3), _vector(F, BI[b, O_RATE], 3)
         dQ[s:s + 3] += np.linalg.solve(np.ascontiguousarray(Pi[:, :3]),
                                        momentum + dt / 2 * (last_rate + rate) - Pi @ dQ[s:s + n])
@@ -282,7 +310,7 @@ def frame_mass(BI, BF, F, Q):
         if BI[b, KIND] == FRAME_BODY:
             mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
             theta, q = _frame(BI, BF, b, Q[s:s + n])
-            M[at:at + 3, at:at + 3] = ff._frame_block(mass, I0, I02, I03, theta, q, S1 @ q, S2 @ q)
+            ff._frame_block_into(M[at:at + 3, at:at + 3], mass, I0, I02, I03, theta, q, S1 @ q, S2 @ q)
         elif BI[b, KIND] == LINEAR_FE:
             M[at:at + n, at:at + n] = _matrix(F, BI[b, O_M], n, n)
         else:
@@ -324,8 +352,8 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
     c_a, c_v = 1.0 / (beta * dt**2), gamma / (beta * dt)
     n, m, nb = Q.size, lam.size, BI.shape[0]
     # each body's Newton blocks and elastic responses, replaced every iteration (lists cost)
-    J_bb, J_be, J_eb = [np.zeros((0, 0)) for _ in range(nb)], [np.zeros((0, 0)) for _ in range(nb)], \
-        [np.zeros((0, 0)) for _ in range(nb)]
+    J_bb, J_be, J_eb = newton_blocks(BI)
+    work = np.empty(body_work_size(BI))
     responses = [np.zeros((0, 0)) for _ in range(nb)]
     # linear FE models and point masses without joints: the residual is affine in the unknowns
     # and their frozen matrix exact (constant), so the first increment lands on the solution
@@ -342,7 +370,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         for it in range(int(settings[S_MAX_ITERATIONS])):
             Qn = _coordinates(BI, F, x)
             ddQn, dQn = new_rates(Qn, a_int, v_int, dt, beta, gamma)
-            _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb)
+            _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb, work)
             # slow convergence refactors the frozen blocks; a step that iterates on only to
             # measure the contraction again (CONTRACTION_AGE) is not slow
             measuring = step - counters[C_MEASURED] >= CONTRACTION_AGE
@@ -389,7 +417,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q)
             # reactions consistent with the projected accelerations (second order in dt); the
             # blocks are recomputed by the next step's first iteration
-            _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, 0.0, 0.0, r, J_bb, J_be, J_eb)
+            _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, 0.0, 0.0, r, J_bb, J_be, J_eb, work)
             # least squares by the normal equations: C_Q has full row rank here (Newton's small
             # system would be singular otherwise), and an SVD costs 20 us on the slider-crank
             reactions[:] = np.linalg.solve(C_Q @ np.ascontiguousarray(C_Q.T), -(C_Q @ r[:n]))
