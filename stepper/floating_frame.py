@@ -312,22 +312,38 @@ def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
 
 
 @kernel
+def momentum_rate_into(Q_e, Q, out):
+    """d/dt [p, J] from the generalized external force Q_e, into out (3): the sum of forces, and
+    the moment about the inertial origin R x F + F_theta."""
+    out[0], out[1], out[2] = Q_e[0], Q_e[1], Q[0] * Q_e[1] - Q[1] * Q_e[0] + Q_e[2]
+
+
+@kernel
 def momentum_rate(Q_e, Q):
-    """d/dt [p, J] from the generalized external force Q_e: the sum of forces, and the moment
-    about the inertial origin R x F + F_theta."""
-    return np.array([Q_e[0], Q_e[1], Q[0] * Q_e[1] - Q[1] * Q_e[0] + Q_e[2]])
+    out = np.empty(3)
+    momentum_rate_into(Q_e, Q, out)
+    return out
+
+
+@kernel
+def _momentum_matrix_into(Pi, M, I0, S1, Q):
+    """Pi (3 x n) into Pi, from the mass rows M (see momentum_matrix)."""
+    cos, sin = np.cos(Q[2]), np.sin(Q[2])
+    v0, v1 = I0[0] + S1[0] @ Q[3:], I0[1] + S1[1] @ Q[3:]
+    c0, c1 = cos * v0 - sin * v1, sin * v0 + cos * v1  # m * (centre of mass - frame origin)
+    for j in range(M.shape[1]):
+        Pi[0, j], Pi[1, j] = M[0, j], M[1, j]
+        Pi[2, j] = Q[0] * M[1, j] - Q[1] * M[0, j]
+        if j >= 2:
+            Pi[2, j] += M[2, j]
+    Pi[2, 0] -= c1
+    Pi[2, 1] += c0
 
 
 @kernel
 def _momentum_matrix(M, I0, S1, Q):
-    R = Q[:2]
-    c = _turn(np.cos(Q[2]), np.sin(Q[2]), I0 + S1 @ Q[3:])  # m * (centre of mass - frame origin)
-    Pi = np.zeros((3, M.shape[1]))
-    Pi[:2] = M[:2]
-    Pi[2] = R[0] * M[1] - R[1] * M[0]
-    Pi[2, 0] -= c[1]
-    Pi[2, 1] += c[0]
-    Pi[2, 2:] += M[2, 2:]
+    Pi = np.empty((3, M.shape[1]))
+    _momentum_matrix_into(Pi, M, I0, S1, Q)
     return Pi
 
 

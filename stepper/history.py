@@ -19,18 +19,29 @@ import numpy as np
 import scipy.fft
 
 from stepper.compiled import kernel
+from stepper.dense import matvec
 from stepper.realization import Realization
 
 
 @kernel
-def near_history(window, mu, far, k):
-    """The history after k inputs: the far part far[k + 1] plus lags 2 .. 1 + B summed directly,
-    as one product of ``window`` (n_out, B n_in: lag B + 1 - s acting on input k - B + s, for
-    s = 0 .. B - 1) with the last B inputs, which lie contiguous in mu."""
+def near_history_into(window, mu, far, k, out):
+    """The history after k inputs, into out: the far part far[k + 1] plus lags 2 .. 1 + B summed
+    directly, as one product of ``window`` (n_out, B n_in: lag B + 1 - s acting on input
+    k - B + s, for s = 0 .. B - 1) with the last B inputs, which lie contiguous in mu."""
     B, n_in = window.shape[1] // mu.shape[1], mu.shape[1]
     if k >= B:
-        return far[k + 1] + window @ mu[k - B:k].ravel()
-    return far[k + 1] + window[:, (B - k) * n_in:] @ mu[:k].ravel()  # the first B steps: fewer inputs
+        matvec(window, mu[k - B:k].ravel(), out)
+    else:  # the first B steps: fewer inputs
+        matvec(window[:, (B - k) * n_in:], mu[:k].ravel(), out)
+    for i in range(out.size):
+        out[i] = far[k + 1, i] + out[i]
+
+
+@kernel
+def near_history(window, mu, far, k):
+    out = np.empty(window.shape[0])
+    near_history_into(window, mu, far, k, out)
+    return out
 
 
 def near_block(n_out: int, n_in: int) -> int:

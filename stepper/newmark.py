@@ -59,21 +59,47 @@ def parameter_problem(dt: float, beta: float, gamma: float, method: str):
     return None
 
 
+# The step loop's forms write into given (1-D) arrays; the others serve any shape.
 @kernel
-def history_terms(q, v, a, dt, b, g):
+def history_terms_into(q, v, a, dt, b, g, a_int, v_int):
     """Eq. 19: the parts of the new acceleration and velocity known from step n."""
-    a_int = -q / (b * dt**2) - v / (b * dt) - (1 / (2 * b) - 1) * a
-    v_int = -q * g / (b * dt) + (1 - g / b) * v + (1 - g / (2 * b)) * a * dt
+    for i in range(q.size):
+        a_int[i] = -q[i] / (b * dt**2) - v[i] / (b * dt) - (1 / (2 * b) - 1) * a[i]
+        v_int[i] = -q[i] * g / (b * dt) + (1 - g / b) * v[i] + (1 - g / (2 * b)) * a[i] * dt
+
+
+@kernel
+def new_rates_into(q_new, a_int, v_int, dt, b, g, a_new, v_new):
+    """Eq. 19: acceleration and velocity at step n+1 from its displacement."""
+    for i in range(q_new.size):
+        a_new[i] = q_new[i] / (b * dt**2) + a_int[i]
+        v_new[i] = g / (b * dt) * q_new[i] + v_int[i]
+
+
+@kernel
+def predictor_into(q, v, a, dt, q_new):
+    """Displacement guess for step n+1 with zero new acceleration increment (a_{n+1} = a_n)."""
+    for i in range(q.size):
+        q_new[i] = q[i] + dt * v[i] + dt**2 * 0.5 * a[i]
+
+
+def _flat(*arrays):
+    return [np.ascontiguousarray(x, float).ravel() for x in arrays]
+
+
+def history_terms(q, v, a, dt, b, g):
+    a_int, v_int = np.empty(np.shape(q)), np.empty(np.shape(q))
+    history_terms_into(*_flat(q, v, a), dt, b, g, a_int.reshape(-1), v_int.reshape(-1))
     return a_int, v_int
 
 
-@kernel
 def new_rates(q_new, a_int, v_int, dt, b, g):
-    """Eq. 19: acceleration and velocity at step n+1 from its displacement."""
-    return q_new / (b * dt**2) + a_int, g / (b * dt) * q_new + v_int
+    a_new, v_new = np.empty(np.shape(q_new)), np.empty(np.shape(q_new))
+    new_rates_into(*_flat(q_new, a_int, v_int), dt, b, g, a_new.reshape(-1), v_new.reshape(-1))
+    return a_new, v_new
 
 
-@kernel
 def predictor(q, v, a, dt):
-    """Displacement guess for step n+1 with zero new acceleration increment (a_{n+1} = a_n)."""
-    return q + dt * v + dt**2 * 0.5 * a
+    q_new = np.empty(np.shape(q))
+    predictor_into(*_flat(q, v, a), dt, q_new.reshape(-1))
+    return q_new

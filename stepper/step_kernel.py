@@ -12,12 +12,12 @@ import numpy as np
 
 from stepper import floating_frame as ff
 from stepper.bodies import applied_forces, linear_fe_residual, point_mass_residual
-from stepper.bordered_newton import bordered_solve
+from stepper.bordered_newton import bordered_solve, bordered_work
 from stepper.compiled import kernel
-from stepper.dense import matmul
-from stepper.history import advance_state, near_history
+from stepper.dense import matmul, matvec, solve_in_place, vecmat
+from stepper.history import advance_state, near_history_into
 from stepper.joints import constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives
-from stepper.newmark import history_terms, new_rates, predictor
+from stepper.newmark import history_terms_into, new_rates_into, predictor_into
 from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FLOATING, FORCES,
                             FRAME, FRAME_BODY, GX, GY, HAS_DAMPING, HAS_SPIN, HISTORY, I02, KIND, LINEAR_FE, MASS,
                             NEAR, O_A, O_ACC, O_B, O_BODY_FRAME, O_C, O_CA, O_FORCE_TABLE, O_G, O_GINV, O_I0, O_I03,
@@ -88,12 +88,12 @@ def _generalized_force(BI, BF, F, b, step, Qb, out):
 
 @kernel
 def body_work_size(BI):
-    """Doubles of workspace _body_terms takes for the largest body: Q_e, J_be before G, and
-    floating_frame._newton_terms_into's."""
+    """Doubles of workspace the largest body takes: in _body_terms Q_e, J_be before G and
+    floating_frame._newton_terms_into's; in _balance_momenta 8 n + 14."""
     size = 0
     for b in range(BI.shape[0]):
         ne = BI[b, SIZE] - 3
-        size = max(size, 3 + ne + 3 * ne + ff.newton_work_size(ne))
+        size = max(size, 3 + ne + 3 * ne + ff.newton_work_size(ne), 8 * (ne + 3) + 14)
     return size
 
 
@@ -179,36 +179,42 @@ def _elastic_block(BI, BF, F, b, dQb, c_a, c_v):
 
 
 @kernel
-def _coordinates(BI, F, x):
-    """Q from the unknowns: q_f = q underline + G lambda in floating IBS (Eq. 17)."""
-    Q = x.copy()
+def _coordinates(BI, F, x, Q):
+    """Q from the unknowns, into Q: q_f = q underline + G lambda in floating IBS (Eq. 17)."""
+    Q[:] = x
     for b in range(BI.shape[0]):
         if BI[b, CONVOLUTION]:
             s, ne = BI[b, START], BI[b, SIZE] - 3
-            Q[s + 3:s + 3 + ne] = _vector(F, BI[b, O_KNOWN], ne) + _matrix(F, BI[b, O_G], ne, ne) @ x[s + 3:s + 3 + ne]
-    return Q
+            q, known = Q[s + 3:s + 3 + ne], _vector(F, BI[b, O_KNOWN], ne)
+            matvec(_matrix(F, BI[b, O_G], ne, ne), x[s + 3:s + 3 + ne], q)
+            for i in range(ne):
+                q[i] = known[i] + q[i]
 
 
 @kernel
-def _prepare_histories(BI, F, Q_pred, x):
+def _prepare_histories(BI, F, Q_pred, x, work):
     """q underline = history + G lambda_n (Eq. 18) of each convolution body, and the lambda that
-    puts q_f at the predictor as the first iterate (least squares where H_1 is singular)."""
+    puts q_f at the predictor as the first iterate (least squares where H_1 is singular).
+    ``work``: twice the largest body's elastic size."""
     for b in range(BI.shape[0]):
         if not BI[b, CONVOLUTION]:
             continue
         s, ne = BI[b, START], BI[b, SIZE] - 3
+        known, G_lam, rest = _vector(F, BI[b, O_KNOWN], ne), work[:ne], work[ne:2 * ne]
         if BI[b, HISTORY] == FIR:
             capacity = BI[b, CAPACITY]
             window = _matrix(F, BI[b, O_NEAR], ne, BI[b, NEAR] * ne)
             mu = _matrix(F, BI[b, O_MU], capacity, ne)
             acc = _matrix(F, BI[b, O_ACC], capacity + 2, ne)
-            history = near_history(window, mu, acc, BI[b, COUNT])
+            near_history_into(window, mu, acc, BI[b, COUNT], known)
         else:
             r = BI[b, ORDER]
-            history = _matrix(F, BI[b, O_CA], ne, r) @ _vector(F, BI[b, O_STATE], r)
-        known = _vector(F, BI[b, O_KNOWN], ne)
-        known[:] = history + _matrix(F, BI[b, O_G], ne, ne) @ _vector(F, BI[b, O_LAM], ne)
-        x[s + 3:s + 3 + ne] = _matrix(F, BI[b, O_GINV], ne, ne) @ (Q_pred[s + 3:s + 3 + ne] - known)
+            matvec(_matrix(F, BI[b, O_CA], ne, r), _vector(F, BI[b, O_STATE], r), known)
+        matvec(_matrix(F, BI[b, O_G], ne, ne), _vector(F, BI[b, O_LAM], ne), G_lam)
+        for i in range(ne):
+            known[i] = known[i] + G_lam[i]
+            rest[i] = Q_pred[s + 3 + i] - known[i]
+        matvec(_matrix(F, BI[b, O_GINV], ne, ne), rest, x[s + 3:s + 3 + ne])
 
 
 @kernel
@@ -221,11 +227,14 @@ def _commit_histories(BI, F, x, dt):
             continue
         s, ne = BI[b, START], BI[b, SIZE] - 3
         lam = _vector(F, BI[b, O_LAM], ne)
-        mu = (lam + x[s + 3:s + 3 + ne]) * dt / 2
-        lam[:] = x[s + 3:s + 3 + ne]
         if BI[b, HISTORY] == FIR:
-            F[BI[b, O_MU] + BI[b, COUNT] * ne:BI[b, O_MU] + (BI[b, COUNT] + 1) * ne] = mu
+            mu = _vector(F, BI[b, O_MU] + BI[b, COUNT] * ne, ne)
+            for i in range(ne):
+                mu[i] = (lam[i] + x[s + 3 + i]) * dt / 2
+                lam[i] = x[s + 3 + i]
         else:
+            mu = (lam + x[s + 3:s + 3 + ne]) * dt / 2
+            lam[:] = x[s + 3:s + 3 + ne]
             r = BI[b, ORDER]
             state = _vector(F, BI[b, O_STATE], r)
             state[:] = advance_state(_matrix(F, BI[b, O_A], r, r), _matrix(F, BI[b, O_B], r, ne), state, mu)
@@ -236,18 +245,30 @@ def _commit_histories(BI, F, x, dt):
 
 
 @kernel
-def _change(BI, F, dx):
-    """The largest coordinate change of a Newton increment (lambda's through G)."""
+def _change(BI, F, dx, work):
+    """The largest coordinate change of a Newton increment (lambda's through G); ``work``: the
+    largest body's elastic size."""
     change = 0.0
     for b in range(BI.shape[0]):
         s, n = BI[b, START], BI[b, SIZE]
+        coordinates = dx[s:s + n]
         if BI[b, CONVOLUTION]:
             ne = n - 3
-            change = max(change, np.max(np.abs(dx[s:s + 3])),
-                         np.max(np.abs(_matrix(F, BI[b, O_G], ne, ne) @ dx[s + 3:s + n])) if ne else 0.0)
-        elif n:
-            change = max(change, np.max(np.abs(dx[s:s + n])))
+            coordinates = work[:n]
+            coordinates[:3] = dx[s:s + 3]
+            matvec(_matrix(F, BI[b, O_G], ne, ne), dx[s + 3:s + n], coordinates[3:])
+        for i in range(n):
+            change = max(change, abs(coordinates[i]))
     return change
+
+
+@kernel
+def _largest(v):
+    """max |v_i| (0 for an empty v), without a temporary."""
+    largest = 0.0
+    for i in range(v.size):
+        largest = max(largest, abs(v[i]))
+    return largest
 
 
 @kernel
@@ -261,38 +282,48 @@ def _remaining_error(change, rho):
 
 
 @kernel
-def _in_unknowns(BI, F, C_Q):
-    """Constraint Jacobian over the unknowns: a convolution body's columns through G."""
-    C_x = C_Q.copy()
+def _in_unknowns(BI, F, C_Q, C_x):
+    """Constraint Jacobian over the unknowns, into C_x: a convolution body's columns through G."""
+    C_x[:] = C_Q
     for b in range(BI.shape[0]):
         if BI[b, CONVOLUTION]:
             s, ne = BI[b, START], BI[b, SIZE] - 3
-            C_x[:, s + 3:s + 3 + ne] = np.ascontiguousarray(C_Q[:, s + 3:s + 3 + ne]) @ _matrix(F, BI[b, O_G], ne, ne)
-    return C_x
+            matmul(C_Q[:, s + 3:s + 3 + ne], _matrix(F, BI[b, O_G], ne, ne), C_x[:, s + 3:s + 3 + ne])
 
 
 @kernel
-def _balance_momenta(BI, BF, F, step, Q, dQ, dt):
+def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
     """Free floating bodies: frame velocities corrected so that linear and angular momentum
     change by exactly the trapezoidal impulse of the external loads (Hairer, Lubich & Wanner,
     IV.4): Newmark's rule conserves neither on Eq. 12. Each body keeps its last momentum and
-    load rate."""
+    load rate. ``work``: body_work_size doubles."""
     for b in range(BI.shape[0]):
         if not BI[b, BALANCED]:
             continue
         s, n = BI[b, START], BI[b, SIZE]
-        Qb = Q[s:s + n]
+        Qb, dQb = Q[s:s + n], dQ[s:s + n]
         mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
-        rows = ff._mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, Qb[2], Qb[3:].copy())
-        Pi = ff._momentum_matrix(rows, I0, S1, Qb)
-        Q_e = np.empty(n)
+        S1q, S2q, Q_e, rate, rhs = work[:2], work[2:n - 1], work[n - 1:2 * n - 1], work[2 * n - 1:2 * n + 2], \
+            work[2 * n + 2:2 * n + 5]
+        rows, Pi = work[2 * n + 5:5 * n + 5].reshape((3, n)), work[5 * n + 5:8 * n + 5].reshape((3, n))
+        A = work[8 * n + 5:8 * n + 14].reshape((3, 3))
+        matvec(S1, Qb[3:], S1q)
+        matvec(S2, Qb[3:], S2q)
+        ff._mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, Qb[2], Qb[3:], S1q, S2q)
+        ff._momentum_matrix_into(Pi, rows, I0, S1, Qb)
         _generalized_force(BI, BF, F, b, step, Qb, Q_e)
-        rate = ff.momentum_rate(Q_e, Qb)
+        ff.momentum_rate_into(Q_e, Qb, rate)
         momentum, last_rate = _vector(F, BI[b, O_MOMENTUM], 3), _vector(F, BI[b, O_RATE], 3)
-        dQ[s:s + 3] += np.linalg.solve(np.ascontiguousarray(Pi[:, :3]),
-                                       momentum + dt / 2 * (last_rate + rate) - Pi @ dQ[s:s + n])
-        momentum[:] = Pi @ dQ[s:s + n]
-        last_rate[:] = rate
+        for i in range(3):
+            rhs[i] = momentum[i] + dt / 2 * (last_rate[i] + rate[i]) - Pi[i] @ dQb
+            for j in range(3):
+                A[i, j] = Pi[i, j]
+        solve_in_place(A, rhs)
+        for i in range(3):
+            dQb[i] += rhs[i]
+        for i in range(3):
+            momentum[i] = Pi[i] @ dQb
+            last_rate[i] = rate[i]
 
 
 @kernel
@@ -354,7 +385,10 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
     # each body's Newton blocks and elastic responses, replaced every iteration (lists cost)
     J_bb, J_be, J_eb = newton_blocks(BI)
     work = np.empty(body_work_size(BI))
-    responses = [np.zeros((0, 0)) for _ in range(nb)]
+    bordered, dx = bordered_work(BI, m), np.empty(n + m)
+    a_int, v_int, x, x_pred, Qn, dQn, ddQn = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), \
+        np.empty(n), np.empty(n)
+    r, C, C_Q, C_x, C_Q_lam = np.zeros(n + m), np.zeros(m), np.zeros((m, n)), np.zeros((m, n)), np.zeros(n)
     # linear FE models and point masses without joints: the residual is affine in the unknowns
     # and their frozen matrix exact (constant), so the first increment lands on the solution
     affine = m == 0
@@ -362,14 +396,15 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         affine = affine and BI[b, KIND] != FRAME_BODY
     for step in range(first, last):
         drive = drives[step]
-        a_int, v_int = history_terms(Q, dQ, ddQ, dt, beta, gamma)
-        x = predictor(Q, dQ, ddQ, dt)
-        _prepare_histories(BI, F, x.copy(), x)
-        r = np.zeros(n + m)
-        converged, threshold, Qn = False, 0.0, x
+        history_terms_into(Q, dQ, ddQ, dt, beta, gamma, a_int, v_int)
+        predictor_into(Q, dQ, ddQ, dt, x_pred)
+        x[:] = x_pred
+        _prepare_histories(BI, F, x_pred, x, work)
+        converged, threshold = False, 0.0
+        Qn[:] = x
         for it in range(int(settings[S_MAX_ITERATIONS])):
-            Qn = _coordinates(BI, F, x)
-            ddQn, dQn = new_rates(Qn, a_int, v_int, dt, beta, gamma)
+            _coordinates(BI, F, x, Qn)
+            new_rates_into(Qn, a_int, v_int, dt, beta, gamma, ddQn, dQn)
             _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb, work)
             # slow convergence refactors the frozen blocks; a step that iterates on only to
             # measure the contraction again (CONTRACTION_AGE) is not slow
@@ -383,35 +418,39 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                         inverse = np.linalg.inv(_elastic_block(BI, BF, F, b, dQn[s:s + BI[b, SIZE]], c_a, c_v))
                         F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + ne * ne] = inverse.ravel()
                 counters[C_REFRESHED] = step
-            C, C_Q = np.zeros(m), np.zeros((m, n))
             if m:
+                C_Q[:] = 0.0
                 constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Qn, C, C_Q)
-                r[:n] += scale * (C_Q.T @ lam)
-                r[n:] = scale * C
-            dx = bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, _in_unknowns(BI, F, C_Q) if m else C_Q, scale,
-                                responses)
+                vecmat(lam, C_Q, C_Q_lam)
+                for i in range(n):
+                    r[i] += scale * C_Q_lam[i]
+                for j in range(m):
+                    r[n + j] = scale * C[j]
+                _in_unknowns(BI, F, C_Q, C_x)
+            bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale, bordered, dx)
             counters[C_ITERATIONS] += 1
             x += dx[:n]
             lam += dx[n:]
-            change = _change(BI, F, dx)
+            change = _change(BI, F, dx, work)
             changes[it] = change
-            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * np.max(np.abs(Qn))
+            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * _largest(Qn)
             if it >= 2 and changes[it - 1] > 0.0:
                 values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
-            if change <= threshold or (affine and np.isfinite(change)) or (it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
-                                       _remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
+            if change <= threshold or (affine and np.isfinite(change)) or (
+                    it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
+                    _remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
                 converged = True
                 break
         if not converged:
             counters[C_FAILED] = step
             values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
-            values[V_SCALE] = np.max(np.abs(Qn))
+            values[V_SCALE] = _largest(Qn)
             return
-        Q[:] = _coordinates(BI, F, x)
-        ddQ[:], dQ[:] = new_rates(Q, a_int, v_int, dt, beta, gamma)
-        _balance_momenta(BI, BF, F, step, Q, dQ, dt)
+        _coordinates(BI, F, x, Q)
+        new_rates_into(Q, a_int, v_int, dt, beta, gamma, ddQ, dQ)
+        _balance_momenta(BI, BF, F, step, Q, dQ, dt, work)
         if m:
-            C, C_Q = np.zeros(m), np.zeros((m, n))
+            C_Q[:] = 0.0
             constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q)
             values[V_VIOLATION] = max(values[V_VIOLATION], np.max(np.abs(C)))
             _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q)
