@@ -293,22 +293,41 @@ def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin,
 
 
 @kernel
+def _velocity_acceleration(c, s, dtheta, p0, p1, n0, n1):
+    """velocity_acceleration in scalars: (cos, sin) of the angle, p and N q_dot by component."""
+    return (-dtheta**2 * (c * p0 - s * p1) + 2 * dtheta * (-s * n0 - c * n1),
+            -dtheta**2 * (s * p0 + c * p1) + 2 * dtheta * (c * n0 - s * n1))
+
+
+@kernel
 def velocity_acceleration(theta, dtheta, p, N_dq):
     """The part of a material point's acceleration that the velocities make, its acceleration at
     Qdd = 0: centripetal -theta_dot^2 A p and Coriolis 2 theta_dot A_theta N q_dot (m/s^2)."""
+    out = np.empty(2)
+    out[0], out[1] = _velocity_acceleration(np.cos(theta), np.sin(theta), dtheta, p[0], p[1], N_dq[0], N_dq[1])
+    return out
+
+
+@kernel
+def _point_kinematics_into(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq, out):
+    """point_kinematics into out (3 x 2): rows position, velocity, acceleration."""
     c, s = np.cos(theta), np.sin(theta)
-    return -dtheta**2 * _turn(c, s, p) + 2 * dtheta * _turn(-s, c, N_dq)
+    n0, n1 = N_p[0] @ dq, N_p[1] @ dq  # N q_dot
+    m0, m1 = N_p[0] @ ddq, N_p[1] @ ddq  # N q_ddot
+    a0, a1 = _velocity_acceleration(c, s, dtheta, p[0], p[1], n0, n1)
+    out[0, 0], out[0, 1] = R[0] + (c * p[0] - s * p[1]), R[1] + (s * p[0] + c * p[1])
+    out[1, 0] = dR[0] + dtheta * (-s * p[0] - c * p[1]) + (c * n0 - s * n1)
+    out[1, 1] = dR[1] + dtheta * (c * p[0] - s * p[1]) + (s * n0 + c * n1)
+    out[2, 0] = ddR[0] + ddtheta * (-s * p[0] - c * p[1]) + (c * m0 - s * m1) + a0
+    out[2, 1] = ddR[1] + ddtheta * (c * p[0] - s * p[1]) + (s * m0 + c * m1) + a1
 
 
 @kernel
 def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
     """Inertial position, velocity, acceleration of a material point (m, m/s, m/s^2)."""
-    A, A_t = rotation(theta), rotation_derivative(theta)
-    N_dq = N_p @ dq
-    r = R + A @ p
-    v = dR + dtheta * A_t @ p + A @ N_dq
-    a = ddR + ddtheta * A_t @ p + A @ (N_p @ ddq) + velocity_acceleration(theta, dtheta, p, N_dq)
-    return r, v, a
+    out = np.empty((3, 2))
+    _point_kinematics_into(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq, out)
+    return out[0], out[1], out[2]
 
 
 @kernel
@@ -359,24 +378,40 @@ def energies_momenta(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, g, rows0, 
     """Per state (rows of Qs, dQs): kinetic energy, potential energy (strain + gravity) (J),
     linear momentum (2, N s) and angular momentum about the inertial origin (N m s). The mass
     rows are the state's, or ``rows0`` where given (the linear model's initial frame)."""
+    n = Qs.shape[1] - 3
     out = np.empty((Qs.shape[0], 5))
+    S1q, S2q, elastic = np.empty(2), np.empty(n), np.empty(n)
+    rows, Pi = np.empty((3, 3 + n)), np.empty((3, 3 + n))
+    if rows0.size:
+        rows[:] = rows0
     for i in range(Qs.shape[0]):
         Q, dQ = Qs[i], dQs[i]
         q, dq = Q[3:], dQ[3:]
-        rows = _mass_rows(mass, I0, S1, I02, I03, I04, S2, S3, Q[2], q) if rows0.size == 0 else rows0
-        height = mass * Q[:2] + rotation(Q[2]) @ (I0 + S1 @ q)
-        out[i, 0] = 0.5 * (dQ[:3] @ (rows @ dQ) + dq @ (np.ascontiguousarray(rows[:, 3:]).T @ dQ[:3] + M_ff @ dq))
-        out[i, 1] = 0.5 * (q @ K_ff) @ q - g @ height
-        out[i, 2:] = _momentum_matrix(rows, I0, S1, Q) @ dQ
+        matvec(S1, q, S1q)
+        if rows0.size == 0:
+            matvec(S2, q, S2q)
+            _mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, Q[2], q, S1q, S2q)
+        c, s = np.cos(Q[2]), np.sin(Q[2])
+        v0, v1 = I0[0] + S1q[0], I0[1] + S1q[1]
+        height = g[0] * (mass * Q[0] + c * v0 - s * v1) + g[1] * (mass * Q[1] + s * v0 + c * v1)
+        matvec(M_ff, dq, elastic)
+        for j in range(n):  # M_R,f^T and M_theta,f^T times the frame rates, plus M_ff q_dot
+            elastic[j] += rows[0, 3 + j] * dQ[0] + rows[1, 3 + j] * dQ[1] + rows[2, 3 + j] * dQ[2]
+        out[i, 0] = 0.5 * (dQ[0] * (rows[0] @ dQ) + dQ[1] * (rows[1] @ dQ) + dQ[2] * (rows[2] @ dQ) + dq @ elastic)
+        vecmat(q, K_ff, elastic)
+        out[i, 1] = 0.5 * (elastic @ q) - height
+        _momentum_matrix_into(Pi, rows, I0, S1, Q)
+        out[i, 2], out[i, 3], out[i, 4] = Pi[0] @ dQ, Pi[1] @ dQ, Pi[2] @ dQ
     return out
 
 
 @kernel
 def point_kinematics_series(p0, N_p, Qs, dQs, ddQs):
     """point_kinematics of the material point p0 + N_p q at each state (rows): (3, rows, 2)."""
-    out = np.empty((3, Qs.shape[0], 2))
+    out, p, state = np.empty((3, Qs.shape[0], 2)), np.empty(2), np.empty((3, 2))
     for i in range(Qs.shape[0]):
         Q, dQ, ddQ = Qs[i], dQs[i], ddQs[i]
-        out[0, i], out[1, i], out[2, i] = point_kinematics(Q[2], dQ[2], ddQ[2], Q[:2], dQ[:2], ddQ[:2],
-                                                           p0 + N_p @ Q[3:], N_p, dQ[3:], ddQ[3:])
+        p[0], p[1] = p0[0] + N_p[0] @ Q[3:], p0[1] + N_p[1] @ Q[3:]
+        _point_kinematics_into(Q[2], dQ[2], ddQ[2], Q[:2], dQ[:2], ddQ[:2], p, N_p, dQ[3:], ddQ[3:], state)
+        out[:, i] = state
     return out

@@ -17,15 +17,24 @@ ROOT = Path(__file__).resolve().parents[1]
 
 ALLOCATIONS = """
 import json
+import numba
+import numpy as np
 from numba.core.runtime import rtsys
 from stepper import compiled
-from stepper.floating_frame import point_kinematics_series
-import numpy as np
-Qs = np.random.default_rng(0).normal(size=(2000, 5)) * 0.1
-point_kinematics_series(np.array([1.0, 0.0]), np.ones((2, 2)), Qs, Qs, Qs)  # compiled, loaded
+from stepper.floating_frame import velocity_acceleration
+
+
+@numba.njit
+def temporaries(rows):  # a fresh 2-vector per row, each passed on and dropped
+    total = 0.0
+    for i in range(rows):
+        total += velocity_acceleration(0.1 * i, 2.0, np.ones(2), np.ones(2))[0]
+    return total
+
+
+temporaries(1)  # compiled, loaded
 before = rtsys.get_allocation_stats()
-out = point_kinematics_series(np.array([1.0, 0.0]), np.ones((2, 2)), Qs, Qs, Qs)  # ~10 temporaries per row
-del out
+temporaries(5000)
 after = rtsys.get_allocation_stats()
 print(json.dumps({"plain": compiled.PLAIN_REFCOUNTS, "alloc": after.alloc - before.alloc,
                   "free": after.free - before.free}))
