@@ -31,30 +31,51 @@ class PointHandle:
 
 
 @kernel
-def point_position_jacobian(kind, floating, theta0, R0, p0, N, Q):
+def point_position_jacobian_into(kind, floating, theta0, R0, p0, N, Q, position, J):
     """Inertial position (2,) of the body point p0 + N q of a body of ``kind`` (stepper.tables)
-    and its Jacobian over the body's coordinates Q (2 x n), Eq. 9. Without the floating frame
-    the kinematics are linearised about the initial angle theta0 (Eq. 28)."""
+    and its Jacobian over the body's coordinates Q (2 x n), Eq. 9, into position and J. Without
+    the floating frame the kinematics are linearised about the initial angle theta0 (Eq. 28)."""
     if kind == POINT_MASS:
-        return Q[:2].copy(), np.eye(2)
+        position[0], position[1] = Q[0], Q[1]
+        J[0, 0], J[0, 1], J[1, 0], J[1, 1] = 1.0, 0.0, 0.0, 1.0
+        return
     if kind == LINEAR_FE:
-        A = ff.rotation(theta0)
-        return R0 + A @ (p0 + N @ Q), A @ N
+        c, s = np.cos(theta0), np.sin(theta0)
+        p0_, p1_ = p0[0] + N[0] @ Q, p0[1] + N[1] @ Q
+        position[0], position[1] = R0[0] + (c * p0_ - s * p1_), R0[1] + (s * p0_ + c * p1_)
+        ff._turn_rows(c, s, N, J)
+        return
+    theta = Q[2] if floating else theta0
+    c, s = np.cos(theta), np.sin(theta)
     if floating:
-        p = p0 + N @ Q[3:]
-        return Q[:2] + ff.rotation(Q[2]) @ p, ff.point_jacobian(Q[2], p, N)
-    J = ff.point_jacobian(theta0, p0, N)
-    return ff.rotation(theta0) @ p0 - J[:, 2] * theta0 + J @ Q, J
+        p0_, p1_ = p0[0] + N[0] @ Q[3:], p0[1] + N[1] @ Q[3:]
+        position[0], position[1] = Q[0] + (c * p0_ - s * p1_), Q[1] + (s * p0_ + c * p1_)
+    else:  # r = A0 p0 - J_theta theta0 + J Q, linear in Q
+        p0_, p1_ = p0[0], p0[1]
+    J[0, 0], J[0, 1], J[1, 0], J[1, 1] = 1.0, 0.0, 0.0, 1.0
+    J[0, 2], J[1, 2] = -s * p0_ - c * p1_, c * p0_ - s * p1_  # A_theta p (Eq. 9)
+    ff._turn_rows(c, s, N, J[:, 3:])
+    if not floating:
+        for i in range(2):
+            position[i] = (c * p0_ - s * p1_ if i == 0 else s * p0_ + c * p1_) - J[i, 2] * theta0 + J[i] @ Q
+
+
+@kernel
+def point_position_jacobian(kind, floating, theta0, R0, p0, N, Q):
+    position, J = np.empty(2), np.empty((2, Q.size))
+    point_position_jacobian_into(kind, floating, theta0, R0, p0, N, Q, position, J)
+    return position, J
 
 
 @kernel
 def point_jacobian_rate(kind, floating, p0, N, Q, dQ):
     """(d/dt J) Qdot of point_position_jacobian's point: its acceleration at Qdd = 0
-    (floating_frame.velocity_acceleration, m/s^2); zero where J is constant (point mass, linear
-    FE model, a frozen frame)."""
+    (floating_frame.velocity_acceleration, m/s^2), as two scalars; zero where J is constant
+    (point mass, linear FE model, a frozen frame)."""
     if kind == POINT_MASS or kind == LINEAR_FE or not floating:
-        return np.zeros(2)
-    return ff.velocity_acceleration(Q[2], dQ[2], p0 + N @ Q[3:], N @ dQ[3:])
+        return 0.0, 0.0
+    return ff._velocity_acceleration(np.cos(Q[2]), np.sin(Q[2]), dQ[2], p0[0] + N[0] @ Q[3:], p0[1] + N[1] @ Q[3:],
+                                     N[0] @ dQ[3:], N[1] @ dQ[3:])
 
 
 def _linear_point_states(body, h: PointHandle, Qs, dQs, ddQs):

@@ -169,17 +169,6 @@ def velocity_jacobian(inertia: Inertia, theta: float, dtheta: float, q: np.ndarr
 
 
 @kernel
-def point_jacobian(theta: float, p: np.ndarray, N_p: np.ndarray) -> np.ndarray:
-    """d r_P / dQ for a material point at body-frame position p = p0 + N_p q (Eq. 9)."""
-    c, s = np.cos(theta), np.sin(theta)
-    J = np.zeros((2, 3 + N_p.shape[1]))
-    J[0, 0] = J[1, 1] = 1.0
-    J[:, 2] = _turn(-s, c, p)
-    _turn_rows(c, s, N_p, J[:, 3:])
-    return J
-
-
-@kernel
 def _generalized_force_into(F, mass, I0, S1, theta, q, points, shapes, forces, torque, g):
     """Q_e of Eq. 12 at (theta, q) into F (3+n): inertial point forces ``forces`` (k x 2, N) at
     body points p0 + N q (``points`` k x 2, ``shapes`` k x 2 x n), a torque (N m), gravity ``g``
@@ -187,7 +176,7 @@ def _generalized_force_into(F, mass, I0, S1, theta, q, points, shapes, forces, t
     c, s = np.cos(theta), np.sin(theta)
     F[:] = 0.0
     n = q.size
-    for i in range(points.shape[0]):  # point_jacobian(theta, p, N)^T f, without forming it
+    for i in range(points.shape[0]):  # the point's Jacobian (Eq. 9, bodies.point_position_jacobian)^T f, unformed
         f0, f1 = forces[i, 0], forces[i, 1]
         p0, p1 = points[i, 0] + shapes[i, 0] @ q, points[i, 1] + shapes[i, 1] @ q
         b0, b1 = c * f0 + s * f1, -s * f0 + c * f1  # A^T f

@@ -12,7 +12,7 @@ from typing import Callable
 
 import numpy as np
 
-from stepper.bodies import point_jacobian_rate, point_position_jacobian
+from stepper.bodies import point_jacobian_rate, point_position_jacobian_into
 from stepper.compiled import kernel
 from stepper.tables import (ANGLE_DRIVER, FLOATING, J_A, J_ANGLE, J_B, J_KIND, J_NX, J_NY, J_ROW, J_THETA_A,
                             J_THETA_B, J_X, J_Y, KIND, P_BODY, P_COLUMNS, P_SHAPE, POINT_ON_LINE, R0X, R0Y, REVOLUTE,
@@ -173,35 +173,44 @@ def _point_body(BI, PI, JN, p):
 
 
 @kernel
-def _point(BI, BF, PI, PF, JN, p, Q):
-    """A joint point's inertial position (2,) and Jacobian over its body's coordinates (2, n)."""
+def _point(BI, BF, PI, PF, JN, p, Q, position, J):
+    """A joint point's inertial position (2,) and Jacobian over its body's coordinates (2, n),
+    into position and J (2 x the largest body's size; returns its 2 x n part)."""
     b, s, n, N = _point_body(BI, PI, JN, p)
-    R0 = np.array([BF[b, R0X], BF[b, R0Y]])
-    return point_position_jacobian(BI[b, KIND], BI[b, FLOATING] != 0, BF[b, THETA0], R0, PF[p], N, Q[s:s + n])
+    point_position_jacobian_into(BI[b, KIND], BI[b, FLOATING] != 0, BF[b, THETA0], BF[b, R0X:R0Y + 1], PF[p], N,
+                                 Q[s:s + n], position, J[:, :n])
+    return J[:, :n]
 
 
 @kernel
 def constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q):
     """C(Q, t) (m,) into C and C_Q (m x n) into the zeroed C_Q, each point evaluated once."""
+    largest = 0
+    for b in range(BI.shape[0]):
+        largest = max(largest, BI[b, SIZE])
+    position, J_all, r = np.empty(2), np.empty((2, largest)), np.empty(2)
     for j in range(JI.shape[0]):
         kind, row = JI[j, J_KIND], JI[j, J_ROW]
         if kind == ANGLE_DRIVER:
             C[row] = Q[JI[j, J_THETA_A]] - drive[j, 0]
             C_Q[row, JI[j, J_THETA_A]] += 1.0
             continue
-        r = np.zeros(2)
+        r[0] = r[1] = 0.0
         for point, sign in ((JI[j, J_A], 1.0), (JI[j, J_B], -1.0)):
             if point < 0:  # the ground point or line origin
                 r[0] -= JF[j, J_X]
                 r[1] -= JF[j, J_Y]
                 continue
-            position, J = _point(BI, BF, PI, PF, JN, point, Q)
-            r += sign * position
+            J = _point(BI, BF, PI, PF, JN, point, Q, position, J_all)
+            r[0] += sign * position[0]
+            r[1] += sign * position[1]
             s = BI[PI[point, P_BODY], START]
-            if kind == POINT_ON_LINE:
-                C_Q[row, s:s + J.shape[1]] += JF[j, J_NX] * J[0] + JF[j, J_NY] * J[1]
-            else:
-                C_Q[row:row + 2, s:s + J.shape[1]] += sign * J
+            for i in range(J.shape[1]):
+                if kind == POINT_ON_LINE:
+                    C_Q[row, s + i] += JF[j, J_NX] * J[0, i] + JF[j, J_NY] * J[1, i]
+                else:
+                    C_Q[row, s + i] += sign * J[0, i]
+                    C_Q[row + 1, s + i] += sign * J[1, i]
         if kind == POINT_ON_LINE:
             C[row] = JF[j, J_NX] * r[0] + JF[j, J_NY] * r[1]
             continue
@@ -231,15 +240,15 @@ def constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m):
         kind, row = JI[j, J_KIND], JI[j, J_ROW]
         if kind == ANGLE_DRIVER:
             continue
-        a = np.zeros(2)
+        a0 = a1 = 0.0
         for point, sign in ((JI[j, J_A], 1.0), (JI[j, J_B], -1.0)):
             if point >= 0:  # not the ground
                 b, s, n, N = _point_body(BI, PI, JN, point)
-                a += sign * point_jacobian_rate(BI[b, KIND], BI[b, FLOATING] != 0, PF[point], N, Q[s:s + n],
-                                                dQ[s:s + n])
+                p0, p1 = point_jacobian_rate(BI[b, KIND], BI[b, FLOATING] != 0, PF[point], N, Q[s:s + n], dQ[s:s + n])
+                a0, a1 = a0 + sign * p0, a1 + sign * p1
         if kind == POINT_ON_LINE:
-            tau[row] -= JF[j, J_NX] * a[0] + JF[j, J_NY] * a[1]
+            tau[row] -= JF[j, J_NX] * a0 + JF[j, J_NY] * a1
         else:
-            tau[row] -= a[0]
-            tau[row + 1] -= a[1]
+            tau[row] -= a0
+            tau[row + 1] -= a1
     return tau
