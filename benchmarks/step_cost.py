@@ -6,7 +6,7 @@
 Each run is a fresh process (so its peak RSS is its own): the paper beam (0.8 s, 8000
 steps) and the slider-crank (0.5 s, 5000 steps) at dt = 1e-4 s, methods linear / ffr / ibs
 and ibs-reduced with k = 3, 5, 8, 12, 16. "cold" is the first process on an empty numba
-cache, "warm" the median of three runs of the same again; "python" runs the same kernels uncompiled (FIBS_NO_JIT=1) for the ratio. Body files
+cache, "warm" the median of three runs of the same again; "python" runs the same kernels uncompiled (FIBS_NO_JIT=1), over a tenth of the duration, for the ratio per step. Body files
 come from the cache (generated first, not timed). On a shared machine the wall times carry the
 other processes' load: ``run_cpu_s`` (this process's CPU time over the run, all its threads)
 is the steadier measure of the work. Each process first runs one step, timed apart as
@@ -37,9 +37,10 @@ TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
            "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
 
 
-def child(example, method, k, duration):
-    """One timed run in this process; prints its JSON. ``method``: a fibs method, or
-    method/history (ibs/recursive: the full IRFs' exact realization)."""
+def child(example, method, k, duration, fraction=1.0):
+    """One timed run in this process, over ``fraction`` of the body file's ``duration``; prints
+    its JSON. ``method``: a fibs method, or method/history (ibs/recursive: the full IRFs' exact
+    realization)."""
     t0 = time.perf_counter()
     method, _, history = method.partition("/")
     history = history or "partitioned"
@@ -54,9 +55,9 @@ def child(example, method, k, duration):
     simulate(spec.build(body, method, spec.dt, spec.dt, history=history).problem, Newmark(spec.dt), spec.dt,
              show_progress=False)
     first_call = time.perf_counter() - t1
-    ex = spec.build(body, method, spec.dt, duration, history=history)
+    ex = spec.build(body, method, spec.dt, duration * fraction, history=history)
     t1, c1 = time.perf_counter(), time.process_time()
-    out = simulate(ex.problem, Newmark(spec.dt), duration, ex.sensors, method, show_progress=False)
+    out = simulate(ex.problem, Newmark(spec.dt), duration * fraction, ex.sensors, method, show_progress=False)
     t2, c2 = time.perf_counter(), time.process_time()
     unknowns = {b.name: b.n for b in ex.problem.bodies}
     print(json.dumps({"setup_s": t1 - t0 - first_call, "first_call_s": first_call, "steps_s": out.stats["wall_s"], "run_s": t2 - t1, "total_s": t2 - t0,
@@ -67,8 +68,8 @@ def child(example, method, k, duration):
                       "unknowns_per_body": unknowns}))
 
 
-def run_child(example, method, k, duration, env):
-    cmd = [sys.executable, __file__, "--child", example, method, str(k or 0), str(duration)]
+def run_child(example, method, k, duration, env, fraction=1.0):
+    cmd = [sys.executable, __file__, "--child", example, method, str(k or 0), str(duration), str(fraction)]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=ROOT)
     if proc.returncode:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
@@ -118,11 +119,11 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", help="folder for step_cost.json and step_cost.png (required)")
     p.add_argument("--quick", action="store_true", help="k = 5 only, no 1.6 s run")
-    p.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
+    p.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.child:
-        example, method, k, duration = args.child
-        return child(example, method, int(k) or None, float(duration))
+        example, method, k, duration, fraction = args.child
+        return child(example, method, int(k) or None, float(duration), float(fraction))
     if not args.out:
         p.error("--out is required")
     out = Path(args.out)
@@ -143,7 +144,8 @@ def main(argv=None):
             for mode, mode_env in (("cold", env), ("warm", env), ("python", dict(env, FIBS_NO_JIT="1"))):
                 if mode == "python" and k not in (None, 5):
                     continue
-                r[mode] = run_child(example, method, k, duration, mode_env)
+                # uncompiled, a tenth of the run gives its cost per step (the kernels' loops are slow in Python)
+                r[mode] = run_child(example, method, k, duration, mode_env, 0.1 if mode == "python" else 1.0)
             repeats = [r["warm"]] + [run_child(example, method, k, duration, env) for _ in range(WARM_RUNS - 1)]
             r["warm"] = sorted(repeats, key=lambda w: w["steps_s"])[WARM_RUNS // 2]  # the median run
             r["warm_steps_s"] = [w["steps_s"] for w in repeats]
@@ -151,7 +153,7 @@ def main(argv=None):
             log(f"step_cost [{i}/{len(configs)}] {example} {label(method, k)}: warm {w['steps_s']:.3f} s "
                 f"({w['us_per_step']:.0f} us/step, cpu {w['run_cpu_s']:.3f} s, {w['mean_iterations']:.2f} it/step), "
                 f"first call {w['first_call_s']:.2f} s (cold, compiling: {r['cold']['first_call_s']:.1f} s), peak {w['peak_rss_bytes'] / 1e6:.0f} MB"
-                + (f", python {r['python']['steps_s']:.3f} s" if "python" in r else ""))
+                + (f", python {r['python']['us_per_step']:.0f} us/step" if "python" in r else ""))
             results.append(r)
         doubling = None
         if not args.quick:
