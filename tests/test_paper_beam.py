@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 
 from fibs.examples import paper_beam
 from fibs.presets import PAPER_BEAM
+import stepper.integrator as integrator
 from stepper.integrator import NewtonFailure, NewtonSettings
 from stepper.metrics import r_squared
 from stepper.newmark import Newmark
@@ -164,6 +165,26 @@ def test_linear_at_a_thousand_times_the_pulse_converges_with_the_default_toleran
     assert large.complete and large.stats["mean_iterations"] <= 2.0
     tip_small, tip_large = (out.recorder.point("tip")["velocity"] for out in (small, large))
     assert np.abs(tip_large - 1000 * tip_small).max() <= 1e-9 * np.abs(tip_large).max()
+
+
+def test_linear_steps_take_one_exact_newton_increment(beam_reduced):
+    """The linear FE model's residual is affine in Q and Newton's frozen matrix c_a M + K is its
+    exact Jacobian, so the stepper accepts each step's first increment: the equation of motion
+    must then hold at every step to the solve's round-off, cond(c_a M + K) eps relative to its
+    terms (measured 1.5e-9, and 2.0e-9 with a second, confirming iteration; cond 1.1e6)."""
+    ex = paper_beam(beam_reduced, "linear", 1e-4, 0.05, 1.0, "partitioned")
+    rows = []
+    stats = integrator.run(ex.problem, Newmark(1e-4), 0.05, observe=lambda t, s: rows.append((t, s.copy())))
+    assert stats["mean_iterations"] == 1.0
+    body, n = ex.problem.bodies[0], ex.problem.n
+    worst = 0.0
+    for times, states in rows[1:]:
+        for t, s in zip(times, states):
+            Q, dQ, ddQ = s[:n], s[n:2 * n], s[2 * n:3 * n]
+            scale = np.abs(body.M @ ddQ).max() + np.abs(body.K @ Q).max() + 1e-300
+            worst = max(worst, np.abs(body.residual(t, Q, dQ, ddQ)).max() / scale)
+    nm = Newmark(1e-4)
+    assert worst < 50 * np.linalg.cond(nm.c_a * body.M + body.K) * np.finfo(float).eps, worst
 
 
 def test_newton_failure_at_round_off_names_the_tolerance(beam_hard):
