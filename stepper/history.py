@@ -61,7 +61,10 @@ class PartitionedHistory:
     samples, 0.97 GB) keeps 0.5 GB of the 1.94 GB that all spectra would take.
     """
 
-    SLAB_BYTES = 2**27  # a segment is transformed in slabs of input columns of at most this size
+    # a segment is transformed in slabs of input columns of at most this size: below glibc's
+    # largest mmap threshold (32 MiB), freed slabs are reused instead of mapped afresh (3 s/GiB
+    # of page faults in this VM); 128 MiB slabs made the paper beam's ibs 8.3 -> 10 s
+    SLAB_BYTES = 2**24
     READ_BYTES = 2**28  # and read from H in blocks of input columns of at most this size
 
     def __init__(self, H, capacity: int, block: int | None = None, keep_bytes: int | None = None):
