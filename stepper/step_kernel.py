@@ -382,7 +382,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
     scale = settings[S_SCALE]
     c_a, c_v = 1.0 / (beta * dt**2), gamma / (beta * dt)
     n, m, nb = Q.size, lam.size, BI.shape[0]
-    # each body's Newton blocks and elastic responses, replaced every iteration (lists cost)
+    # the arrays every step fills, made once per call: a fresh array costs more than a small product
     J_bb, J_be, J_eb = newton_blocks(BI)
     work = np.empty(body_work_size(BI))
     bordered, dx = bordered_work(BI, m), np.empty(n + m)
