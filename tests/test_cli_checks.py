@@ -111,10 +111,16 @@ WRITER = textwrap.dedent("""
 """)
 
 
+def _ctrl_c_default():
+    """A child of a suite started from a background shell inherits SIGINT ignored, and Python
+    then installs no KeyboardInterrupt; give it the terminal's default, as a user's fibs has."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _writer(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent.parent)}
     child = subprocess.Popen([sys.executable, "-c", WRITER, str(tmp_path / "out.h5")], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, env=env)
+                             stderr=subprocess.PIPE, text=True, env=env, preexec_fn=_ctrl_c_default)
     assert child.stdout.readline() == "writing\n"
     assert len(list(tmp_path.glob(".out.h5.partial-*"))) == 1  # mid-write: the temporary file exists
     return child
@@ -148,7 +154,8 @@ def test_ctrl_c_during_a_run_is_one_line(tmp_path):
     scene.write_text(RIGID.format(duration=20.0))  # 200,000 steps: about a minute, 0.3 GB of records
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent.parent), "FIBS_FLUSH_EVERY_S": "0.2"}
     child = subprocess.Popen([sys.executable, "-m", "fibs.cli", "run", str(scene), "--out", str(tmp_path / "r.h5")],
-                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, env=env)
+                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, env=env,
+                             preexec_fn=_ctrl_c_default)
     deadline = time.time() + 120  # imports, checks, compilation: wait for the run's first flush
     while not (tmp_path / "r.h5").exists() and time.time() < deadline and child.poll() is None:
         time.sleep(0.1)
