@@ -102,7 +102,7 @@ def newton_blocks(BI):
     """Each body's Newton blocks (frame-frame, frame-elastic, elastic-frame), filled in place by
     _body_terms every iteration."""
     J_bb, J_be, J_eb = [np.zeros((0, 0)) for _ in range(0)], [np.zeros((0, 0)) for _ in range(0)], \
-        [np.zeros((0, 0)) for _ in range(0)]
+        [np.zeros((0, 0)) for _ in range(0)]  # empty lists of 2-D arrays (numba types them so)
     for b in range(BI.shape[0]):
         n, nb = BI[b, SIZE], BI[b, BORDER]
         J_bb.append(np.zeros((nb, nb)))
@@ -129,7 +129,7 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, 
         return
     ne = n - 3
     mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
-    none = _matrix(F, 0, 0, 0)
+    none = _matrix(F, 0, 0, 0)  # an empty view: the term left out, without an allocation
     damping = _matrix(F, BI[b, O_C], ne, ne) if BI[b, HAS_DAMPING] else none
     spin = _matrix(F, BI[b, O_SPIN], ne, ne) if BI[b, HAS_SPIN] else none
     coupling = xb[3:] if BI[b, CONVOLUTION] else F[0:0]
