@@ -41,23 +41,20 @@ def point_position_jacobian_into(kind, floating, theta0, R0, p0, N, Q, position,
         return
     if kind == LINEAR_FE:
         c, s = np.cos(theta0), np.sin(theta0)
-        p0_, p1_ = p0[0] + N[0] @ Q, p0[1] + N[1] @ Q
-        position[0], position[1] = R0[0] + (c * p0_ - s * p1_), R0[1] + (s * p0_ + c * p1_)
+        A_p = ff._rotate(c, s, p0[0] + N[0] @ Q, p0[1] + N[1] @ Q)
+        position[0], position[1] = R0[0] + A_p[0], R0[1] + A_p[1]
         ff._turn_rows(c, s, N, J)
         return
     theta = Q[2] if floating else theta0
     c, s = np.cos(theta), np.sin(theta)
-    if floating:
-        p0_, p1_ = p0[0] + N[0] @ Q[3:], p0[1] + N[1] @ Q[3:]
-        position[0], position[1] = Q[0] + (c * p0_ - s * p1_), Q[1] + (s * p0_ + c * p1_)
-    else:  # r = A0 p0 - J_theta theta0 + J Q, linear in Q
-        p0_, p1_ = p0[0], p0[1]
+    # the point p = p0 + N q; frozen, the undeformed p0 (r = A0 p0 - J_theta theta0 + J Q, linear in Q)
+    p_0, p_1 = (p0[0] + N[0] @ Q[3:], p0[1] + N[1] @ Q[3:]) if floating else (p0[0], p0[1])
+    A_p = ff._rotate(c, s, p_0, p_1)
     J[0, 0], J[0, 1], J[1, 0], J[1, 1] = 1.0, 0.0, 0.0, 1.0
-    J[0, 2], J[1, 2] = -s * p0_ - c * p1_, c * p0_ - s * p1_  # A_theta p (Eq. 9)
+    J[0, 2], J[1, 2] = ff._rotate(-s, c, p_0, p_1)  # A_theta p (Eq. 9)
     ff._turn_rows(c, s, N, J[:, 3:])
-    if not floating:
-        for i in range(2):
-            position[i] = (c * p0_ - s * p1_ if i == 0 else s * p0_ + c * p1_) - J[i, 2] * theta0 + J[i] @ Q
+    for i in range(2):
+        position[i] = Q[i] + A_p[i] if floating else A_p[i] - J[i, 2] * theta0 + J[i] @ Q
 
 
 @kernel

@@ -34,20 +34,27 @@ def rotation_derivative(theta: float) -> np.ndarray:
 
 
 @kernel
+def _rotate(c, s, x, y):
+    """A (x, y) for A = [[c, -s], [s, c]], as two scalars: A_theta v is _rotate(-s, c, ...) and
+    A^T v is _rotate(c, -s, ...) (Eq. 9). A 2 x 2 product through BLAS, or a fresh 2-vector,
+    costs more than this arithmetic."""
+    return c * x - s * y, s * x + c * y
+
+
+@kernel
 def _turn(c, s, v):
-    """A v for A = [[c, -s], [s, c]], in scalars: A_theta v is _turn(-s, c, v) (Eq. 9). A 2 x 2
-    product through BLAS costs more than its arithmetic."""
+    """A v as a 2-vector (_rotate)."""
     out = np.empty(2)
-    out[0], out[1] = c * v[0] - s * v[1], s * v[0] + c * v[1]
+    out[0], out[1] = _rotate(c, s, v[0], v[1])
     return out
 
 
 @kernel
 def _turn_rows(c, s, M, out):
-    """out = A M for a 2 x n matrix M (shape rows: A S1, A N_p), column by column as _turn;
+    """out = A M for a 2 x n matrix M (shape rows: A S1, A N_p), column by column (_rotate);
     written in place (a view of the rows it belongs to), as a fresh array costs more here."""
     for j in range(M.shape[1]):
-        out[0, j], out[1, j] = c * M[0, j] - s * M[1, j], s * M[0, j] + c * M[1, j]
+        out[0, j], out[1, j] = _rotate(c, s, M[0, j], M[1, j])
 
 
 @kernel
@@ -55,11 +62,11 @@ def _frame_block_into(M, mass, I0, I02, I03, theta, q, S1q, S2q):
     """The mass matrix's block over (R, theta) (Eq. 12) into M (3 x 3), from the shape products
     S1 q, S2 q."""
     c, s = np.cos(theta), np.sin(theta)
-    v0, v1 = I0[0] + S1q[0], I0[1] + S1q[1]
+    m0, m1 = _rotate(-s, c, I0[0] + S1q[0], I0[1] + S1q[1])  # A_theta (I0 + S1 q)
     M[0, 0] = M[1, 1] = mass
     M[0, 1] = M[1, 0] = 0.0
-    M[0, 2] = M[2, 0] = -s * v0 - c * v1  # A_theta (I0 + S1 q)
-    M[1, 2] = M[2, 1] = c * v0 - s * v1
+    M[0, 2] = M[2, 0] = m0
+    M[1, 2] = M[2, 1] = m1
     M[2, 2] = I02 + 2 * (I03 @ q) + q @ S2q
 
 
@@ -113,9 +120,8 @@ def _gyroscopic_into(Qv, rows, theta_column, spin, S3dq, I0, S1, I03, S3, theta,
         spin[i] = I03[i] + S2q[i]  # B^T M_t (x0 + u)
     matvec(S3, dq, S3dq)
     S1dq0, S1dq1 = S1[0] @ dq, S1[1] @ dq
-    v0, v1 = I0[0] + c * S1q[0], I0[1] + c * S1q[1]
-    centre0, centre1 = cos * v0 - sin * v1, sin * v0 + cos * v1  # A (I0 + c S1 q)
-    coriolis0, coriolis1 = -sin * S1dq0 - cos * S1dq1, cos * S1dq0 - sin * S1dq1  # A_theta S1 dq
+    centre0, centre1 = _rotate(cos, sin, I0[0] + c * S1q[0], I0[1] + c * S1q[1])  # A (I0 + c S1 q)
+    coriolis0, coriolis1 = _rotate(-sin, cos, S1dq0, S1dq1)  # A_theta S1 dq
     dq_spin = dq @ spin
     Qv[0] = dtheta**2 * centre0 - k * 2 * dtheta * coriolis0
     Qv[1] = dtheta**2 * centre1 - k * 2 * dtheta * coriolis1
@@ -178,20 +184,20 @@ def _generalized_force_into(F, mass, I0, S1, theta, q, points, shapes, forces, t
     n = q.size
     for i in range(points.shape[0]):  # the point's Jacobian (Eq. 9, bodies.point_position_jacobian)^T f, unformed
         f0, f1 = forces[i, 0], forces[i, 1]
-        p0, p1 = points[i, 0] + shapes[i, 0] @ q, points[i, 1] + shapes[i, 1] @ q
-        b0, b1 = c * f0 + s * f1, -s * f0 + c * f1  # A^T f
+        a0, a1 = _rotate(-s, c, points[i, 0] + shapes[i, 0] @ q, points[i, 1] + shapes[i, 1] @ q)  # A_theta p
+        b0, b1 = _rotate(c, -s, f0, f1)  # A^T f
         F[0] += f0
         F[1] += f1
-        F[2] += (-s * p0 - c * p1) * f0 + (c * p0 - s * p1) * f1
+        F[2] += a0 * f0 + a1 * f1
         for j in range(n):
             F[3 + j] += b0 * shapes[i, 0, j] + b1 * shapes[i, 1, j]
     F[2] += torque
     if g[0] != 0.0 or g[1] != 0.0:  # virtual work of rho g over the body
         F[0] += mass * g[0]
         F[1] += mass * g[1]
-        v0, v1 = I0[0] + S1[0] @ q, I0[1] + S1[1] @ q
-        F[2] += g[0] * (-s * v0 - c * v1) + g[1] * (c * v0 - s * v1)  # g . A_theta (I0 + S1 q)
-        h0, h1 = c * g[0] + s * g[1], -s * g[0] + c * g[1]  # A^T g
+        a0, a1 = _rotate(-s, c, I0[0] + S1[0] @ q, I0[1] + S1[1] @ q)  # A_theta (I0 + S1 q)
+        F[2] += g[0] * a0 + g[1] * a1
+        h0, h1 = _rotate(c, -s, g[0], g[1])  # A^T g
         for j in range(n):
             F[3 + j] += h0 * S1[0, j] + h1 * S1[1, j]
 
@@ -284,8 +290,9 @@ def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin,
 @kernel
 def _velocity_acceleration(c, s, dtheta, p0, p1, n0, n1):
     """velocity_acceleration in scalars: (cos, sin) of the angle, p and N q_dot by component."""
-    return (-dtheta**2 * (c * p0 - s * p1) + 2 * dtheta * (-s * n0 - c * n1),
-            -dtheta**2 * (s * p0 + c * p1) + 2 * dtheta * (c * n0 - s * n1))
+    A_p0, A_p1 = _rotate(c, s, p0, p1)
+    At_n0, At_n1 = _rotate(-s, c, n0, n1)  # A_theta N q_dot
+    return -dtheta**2 * A_p0 + 2 * dtheta * At_n0, -dtheta**2 * A_p1 + 2 * dtheta * At_n1
 
 
 @kernel
@@ -304,11 +311,12 @@ def _point_kinematics_into(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq, 
     n0, n1 = N_p[0] @ dq, N_p[1] @ dq  # N q_dot
     m0, m1 = N_p[0] @ ddq, N_p[1] @ ddq  # N q_ddot
     a0, a1 = _velocity_acceleration(c, s, dtheta, p[0], p[1], n0, n1)
-    out[0, 0], out[0, 1] = R[0] + (c * p[0] - s * p[1]), R[1] + (s * p[0] + c * p[1])
-    out[1, 0] = dR[0] + dtheta * (-s * p[0] - c * p[1]) + (c * n0 - s * n1)
-    out[1, 1] = dR[1] + dtheta * (c * p[0] - s * p[1]) + (s * n0 + c * n1)
-    out[2, 0] = ddR[0] + ddtheta * (-s * p[0] - c * p[1]) + (c * m0 - s * m1) + a0
-    out[2, 1] = ddR[1] + ddtheta * (c * p[0] - s * p[1]) + (s * m0 + c * m1) + a1
+    A_p, At_p = _rotate(c, s, p[0], p[1]), _rotate(-s, c, p[0], p[1])  # A p, A_theta p
+    A_n, A_m = _rotate(c, s, n0, n1), _rotate(c, s, m0, m1)
+    for i in range(2):
+        out[0, i] = R[i] + A_p[i]
+        out[1, i] = dR[i] + dtheta * At_p[i] + A_n[i]
+        out[2, i] = ddR[i] + ddtheta * At_p[i] + A_m[i] + (a0 if i == 0 else a1)
 
 
 @kernel
@@ -336,9 +344,8 @@ def momentum_rate(Q_e, Q):
 @kernel
 def _momentum_matrix_into(Pi, M, I0, S1, Q):
     """Pi (3 x n) into Pi, from the mass rows M (see momentum_matrix)."""
-    cos, sin = np.cos(Q[2]), np.sin(Q[2])
-    v0, v1 = I0[0] + S1[0] @ Q[3:], I0[1] + S1[1] @ Q[3:]
-    c0, c1 = cos * v0 - sin * v1, sin * v0 + cos * v1  # m * (centre of mass - frame origin)
+    # m * (centre of mass - frame origin)
+    c0, c1 = _rotate(np.cos(Q[2]), np.sin(Q[2]), I0[0] + S1[0] @ Q[3:], I0[1] + S1[1] @ Q[3:])
     for j in range(M.shape[1]):
         Pi[0, j], Pi[1, j] = M[0, j], M[1, j]
         Pi[2, j] = Q[0] * M[1, j] - Q[1] * M[0, j]
@@ -380,9 +387,8 @@ def energies_momenta(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, g, rows0, 
         if rows0.size == 0:
             matvec(S2, q, S2q)
             _mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, Q[2], q, S1q, S2q)
-        c, s = np.cos(Q[2]), np.sin(Q[2])
-        v0, v1 = I0[0] + S1q[0], I0[1] + S1q[1]
-        height = g[0] * (mass * Q[0] + c * v0 - s * v1) + g[1] * (mass * Q[1] + s * v0 + c * v1)
+        h0, h1 = _rotate(np.cos(Q[2]), np.sin(Q[2]), I0[0] + S1q[0], I0[1] + S1q[1])
+        height = g[0] * (mass * Q[0] + h0) + g[1] * (mass * Q[1] + h1)
         matvec(M_ff, dq, elastic)
         for j in range(n):  # M_R,f^T and M_theta,f^T times the frame rates, plus M_ff q_dot
             elastic[j] += rows[0, 3 + j] * dQ[0] + rows[1, 3 + j] * dQ[1] + rows[2, 3 + j] * dQ[2]
