@@ -101,8 +101,7 @@ def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale, work, dx):
         at = b1
     for i in range(nf + m):
         rhs[i] = -rhs[i]
-    if nf + m:
-        solve_in_place(A, rhs)  # rhs is now the small system's solution
+    solve_in_place(A, rhs)  # rhs is now the small system's solution
     for i in range(nf):
         dx[border[i]] = rhs[i]
     for j in range(m):

@@ -35,9 +35,6 @@ class Newmark:
     def new_rates(self, q_new, a_int, v_int):
         return new_rates(q_new, a_int, v_int, self.dt, self.beta, self.gamma)
 
-    def predictor(self, q, v, a) -> np.ndarray:
-        return predictor(q, v, a, self.dt)
-
 
 DEFAULTS_FIX = "use beta = 0.25, gamma = 0.5 (the defaults)"
 
@@ -97,9 +94,3 @@ def new_rates(q_new, a_int, v_int, dt, b, g):
     a_new, v_new = np.empty(np.shape(q_new)), np.empty(np.shape(q_new))
     new_rates_into(*_flat(q_new, a_int, v_int), dt, b, g, a_new.reshape(-1), v_new.reshape(-1))
     return a_new, v_new
-
-
-def predictor(q, v, a, dt):
-    q_new = np.empty(np.shape(q))
-    predictor_into(*_flat(q, v, a), dt, q_new.reshape(-1))
-    return q_new

@@ -245,6 +245,15 @@ def _commit_histories(BI, F, x, dt):
 
 
 @kernel
+def _largest(v):
+    """max |v_i| (0 for an empty v), without a temporary."""
+    largest = 0.0
+    for i in range(v.size):
+        largest = max(largest, abs(v[i]))
+    return largest
+
+
+@kernel
 def _change(BI, F, dx, work):
     """The largest coordinate change of a Newton increment (lambda's through G); ``work``: the
     largest body's elastic size."""
@@ -257,18 +266,8 @@ def _change(BI, F, dx, work):
             coordinates = work[:n]
             coordinates[:3] = dx[s:s + 3]
             matvec(_matrix(F, BI[b, O_G], ne, ne), dx[s + 3:s + n], coordinates[3:])
-        for i in range(n):
-            change = max(change, abs(coordinates[i]))
+        change = max(change, _largest(coordinates))
     return change
-
-
-@kernel
-def _largest(v):
-    """max |v_i| (0 for an empty v), without a temporary."""
-    largest = 0.0
-    for i in range(v.size):
-        largest = max(largest, abs(v[i]))
-    return largest
 
 
 @kernel
