@@ -4,6 +4,7 @@ A body file holds one flexible body: its free-free matrices, DOF map, and for ea
 elastic coordinates (``full`` at the root, ``reduction`` when reduced) the constrained
 auxiliary structure's matrices, floating-frame inertia data, frequencies and IRFs.
 """
+import contextlib
 import math
 import warnings
 from dataclasses import dataclass, field, fields
@@ -505,12 +506,29 @@ class StoredIRF:
             lags = slice(*lags.indices(self.shape[2])[:2])
         elif not 0 <= lags < self.shape[2]:
             raise IndexError(f"lag {lags} outside the {self.shape[2]} samples used")
-        try:
+        with self._reading():
             H = self._dataset[rows, cols, lags]
+        return self._checked(H)
+
+    def read_into(self, out: np.ndarray, columns: slice, lags: slice) -> np.ndarray:
+        """H[:, columns, lags] into ``out`` (C-contiguous, of that shape): a block read into a
+        buffer the caller keeps, where a fresh array per block costs its page faults again."""
+        lags = slice(*lags.indices(self.shape[2])[:2])
+        with self._reading():
+            self._dataset.read_direct(out, np.s_[:, columns, lags])
+        return self._checked(out)
+
+    @contextlib.contextmanager
+    def _reading(self):
+        try:
+            yield
         except (OSError, RuntimeError, ValueError) as exc:  # Fletcher32 mismatch, damaged chunk index
             raise BodyFileError(self.path, self.where, f"cannot be read, its bytes are damaged ({exc})",
                                 REGENERATE) from None
-        if not np.all(np.isfinite(H)):
+
+    def _checked(self, H):
+        # a finite sum has finite terms (NaN and Inf propagate): no temporary the block's size
+        if not np.isfinite(np.sum(H)) and not np.all(np.isfinite(H)):
             raise BodyFileError(self.path, self.where, "contains NaN or Inf", "regenerate the IRFs with `fibs irf`")
         return H
 

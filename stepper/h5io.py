@@ -152,14 +152,21 @@ def csr_from_parts(shape, data, indices, indptr) -> sp.csr_matrix:
     return A
 
 
+CHUNK_BYTES = 2**20  # HDF5's default chunk cache: a chunk read twice in a row is read once
+
+
 def write_array(group: h5py.Group, name: str, data, chunk_time=None, **attrs) -> h5py.Dataset:
-    """A checksummed dataset; 3D time series are chunked along time so windows read cheaply."""
+    """A checksummed dataset; 3D time series H[out, in, t] are chunked along time and the
+    inputs, so that a window of lags of some inputs (a history's block read) reads only
+    those: chunks of all inputs made each pass over a window of a few inputs read all of it."""
     data = np.asarray(data)
     kw = {}
     if data.ndim and data.size:
         kw["fletcher32"] = True
         if chunk_time and data.ndim == 3:
-            kw["chunks"] = data.shape[:2] + (min(chunk_time, data.shape[2]),)
+            time = min(chunk_time, data.shape[2])
+            inputs = min(data.shape[1], max(1, CHUNK_BYTES // (data.itemsize * data.shape[0] * time)))
+            kw["chunks"] = (data.shape[0], inputs, time)
     ds = group.create_dataset(name, data=data, **kw)
     if not kw:
         ds.attrs[SCALAR_CRC] = _crc(data)

@@ -71,7 +71,7 @@ class PartitionedHistory:
         n_out, n_in, n_t = H.shape
         block = near_block(n_out, n_in) if block is None else block
         keep_bytes = n_out * n_in * capacity * 8 if keep_bytes is None else keep_bytes
-        self.H, self.block, self.count = H, block, 0
+        self.H, self.block, self.count, self._buffer = H, block, 0, np.empty(0)
         self.mu = np.zeros((capacity, n_in))
         self.acc = np.zeros((capacity + 2, n_out))  # far-field contributions per output index
         near = np.asarray(H[:, :, 2:2 + block])  # lags 2 .. 1 + B
@@ -94,17 +94,31 @@ class PartitionedHistory:
     def _spectrum_slabs(self, L, first):
         """The kernel spectrum of lags [first, first + L), zero-padded to 2L, by frequency:
         (input columns, (L+1, o, columns)) slab by slab. H is read in blocks of input columns of
-        at most READ_BYTES (a stored IRF's chunks hold all columns, so each block read costs a
-        pass over the segment), each transformed in slabs of spectra of at most SLAB_BYTES."""
+        at most READ_BYTES (a stored IRF is chunked by blocks of inputs, stepper.h5io) into one
+        buffer kept for the run, each transformed in slabs of spectra of at most SLAB_BYTES."""
         n_out, n_in = self.H.shape[:2]
         width = max(1, self.SLAB_BYTES // (16 * n_out * (L + 1)))
         block = width * max(1, self.READ_BYTES // (8 * n_out * L * width))
         for b0 in range(0, n_in, block):
-            H = self.H[:, b0:b0 + block, first:first + L]
+            columns, lags = slice(b0, min(b0 + block, n_in)), slice(first, min(first + L, self.H.shape[2]))
+            H = self._read(columns, lags)
             for i0 in range(0, H.shape[1], width):
                 # transform along H's contiguous time axis, then order by frequency
                 part = scipy.fft.rfft(H[:, i0:i0 + width], n=2 * L, axis=-1, workers=-1)
                 yield slice(b0 + i0, b0 + i0 + part.shape[1]), np.moveaxis(part, 2, 0)
+
+    def _read(self, columns: slice, lags: slice) -> np.ndarray:
+        """H[:, columns, lags], read into the run's buffer (a fresh array per block would pay
+        its page faults at every read: 3 s/GiB in this VM)."""
+        shape = (self.H.shape[0], columns.stop - columns.start, lags.stop - lags.start)
+        size = shape[0] * shape[1] * shape[2]
+        if self._buffer.size < size:
+            self._buffer = np.empty(size)
+        out = self._buffer[:size].reshape(shape)
+        if isinstance(self.H, np.ndarray):
+            out[...] = self.H[:, columns, lags]
+            return out
+        return self.H.read_into(out, columns, lags)
 
     def push(self, mu: np.ndarray) -> None:
         self.mu[self.count] = mu

@@ -320,6 +320,38 @@ def test_nan_in_irf_is_found_by_load_irf(broken, coordinates, name):
         b.close()
 
 
+@pytest.mark.parametrize("bad", [None, np.nan, np.inf])
+def test_a_stored_irf_block_reads_into_a_buffer_and_is_checked(broken, bad):
+    """A history's block read (StoredIRF.read_into) gives the slice of the file's IRF, and a
+    NaN or Inf inside the block is the file's error, not a history built from it."""
+    if bad is not None:
+        edit(broken, lambda f: f["irf/H"].__setitem__((3, 2, 77), bad))
+    b = read_body(broken)
+    try:
+        stored, _ = load_irf(b, "full", in_memory=False)
+        out = np.empty((24, 4, 40))
+        if bad is None:
+            stored.read_into(out, slice(1, 5), slice(60, 100))
+            np.testing.assert_array_equal(out, load_irf(b, "full")[0][:, 1:5, 60:100])
+        else:
+            stored.read_into(out, slice(5, 9), slice(60, 100))  # the bad sample lies in another column
+            with pytest.raises(BodyFileError) as e:
+                stored.read_into(out, slice(1, 5), slice(60, 100))
+            assert_body_error(e, broken, "/irf/H", "NaN or Inf")
+    finally:
+        b.close()
+
+
+def test_a_wide_irf_is_chunked_by_blocks_of_inputs(tmp_path):
+    """123 inputs: chunks of 16 inputs x 64 samples (within HDF5's 1 MiB chunk cache), so a
+    window of a few inputs reads a sixteenth of what chunks of all inputs would."""
+    from stepper.h5io import CHUNK_BYTES, write_array
+
+    with h5py.File(tmp_path / "wide.h5", "w") as f:
+        ds = write_array(f, "H", np.zeros((123, 123, 200)), chunk_time=64)
+        assert ds.chunks == (123, 16, 64) and np.prod(ds.chunks) * 8 <= CHUNK_BYTES
+
+
 def test_more_irf_samples_than_stored(good_file):
     b = read_body(good_file)
     try:
