@@ -20,11 +20,12 @@ from stepper.newmark import Newmark
 from stepper.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
                                  S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL, S_RELATIVE, S_SCALE,
                                  S_TOLERANCE, V_CONTRACTION, V_RESIDUAL, V_SCALE, V_THRESHOLD, V_VIOLATION, advance)
-from stepper.tables import (BALANCED, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FORCES, FRAME_BODY,
-                            GX, GY, HAS_DAMPING, HAS_SPIN, HISTORY, I02, LINEAR_FE, MASS, NEAR, O_A, O_ACC, O_B,
-                            O_BODY_FRAME, O_C, O_CA, O_FORCE_TABLE, O_G, O_GINV, O_I0, O_I03, O_I04, O_INVERSE, O_K,
-                            O_KNOWN, O_LAM, O_M, O_MOMENTUM, O_MU, O_NEAR, O_POINTS, O_RATE, O_S1, O_S2, O_S3, O_SHAPES, O_SPIN,
-                            O_STATE, O_TORQUE_TABLE, ORDER, SEGMENTED, STATE_SPACE, Buffer, body_rows)
+from stepper.tables import (BALANCED, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FORCES, FRAME_BODY, GX,
+                            GY, G_INVERTIBLE, HAS_DAMPING, HAS_SPIN, HISTORY, I02, LINEAR_FE, MASS, MODAL_STATE_SPACE,
+                            NEAR, ORDER, O_A, O_ACC, O_B, O_BODY_FRAME, O_C, O_CA, O_FORCE_TABLE, O_G, O_GINV, O_I0,
+                            O_I03, O_I04, O_INPUT_SHAPES, O_INVERSE, O_K, O_KNOWN, O_LAM, O_M, O_MODAL_LOAD, O_MOMENTUM,
+                            O_MU, O_NEAR, O_POINTS, O_RATE, O_S1, O_S2, O_S3, O_SHAPES, O_SPIN, O_STATE, O_TORQUE_TABLE,
+                            SEGMENTED, STATE_SPACE, Buffer, body_rows)
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,8 @@ class ConvolutionCoordinates:
         self.G = first * dt / 2  # Eq. 17: q_{f,n+1} = q_hist + G lambda_{n+1}
         # for the guess; a pseudo-inverse where H_1 is singular (a realization in fewer modes than coordinates)
         self.G_inverse = np.linalg.pinv(self.G, rcond=1e-12)
+        singular_values = np.linalg.svd(self.G, compute_uv=False)
+        self.G_invertible = bool(singular_values.min(initial=np.inf) > 1e-12 * singular_values.max(initial=0.0))
 
     def start(self, Q0, dQ0, ddQ0, nm, n_steps):
         if abs(nm.dt - self.dt) > 1e-12 * self.dt:
@@ -279,13 +282,23 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
         BI[i, FORCES] = len(body.forces)
         BI[i, O_BODY_FRAME], BI[i, O_FORCE_TABLE], BI[i, O_TORQUE_TABLE] = (buf.add(a) for a in (frame_flags, forces,
                                                                                               torque))
-        BI[i, O_INVERSE] = buf.add(np.zeros((n - body.n_border,) * 2))
+        # the frozen block: E^-1, and for floating IBS G E^-1 below it (stepper.bordered_newton)
+        BI[i, O_INVERSE] = buf.add(np.zeros(((1 + coords.convolution) * (n - body.n_border), n - body.n_border)))
         if coords.convolution:
             BI[i, CONVOLUTION] = True
             BI[i, O_G], BI[i, O_GINV] = buf.add(coords.G), buf.add(coords.G_inverse)
+            BI[i, G_INVERTIBLE] = coords.G_invertible
             BI[i, O_LAM], BI[i, O_KNOWN] = buf.add(coords.lam), buf.add(np.zeros(n - 3))
             h = coords.history
-            if isinstance(h, RecursiveHistory):
+            if isinstance(h, RecursiveHistory) and h.modal is not None:
+                BI[i, HISTORY], BI[i, ORDER] = MODAL_STATE_SPACE, h.state.size
+                BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (
+                    buf.add(a) for a in (h.modal.transition, h.modal.gains, h.modal.output_shapes, h.state))
+                # collocated (the exact realization): one copy of the shapes, half the memory traffic
+                same = h.modal.input_shapes is h.modal.output_shapes
+                BI[i, O_INPUT_SHAPES] = BI[i, O_CA] if same else buf.add(h.modal.input_shapes)
+                BI[i, O_MODAL_LOAD] = buf.add(h.modal.input_shapes.T @ coords.lam)
+            elif isinstance(h, RecursiveHistory):
                 BI[i, HISTORY], BI[i, ORDER] = STATE_SPACE, h.state.size
                 BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (buf.add(a) for a in (h.A, h.B, h.CA, h.state))
             else:

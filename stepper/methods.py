@@ -80,4 +80,7 @@ def coupling_realization(body: Body, coordinates: str, irf_source: str, damping,
     if not dt or (irf is not None and abs(irf.dt - dt) > 1e-12 * dt):
         raise ValueError(f"{body.path}: the recursive history needs the run's time step, equal to the IRFs' "
                          f"(dt = {None if irf is None else irf.dt} s)")
-    return newmark_realization(coords.M_ff, coords.K_ff, dt, damping_matrix(coords.M_ff, coords.K_ff, damping))
+    # in all the modes: the same realization in decoupled coordinates, advanced in O(n) plus two
+    # n x n products per step, where the physical [q, q'] form costs 8 n^2 multiply-adds
+    return newmark_realization(coords.M_ff, coords.K_ff, dt, damping_matrix(coords.M_ff, coords.K_ff, damping),
+                               modes=coords.n)

@@ -12,12 +12,26 @@ from stepper.newmark import Newmark
 
 
 @dataclass(frozen=True)
+class ModalForm:
+    """A realization of decoupled modes, A's and B's structure: the state is [eta, eta'] of m
+    modes, A has the four diagonals ``transition`` (4, m) (eta from eta, eta from eta', eta'
+    from eta, eta' from eta'), B = [diag g_q; diag g_v] Phi_in^T with ``gains`` (2, m), and
+    C = [Phi_out, 0]. The step loop advances it in O(m) plus one product with each of
+    Phi_in^T and Phi_out, where the dense A, B and C A cost 2m(2m + n_in + n_out)."""
+    transition: np.ndarray  # (4, m)
+    gains: np.ndarray  # (2, m), s/kg per mass-normalised modal coordinate
+    output_shapes: np.ndarray  # (n_out, m), Phi_out
+    input_shapes: np.ndarray  # (n_in, m), Phi_in
+
+
+@dataclass(frozen=True)
 class Realization:
     A: np.ndarray  # (r, r), discrete state transition over one step
     B: np.ndarray  # (r, n_in), m/(N s) per state
     C: np.ndarray  # (n_out, r)
     dt: float  # s
     method: str  # how it was obtained
+    modal: ModalForm | None = None  # the same A, B, C in decoupled modes, where they are
 
     @property
     def order(self) -> int:
@@ -43,7 +57,8 @@ def newmark_realization(M, K, dt, C=None, modes=None) -> Realization:
     impulse spread over the first interval leaves, [dt/2 S^-1; S^-1] with S = M + dt/2 C +
     dt^2/4 K, and C = [I, 0]. Order 2n; with ``modes`` the same in the lowest ``modes``
     mass-normalised modes (q = Phi eta), order 2 modes: a truncation whose IRFs converge to the
-    full ones as modes -> n."""
+    full ones as modes -> n, and with all n modes the same realization in other coordinates,
+    decoupled (Realization.modal) where C is (Rayleigh and modal damping)."""
     M, K = np.asarray(M, float), np.asarray(K, float)
     C = np.zeros_like(M) if C is None else np.asarray(C, float)
     if modes is not None:
@@ -71,5 +86,18 @@ def modal_newmark_realization(omega, damping_ratios, shapes, dt, C_modal=None, m
     omega = np.asarray(omega, float)
     if C_modal is None:
         C_modal = np.diag(2 * np.asarray(damping_ratios, float) * omega) if damping_ratios is not None else None
+    elif _diagonal_to_roundoff(C_modal):  # Rayleigh and modal damping: Phi^T C Phi is diagonal
+        C_modal = np.diag(np.diag(C_modal))
     r = newmark_realization(np.eye(omega.size), np.diag(omega**2), dt, C_modal)
-    return Realization(r.A, r.B @ shapes.T, shapes @ r.C, dt, method)
+    modal = None
+    if C_modal is None or not np.any(C_modal - np.diag(np.diag(C_modal))):  # decoupled: A's blocks are diagonal
+        m = omega.size
+        modal = ModalForm(np.array([np.diag(r.A[i:i + m, j:j + m]) for i in (0, m) for j in (0, m)]),
+                          np.array([np.diag(r.B[:m]), np.diag(r.B[m:])]), shapes, shapes)
+    return Realization(r.A, r.B @ shapes.T, shapes @ r.C, dt, method, modal)
+
+
+def _diagonal_to_roundoff(C_modal) -> bool:
+    """Off-diagonal entries no larger than the round-off of forming Phi^T C Phi."""
+    roundoff = 100 * C_modal.shape[0] * np.finfo(float).eps * np.abs(C_modal).max(initial=0.0)
+    return np.abs(C_modal - np.diag(np.diag(C_modal))).max(initial=0.0) <= roundoff

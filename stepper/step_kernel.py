@@ -15,15 +15,16 @@ from stepper.bodies import applied_forces, linear_fe_residual, point_mass_residu
 from stepper.bordered_newton import bordered_solve, bordered_work
 from stepper.compiled import kernel
 from stepper.dense import matmul, matvec, solve_in_place, vecmat
-from stepper.history import advance_state, near_history_into
+from stepper.history import advance_modal_state, advance_state, modal_output_into, near_history_into
 from stepper.joints import constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives
 from stepper.newmark import history_terms_into, new_rates_into, predictor_into
-from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FLOATING, FORCES,
-                            FRAME, FRAME_BODY, GX, GY, HAS_DAMPING, HAS_SPIN, HISTORY, I02, KIND, LINEAR_FE, MASS,
-                            NEAR, O_A, O_ACC, O_B, O_BODY_FRAME, O_C, O_CA, O_FORCE_TABLE, O_G, O_GINV, O_I0, O_I03,
-                            O_I04, O_INVERSE, O_K, O_KNOWN, O_LAM, O_M, O_MOMENTUM, O_MU, O_NEAR, O_POINTS, O_RATE,
-                            O_S1, O_S2, O_S3, O_SHAPES, O_SPIN, O_STATE, O_TORQUE_TABLE, ORDER, POINT_MASS,
-                            SEGMENTED, SIZE, START, THETA0)
+from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FLOATING,
+                            FORCES, FRAME, FRAME_BODY, GX, GY, G_INVERTIBLE, HAS_DAMPING, HAS_SPIN, HISTORY, I02, KIND,
+                            LINEAR_FE, MASS, MODAL_STATE_SPACE, NEAR, ORDER, O_A, O_ACC, O_B, O_BODY_FRAME, O_C, O_CA,
+                            O_FORCE_TABLE, O_G, O_GINV, O_I0, O_I03, O_I04, O_INPUT_SHAPES, O_INVERSE, O_K, O_KNOWN,
+                            O_LAM, O_M, O_MODAL_LOAD, O_MOMENTUM, O_MU, O_NEAR, O_POINTS, O_RATE, O_S1, O_S2, O_S3,
+                            O_SHAPES, O_SPIN, O_STATE, O_TORQUE_TABLE, POINT_MASS, SEGMENTED, SIZE, START, STATE_SPACE,
+                            THETA0)
 
 # settings (float array): Newmark's dt, beta, gamma; Newton's tolerance, relative tolerance,
 # constraint scale, iteration limit, refresh_after, refresh_interval
@@ -88,19 +89,20 @@ def _generalized_force(BI, BF, F, b, step, Qb, out):
 
 @kernel
 def body_work_size(BI):
-    """Doubles of workspace the largest body takes: in _body_terms Q_e, J_be before G and
-    floating_frame._newton_terms_into's; in _balance_momenta 8 n + 14."""
+    """Doubles of workspace the largest body takes: in _body_terms Q_e and
+    floating_frame._newton_terms_into's; in _balance_momenta 8 n + 14; in the histories' updates
+    mu or twice a modal state's modes."""
     size = 0
     for b in range(BI.shape[0]):
         ne = BI[b, SIZE] - 3
-        size = max(size, 3 + ne + 3 * ne + ff.newton_work_size(ne), 8 * (ne + 3) + 14)
+        size = max(size, 3 + ne + ff.newton_work_size(ne), 8 * (ne + 3) + 14, ne + BI[b, ORDER])
     return size
 
 
 @kernel
 def newton_blocks(BI):
-    """Each body's Newton blocks (frame-frame, frame-elastic, elastic-frame), filled in place by
-    _body_terms every iteration."""
+    """Each body's Newton blocks (frame-frame, frame-elastic over the coordinates, elastic-frame),
+    filled in place by _body_terms every iteration."""
     J_bb, J_be, J_eb = [np.zeros((0, 0)) for _ in range(0)], [np.zeros((0, 0)) for _ in range(0)], \
         [np.zeros((0, 0)) for _ in range(0)]  # empty lists of 2-D arrays (numba types them so)
     for b in range(BI.shape[0]):
@@ -114,7 +116,8 @@ def newton_blocks(BI):
 @kernel
 def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, J_eb, work):
     """Residual of body b into r and Newton's matrix in its frame rows and columns (frame-frame,
-    frame-elastic over the unknowns, elastic-frame) into the blocks, as the bodies' newton_terms."""
+    frame-elastic over the coordinates, elastic-frame) into the blocks, as the bodies'
+    newton_terms; in floating IBS the elastic rows are Eq. 20's, over lambda."""
     n = BI[b, SIZE]
     if BI[b, KIND] == LINEAR_FE:
         k = BI[b, FORCES]
@@ -134,14 +137,12 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, 
     spin = _matrix(F, BI[b, O_SPIN], ne, ne) if BI[b, HAS_SPIN] else none
     coupling = xb[3:] if BI[b, CONVOLUTION] else F[0:0]
     theta, q = _frame(BI, BF, b, Qb)
-    Q_e, J_be_q = work[:n], work[n:n + 3 * ne].reshape((3, ne))
+    Q_e = work[:n]
     _generalized_force(BI, BF, F, b, step, Qb, Q_e)
-    ff._newton_terms_into(r, J_bb, J_be_q if BI[b, CONVOLUTION] else J_be, J_eb, work[n + 3 * ne:], mass, I0, S1, I02,
-                          I03, I04, S2, S3, _matrix(F, BI[b, O_M], ne, ne), _matrix(F, BI[b, O_K], ne, ne), damping,
-                          spin, BI[b, FLOATING] != 0, BF[b, CENTRIFUGAL], BF[b, CORIOLIS], theta, q, Qb, dQb, ddQb,
+    ff._newton_terms_into(r, J_bb, J_be, J_eb, work[n:], mass, I0, S1, I02, I03, I04, S2, S3,
+                          _matrix(F, BI[b, O_M], ne, ne), _matrix(F, BI[b, O_K], ne, ne), damping, spin,
+                          BI[b, FLOATING] != 0, BF[b, CENTRIFUGAL], BF[b, CORIOLIS], theta, q, Qb, dQb, ddQb,
                           coupling, Q_e, c_a, c_v)
-    if BI[b, CONVOLUTION]:
-        matmul(J_be_q, _matrix(F, BI[b, O_G], ne, ne), J_be)  # over lambda (Eq. 20)
 
 
 @kernel
@@ -179,65 +180,86 @@ def _elastic_block(BI, BF, F, b, dQb, c_a, c_v):
 
 
 @kernel
-def _coordinates(BI, F, x, Q):
-    """Q from the unknowns, into Q: q_f = q underline + G lambda in floating IBS (Eq. 17)."""
-    Q[:] = x
+def _modal_form(BI, F, b):
+    """A modal state space's arrays (stepper.tables): transition, gains, Phi_out, Phi_in, the
+    state [eta, eta'] and Phi_in^T lambda_n."""
+    m, ne = BI[b, ORDER] // 2, BI[b, SIZE] - 3
+    return (_matrix(F, BI[b, O_A], 4, m), _matrix(F, BI[b, O_B], 2, m), _matrix(F, BI[b, O_CA], ne, m),
+            _matrix(F, BI[b, O_INPUT_SHAPES], ne, m), _vector(F, BI[b, O_STATE], 2 * m),
+            _vector(F, BI[b, O_MODAL_LOAD], m))
+
+
+@kernel
+def _first_iterate(BI, F, Q_pred, x, Q, dt, work):
+    """The first Newton iterate, in the unknowns into x and in the coordinates into Q: the
+    predictor Q_pred, except for each convolution body q underline = history + G lambda_n
+    (Eq. 18) and the lambda that puts q_f = q underline + G lambda (Eq. 17) at the predictor
+    (least squares where H_1 is singular). ``work``: body_work_size doubles."""
+    x[:] = Q_pred
+    Q[:] = Q_pred
     for b in range(BI.shape[0]):
-        if BI[b, CONVOLUTION]:
-            s, ne = BI[b, START], BI[b, SIZE] - 3
-            q, known = Q[s + 3:s + 3 + ne], _vector(F, BI[b, O_KNOWN], ne)
+        if not BI[b, CONVOLUTION]:
+            continue
+        s, ne = BI[b, START], BI[b, SIZE] - 3
+        known, G_lam, rest = _vector(F, BI[b, O_KNOWN], ne), work[:ne], work[ne:2 * ne]
+        if BI[b, HISTORY] == MODAL_STATE_SPACE:  # with G = C B dt/2: C (A s + B lambda_n dt/2), one product
+            transition, gains, shapes_out, _, state, load = _modal_form(BI, F, b)
+            m = load.size
+            for j in range(m):
+                work[j] = dt / 2 * load[j]
+            modal_output_into(transition, gains, shapes_out, state, work[:m], known, work[m:2 * m])
+        else:
+            if BI[b, HISTORY] == FIR:
+                capacity = BI[b, CAPACITY]
+                window = _matrix(F, BI[b, O_NEAR], ne, BI[b, NEAR] * ne)
+                mu = _matrix(F, BI[b, O_MU], capacity, ne)
+                acc = _matrix(F, BI[b, O_ACC], capacity + 2, ne)
+                near_history_into(window, mu, acc, BI[b, COUNT], known)
+            else:
+                r = BI[b, ORDER]
+                matvec(_matrix(F, BI[b, O_CA], ne, r), _vector(F, BI[b, O_STATE], r), known)
+            matvec(_matrix(F, BI[b, O_G], ne, ne), _vector(F, BI[b, O_LAM], ne), G_lam)
+            for i in range(ne):
+                known[i] = known[i] + G_lam[i]
+        for i in range(ne):
+            rest[i] = Q_pred[s + 3 + i] - known[i]
+        matvec(_matrix(F, BI[b, O_GINV], ne, ne), rest, x[s + 3:s + 3 + ne])
+        if not BI[b, G_INVERTIBLE]:  # q_f = q underline + G lambda reaches the predictor's projection only
+            q = Q[s + 3:s + 3 + ne]
             matvec(_matrix(F, BI[b, O_G], ne, ne), x[s + 3:s + 3 + ne], q)
             for i in range(ne):
                 q[i] = known[i] + q[i]
 
 
 @kernel
-def _prepare_histories(BI, F, Q_pred, x, work):
-    """q underline = history + G lambda_n (Eq. 18) of each convolution body, and the lambda that
-    puts q_f at the predictor as the first iterate (least squares where H_1 is singular).
-    ``work``: twice the largest body's elastic size."""
-    for b in range(BI.shape[0]):
-        if not BI[b, CONVOLUTION]:
-            continue
-        s, ne = BI[b, START], BI[b, SIZE] - 3
-        known, G_lam, rest = _vector(F, BI[b, O_KNOWN], ne), work[:ne], work[ne:2 * ne]
-        if BI[b, HISTORY] == FIR:
-            capacity = BI[b, CAPACITY]
-            window = _matrix(F, BI[b, O_NEAR], ne, BI[b, NEAR] * ne)
-            mu = _matrix(F, BI[b, O_MU], capacity, ne)
-            acc = _matrix(F, BI[b, O_ACC], capacity + 2, ne)
-            near_history_into(window, mu, acc, BI[b, COUNT], known)
-        else:
-            r = BI[b, ORDER]
-            matvec(_matrix(F, BI[b, O_CA], ne, r), _vector(F, BI[b, O_STATE], r), known)
-        matvec(_matrix(F, BI[b, O_G], ne, ne), _vector(F, BI[b, O_LAM], ne), G_lam)
-        for i in range(ne):
-            known[i] = known[i] + G_lam[i]
-            rest[i] = Q_pred[s + 3 + i] - known[i]
-        matvec(_matrix(F, BI[b, O_GINV], ne, ne), rest, x[s + 3:s + 3 + ne])
-
-
-@kernel
-def _commit_histories(BI, F, x, dt):
+def _commit_histories(BI, F, x, dt, work):
     """Push mu_n = (lambda_n + lambda_{n+1}) dt/2 into each history (Eq. 18); True when a
-    partitioned history completed an input block (its far part is Python's)."""
+    partitioned history completed an input block (its far part is Python's). ``work``:
+    body_work_size doubles."""
     block_done = False
     for b in range(BI.shape[0]):
         if not BI[b, CONVOLUTION]:
             continue
         s, ne = BI[b, START], BI[b, SIZE] - 3
-        lam = _vector(F, BI[b, O_LAM], ne)
-        if BI[b, HISTORY] == FIR:
-            mu = _vector(F, BI[b, O_MU] + BI[b, COUNT] * ne, ne)
-            for i in range(ne):
-                mu[i] = (lam[i] + x[s + 3 + i]) * dt / 2
-                lam[i] = x[s + 3 + i]
+        lam, lam_next = _vector(F, BI[b, O_LAM], ne), x[s + 3:s + 3 + ne]
+        if BI[b, HISTORY] == MODAL_STATE_SPACE:  # Phi_in^T mu_n from Phi_in^T lambda_n, kept from the last step
+            transition, gains, _, shapes_in, state, load = _modal_form(BI, F, b)
+            m = load.size
+            p, load_next = work[:m], work[m:2 * m]
+            vecmat(lam_next, shapes_in, load_next)
+            for j in range(m):
+                p[j] = (load[j] + load_next[j]) * dt / 2
+                load[j] = load_next[j]
+            advance_modal_state(transition, gains, state, p)
         else:
-            mu = (lam + x[s + 3:s + 3 + ne]) * dt / 2
-            lam[:] = x[s + 3:s + 3 + ne]
-            r = BI[b, ORDER]
-            state = _vector(F, BI[b, O_STATE], r)
-            state[:] = advance_state(_matrix(F, BI[b, O_A], r, r), _matrix(F, BI[b, O_B], r, ne), state, mu)
+            mu = _vector(F, BI[b, O_MU] + BI[b, COUNT] * ne, ne) if BI[b, HISTORY] == FIR else work[:ne]
+            for i in range(ne):
+                mu[i] = (lam[i] + lam_next[i]) * dt / 2
+            if BI[b, HISTORY] == STATE_SPACE:
+                r = BI[b, ORDER]
+                state = _vector(F, BI[b, O_STATE], r)
+                state[:] = advance_state(_matrix(F, BI[b, O_A], r, r), _matrix(F, BI[b, O_B], r, ne), state, mu)
+        lam[:] = lam_next
         BI[b, COUNT] += 1
         if BI[b, SEGMENTED] and BI[b, COUNT] % BI[b, NEAR] == 0:
             block_done = True
@@ -254,23 +276,6 @@ def _largest(v):
 
 
 @kernel
-def _change(BI, F, dx, work):
-    """The largest coordinate change of a Newton increment (lambda's through G); ``work``: the
-    largest body's elastic size."""
-    change = 0.0
-    for b in range(BI.shape[0]):
-        s, n = BI[b, START], BI[b, SIZE]
-        coordinates = dx[s:s + n]
-        if BI[b, CONVOLUTION]:
-            ne = n - 3
-            coordinates = work[:n]
-            coordinates[:3] = dx[s:s + 3]
-            matvec(_matrix(F, BI[b, O_G], ne, ne), dx[s + 3:s + n], coordinates[3:])
-        change = max(change, _largest(coordinates))
-    return change
-
-
-@kernel
 def _remaining_error(change, rho):
     """The iterate's distance from the solution after an increment ``change``, rho / (1 - rho)
     |dx|, for the frozen matrix's contraction rho = |dx_k| / |dx_k-1| measured at k >= 2 on a
@@ -278,16 +283,6 @@ def _remaining_error(change, rho):
     correction) understates rho: with it the paper beam's energy drifted 25x more. inf if
     not contracting."""
     return rho / (1.0 - rho) * change if rho < 1.0 else np.inf
-
-
-@kernel
-def _in_unknowns(BI, F, C_Q, C_x):
-    """Constraint Jacobian over the unknowns, into C_x: a convolution body's columns through G."""
-    C_x[:] = C_Q
-    for b in range(BI.shape[0]):
-        if BI[b, CONVOLUTION]:
-            s, ne = BI[b, START], BI[b, SIZE] - 3
-            matmul(C_Q[:, s + 3:s + 3 + ne], _matrix(F, BI[b, O_G], ne, ne), C_x[:, s + 3:s + 3 + ne])
 
 
 @kernel
@@ -387,7 +382,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
     bordered, dx = bordered_work(BI, m), np.empty(n + m)
     a_int, v_int, x, x_pred, Qn, dQn, ddQn = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), \
         np.empty(n), np.empty(n)
-    r, C, C_Q, C_x, C_Q_lam = np.zeros(n + m), np.zeros(m), np.zeros((m, n)), np.zeros((m, n)), np.zeros(n)
+    r, C, C_Q, C_Q_lam, dq = np.zeros(n + m), np.zeros(m), np.zeros((m, n)), np.zeros(n), np.empty(n)
     # linear FE models and point masses without joints: the residual is affine in the unknowns
     # and their frozen matrix exact (constant), so the first increment lands on the solution
     affine = m == 0
@@ -397,12 +392,9 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         drive = drives[step]
         history_terms_into(Q, dQ, ddQ, dt, beta, gamma, a_int, v_int)
         predictor_into(Q, dQ, ddQ, dt, x_pred)
-        x[:] = x_pred
-        _prepare_histories(BI, F, x_pred, x, work)
+        _first_iterate(BI, F, x_pred, x, Qn, dt, work)  # Qn then moves by each increment's dq
         converged, threshold = False, 0.0
-        Qn[:] = x
         for it in range(int(settings[S_MAX_ITERATIONS])):
-            _coordinates(BI, F, x, Qn)
             new_rates_into(Qn, a_int, v_int, dt, beta, gamma, ddQn, dQn)
             _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb, work)
             # slow convergence refactors the frozen blocks; a step that iterates on only to
@@ -413,9 +405,11 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                 for b in range(nb):  # slow: refactor the frozen blocks
                     ne = BI[b, SIZE] - BI[b, BORDER]
                     if ne:
-                        s = BI[b, START]
+                        s, o = BI[b, START], BI[b, O_INVERSE]
                         inverse = np.linalg.inv(_elastic_block(BI, BF, F, b, dQn[s:s + BI[b, SIZE]], c_a, c_v))
-                        F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + ne * ne] = inverse.ravel()
+                        F[o:o + ne * ne] = inverse.ravel()
+                        if BI[b, CONVOLUTION]:  # the coordinates' responses, q_e = G lambda (Eq. 17)
+                            matmul(_matrix(F, BI[b, O_G], ne, ne), inverse, _matrix(F, o + ne * ne, ne, ne))
                 counters[C_REFRESHED] = step
             if m:
                 C_Q[:] = 0.0
@@ -425,14 +419,14 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                     r[i] += scale * C_Q_lam[i]
                 for j in range(m):
                     r[n + j] = scale * C[j]
-                _in_unknowns(BI, F, C_Q, C_x)
-            bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, C_x, scale, bordered, dx)
+            bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, scale, bordered, dx, dq)
             counters[C_ITERATIONS] += 1
             x += dx[:n]
             lam += dx[n:]
-            change = _change(BI, F, dx, work)
+            change = _largest(dq)  # the largest coordinate change (lambda's through G)
             changes[it] = change
             threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * _largest(Qn)
+            Qn += dq
             if it >= 2 and changes[it - 1] > 0.0:
                 values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
             if change <= threshold or (affine and np.isfinite(change)) or (
@@ -445,7 +439,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
             values[V_SCALE] = _largest(Qn)
             return
-        _coordinates(BI, F, x, Q)
+        Q[:] = Qn
         new_rates_into(Q, a_int, v_int, dt, beta, gamma, ddQ, dQ)
         _balance_momenta(BI, BF, F, step, Q, dQ, dt, work)
         if m:
@@ -459,7 +453,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             # least squares by the normal equations: C_Q has full row rank here (Newton's small
             # system would be singular otherwise), and an SVD costs 20 us on the slider-crank
             reactions[:] = np.linalg.solve(C_Q @ np.ascontiguousarray(C_Q.T), -(C_Q @ r[:n]))
-        block_done = _commit_histories(BI, F, x, dt)
+        block_done = _commit_histories(BI, F, x, dt, work)
         row = out[step - first]
         row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:] = Q, dQ, ddQ, reactions
         counters[C_DONE] = step

@@ -13,18 +13,20 @@ FRAME_BODY, LINEAR_FE, POINT_MASS = 0, 1, 2
 
 # BI columns: what the body is
 KIND, START, SIZE, BORDER, FRAME, FLOATING, CONVOLUTION, HISTORY, FORCES, BALANCED, ORDER, NEAR, COUNT, \
-    CAPACITY, SEGMENTED, HAS_DAMPING, HAS_SPIN = range(17)
+    CAPACITY, SEGMENTED, HAS_DAMPING, HAS_SPIN, G_INVERTIBLE = range(18)
 # BI columns: offsets into F
 O_I0, O_S1, O_I03, O_I04, O_S2, O_S3, O_M, O_K, O_C, O_SPIN, O_G, O_GINV, O_NEAR, O_ACC, O_MU, O_A, O_B, O_CA, \
     O_STATE, O_POINTS, O_SHAPES, O_BODY_FRAME, O_FORCE_TABLE, O_TORQUE_TABLE, O_LAM, O_KNOWN, O_INVERSE, \
-    O_MOMENTUM, O_RATE = range(17, 46)
-BI_COLUMNS = 46
+    O_MOMENTUM, O_RATE, O_INPUT_SHAPES, O_MODAL_LOAD = range(18, 49)
+BI_COLUMNS = 49
 # BF columns
 MASS, I02, THETA0, CENTRIFUGAL, CORIOLIS, GX, GY, R0X, R0Y = range(9)
 BF_COLUMNS = 9
 
-# history kinds of a convolution body
-FIR, STATE_SPACE = 0, 1
+# history kinds of a convolution body; a state space's arrays at O_A, O_B, O_CA: A, B, C A (dense)
+# or, in decoupled modes (stepper.realization.ModalForm), transition, gains, Phi_out (and Phi_in
+# at O_INPUT_SHAPES, Phi_in^T lambda_n at O_MODAL_LOAD)
+FIR, STATE_SPACE, MODAL_STATE_SPACE = 0, 1, 2
 
 # joint kinds and JI / JF columns
 REVOLUTE, POINT_ON_LINE, ANGLE_DRIVER, WELD = range(4)

@@ -73,6 +73,52 @@ def test_newmark_realization_reproduces_newmark_irf(damped):
         recursive.push(mu)
 
 
+@pytest.mark.parametrize("damped", [False, True])
+def test_modal_form_is_the_realization_and_its_history_the_literal_sum(damped):
+    """In all the modes the Newmark realization reproduces the Newmark IRF (a change of
+    coordinates), its decoupled form (Realization.modal) is its A, B and C, and the recursive
+    history advanced through that form equals the literal Eq. 18 sum."""
+    from irf_gen.irf import newmark_irf
+
+    rng = np.random.default_rng(5)
+    X = rng.standard_normal((5, 5))
+    M, K = X @ X.T + 5 * np.eye(5), 1e4 * (np.diag([1.0, 2.0, 6.0, 15.0, 30.0]) + 0.2 * np.ones((5, 5)))
+    C = 2e-4 * K + 0.3 * M if damped else None  # Rayleigh: decoupled by the undamped modes
+    dt, n = 1e-3, 300
+    H = newmark_irf(M, K, dt, n, C=C)
+    realization = newmark_realization(M, K, dt, C, modes=5)
+    form = realization.modal
+    assert form is not None and realization.order == 10
+    q, v = slice(0, 5), slice(5, 10)
+    for block, diagonal in zip(((q, q), (q, v), (v, q), (v, v)), form.transition):
+        np.testing.assert_array_equal(realization.A[block], np.diag(diagonal))
+    np.testing.assert_allclose(realization.B, np.vstack([form.gains[0][:, None] * form.input_shapes.T,
+                                                         form.gains[1][:, None] * form.input_shapes.T]), rtol=1e-13)
+    np.testing.assert_array_equal(realization.C, np.hstack([form.output_shapes, np.zeros((5, 5))]))
+    # n powers of A, as for the physical form above
+    roundoff = n * np.finfo(float).eps * np.linalg.cond(np.linalg.eig(realization.A)[1]) * np.abs(H).max()
+    assert np.abs(realization.samples(n) - H).max() <= roundoff
+    direct, recursive = DirectHistory(H, n - 1), RecursiveHistory(realization)
+    for _ in range(n - 1):
+        assert np.abs(direct.history() - recursive.history()).max() <= 1e-12 * (1 + np.abs(direct.history()).max())
+        mu = rng.standard_normal(5)
+        direct.push(mu)
+        recursive.push(mu)
+
+
+def test_a_modally_coupled_damping_keeps_the_dense_realization():
+    """Damping that the undamped modes do not decouple leaves A's blocks full: no modal form,
+    and the dense realization still reproduces the Newmark IRF."""
+    from irf_gen.irf import newmark_irf
+
+    M, K = np.eye(3), 1e4 * np.diag([1.0, 4.0, 9.0])
+    C = np.array([[1.0, 0.5, 0.0], [0.5, 2.0, 0.3], [0.0, 0.3, 1.5]])  # not alpha M + beta K
+    realization = newmark_realization(M, K, 1e-3, C, modes=3)
+    assert realization.modal is None
+    H = newmark_irf(M, K, 1e-3, 200, C=C)
+    assert np.abs(realization.samples(200) - H).max() <= 1e-10 * np.abs(H).max()
+
+
 def test_truncated_modal_realizations_converge_to_the_full_one():
     """In the lowest m modes the realization's IRFs approach the full ones as m grows, and with
     all modes they are the full ones (a change of coordinates)."""
