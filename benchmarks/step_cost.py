@@ -12,7 +12,7 @@ other processes' load: ``run_cpu_s`` (this process's CPU time over the run, all 
 is the steadier measure of the work. Each process first runs one step, timed apart as
 ``first_call_s``: the kernels' compilation (cold) or their loading from the cache (warm), paid
 once per process; the timed run follows. Also: the paper beam's `ibs` over 1.6 s
-against 0.8 s (the history sum is O(N log N)).
+against 0.8 s, three runs each (the FFT history sum is O(N log N), the realization's O(N)).
 
 Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per body).
 """
@@ -155,15 +155,20 @@ def main(argv=None):
                 f"first call {w['first_call_s']:.2f} s (cold, compiling: {r['cold']['first_call_s']:.1f} s), peak {w['peak_rss_bytes'] / 1e6:.0f} MB"
                 + (f", python {r['python']['us_per_step']:.0f} us/step" if "python" in r else ""))
             results.append(r)
-        doubling = None
+        doubling = {}
         if not args.quick:
-            log("step_cost: paper beam ibs over 1.6 s (twice the duration) ...")
             example_body("paper-beam", "ibs", None, 1e-4, 1.6).close()
-            long = run_child("paper-beam", "ibs", None, 1.6, env)
-            short = next(r["warm"] for r in results if r["example"] == "paper-beam" and r["method"] == "ibs")
-            doubling = {"0.8 s": short, "1.6 s": long, "ratio": long["steps_s"] / short["steps_s"]}
-            log(f"step_cost: ibs 1.6 s / 0.8 s = {doubling['ratio']:.2f}")
-    summary = {"machine": machine(), "dt_s": 1e-4, "results": results, "ibs_doubling": doubling,
+            for method in ("ibs", "ibs/recursive"):  # the FFT history (O(N log N)) and the realization (O(N))
+                log(f"step_cost: paper beam {method} over 1.6 s (twice the duration), {WARM_RUNS} runs ...")
+                runs = [run_child("paper-beam", method, None, 1.6, env) for _ in range(WARM_RUNS)]
+                long = sorted(runs, key=lambda w: w["steps_s"])[WARM_RUNS // 2]
+                short = next(r["warm"] for r in results if r["example"] == "paper-beam" and r["method"] == method)
+                doubling[method] = {"0.8 s": short, "1.6 s": long, "1.6 s steps_s": [w["steps_s"] for w in runs],
+                                    "ratio": long["steps_s"] / short["steps_s"],
+                                    "cpu_ratio": long["run_cpu_s"] / short["run_cpu_s"]}
+                log(f"step_cost: {method} 1.6 s / 0.8 s = {doubling[method]['ratio']:.2f} (medians of {WARM_RUNS}; "
+                    f"cpu {doubling[method]['cpu_ratio']:.2f})")
+    summary = {"machine": machine(), "dt_s": 1e-4, "results": results, "doubling": doubling,
                "targets_s": TARGETS}
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "step_cost.json", summary)
