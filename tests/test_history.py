@@ -62,13 +62,20 @@ def test_newmark_realization_reproduces_newmark_irf(damped):
     H = newmark_irf(M, K, dt, n, C=C)
     realization = newmark_realization(M, K, dt, C)
     assert realization.order == 8
+    _assert_reproduces(realization, H, rng)
+
+
+def _assert_reproduces(realization, H, rng):
+    """The realization's samples are the IRF H to round-off, and its recursive history the
+    literal Eq. 18 sum over H for random inputs."""
+    n = H.shape[2]
     # n powers of A: n ulps times the condition number of A's eigenvectors (the [q, q'] state is unbalanced)
     roundoff = n * np.finfo(float).eps * np.linalg.cond(np.linalg.eig(realization.A)[1]) * np.abs(H).max()
     assert np.abs(realization.samples(n) - H).max() <= roundoff
     direct, recursive = DirectHistory(H, n - 1), RecursiveHistory(realization)
     for _ in range(n - 1):
         assert np.abs(direct.history() - recursive.history()).max() <= 1e-12 * (1 + np.abs(direct.history()).max())
-        mu = rng.standard_normal(4)
+        mu = rng.standard_normal(H.shape[1])
         direct.push(mu)
         recursive.push(mu)
 
@@ -95,15 +102,7 @@ def test_modal_form_is_the_realization_and_its_history_the_literal_sum(damped):
     np.testing.assert_allclose(realization.B, np.vstack([form.gains[0][:, None] * form.input_shapes.T,
                                                          form.gains[1][:, None] * form.input_shapes.T]), rtol=1e-13)
     np.testing.assert_array_equal(realization.C, np.hstack([form.output_shapes, np.zeros((5, 5))]))
-    # n powers of A, as for the physical form above
-    roundoff = n * np.finfo(float).eps * np.linalg.cond(np.linalg.eig(realization.A)[1]) * np.abs(H).max()
-    assert np.abs(realization.samples(n) - H).max() <= roundoff
-    direct, recursive = DirectHistory(H, n - 1), RecursiveHistory(realization)
-    for _ in range(n - 1):
-        assert np.abs(direct.history() - recursive.history()).max() <= 1e-12 * (1 + np.abs(direct.history()).max())
-        mu = rng.standard_normal(5)
-        direct.push(mu)
-        recursive.push(mu)
+    _assert_reproduces(realization, H, rng)
 
 
 def test_a_modally_coupled_damping_keeps_the_dense_realization():
