@@ -1,0 +1,46 @@
+"""The bordered solve (block elimination over the frame unknowns and multipliers) against a
+dense solve of the same Newton system, for an FFR body and a floating-IBS body whose elastic
+unknowns lambda reach the coordinates through G (Eq. 17: q_e = G lambda)."""
+import numpy as np
+
+from stepper.bordered_newton import bordered_solve, bordered_work
+from stepper.tables import BI_COLUMNS, BORDER, CONVOLUTION, O_INVERSE, SIZE, START
+
+
+def test_bordered_solve_equals_the_dense_solve_in_unknowns_and_coordinates():
+    rng = np.random.default_rng(7)
+    sizes, convolution, m, scale = (3 + 6, 3 + 5), (False, True), 4, 2.5
+    n = sum(sizes)
+    BI = np.zeros((2, BI_COLUMNS), dtype=np.int64)
+    F, blocks, T = [], [], []
+    for b, (size, conv) in enumerate(zip(sizes, convolution)):
+        ne = size - 3
+        BI[b, START], BI[b, SIZE], BI[b, BORDER], BI[b, CONVOLUTION] = sum(sizes[:b]), size, 3, conv
+        E = np.eye(ne) + 0.3 * rng.standard_normal((ne, ne))  # the frozen elastic block over the unknowns
+        X = rng.standard_normal((ne, ne))
+        G = X @ X.T + ne * np.eye(ne) if conv else np.eye(ne)  # unknowns -> coordinates
+        BI[b, O_INVERSE] = sum(a.size for a in F)
+        F += [np.linalg.inv(E), G @ np.linalg.inv(E)] if conv else [np.linalg.inv(E)]
+        blocks.append((rng.standard_normal((3, 3)) + 4 * np.eye(3), rng.standard_normal((3, ne)),
+                       rng.standard_normal((ne, 3)), E))
+        T.append(G)
+    F = np.concatenate([a.ravel() for a in F])
+    C_Q = rng.standard_normal((m, n))  # over the coordinates
+    r = rng.standard_normal(n + m)
+    dx, dq = np.empty(n + m), np.empty(n)
+    bordered_solve(BI, F, r, [np.ascontiguousarray(k[0]) for k in blocks], [k[1] for k in blocks],
+                   [k[2] for k in blocks], C_Q, scale, bordered_work(BI, m), dx, dq)
+    # the whole matrix over the unknowns: J_be and C_Q reach lambda through G
+    to_coordinates = np.eye(n)
+    A = np.zeros((n + m, n + m))
+    for b, (J_bb, J_be, J_eb, E) in enumerate(blocks):
+        s, ne = BI[b, START], BI[b, SIZE] - 3
+        f, e = slice(s, s + 3), slice(s + 3, s + 3 + ne)
+        to_coordinates[e, e] = T[b]
+        A[f, f], A[f, e], A[e, f], A[e, e] = J_bb, J_be @ T[b], J_eb, E
+    A[:n, n:] = scale * C_Q.T
+    A[n:, :n] = scale * C_Q @ to_coordinates
+    expected = np.linalg.solve(A, -r)
+    tolerance = 1e3 * np.finfo(float).eps * np.linalg.cond(A) * np.abs(expected).max()
+    assert np.abs(dx - expected).max() <= tolerance
+    assert np.abs(dq - to_coordinates @ expected[:n]).max() <= tolerance * np.abs(to_coordinates).max()
