@@ -5,8 +5,11 @@
 
 Each run is a fresh process (so its peak RSS is its own): the paper beam (0.8 s, 8000
 steps) and the slider-crank (0.5 s, 5000 steps) at dt = 1e-4 s, methods linear / ffr / ibs
-and ibs-reduced with k = 3, 5, 8, 12, 16. "cold" is the first process on an empty numba
-cache, "warm" the median of three runs of the same again; "python" runs the same kernels uncompiled (FIBS_NO_JIT=1), over a tenth of the duration, for the ratio per step. Body files
+and ibs-reduced with k = 3, 5, 8, 12, 16, the IBS ones with the partitioned FFT history of the
+stored IRFs and (method/recursive) through their exact realization. "cold" is the first
+process on an empty numba cache, "warm" the median of three runs of the same again; "python"
+runs the same kernels uncompiled (FIBS_NO_JIT=1), over a tenth of the duration, for the ratio
+per step. Body files
 come from the cache (generated first, not timed). On a shared machine the wall times carry the
 other processes' load: ``run_cpu_s`` (this process's CPU time over the run, all its threads)
 is the steadier measure of the work. Each process first runs one step, timed apart as
@@ -31,8 +34,8 @@ from irf_gen.stages import peak_rss_bytes  # noqa: E402  (VmHWM: not carried ove
 
 KS = (3, 5, 8, 12, 16)
 WARM_RUNS = 3  # warm processes per configuration; the median is reported
-EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs/recursive", "ibs-reduced"),
-            "paper-slider-crank": ("ffr", "ibs", "ibs/recursive", "ibs-reduced")}  # method/history
+EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs/recursive", "ibs-reduced", "ibs-reduced/recursive"),
+            "paper-slider-crank": ("ffr", "ibs", "ibs/recursive", "ibs-reduced", "ibs-reduced/recursive")}  # method/history
 TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
            "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
 
@@ -79,7 +82,7 @@ def run_child(example, method, k, duration, env, fraction=1.0):
 def configurations(quick):
     for example, methods in EXAMPLES.items():
         for method in methods:
-            for k in (KS if method == "ibs-reduced" else (None,)):
+            for k in (KS if method.partition("/")[0] == "ibs-reduced" else (None,)):
                 if quick and k not in (None, 5):
                     continue
                 yield example, method, k

@@ -19,7 +19,7 @@ class ModalForm:
     C = [Phi_out, 0]. The step loop advances it in O(m) plus one product with each of
     Phi_in^T and Phi_out, where the dense A, B and C A cost 2m(2m + n_in + n_out)."""
     transition: np.ndarray  # (4, m)
-    gains: np.ndarray  # (2, m), s/kg per mass-normalised modal coordinate
+    gains: np.ndarray  # (2, m): the [eta, eta'] a unit modal impulse leaves, dt/2 S^-1 and S^-1
     output_shapes: np.ndarray  # (n_out, m), Phi_out
     input_shapes: np.ndarray  # (n_in, m), Phi_in
 
