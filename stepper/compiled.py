@@ -58,7 +58,7 @@ PLAIN_REFCOUNTS = ENABLED and os.environ.get("FIBS_PLAIN_REFCOUNTS", "") == "1" 
 
 
 def _versioned_cache_dir() -> Path:
-    sources = sorted(Path(__file__).parent.glob("*.py"))
+    sources = sorted(Path(__file__).parent.rglob("*.py"))
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
     cache = Path(__file__).parent / "__pycache__" / f"numba-{digest}"
     for old in cache.parent.glob("numba-*"):

@@ -15,7 +15,8 @@ from stepper.bodies import applied_forces, linear_fe_residual, point_mass_residu
 from stepper.bordered_newton import bordered_solve, bordered_work
 from stepper.compiled import kernel
 from stepper.dense import matmul, matvec, solve_in_place, vecmat
-from stepper.history import advance_modal_state, advance_state, modal_output_into, near_history_into
+from stepper.history.partitioned import near_history_into
+from stepper.history.recursive import advance_modal_state, advance_state, modal_output_into
 from stepper.joints import constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives
 from stepper.newmark import history_terms_into, new_rates_into, predictor_into
 from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FLOATING,

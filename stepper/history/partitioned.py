@@ -1,27 +1,10 @@
-"""The history sum of the Duhamel convolution (paper Eq. 18), exact and fast.
-
-With mu_i = (lambda_i + lambda_{i+1}) dt / 2 the elastic coordinates are
-  q_{n+1} = sum_{i=0}^{n} H_{n+1-i} mu_i = history_{n+1} + H_1 mu_n,
-  history_{n+1} = sum_{i=0}^{n-1} H_{n+1-i} mu_i   (lags >= 2: only known inputs).
-Summed directly this is O(N^2) in the number of steps. ``PartitionedHistory`` evaluates the
-same sum with a uniformly-doubling partition of the kernel (Gardner 1995): lags
-[2, 2+B) directly each step, and lag segments of length L = B, 2B, 4B, ... by FFT once
-every L steps, when an input block of that length completes. Exact to round-off, and
-O(N log N) work. ``RecursiveHistory`` evaluates it from a state-space realization of the
-IRF (stepper.realization): O(order x inputs) per step, O(modes x (inputs + outputs)) for one
-in decoupled modes, no IRF in memory, runs of any length.
-
-Each history is made as ``HISTORIES[name](kernel, capacity)`` (an IRF H[n_out, n_in, n_t],
-or a Realization for ``recursive``), and offers ``push(mu)`` and ``history()``. The step loop
-(stepper.step_kernel) evaluates the same compiled sums, ``near_history`` and the realization's
-recursion, over the histories' arrays, and returns to Python for ``far_update`` only.
-"""
+"""Eq. 18's history sum by partitioned FFT convolution of the IRF (stepper.history): exact to
+round-off, O(N log N) work, the IRF read from the body file segment by segment."""
 import numpy as np
 import scipy.fft
 
 from stepper.compiled import kernel
 from stepper.dense import matvec
-from stepper.realization import Realization
 
 
 @kernel
@@ -143,77 +126,3 @@ class PartitionedHistory:
 
     def history(self) -> np.ndarray:
         return near_history(self.window, self.mu, self.acc, self.count)
-
-
-def DirectHistory(H, capacity: int) -> PartitionedHistory:
-    """Reference implementation: the literal sum, O(N) per step (every lag summed directly)."""
-    return PartitionedHistory(H, capacity, block=max(H.shape[2] - 2, 1))
-
-
-class RecursiveHistory:
-    """The same sum from a realization H_j = C A^(j-1) B: with the state
-    s_n = sum_{i<n} A^(n-1-i) B mu_i, history_{n+1} = C A s_n, and s_{n+1} = A s_n + B mu_n.
-    A realization in decoupled modes (Realization.modal) is advanced through its diagonals."""
-
-    def __init__(self, realization: Realization, capacity: int = 0):
-        self.modal = realization.modal
-        if self.modal is None:
-            self.A, self.B = realization.A, realization.B
-            self.CA = realization.C @ realization.A
-        self.state = np.zeros(realization.order)
-
-    def push(self, mu: np.ndarray) -> None:
-        if self.modal is None:
-            self.state = advance_state(self.A, self.B, self.state, mu)
-        else:
-            advance_modal_state(self.modal.transition, self.modal.gains, self.state, self.modal.input_shapes.T @ mu)
-
-    def history(self) -> np.ndarray:
-        if self.modal is None:
-            return self.CA @ self.state
-        m = self.modal
-        out = np.empty(m.output_shapes.shape[0])
-        modal_output_into(m.transition, m.gains, m.output_shapes, self.state, np.zeros(m.gains.shape[1]), out,
-                          np.empty(m.gains.shape[1]))
-        return out
-
-
-@kernel
-def advance_state(A, B, state, mu):
-    return A @ state + B @ mu
-
-
-@kernel
-def advance_modal_state(transition, gains, state, p):
-    """state = A state + B mu for a ModalForm, in place, from the input's modal share
-    p = Phi_in^T mu: each mode's 2 x 2 step."""
-    m = transition.shape[1]
-    for j in range(m):
-        eta, rate = state[j], state[m + j]
-        state[j] = transition[0, j] * eta + transition[1, j] * rate + gains[0, j] * p[j]
-        state[m + j] = transition[2, j] * eta + transition[3, j] * rate + gains[1, j] * p[j]
-
-
-@kernel
-def modal_output_into(transition, gains, output_shapes, state, p, out, work):
-    """out = C (A state + B mu) for a ModalForm, given p = Phi_in^T mu: Phi_out times the modal
-    displacements one step on (p = 0: the history C A state). ``work``: the modes' count of
-    doubles."""
-    m = transition.shape[1]
-    eta = work[:m]
-    for j in range(m):
-        eta[j] = transition[0, j] * state[j] + transition[1, j] * state[m + j] + gains[0, j] * p[j]
-    matvec(output_shapes, eta, out)
-
-
-HISTORIES = {"partitioned": PartitionedHistory, "direct": DirectHistory, "recursive": RecursiveHistory}
-
-
-def first_sample(kernel) -> np.ndarray:
-    """H_1 of an IRF or a realization (C B)."""
-    return kernel.C @ kernel.B if isinstance(kernel, Realization) else kernel[:, :, 1]
-
-
-def samples_held(kernel) -> float:
-    """How many samples a kernel can give: a stored IRF's length, a realization's all."""
-    return np.inf if isinstance(kernel, Realization) else kernel.shape[2]
