@@ -27,8 +27,8 @@ from stepper.tables import BORDER, CONVOLUTION, O_INVERSE, SIZE, START
 def bordered_work(BI, m):
     """The arrays bordered_solve fills, made once per run: the small system (A, rhs), its frame
     unknowns' indices, and per body the columns [J_eb, scale C_Q,e^T, r_e], the coordinates'
-    responses T E^-1 [...] (ne x (nb + m + 1) each), the coupling rows [J_be; scale C_Q,e] and
-    their product with the responses (nb + m rows)."""
+    responses T E^-1 [...] (ne x (nb + m + 1) each), the coupling rows [J_be; scale C_Q,e],
+    their product with the responses (nb + m rows) and the elastic unknowns' right-hand side (ne)."""
     nf = 0
     for b in range(BI.shape[0]):
         nf += BI[b, BORDER]
@@ -39,13 +39,15 @@ def bordered_work(BI, m):
         at += BI[b, BORDER]
     columns, responses, rows, update = [np.zeros((0, 0)) for _ in range(0)], [np.zeros((0, 0)) for _ in range(0)], \
         [np.zeros((0, 0)) for _ in range(0)], [np.zeros((0, 0)) for _ in range(0)]
+    right = [np.zeros(0) for _ in range(0)]
     for b in range(BI.shape[0]):
         nb, ne = BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER]
         columns.append(np.zeros((ne, nb + m + 1)))
         responses.append(np.zeros((ne, nb + m + 1)))
         rows.append(np.zeros((nb + m, ne)))
         update.append(np.zeros((nb + m, nb + m + 1)))
-    return np.zeros((nf + m, nf + m)), np.zeros(nf + m), border, columns, responses, rows, update
+        right.append(np.zeros(ne))
+    return np.zeros((nf + m, nf + m)), np.zeros(nf + m), border, columns, responses, rows, update, right
 
 
 @kernel
@@ -108,7 +110,7 @@ def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, scale, work, dx, dq):
     scaled by ``scale``). A body's elastic unknowns e couple to its own frame unknowns b and to
     the multipliers m only, so eliminating them subtracts [J_be; C_Q,e] T E^-1 [J_eb, C_Q,e^T]
     from the (b, m) rows and columns. ``work``: bordered_work(BI, m)."""
-    A, rhs, border, columns, responses, rows, update = work
+    A, rhs, border, columns, responses, rows, update, right = work
     nb, n, m, nf = BI.shape[0], C_Q.shape[1], C_Q.shape[0], border.size
     A[:] = 0.0
     for i in range(nf):
@@ -141,9 +143,9 @@ def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, scale, work, dx, dq):
         e0, e1 = BI[b, START] + BI[b, BORDER], BI[b, START] + BI[b, SIZE]
         _back_substitute(responses[b], rhs, b0, b1, nf, dq[e0:e1])  # dq_e = -T E^-1 [...][dx_b; dx_m; 1]
         if BI[b, CONVOLUTION]:  # dx_e = -E^-1 [...][dx_b; dx_m; 1], the right-hand side first
-            _back_substitute(columns[b], rhs, b0, b1, nf, dx[e0:e1])
+            _back_substitute(columns[b], rhs, b0, b1, nf, right[b])
             inverse = F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + (e1 - e0) ** 2].reshape((e1 - e0, e1 - e0))
-            matvec(inverse, dx[e0:e1].copy(), dx[e0:e1])
+            matvec(inverse, right[b], dx[e0:e1])
         else:
             dx[e0:e1] = dq[e0:e1]
         at = b1
