@@ -14,6 +14,7 @@ from scipy.linalg import block_diag
 from stepper import joints as joint_equations
 from stepper.blas import serial_blas
 from stepper.bodies import load_table
+from stepper.bordered_newton import frozen_size
 from stepper.history import HISTORIES, RecursiveHistory, first_sample, samples_held
 from stepper.joints import drives, joint_table
 from stepper.newmark import Newmark
@@ -282,10 +283,9 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
         BI[i, FORCES] = len(body.forces)
         BI[i, O_BODY_FRAME], BI[i, O_FORCE_TABLE], BI[i, O_TORQUE_TABLE] = (buf.add(a) for a in (frame_flags, forces,
                                                                                               torque))
-        # the frozen block: E^-1, and for floating IBS G E^-1 below it (stepper.bordered_newton)
-        BI[i, O_INVERSE] = buf.add(np.zeros(((1 + coords.convolution) * (n - body.n_border), n - body.n_border)))
+        BI[i, CONVOLUTION] = coords.convolution
+        BI[i, O_INVERSE] = buf.add(np.zeros(frozen_size(BI, i)))  # E^-1 (and G E^-1): stepper.bordered_newton
         if coords.convolution:
-            BI[i, CONVOLUTION] = True
             BI[i, O_G], BI[i, O_GINV] = buf.add(coords.G), buf.add(coords.G_inverse)
             BI[i, G_INVERTIBLE] = coords.G_invertible
             BI[i, O_LAM], BI[i, O_KNOWN] = buf.add(coords.lam), buf.add(np.zeros(n - 3))

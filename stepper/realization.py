@@ -86,11 +86,12 @@ def modal_newmark_realization(omega, damping_ratios, shapes, dt, C_modal=None, m
     omega = np.asarray(omega, float)
     if C_modal is None:
         C_modal = np.diag(2 * np.asarray(damping_ratios, float) * omega) if damping_ratios is not None else None
-    elif _diagonal_to_roundoff(C_modal):  # Rayleigh and modal damping: Phi^T C Phi is diagonal
+    decoupled = C_modal is None or _diagonal_to_roundoff(C_modal)  # then A's blocks are diagonal
+    if decoupled and C_modal is not None:  # Rayleigh and modal damping: Phi^T C Phi is diagonal
         C_modal = np.diag(np.diag(C_modal))
     r = newmark_realization(np.eye(omega.size), np.diag(omega**2), dt, C_modal)
     modal = None
-    if C_modal is None or not np.any(C_modal - np.diag(np.diag(C_modal))):  # decoupled: A's blocks are diagonal
+    if decoupled:
         m = omega.size
         modal = ModalForm(np.array([np.diag(r.A[i:i + m, j:j + m]) for i in (0, m) for j in (0, m)]),
                           np.array([np.diag(r.B[:m]), np.diag(r.B[m:])]), shapes, shapes)
