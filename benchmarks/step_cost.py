@@ -5,8 +5,9 @@
 
 Each run is a fresh process (so its peak RSS is its own): the paper beam (0.8 s, 8000
 steps) and the slider-crank (0.5 s, 5000 steps) at dt = 1e-4 s, methods linear / ffr / ibs
-and ibs-reduced with k = 3, 5, 8, 12, 16, the IBS ones with the partitioned FFT history of the
-stored IRFs and (method/recursive) through their exact realization. "cold" is the first
+and ibs-reduced with k = 3, 5, 8, 12, 16, the IBS ones with their default history (auto: the
+computed IRFs' exact realization) and (method/partitioned) with the partitioned FFT history
+of the stored IRFs. "cold" is the first
 process on an empty numba cache, "warm" the median of three runs of the same again; "python"
 runs the same kernels uncompiled (FIBS_NO_JIT=1), over a tenth of the duration, for the ratio
 per step. Body files
@@ -15,7 +16,7 @@ other processes' load: ``run_cpu_s`` (this process's CPU time over the run, all 
 is the steadier measure of the work. Each process first runs one step, timed apart as
 ``first_call_s``: the kernels' compilation (cold) or their loading from the cache (warm), paid
 once per process; the timed run follows. Also: the paper beam's `ibs` over 1.6 s
-against 0.8 s, three runs each (the FFT history sum is O(N log N), the realization's O(N)).
+against 0.8 s, three runs each (the realization's history sum is O(N), the FFT's O(N log N)).
 
 Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per body).
 """
@@ -34,19 +35,17 @@ from irf_gen.stages import peak_rss_bytes  # noqa: E402  (VmHWM: not carried ove
 
 KS = (3, 5, 8, 12, 16)
 WARM_RUNS = 3  # warm processes per configuration; the median is reported
-EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs/recursive", "ibs-reduced", "ibs-reduced/recursive"),
-            "paper-slider-crank": ("ffr", "ibs", "ibs/recursive", "ibs-reduced", "ibs-reduced/recursive")}  # method/history
+EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs/partitioned", "ibs-reduced", "ibs-reduced/partitioned"),
+            "paper-slider-crank": ("ffr", "ibs", "ibs/partitioned", "ibs-reduced", "ibs-reduced/partitioned")}
 TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
            "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
 
 
 def child(example, method, k, duration, fraction=1.0):
     """One timed run in this process, over ``fraction`` of the body file's ``duration``; prints
-    its JSON. ``method``: a fibs method, or method/history (ibs/recursive: the full IRFs' exact
-    realization)."""
+    its JSON. ``method``: a fibs method (its default history), or method/history."""
     t0 = time.perf_counter()
-    method, _, history = method.partition("/")
-    history = history or "partitioned"
+    method, history = split(method)
     from fibs.body_sources import example_body
     from fibs.examples import EXAMPLES as SPECS
     from stepper.newmark import Newmark
@@ -71,6 +70,12 @@ def child(example, method, k, duration, fraction=1.0):
                       "unknowns_per_body": unknowns}))
 
 
+def split(method):
+    """(fibs method, history) of a configuration's name, e.g. ibs/partitioned."""
+    method, _, history = method.partition("/")
+    return method, history or "auto"
+
+
 def run_child(example, method, k, duration, env, fraction=1.0):
     cmd = [sys.executable, __file__, "--child", example, method, str(k or 0), str(duration), str(fraction)]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=ROOT)
@@ -82,7 +87,7 @@ def run_child(example, method, k, duration, env, fraction=1.0):
 def configurations(quick):
     for example, methods in EXAMPLES.items():
         for method in methods:
-            for k in (KS if method.partition("/")[0] == "ibs-reduced" else (None,)):
+            for k in (KS if split(method)[0] == "ibs-reduced" else (None,)):
                 if quick and k not in (None, 5):
                     continue
                 yield example, method, k
@@ -137,7 +142,7 @@ def main(argv=None):
     log("step_cost: body files (generated once, cached) ...")
     for example, method, k in configs:
         spec = SPECS[example]
-        example_body(spec.body, method.partition("/")[0], k, spec.dt, spec.duration).close()
+        example_body(spec.body, split(method)[0], k, spec.dt, spec.duration, history=split(method)[1]).close()
     results = []
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, MPLBACKEND="Agg")
@@ -160,8 +165,8 @@ def main(argv=None):
             results.append(r)
         doubling = {}
         if not args.quick:
-            example_body("paper-beam", "ibs", None, 1e-4, 1.6).close()
-            for method in ("ibs", "ibs/recursive"):  # the FFT history (O(N log N)) and the realization (O(N))
+            example_body("paper-beam", "ibs", None, 1e-4, 1.6, history="partitioned").close()
+            for method in ("ibs", "ibs/partitioned"):  # the realization (O(N)) and the FFT history (O(N log N))
                 log(f"step_cost: paper beam {method} over 1.6 s (twice the duration), {WARM_RUNS} runs ...")
                 runs = [run_child("paper-beam", method, None, 1.6, env) for _ in range(WARM_RUNS)]
                 long = sorted(runs, key=lambda w: w["steps_s"])[WARM_RUNS // 2]

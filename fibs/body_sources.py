@@ -3,23 +3,25 @@ asks for (generated on first use, then cached). Shared by ``fibs run`` and ``fib
 import sys
 
 from stepper.body_file import read_body
+from stepper.history import AUTO
 
 
 def _log(message):
     print(message, file=sys.stderr)
 
 
-def example_body(body_name, method, k, dt, duration, body_file=None, history="partitioned", **overrides):
+def example_body(body_name, method, k, dt, duration, body_file=None, history=AUTO, **overrides):
     """The body file a method needs: the given one, or the cached preset (made on first use,
     ``overrides`` replacing its BeamSpec fields); the recursive history needs no full IRFs, and
     ffr-reduced no IRFs at all."""
     from fibs.presets import cached_body
-    from stepper.methods import coordinate_set_of
+    from stepper.methods import coordinate_set_of, history_for
 
     if body_file:
         return read_body(body_file)
     reduced = coordinate_set_of(method) == "reduction"
-    return cached_body(body_name, dt, duration, k if reduced else None, method == "ibs" and history != "recursive",
+    full_irf = method == "ibs" and history_for(method, history, "computed", None) != "recursive"
+    return cached_body(body_name, dt, duration, k if reduced else None, full_irf,
                        log=_log, reduced_irf=not reduced or method == "ibs-reduced", **overrides)
 
 

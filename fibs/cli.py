@@ -17,7 +17,7 @@ from fibs.body_sources import example_body, scene_generator
 from fibs.boundary import guarded
 from fibs.preset_checks import check_compare, check_irf_options, check_preset
 from stepper.body_file import REFERENCE_CONDITIONS, read_body, realization_group
-from stepper.history import HISTORIES
+from stepper.history import AUTO, HISTORY_CHOICES
 from stepper.limits import BASES, outside
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
@@ -288,7 +288,7 @@ def cmd_run(args):
                  args.body_file, **basis)
     body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file, args.history, **basis)
     options = {"force_scale": 1.0 if args.force_scale is None else args.force_scale} if args.example == "paper-beam" else {}
-    ex = spec.build(body, args.method, args.dt, duration, history=args.history or "partitioned", **options)
+    ex = spec.build(body, args.method, args.dt, duration, history=args.history or AUTO, **options)
     nm = Newmark(args.dt, args.beta, args.gamma)
     out = simulate(ex.problem, nm, ex.duration, ex.sensors, args.method, args.out, args.csv,
                    args.configurations if args.configurations is not None else [0.1 * i for i in range(9)],
@@ -437,8 +437,9 @@ def parser():
     run.add_argument("--gamma", type=FINITE, help="Newmark gamma (default 0.5; presets only)")
     run.add_argument("--force-scale", type=FINITE, help="multiplies the Eq. 29 pulse (paper-beam only; default 1)")
     run.add_argument("--body-file", help="use this body file instead of the cached one")
-    run.add_argument("--history", choices=list(HISTORIES), help="IBS history sum (default partitioned; presets only): "
-                     "recursive couples through the IRFs' exact realization, for any duration")
+    run.add_argument("--history", choices=HISTORY_CHOICES, help="IBS history sum (presets only; default auto: "
+                     "recursive for computed Newmark IRFs, partitioned otherwise): recursive couples through the "
+                     "IRFs' exact realization, for any duration; partitioned convolves the stored IRFs by FFT")
     run.add_argument("--configurations", type=_floats, help="times (s) at which to store deformed configurations "
                      "(default 0, 0.1, ..., 0.8, or the scene's)")
     run.add_argument("--out", required=True, type=_output, help="result file (HDF5)")

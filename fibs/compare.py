@@ -2,6 +2,8 @@
 
 Prints the paper's Table 1 (R^2 and RAAE of the tip's Y velocity and acceleration) with a
 wall-time column and a sweep over the reduction's k, writes the JSON summary and figures.
+Full IBS runs twice: ``ibs`` through the IRFs' exact realization (the default history) and
+``ibs/partitioned`` convolving the stored IRFs by FFT, the same sum at another cost.
 """
 import json
 import sys
@@ -12,6 +14,7 @@ import numpy as np
 
 from fibs.body_sources import example_body, scene_generator
 from fibs.examples import EXAMPLES
+from stepper.history import AUTO
 from stepper.metrics import r_squared, raae
 from stepper.newmark import Newmark
 from stepper.simulate import simulate
@@ -29,25 +32,27 @@ SIGNALS = {
 }
 
 
-def _run(name, method, k, dt, duration, log):
+def _run(name, method, k, dt, duration, log, history=AUTO):
     """One run of a preset or a scene file: its outcome and wall time (s), set-up included."""
     t0 = time.perf_counter()
+    label = f"{method}{'' if k is None else f' k={k}'}{'' if history == AUTO else f' ({history})'}"
     if name.endswith(".toml"):
         from stepper.scene import build, load_scene
 
-        scene = load_scene(name, scene_generator, {"method": method, "dt": dt, "duration": duration, "reduce": k})
+        scene = load_scene(name, scene_generator, {"method": method, "dt": dt, "duration": duration, "reduce": k,
+                                                   **({} if history == AUTO else {"history": history})})
         problem, sensors = build(scene)
         out = simulate(problem, scene.newmark, scene.solver["duration"], sensors, method, newton=scene.newton,
-                       configuration_times=CONFIG_TIMES, label=f"{method}{'' if k is None else f' k={k}'}")
+                       configuration_times=CONFIG_TIMES, label=label)
     else:
         spec = EXAMPLES[name]
-        body = example_body(spec.body, method, k, dt, duration)
-        ex = spec.build(body, method, dt, duration)
+        body = example_body(spec.body, method, k, dt, duration, history=history)
+        ex = spec.build(body, method, dt, duration, history=history)
         out = simulate(ex.problem, Newmark(dt), ex.duration, ex.sensors, method, configuration_times=CONFIG_TIMES,
-                       label=f"{method}{'' if k is None else f' k={k}'}")
+                       label=label)
         body.close()
     wall = time.perf_counter() - t0
-    log(f"  {method:<12}{'' if k is None else f' k={k}':<6} {wall:7.2f} s")
+    log(f"  {label:<30} {wall:7.2f} s")
     return out, wall
 
 
@@ -108,6 +113,8 @@ def compare(name, json_path, plots, dt, duration, k, sweep, log=lambda m: print(
         dt, duration = dt or spec.dt, duration or spec.duration
     log(f"{name}: dt = {dt:g} s over {duration:g} s")
     runs = {m: _run(name, m, None, dt, duration, log) for m in method_names if m != "ibs-reduced"}
+    if "ibs" in method_names:  # the stored IRFs convolved, where ibs stands their realization in for them
+        runs["ibs/partitioned"] = _run(name, "ibs", None, dt, duration, log, history="partitioned")
     for kk in (sorted(set(sweep) | {k}) if "ibs-reduced" in method_names else ()):
         runs[f"ibs-reduced/k={kk}"] = _run(name, "ibs-reduced", kk, dt, duration, log)
     ref = runs["ffr"][0]
@@ -142,7 +149,7 @@ def table_text(name, signals, methods, k) -> str:
     head = "".join(f"{'R2 ' + key:>16}{'RAAE ' + key:>16}" for key in keys)
     rows = [f"{name}: accuracy against ffr at the same dt (paper Table 1) and wall time",
             f"{'method':<20}{head}{'wall s':>9}"]
-    order = [n for n in ("ffr", "ibs", f"ibs-reduced/k={k}") if n in methods] + sorted(
+    order = [n for n in ("ffr", "ibs", "ibs/partitioned", f"ibs-reduced/k={k}") if n in methods] + sorted(
         (n for n in methods if n.startswith("ibs-reduced/") and n != f"ibs-reduced/k={k}"),
         key=lambda n: methods[n]["k"]) + [n for n in ("linear",) if n in methods]
     for method in order:

@@ -3,6 +3,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stepper.history import AUTO
 from stepper.integrator import DirectCoordinates, Problem
 from stepper.loads import PointForce, paper_pulse
 from stepper.methods import flexible_body
@@ -18,7 +19,7 @@ class Example:
 
 
 def paper_beam(body, method: str, dt: float = 1e-4, duration: float = 0.8, force_scale: float = 1.0,
-               history="partitioned") -> Example:
+               history=AUTO) -> Example:
     """Paper 4.1: the free-free beam along X, hit at its tip (x = L) in Y by Eq. 29's pulse."""
     n_steps = int(round(duration / dt))
     beam, coords = flexible_body(method, "beam", body, n_steps, history=history, dt=dt)
@@ -27,7 +28,7 @@ def paper_beam(body, method: str, dt: float = 1e-4, duration: float = 0.8, force
 
 
 def paper_slider_crank(coupler_body, method: str, dt: float = 1e-4, duration: float = 0.5,
-                       crank_rate: float = 25.0, rigid_coupler: bool = False, history="partitioned") -> Example:
+                       crank_rate: float = 25.0, rigid_coupler: bool = False, history=AUTO) -> Example:
     """Paper 4.2: rigid crank OA (0.15 m), flexible coupler AB (0.3 m), slider B on the X axis
     with the crank's mass; revolute joints at O, A, B; crank along X at 25 rad/s; no gravity."""
     from stepper.bodies import PointMass, rigid_body

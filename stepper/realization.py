@@ -41,12 +41,12 @@ class Realization:
     def shape(self) -> tuple:
         return self.C.shape[0], self.B.shape[1]
 
-    def samples(self, n: int) -> np.ndarray:
-        """H[:, :, :n] (for checks against stored IRFs)."""
+    def samples(self, n: int, start: int = 0) -> np.ndarray:
+        """H[:, :, start:start + n] (for checks against stored IRFs)."""
         H = np.zeros(self.shape + (n,))
-        X = self.B
-        for j in range(1, n):
-            H[:, :, j] = self.C @ X
+        X = np.linalg.matrix_power(self.A, start - 1) @ self.B if start else self.B
+        for j in range(max(start, 1), start + n):
+            H[:, :, j - start] = self.C @ X
             X = self.A @ X
         return H
 

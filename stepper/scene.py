@@ -21,7 +21,7 @@ from stepper.damping import describe
 from stepper.integrator import DirectCoordinates, NewtonSettings, Problem, consistent_initial_state
 from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
 from stepper.loads import PointForce, Torque
-from stepper.methods import coordinate_set_of, flexible_body
+from stepper.methods import coordinate_set_of, flexible_body, history_for
 from stepper.newmark import Newmark
 from stepper.preflight import SPREAD_LIMIT, dependent_joint, initial_coordinates, mass_spread, singular_body
 from stepper.limits import STATIC_MODES_MAX, reduced_coordinates
@@ -173,11 +173,9 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
 def _open_body_file(scene: Scene, i, b, generate_body):
     where, solver = f"bodies[{i}]", scene.solver
     method = scene.solver["method"]
-    # the recursive history of computed IRFs couples through their exact realization (M_ff, K_ff)
-    needs_irf = ("elasticity" in scene.effects and method.startswith("ibs")
-                 and not (solver["history"] == "recursive" and solver["irf"] == "computed"))
     damping = b["damping"] if "damping" in scene.effects else None
     cs_name = coordinate_set_of(method)
+    needs_irf = _needs_irf(scene, None)  # a generated body's IRFs are Newmark's
     if b["generate"] is not None:
         if generate_body is None:
             raise SceneError(scene.path, f"{where}.generate", "needs the offline generator (DOLFINx)",
@@ -199,6 +197,7 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             raise SceneError(scene.path, f"{where}.body_file", str(exc), "point body_file at a valid body file") from None
         if cs_name == "reduction":
             _check_file_reduction(scene, where, body)
+        needs_irf = _needs_irf(scene, body.sets[cs_name].irf if cs_name in body.sets else None)
     recursive = solver["history"] == "recursive"  # through a realization: no IRF in memory, any duration
     if needs_irf and not recursive and cs_name in body.sets:
         n = body.sets[cs_name].n
@@ -206,35 +205,49 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         check_memory(scene.path, "solver.duration", scene.memory, f"the run with the IBS history of {where} ({n} x "
                      f"{n} IRFs over {solver['steps']} steps)", "shorten solver.duration, lengthen solver.dt, or use "
                      "ibs-reduced with fewer stations")
-    if needs_irf:
-        if cs_name not in body.sets or body.sets[cs_name].irf is None:
-            raise SceneError(scene.path, f"{where}.body_file", f"{body.path} has no IRFs for the {cs_name} coordinates "
-                             f"that method {method!r} needs", "regenerate it with `fibs irf` (with --reduce K for "
-                             "*-reduced), or choose method = \"ffr\"")
-        irf = body.sets[cs_name].irf
-        if solver["irf"] == "measured":
-            try:
-                irf = measured_irf(body, cs_name)
-            except BodyFileError as exc:
-                raise SceneError(scene.path, f"{where}.measured", str(exc), "give the body a [bodies.measured] "
-                                 "table (generated bodies) or a body file made with `fibs irf --measured`") from None
-        if abs(irf.dt - solver["dt"]) > 1e-12 * solver["dt"]:
-            raise SceneError(scene.path, "solver.dt", f"is {solver['dt']} s but the IRFs of {body.path} have "
-                             f"dt = {irf.dt} s", f"set solver.dt = {irf.dt} or regenerate with `fibs irf --dt {solver['dt']}`")
-        if solver["irf"] == "measured" and recursive:
-            try:
-                identified_realization(body, cs_name)
-            except BodyFileError as exc:
-                raise SceneError(scene.path, f"{where}.measured", str(exc), "give bodies.measured.identify_order "
-                                 "(generated bodies) or run `fibs identify` on the body file") from None
-        elif irf.H.shape[2] < int(round(solver["duration"] / solver["dt"])) + 1:
-            raise SceneError(scene.path, "solver.duration", f"is {solver['duration']} s but the IRFs of {body.path} "
-                             f"cover {(irf.H.shape[2] - 1) * irf.dt:g} s", "shorten the run or regenerate with a "
-                             "longer `fibs irf --duration`")
-        if solver["irf"] == "computed" and str(irf.attrs.get("damping", "none")) != describe(damping):
-            raise SceneError(scene.path, f"{where}.damping", f"is {describe(damping)} but the IRFs of {body.path} were "
-                             f"made with {irf.attrs.get('damping', 'none')}", "generate the IRFs with the scene's damping")
+    stored = body.sets[cs_name].irf if cs_name in body.sets else None
+    # IRFs convolved, or stored ones their exact realization stands in for (checked against them)
+    stands_in = (not needs_irf and stored is not None and solver["irf"] == "computed" and method.startswith("ibs")
+                 and "elasticity" in scene.effects)
+    if needs_irf and stored is None:
+        raise SceneError(scene.path, f"{where}.body_file", f"{body.path} has no IRFs for the {cs_name} coordinates "
+                         f"that method {method!r} needs", "regenerate it with `fibs irf` (with --reduce K for "
+                         "*-reduced), or choose method = \"ffr\"")
+    if not (needs_irf or stands_in):
+        return body
+    irf = stored
+    if solver["irf"] == "measured":
+        try:
+            irf = measured_irf(body, cs_name)
+        except BodyFileError as exc:
+            raise SceneError(scene.path, f"{where}.measured", str(exc), "give the body a [bodies.measured] "
+                             "table (generated bodies) or a body file made with `fibs irf --measured`") from None
+    if abs(irf.dt - solver["dt"]) > 1e-12 * solver["dt"]:
+        raise SceneError(scene.path, "solver.dt", f"is {solver['dt']} s but the IRFs of {body.path} have "
+                         f"dt = {irf.dt} s", f"set solver.dt = {irf.dt} or regenerate with `fibs irf --dt {solver['dt']}`")
+    if solver["irf"] == "measured" and recursive:
+        try:
+            identified_realization(body, cs_name)
+        except BodyFileError as exc:
+            raise SceneError(scene.path, f"{where}.measured", str(exc), "give bodies.measured.identify_order "
+                             "(generated bodies) or run `fibs identify` on the body file") from None
+    elif needs_irf and irf.H.shape[2] < int(round(solver["duration"] / solver["dt"])) + 1:
+        raise SceneError(scene.path, "solver.duration", f"is {solver['duration']} s but the IRFs of {body.path} "
+                         f"cover {(irf.H.shape[2] - 1) * irf.dt:g} s", "shorten the run or regenerate with a "
+                         "longer `fibs irf --duration`")
+    if solver["irf"] == "computed" and str(irf.attrs.get("damping", "none")) != describe(damping):
+        raise SceneError(scene.path, f"{where}.damping", f"is {describe(damping)} but the IRFs of {body.path} were "
+                         f"made with {irf.attrs.get('damping', 'none')}", "generate the IRFs with the scene's damping")
     return body
+
+
+def _needs_irf(scene: Scene, irf) -> bool:
+    """Whether a flexible body's IRFs are read: not for the recursive history of computed IRFs,
+    which couples through their exact realization (M_ff, K_ff); ``irf`` as history_for's."""
+    solver, method = scene.solver, scene.solver["method"]
+    history = history_for(method, solver["history"], solver["irf"], irf)
+    return ("elasticity" in scene.effects and method.startswith("ibs")
+            and not (history == "recursive" and solver["irf"] == "computed"))
 
 
 def _body_points(scene):

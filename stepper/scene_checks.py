@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from stepper.body_file import MODELS, REFERENCE_CONDITIONS
-from stepper.history import HISTORIES
+from stepper.history import HISTORY_CHOICES
 from stepper.limits import BASES, rod_problem, size_problem
 from stepper.methods import METHODS
 from stepper.newmark import parameter_problem
@@ -66,7 +66,7 @@ def finite_over_run(path, where, f, params, solver):
 
 
 def check_solver(path, solver):
-    for key, choices in (("method", METHODS), ("irf", ("computed", "measured")), ("history", tuple(HISTORIES))):
+    for key, choices in (("method", METHODS), ("irf", ("computed", "measured")), ("history", HISTORY_CHOICES)):
         if solver[key] not in choices:
             raise SceneError(path, f"solver.{key}", f"is {solver[key]!r}", f"use one of: {', '.join(choices)}")
     positive(path, "solver.dt", solver["dt"])

@@ -72,6 +72,7 @@ def _assert_reproduces(realization, H, rng):
     # n powers of A: n ulps times the condition number of A's eigenvectors (the [q, q'] state is unbalanced)
     roundoff = n * np.finfo(float).eps * np.linalg.cond(np.linalg.eig(realization.A)[1]) * np.abs(H).max()
     assert np.abs(realization.samples(n) - H).max() <= roundoff
+    assert np.abs(realization.samples(8, n - 8) - H[:, :, n - 8:]).max() <= roundoff  # through A^(n-9)
     direct, recursive = DirectHistory(H, n - 1), RecursiveHistory(realization)
     for _ in range(n - 1):
         assert np.abs(direct.history() - recursive.history()).max() <= 1e-12 * (1 + np.abs(direct.history()).max())

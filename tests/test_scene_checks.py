@@ -232,7 +232,8 @@ def test_the_ibs_history_that_cannot_fit_is_refused(monkeypatch):
     import stepper.resources as resources
 
     monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 70_000)  # the recorder (66 kB) fits
-    message = refused(stored_body_scene(), "solver.duration", "IBS history of bodies[0]", "7 x 7 IRFs")
+    message = refused(stored_body_scene(history="partitioned"), "solver.duration", "IBS history of bodies[0]",
+                      "7 x 7 IRFs")
     records = resources.recorder_bytes(100, 1, 0, 0)
     assert f"{(records + 7 * 7 * 100 * 8) / 1000:.3g} kB" in message  # the records and the history
 

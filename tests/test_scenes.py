@@ -124,8 +124,10 @@ def test_coriolis_and_centrifugal_matter_when_it_turns():
 
 
 def test_without_elasticity_the_irfs_are_never_read(tmp_path):
-    """A body file whose IRFs are NaN still runs rigidly; the same file fails with elasticity."""
-    scene = parse_scene(beam_scene("ibs", ALL, duration=0.1), tmp_path / "s.toml", generator)
+    """A body file whose IRFs are NaN still runs rigidly; the same file fails with elasticity,
+    convolved or (the default history) stood in for by their exact realization."""
+    convolved = {"solver": {"method": "ibs", "dt": 1e-4, "duration": 0.1, "history": "partitioned"}}
+    scene = parse_scene(beam_scene("ibs", ALL, duration=0.1, extra=convolved), tmp_path / "s.toml", generator)
     good = scene.body_files["beam"].path
     bad = tmp_path / "nan-irf.h5"
     shutil.copy(good, bad)
@@ -142,10 +144,47 @@ def test_without_elasticity_the_irfs_are_never_read(tmp_path):
     raw_rigid["bodies"][0] = {"name": "beam", "kind": "rigid", "mass": m, "inertia": I_cm, "centre": [0.5, 0.0]}
     reference = run_raw(raw_rigid, tmp_path / "s.toml")
     assert np.max(np.abs(tip(rigid) - tip(reference))) < 1e-10
-    raw_flex = beam_scene("ibs", ALL, duration=0.1)
-    raw_flex["bodies"][0] = raw["bodies"][0]
-    with pytest.raises(BodyFileError, match="NaN"):
-        run_raw(raw_flex, tmp_path / "s.toml")
+    for history in ("partitioned", "auto"):
+        raw_flex = beam_scene("ibs", ALL, duration=0.1, extra={"solver": {**convolved["solver"], "history": history}})
+        raw_flex["bodies"][0] = raw["bodies"][0]
+        with pytest.raises(BodyFileError, match="NaN"):
+            run_raw(raw_flex, tmp_path / "s.toml")
+
+
+def test_the_default_history_stands_the_realization_in_only_for_the_irf_it_is(tmp_path):
+    """history auto couples stored computed Newmark IRFs through their exact realization, after
+    reading windows of them: the run is the FFT convolution's to round-off. A stored IRF that
+    is not the realization's (its last lag 1e-5 of itself off, as another dt, damping or beta
+    would leave it) is refused, naming the dataset and the history that convolves it as stored,
+    which then runs. Measured and modal IRFs are convolved as they are."""
+    from types import SimpleNamespace
+
+    from stepper.methods import history_for
+
+    convolved = {"solver": {"method": "ibs", "dt": 1e-4, "duration": 0.05, "history": "partitioned"}}
+    good = parse_scene(beam_scene("ibs", ALL, duration=0.05, extra=convolved), tmp_path / "s.toml",
+                       generator).body_files["beam"].path
+    edited = tmp_path / "edited-irf.h5"
+    shutil.copy(good, edited)
+    with h5py.File(edited, "r+") as f:
+        f["irf/H"][:, :, -1] *= 1 + 1e-5
+    seal(edited)
+
+    def run(file, history):
+        raw = beam_scene("ibs", ALL, duration=0.05, extra={"solver": {**convolved["solver"], "history": history}})
+        raw["bodies"][0] = {"name": "beam", "kind": "flexible", "body_file": str(file)}
+        scene = parse_scene(copy.deepcopy(raw), tmp_path / "s.toml", generator)
+        problem, sensors = build(scene)
+        assert problem.coordinates[0].kind == ("recursive" if history == "auto" else history)
+        return simulate(problem, scene.newmark, 0.05, sensors, "ibs", show_progress=False, configuration_times=(0.0,))
+
+    auto, fft = tip(run(good, "auto"), "velocity"), tip(run(good, "partitioned"), "velocity")
+    assert np.abs(auto - fft).max() <= 1e-9 * np.abs(fft).max()
+    with pytest.raises(BodyFileError, match=r"dataset /irf/H: is not the exact Newmark realization.*partitioned"):
+        run(edited, "auto")
+    run(edited, "partitioned")
+    for source, made in (("measured", "newmark"), ("computed", "modal")):
+        assert history_for("ibs", "auto", source, SimpleNamespace(method=made)) == "partitioned"
 
 
 def test_gravity_switch():
@@ -314,19 +353,24 @@ def test_bad_input_names_file_key_and_fix(tmp_path, edit, key):
 
 
 def test_dt_must_match_the_irfs(tmp_path):
-    scene = parse_scene(beam_scene("ibs", ALL, duration=0.05), tmp_path / "s.toml", generator)
-    text = f"""
+    """Convolved, or stood in for by their exact realization (history auto), stored IRFs are
+    the run's: at another dt they are refused."""
+    made = {"solver": {"method": "ibs", "dt": 1e-4, "duration": 0.05, "history": "partitioned"}}
+    scene = parse_scene(beam_scene("ibs", ALL, duration=0.05, extra=made), tmp_path / "s.toml", generator)
+    for history in ("partitioned", "auto"):
+        text = f"""
 [solver]
 method = "ibs"
 dt = 2e-4
 duration = 0.05
+history = "{history}"
 [[bodies]]
 name = "beam"
 kind = "flexible"
 body_file = "{scene.body_files['beam'].path}"
 """
-    message = _bad(tmp_path, text, "solver.dt")
-    assert "0.0001" in message
+        message = _bad(tmp_path, text, "solver.dt")
+        assert "0.0001" in message
 
 
 VALID = tomllib.loads(MINIMAL)

@@ -11,6 +11,10 @@ O(N log N) work. ``RecursiveHistory`` evaluates it from a state-space realizatio
 IRF (stepper.realization): O(order x inputs) per step, O(modes x (inputs + outputs)) for one
 in decoupled modes, no IRF in memory, runs of any length.
 
+``auto``, the default of scenes and presets, is stepper.methods.history_for's choice: the
+IRFs' exact realization where they are computed by Newmark's rule (checked against the stored
+IRF), the stored IRF's partitioned sum where they are not (measured, modal).
+
 Each history is one module here, made as ``HISTORIES[name](kernel, capacity)`` (an IRF
 H[n_out, n_in, n_t], or a Realization for ``recursive``), and offers ``push(mu)`` and
 ``history()``. The step loop (stepper.step_kernel) evaluates the same compiled sums,
@@ -25,6 +29,8 @@ from stepper.history.recursive import RecursiveHistory
 from stepper.realization import Realization
 
 HISTORIES = {"partitioned": PartitionedHistory, "direct": DirectHistory, "recursive": RecursiveHistory}
+AUTO = "auto"
+HISTORY_CHOICES = (AUTO, *HISTORIES)
 
 
 def first_sample(kernel) -> np.ndarray:
