@@ -61,12 +61,14 @@ def write_log(argv, exc) -> Path | None:
 
 def guarded(func, args, argv) -> int:
     """Run ``func(args)``; map every way out to an exit code and at most one stderr line."""
+    from stepper.compiled import quiet_compile_hints
     from stepper.integrator import NewtonFailure
     from stepper.simulate import Interrupted
 
     try:
         with terminate_as_exception(), warnings.catch_warnings():
             warnings.simplefilter("default")
+            quiet_compile_hints()
             warnings.showwarning = _one_line_warning  # restored on leaving catch_warnings
             func(args)
         return 0

@@ -16,6 +16,7 @@ import hashlib
 import os
 import shutil
 import time
+import warnings
 from pathlib import Path
 
 try:
@@ -73,6 +74,16 @@ def _versioned_cache_dir() -> Path:
 
 if ENABLED and not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = str(_versioned_cache_dir())
+
+
+def quiet_compile_hints() -> None:
+    """Hide numba's hints on array layouts met while compiling (once per machine): they are for
+    the kernels' authors, and a run's user can do nothing about them."""
+    if ENABLED:
+        warnings.filterwarnings("ignore", category=numba.NumbaPerformanceWarning)
+
+
+quiet_compile_hints()
 
 
 def kernel(function):
