@@ -76,7 +76,8 @@ def make_body_file(tmp_path_factory):
     def make(name, spec, dt, duration, reduce_k=None, irf_sets=("full", "reduction")):
         path = tmp_path_factory.mktemp("bodies") / f"{name}.h5"
         body = build_body(build_fe_model(spec), spec.reference_conditions, IRFSettings(dt=dt, duration=duration),
-                          reduce_k=reduce_k, irf_sets=irf_sets)
+                          reduce_k=reduce_k, irf_sets=irf_sets, basis=spec.basis,
+                          static_correction=spec.static_correction)
         write_body_file(path, body)
         return read_body(path)
 

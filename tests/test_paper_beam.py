@@ -63,6 +63,20 @@ def test_recursive_ibs_reproduces_ffr_beyond_the_stored_irf(beam_full):
         _run(beam_full, "ibs", 1e-4, 0.2)  # the stored IRFs alone cannot
 
 
+def test_a_long_run_through_the_default_history_keeps_the_acceleration_of_ffr(make_body_file):
+    """A hard case for Eq. 19's rate recursion, which recovers the elastic acceleration from the
+    convolved q and carries any round-off of q forward at the Nyquist frequency: 16,000 steps of
+    the beam clamped at its frame in 8 modes. Through the exact realization (the default history)
+    ibs-reduced keeps the acceleration of ffr-reduced on the same model; convolving the stored
+    IRFs, whose sum over all past steps cancels many terms, left R²(A) 0.72 here (0.978 for the
+    same model's body file in the fronts, docs/accuracy.md): round-off, grown."""
+    spec = dataclasses.replace(PAPER_BEAM, reference_conditions="clamped", basis="modal")
+    body = make_body_file("beam_clamped_modal8", spec, 5e-5, 0.8, reduce_k=8, irf_sets=("reduction",))
+    ffr, ibs = _run(body, "ffr-reduced", 5e-5, 0.8), _run(body, "ibs-reduced", 5e-5, 0.8, history="auto")
+    assert r_squared(_tip(ffr, "velocity"), _tip(ibs, "velocity")) >= 1 - 1e-10  # 1 - 1e-15 measured
+    assert r_squared(_tip(ffr, "acceleration"), _tip(ibs, "acceleration")) >= 1 - 1e-5  # 1 - 1.1e-6 measured
+
+
 def test_reduced_ibs_reproduces_reduced_ffr(beam_reduced):
     """The reduction is the only approximation: ibs-reduced equals ffr on the same coordinates."""
     a, b = _run(beam_reduced, "ffr-reduced", 1e-4, 0.8), _run(beam_reduced, "ibs-reduced", 1e-4, 0.8)
