@@ -279,16 +279,17 @@ def cmd_run(args):
     args.method = "ibs" if args.method is None else args.method
     args.dt = spec.dt if args.dt is None else args.dt
     args.nodes = 5 if args.nodes is None else args.nodes
+    args.history = args.history or AUTO
     args.beta, args.gamma = (0.25 if args.beta is None else args.beta), (0.5 if args.gamma is None else args.gamma)
     if args.force_scale is not None and args.example != "paper-beam":
         raise ValueError(f"argument --force-scale: applies to paper-beam only, not {args.example}. Fix: leave it out")
     duration = spec.duration if args.duration is None else args.duration
     basis = {"basis": args.basis or "lagrange", "static_correction": args.static_correction}
     check_preset(args.example, spec, args.method, args.dt, duration, args.nodes, args.beta, args.gamma,
-                 args.body_file, **basis)
+                 args.body_file, **basis, history=args.history)
     body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file, args.history, **basis)
     options = {"force_scale": 1.0 if args.force_scale is None else args.force_scale} if args.example == "paper-beam" else {}
-    ex = spec.build(body, args.method, args.dt, duration, history=args.history or AUTO, **options)
+    ex = spec.build(body, args.method, args.dt, duration, history=args.history, **options)
     nm = Newmark(args.dt, args.beta, args.gamma)
     out = simulate(ex.problem, nm, ex.duration, ex.sensors, args.method, args.out, args.csv,
                    args.configurations if args.configurations is not None else [0.1 * i for i in range(9)],

@@ -2,7 +2,8 @@
 generated or read: methods the example supports, a duration of at least one step, Newmark
 parameters, stations the model can hold, and the memory the run will need."""
 from fibs.presets import BODIES
-from stepper.methods import coordinate_set_of
+from stepper.history import AUTO
+from stepper.methods import coordinate_set_of, history_for
 from stepper.newmark import parameter_problem
 from stepper.limits import STATIC_MODES_MAX, reduced_coordinates, size_problem
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
@@ -15,7 +16,7 @@ def _refuse(option, problem, fix):
 
 
 def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body_file=None, basis="lagrange",
-                 static_correction=False):
+                 static_correction=False, history=AUTO):
     allowed = spec.methods + ("ffr-reduced",)
     if method not in allowed:
         _refuse("--method", f"{method!r} is not available for {name}", f"use one of: {', '.join(allowed)}")
@@ -33,8 +34,10 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
     # elastic coordinates (3 dofs per node, 3 held)
     n = reduced_coordinates(basis, k, STATIC_MODES_MAX * static_correction) if reduced else 3 * beam.elements
     needed = recorder_bytes(steps, PRESET_ENTITIES, PRESET_ENTITIES, PRESET_ENTITIES)
-    if method.startswith("ibs"):
-        needed += max(irf_history_bytes(n, n, steps), irf_generation_bytes(n, steps + 1))
+    if method.startswith("ibs"):  # IRFs made for the reduction always, for the full set where convolved
+        convolved = history_for(method, history, "computed", None) != "recursive"
+        needed += max(irf_history_bytes(n, n, steps) if convolved else 0,
+                      irf_generation_bytes(n, steps + 1) if convolved or reduced else 0)
     problem = too_big(needed)
     if problem:
         _refuse("--duration", f"{steps} steps of {name} {method} {problem}",
@@ -74,9 +77,10 @@ def check_compare(example, dt, duration, k, sweep):
     if example.endswith(".toml"):
         from stepper.scene import load_scene
 
-        for method, kk in [("ffr", None), ("ibs", None)] + [("ibs-reduced", s) for s in sorted({k, *sweep})]:
-            load_scene(example, None, {"method": method, "dt": dt, "duration": duration, "reduce": kk},
-                       open_bodies=False)
+        runs = [("ffr", None, AUTO), ("ibs", None, AUTO), ("ibs", None, "partitioned")]
+        for method, kk, history in runs + [("ibs-reduced", s, AUTO) for s in sorted({k, *sweep})]:
+            load_scene(example, None, {"method": method, "dt": dt, "duration": duration, "reduce": kk,
+                                       **({} if history == AUTO else {"history": history})}, open_bodies=False)
         return
     from fibs.examples import EXAMPLES
 
@@ -88,3 +92,4 @@ def check_compare(example, dt, duration, k, sweep):
     for method in spec.methods:
         for kk in sorted({k, *sweep}) if method == "ibs-reduced" else (k,):
             check_preset(example, spec, method, dt, duration, kk)
+    check_preset(example, spec, "ibs", dt, duration, k, history="partitioned")  # compare's ibs/partitioned

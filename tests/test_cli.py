@@ -38,6 +38,25 @@ def test_run_preset_with_a_body_file_and_csv(coupler_file, tmp_path):
     assert np.allclose(table["crankangular_velocity_rad_per_s"], rate)
 
 
+def test_a_preset_ibs_run_makes_no_full_irfs_for_its_default_history(tmp_path, monkeypatch):
+    """`fibs run paper-beam --method ibs` couples through the IRFs' exact realization: the body
+    file it generates holds no full IRF (0.97 GB at 0.8 s), which `--history partitioned` makes
+    and convolves; the two runs agree to round-off."""
+    monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
+    tips = []
+    for history in ([], ["--history", "partitioned"]):
+        out = tmp_path / f"r{len(tips)}.h5"
+        assert main(["run", "paper-beam", "--method", "ibs", "--duration", "0.005", "--out", str(out), *history]) == 0
+        with h5py.File(out) as f:
+            tips.append(f["sensors/tip/velocity"][:, 1])
+    held = []
+    for body in (tmp_path / "cache").glob("body-*.h5"):
+        with h5py.File(body) as f:
+            held.append("irf/H" in f)
+    assert sorted(held) == [False, True]
+    assert np.abs(tips[0] - tips[1]).max() <= 1e-9 * np.abs(tips[1]).max()
+
+
 def test_errors_are_one_line_with_a_fix(tmp_path, capsys):
     not_a_body = tmp_path / "x.h5"
     with h5py.File(not_a_body, "w") as f:

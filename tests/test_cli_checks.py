@@ -65,6 +65,21 @@ def test_runs_that_cannot_work_are_refused_up_front(argv, words, tmp_path, capsy
     assert list(tmp_path.iterdir()) == []
 
 
+def test_the_preset_memory_check_counts_what_the_history_keeps(monkeypatch):
+    """Full ibs over 8 s of the paper beam convolves 123 x 123 x 80,001 IRFs by FFT (19 GB by
+    stepper.resources' estimate of the history), and keeps 246 states through the default
+    history's exact realization: only the first is refused on an 8 GiB machine."""
+    import stepper.resources as resources
+    from fibs.examples import EXAMPLES
+    from fibs.preset_checks import check_preset
+
+    monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 8 * 2**30)
+    spec = EXAMPLES["paper-beam"]
+    check_preset("paper-beam", spec, "ibs", 1e-4, 8.0, 5)
+    with pytest.raises(ValueError, match="--duration.*GB"):
+        check_preset("paper-beam", spec, "ibs", 1e-4, 8.0, 5, history="partitioned")
+
+
 def test_scene_options_that_do_not_apply_and_scene_paths(tmp_path, capsys):
     scene = tmp_path / "s.toml"
     scene.write_text(RIGID.format(duration=0.01))
