@@ -116,7 +116,7 @@ def _check_reproduces(realization: Realization, body: Body, coordinates: str) ->
     and end (a few MB read, where the whole is 0.97 GB for the paper beam)."""
     H, _ = load_irf(body, coordinates, source="computed", in_memory=False)
     n = H.shape[2]
-    for start in sorted({1, n // 2, max(1, n - CHECKED_LAGS)}):
+    for start in sorted({s for s in (1, n // 2, n - CHECKED_LAGS) if 1 <= s < n}):  # H_0 = 0 is no lag
         stored = H[:, :, start:start + CHECKED_LAGS]
         worst, largest = np.abs(realization.samples(stored.shape[2], start) - stored).max(), np.abs(stored).max()
         if not worst <= REPRODUCED * largest:
