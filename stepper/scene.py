@@ -175,11 +175,11 @@ def _open_body_file(scene: Scene, i, b, generate_body):
     method = scene.solver["method"]
     damping = b["damping"] if "damping" in scene.effects else None
     cs_name = coordinate_set_of(method)
-    needs_irf = _needs_irf(scene, None)  # a generated body's IRFs are Newmark's
     if b["generate"] is not None:
         if generate_body is None:
             raise SceneError(scene.path, f"{where}.generate", "needs the offline generator (DOLFINx)",
                              "run the scene with `fibs run`, or give a body_file")
+        needs_irf = _needs_irf(scene, None)  # the IRFs it will get are Newmark's
         reduce_k = (solver["reduce"] or REDUCE_DEFAULT) if cs_name == "reduction" else None
         _check_generation_memory(scene, where, b["generate"], reduce_k, needs_irf)
         try:
@@ -197,7 +197,8 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             raise SceneError(scene.path, f"{where}.body_file", str(exc), "point body_file at a valid body file") from None
         if cs_name == "reduction":
             _check_file_reduction(scene, where, body)
-        needs_irf = _needs_irf(scene, body.sets[cs_name].irf if cs_name in body.sets else None)
+    stored = body.sets[cs_name].irf if cs_name in body.sets else None
+    needs_irf = _needs_irf(scene, stored)  # a generated body's: as before generating it
     recursive = solver["history"] == "recursive"  # through a realization: no IRF in memory, any duration
     if needs_irf and not recursive and cs_name in body.sets:
         n = body.sets[cs_name].n
@@ -205,7 +206,6 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         check_memory(scene.path, "solver.duration", scene.memory, f"the run with the IBS history of {where} ({n} x "
                      f"{n} IRFs over {solver['steps']} steps)", "shorten solver.duration, lengthen solver.dt, or use "
                      "ibs-reduced with fewer stations")
-    stored = body.sets[cs_name].irf if cs_name in body.sets else None
     # IRFs convolved, or stored ones their exact realization stands in for (checked against them)
     stands_in = (not needs_irf and stored is not None and solver["irf"] == "computed" and method.startswith("ibs")
                  and "elasticity" in scene.effects)
