@@ -32,6 +32,24 @@ SIGNALS = {
 }
 
 
+def compare_runs(method_names, k, sweep):
+    """The runs a comparison makes, as (name, method, k, history): each method once, full ibs
+    also with the stored IRFs by FFT, ibs-reduced at k and every size of the sweep."""
+    for method in method_names:
+        if method != "ibs-reduced":
+            yield method, method, None, AUTO
+    if "ibs" in method_names:  # the stored IRFs convolved, where ibs stands their realization in for them
+        yield "ibs/partitioned", "ibs", None, "partitioned"
+    for kk in (sorted(set(sweep) | {k}) if "ibs-reduced" in method_names else ()):
+        yield f"ibs-reduced/k={kk}", "ibs-reduced", kk, AUTO
+
+
+def solver_overrides(method, dt, duration, k, history=AUTO) -> dict:
+    """What a run changes in a scene's solver table; ``auto`` keeps the scene's own history."""
+    return {"method": method, "dt": dt, "duration": duration, "reduce": k,
+            **({} if history == AUTO else {"history": history})}
+
+
 def _run(name, method, k, dt, duration, log, history=AUTO):
     """One run of a preset or a scene file: its outcome and wall time (s), set-up included."""
     t0 = time.perf_counter()
@@ -39,8 +57,7 @@ def _run(name, method, k, dt, duration, log, history=AUTO):
     if name.endswith(".toml"):
         from stepper.scene import build, load_scene
 
-        scene = load_scene(name, scene_generator, {"method": method, "dt": dt, "duration": duration, "reduce": k,
-                                                   **({} if history == AUTO else {"history": history})})
+        scene = load_scene(name, scene_generator, solver_overrides(method, dt, duration, k, history))
         problem, sensors = build(scene)
         out = simulate(problem, scene.newmark, scene.solver["duration"], sensors, method, newton=scene.newton,
                        configuration_times=CONFIG_TIMES, label=label)
@@ -112,11 +129,8 @@ def compare(name, json_path, plots, dt, duration, k, sweep, log=lambda m: print(
         signals, method_names = SIGNALS[name], spec.methods
         dt, duration = dt or spec.dt, duration or spec.duration
     log(f"{name}: dt = {dt:g} s over {duration:g} s")
-    runs = {m: _run(name, m, None, dt, duration, log) for m in method_names if m != "ibs-reduced"}
-    if "ibs" in method_names:  # the stored IRFs convolved, where ibs stands their realization in for them
-        runs["ibs/partitioned"] = _run(name, "ibs", None, dt, duration, log, history="partitioned")
-    for kk in (sorted(set(sweep) | {k}) if "ibs-reduced" in method_names else ()):
-        runs[f"ibs-reduced/k={kk}"] = _run(name, "ibs-reduced", kk, dt, duration, log)
+    runs = {run: _run(name, method, kk, dt, duration, log, history)
+            for run, method, kk, history in compare_runs(method_names, k, sweep)}
     ref = runs["ffr"][0]
     methods = {}
     for method, (out, wall) in runs.items():

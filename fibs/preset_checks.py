@@ -1,6 +1,7 @@
 """Checks of a preset run's options (``fibs run paper-beam ...``) before any body file is
 generated or read: methods the example supports, a duration of at least one step, Newmark
 parameters, stations the model can hold, and the memory the run will need."""
+from fibs.compare import compare_runs, solver_overrides
 from fibs.presets import BODIES
 from stepper.history import AUTO
 from stepper.methods import coordinate_set_of, history_for
@@ -77,10 +78,8 @@ def check_compare(example, dt, duration, k, sweep):
     if example.endswith(".toml"):
         from stepper.scene import load_scene
 
-        runs = [("ffr", None, AUTO), ("ibs", None, AUTO), ("ibs", None, "partitioned")]
-        for method, kk, history in runs + [("ibs-reduced", s, AUTO) for s in sorted({k, *sweep})]:
-            load_scene(example, None, {"method": method, "dt": dt, "duration": duration, "reduce": kk,
-                                       **({} if history == AUTO else {"history": history})}, open_bodies=False)
+        for _, method, kk, history in compare_runs(("ffr", "ibs", "ibs-reduced"), k, sweep):
+            load_scene(example, None, solver_overrides(method, dt, duration, kk, history), open_bodies=False)
         return
     from fibs.examples import EXAMPLES
 
@@ -89,7 +88,5 @@ def check_compare(example, dt, duration, k, sweep):
     spec = EXAMPLES[example]
     dt = spec.dt if dt is None else dt
     duration = spec.duration if duration is None else duration
-    for method in spec.methods:
-        for kk in sorted({k, *sweep}) if method == "ibs-reduced" else (k,):
-            check_preset(example, spec, method, dt, duration, kk)
-    check_preset(example, spec, "ibs", dt, duration, k, history="partitioned")  # compare's ibs/partitioned
+    for _, method, kk, history in compare_runs(spec.methods, k, sweep):
+        check_preset(example, spec, method, dt, duration, k if kk is None else kk, history=history)
