@@ -69,12 +69,19 @@ def test_a_long_run_through_the_default_history_keeps_the_acceleration_of_ffr(ma
     the beam clamped at its frame in 8 modes. Through the exact realization (the default history)
     ibs-reduced keeps the acceleration of ffr-reduced on the same model; convolving the stored
     IRFs, whose sum over all past steps cancels many terms, left R²(A) 0.72 here (0.978 for the
-    same model's body file in the fronts, docs/accuracy.md): round-off, grown."""
+    same model's body file in the fronts, docs/accuracy.md): round-off, grown.
+
+    R²(A) of two paths measures their round-off, amplified: Eq. 19 turns a difference dq of the
+    coordinates (the Newton stops, the model's last digits) into 4 dq / dt^2 of acceleration and
+    carries it undamped at the Nyquist frequency over the 16,000 steps. Measured 1 - 1.1e-6 (Intel
+    Xeon), 1 - 2.6e-5 (AMD EPYC), 1 - 3.2e-5 (EPYC, the body generated with one BLAS thread),
+    1 - 4e-7 (EPYC, Newton at 1e-14 m): the bound keeps a factor 6 over the worst of these and
+    stays far from the FFT sum's 0.72."""
     spec = dataclasses.replace(PAPER_BEAM, reference_conditions="clamped", basis="modal")
     body = make_body_file("beam_clamped_modal8", spec, 5e-5, 0.8, reduce_k=8, irf_sets=("reduction",))
     ffr, ibs = _run(body, "ffr-reduced", 5e-5, 0.8), _run(body, "ibs-reduced", 5e-5, 0.8, history="auto")
-    assert r_squared(_tip(ffr, "velocity"), _tip(ibs, "velocity")) >= 1 - 1e-10  # 1 - 1e-15 measured
-    assert r_squared(_tip(ffr, "acceleration"), _tip(ibs, "acceleration")) >= 1 - 1e-5  # 1 - 1.1e-6 measured
+    assert r_squared(_tip(ffr, "velocity"), _tip(ibs, "velocity")) >= 1 - 1e-10  # 1 - 2e-14 measured
+    assert r_squared(_tip(ffr, "acceleration"), _tip(ibs, "acceleration")) >= 1 - 2e-4
 
 
 def test_reduced_ibs_reproduces_reduced_ffr(beam_reduced):

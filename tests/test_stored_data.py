@@ -40,7 +40,9 @@ print(r_squared(w[0], w[1]))
 def test_stored_reference_is_reproducible(tmp_path):
     fresh = np.loadtxt(slider_crank_rigid.write_csv(tmp_path / "ref.csv"), delimiter=",", skiprows=1)
     stored = np.loadtxt(DATA / "reference" / "slider_crank_rigid.csv", delimiter=",", skiprows=1)
-    assert stored.shape == fresh.shape and np.allclose(stored, fresh, rtol=0, atol=1e-10)
+    # solve_ivp's rtol 1e-12 per step, over the 17 rad of a second: the step sequence (and so the
+    # result's last digits) differs between CPUs, by 1.6e-10 rad/s of 25 measured (AMD EPYC)
+    assert stored.shape == fresh.shape and np.allclose(stored, fresh, rtol=1e-9, atol=1e-12)
     # and it is the physics it claims: energy J(theta) theta_dot^2 / 2 constant, slider on its track
     J = np.array([slider_crank_rigid.inertia_J(th) for th in stored[:, 1]])
     assert np.ptp(J * stored[:, 2] ** 2) / (J[0] * 25.0**2) < 1e-10
