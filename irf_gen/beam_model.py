@@ -14,17 +14,8 @@ from tempfile import TemporaryDirectory
 import numpy as np
 
 from irf_gen.fe_model import FEModel, check_rod
+from irf_gen.sections import circular
 from meshes.beam_line import beam_line_mesh
-
-
-def circular_section(radius: float) -> tuple[float, float]:
-    """Area (m^2) and second moment (m^4) of a solid circle."""
-    return np.pi * radius**2, np.pi * radius**4 / 4
-
-
-def timoshenko_shear_factor(nu: float) -> float:
-    """Shear correction factor of a solid circular section (Cowper 1966)."""
-    return 6 * (1 + nu) / (7 + 6 * nu)
 
 
 def planar_beam_model(length: float, radius: float, E: float, rho: float, nu: float = 0.3,
@@ -43,14 +34,15 @@ def planar_beam_model(length: float, radius: float, E: float, rho: float, nu: fl
         mesh_hash = hashlib.sha256(msh.read_bytes()).hexdigest()
         mesh = dc.read_msh(msh, gdim=1)[0]
 
-    A, I = circular_section(radius)
+    section = circular(radius, nu)
+    A, I = section.area, section.I_z
     V = dc.vector_space(mesh, 1, 3)
     w, dw = ufl.TrialFunction(V), ufl.TestFunction(V)
     h = ufl.CellDiameter(mesh)
     bending_shear = h**2 / (12 * E * I)
     if shear == "timoshenko":
         G = E / (2 * (1 + nu))
-        k_shear = 1 / (1 / (timoshenko_shear_factor(nu) * G * A) + bending_shear)
+        k_shear = 1 / (1 / (section.k_y * G * A) + bending_shear)
     else:
         k_shear = 1 / bending_shear
     d = lambda f: f.dx(0)  # noqa: E731 - derivative along the axis

@@ -5,9 +5,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from stepper.dof_components import COMPONENTS, ROTATION, TRANSLATION, axis_of
 from stepper.material_points import dof_table
 
-# dof components
+# dof components of the planar beam and the solid (the spatial beam's: irf_gen.spatial_beam_model)
 X, Y, Z_OR_ROTATION = 0, 1, 2
 
 
@@ -15,14 +16,17 @@ X, Y, Z_OR_ROTATION = 0, 1, 2
 class FEModel:
     """Free-free consistent mass and stiffness of one body (SI: kg, N/m, m).
 
-    The body axis runs along x from 0 to ``length``; planar motion is in the x-y plane.
+    The body axis runs along x from 0 to ``length``; planar motion is in the x-y plane. A solid
+    and a spatial beam also move out of it (six rigid modes).
     """
 
-    kind: str  # "beam" (dofs u_x, u_y, rotation about z per node) or "solid" (u_x, u_y, u_z)
+    # "beam" (planar: u_x, u_y, rotation about z per node), "solid" (u_x, u_y, u_z) or "beam3d"
+    # (u_x, u_y, u_z, rotations about x, y, z): stepper.dof_components
+    kind: str
     M: sp.csr_matrix
     K: sp.csr_matrix
     dof_node: np.ndarray  # (n,) node of each dof
-    dof_component: np.ndarray  # (n,) 0 = x, 1 = y, 2 = z translation (solid) or z rotation (beam)
+    dof_component: np.ndarray  # (n,) index into COMPONENTS[kind]
     node_coords: np.ndarray  # (n_nodes, 3) reference coordinates, m
     length: float
     material: dict = field(default_factory=dict)
@@ -41,16 +45,29 @@ class FEModel:
         return self.M.shape[0]
 
     @property
+    def components(self) -> tuple:
+        """What each dof component is: (translation or rotation, axis) (stepper.dof_components)."""
+        return COMPONENTS[self.kind]
+
+    @property
+    def translation_axis(self) -> np.ndarray:
+        """Per dof: the axis (0 = x, 1 = y, 2 = z) it translates along, -1 for a rotation dof."""
+        return np.asarray(axis_of(self.kind, TRANSLATION))[self.dof_component]
+
+    @property
+    def rotation_axis(self) -> np.ndarray:
+        """Per dof: the axis a beam's cross-section rotation dof turns about, -1 for a translation."""
+        return np.asarray(axis_of(self.kind, ROTATION))[self.dof_component]
+
+    @property
     def planar_translation(self) -> np.ndarray:
         """Mask of the in-plane translation dofs: the ones that move material points in x-y."""
-        return self.dof_component < 2
+        return np.isin(self.translation_axis, (X, Y))
 
     @property
     def rotation_z(self) -> np.ndarray:
-        """Mask of cross-section rotation dofs (beam only): they carry rotary inertia."""
-        if self.kind == "beam":
-            return self.dof_component == Z_OR_ROTATION
-        return np.zeros(self.n_dofs, dtype=bool)
+        """Mask of cross-section rotation dofs about z (beams): they carry rotary inertia."""
+        return self.rotation_axis == 2
 
     def dofs(self, nodes: np.ndarray, component: int) -> np.ndarray:
         """Dof index of ``component`` at each of ``nodes`` (vectorised: faces have 10^3 nodes)."""
@@ -75,22 +92,30 @@ class FEModel:
         return self.stiffness_action(X)
 
     def rigid_modes(self) -> np.ndarray:
-        """Rigid-body motions (n x 3 for a planar beam, n x 6 for a solid), in m per m or per rad:
-        the in-plane ones first (x, y translation, rotation about z), then a solid's out-of-plane
-        ones (z translation, rotations about x and y)."""
-        x, y, z = self.node_coords[self.dof_node].T
-        c = self.dof_component
-        about = lambda a, b, ca, cb: np.where(c == ca, -b, 0) + np.where(c == cb, a, 0)  # noqa: E731
-        if self.kind == "beam":  # u_x, u_y, section rotation psi (= the rigid rotation)
-            return np.column_stack([c == X, c == Y, about(x, y, X, Y) + (c == Z_OR_ROTATION)]).astype(float)
-        return np.column_stack([c == X, c == Y, about(x, y, X, Y), c == Z_OR_ROTATION,
-                                about(y, z, Y, Z_OR_ROTATION), about(z, x, Z_OR_ROTATION, X)]).astype(float)
+        """Rigid-body motions (n x 3 for a planar beam, n x 6 for a solid or a spatial beam), in m
+        per m or per rad: the in-plane ones first (x, y translation, rotation about z), then the
+        out-of-plane ones (z translation, rotations about x and y). A rotation about axis e moves
+        the translation dofs by e x x0 and turns the section rotation dofs about e by 1."""
+        t, r = self.translation_axis, self.rotation_axis
+        x0 = self.node_coords[self.dof_node]
+        columns = []
+        for what, axis in ((TRANSLATION, X), (TRANSLATION, Y), (ROTATION, 2), (TRANSLATION, 2), (ROTATION, X),
+                           (ROTATION, Y)):
+            if what == TRANSLATION:
+                columns.append(t == axis)
+                continue
+            e = np.eye(3)[axis]
+            moved = np.cross(e, x0)[np.arange(self.n_dofs), np.maximum(t, 0)]  # (e x x0) along each dof's axis
+            columns.append(np.where(t >= 0, moved, 0.0) + (r == axis))
+        R = np.column_stack(columns).astype(float)
+        return R[:, np.any(R != 0, axis=0)]  # a planar beam has no out-of-plane motion
 
     def reference_positions(self) -> np.ndarray:
-        """Nodal vector X0 of reference positions: x, y in translation slots, 0 elsewhere."""
+        """Nodal vector X0 of reference positions: x0 along each translation dof's axis, 0 in the
+        rotation slots (planar inertia data use its x, y slots only)."""
+        t = self.translation_axis
         X0 = np.zeros(self.n_dofs)
-        t = self.planar_translation
-        X0[t] = self.node_coords[self.dof_node[t], self.dof_component[t]]
+        X0[t >= 0] = self.node_coords[self.dof_node[t >= 0], t[t >= 0]]
         return X0
 
 

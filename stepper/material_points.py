@@ -48,8 +48,10 @@ def _rows(body: Body, basis, nodes, component) -> np.ndarray:
 
 
 def dof_table(dof_node, dof_component, n_nodes: int) -> np.ndarray:
-    """The dof index of each node's component (n_nodes x 3), -1 where the node has none: the one
-    map from the body files' (dof_node, dof_component) lists, for the stepper and irf_gen."""
-    table = np.full((n_nodes, 3), -1, dtype=np.int64)
+    """The dof index of each node's component (n_nodes x c, c = 3, or 6 for a spatial beam), -1
+    where the node has none: the one map from the body files' (dof_node, dof_component) lists,
+    for the stepper and irf_gen."""
+    width = max(3, int(np.max(dof_component, initial=-1)) + 1)
+    table = np.full((n_nodes, width), -1, dtype=np.int64)
     table[dof_node, dof_component] = np.arange(len(dof_node))
     return table

@@ -92,7 +92,7 @@ def pinned_roller_frequencies(model, count):
 
 
 def test_slender_solid_bends_like_a_beam():
-    from irf_gen.beam_model import circular_section, planar_beam_model
+    from irf_gen.beam_model import planar_beam_model
     from irf_gen.solid_model import solid_beam_model
 
     # L/r = 20. Quadratic tets on curved geometry: linear tets lock in bending and flat
@@ -103,7 +103,7 @@ def test_slender_solid_bends_like_a_beam():
     solid = solid_beam_model(L, r, E, RHO, NU, element_size=r, degree=2, order=2)
     beam = planar_beam_model(L, r, E, RHO, NU, shear="timoshenko")
 
-    A, I = circular_section(r)
+    A, I = np.pi * r**2, np.pi * r**4 / 4  # the circle's area and second moment
     f_euler_bernoulli = np.pi**2 / (2 * np.pi * L**2) * np.sqrt(E * I / (RHO * A))
     f_beam = pinned_roller_frequencies(beam, 1)[0][0]
     f_solid, lam = pinned_roller_frequencies(solid, 2)
