@@ -56,20 +56,33 @@ def stations_problem(k, nodes):
 
 
 BASES = ("lagrange", "hermite", "modal")  # the reduction bases (irf_gen.reduction)
-STATIC_MODES_MAX = 6  # a planar beam's modal static correction: unit loads in x, y and moments at both ends
+BEAM_DOFS_PER_NODE = {"beam": 3, "beam3d": 6}  # a planar and a spatial beam; as many are held
 
 
-def size_problem(basis, size, nodes):
-    """The reduction's size for ``basis`` on a planar beam with ``nodes`` nodes (3 dofs each, 3 held)."""
+def static_modes_max(model: str = "beam") -> int:
+    """A beam's modal static correction at most: a unit force or moment per dof at both ends."""
+    return 2 * BEAM_DOFS_PER_NODE[model]
+
+
+STATIC_MODES_MAX = static_modes_max("beam")  # a planar beam's: unit loads in x, y and moments at both ends
+
+
+def size_problem(basis, size, nodes, model="beam"):
+    """The reduction's size for ``basis`` on a beam with ``nodes`` nodes (3 dofs each for a planar
+    beam, 6 for a spatial one, as many held)."""
     if basis != "modal":
         return stations_problem(size, nodes)
-    held = 3 * (nodes - 1)
+    held = BEAM_DOFS_PER_NODE[model] * (nodes - 1)
     if not 1 <= size <= held:
         return "reduce", f"is {size}; the modal basis takes 1 to {held} modes of this beam", \
             f"give 1 <= modes <= {held} (or more elements)"
     return None
 
 
-def reduced_coordinates(basis: str, size: int, static_modes: int = 0) -> int:
-    """Elastic coordinates of a planar reduction: k stations or m modes (+ static modes)."""
+def reduced_coordinates(basis: str, size: int, static_modes: int = 0, model: str = "beam") -> int:
+    """Elastic coordinates of a reduction: k stations or m modes (+ static modes). The station
+    fields of a planar beam and a solid are u, v (2k - 3, 3k - 3 with Hermite's slopes), a
+    spatial beam's (``model="beam3d"``) u, v, w and the twist phi (4k - 6; Hermite 6k - 6)."""
+    if model == "beam3d":
+        return {"lagrange": 4 * size - 6, "hermite": 6 * size - 6, "modal": size + static_modes}[basis]
     return {"lagrange": 2 * size - 3, "hermite": 3 * size - 3, "modal": size + static_modes}[basis]

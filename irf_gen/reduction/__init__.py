@@ -6,11 +6,14 @@ Ritz model T^T M T, T^T K T: its IRFs make ``ibs-reduced`` agree with FFR on the
 coordinates, so its error is the basis's alone. Adding a basis is one module and a line in
 ``BASES`` (and its coordinate count in ``stepper.limits.reduced_coordinates``).
 
-- ``lagrange``: polynomials through k stations (the paper's), 2k - 3 coordinates.
+- ``lagrange``: polynomials through k stations (the paper's), 2k - 3 coordinates (a spatial
+  beam's u, v, w, phi: 4k - 6).
 - ``hermite``: piecewise cubic Hermite v (value and slope at each station, so each station
-  carries its rotation), piecewise linear u, 3k - 3 coordinates.
+  carries its rotation), piecewise linear u, 3k - 3 coordinates (a spatial beam: 6k - 6, 6 dofs
+  per station).
 - ``modal``: the lowest m constrained modes of the held structure, optionally with static
-  correction modes for unit loads at both ends.
+  correction modes for unit loads at both ends (in space, ``spatial``: forces and moments about
+  all three axes).
 """
 from irf_gen.reduction import hermite, lagrange, modal
 from irf_gen.reduction._common import Reduction
@@ -23,12 +26,13 @@ __all__ = ["BASES", "Reduction", "reduction"]
 
 
 def reduction(model, size: int, reference_conditions: str, basis: str = "lagrange",
-              static_correction: bool = False) -> Reduction:
-    """The reduction ``basis`` of ``size`` (k stations, or m modes for ``modal``)."""
+              static_correction: bool = False, spatial: bool = False) -> Reduction:
+    """The reduction ``basis`` of ``size`` (k stations, or m modes for ``modal``); ``spatial``:
+    a solid's static correction also for loads out of its plane (a spatial beam's always is)."""
     if basis not in BASES:
         raise ValueError(f"reduction: basis is {basis!r}. Fix: use one of {', '.join(BASES)}")
     if basis == "modal":
-        return modal.reduce(model, size, reference_conditions, static_correction=static_correction)
+        return modal.reduce(model, size, reference_conditions, static_correction=static_correction, spatial=spatial)
     if static_correction:
         raise ValueError(f"reduction: static_correction applies to basis 'modal', not {basis!r}. Fix: leave it out "
                          "or use basis 'modal'")

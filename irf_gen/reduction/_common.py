@@ -2,13 +2,16 @@
 fields u(x), v(x) to the nodal dofs, and the reference conditions applied to the station
 values. A solid's sections also contract by Poisson (Saint-Venant), which keeps its reduced
 axial and bending stiffness unlocked; the cross-section rotation is psi = v'(x), so bending
-cannot lock."""
+cannot lock. A spatial beam has four fields: u, v (along y), w (along z) and the twist phi,
+with the section rotations theta_z = v', theta_y = -w', theta_x = phi; w is interpolated like v
+and phi like u."""
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
+from irf_gen.spatial_beam_model import RX, RY, RZ, UX, UY, UZ
 
 
 @dataclass(frozen=True)
@@ -20,12 +23,16 @@ class Reduction:
 
 
 def section_kinematics(model: FEModel, u_shapes, v_shapes) -> np.ndarray:
-    """Map from station values [u..., v...] to all nodal dofs (n x (n_u + n_v)); ``u_shapes(x, d)``
-    and ``v_shapes(x, d)`` are the d-th derivatives of the fields' shape functions at x."""
+    """Map from station values [u..., v...] (a spatial beam: [u..., v..., w..., phi...]) to all
+    nodal dofs (n x (n_u + n_v ...)); ``u_shapes(x, d)`` and ``v_shapes(x, d)`` are the d-th
+    derivatives of the fields' shape functions at x."""
     x = model.node_coords[model.dof_node][:, 0]
     U0, U1 = (u_shapes(x, d) for d in range(2))
     V0, V1, V2 = (v_shapes(x, d) for d in range(3))
     comp = model.dof_component[:, None]
+    if model.kind == "beam3d":
+        on = lambda c, A: np.where(comp == c, A, 0.0)  # noqa: E731
+        return np.hstack([on(UX, U0), on(UY, V0) + on(RZ, V1), on(UZ, V0) - on(RY, V1), on(RX, U0)])
     if model.kind == "beam":
         u_part = np.where(comp == X, U0, np.zeros_like(U0))
         v_part = np.where(comp == Y, V0, np.where(comp == Z_OR_ROTATION, V1, np.zeros_like(V0)))
@@ -41,20 +48,28 @@ def section_kinematics(model: FEModel, u_shapes, v_shapes) -> np.ndarray:
     return np.hstack([u_part, v_part])
 
 
+def station_rigid_modes(model: FEModel) -> int:
+    """How many rigid motions the station fields reproduce (the first of model.rigid_modes()):
+    a spatial beam's all 6, the in-plane fields of a planar beam or a solid the 3 in-plane ones."""
+    return 6 if model.kind == "beam3d" else 3
+
+
 def station_constraints(model: FEModel, S: np.ndarray, reference_conditions: str) -> np.ndarray:
     """The reference conditions as constraints on the station values: C S (S the section
-    kinematics), reduced to its leading row space of dimension 3, the station fields' in-plane
-    rigid motions. A solid's out-of-plane rows vanish on the in-plane station fields but for
-    its mesh's asymmetry (1e-7 of the others at 74,000 dofs): they are dropped. The 3 kept must
-    hold the rigid motions, which the station fields reproduce exactly."""
+    kinematics), reduced to its leading row space of the dimension of the station fields' rigid
+    motions (station_rigid_modes). A solid's out-of-plane rows vanish on the in-plane station
+    fields but for its mesh's asymmetry (1e-7 of the others at 74,000 dofs): they are dropped.
+    The rows kept must hold the rigid motions, which the station fields reproduce exactly."""
+    count = station_rigid_modes(model)
     CS = reference_constraints(model, reference_conditions) @ S
     _, s, Vt = np.linalg.svd(CS, full_matrices=False)
-    held = Vt[:3]
-    rigid = np.linalg.lstsq(S, model.rigid_modes()[:, :3], rcond=None)[0]  # the in-plane ones
+    held = Vt[:count]
+    rigid = np.linalg.lstsq(S, model.rigid_modes()[:, :count], rcond=None)[0]
     rigid /= np.linalg.norm(rigid, axis=0)
-    if s.size < 3 or np.linalg.svd(held @ rigid, compute_uv=False)[-1] < 1e-6:
+    if s.size < count or np.linalg.svd(held @ rigid, compute_uv=False)[-1] < 1e-6:
         raise ValueError(f"reduction: the reference conditions {reference_conditions!r} do not hold the station "
-                         "fields' rigid motions. Fix: choose reference conditions that hold the body in its plane")
+                         "fields' rigid motions. Fix: choose reference conditions that hold the body "
+                         + ("in space" if count == 6 else "in its plane"))
     return held
 
 

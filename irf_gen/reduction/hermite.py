@@ -2,7 +2,8 @@
 piecewise cubic Hermite interpolant of its values and slopes, so each station carries the
 section rotation v' as a coordinate; the axial field u(x) is piecewise linear through its
 station values (axial modes are stiff and a linear u holds a constant axial force exactly).
-3k station values minus 3 reference conditions: 3k - 3 coordinates. The stations need not
+3k station values minus 3 reference conditions: 3k - 3 coordinates. A spatial beam's stations
+carry 6 values each (u, v, v', w, w', phi; w like v, the twist phi like u): 6k - 6. The stations need not
 be nodes: the fields are sampled at the nodes, so the basis is a Ritz subspace of the FE model."""
 import numpy as np
 

@@ -1,6 +1,6 @@
 """``lagrange`` (paper Eq. 21): the axial and transverse fields u(x), v(x) are Lagrange
 polynomials through ``k`` stations along the axis, ends included, so the reference conditions
-act on station values: 2k - 3 coordinates. Stations are Gauss-Lobatto-Chebyshev points:
+act on station values: 2k - 3 coordinates (a spatial beam's u, v, w and twist phi: 4k - 6). Stations are Gauss-Lobatto-Chebyshev points:
 equidistant ones make high degree interpolation ill-conditioned (Runge). The subspace is the
 polynomials of degree k - 1, whatever the station positions."""
 import numpy as np
