@@ -16,6 +16,8 @@ import numpy as np
 from fibs.body_sources import example_body, scene_generator
 from fibs.boundary import guarded
 from fibs.preset_checks import check_compare, check_irf_options, check_preset
+from fibs.presets import MODELS
+from irf_gen.sections import SHAPES
 from stepper.body_file import REFERENCE_CONDITIONS, read_body, realization_group
 from stepper.history import AUTO, HISTORY_CHOICES
 from stepper.limits import BASES, outside
@@ -66,7 +68,7 @@ def _floats(text):
 
 
 MESH_ONLY = ("material", "frame", "roller", "interfaces", "degree", "name")
-PRESET_ONLY = ("model", "elements")
+PRESET_ONLY = ("model", "elements", "section", "width", "height")
 
 
 def _is_geometry(text: str) -> bool:
@@ -99,6 +101,8 @@ def irf_model(args, stages):
         _only_for(args, MESH_ONLY, "a mesh body (fibs irf MESH.msh)")
         _only_for(args, ("group",), "a geometry file (fibs irf PART.step)")
         spec = BODIES[args.body]
+        if args.section or args.width or args.height:  # the spatial beam's section (fibs.presets.build_fe_model)
+            spec = dataclasses.replace(spec, section=args.section or "circular", width=args.width, height=args.height)
         check_irf_options(args, spec)
         model = build_fe_model(spec, args.model or "beam", args.elements, args.element_size, stages=stages)
         return model, args.reference_conditions or spec.reference_conditions, args.body
@@ -128,8 +132,8 @@ def cmd_irf(args):
     from irf_gen.distributed import post, world
 
     comm = world()
-    if comm.size > 1 and not (args.body.endswith(".msh") or _is_geometry(args.body)) and (args.model or "beam") == "beam":
-        raise ValueError("mpirun: applies to solids (a mesh, or --model solid); the beam model is serial. "
+    if comm.size > 1 and not (args.body.endswith(".msh") or _is_geometry(args.body)) and (args.model or "beam") != "solid":
+        raise ValueError("mpirun: applies to solids (a mesh, or --model solid); the beam models are serial. "
                          "Fix: run it without mpirun")
     if comm.rank != 0:
         sys.stdout = open(os.devnull, "w")
@@ -166,7 +170,7 @@ def _irf(args, comm):
     body = build_body(model, reference_conditions, settings, args.reduce, measured, name=name,
                       progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets,
                       modes=args.modes or SPARSE_MODES, stages=stages, basis=args.basis,
-                      static_correction=args.static_correction)
+                      static_correction=args.static_correction, spatial=args.spatial)
     with stages("write", str(args.out)):
         write_body_file(args.out, body, command=" ".join(sys.argv))
     print(info_text(args.out))
@@ -177,7 +181,7 @@ def info_text(path) -> str:
     try:
         a = body.attrs
         full = body.coordinates("full")
-        lines = [f"{path}: {a['format']} v{a['version']} ({a['units']})",
+        lines = [f"{path}: {a['format']} v{a['version']} ({a['units']}), kinematics {', '.join(body.kinematics)}",
                  f"  body {a.get('name', '(unnamed)')!r}: {a['model']} model, length {a['length']:g} m, mass {a['mass']:.6g} kg",
                  f"  material {a.get('material', '(not recorded)')}",
                  f"  reference conditions {a['reference_conditions']}; {body.dof_node.size} free-free dofs, "
@@ -208,6 +212,7 @@ def info_text(path) -> str:
                 lines.append(f"  realization identified from the {source} IRFs ({_optional(r.attrs, 'method')}): "
                              f"order {_optional(r.attrs, 'order')} from ERA of order {_optional(r.attrs, 'era_order')}, "
                              "modes (Hz) " + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:6]))
+        lines += _spatial_lines(body)
         if body.interfaces:
             lines.append("  interfaces (joints and sensors at their centroids act on the face mean): " + ", ".join(
                 f"{name} at x = {face.centroid[0]:.4g} m, {face.weights.sum():.4g} m^2"
@@ -220,6 +225,23 @@ def info_text(path) -> str:
         return "\n".join(lines)
     finally:
         body.close()
+
+
+def _spatial_lines(body) -> list:
+    """The spatial data of each coordinate set (version 3): its datasets and the rigid inertia."""
+    from stepper.dof_components import describe_components
+
+    if "spatial" not in body.kinematics:
+        return []
+    lines = [f"  dofs per node: {describe_components(body.kind)}"]
+    for cs in body.sets.values():
+        d = cs.spatial
+        J = np.diag(d.inertia_tensor(np.zeros(cs.n)))
+        stored = ", ".join(f"{k} {np.shape(getattr(d, k))}" for k in ("I1", "X0", "S_bar", "s", "S", "J_rot", "C_rot")
+                           if getattr(d, k) is not None)
+        lines.append(f"  spatial inertia ({cs.name}): {stored}; rigid J about the frame origin (kg m^2) "
+                     + ", ".join(f"{v:.4g}" for v in J))
+    return lines
 
 
 def _optional(attrs, key) -> str:
@@ -394,7 +416,14 @@ def parser():
     irf.add_argument("--method", choices=["newmark", "modal"], default="newmark")
     irf.add_argument("--damping", type=_checked(low=0.0, high=1.0, open_high=True), default=0.0, help="modal damping ratio of every mode")
     irf.add_argument("--elements", type=COUNT, help="beam elements (default 41; presets)")
-    irf.add_argument("--model", choices=["beam", "solid"], help="presets: the beam (default) or the solid model")
+    irf.add_argument("--model", choices=MODELS, help="presets: the planar beam (default), the solid model or the "
+                     "spatial beam beam3d (6 dofs per node; spatial kinematics only)")
+    irf.add_argument("--section", choices=SHAPES, help="beam3d: the section, circular (the preset's radius, default) or "
+                     "rectangular (--width, --height)")
+    irf.add_argument("--width", type=POSITIVE, help="beam3d, rectangular section: width along y, m")
+    irf.add_argument("--height", type=POSITIVE, help="beam3d, rectangular section: height along z, m")
+    irf.add_argument("--spatial", action="store_true", default=None, help="solids: also write the spatial inertia data "
+                     "(body file version 3, planar and spatial kinematics); beam3d always has them")
     irf.add_argument("--element-size", type=POSITIVE, help="solid mesh size, m (presets: default the radius; "
                      "a geometry file: required)")
     irf.add_argument("--group", action="append", metavar="NAME=SELECTOR",

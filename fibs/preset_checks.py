@@ -6,7 +6,7 @@ from fibs.presets import BODIES
 from stepper.history import AUTO
 from stepper.methods import coordinate_set_of, history_for
 from stepper.newmark import parameter_problem
-from stepper.limits import STATIC_MODES_MAX, reduced_coordinates, size_problem
+from stepper.limits import BEAM_DOFS_PER_NODE, STATIC_MODES_MAX, reduced_coordinates, size_problem, static_modes_max
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 
 PRESET_ENTITIES = 4  # bodies, sensors and joints of the presets, at most (the slider-crank)
@@ -55,18 +55,22 @@ def check_irf_options(args, spec):
     if needs_reduction and not args.reduce:
         _refuse("--reduce", "is missing, but --no-full-irf or --measured-on reduction needs the reduction",
                 "give --reduce K")
-    if spec is None or (args.model or "beam") != "beam":  # a mesh or a solid: checked as they are built
+    model = args.model or "beam"
+    if args.spatial and model == "beam":
+        _refuse("--spatial", "applies to solids (a mesh, or --model solid); the planar beam moves in its plane only",
+                "leave it out, or use the spatial beam (--model beam3d), which always has spatial data")
+    if spec is None or model == "solid":  # a mesh or a solid: checked as they are built
         return
     elements = args.elements or spec.elements
-    bad = size_problem(args.basis, args.reduce, elements + 1) if args.reduce else None
+    bad = size_problem(args.basis, args.reduce, elements + 1, model) if args.reduce else None
     if bad:
         _refuse("--reduce", bad[1], bad[2])
     samples = int(round(args.duration / args.dt)) + 1
-    n = 3 * elements  # 3 dofs per node, 3 held by the reference conditions
+    n = BEAM_DOFS_PER_NODE[model] * elements  # 3 (6) dofs per node, as many held by the reference conditions
     needed = irf_generation_bytes(n, 0 if args.no_full_irf else samples)
     if args.reduce:
-        needed += irf_generation_bytes(reduced_coordinates(args.basis, args.reduce,
-                                                           STATIC_MODES_MAX * args.static_correction), samples)
+        needed += irf_generation_bytes(reduced_coordinates(args.basis, args.reduce, static_modes_max(model)
+                                                           * args.static_correction, model), samples)
     problem = too_big(needed)
     if problem:
         _refuse("--duration", f"IRFs of {n} coordinates over {samples} samples: {problem}",

@@ -10,7 +10,8 @@ from stepper.body_file import read_body
 
 @dataclass(frozen=True)
 class BeamSpec:
-    """A straight circular rod: length (m), radius (m), E (Pa), rho (kg/m^3), nu."""
+    """A straight circular rod: length (m), radius (m), E (Pa), rho (kg/m^3), nu; as a spatial
+    beam (model beam3d) also of a rectangular ``section``, ``width`` along y by ``height`` along z (m)."""
 
     length: float
     radius: float
@@ -22,6 +23,9 @@ class BeamSpec:
     elements: int = 41
     basis: str = "lagrange"  # of the reduction (irf_gen.reduction.BASES)
     static_correction: bool = False  # modal basis: add the ends' static correction modes
+    section: str = "circular"  # of the spatial beam (irf_gen.sections.SHAPES): circular (radius) or rectangular
+    width: float | None = None  # rectangular: along y, m
+    height: float | None = None  # rectangular: along z, m
 
 
 # Paper 4.1: aluminium beam, 41 elements, 123 flexible dofs.
@@ -31,9 +35,22 @@ PAPER_COUPLER = BeamSpec(0.3, 3e-3, 200e9, 7870.0, 0.3, "euler-bernoulli")
 BODIES = {"paper-beam": PAPER_BEAM, "paper-coupler": PAPER_COUPLER}
 
 
+MODELS = ("beam", "solid", "beam3d")  # `fibs irf --model`: the planar beam, the solid, the spatial beam
+SECTION_DEFAULTS = (("section", "circular"), ("width", None), ("height", None))
+
+
 def build_fe_model(spec: BeamSpec, model: str = "beam", elements: int | None = None, element_size: float | None = None,
                    stages=None):
     """The FE model of a spec (imports DOLFINx: offline side only)."""
+    if model != "beam3d" and spec.section != "circular":
+        raise ValueError(f"section {spec.section!r}: applies to the spatial beam only. Fix: add --model beam3d, or "
+                         "leave --section out")
+    if model == "beam3d":
+        from irf_gen.sections import section
+        from irf_gen.spatial_beam_model import spatial_beam_model
+
+        shape = section(spec.section, spec.nu, spec.radius, spec.width, spec.height)
+        return spatial_beam_model(spec.length, shape, spec.E, spec.rho, spec.nu, elements or spec.elements, spec.shear)
     if model == "beam":
         from irf_gen.beam_model import planar_beam_model
 
@@ -44,7 +61,7 @@ def build_fe_model(spec: BeamSpec, model: str = "beam", elements: int | None = N
 
         return solid_beam_model(spec.length, spec.radius, spec.E, spec.rho, spec.nu,
                                 element_size or spec.radius, degree=2, order=2, stages=stages)
-    raise ValueError(f"--model must be 'beam' or 'solid', got {model!r}")
+    raise ValueError(f"--model must be one of {', '.join(MODELS)}, got {model!r}")
 
 
 def cache_dir() -> Path:
@@ -59,8 +76,9 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
     ``measured`` (MeasuredSettings fields) adds measured-style IRFs of the IRF'd coordinates;
     with ``identify_order`` also the modal realization `fibs identify` fits to them. Without
     ``reduced_irf`` the reduction gets no IRFs (ffr-reduced needs none)."""
-    # the basis joined the spec later: Lagrange bodies keep the cache key they had before
-    shape = {k: v for k, v in spec.items() if (k, v) not in (("basis", "lagrange"), ("static_correction", False))}
+    # the basis and the section joined the spec later: bodies of their defaults keep the cache key they had before
+    shape = {k: v for k, v in spec.items()
+             if (k, v) not in (("basis", "lagrange"), ("static_correction", False)) + SECTION_DEFAULTS}
     key = {"spec": shape, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping}
     if not reduced_irf:
         key["reduced_irf"] = False

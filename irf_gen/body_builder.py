@@ -13,9 +13,12 @@ from irf_gen.inertia import floating_frame_inertia
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
 from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints, unheld_rigid_modes
+from irf_gen.spatial_inertia import spatial_inertia
 from irf_gen.sparse_set import SPARSE_MODES, sparse_coordinate_set
 from irf_gen.stages import Stages
-from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, VERSION
+from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, SPARSE_SET_VERSION
+from stepper.dof_components import COMPONENTS, describe_components
+from stepper.spatial_data import KINEMATICS, PLANAR, SPATIAL, SPATIAL_GROUP, SPATIAL_VERSION, kinematics_text
 from stepper.damping import damping_matrix, describe
 from stepper.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
 
@@ -83,9 +86,12 @@ def _dense(A) -> np.ndarray:
     return A.toarray() if sp.issparse(A) else np.asarray(A)
 
 
-def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None) -> dict:
-    """Everything the stepper needs for one basis of elastic coordinates, dense (small sets)."""
+def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None, spatial: bool = False) -> dict:
+    """Everything the stepper needs for one basis of elastic coordinates, dense (small sets);
+    with ``spatial`` also its spatial inertia data."""
     data = floating_frame_inertia(model, basis)
+    if spatial:
+        data[SPATIAL_GROUP] = spatial_inertia(model, basis)
     for key in SQUARE_KEYS:
         data[key] = _dense(data[key])
     w, _ = normal_modes(data["M_ff"], data["K_ff"])
@@ -121,16 +127,35 @@ def held_basis(model: FEModel, reference_conditions: str) -> sp.csr_matrix:
     return constrained_basis(C)
 
 
+def body_kinematics(model: FEModel, spatial: bool | None) -> tuple:
+    """What the body file will serve: a planar beam planar, a spatial beam spatial, a solid planar
+    and, with ``spatial``, spatial too (default: what the model can serve without asking)."""
+    can = KINEMATICS[model.kind]
+    if spatial is None:
+        spatial = can == (SPATIAL,)
+    if spatial and SPATIAL not in can:
+        raise ValueError(f"spatial data: a planar {model.kind} model moves in its plane only. Fix: leave --spatial "
+                         "out, or use the spatial beam (--model beam3d)")
+    if not spatial and PLANAR not in can:
+        raise ValueError(f"spatial data: the {model.kind} model serves spatial kinematics only. Fix: leave "
+                         "spatial=False out")
+    return tuple(k for k in can if k == PLANAR or spatial)
+
+
 def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | None = IRFSettings(),
                reduce_k: int | None = None, measured: MeasuredSettings | None = None,
                name: str = "body", progress=None, irf_sets=("full", "reduction"), algebra: str | None = None,
-               modes: int = SPARSE_MODES, stages=None, basis: str = "lagrange", static_correction: bool = False) -> dict:
+               modes: int = SPARSE_MODES, stages=None, basis: str = "lagrange", static_correction: bool = False,
+               spatial: bool | None = None) -> dict:
     """All data of a body file. ``irf_sets`` names the coordinate sets that get IRFs (the
     full set's are large: 123 x 123 x 8001 doubles for the paper's beam). ``reduce_k`` is the
     size of the reduction ``basis`` (irf_gen.reduction): k stations, or modes for ``modal``. ``algebra``:
     ``"dense"`` or ``"sparse"`` for the full set (default by size, ``choose_algebra``); a
-    sparse full set keeps its lowest ``modes`` frequencies and no IRFs."""
+    sparse full set keeps its lowest ``modes`` frequencies and no IRFs. ``spatial``: add the
+    spatial inertia data (``body_kinematics``: a spatial beam always has them, a solid on request)."""
     stages = stages or Stages(stream=False)
+    kinematics = body_kinematics(model, spatial)
+    spatial = SPATIAL in kinematics
     algebra = choose_algebra(model, algebra)
     if algebra == "sparse" and irf is not None and "full" in irf_sets:
         raise ValueError(f"the full set of this {model.n_dofs}-dof {model.kind} is sparse: its IRFs would be "
@@ -143,15 +168,18 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
         held = held_basis(model, reference_conditions)
     if algebra == "sparse":
         full = sparse_coordinate_set(model, held, reference_conditions, modes, stages)
+        if spatial:
+            with stages("spatial inertia", f"{held.shape[1]} coordinates, sparse products"):
+                full[SPATIAL_GROUP] = spatial_inertia(model, held, square=False)
     else:
         with stages("full set", f"{held.shape[1]} coordinates, dense"):
-            full = coordinate_set(model, held, irf if "full" in irf_sets else None, progress=progress)
+            full = coordinate_set(model, held, irf if "full" in irf_sets else None, progress=progress, spatial=spatial)
     body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full,
-            "stages": stages.records}
+            "stages": stages.records, "kinematics": kinematics}
     if reduce_k:
         with stages("reduction", f"{basis} {reduce_k}, Ritz model"):
-            red = reduction(model, reduce_k, reference_conditions, basis, static_correction)
-            body["reduction"] = coordinate_set(model, red.T, None)
+            red = reduction(model, reduce_k, reference_conditions, basis, static_correction, spatial)
+            body["reduction"] = coordinate_set(model, red.T, None, spatial=spatial)
         if irf is not None and "reduction" in irf_sets:
             cs = body["reduction"]
             with stages("IRF steps", f"{irf.n_samples - 1} steps, {cs['M_ff'].shape[0]} inputs"):
@@ -177,17 +205,22 @@ def measured_irf(body: dict, settings: MeasuredSettings, irf: IRFSettings) -> di
                               "units": "m/(N s)"}}
 
 
-def _write_set(f, prefix: str, data: dict):
+def _write_set(f, prefix: str, data: dict, kinematics: tuple):
     g = f.require_group(prefix) if prefix else f
     write_sparse(g, "basis", data["basis"])
     mats = g.create_group("matrices")
     for key in ("M_ff", "K_ff", "K_geometric"):
         if key in data:
             write_array(mats, key, data[key])
-    inertia = g.create_group("inertia")
-    for key in INERTIA_KEYS:
-        if key in data:  # a sparse full set has no S2, S3
-            write_array(inertia, key, data[key])
+    if PLANAR in kinematics:
+        inertia = g.create_group("inertia")
+        for key in INERTIA_KEYS:
+            if key in data:  # a sparse full set has no S2, S3
+                write_array(inertia, key, data[key])
+    if SPATIAL in kinematics:
+        spatial = g.create_group(SPATIAL_GROUP)
+        for key, value in data[SPATIAL_GROUP].items():  # a sparse full set has no S
+            write_array(spatial, key, value)
     write_array(g.create_group("modal"), "frequencies_hz", data["frequencies_hz"])
     if "stations" in data:
         write_array(g, "stations", data["stations"])
@@ -198,8 +231,9 @@ def _write_set(f, prefix: str, data: dict):
 def write_body_file(path, body: dict, command: str = "") -> Path:
     """Write atomically: an interrupted run leaves no file under ``path``."""
     model: FEModel = body["model"]
-    # the lowest version that describes the file: older readers keep reading dense bodies
-    version = VERSION if "M_ff" not in body["full"] else 1
+    kinematics = body.get("kinematics", (PLANAR,))
+    # the lowest version that describes the file: older readers keep reading planar dense bodies
+    version = SPATIAL_VERSION if SPATIAL in kinematics else SPARSE_SET_VERSION if "M_ff" not in body["full"] else 1
     with atomic_h5(path, libver=CHECKSUMMED_LIBVER, sealed=True) as f:
         f.attrs.update({
             "format": FORMAT, "version": version, "units": "SI", "name": body["name"], "checksums": CHECKSUMS,
@@ -209,15 +243,20 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "stages": json.dumps(body.get("stages", [])),
         })
+        if version >= SPATIAL_VERSION:
+            f.attrs.update({"kinematics": kinematics_text(kinematics), "dofs_per_node": len(model.components)})
         write_array(f.create_group("nodes"), "coordinates", model.node_coords)
         dofs = f.create_group("dofs")
         write_array(dofs, "node", model.dof_node)
         write_array(dofs, "component", model.dof_component)
-        dofs.attrs["components"] = "0 = x, 1 = y, 2 = z (solid) or cross-section rotation about z (beam)"
+        dofs.attrs["components"] = describe_components(model.kind)
+        if version >= SPATIAL_VERSION:  # what each component is (stepper.dof_components)
+            dofs.attrs["component_kind"] = [kind for kind, _ in COMPONENTS[model.kind]]
+            dofs.attrs["component_axis"] = np.array([axis for _, axis in COMPONENTS[model.kind]], dtype=np.int64)
         free = f.create_group("free")
         write_sparse(free, "M", model.M)
         write_sparse(free, "K", model.K)
-        _write_set(f, "", body["full"])
+        _write_set(f, "", body["full"], kinematics)
         if model.interfaces:
             faces = f.create_group("interfaces")
             for name, (nodes, weights) in model.interfaces.items():
@@ -225,7 +264,7 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
                 write_array(g, "nodes", np.asarray(nodes, dtype=np.int64))
                 write_array(g, "weights", np.asarray(weights, dtype=float))
         if "reduction" in body:
-            _write_set(f, "reduction", body["reduction"])
+            _write_set(f, "reduction", body["reduction"], kinematics)
             f["reduction"].attrs.update(body["reduction_attrs"])
         if "measured" in body:
             write_array(f.create_group("measured").create_group("irf"), "H", body["measured"]["H"],

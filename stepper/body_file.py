@@ -2,7 +2,8 @@
 
 A body file holds one flexible body: its free-free matrices, DOF map, and for each set of
 elastic coordinates (``full`` at the root, ``reduction`` when reduced) the constrained
-auxiliary structure's matrices, floating-frame inertia data, frequencies and IRFs.
+auxiliary structure's matrices, floating-frame inertia data (planar, spatial or both: the root
+attribute ``kinematics``, version 3; stepper.spatial_data), frequencies and IRFs.
 """
 import contextlib
 import math
@@ -14,14 +15,19 @@ import h5py
 import numpy as np
 import scipy.sparse as sp
 
+from stepper.dof_components import COMPONENTS
 from stepper.h5io import check_seal, csr_from_parts, has_checksum, read_array
 from stepper.limits import BASES, reduced_coordinates
+from stepper.spatial_data import (PLANAR, SPATIAL, SPATIAL_VERSION, SpatialInertia, check_component_meaning,
+                                  read_kinematics, read_spatial_inertia)
 
 FORMAT = "floating-ibs body"
-VERSION = 2  # 2: the full set may be sparse (no n x n datasets, lowest frequencies only)
+# 2: the full set may be sparse (no n x n datasets, lowest frequencies only); 3: spatial data
+# (root attribute kinematics, <set>/spatial_inertia, the spatial beam beam3d)
+VERSION = 3
 SPARSE_SET_VERSION = 2
 CHECKSUMS = "fletcher32"  # root attribute 'checksums' of files whose datasets all carry one
-MODELS = ("beam", "solid")
+MODELS = tuple(COMPONENTS)  # beam, solid, beam3d (version 3)
 REFERENCE_CONDITIONS = ("pinned-roller", "clamped", "mean-axis")
 IRF_METHODS = ("newmark", "modal")
 INERTIA_KEYS = ("I0", "S1", "I02", "I03", "I04", "S2", "S3")
@@ -71,19 +77,22 @@ class IRF:
 class CoordinateSet:
     """One set of elastic coordinates. A sparse set (a large solid's full set, version 2) has
     no M_ff, K_ff, S2, S3 (None) and only its lowest frequencies: it is simulated through a
-    reduction, and ``require_matrices`` says so to whoever would simulate it."""
+    reduction, and ``require_matrices`` says so to whoever would simulate it. ``inertia`` (the
+    planar data) is None in a file that serves spatial kinematics only (a spatial beam),
+    ``spatial`` None in one that serves planar kinematics only."""
 
     name: str
     basis: sp.csr_matrix  # nodal dofs = basis @ q
     M_ff: np.ndarray | None
     K_ff: np.ndarray | None
-    inertia: Inertia
+    inertia: Inertia | None
     frequencies_hz: np.ndarray
     irf: IRF | None
     stations: np.ndarray | None = None
     K_geometric: np.ndarray | None = None  # centrifugal stiffening per unit spin rate^2
     basis_name: str | None = None  # the reduction's basis (stepper.limits.BASES); None for the full set
     size: int | None = None  # the reduction's k stations, or modes for basis "modal"
+    spatial: SpatialInertia | None = None  # version 3: <set>/spatial_inertia
 
     @property
     def n(self) -> int:
@@ -131,6 +140,11 @@ class Body:
     @property
     def kind(self) -> str:
         return str(self.attrs["model"])
+
+    @property
+    def kinematics(self) -> tuple:
+        """What the file serves: ("planar",), ("spatial",) or both (root attribute, version 3)."""
+        return tuple(str(self.attrs.get("kinematics", PLANAR)).split(","))
 
     def coordinates(self, name: str) -> CoordinateSet:
         if name not in self.sets:
@@ -271,10 +285,27 @@ class _Reader:
         return IRF(H=H, dt=float(dt), method=str(method), attrs=dict(H.attrs))
 
 
-def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version) -> CoordinateSet:
+@dataclass(frozen=True)
+class _Space:
+    """What a coordinate set's reader needs to know of the body: its model and kinematics, and
+    (for the spatial data's checks) its dof components and free mass matrix."""
+
+    model: str
+    kinematics: tuple
+    dof_component: np.ndarray
+    free_M: sp.csr_matrix
+
+    def read(self, r: _Reader, prefix, basis, M_ff, mass) -> SpatialInertia | None:
+        """The set's spatial inertia data (stepper.spatial_data), in a file that serves spatial kinematics."""
+        if SPATIAL not in self.kinematics:
+            return None
+        return read_spatial_inertia(r, prefix, basis, M_ff, mass, self.model, self.dof_component, self.free_M)
+
+
+def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version, space) -> CoordinateSet:
     g = lambda key: f"{prefix}{key}"  # noqa: E731
     if not prefix and version >= SPARSE_SET_VERSION and g("matrices/M_ff") not in r.f:
-        return _read_sparse_set(r, name, n_dofs, mass)
+        return _read_sparse_set(r, name, n_dofs, mass, space)
     M_ff = r.need(g("matrices/M_ff"))
     if M_ff.ndim != 2 or M_ff.shape[0] != M_ff.shape[1] or M_ff.shape[0] < 1:
         r.fail(f"dataset {g('matrices/M_ff')}", f"has shape {M_ff.shape}, expected square")
@@ -283,18 +314,17 @@ def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version) -> Coordi
     K_ff = r.need(g("matrices/K_ff"), (n, n))
     r.positive_definite(g("matrices/K_ff"), K_ff)
     shapes = {"I0": (2,), "S1": (2, n), "I02": (), "I03": (n,), "I04": (n,), "S2": (n, n), "S3": (n, n)}
-    inertia = _read_inertia(r, prefix, shapes)
+    inertia = Inertia(mass=mass, **_read_inertia(r, prefix, shapes)) if PLANAR in space.kinematics else None
     basis = _read_basis(r, prefix, n, n_dofs)
     irf = r.irf(g("irf/H"), n, IRF_METHODS) if g("irf/H") in r.f else None
-    basis_name, size, stations = _reduction_layout(r, prefix, n, length) if prefix else (None, None, None)
+    basis_name, size, stations = _reduction_layout(r, prefix, n, length, space.model) if prefix else (None, None, None)
     K_geo = r.need(g("matrices/K_geometric"), (n, n)) if g("matrices/K_geometric") in r.f else None
-    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_geometric=K_geo,
-                         inertia=Inertia(mass=mass, **inertia),
+    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_geometric=K_geo, inertia=inertia,
                          frequencies_hz=r.need(g("modal/frequencies_hz"), (n,)), irf=irf, stations=stations,
-                         basis_name=basis_name, size=size)
+                         basis_name=basis_name, size=size, spatial=space.read(r, prefix, basis, M_ff, mass))
 
 
-def _reduction_layout(r: _Reader, prefix, n, length):
+def _reduction_layout(r: _Reader, prefix, n, length, model):
     """Basis, size and stations of the reduction: k stations on [0, length] (lagrange: n = 2k - 3,
     hermite: n = 3k - 3) or modes + static_modes = n (modal). Files older than the bases hold
     no 'basis' attribute: they are lagrange."""
@@ -312,7 +342,7 @@ def _reduction_layout(r: _Reader, prefix, n, length):
                    f"{n} coordinates")
         return basis, int(m), None
     k = attrs.get("k", None)
-    if not isinstance(k, (int, np.integer)) or k < 2 or reduced_coordinates(basis, int(k)) != n:
+    if not isinstance(k, (int, np.integer)) or k < 2 or reduced_coordinates(basis, int(k), model=model) != n:
         r.fail(f"group /{group} attribute 'k'", f"is {k!r}, not the station count of {n} coordinates of "
                f"basis {basis!r}")
     stations = r.need(f"{prefix}stations", (int(k),))
@@ -337,20 +367,23 @@ def _read_basis(r: _Reader, prefix, n, n_dofs) -> sp.csr_matrix:
     return basis
 
 
-def _read_sparse_set(r: _Reader, name, n_dofs, mass) -> CoordinateSet:
+def _read_sparse_set(r: _Reader, name, n_dofs, mass, space) -> CoordinateSet:
     """A full set without its n x n datasets (version 2): basis, inertia vectors, lowest frequencies."""
     basis = _read_basis(r, "", None, n_dofs)
     n = basis.shape[1]
     for key in ("matrices/K_ff", "inertia/S2", "inertia/S3", "irf/H"):
         if key in r.f:
             r.fail(f"dataset {key}", "is stored although matrices/M_ff is not (a sparse set has neither)")
-    inertia = _read_inertia(r, "", {"I0": (2,), "S1": (2, n), "I02": (), "I03": (n,), "I04": (n,)})
+    inertia = None
+    if PLANAR in space.kinematics:
+        inertia = Inertia(mass=mass, S2=None, S3=None,
+                          **_read_inertia(r, "", {"I0": (2,), "S1": (2, n), "I02": (), "I03": (n,), "I04": (n,)}))
     freq = r.need("modal/frequencies_hz")
     if freq.ndim != 1 or not 1 <= freq.size <= n or np.any(np.diff(freq) < 0) or freq[0] <= 0:
         r.fail("dataset modal/frequencies_hz", f"has shape {freq.shape}; a sparse set stores its lowest frequencies "
                f"(1 to {n}, ascending, > 0 Hz)")
     return CoordinateSet(name=name, basis=basis, M_ff=None, K_ff=None, irf=None, frequencies_hz=freq,
-                         inertia=Inertia(mass=mass, S2=None, S3=None, **inertia))
+                         inertia=inertia, spatial=space.read(r, "", basis, None, mass))
 
 
 def _read_interface(r: _Reader, where, node_coords) -> Interface:
@@ -401,7 +434,8 @@ def _read(r: _Reader) -> Body:
     if version < 1:
         r.fail("root attribute 'version'", f"is {version}")
     mass, length = r.attr("mass", float), r.attr("length", float)
-    r.attr("model", str, MODELS)
+    model = r.attr("model", str, MODELS)
+    kinematics = read_kinematics(r, version, model)
     r.attr("units", str, ("SI",))
     r.attr("reference_conditions", str, REFERENCE_CONDITIONS)
     node_coords = r.need("nodes/coordinates")
@@ -412,21 +446,25 @@ def _read(r: _Reader) -> Body:
         r.fail("dataset dofs/node", f"has shape {dof_node.shape}, expected (n_dofs,)")
     n_dofs = dof_node.shape[0]
     dof_component = r.need("dofs/component", (n_dofs,), integer=True)
-    for name, values, top in (("dofs/node", dof_node, node_coords.shape[0]), ("dofs/component", dof_component, 3)):
+    width = len(COMPONENTS[model])  # dof components per node
+    for name, values, top in (("dofs/node", dof_node, node_coords.shape[0]), ("dofs/component", dof_component, width)):
         if values.size and (values.min() < 0 or values.max() >= top):
             r.fail(f"dataset {name}", f"holds values outside [0, {top - 1}]")
+    if version >= SPATIAL_VERSION:
+        check_component_meaning(r, model)
     # the DOF map: every node has dofs, and each (node, component) pair is one dof
     if np.unique(dof_node).size != node_coords.shape[0]:
         r.fail("dataset dofs/node", f"gives dofs to {np.unique(dof_node).size} of the {node_coords.shape[0]} nodes "
                "in nodes/coordinates")
-    if np.unique(dof_node * 3 + dof_component).size != n_dofs:
+    if np.unique(dof_node * width + dof_component).size != n_dofs:
         r.fail("dataset dofs/component", "repeats a (node, component) pair of dofs/node")
     body = Body(path=path, attrs=dict(f.attrs), node_coords=node_coords, dof_node=dof_node,
                 dof_component=dof_component, free_M=r.need("free/M", (n_dofs, n_dofs)),
                 free_K=r.need("free/K", (n_dofs, n_dofs)), _file=f)
-    body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version)
+    space = _Space(model, kinematics, dof_component, body.free_M)
+    body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version, space)
     if "reduction" in f:
-        body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version)
+        body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version, space)
     for name in f["interfaces"] if "interfaces" in f else ():
         body.interfaces[name] = _read_interface(r, f"interfaces/{name}", node_coords)
     if "measured/irf/H" in f:

@@ -30,6 +30,7 @@ from stepper.results import PointSensor
 from stepper.scene_checks import check_body, check_joint, check_linear, check_load, check_sensor, check_solver
 from stepper.scene_schema import (BODY, INITIAL, JOINT, LOAD, OUTPUT, REDUCE_DEFAULT, SENSOR, SOLVER, TOP,
                                   VELOCITY_COORDINATE, SceneError, check_memory, in_range, table, unique_names)
+from stepper.spatial_data import PLANAR
 
 EFFECTS = ("floating_frame", "elasticity", "centrifugal", "coriolis", "geometric_stiffening", "gravity", "damping")
 
@@ -195,6 +196,10 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             body = read_body(file)
         except BodyFileError as exc:
             raise SceneError(scene.path, f"{where}.body_file", str(exc), "point body_file at a valid body file") from None
+        if PLANAR not in body.kinematics:
+            raise SceneError(scene.path, f"{where}.body_file", f"{file} serves {', '.join(body.kinematics)} kinematics "
+                             f"only (a {body.kind} model), not a planar scene", "give a planar body file (`fibs irf` "
+                             "without --model beam3d)")
         if cs_name == "reduction":
             _check_file_reduction(scene, where, body)
     stored = body.sets[cs_name].irf if cs_name in body.sets else None

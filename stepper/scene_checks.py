@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from stepper.body_file import MODELS, REFERENCE_CONDITIONS
+from stepper.body_file import REFERENCE_CONDITIONS
 from stepper.history import HISTORY_CHOICES
 from stepper.limits import BASES, rod_problem, size_problem
 from stepper.methods import METHODS
@@ -14,6 +14,7 @@ from stepper.scene_schema import (BODY_KEYS, DAMPING, DAMPING_KEYS, GENERATE, JO
                                   LOAD_KEYS, MASS_FIX, MASS_RANGE, MEASURED, MIN_CHORD, NUMBER, POINT,
                                   REDUCE_DEFAULT, REQUIRED, TEXT, SceneError, in_range, known_body,
                                   nonzero_vector, only_keys, positive, table)
+from stepper.spatial_data import PLANAR_MODELS
 from stepper.time_functions import PARAMETERS, TimeFunction
 
 
@@ -140,7 +141,7 @@ def check_body(path, where, b, given, solver):
 
 def check_generate(path, where, given, solver):
     g = table(path, where, given, GENERATE)
-    for key, choices in (("model", MODELS), ("shear", ("timoshenko", "euler-bernoulli")),
+    for key, choices in (("model", PLANAR_MODELS), ("shear", ("timoshenko", "euler-bernoulli")),
                          ("reference_conditions", REFERENCE_CONDITIONS), ("basis", BASES)):
         if g[key] not in choices:
             raise SceneError(path, f"{where}.{key}", f"is {g[key]!r}", f"use one of: {', '.join(choices)}")
