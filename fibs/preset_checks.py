@@ -55,7 +55,7 @@ def check_irf_options(args, spec):
     if needs_reduction and not args.reduce:
         _refuse("--reduce", "is missing, but --no-full-irf or --measured-on reduction needs the reduction",
                 "give --reduce K")
-    model = args.model or "beam"
+    model = "solid" if spec is None else args.model or "beam"  # a mesh is a solid
     if args.spatial and model == "beam":
         _refuse("--spatial", "applies to solids (a mesh, or --model solid); the planar beam moves in its plane only",
                 "leave it out, or use the spatial beam (--model beam3d), which always has spatial data")

@@ -7,7 +7,6 @@ import shutil
 import tomllib
 from pathlib import Path
 
-import h5py
 import numpy as np
 import pytest
 import scipy.linalg as sl
@@ -17,9 +16,9 @@ from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, writ
 from irf_gen.sections import rectangular
 from irf_gen.spatial_beam_model import spatial_beam_model
 from stepper.body_file import BodyFileError, load_irf, read_body
-from stepper.h5io import seal, write_array
 from stepper.newmark import Newmark
 from stepper.spatial_data import SPATIAL_KEYS
+from test_body_file_checks import edit, refused, replace  # an edited, resealed file; its refusal
 
 pytestmark = pytest.mark.dolfinx
 
@@ -63,27 +62,6 @@ def copy(beam_file, tmp_path):
     path = tmp_path / "edited.h5"
     shutil.copyfile(beam_file, path)
     return path
-
-
-def edit(path, change):
-    with h5py.File(path, "r+") as f:
-        change(f)
-    seal(path)
-
-
-def replace(f, name, data):
-    attrs = {k: v for k, v in f[name].attrs.items() if k != "crc32"}
-    del f[name]
-    write_array(f, name, data, **attrs)
-
-
-def refused(path, *words):
-    with pytest.raises(BodyFileError) as info:
-        read_body(path).close()
-    message = str(info.value)
-    assert message.startswith(f"{path}: ") and "Fix:" in message and "\n" not in message, message
-    for w in words:
-        assert w in message, (w, message)
 
 
 def test_a_spatial_beam_file_round_trips(beam_file, beam_body, beam3d):
@@ -240,6 +218,31 @@ def test_cli_makes_and_shows_a_spatial_beam(tmp_path, capsys):
     J = b.coordinates("full").spatial.inertia_tensor(np.zeros(b.coordinates("full").n))
     assert J[1, 1] == pytest.approx(m * 0.3**2 / 3 + 7870.0 * 0.006 * 0.003**3 / 12 * 0.3, rel=1e-12)
     b.close()
+
+
+def test_cli_writes_a_solid_mesh_s_spatial_data(tmp_path, capsys):
+    """The bundled panel (a box meshed exactly: flat faces) with --spatial: both kinematics, and
+    about the hinge face's centre (x = 0; the box spans y = +-T/2, z = +-W/2) the box's inertia
+    m diag((W^2 + T^2) / 12, L^2 / 3 + W^2 / 12, L^2 / 3 + T^2 / 12), exact to round-off."""
+    from meshes.panel import panel_mesh
+
+    L, W, T, rho = 0.2, 0.1, 0.01, 2700.0
+    mesh = panel_mesh(L, W, T, 0.01, tmp_path / "panel.msh")
+    out = tmp_path / "panel.h5"
+    assert main(["irf", str(mesh), "--material", f"E=70e9,rho={rho:g},nu=0.33", "--frame", "hinge", "--roller", "tip",
+                 "--spatial", "--reduce", "6", "--basis", "modal", "--static-correction", "--no-full-irf",
+                 "--duration", "0.001", "--out", str(out)]) == 0
+    assert "kinematics planar, spatial" in capsys.readouterr().out
+    b = read_body(out)
+    try:
+        full = b.coordinates("full")
+        assert full.sparse and full.inertia is not None and full.spatial.S is None
+        m = rho * L * W * T
+        want = m * np.diag([(W**2 + T**2) / 12, L**2 / 3 + W**2 / 12, L**2 / 3 + T**2 / 12])
+        assert np.allclose(full.spatial.inertia_tensor(np.zeros(full.n)), want, rtol=0, atol=1e-10 * want.max())
+        assert b.coordinates("reduction").n == 6 + 6  # 6 modes, 6 static corrections (forces and moments at b)
+    finally:
+        b.close()
 
 
 @pytest.mark.parametrize("args,words", [
