@@ -230,6 +230,7 @@ def info_text(path) -> str:
 def _spatial_lines(body) -> list:
     """The spatial data of each coordinate set (version 3): its datasets and the rigid inertia."""
     from stepper.dof_components import describe_components
+    from stepper.spatial_data import SPATIAL_KEYS
 
     if "spatial" not in body.kinematics:
         return []
@@ -237,8 +238,7 @@ def _spatial_lines(body) -> list:
     for cs in body.sets.values():
         d = cs.spatial
         J = np.diag(d.inertia_tensor(np.zeros(cs.n)))
-        stored = ", ".join(f"{k} {np.shape(getattr(d, k))}" for k in ("I1", "X0", "S_bar", "s", "S", "J_rot", "C_rot")
-                           if getattr(d, k) is not None)
+        stored = ", ".join(f"{k} {np.shape(getattr(d, k))}" for k in SPATIAL_KEYS[1:] if getattr(d, k) is not None)
         lines.append(f"  spatial inertia ({cs.name}): {stored}; rigid J about the frame origin (kg m^2) "
                      + ", ".join(f"{v:.4g}" for v in J))
     return lines

@@ -27,8 +27,6 @@ import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
 
-SPATIAL_KEYS = ("I1", "X0", "S_bar", "s", "S", "J_rot", "C_rot")  # with "mass": stepper.spatial_data
-
 
 def _selector(model: FEModel, axis: int) -> sp.csr_matrix:
     """(n_nodes x n) picks the translation dof along ``axis`` of each node."""

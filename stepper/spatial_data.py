@@ -2,7 +2,7 @@
 serves, and per coordinate set the spatial inertia data (``<set>/spatial_inertia/``), read and
 validated in the style of stepper.body_file. SI units: kg, m."""
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import scipy.sparse as sp
@@ -13,7 +13,6 @@ SPATIAL_VERSION = 3  # the first body-file version with spatial data and the spa
 PLANAR, SPATIAL = "planar", "spatial"
 KINEMATICS = {"beam": (PLANAR,), "solid": (PLANAR, SPATIAL), "beam3d": (SPATIAL,)}  # what each model can serve
 PLANAR_MODELS = tuple(m for m, k in KINEMATICS.items() if PLANAR in k)  # the ones a planar scene moves
-SPATIAL_KEYS = ("mass", "I1", "X0", "S_bar", "s", "S", "J_rot", "C_rot")
 SPATIAL_GROUP = "spatial_inertia"
 
 
@@ -33,13 +32,19 @@ class SpatialInertia:
     C_rot: np.ndarray  # (3, n) its coupling with the coordinates, kg m^2
 
     def inertia_tensor(self, q) -> np.ndarray:
-        """J(q) = tr(U) I - U + J_rot about the frame origin (kg m^2), U = ∫rho (x0 + u)(x0 + u)^T."""
+        """J(q) = tr(U) I - U + J_rot about the frame origin (kg m^2), U = ∫rho (x0 + u)(x0 + u)^T
+        (a sparse set, without S, has it at q = 0 only)."""
         q = np.asarray(q, float)
         U = self.X0 + np.einsum("ijk,k->ij", self.s, q)
         U = U + U.T - self.X0
         if self.S is not None:
             U = U + np.einsum("k,ijkl,l->ij", q, self.S, q)
+        elif np.any(q):
+            raise ValueError("inertia_tensor: a sparse set stores no S, so J(q) is known at q = 0 only")
         return np.trace(U) * np.eye(3) - U + self.J_rot
+
+
+SPATIAL_KEYS = tuple(f.name for f in fields(SpatialInertia))  # the datasets of <set>/spatial_inertia
 
 
 def kinematics_text(kinematics) -> str:

@@ -13,7 +13,7 @@ from irf_gen.reference_conditions import constrained_basis, reference_constraint
 from irf_gen.sections import circular, rectangular
 from irf_gen.spatial_beam_model import spatial_beam_model
 from irf_gen.spatial_inertia import spatial_inertia
-from stepper.spatial_data import SpatialInertia
+from stepper.spatial_data import SPATIAL_KEYS, SpatialInertia
 
 pytestmark = pytest.mark.dolfinx
 
@@ -39,7 +39,7 @@ def held(model, kind="pinned-roller"):
 
 
 def as_dataclass(d) -> SpatialInertia:
-    return SpatialInertia(**{k: d.get(k) for k in ("mass", "I1", "X0", "S_bar", "s", "S", "J_rot", "C_rot")})
+    return SpatialInertia(**{k: d.get(k) for k in SPATIAL_KEYS})
 
 
 def test_beam_rigid_inertia_is_analytic(beam):
