@@ -1,0 +1,1 @@
+"""Models of the bodies the stepper moves."""
