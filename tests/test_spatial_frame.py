@@ -224,12 +224,25 @@ def _stiffness(n, seed):
     return B @ B.T + n * np.eye(n), 0.1 * (lambda C: C @ C.T)(rng.standard_normal((n, n)))
 
 
+def _omitted(S, v, dv, k):
+    """The two terms newton_terms_into leaves out of J_be (module docstring), from S by einsum:
+    rows omega (3 .. 5) d(M_wf q'')/dq and d(Coriolis_w)/dq."""
+    eps = np.zeros((3, 3, 3))
+    eps[0, 1, 2] = eps[1, 2, 0] = eps[2, 0, 1] = 1.0
+    eps[0, 2, 1] = eps[2, 1, 0] = eps[1, 0, 2] = -1.0
+    omega = v[3:6]
+    Sq = np.einsum("abij,j->abi", S, v[6:])  # S[a, b] q'
+    rows = np.einsum("abc,bcij,j->ai", eps, S, dv[6:]) + k * (
+        2 * np.outer(omega, np.einsum("aai->i", Sq)) - 2 * np.einsum("a,abi->bi", omega, Sq))
+    return np.vstack([np.zeros((3, S.shape[2])), rows])
+
+
 @pytest.mark.parametrize("coupled", [False, True])
 def test_newton_matrix_is_the_residuals_derivative(body, coupled):
-    """[[J_bb, J_be], [J_eb, J_ee]] equals the derivative of the residual over x = [R, psi, q]
-    through Newmark's v = v_int + c_v x, v' = a_int + c_a x and A = A_n exp(psi~), by central
-    differences: all terms, loads included, away from psi = 0 (T(psi) matters). ``coupled``:
-    floating IBS, the elastic force replaced by a given lambda."""
+    """[[J_bb, J_be], [J_eb, J_ee]] with the two terms it leaves out (_omitted) equals the derivative
+    of the residual over x = [R, psi, q] through Newmark's v = v_int + c_v x, v' = a_int + c_a x
+    and A = A_n exp(psi~), by central differences: all terms, loads included, away from psi = 0
+    (T(psi) matters). ``coupled``: floating IBS, the elastic force replaced by a given lambda."""
     particles, arrays, M_ff = body
     n = N_ELASTIC
     rng = np.random.default_rng(5)
@@ -253,9 +266,11 @@ def test_newton_matrix_is_the_residuals_derivative(body, coupled):
     J_ee = np.empty((n, n))
     v, dv = v_int + c_v * x0, a_int + c_a * x0
     sp.elastic_block_into(J_ee, arrays[5], M_ff, K_ff, C_ff, not coupled, True, cs, k, v[3:6], dv[3:6], c_a, c_v)
-    J = np.block([[J_bb, J_be], [J_eb, J_ee]])
+    J = np.block([[J_bb, J_be + _omitted(arrays[5], v, dv, k)], [J_eb, J_ee]])
     fd = np.column_stack([_central(lambda e: residual(x0 + e * d), 1e-4) for d in np.eye(6 + n)])
     assert np.abs(J - fd).max() <= 1e-8 * np.abs(fd).max()
+    omitted = np.abs(_omitted(arrays[5], v, dv, k)).max()
+    assert 1e-6 * np.abs(fd).max() < omitted < 0.1 * np.abs(fd).max()  # here large enough to be seen
     # the switches drop their terms from the matrix as from the residual
     for cs_, k_ in ((0.0, 1.0), (1.0, 0.0)):
         def switched(x):
@@ -267,7 +282,8 @@ def test_newton_matrix_is_the_residuals_derivative(body, coupled):
         sp.elastic_block_into(J_ee, arrays[5], M_ff, K_ff, C_ff, not coupled, True, cs_, k_, v[3:6], dv[3:6], c_a,
                               c_v)
         fd = np.column_stack([_central(lambda e: switched(x0 + e * d)[0], 1e-4) for d in np.eye(6 + n)])
-        assert np.abs(np.block([[J_bb, J_be], [J_eb, J_ee]]) - fd).max() <= 1e-8 * np.abs(fd).max()
+        J = np.block([[J_bb, J_be + _omitted(arrays[5], v, dv, k_)], [J_eb, J_ee]])
+        assert np.abs(J - fd).max() <= 1e-8 * np.abs(fd).max()
 
 
 def test_linear_model_terms(body):
@@ -370,7 +386,8 @@ def test_body_vector_kinematics(kind):
     Wd = A.T @ ddA - (A.T @ dA) @ (A.T @ dA)  # d/dt (A^T A') = A'^T A' + A^T A'' and A'^T A' = -(A^T A')^2
     domega = np.array([Wd[2, 1], Wd[0, 2], Wd[1, 0]])
     out = np.empty((3, 3))
-    sp.body_vector_kinematics_into(translates, R, dR, ddR, A, omega, domega, u0, N_u, q, dq, ddq, out)
+    work = np.empty(sp.SMALL_WORK)
+    sp.body_vector_kinematics_into(translates, R, dR, ddR, A, omega, domega, u0, N_u, q, dq, ddq, out, work)
     path = _rates(lambda t_: value(*_path(t_, n)), t)
     assert np.abs(out[0] - path[0]).max() <= 16 * EPS * np.abs(path[0]).max()
     assert np.abs(out[1] - path[1]).max() <= 1e-9 * np.abs(path[1]).max()
@@ -379,7 +396,7 @@ def test_body_vector_kinematics(kind):
     psi = np.array([0.2, -0.4, 0.3])
     A_n = A @ sp.exp_rotation(-psi)
     got, J = np.empty(3), np.empty((3, 6 + n))
-    sp.body_vector_jacobian_into(translates, R, A, psi, u0, N_u, q, got, J)
+    sp.body_vector_jacobian_into(translates, R, A, psi, u0, N_u, q, got, J, work)
     assert np.abs(got - value(R, A, q)).max() <= 16 * EPS * np.abs(got).max()
     x = np.concatenate([R, psi, q])
     def at(y):
@@ -388,11 +405,11 @@ def test_body_vector_kinematics(kind):
     fd = np.column_stack([_central(lambda e: at(x + e * d), 1e-3) for d in np.eye(6 + n)])
     assert np.abs(J - fd).max() <= 1e-10 * np.abs(fd).max()
     # at psi = 0 the Jacobian maps v to the rate; its rate term is the second rate at v' = 0
-    sp.body_vector_jacobian_into(translates, R, A, np.zeros(3), u0, N_u, q, got, J)
+    sp.body_vector_jacobian_into(translates, R, A, np.zeros(3), u0, N_u, q, got, J, work)
     v = np.concatenate([dR, omega, dq])
     assert np.abs(J @ v - out[1]).max() <= 16 * EPS * np.abs(out[1]).max()
     rate = np.empty(3)
-    sp.body_vector_rate_into(A, omega, u0, N_u, q, dq, rate)
+    sp.body_vector_rate_into(A, omega, u0, N_u, q, dq, rate, work)
     assert np.abs(J @ np.concatenate([ddR, domega, ddq]) + rate - out[2]).max() <= 16 * EPS * np.abs(out[2]).max()
 
 
@@ -503,8 +520,8 @@ def _free_flight(arrays, M_ff, K_ff, dt, duration):
 def test_lie_group_newmark_on_a_free_body():
     """The terms assembled into the convected Lie-group Newmark: a free, spinning, vibrating body
     keeps its energy and angular momentum to second order in dt (errors 4x smaller at dt/2), and
-    Newton on the exact matrix converges quadratically (the second increment below the square of
-    the first)."""
+    Newton on newton_terms' and elastic_block's matrix cuts each increment 1e4-fold or more (the
+    two terms left out of the border are 1e-5 of it here; exact, it would be quadratic)."""
     n = N_ELASTIC
     arrays, M_ff = make_body(3).invariants()
     K_ff = 50 * _stiffness(n, 4)[0]
@@ -514,8 +531,8 @@ def test_lie_group_newmark_on_a_free_body():
         errors.append((np.abs(energy / energy[0] - 1).max(),
                        np.linalg.norm(momentum - momentum[0], axis=1).max() / np.linalg.norm(momentum[0])))
         for changes in increments:
-            if len(changes) >= 2 and changes[0] > 1e-7:
-                assert changes[1] <= changes[0] ** 2
+            if len(changes) >= 2 and changes[0] > 1e-9:
+                assert changes[1] <= 1e-4 * changes[0]
     for coarse, fine in zip(*errors):
         assert 3.6 <= coarse / fine <= 4.4
     assert max(errors[0]) < 1e-4

@@ -47,10 +47,16 @@ model, differentiated numerically in a rotation-vector chart (tests/test_spatial
 
 Newton (design notes section 7). With Newmark's v = v_int + c_v x, v' = a_int + c_a x over the
 unknowns x = [R, psi, q], the derivative of r is c_a M + c_v dh/dv + (dr/dtheta) T(psi) + dr/dq,
-dtheta the body-frame variation of A. newton_terms_into writes its frame border exactly (the
-mass matrix's configuration derivatives, the gyroscopic matrix and the loads' derivatives
-included), and elastic_block_into its elastic block, so that the whole matrix is the exact
-derivative of the residual. Workspaces are given (the ``_into`` functions allocate nothing).
+dtheta the body-frame variation of A. newton_terms_into writes its frame border: all of it (the
+mass matrix's configuration derivatives, the gyroscopic matrix and the loads' derivatives, the
+tangent operator in the psi columns) except two terms of the omega rows' q columns that would
+cost 9 n^2 more per call than the residual's 17 n^2 (products of S with q'' and q'):
+d(M_wf q'')/dq, row a (S[a+1, a+2] q'' - S[a+2, a+1] q'')^T, of relative size
+|q''| beta dt^2 / |u| against c_a M_wf, and the Coriolis row's
+k (2 omega (sum_a S[a, a] q')^T - 2 sum_a omega_a (S[a, b] q')^T) (row b), |q'| beta dt / (gamma |u|)
+against c_v k dh_w/dq'. Both are far below the frozen elastic block's own error (section 7);
+the residual is exact, so the answer is. elastic_block_into writes the elastic block exactly.
+Workspaces are given (the ``_into`` functions allocate nothing).
 
 Kernels compiled as the planar module's (stepper.compiled); SI units throughout.
 """
@@ -210,10 +216,14 @@ def normalise_quaternion(p):
 
 @kernel
 def turn_quaternion_into(p, psi, out):
-    """The orientation after a step, A_n exp(psi~), as the normalised quaternion p exp(psi)."""
-    e = np.empty(4)
-    exp_quaternion_into(psi, e)
-    quaternion_product_into(p, e, out)
+    """The orientation after a step, A_n exp(psi~), as the normalised quaternion p exp(psi) into
+    out (4; not p)."""
+    exp_quaternion_into(psi, out)  # e = exp(psi), then p e in place, e's scalar part kept aside
+    e0, e1, e2, e3 = out[0], out[1], out[2], out[3]
+    out[0] = p[0] * e0 - p[1] * e1 - p[2] * e2 - p[3] * e3
+    out[1] = p[0] * e1 + e0 * p[1] + p[2] * e3 - p[3] * e2
+    out[2] = p[0] * e2 + e0 * p[2] + p[3] * e1 - p[1] * e3
+    out[3] = p[0] * e3 + e0 * p[3] + p[1] * e2 - p[2] * e1
     normalise_quaternion(out)
 
 
@@ -280,6 +290,9 @@ def matrix_quaternion(A):
 
 # -- small algebra ---------------------------------------------------------------------------------
 
+SMALL_WORK = 24  # doubles of workspace the load and body-vector kernels take (``work``)
+
+
 @kernel
 def _dot(x, y):
     total = 0.0
@@ -339,11 +352,14 @@ def _moment_shapes_into(E, c, I1, S_bar, s, S, q):
 
 
 @kernel
-def _shape_products_into(P, S, x):
-    """P[a, b] = S[a, b] x (3 x 3 x n)."""
+def _skew_products_into(V, S, x, temporary):
+    """V[a] = (S[a+1, a+2] - S[a+2, a+1]) x (3 x n); ``temporary``: n doubles."""
     for a in range(3):
-        for b in range(3):
-            matvec(S[a, b], x, P[a, b])
+        b, c = (a + 1) % 3, (a + 2) % 3
+        matvec(S[b, c], x, V[a])
+        matvec(S[c, b], x, temporary)
+        for j in range(x.size):
+            V[a, j] -= temporary[j]
 
 
 @kernel
@@ -418,8 +434,8 @@ def mass_matrix(mass, I1, X0, S_bar, s, S, J_rot, C_rot, M_ff, A, q):
 # -- quadratic velocity vector --------------------------------------------------------------------
 
 @kernel
-def _quadratic_velocity_into(h, A, omega, dq, E, Y, c_c, J_c, S_bar, C_rot, k, cs, t):
-    """h (6+n) of the module docstring, from E, Y[a, b] = S[a, b] q', the weighted
+def _quadratic_velocity_into(h, A, omega, dq, E, V, c_c, J_c, S_bar, C_rot, k, cs, t):
+    """h (6+n) of the module docstring, from E, V[a] = (S[a+1, a+2] - S[a+2, a+1]) q', the weighted
     c_c = I1 + cs S_bar q and J_c = J0 + cs (J - J0); ``t``: workspace (12)."""
     n = dq.size
     w, x, y, z = t[:3], t[3:6], t[6:9], t[9:12]
@@ -451,11 +467,7 @@ def _quadratic_velocity_into(h, A, omega, dq, E, Y, c_c, J_c, S_bar, C_rot, k, c
         for a in range(3):
             for b in range(3):
                 total += omega[a] * omega[b] * E[b, a, j]
-        coriolis = 0.0
-        for a in range(3):
-            b, c = (a + 1) % 3, (a + 2) % 3
-            coriolis += omega[a] * (Y[b, c, j] - Y[c, b, j])
-        h[6 + j] = cs * total - 2.0 * k * coriolis
+        h[6 + j] = cs * total - 2.0 * k * (omega[0] * V[0, j] + omega[1] * V[1, j] + omega[2] * V[2, j])
 
 
 @kernel
@@ -463,14 +475,14 @@ def quadratic_velocity(mass, I1, X0, S_bar, s, S, J_rot, C_rot, A, q, v, centrif
     """h (6+n) at (A, q) and velocities v = [R', omega, q'] (module docstring);
     ``centrifugal``, ``coriolis``: the switches' weights (1 keeps the terms, 0 drops them)."""
     n = q.size
-    E, Y, c, c_c = np.empty((3, 3, n)), np.empty((3, 3, n)), np.empty(3), np.empty(3)
+    E, V, c, c_c = np.empty((3, 3, n)), np.empty((3, n)), np.empty(3), np.empty(3)
     J_c, h = np.empty((3, 3)), np.empty(6 + n)
     _moment_shapes_into(E, c, I1, S_bar, s, S, q)
-    _shape_products_into(Y, S, v[6:])
+    _skew_products_into(V, S, v[6:], np.empty(n))
     for a in range(3):
         c_c[a] = I1[a] + centrifugal * (c[a] - I1[a])
     _rotational_inertia_into(J_c, X0, s, E, J_rot, q, centrifugal)
-    _quadratic_velocity_into(h, A, v[3:6], v[6:], E, Y, c_c, J_c, S_bar, C_rot, coriolis, centrifugal,
+    _quadratic_velocity_into(h, A, v[3:6], v[6:], E, V, c_c, J_c, S_bar, C_rot, coriolis, centrifugal,
                              np.empty(12))
     return h
 
@@ -480,7 +492,7 @@ def quadratic_velocity(mass, I1, X0, S_bar, s, S, J_rot, C_rot, A, q, v, centrif
 @kernel
 def newton_work_size(n):
     """Doubles of workspace newton_terms_into takes for n elastic coordinates."""
-    return 37 * n + 141
+    return 27 * n + 141
 
 
 @kernel
@@ -498,8 +510,8 @@ def newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I1, X0, S_bar, s, S, J_ro
                       floating, c, k, A, psi, q_frame, q, v, dv, coupling, Q_e, F_theta, F_q, c_a, c_v):
     """Residual r = M v' + h + K q - Q_e (6+n) of one body and the frame border of Newton's
     matrix dr/dx over the unknowns x = [R, psi, q] with v = v_int + c_v x, v' = a_int + c_a x
-    (Eq. 19): J_bb (6 x 6), J_be (6 x n) and J_eb (n x 6), exact (module docstring; the elastic
-    block is elastic_block_into's). The kinematics are at (A, psi, q_frame): the state's, or
+    (Eq. 19): J_bb (6 x 6), J_be (6 x n) and J_eb (n x 6), exact but for two small terms (module
+    docstring; the elastic block is elastic_block_into's). The kinematics are at (A, psi, q_frame): the state's, or
     for the linear model the initial frame's (``floating`` False: no h, no configuration
     derivatives). With ``coupling`` (size n, floating IBS, Eq. 14) the elastic force
     M_ff q'' + C_ff q' + K_ff q is the coupling; an empty C_ff leaves damping out. ``Q_e`` the
@@ -510,9 +522,7 @@ def newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I1, X0, S_bar, s, S, J_ro
     at = 0
     E = work[at:at + 9 * n].reshape((3, 3, n))
     at += 9 * n
-    Y = work[at:at + 9 * n].reshape((3, 3, n))
-    at += 9 * n
-    Z = work[at:at + 3 * n].reshape((3, n))
+    V = work[at:at + 3 * n].reshape((3, n))
     at += 3 * n
     M_wf = work[at:at + 3 * n].reshape((3, n))
     at += 3 * n
@@ -524,8 +534,8 @@ def newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I1, X0, S_bar, s, S, J_ro
     at += 18 + 3 * n
     temporary = work[at:at + n]
     at += n
-    trE, trY = work[at:at + n], work[at + n:at + 2 * n]
-    at += 2 * n
+    trE = work[at:at + n]
+    at += n
     cm, c_c, rho, b_R, t3 = work[at:at + 3], work[at + 3:at + 6], work[at + 6:at + 9], work[at + 9:at + 12], \
         work[at + 12:at + 15]
     u3, x3, y3 = work[at + 15:at + 18], work[at + 18:at + 21], work[at + 21:at + 24]
@@ -569,23 +579,16 @@ def newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I1, X0, S_bar, s, S, J_ro
             for j in range(n):
                 r[6 + j] += temporary[j]
     if floating:
-        _shape_products_into(Y, S, dq)
-        for a in range(3):  # Z[a] = (S[a+1, a+2] - S[a+2, a+1]) q'': d(M_wf q'')/dq, row a
-            b1, b2 = (a + 1) % 3, (a + 2) % 3
-            matvec(S[b1, b2], ddq, Z[a])
-            matvec(S[b2, b1], ddq, temporary)
-            for j in range(n):
-                Z[a, j] -= temporary[j]
+        _skew_products_into(V, S, dq, temporary)
         for a in range(3):
             c_c[a] = I1[a] + c * (cm[a] - I1[a])
         _rotational_inertia_into(J_c, X0, s, E, J_rot, q_frame, c)
-        _quadratic_velocity_into(h, A, omega, dq, E, Y, c_c, J_c, S_bar, C_rot, k, c, small)
+        _quadratic_velocity_into(h, A, omega, dq, E, V, c_c, J_c, S_bar, C_rot, k, c, small)
         for i in range(6 + n):
             r[i] += h[i]
         _turn_into(A, dv[:3], rho, True)  # rho = A^T R''
         for j in range(n):
             trE[j] = E[0, 0, j] + E[1, 1, j] + E[2, 2, j]
-            trY[j] = Y[0, 0, j] + Y[1, 1, j] + Y[2, 2, j]
         G_theta[:] = 0.0
         # R rows. b_R = -c~ omega' + S_bar q'' + omega x (omega x c_c) + 2 k omega x S_bar q'
         for a in range(3):
@@ -649,8 +652,8 @@ def newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I1, X0, S_bar, s, S, J_ro
                 for a in range(3):
                     value -= 2.0 * omega[a] * E[a, b, j]
                 J_be[3 + b, j] += c_v * k * value
-            # configuration: -rho x S_bar_j + dJ_j omega' + c omega x dJ_j omega + Z_j
-            # + k (2 omega tr(Y)_j - 2 sum_a omega_a Y[a, :, j])
+            # configuration: -rho x S_bar_j + dJ_j omega' + c omega x dJ_j omega (the module
+            # docstring's two small terms left out)
             for a in range(3):
                 u3[a] = S_bar[a, j]
             _cross_into(rho, u3, t3)
@@ -658,10 +661,7 @@ def newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I1, X0, S_bar, s, S, J_ro
             _dJ_times(E, j, omega, y3)
             _cross_into(omega, y3, u3)
             for b in range(3):
-                value = -t3[b] + x3[b] + c * u3[b] + Z[b, j] + k * 2.0 * omega[b] * trY[j]
-                for a in range(3):
-                    value -= k * 2.0 * omega[a] * Y[a, b, j]
-                J_be[3 + b, j] += value
+                J_be[3 + b, j] += -t3[b] + x3[b] + c * u3[b]
         # elastic rows: d(S_bar^T A^T R'')/dtheta = S_bar^T rho~, row j (S_bar_j x rho)^T
         for j in range(n):
             for a in range(3):
@@ -670,11 +670,10 @@ def newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I1, X0, S_bar, s, S, J_ro
             for b in range(3):
                 G_theta[6 + j, b] = t3[b]
             for col in range(3):  # c_v [c dh_cent/d omega + k dh_cor/d omega]
-                b1, b2 = (col + 1) % 3, (col + 2) % 3
                 value = -2.0 * omega[col] * trE[j]
                 for b in range(3):
                     value += omega[b] * (E[b, col, j] + E[col, b, j])
-                J_eb[j, 3 + col] += c_v * (c * value - 2.0 * k * (Y[b1, b2, j] - Y[b2, b1, j]))
+                J_eb[j, 3 + col] += c_v * (c * value - 2.0 * k * V[col, j])
         if F_theta.size:
             for i in range(6 + n):
                 for b in range(3):
@@ -747,7 +746,7 @@ def elastic_block_into(J_ee, S, M_ff, K_ff, C_ff, structural, floating, c, k, om
 # -- loads -----------------------------------------------------------------------------------------
 
 @kernel
-def generalized_force_into(F, F_theta, F_q, mass, I1, S_bar, A, q, points, shapes, forces, force_in_body,
+def generalized_force_into(F, F_theta, F_q, work, mass, I1, S_bar, A, q, points, shapes, forces, force_in_body,
                            torques, torque_shapes, torque_in_body, g):
     """Q_e (6+n) over [R, theta, q] into F, its derivative over the body-frame rotation
     ((6+n) x 3) into F_theta and the frame rows' over q (6 x n) into F_q (the elastic rows' is
@@ -756,12 +755,12 @@ def generalized_force_into(F, F_theta, F_q, mass, I1, S_bar, A, q, points, shape
     N m; body frame where ``torque_in_body``) on the frame and on the sections' rotations
     N_rot q (``torque_shapes`` l x 3 x n, zero for a torque on the frame alone), gravity ``g``
     (3, m/s^2): the virtual work of f at dr = dR - A u~ dtheta + A N dq, of a torque at
-    A (dtheta + N_rot dq), of rho g over the body."""
+    A (dtheta + N_rot dq), of rho g over the body. ``work``: SMALL_WORK doubles."""
     n = q.size
     F[:] = 0.0
     F_theta[:] = 0.0
     F_q[:] = 0.0
-    p, f, f_b, t = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    p, f, f_b, t = work[:3], work[3:6], work[6:9], work[9:12]
     for i in range(points.shape[0]):
         for a in range(3):
             p[a] = points[i, a] + _dot(shapes[i, a], q)
@@ -829,8 +828,8 @@ def generalized_force(mass, I1, S_bar, A, q, points, shapes, forces, force_in_bo
     """generalized_force_into's (Q_e, F_theta, F_q), allocated."""
     n = q.size
     F, F_theta, F_q = np.empty(6 + n), np.empty((6 + n, 3)), np.empty((6, n))
-    generalized_force_into(F, F_theta, F_q, mass, I1, S_bar, A, q, points, shapes, forces, force_in_body, torques,
-                           torque_shapes, torque_in_body, g)
+    generalized_force_into(F, F_theta, F_q, np.empty(SMALL_WORK), mass, I1, S_bar, A, q, points, shapes, forces,
+                           force_in_body, torques, torque_shapes, torque_in_body, g)
     return F, F_theta, F_q
 
 
@@ -851,13 +850,14 @@ def direction_shape(e0, N_rot):
 
 
 @kernel
-def body_vector_jacobian_into(translates, R, A, psi, u0, N_u, q, value, J):
+def body_vector_jacobian_into(translates, R, A, psi, u0, N_u, q, value, J, work):
     """A body vector u = u0 + N_u q turned into the inertial frame: a material point's position
     R + A u (``translates``) or a direction A u, into value (3), and its Jacobian over the
     unknowns [R, psi, q] (3 x (6+n)) into J: [I or 0, -A u~ T(psi), A N_u]. At psi = 0 it is
-    also the velocity's matrix over v: value' = J v."""
+    also the velocity's matrix over v: value' = J v. ``work``: SMALL_WORK doubles."""
     n = q.size
-    u, B, T = np.empty(3), np.zeros((3, 3)), np.empty((3, 3))
+    u, B, T = work[:3], work[3:12].reshape((3, 3)), work[12:21].reshape((3, 3))
+    B[:] = 0.0
     for a in range(3):
         u[a] = u0[a] + _dot(N_u[a], q)
     _turn_into(A, u, value, False)
@@ -874,10 +874,11 @@ def body_vector_jacobian_into(translates, R, A, psi, u0, N_u, q, value, J):
 
 
 @kernel
-def body_vector_rate_into(A, omega, u0, N_u, q, dq, out):
+def body_vector_rate_into(A, omega, u0, N_u, q, dq, out, work):
     """(d/dt J) v of body_vector_jacobian_into's vector: its acceleration at v' = 0,
-    A (omega x (omega x u) + 2 omega x N_u q'), for the joints' Eq. 25 right-hand side."""
-    u, w, x, y = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    A (omega x (omega x u) + 2 omega x N_u q'), for the joints' Eq. 25 right-hand side.
+    ``work``: SMALL_WORK doubles."""
+    u, w, x, y = work[:3], work[3:6], work[6:9], work[9:12]
     for a in range(3):
         u[a] = u0[a] + _dot(N_u[a], q)
         w[a] = _dot(N_u[a], dq)
@@ -890,11 +891,12 @@ def body_vector_rate_into(A, omega, u0, N_u, q, dq, out):
 
 
 @kernel
-def body_vector_kinematics_into(translates, R, dR, ddR, A, omega, domega, u0, N_u, q, dq, ddq, out):
+def body_vector_kinematics_into(translates, R, dR, ddR, A, omega, domega, u0, N_u, q, dq, ddq, out, work):
     """Inertial value, rate and second rate (rows of out, 3 x 3) of body_vector_jacobian_into's
     vector: a point's position (m), velocity (m/s), acceleration (m/s^2), or a direction and its
-    rates: R + A u, R' + A (omega x u + N_u q'), R'' + A (omega' x u + N_u q'') + the rate term."""
-    u, x, y = np.empty(3), np.empty(3), np.empty(3)
+    rates: R + A u, R' + A (omega x u + N_u q'), R'' + A (omega' x u + N_u q'') + the rate term.
+    ``work``: SMALL_WORK doubles."""
+    u, x, y = work[12:15], work[15:18], work[18:21]
     for a in range(3):
         u[a] = u0[a] + _dot(N_u[a], q)
     _turn_into(A, u, out[0], False)
@@ -906,7 +908,7 @@ def body_vector_kinematics_into(translates, R, dR, ddR, A, omega, domega, u0, N_
     for a in range(3):
         x[a] += _dot(N_u[a], ddq)
     _turn_into(A, x, y, False)
-    body_vector_rate_into(A, omega, u0, N_u, q, dq, out[2])
+    body_vector_rate_into(A, omega, u0, N_u, q, dq, out[2], work)
     for a in range(3):
         out[2, a] += y[a]
         if translates:
