@@ -207,6 +207,7 @@ def main(argv=None):
     p.add_argument("--out", required=True)
     p.add_argument("--quick", action="store_true", help="only the two largest steps")
     args = p.parse_args(argv)
+    at_start = machine()  # with the load average before the runs
     period = flip_period(SP4_MOMENTS, SP4_OMEGA0)
     rows = []
     for dt in STEPS[-2:] if args.quick else STEPS:
@@ -220,7 +221,7 @@ def main(argv=None):
                 f"{row['energy_drift']:.1e}, momentum drift {row['momentum_drift']:.1e}, "
                 f"{row['newton_per_step']:.2f} Newton/step, {row['wall_per_step_us']:.0f} us/step")
     return write_json(Path(args.out) / "rotation_parameterisation.json",
-                      {"machine": machine(), "moments_kg_m2": SP4_MOMENTS, "omega0_rad_s": SP4_OMEGA0,
+                      {"machine": at_start, "moments_kg_m2": SP4_MOMENTS, "omega0_rad_s": SP4_OMEGA0,
                        "analytic_period_s": period, "periods": PERIODS, "newton_tolerance": TOLERANCE,
                        "rows": rows, "load_average_at_end": list(os.getloadavg())})
 
