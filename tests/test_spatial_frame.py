@@ -536,3 +536,36 @@ def test_lie_group_newmark_on_a_free_body():
     for coarse, fine in zip(*errors):
         assert 3.6 <= coarse / fine <= 4.4
     assert max(errors[0]) < 1e-4
+
+
+def test_planar_motion_is_the_planar_module():
+    """A flat body (particles and shapes in the XY plane) turning about Z: the spatial mass matrix
+    and quadratic velocity vector, restricted to [R_x, R_y, omega_z, q], are the planar module's
+    Eq. 12 (stepper.floating_frame, invariants of the same particles: h = -Q_v there), and the
+    out-of-plane rows vanish. The planar limit of issue 23 at the level of the body terms."""
+    from stepper import floating_frame as ff
+    from stepper.body_file import Inertia
+    rng = np.random.default_rng(60)
+    n, K = N_ELASTIC, 8
+    x0 = np.column_stack([rng.standard_normal((K, 2)), np.zeros(K)])
+    N = np.concatenate([rng.standard_normal((K, 2, n)) * 0.3, np.zeros((K, 1, n))], axis=1)
+    particles = Particles(m=rng.uniform(0.5, 2, K), x0=x0, N=N, J=np.zeros((0, 3, 3)), N_rot=np.zeros((0, 3, n)))
+    arrays, M_ff = particles.invariants()
+    m, x2, N2 = particles.m, x0[:, :2], N[:, :2]
+    I_tilde = ff.I_TILDE
+    planar = Inertia(mass=m.sum(), I0=m @ x2, S1=np.einsum("k,kaj->aj", m, N2), I02=float(np.sum(m * np.sum(x2**2, 1))),
+                     I03=np.einsum("k,ka,kaj->j", m, x2, N2), I04=np.einsum("k,ka,ab,kbj->j", m, x2, I_tilde, N2),
+                     S2=np.einsum("k,kai,kaj->ij", m, N2, N2), S3=np.einsum("k,kai,ab,kbj->ij", m, N2, I_tilde, N2))
+    theta, q = 0.7, rng.standard_normal(n) * 0.3
+    dR, dtheta, dq = rng.standard_normal(2), 1.3, rng.standard_normal(n)
+    A = sp.exp_rotation(np.array([0.0, 0.0, theta]))
+    v = np.concatenate([dR, [0.0, 0.0, 0.0, dtheta], dq])
+    plane = [0, 1, 5] + list(range(6, 6 + n))
+    M = sp.mass_matrix(*arrays, M_ff, A, q)
+    M_planar = ff.mass_matrix(planar, M_ff, theta, q)
+    assert np.abs(M[np.ix_(plane, plane)] - M_planar).max() <= 64 * EPS * np.abs(M_planar).max()
+    for c, k in ((1.0, 1.0), (0.0, 1.0), (1.0, 0.0)):
+        h = sp.quadratic_velocity(*arrays, A, q, v, c, k)
+        Q_v = ff.quadratic_velocity(planar, theta, dtheta, q, dq, bool(c), bool(k))
+        assert np.abs(h[plane] + Q_v).max() <= 64 * EPS * np.abs(Q_v).max()
+        assert np.abs(h[[2, 3, 4]]).max() <= 64 * EPS * np.abs(Q_v).max()

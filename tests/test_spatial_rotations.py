@@ -30,8 +30,9 @@ def test_quaternions_match_scipy_and_compose():
         p, r = rng.standard_normal(4), rng.standard_normal(4)
         sp.normalise_quaternion(p)
         sp.normalise_quaternion(r)
-        assert np.abs(sp.quaternion_matrix(sp.quaternion_product(p, r))
-                      - sp.quaternion_matrix(p) @ sp.quaternion_matrix(r)).max() <= 16 * EPS
+        pr = np.empty(4)
+        sp.quaternion_product_into(p, r, pr)
+        assert np.abs(sp.quaternion_matrix(pr) - sp.quaternion_matrix(p) @ sp.quaternion_matrix(r)).max() <= 16 * EPS
     # the step's update p exp(psi) is A_n exp(psi~)
     p = sp.matrix_quaternion(sp.exp_rotation(np.array([0.3, -1.0, 2.0])))
     psi, out = np.array([0.01, 0.2, -0.05]), np.empty(4)
@@ -48,9 +49,21 @@ def test_shepperd_near_half_turns():
             assert np.abs(sp.quaternion_matrix(sp.matrix_quaternion(A)) - A).max() <= 8 * EPS
 
 
+def skew(v):
+    out = np.empty((3, 3))
+    sp.skew_into(v, out)
+    return out
+
+
+def tangent_inverse(psi):
+    out = np.empty((3, 3))
+    sp.tangent_inverse_into(psi, out)
+    return out
+
+
 def test_skew_is_the_cross_product():
     a, b = _random_vectors(2, 2)
-    assert np.abs(sp.skew(a) @ b - np.cross(a, b)).max() <= 4 * EPS
+    assert np.abs(skew(a) @ b - np.cross(a, b)).max() <= 4 * EPS
 
 
 def test_tangent_is_the_derivative_of_exp():
@@ -64,7 +77,7 @@ def test_tangent_is_the_derivative_of_exp():
             W = (4 * D(5e-4) - D(1e-3)) / 3
             assert np.abs(W + W.T).max() <= 1e-10
             assert np.abs(np.array([W[2, 1], W[0, 2], W[1, 0]]) - T @ d).max() <= 1e-10
-        assert np.abs(sp.tangent_inverse(psi) @ T - np.eye(3)).max() <= 16 * EPS
+        assert np.abs(tangent_inverse(psi) @ T - np.eye(3)).max() <= 16 * EPS
 
 
 def _exact_coefficients(phi):
@@ -95,9 +108,9 @@ def test_small_angle_limits():
     """At psi -> 0: exp = I + psi~ + psi~^2/2, T = I - psi~/2 + psi~^2/6, T^-1 = I + psi~/2 + psi~^2/12,
     to round-off (the next terms are O(|psi|^3), far below it here)."""
     psi = np.array([3e-7, -1e-7, 2e-7])
-    K = sp.skew(psi)
+    K = skew(psi)
     assert np.abs(sp.exp_rotation(psi) - (np.eye(3) + K + K @ K / 2)).max() <= 2 * EPS
     assert np.abs(sp.tangent(psi) - (np.eye(3) - K / 2 + K @ K / 6)).max() <= 2 * EPS
-    assert np.abs(sp.tangent_inverse(psi) - (np.eye(3) + K / 2 + K @ K / 12)).max() <= 2 * EPS
+    assert np.abs(tangent_inverse(psi) - (np.eye(3) + K / 2 + K @ K / 12)).max() <= 2 * EPS
     assert np.array_equal(sp.exp_rotation(np.zeros(3)), np.eye(3))
     assert np.array_equal(sp.tangent(np.zeros(3)), np.eye(3))

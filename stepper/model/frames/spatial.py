@@ -145,13 +145,6 @@ def skew_into(v, out):
 
 
 @kernel
-def skew(v):
-    out = np.empty((3, 3))
-    skew_into(v, out)
-    return out
-
-
-@kernel
 def tangent_into(psi, T):
     """T(psi) (3 x 3): exp(psi~)^T d exp(psi~) = (T(psi) dpsi)~, the body-frame rotation of a
     variation dpsi; omega = T(psi) psi'."""
@@ -173,13 +166,6 @@ def tangent_inverse_into(psi, T_inverse):
 
 
 @kernel
-def tangent_inverse(psi):
-    T_inverse = np.empty((3, 3))
-    tangent_inverse_into(psi, T_inverse)
-    return T_inverse
-
-
-@kernel
 def exp_quaternion_into(psi, p):
     """The unit quaternion of exp(psi~): [cos(phi/2), sin(phi/2) psi / phi]."""
     phi = _norm3(psi)
@@ -195,13 +181,6 @@ def quaternion_product_into(p, r, out):
     out[1] = p[0] * r[1] + r[0] * p[1] + p[2] * r[3] - p[3] * r[2]
     out[2] = p[0] * r[2] + r[0] * p[2] + p[3] * r[1] - p[1] * r[3]
     out[3] = p[0] * r[3] + r[0] * p[3] + p[1] * r[2] - p[2] * r[1]
-
-
-@kernel
-def quaternion_product(p, r):
-    out = np.empty(4)
-    quaternion_product_into(p, r, out)
-    return out
 
 
 @kernel
