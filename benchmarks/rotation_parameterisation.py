@@ -20,10 +20,11 @@ iterations to increments below 1e-12 and an exact Newton matrix:
     psi_n = 0, so Newmark's vector rule on psi is the convected Lie-group Newmark), the
     body-frame Euler equations J omega' + omega x J omega = 0; Newton on psi (3 x 3).
 
-Per dt: the period of omega(t) from the upward zero crossings of omega_2 (linear
-interpolation) against the analytic T, the largest relative drift of the energy and of the
-inertial angular momentum vector, Newton iterations per step, wall time per step (pure numpy,
-one process; load average recorded). Writes DIR/rotation_parameterisation.json.
+Per dt over two periods: the period of omega(t) from the upward zero crossings of omega_2
+(linear interpolation) against the analytic T, the largest relative drift of the energy and of
+the inertial angular momentum vector, Newton iterations per step, wall time per step (pure
+numpy, one process; load average recorded); a run whose energy is off by 50 % or whose Newton
+fails is reported as diverged, with the time. Writes DIR/rotation_parameterisation.json.
 """
 import argparse
 import os
@@ -39,6 +40,7 @@ from _common import log, machine, write_json  # noqa: E402
 from tumbling import SP4_MOMENTS, SP4_OMEGA0, flip_period  # noqa: E402
 
 BETA, GAMMA, TOLERANCE, MAX_ITERATIONS = 0.25, 0.5, 1e-12, 30
+LOST = 0.5  # a run whose energy is off by this fraction has diverged: it stops there
 STEPS = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2)  # s
 PERIODS = 2  # periods of omega(t) integrated
 
@@ -88,6 +90,11 @@ class Diverged(RuntimeError):
     pass
 
 
+def check_energy(J, omega, energy0, t):
+    if abs(0.5 * omega @ J @ omega / energy0 - 1) > LOST:
+        raise Diverged(f"energy off by more than {LOST:.0%} at t = {t:.4g} s")
+
+
 def run_euler_parameters(J, omega0, dt, steps, project=False):
     """(a): omega (steps+1 x 3, body), A (steps+1 x 3 x 3), Newton iterations; ``project``: the
     rates projected onto the constraint's derivatives after each step."""
@@ -108,6 +115,7 @@ def run_euler_parameters(J, omega0, dt, steps, project=False):
     sol = np.linalg.solve(K, np.concatenate([-h, [-2 * dp @ dp]]))
     ddp, lam = sol[:4], sol[4]
     omegas, rotations, iterations = [2 * G_bar(p) @ dp], [quaternion_matrix(p)], 0
+    energy0 = 0.5 * omegas[0] @ J @ omegas[0]
     for _ in range(steps):
         a_int, v_int = newmark_history(p, dp, ddp, dt)
         x = p + dt * dp + 0.5 * dt**2 * ddp  # predictor
@@ -138,6 +146,7 @@ def run_euler_parameters(J, omega0, dt, steps, project=False):
             ddp = ddp - (p @ ddp + dp @ dp) * p
         omegas.append(2 * G_bar(p) @ dp)
         rotations.append(quaternion_matrix(p))
+        check_energy(J, omegas[-1], energy0, len(omegas) * dt)
     return np.array(omegas), np.array(rotations), iterations
 
 
@@ -147,7 +156,7 @@ def run_incremental(J, omega0, dt, steps):
     A, omega = np.eye(3), omega0.copy()
     domega = np.linalg.solve(J, -np.cross(omega, J @ omega))
     omegas, rotations, iterations = [omega.copy()], [A.copy()], 0
-    zero = np.zeros(3)
+    energy0, zero = 0.5 * omega @ J @ omega, np.zeros(3)
     for _ in range(steps):
         a_int, v_int = newmark_history(zero, omega, domega, dt)  # psi_n = 0
         psi = dt * omega + 0.5 * dt**2 * domega  # predictor
@@ -167,6 +176,7 @@ def run_incremental(J, omega0, dt, steps):
         A = A @ exp_so3(psi)
         omegas.append(omega.copy())
         rotations.append(A.copy())
+        check_energy(J, omega, energy0, len(omegas) * dt)
     return np.array(omegas), np.array(rotations), iterations
 
 
