@@ -11,7 +11,7 @@ so and skips the peer. Each peer point is a fresh process: the free beam (L = 1 
 E = 70 GPa, rho = 2780 kg/m^3) hit at its tip by Eq. 29's triangle pulse, 0.8 s, trapezoidal
 rule (generalised-alpha with spectral radius 1, Newmark beta = 1/4), at several element counts
 and time steps. Its tip velocity and acceleration (y) are judged as `fibs pareto` judges every
-point (fibs.pareto.accuracy against data/reference/paper_beam_converged.csv).
+point (fibs.signals.accuracy against data/reference/paper_beam_converged.csv).
 
 Writes DIR/peers.json (one entry per point: elements, dt, wall time of the solve, R², RAAE),
 which `fibs pareto paper-beam --peers DIR/peers.json` draws into the front.
@@ -95,8 +95,8 @@ def main():
             "--python or set FIBS_EXUDYN_PYTHON)")
         write_json(out / "peers.json", {"machine": machine(), "skipped": "exudyn not importable", "points": []})
         return 0
-    from fibs.pareto import accuracy
-    from fibs.reference import csv_path, read_histories
+    from fibs.reference import REFERENCE_SIGNALS, csv_path, read_histories
+    from fibs.signals import accuracy
 
     reference = read_histories(csv_path("paper-beam"))
     points = []
@@ -107,7 +107,7 @@ def main():
         histories = {"time_s": np.asarray(r["time"]), "tip_velocity_y_m_per_s": np.asarray(r["vy"]),
                      "tip_acceleration_y_m_per_s2": np.asarray(r["ay"])}
         point = {"peer": f"exudyn {r['exudyn']} ANCFCable2D", "elements": elements, "dofs": r["dofs"], "dt": dt,
-                 "wall_s": r["wall_s"], **accuracy("paper-beam", histories, reference)}
+                 "wall_s": r["wall_s"], **accuracy(REFERENCE_SIGNALS["paper-beam"], reference, histories, band=True)}
         points.append(point)
         log(f"peers: {elements:3d} elements, dt {dt:g} s: {r['wall_s']:.3f} s, R²(V) {point['r2_v']:.6f}, "
             f"R²(A) {point['r2_a']:.5f}, below 500 Hz {point['r2_a_band']:.5f}")

@@ -14,22 +14,16 @@ import numpy as np
 
 from fibs.body_sources import example_body, scene_generator
 from fibs.examples import EXAMPLES
+from fibs.signals import accuracy, chosen, histories, point_signals, rate_signal
 from stepper.history import AUTO
-from stepper.metrics import r_squared, raae
 from stepper.newmark import Newmark
 from stepper.simulate import simulate
 
 CONFIG_TIMES = tuple(np.round(np.arange(0.0, 0.81, 0.1), 10))
 
-# the signals each example is judged by: name -> (function of a Recorder, label with unit)
-SIGNALS = {
-    "paper-beam": {"v": (lambda r: r.point("tip")["velocity"][:, 1], "tip velocity Y (m/s)"),
-                   "a": (lambda r: r.point("tip")["acceleration"][:, 1], "tip acceleration Y (m/s²)")},
-    "paper-slider-crank": {
-        "omega": (lambda r: r.angle("crank")["angular_velocity"], "crank angular velocity (rad/s)"),
-        "theta": (lambda r: r.angle("crank")["angle"], "crank angle (rad)"),
-        "deflection": (lambda r: r.point("coupler_mid")["deflection"], "coupler mid-span deflection (m)")},
-}
+# the signals each example is judged by: the paper's Table 1 (beam) and Fig. 9 (slider-crank)
+COMPARED = {"paper-beam": chosen("paper-beam", ("v", "a")),
+            "paper-slider-crank": chosen("paper-slider-crank", ("omega", "theta", "deflection"))}
 
 
 def compare_runs(method_names, k, sweep):
@@ -80,25 +74,12 @@ def scene_setup(path):
 
     scene = load_scene(path, open_bodies=False)  # only the keys are needed here
     sensor, body = scene.sensors[0]["name"] if scene.sensors else None, scene.bodies[0]["name"]
-    signals = {}
-    if sensor:
-        signals["v"] = (lambda r: r.point(sensor)["velocity"][:, 1], f"{sensor} velocity Y (m/s)")
-        signals["a"] = (lambda r: r.point(sensor)["acceleration"][:, 1], f"{sensor} acceleration Y (m/s²)")
-    signals["omega"] = (lambda r: r.angle(body)["angular_velocity"], f"{body} angular velocity (rad/s)")
+    signals = {**(point_signals(sensor) if sensor else {}), "omega": rate_signal(body)}
     flexible = any(b["kind"] == "flexible" for b in scene.bodies)
     methods = ("ffr", "ibs", "ibs-reduced") if flexible else ("ffr",)
     if len(scene.bodies) == 1 and flexible and not scene.joints:
         methods += ("linear",)
     return signals, methods, scene.solver["dt"], scene.solver["duration"]
-
-
-def accuracy(signals, ref, out) -> dict:
-    """R^2 and RAAE of each signal against the reference run."""
-    acc = {}
-    for key, (signal, _) in signals.items():
-        y, yh = signal(ref.recorder), signal(out.recorder)
-        acc[f"r2_{key}"], acc[f"raae_{key}"] = r_squared(y, yh), raae(y, yh)
-    return acc
 
 
 def physics_checks(out) -> dict:
@@ -126,18 +107,18 @@ def compare(name, json_path, plots, dt, duration, k, sweep, log=lambda m: print(
         dt, duration = dt or scene_dt, duration or scene_duration
     else:
         spec = EXAMPLES[name]
-        signals, method_names = SIGNALS[name], spec.methods
+        signals, method_names = COMPARED[name], spec.methods
         dt, duration = dt or spec.dt, duration or spec.duration
     log(f"{name}: dt = {dt:g} s over {duration:g} s")
     runs = {run: _run(name, method, kk, dt, duration, log, history)
             for run, method, kk, history in compare_runs(method_names, k, sweep)}
-    ref = runs["ffr"][0]
+    ref = histories(signals, runs["ffr"][0].recorder)
     methods = {}
     for method, (out, wall) in runs.items():
         entry = {"wall_s": wall, "integration_s": out.stats["wall_s"],
                  "newton_iterations_per_step": out.stats["mean_iterations"]}
         if method != "ffr":
-            entry.update(accuracy(signals, ref, out))
+            entry.update(accuracy(signals, ref, histories(signals, out.recorder)))
         if method.startswith("ibs-reduced"):
             entry["k"] = int(method.split("=")[1])
         methods[method] = entry
@@ -213,9 +194,10 @@ def figures(name, signals, runs, methods, k, plots: Path):
     history_name, spectra_name = FIGURE_NAMES.get(name, ("histories", "spectra"))
     for kind, file in (("history", history_name), ("spectrum", spectra_name)):
         fig, axes = plt.subplots(len(signals), 1, figsize=(9, 3.3 * len(signals)), sharex=True)
-        for ax, (key, (signal, label)) in zip(axes, signals.items()):
+        for ax, signal in zip(axes, signals.values()):
+            label = signal.label
             for method, mlabel, style in shown:
-                y = signal(runs[method][0].recorder)
+                y = signal.get(runs[method][0].recorder)
                 if kind == "history":
                     ax.plot(t, y, style, lw=1, label=mlabel)
                 else:
@@ -239,7 +221,7 @@ def figures(name, signals, runs, methods, k, plots: Path):
             err = max(1 - m[f"r2_{key}"], 1e-16)
             ax.loglog(m["wall_s"], err, "os"[i], color=color)
             ax.annotate(method.replace("ibs-reduced/", ""), (m["wall_s"], err), fontsize=7)
-        ax.plot([], [], "os"[i], color=color, label=f"1 - R² ({signals[key][1]})")
+        ax.plot([], [], "os"[i], color=color, label=f"1 - R² ({signals[key].label})")
     ax.axvline(methods["ffr"]["wall_s"], color="k", ls="--", lw=1, label="ffr (the reference): wall time")
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel("1 - R² against ffr")

@@ -16,11 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fibs.reference import (BAND_HZ, SIGNALS, STORED_DT, band_split, csv_path, on_common_times, read_histories,
-                            run_example)
+from fibs.reference import REFERENCE_SIGNALS, STORED_DT, csv_path, read_histories, run_example
+from fibs.signals import BAND_HZ, accuracy
 from stepper.h5io import replacing
 from stepper.integrator import NewtonFailure
-from stepper.metrics import r_squared, raae
 
 # paper Table 1 (R² against its own FE model, dt = 1e-4 s; no wall times given)
 PAPER_TABLE_1 = {"paper-beam": {"floating IBS (paper)": {"v": 1.00000, "a": 0.99842},
@@ -123,19 +122,6 @@ def measure(example: str, point: Point) -> tuple[dict, dict]:
     return entry, {k: np.asarray(v)[::stride] for k, v in run.signals.items()}
 
 
-def accuracy(example: str, histories: dict, reference: dict) -> dict:
-    """R² and RAAE of each signal against the reference on their shared samples, and R² of their
-    content at and below BAND_HZ (what the reference resolves: data/reference/*_converged.json)."""
-    ref, got = on_common_times(reference, histories)
-    step = ref["time_s"][1] - ref["time_s"][0]
-    out = {}
-    for name, signal in SIGNALS[example].items():
-        y, yh = ref[signal.column], got[signal.column]
-        out[f"r2_{name}"], out[f"raae_{name}"] = r_squared(y, yh), raae(y, yh)
-        out[f"r2_{name}_band"] = r_squared(band_split(y, step)[0], band_split(yh, step)[0])
-    return out
-
-
 def sweep(example: str, out: Path, points=None, log=lambda m: print(m, file=sys.stderr, flush=True)) -> list:
     """Run every point not yet in ``out/points/`` (its histories ``.npz``, then its entry ``.json``,
     which marks it finished); return all entries. Needs no reference: ``evaluate`` judges them."""
@@ -172,7 +158,7 @@ def evaluate(example: str, entries: list, folder: Path, reference: dict) -> list
         histories = folder / (e["key"].replace("/", "_") + ".npz")
         if histories.exists():
             with np.load(histories) as h:
-                e = {**e, **accuracy(example, dict(h), reference)}
+                e = {**e, **accuracy(REFERENCE_SIGNALS[example], reference, dict(h), band=True)}
         judged.append(e)
     return judged
 
@@ -189,7 +175,7 @@ def pareto_front(entries: list, signal: str) -> list:
 
 
 def table_text(example: str, entries: list) -> str:
-    signals = list(SIGNALS[example])
+    signals = list(REFERENCE_SIGNALS[example])
     head = "".join(f"{'R2 ' + s:>11}{'RAAE ' + s:>11}" for s in signals) + "".join(f"{'R2 ' + s + '_b':>11}" for s in signals)
     rows = [f"{example}: against the converged reference (data/reference/{csv_path(example).name}), by wall time; "
             f"_b: R² of the content at and below {BAND_HZ:g} Hz",
@@ -269,7 +255,7 @@ def figure(example: str, entries: list, path: Path, peers=()):
                 ax.axhline(1 - values[s], color="gold", ls="--", lw=1)
                 ax.annotate(f"paper Table 1: {label}", (ax.get_xlim()[0], 1 - values[s]), fontsize=7, va="bottom")
         ax.set_xlabel("wall time of the run, warm (s)")
-        label = SIGNALS[example][s.removesuffix("_band")].column + (f" below {BAND_HZ:g} Hz" if s.endswith("_band") else "")
+        label = REFERENCE_SIGNALS[example][s.removesuffix("_band")].label + (f" below {BAND_HZ:g} Hz" if s.endswith("_band") else "")
         ax.set_ylabel(f"1 - R² against the reference: {label}")
         ax.grid(alpha=0.3, which="both")
     handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=g) for g, c in colors.items()]
@@ -287,9 +273,9 @@ def figure(example: str, entries: list, path: Path, peers=()):
 
 
 def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True), peers=None) -> dict:
-    if example not in SIGNALS:
+    if example not in REFERENCE_SIGNALS:
         raise ValueError(f"unknown example {example!r}: the front needs a converged reference; give one of "
-                         f"{', '.join(SIGNALS)}")
+                         f"{', '.join(REFERENCE_SIGNALS)}")
     out = Path(out)
     peer_points = read_peers(peers) if peers else []
     if peer_points and example != "paper-beam":

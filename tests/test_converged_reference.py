@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from fibs.reference import SIGNALS, csv_path, read_histories
+from fibs.reference import REFERENCE_SIGNALS, csv_path, read_histories
 from stepper.integrator import NewtonSettings
 
 converged = pytest.importorskip("converged")  # data/reference/ is on the path (conftest)
@@ -29,12 +29,12 @@ def test_the_bound_is_sharp_for_positions_and_velocities():
     """At the references' steps the bound resolves 1e-6 m and 1e-3 m/s; the acceleration's, with
     4/dt² per metre, is a loose one (tens of m/s² at dt = 6.25e-6 s), which is why the stored
     acceleration is also checked through the velocity it integrates to."""
-    for example in SIGNALS:
+    for example in REFERENCE_SIGNALS:
         dt = converged.plan(example)[0].dt
         assert bound("position", dt, 1.0) < 1e-6 and bound("velocity", dt, 1.0) < 1e-3
 
 
-@pytest.mark.parametrize("example", list(SIGNALS))
+@pytest.mark.parametrize("example", list(REFERENCE_SIGNALS))
 def test_the_script_reproduces_the_stored_reference(example):
     stored = read_histories(csv_path(example))
     table = json.loads(csv_path(example).with_suffix(".json").read_text())
@@ -45,7 +45,7 @@ def test_the_script_reproduces_the_stored_reference(example):
     stride = int(round(table["stored_dt_s"] / dt))
     rows = again["time_s"][::stride].size
     assert np.allclose(stored["time_s"][:rows], again["time_s"][::stride], rtol=0, atol=1e-9 * dt)
-    for name, signal in SIGNALS[example].items():
+    for name, signal in REFERENCE_SIGNALS[example].items():
         y, y_again = stored[signal.column][:rows], again[signal.column][::stride]
         tol = bound(signal.kind, dt, largest=1.0)  # the frames stay within 1 m (and 1 rad) of the origin here
         assert np.abs(y_again - y).max() <= tol, (name, np.abs(y_again - y).max(), tol)

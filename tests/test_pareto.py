@@ -57,7 +57,8 @@ def test_an_interrupted_sweep_resumes_with_its_finished_points(tmp_path, monkeyp
 
 def test_accuracy_of_the_whole_signal_and_of_its_band():
     """Ringing above BAND_HZ costs R² of the whole signal, not of the band; on shared samples only."""
-    from fibs.reference import BAND_HZ
+    from fibs.reference import REFERENCE_SIGNALS
+    from fibs.signals import BAND_HZ, accuracy
 
     t = np.arange(0, 0.8, 5e-5)
     low = np.sin(2 * np.pi * 40 * t) + 0.3 * np.sin(2 * np.pi * 300 * t)
@@ -65,7 +66,7 @@ def test_accuracy_of_the_whole_signal_and_of_its_band():
     ringing = 0.05 * np.sin(2 * np.pi * 3 * BAND_HZ * t)
     run = {"time_s": t[::2], "tip_velocity_y_m_per_s": low[::2],  # a run at twice the step
            "tip_acceleration_y_m_per_s2": (low + ringing)[::2]}
-    got = pareto_module.accuracy("paper-beam", run, reference)
+    got = accuracy(REFERENCE_SIGNALS["paper-beam"], reference, run, band=True)
     assert got["r2_v"] == 1.0 and got["raae_v"] == 0.0
     share = np.sum(ringing**2) / np.sum((low - low.mean())**2)  # 1 - R² the ringing alone makes
     assert abs((1 - got["r2_a"]) - share) <= 1e-3 * share

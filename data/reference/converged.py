@@ -36,8 +36,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent.parent))
 from fibs.presets import cache_dir  # noqa: E402
-from fibs.reference import (BAND_HZ, SIGNALS, STORED_DT, band_split, csv_path, on_common_times,  # noqa: E402
-                            read_histories, run_example, write_histories)
+from fibs.reference import (REFERENCE_SIGNALS, STORED_DT, csv_path, read_histories, run_example,  # noqa: E402
+                            write_histories)
+from fibs.signals import BAND_HZ, band_split, on_common_times  # noqa: E402
 from stepper.h5io import replacing  # noqa: E402
 
 
@@ -109,7 +110,7 @@ def study(example: str, log=print) -> dict:
     levels = {lv for lvs in studies.values() for lv in lvs} | {lv for pair in comparisons.values() for lv in pair}
     runs = {lv: level(example, lv, log=log) for lv in sorted(levels, key=lambda lv: lv.name)}
     table = {}
-    for name, signal in SIGNALS[example].items():
+    for name, signal in REFERENCE_SIGNALS[example].items():
         table[name] = {"share_above_band": high_share(runs[finest], signal.column)}
         for kind, lvs in studies.items():
             table[name][kind] = {"levels": [lv.name for lv in lvs]}
@@ -124,7 +125,7 @@ def study(example: str, log=print) -> dict:
     return {"example": example, "method": "ffr-reduced, basis modal", "reference": finest.name,
             "reference_level": {"elements": finest.elements, "dt_s": finest.dt, "modes": finest.modes,
                                 "reference_conditions": finest.reference_conditions},
-            "stored_dt_s": STORED_DT, "band_hz": BAND_HZ, "signals": {n: s.column for n, s in SIGNALS[example].items()},
+            "stored_dt_s": STORED_DT, "band_hz": BAND_HZ, "signals": {n: s.column for n, s in REFERENCE_SIGNALS[example].items()},
             "measure": "e = ||y_coarse - y_fine|| / ||y_fine - mean||; e^2 = 1 - R^2", "convergence": table,
             "reference_histories": runs[finest]}
 
@@ -155,7 +156,7 @@ def table_text(result: dict) -> str:
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("example", choices=list(SIGNALS))
+    p.add_argument("example", choices=list(REFERENCE_SIGNALS))
     args = p.parse_args(argv)
     result = study(args.example, log=lambda m: print(m, file=sys.stderr, flush=True))
     histories = result.pop("reference_histories")
