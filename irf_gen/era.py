@@ -30,6 +30,8 @@ class Identified:
     damping_ratios: np.ndarray
     fit_error: np.ndarray  # (n_out, n_in): |H - C A^(j-1) B| over the record, relative to the largest |H|
     block_rows: int
+    poles: np.ndarray  # z, the eigenvalues of realization.A
+    eigenvectors: np.ndarray  # V: realization.A = V diag(z) V^-1
 
 
 HANKEL_ROWS = 1500  # default budget: block rows x outputs (the SVD is cubic in it)
@@ -43,25 +45,29 @@ def hankel(H, first: int, s: int, lag: int = 1) -> np.ndarray:
     return blocks.transpose(2, 0, 3, 1).reshape(s * n_out, s * n_in)
 
 
-def _root(A, lag):
-    """The one-step transition from A = (one-step)^lag: principal root through A's eigenvectors."""
-    if lag == 1:
-        return A
-    z, V = np.linalg.eig(A)
-    return np.real(V @ np.diag(z.astype(complex) ** (1.0 / lag)) @ np.linalg.inv(V))
-
-
 MARGINAL = 1e-3  # poles this close outside the unit circle are an undamped mode plus noise
 
 
-def _onto_unit_disc(A):
-    """A with the poles just outside the unit circle (|z| <= 1 + MARGINAL) moved onto it:
-    lightly damped modes identified from noisy records; farther out is an error."""
-    z, V = np.linalg.eig(A)
-    if np.all(np.abs(z) <= 1.0):
-        return A
-    z = np.where(np.abs(z) > 1.0, z / np.abs(z), z)
-    return np.real(V @ np.diag(z) @ np.linalg.inv(V))
+def _one_step(A_lag, lag, margin):
+    """The one-step transition A from the identified A_lag = A^lag (its principal root, through
+    A_lag's eigenvectors), with the poles just outside the unit circle (|z| <= 1 + margin:
+    lightly damped modes identified from noisy records) moved onto it; farther out is an error.
+    Returns A and its eigensystem (z, V), decomposed once: A = V diag(z) V^-1."""
+    z, V = np.linalg.eig(A_lag)
+    A = A_lag
+    if lag > 1:
+        root = z.astype(complex) ** (1.0 / lag)
+        A = np.real(V @ np.diag(root) @ np.linalg.inv(V))
+        # a real eigenvalue's vectors are real, so the real part above keeps Re(root) there
+        z = np.where(z.imag == 0, root.real, root)
+    radius = np.max(np.abs(z))
+    if radius > 1 + margin:
+        raise IdentificationError(f"the identified realization is unstable (spectral radius {radius:.6f} > 1): "
+                                  "lower the order, or low-pass and lengthen the record")
+    if radius > 1.0:
+        z = np.where(np.abs(z) > 1.0, z / np.abs(z), z)
+        A = np.real(V @ np.diag(z) @ np.linalg.inv(V))
+    return A, z, V
 
 
 @dataclass(frozen=True)
@@ -106,28 +112,27 @@ def era(H, dt: float, order: int, block_rows: int | None = None, max_frequency_h
         raise IdentificationError(f"order {order} exceeds the rank of the Hankel matrix (singular value "
                                   f"{order} is {S[order - 1]:.3e} of {S[0]:.3e}): ask for a lower order")
     root = np.sqrt(S[:order])
-    A = _root((f.U[:, :order].T @ f.H1 @ f.Vt[:order].T) / np.outer(root, root), lag)
+    A, z, V = _one_step((f.U[:, :order].T @ f.H1 @ f.Vt[:order].T) / np.outer(root, root), lag, stability_margin)
     B = (root[:, None] * f.Vt[:order])[:, :n_in]
     C = (f.U[:, :order] * root)[:n_out]
-    radius = np.max(np.abs(np.linalg.eigvals(A)))
-    if radius > 1 + stability_margin:
-        raise IdentificationError(f"the identified realization is unstable (spectral radius {radius:.6f} > 1): "
-                                  "lower the order, or low-pass and lengthen the record")
-    A = _onto_unit_disc(A)
     realization = Realization(A, B, C, dt, f"era(order={order}, block_rows={s}, lag={lag})")
     fit = realization.samples(n_t)
     # per IRF, relative to the largest IRF's norm: pairs that do not couple (axial and bending) are zero
     error = np.sqrt(np.sum((fit - H) ** 2, axis=2) / np.max(np.sum(H**2, axis=2)))
-    frequencies, damping = poles(np.linalg.eigvals(A), dt)
-    return Identified(realization, S, frequencies, damping, error, s)
+    frequencies, damping = poles(z, dt)
+    return Identified(realization, S, frequencies, damping, error, s, z, V)
 
 
 def poles(z, dt):
-    """Frequencies (Hz) and damping ratios of discrete poles z, one per conjugate pair, lowest first."""
-    s = np.log(z[np.imag(z) >= 0].astype(complex)) / dt
-    w = np.abs(s)
+    """Frequencies (Hz) and damping ratios of discrete poles z, one per conjugate pair, lowest first.
+    A pole at z = 0 (a state gone after one step) is s = -inf: infinite frequency, damping 1."""
+    z = z[np.imag(z) >= 0].astype(complex)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.log(z) / dt
+        w = np.abs(s)
+        damping = np.where(z == 0, 1.0, -np.real(s) / np.maximum(w, np.finfo(float).tiny))
     order = np.argsort(w)
-    return w[order] / (2 * np.pi), (-np.real(s) / np.maximum(w, np.finfo(float).tiny))[order]
+    return w[order] / (2 * np.pi), damping[order]
 
 
 def stabilisation(H, dt, orders, block_rows=None, max_frequency_hz=None) -> dict:
@@ -154,7 +159,7 @@ def stabilisation_figure(diagram: dict, reference_hz, path, title="") -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    top = 1.05 * max(f.max(initial=0.0) for f, _ in diagram.values())  # the band the record holds
+    top = 1.05 * max(f[np.isfinite(f)].max(initial=0.0) for f, _ in diagram.values())  # the band the record holds
     for f in np.asarray(reference_hz)[np.asarray(reference_hz) <= top]:
         ax.axvline(f, color="0.7", lw=0.8, ls="--")
     for r, (f, z) in diagram.items():
@@ -189,14 +194,13 @@ def modal_fit(ident: Identified, max_hz: float | None = None, rank_tolerance: fl
     low-pass filter adds removed, its symmetric part must be rank one and positive: the mode
     shape is its leading eigenvector. Poles failing that (noise), damped beyond 10 % or above
     ``max_hz`` are rejected. Coupling through these modes is reciprocal, as the structure is."""
-    r = ident.realization
-    z, V = np.linalg.eig(r.A)
+    r, z, V = ident.realization, ident.poles, ident.eigenvectors
     W = np.linalg.inv(V)
     kept, rejected = [], []
     for k in np.flatnonzero(np.imag(z) > 0):
         s = np.log(z[k]) / r.dt
         w, zeta = abs(s), -s.real / abs(s)
-        # an undamped mode's pole sits on the unit circle (ERA or _onto_unit_disc): the sign of
+        # an undamped mode's pole sits on the unit circle (ERA or _one_step): the sign of
         # its damping is round-off, |z| - 1 of a few ulps per state
         if abs(z[k]) <= 1 + 100 * r.order * np.finfo(float).eps:
             zeta = max(zeta, 0.0)

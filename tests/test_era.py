@@ -90,3 +90,35 @@ def test_modal_fit_keeps_undamped_modes_whose_damping_is_round_off():
     fit = modal_fit(era(modal_irf(M, K, dt, 301), dt, 8, block_rows=20))
     assert fit.rejected_hz.size == 0 and np.all(fit.damping_ratios == np.maximum(fit.damping_ratios, 0))
     assert np.allclose(fit.omega, W, rtol=1e-9) and np.all(fit.damping_ratios < 1e-9)
+
+
+def test_one_eigendecomposition_per_identification(monkeypatch):
+    """ERA decomposes its transition once, the modal fit reuses it, whichever path it takes: the
+    one-step root of a lagged record, poles moved onto the unit circle (undamped Newmark IRFs)."""
+    from irf_gen.era import modal_fit
+
+    lagged, _ = measured_style_irf(M, K, None, None, 4000.0, 0.5, snr_db=40.0, seed=3, lowpass_hz=150.0,
+                                   damping_ratio=0.01)
+    calls = []
+    for name in ("eig", "eigvals"):
+        original = getattr(np.linalg, name)
+        monkeypatch.setattr(np.linalg, name, lambda *a, _f=original, _n=name, **k: calls.append(_n) or _f(*a, **k))
+    for H, dt, options in ((newmark_irf(M, K, 1e-3, 300), 1e-3, {"block_rows": 20}),
+                           (lagged, 2.5e-4, {"max_frequency_hz": 150.0})):
+        calls.clear()
+        ident = era(H, dt, 8, **options)
+        fit = modal_fit(ident)
+        assert calls == ["eig"], calls
+        # the kept decomposition is the realization's: A V = V diag(z)
+        A, V, z = ident.realization.A, ident.eigenvectors, ident.poles
+        assert np.abs(A @ V - V * z).max() <= 1e-12 * np.abs(A).max()
+        assert fit.omega.size == 4
+    assert "lag=2" in ident.realization.method
+
+
+def test_a_pole_at_the_origin_has_infinite_frequency_and_damping_one():
+    from irf_gen.era import poles
+
+    f, zeta = poles(np.array([0.0, 0.5, np.exp(1j * 0.1)]), 1e-3)
+    assert f[-1] == np.inf and zeta[-1] == 1.0
+    assert np.isclose(f[0], 0.1 / 1e-3 / (2 * np.pi)) and abs(zeta[0]) < 1e-12
