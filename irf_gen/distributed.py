@@ -1,6 +1,7 @@
 """MPI: what each rank assembled, gathered on rank 0 in an order that does not depend on the
-number of ranks, and the collective tasks rank 0 hands out afterwards (the modes, and the
-stiffness's element-wise action on a few fields, irf_gen.solid_model).
+number of ranks, rank 0's rows scattered back, and the collective tasks rank 0 hands out
+afterwards (the modes of irf_gen.sparse_modes, the stiffness's element-wise action on a few
+fields of irf_gen.solid_model), each registered in TASKS by the module that posts it.
 
 DOLFINx numbers nodes by partition, so the same mesh on 1 or P ranks has its nodes in
 different orders. Rank 0 puts them in a canonical order, sorted by their coordinates
@@ -100,6 +101,38 @@ def _receive_rows(comm, every: list, index_dtype, value_dtype) -> sp.csr_matrix:
     return sp.csr_matrix((data, indices, indptr.astype(index_dtype)), shape=(n, n))
 
 
+def row_blocks(n: int, parts: int) -> list:
+    """(first, last) of the rows of each of ``parts`` ranks: n rows split as evenly as they go."""
+    edges = np.linspace(0, n, parts + 1).round().astype(int)
+    return list(zip(edges[:-1], edges[1:]))
+
+
+def scatter_rows(comm, X, blocks) -> sp.csr_matrix:
+    """Rows ``blocks[r]`` (first, last) of rank 0's CSR matrix ``X`` on rank r, by MPI into
+    place: views of X on rank 0, no sliced or pickled copies (fresh memory is what a scatter
+    costs most here, gather_rows)."""
+    from mpi4py import MPI
+    from mpi4py.util.dtlib import from_numpy_dtype
+
+    if comm.rank == 0:
+        X = sp.csr_matrix(X)
+        X.sort_indices()
+        starts = [int(X.indptr[a]) for a, _ in blocks]
+        counts = [int(X.indptr[b]) - start for (_, b), start in zip(blocks, starts)]
+        heads = [(X.indptr[a:b + 1] - X.indptr[a], X.shape[1], X.indices.dtype) for a, b in blocks]
+    indptr, columns, index_dtype = comm.scatter(heads if comm.rank == 0 else None, root=0)
+    arrays = []
+    for name, dtype in (("indices", index_dtype), ("data", np.dtype(float))):
+        if comm.rank == 0:
+            full = getattr(X, name)
+            comm.Scatterv([full, counts, starts, from_numpy_dtype(full.dtype)], MPI.IN_PLACE, root=0)
+            arrays.append(full[starts[0]:starts[0] + counts[0]])
+        else:
+            arrays.append(np.empty(indptr[-1], dtype))
+            comm.Scatterv(None, arrays[-1], root=0)
+    return sp.csr_matrix((arrays[1], arrays[0], indptr), shape=(indptr.size - 1, columns))
+
+
 def gather_faces(comm, numbering: Numbering, first_node: int, faces: dict) -> dict | None:
     """Each rank's owned face nodes (local indices; ``first_node`` their global offset) with
     weights, name -> (canonical nodes sorted, weights) on rank 0 (None elsewhere)."""
@@ -116,7 +149,10 @@ def gather_faces(comm, numbering: Numbering, first_node: int, faces: dict) -> di
     return out
 
 
-ROW_TASKS = {}  # name -> this rank's part of a RowOperator (ranks other than 0, for ``serve``)
+# name -> the part of a collective task that the ranks other than 0 take in ``serve``, called
+# with (comm, *arguments): each module that posts a task registers it here (a RowOperator, the
+# modes of irf_gen.sparse_modes)
+TASKS = {}
 
 
 class RowOperator:
@@ -129,7 +165,7 @@ class RowOperator:
         self.comm, self.name, self.apply = comm, name, apply  # apply: own rows (r x c) -> own rows
         self.every_rows = comm.gather(rows, root=0)
         if comm.rank != 0:
-            ROW_TASKS[name] = lambda: self._run(None)
+            TASKS[name] = lambda comm: self._run(None)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         post(self.comm, (self.name,))
@@ -161,17 +197,14 @@ def idle_barrier(comm) -> None:
 
 def serve(comm) -> None:
     """Ranks other than 0: take part in the collective tasks rank 0 posts, (name, *arguments),
-    until it posts None, sleeping in between."""
-    from irf_gen.sparse_modes import distributed_modes
-
-    tasks = {"modes": lambda count, shift: distributed_modes(comm, None, None, count, shift)}
+    until it posts None, sleeping in between (TASKS)."""
     while True:
         while not comm.Iprobe(source=0, tag=TASK_TAG):
             time.sleep(0.005)
         task = comm.recv(source=0, tag=TASK_TAG)
         if task is None:
             return
-        (tasks.get(task[0]) or ROW_TASKS[task[0]])(*task[1:])
+        TASKS[task[0]](comm, *task[1:])
 
 
 def post(comm, task) -> None:

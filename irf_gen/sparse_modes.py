@@ -8,6 +8,8 @@ factorisation of K - sigma M is made (positive definite for such a sigma).
 import numpy as np
 import scipy.sparse as sp
 
+from irf_gen.distributed import TASKS, post, row_blocks, scatter_rows, world
+
 EIGEN_TOLERANCE = 1e-13  # relative residual of each eigenpair; frequencies then good to ~1e-13
 
 
@@ -34,42 +36,9 @@ def lowest_modes(K, M, count: int, shift: float = 0.0, comm=None, stages=None) -
     matrices on rank 0 of ``comm`` (MPI world by default), whose other ranks take part through
     ``irf_gen.distributed.serve``. ``stages`` (irf_gen.stages) times the factorisation and the
     iterations."""
-    from irf_gen.distributed import post, world
-
     comm = comm or world()
     post(comm, ("modes", count, shift))  # the task the other ranks wait for
     return distributed_modes(comm, K, M, count, shift, stages)
-
-
-def _row_blocks(n: int, parts: int) -> list:
-    edges = np.linspace(0, n, parts + 1).round().astype(int)
-    return list(zip(edges[:-1], edges[1:]))
-
-
-def _scatter_rows(comm, X, blocks) -> sp.csr_matrix:
-    """Rows ``blocks[r]`` (first, last) of rank 0's CSR matrix ``X`` on rank r, by MPI into
-    place: views of X on rank 0, no sliced or pickled copies (fresh memory is what a scatter
-    costs most here, irf_gen.distributed.gather_rows)."""
-    from mpi4py import MPI
-    from mpi4py.util.dtlib import from_numpy_dtype
-
-    if comm.rank == 0:
-        X = sp.csr_matrix(X)
-        X.sort_indices()
-        starts = [int(X.indptr[a]) for a, _ in blocks]
-        counts = [int(X.indptr[b]) - start for (_, b), start in zip(blocks, starts)]
-        heads = [(X.indptr[a:b + 1] - X.indptr[a], X.shape[1], X.indices.dtype) for a, b in blocks]
-    indptr, columns, index_dtype = comm.scatter(heads if comm.rank == 0 else None, root=0)
-    arrays = []
-    for name, dtype in (("indices", index_dtype), ("data", np.dtype(float))):
-        if comm.rank == 0:
-            full = getattr(X, name)
-            comm.Scatterv([full, counts, starts, from_numpy_dtype(full.dtype)], MPI.IN_PLACE, root=0)
-            arrays.append(full[starts[0]:starts[0] + counts[0]])
-        else:
-            arrays.append(np.empty(indptr[-1], dtype))
-            comm.Scatterv(None, arrays[-1], root=0)
-    return sp.csr_matrix((arrays[1], arrays[0], indptr), shape=(indptr.size - 1, columns))
 
 
 def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
@@ -84,9 +53,9 @@ def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
         if comm.size == 1:
             A, B = petsc_matrix(K), petsc_matrix(M)
         else:
-            blocks = _row_blocks(K.shape[0], comm.size) if comm.rank == 0 else None
+            blocks = row_blocks(K.shape[0], comm.size) if comm.rank == 0 else None
             mine = comm.scatter(blocks, root=0)
-            A, B = (petsc_matrix(_scatter_rows(comm, X, blocks), PETSc.Comm(comm), mine) for X in (K, M))
+            A, B = (petsc_matrix(scatter_rows(comm, X, blocks), PETSc.Comm(comm), mine) for X in (K, M))
         eps = SLEPc.EPS().create(A.getComm())
         eps.setOperators(A, B)
         eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
@@ -134,3 +103,11 @@ def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
     pairs = sorted(pairs, key=lambda pair: pair[0])[:count]
     values = np.array([v for v, _ in pairs])
     return values, (np.column_stack([x for _, x in pairs]) if comm.rank == 0 else None)
+
+
+def _serve_modes(comm, count: int, shift: float) -> None:
+    """The part of ``lowest_modes`` that the ranks other than 0 take, in ``serve``."""
+    distributed_modes(comm, None, None, count, shift)
+
+
+TASKS["modes"] = _serve_modes
