@@ -2,7 +2,9 @@
 
 The rest of irf_gen talks to DOLFINx only through these functions.
 """
+import contextlib
 import logging
+import warnings
 
 import numpy as np
 import scipy.sparse as sp
@@ -19,6 +21,26 @@ from dolfinx.io import gmshio
 for _handler in logging.getLogger().handlers:
     _handler.setLevel(logging.WARNING)
 logging.captureWarnings(False)  # FFCx routes every Python warning into logging; give them back
+
+
+@contextlib.contextmanager
+def _jit():
+    """Around every call that may JIT-compile (a form, an element, a mesh's coordinate element):
+    FFCx 0.5 claims each new module's C file in its cache with ``open(name, "x")`` and never
+    closes it (ffcx/codegeneration/jit.py, get_cached_module), so a cold cache gives a
+    ResourceWarning per module, which no user can act on. Only those are silenced: category,
+    message and the module they are raised in; everything else still shows."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=r"unclosed file <_io\.TextIOWrapper name='.*libffcx_",
+                                category=ResourceWarning, module=r"ffcx\.codegeneration\.jit")
+        yield
+
+
+def _form(a):
+    """The compiled form of UFL form ``a``."""
+    with _jit():
+        return dolfinx.fem.form(a)
+
 
 DOLFINX_VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
 _NEW_API = DOLFINX_VERSION >= (0, 7)
@@ -42,7 +64,8 @@ def read_msh(path, gdim: int, comm=MPI.COMM_SELF):
         # Interior facet integrals (sections) need the cells on both sides of a partition's
         # facets: 0.5 ghosts them by default; 0.7+ wants partitioner=create_cell_partitioner(
         # GhostMode.shared_facet) here.
-        mesh, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=gdim)[:3]
+        with _jit():
+            mesh, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=gdim)[:3]
     finally:
         if root:
             gmsh.finalize()
@@ -51,21 +74,23 @@ def read_msh(path, gdim: int, comm=MPI.COMM_SELF):
 
 def vector_space(mesh, degree: int, dim: int):
     """Continuous Lagrange space with ``dim`` components per node."""
-    if _NEW_API:
-        return dolfinx.fem.functionspace(mesh, ("Lagrange", degree, (dim,)))
-    return dolfinx.fem.FunctionSpace(mesh, ufl.VectorElement("Lagrange", mesh.ufl_cell(), degree, dim=dim))
+    with _jit():
+        if _NEW_API:
+            return dolfinx.fem.functionspace(mesh, ("Lagrange", degree, (dim,)))
+        return dolfinx.fem.FunctionSpace(mesh, ufl.VectorElement("Lagrange", mesh.ufl_cell(), degree, dim=dim))
 
 
 def scalar_space(mesh, family: str, degree: int):
-    if _NEW_API:
-        return dolfinx.fem.functionspace(mesh, (family, degree))
-    return dolfinx.fem.FunctionSpace(mesh, (family, degree))
+    with _jit():
+        if _NEW_API:
+            return dolfinx.fem.functionspace(mesh, (family, degree))
+        return dolfinx.fem.FunctionSpace(mesh, (family, degree))
 
 
 def assemble_owned_rows(a) -> sp.csr_matrix:
     """This rank's rows of an assembled bilinear form (CSR, rows x all global columns), in
     PETSc's global numbering (all rows in serial)."""
-    A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(a))
+    A = dolfinx.fem.petsc.assemble_matrix(_form(a))
     A.assemble()
     first, last = A.getOwnershipRange()
     indptr, indices, data = A.getValuesCSR()
@@ -79,7 +104,7 @@ def assemble_vector(L) -> np.ndarray:
     contributions added)."""
     from petsc4py import PETSc
 
-    b = dolfinx.fem.petsc.assemble_vector(dolfinx.fem.form(L) if isinstance(L, ufl.Form) else L)
+    b = dolfinx.fem.petsc.assemble_vector(_form(L) if isinstance(L, ufl.Form) else L)
     b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
     out = b.getArray().copy()
     b.destroy()
@@ -91,7 +116,7 @@ def action_assembler(a, V):
     the bilinear form ``a``'s action assembled cell by cell (ghost values exchanged first),
     this rank's owned rows of the result."""
     field = dolfinx.fem.Function(V)
-    L = dolfinx.fem.form(ufl.action(a, field))
+    L = _form(ufl.action(a, field))
 
     def apply(U: np.ndarray) -> np.ndarray:
         out = np.empty_like(U)
@@ -148,7 +173,7 @@ def block_size(V) -> int:
 
 def assemble_scalar(f) -> float:
     """Assemble a functional (a UFL form with no arguments), e.g. ``1 * dx`` for the volume."""
-    return float(dolfinx.fem.assemble_scalar(dolfinx.fem.form(f)))
+    return float(dolfinx.fem.assemble_scalar(_form(f)))
 
 
 def facet_measures(mesh, facet_tags):
