@@ -17,6 +17,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _common import log, machine, write_json  # noqa: E402
 from fibs.presets import BODIES, build_fe_model  # noqa: E402
+from irf_gen.held import hold  # noqa: E402
 from irf_gen.inertia import floating_frame_inertia  # noqa: E402
 from irf_gen.irf import normal_modes  # noqa: E402
 from irf_gen.reduction import reduction  # noqa: E402
@@ -44,7 +45,7 @@ def main(argv=None) -> dict:
         log(f"{name} ({spec.reference_conditions}): lowest frequencies, Hz (relative error)")
         log(f"  {'full':>6} " + "  ".join(f"{f:12.5f}" for f in full))
         for k in KS:
-            f = frequencies(model, reduction(model, k, spec.reference_conditions).T)
+            f = frequencies(model, reduction(hold(model, spec.reference_conditions), k).T)
             rows[f"k={k}"] = f.tolist()
             log(f"  {'k=' + str(k):>6} " + "  ".join(f"{fi:12.5f}" for fi in f) + "   ("
                 + ", ".join(f"{e:.1e}" for e in f[: full.size] / full[: f.size] - 1) + ")")

@@ -6,13 +6,14 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg as sl
 import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
+from irf_gen.held import choose_algebra, hold
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
 from irf_gen.reduction import reduction
-from irf_gen.reference_conditions import constrained_basis, reference_constraints, unheld_rigid_modes
 from irf_gen.sparse_set import SPARSE_MODES, sparse_coordinate_set
 from irf_gen.stages import Stages
 from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, VERSION
@@ -64,7 +65,6 @@ def code_version() -> str:
     return f"0.1.0+{rev}" if rev else "0.1.0"
 
 
-DENSE_LIMIT = 2000  # coordinates: above it the full set is sparse (a dense n x n is 32 MB at 2000, eigh O(n^3))
 SQUARE_KEYS = ("M_ff", "K_ff", "S2", "S3")  # the n x n entries of a coordinate set
 
 
@@ -88,37 +88,14 @@ def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None
     data = floating_frame_inertia(model, basis)
     for key in SQUARE_KEYS:
         data[key] = _dense(data[key])
-    w, _ = normal_modes(data["M_ff"], data["K_ff"])
-    data["frequencies_hz"] = w / (2 * np.pi)
+    data["modes"] = sl.eigh(data["K_ff"], data["M_ff"])  # (w², shapes): ascending, M-normalised
+    data["frequencies_hz"] = np.sqrt(np.clip(data["modes"][0], 0.0, None)) / (2 * np.pi)
     data["basis"] = basis
     if model.K_geometric is not None:
         data["K_geometric"] = _dense(basis.T @ (model.K_geometric @ basis))
     if irf is not None:
         data.update(_irf_data(data["M_ff"], data["K_ff"], irf, progress))
     return data
-
-
-def choose_algebra(model: FEModel, algebra: str | None) -> str:
-    """``"dense"`` for beams and small solids, ``"sparse"`` above DENSE_LIMIT coordinates."""
-    if algebra is None:
-        return "sparse" if model.kind == "solid" and model.n_dofs > DENSE_LIMIT else "dense"
-    if algebra not in ("dense", "sparse"):
-        raise ValueError(f"algebra must be 'dense' or 'sparse', got {algebra!r}")
-    return algebra
-
-
-def held_basis(model: FEModel, reference_conditions: str) -> sp.csr_matrix:
-    """The reference conditions' basis, after checking that they hold every rigid motion."""
-    C = reference_constraints(model, reference_conditions)
-    free = unheld_rigid_modes(model, C)
-    if free:
-        groups = ", ".join(f"--{k} {model.material[k]}" for k in ("frame", "roller") if model.material.get(k))
-        where = f"{model.material['mesh']}: " if "mesh" in model.material else ""
-        raise ValueError(f"{where}reference conditions {reference_conditions!r}{f' ({groups})' if groups else ''}: "
-                         f"they leave {free} rigid-body motion{'s' if free > 1 else ''} of the {model.kind} free, so "
-                         "the held structure is singular. Fix: hold the frame on a face and the roller on another "
-                         "face away from it, or choose reference conditions that remove all rigid modes (mean-axis)")
-    return constrained_basis(C)
 
 
 def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | None = IRFSettings(),
@@ -140,17 +117,18 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
         raise ValueError(f"measured IRFs on 'full': the full set of this {model.n_dofs}-dof {model.kind} is sparse "
                          "(no M_ff, K_ff). Fix: measure the reduction (--measured-on reduction)")
     with stages("reference conditions", reference_conditions):
-        held = held_basis(model, reference_conditions)
+        held = hold(model, reference_conditions, algebra)
     if algebra == "sparse":
-        full = sparse_coordinate_set(model, held, reference_conditions, modes, stages)
+        full = sparse_coordinate_set(held, modes, stages)
     else:
-        with stages("full set", f"{held.shape[1]} coordinates, dense"):
-            full = coordinate_set(model, held, irf if "full" in irf_sets else None, progress=progress)
+        with stages("full set", f"{held.n} coordinates, dense"):
+            full = coordinate_set(model, held.basis, irf if "full" in irf_sets else None, progress=progress)
+        held.matrices, held.modes = (full["K_ff"], full["M_ff"]), full["modes"]  # the modal reduction's
     body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full,
             "stages": stages.records}
     if reduce_k:
         with stages("reduction", f"{basis} {reduce_k}, Ritz model"):
-            red = reduction(model, reduce_k, reference_conditions, basis, static_correction)
+            red = reduction(held, reduce_k, basis, static_correction)
             body["reduction"] = coordinate_set(model, red.T, None)
         if irf is not None and "reduction" in irf_sets:
             cs = body["reduction"]

@@ -2,9 +2,9 @@
 inertia vectors by sparse products and the lowest frequencies by SLEPc shift-invert. Its
 n x n matrices are not kept: the body is simulated through its reduction."""
 import numpy as np
-import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
+from irf_gen.held import Held
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.reference_conditions import free_free_modes
 from irf_gen.sparse_modes import lowest_modes
@@ -14,11 +14,12 @@ from stepper.resources import sparse_modes_bytes, too_big
 SPARSE_MODES = 12  # frequencies a sparse full set stores by default: the lowest ones
 
 
-def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_conditions: str, modes: int,
-                          stages=None) -> dict:
+def sparse_coordinate_set(held: Held, modes: int, stages=None) -> dict:
     """A large full set by sparse products: its inertia vectors and its lowest ``modes``
-    frequencies (SLEPc shift-invert); its n x n matrices are left out of the body file (they
-    are basis^T free/M basis etc., docs/file-format.md), so it is used through a reduction."""
+    frequencies (SLEPc shift-invert) of the held structure ``held`` (irf_gen.held); its n x n
+    matrices are left out of the body file (they are basis^T free/M basis etc.,
+    docs/file-format.md), so it is used through a reduction."""
+    model, basis = held.model, held.basis
     problem = too_big(sparse_modes_bytes(model.n_dofs))
     if problem:  # before the factorisation fails in MUMPS, or the kernel kills the process
         raise ValueError(f"the modes of this {model.n_dofs}-dof {model.kind} (a sparse Cholesky factorisation) "
@@ -26,11 +27,11 @@ def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_condit
     stages = stages or Stages(stream=False)
     with stages("inertia", f"{basis.shape[1]} coordinates, sparse products"):
         data = floating_frame_inertia(model, basis, square=False)
-    if free_free_modes(reference_conditions):  # eliminating dense mean-axis rows would fill in
+    if free_free_modes(held.reference_conditions):  # eliminating dense mean-axis rows would fill in
         fields = free_free_elastic_modes(model, modes, stages)
     else:
         with stages("held matrices", "basis^T K basis, basis^T M basis"):
-            K_ff, M_ff = basis.T @ (model.K @ basis), basis.T @ (model.M @ basis)
+            K_ff, M_ff = held.held_matrices()
         fields = basis @ lowest_modes(K_ff, M_ff, modes, stages=stages)[1]
     with stages("Rayleigh quotients", f"{modes} modes, K by {'element-wise action' if model.stiffness_action else 'K'}"):
         lam = np.sort(rayleigh_quotients(model, fields))

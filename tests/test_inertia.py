@@ -6,6 +6,7 @@ Straight beam along x from 0 to L, mass m = rho A L, rotary inertia rho I per le
 import numpy as np
 import pytest
 
+from irf_gen.held import hold
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
@@ -161,7 +162,7 @@ def basis_for(model, name):
         return pinned_roller_basis(model)
     if name == "clamped":
         return constrained_basis(reference_constraints(model, "clamped")).toarray()
-    return reduction(model, 6, "pinned-roller").T  # a dense Lagrange basis
+    return reduction(hold(model, "pinned-roller"), 6).T  # a dense Lagrange basis
 
 
 @pytest.mark.parametrize("basis_name", ["pinned-roller", "clamped", "reduction"])

@@ -8,6 +8,7 @@ every reduced eigenvalue above the full one and the error cannot grow with the s
 import numpy as np
 import pytest
 
+from irf_gen.held import hold
 from irf_gen.reduction import BASES, reduction
 from irf_gen.reduction.hermite import hermite_shapes, linear_shapes
 from irf_gen.reduction.lagrange import lagrange_basis, lagrange_stations
@@ -28,7 +29,7 @@ def full_eigenvalues(model, kind):
 
 
 def reduced_eigenvalues(model, size, kind, basis="lagrange", static_correction=False):
-    T = reduction(model, size, kind, basis, static_correction).T
+    T = reduction(hold(model, kind), size, basis, static_correction).T
     return generalized_eigenvalues(T.T @ model.K.toarray() @ T, T.T @ model.M.toarray() @ T)
 
 
@@ -87,7 +88,7 @@ def test_reduction_satisfies_the_reference_conditions(paper_coupler, kind, basis
     name, static = basis.split("+")[0], basis.endswith("+static")
     C = reference_constraints(paper_coupler, kind)
     for size in sizes:
-        T = reduction(paper_coupler, size, kind, name, static).T
+        T = reduction(hold(paper_coupler, kind), size, name, static).T
         bound = 4 * C.shape[1] * EPS * np.abs(C).max(axis=1)[:, None] * np.abs(T).max(axis=0)
         assert np.all(np.abs(C @ T) <= bound), (size, np.abs(C @ T).max(), bound.max())
         assert np.linalg.matrix_rank(T) == T.shape[1]
@@ -133,7 +134,7 @@ def test_hermite_shapes_reproduce_cubics_and_lines(k):
 def test_reduction_maps_station_values_to_nodal_fields(paper_beam, basis, k):
     """T qbar is the nodal vector [u(x_j), v(x_j), v'(x_j)] of fields in the basis's span that
     satisfy the pinned-roller conditions u(0) = v(0) = v(L) = 0."""
-    red = reduction(paper_beam, k, "pinned-roller", basis)
+    red = reduction(hold(paper_beam, "pinned-roller"), k, basis)
     rng = np.random.default_rng(0)
     L = paper_beam.length
     P = np.polynomial.Polynomial
@@ -151,7 +152,7 @@ def test_reduction_maps_station_values_to_nodal_fields(paper_beam, basis, k):
 
 def test_paper_reduction_size(paper_beam):
     """k = 5 stations: 2 x 5 station values minus 3 reference conditions = 7 coordinates."""
-    assert reduction(paper_beam, 5, "pinned-roller").T.shape == (126, 7)
+    assert reduction(hold(paper_beam, "pinned-roller"), 5).T.shape == (126, 7)
 
 
 @pytest.mark.parametrize("args,words", [((1, "pinned-roller"), "at least 2 stations"),
@@ -164,5 +165,5 @@ def test_paper_reduction_size(paper_beam):
                                         ((5, "pinned-roller", "hermite", True), "applies to basis 'modal'")])
 def test_reduction_rejects_bad_input(paper_beam, args, words):
     with pytest.raises(ValueError, match=words) as info:
-        reduction(paper_beam, *args)
+        reduction(hold(paper_beam, args[1]), args[0], *args[2:])
     assert "Fix:" in str(info.value) or "unknown reference" in str(info.value)

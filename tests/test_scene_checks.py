@@ -253,12 +253,13 @@ def test_the_reduction_refuses_more_stations_than_nodes():
     import dataclasses
 
     from fibs.presets import PAPER_COUPLER, build_fe_model
+    from irf_gen.held import hold
     from irf_gen.reduction import reduction
 
     model = build_fe_model(dataclasses.replace(PAPER_COUPLER, elements=2, reference_conditions="clamped"))
     with pytest.raises(ValueError, match="more stations than the model's 3 nodes"):
-        reduction(model, 5, "clamped")
-    assert reduction(model, 3, "clamped").T.shape == (9, 3)
+        reduction(hold(model, "clamped"), 5)
+    assert reduction(hold(model, "clamped"), 3).T.shape == (9, 3)
 
 
 def test_a_singular_newton_matrix_during_the_run_is_a_newton_failure(monkeypatch):

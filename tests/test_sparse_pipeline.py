@@ -125,13 +125,13 @@ def test_reference_conditions_that_leave_rigid_modes_are_refused(stubby_solid):
     """Clamping one node holds no rotation: found from the rigid modes, before any factorisation."""
     import dataclasses
 
-    from irf_gen.body_builder import held_basis
+    from irf_gen.held import hold
 
     point = dataclasses.replace(stubby_solid, end_a_nodes=stubby_solid.end_a_nodes[:1],
                                 end_a_weights=np.ones(1))
     with pytest.raises(ValueError, match="leave 3 rigid-body motions"):
-        held_basis(point, "clamped")
-    assert held_basis(stubby_solid, "clamped").shape[1] == stubby_solid.n_dofs - 6
+        hold(point, "clamped")
+    assert hold(stubby_solid, "clamped").basis.shape[1] == stubby_solid.n_dofs - 6
 
 
 def test_a_solid_too_large_for_the_memory_is_refused_before_the_factorisation(stubby_solid, monkeypatch):

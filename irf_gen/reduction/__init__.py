@@ -1,7 +1,9 @@
 """Reduction bases of the elastic coordinates (paper Eq. 21, q_f = T q̄_f): one module per basis.
 
-Each basis (one module here) gives ``reduce(model, size, reference_conditions, **options) ->
-Reduction``, a T whose columns hold the reference conditions exactly. The reduced model is the
+Each basis (one module here) gives ``reduce(held, size, **options) -> Reduction``, a T whose
+columns hold the reference conditions exactly; ``held`` is the held structure
+(irf_gen.held.hold: the model, its reference conditions' constraints and basis, the held
+matrices and modes), built once per body. The reduced model is the
 Ritz model T^T M T, T^T K T: its IRFs make ``ibs-reduced`` agree with FFR on the same reduced
 coordinates, so its error is the basis's alone. Adding a basis is one module and a line in
 ``BASES`` (and its coordinate count in ``stepper.limits.reduced_coordinates``).
@@ -22,14 +24,14 @@ assert tuple(BASES) == BASIS_NAMES  # the stepper validates names without import
 __all__ = ["BASES", "Reduction", "reduction"]
 
 
-def reduction(model, size: int, reference_conditions: str, basis: str = "lagrange",
-              static_correction: bool = False) -> Reduction:
-    """The reduction ``basis`` of ``size`` (k stations, or m modes for ``modal``)."""
+def reduction(held, size: int, basis: str = "lagrange", static_correction: bool = False) -> Reduction:
+    """The reduction ``basis`` of ``size`` (k stations, or m modes for ``modal``) of the held
+    structure ``held`` (irf_gen.held.hold)."""
     if basis not in BASES:
         raise ValueError(f"reduction: basis is {basis!r}. Fix: use one of {', '.join(BASES)}")
     if basis == "modal":
-        return modal.reduce(model, size, reference_conditions, static_correction=static_correction)
+        return modal.reduce(held, size, static_correction=static_correction)
     if static_correction:
         raise ValueError(f"reduction: static_correction applies to basis 'modal', not {basis!r}. Fix: leave it out "
                          "or use basis 'modal'")
-    return BASES[basis].reduce(model, size, reference_conditions)
+    return BASES[basis].reduce(held, size)

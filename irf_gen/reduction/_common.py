@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
-from irf_gen.reference_conditions import constrained_basis, reference_constraints
+from irf_gen.held import Held
+from irf_gen.reference_conditions import constrained_basis
 
 
 @dataclass(frozen=True)
@@ -41,26 +42,25 @@ def section_kinematics(model: FEModel, u_shapes, v_shapes) -> np.ndarray:
     return np.hstack([u_part, v_part])
 
 
-def station_constraints(model: FEModel, S: np.ndarray, reference_conditions: str) -> np.ndarray:
+def station_constraints(held: Held, S: np.ndarray) -> np.ndarray:
     """The reference conditions as constraints on the station values: C S (S the section
     kinematics), reduced to its leading row space of dimension 3, the station fields' in-plane
     rigid motions. A solid's out-of-plane rows vanish on the in-plane station fields but for
     its mesh's asymmetry (1e-7 of the others at 74,000 dofs): they are dropped. The 3 kept must
     hold the rigid motions, which the station fields reproduce exactly."""
-    CS = reference_constraints(model, reference_conditions) @ S
-    _, s, Vt = np.linalg.svd(CS, full_matrices=False)
-    held = Vt[:3]
-    rigid = np.linalg.lstsq(S, model.rigid_modes()[:, :3], rcond=None)[0]  # the in-plane ones
+    _, s, Vt = np.linalg.svd(held.constraints @ S, full_matrices=False)
+    rows = Vt[:3]
+    rigid = np.linalg.lstsq(S, held.model.rigid_modes()[:, :3], rcond=None)[0]  # the in-plane ones
     rigid /= np.linalg.norm(rigid, axis=0)
-    if s.size < 3 or np.linalg.svd(held @ rigid, compute_uv=False)[-1] < 1e-6:
-        raise ValueError(f"reduction: the reference conditions {reference_conditions!r} do not hold the station "
+    if s.size < 3 or np.linalg.svd(rows @ rigid, compute_uv=False)[-1] < 1e-6:
+        raise ValueError(f"reduction: the reference conditions {held.reference_conditions!r} do not hold the station "
                          "fields' rigid motions. Fix: choose reference conditions that hold the body in its plane")
-    return held
+    return rows
 
 
-def held_fields(model: FEModel, S: np.ndarray, reference_conditions: str) -> np.ndarray:
+def held_fields(held: Held, S: np.ndarray) -> np.ndarray:
     """T = S B_s: the station fields that satisfy the reference conditions."""
-    return S @ constrained_basis(station_constraints(model, S, reference_conditions)).toarray()
+    return S @ constrained_basis(station_constraints(held, S)).toarray()
 
 
 def check_stations(model: FEModel, k: int):

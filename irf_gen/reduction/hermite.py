@@ -6,7 +6,7 @@ station values (axial modes are stiff and a linear u holds a constant axial forc
 be nodes: the fields are sampled at the nodes, so the basis is a Ritz subspace of the FE model."""
 import numpy as np
 
-from irf_gen.fe_model import FEModel
+from irf_gen.held import Held
 from irf_gen.reduction._common import Reduction, check_stations, held_fields, section_kinematics
 
 
@@ -41,10 +41,11 @@ def hermite_shapes(stations: np.ndarray, x: np.ndarray, derivative: int = 0) -> 
     return out
 
 
-def reduce(model: FEModel, k: int, reference_conditions: str) -> Reduction:
+def reduce(held: Held, k: int) -> Reduction:
+    model = held.model
     check_stations(model, k)
     stations = np.linspace(0.0, model.length, k)
     S = section_kinematics(model, lambda x, d: linear_shapes(stations, x, d),
                            lambda x, d: hermite_shapes(stations, x, d))
-    return Reduction(T=held_fields(model, S, reference_conditions), stations=stations, basis="hermite",
+    return Reduction(T=held_fields(held, S), stations=stations, basis="hermite",
                      attrs={"k": k})

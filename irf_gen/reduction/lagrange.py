@@ -5,7 +5,7 @@ equidistant ones make high degree interpolation ill-conditioned (Runge). The sub
 polynomials of degree k - 1, whatever the station positions."""
 import numpy as np
 
-from irf_gen.fe_model import FEModel
+from irf_gen.held import Held
 from irf_gen.reduction._common import Reduction, check_stations, held_fields, section_kinematics
 
 
@@ -33,9 +33,10 @@ def lagrange_basis(stations: np.ndarray, x: np.ndarray, derivative: int = 0) -> 
     return out
 
 
-def reduce(model: FEModel, k: int, reference_conditions: str) -> Reduction:
+def reduce(held: Held, k: int) -> Reduction:
+    model = held.model
     check_stations(model, k)
     stations = lagrange_stations(k, model.length)
     shapes = lambda x, d: lagrange_basis(stations, x, d)  # noqa: E731  (u and v alike)
-    T = held_fields(model, section_kinematics(model, shapes, shapes), reference_conditions)
+    T = held_fields(held, section_kinematics(model, shapes, shapes))
     return Reduction(T=T, stations=stations, basis="lagrange", attrs={"k": k})
