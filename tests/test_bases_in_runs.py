@@ -48,9 +48,9 @@ def test_the_body_file_records_the_basis(reduced_body):
 
 
 def test_a_file_from_before_the_bases_reads_as_lagrange():
-    stored = Path(__file__).parent.parent / "data" / "bodies" / "coupler-8el-k5.h5"
+    old = Path(__file__).parent / "data" / "coupler-8el-k5-before-checksums.h5"
     with pytest.warns(UserWarning):  # written before checksums
-        b = read_body(stored)
+        b = read_body(old)
     try:
         red = b.coordinates("reduction")
         assert (red.basis_name, red.size, red.n, red.stations.size) == ("lagrange", 5, 7, 5)

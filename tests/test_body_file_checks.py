@@ -15,7 +15,7 @@ from stepper.body_file import BodyFileError, BodyFileWarning, load_irf, read_bod
 from stepper.h5io import SEAL_SIZE, atomic_h5, check_seal, remove_stale_partials, seal, write_array
 
 pytestmark = pytest.mark.dolfinx
-STORED = Path(__file__).parent.parent / "data" / "bodies" / "coupler-8el-k5.h5"  # written before checksums
+OLD = Path(__file__).parent / "data" / "coupler-8el-k5-before-checksums.h5"  # a file written before checksums
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,7 @@ def test_the_good_file_is_sealed_and_loads_without_warning(good_file):
 
 def test_an_old_file_without_checksums_loads_with_a_warning():
     with pytest.warns(BodyFileWarning, match="no checksums.*Fix: regenerate"):
-        b = read_body(STORED)
+        b = read_body(OLD)
     assert b.coordinates("full").n == 24
     b.close()
 

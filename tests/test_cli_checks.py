@@ -187,8 +187,8 @@ def test_ctrl_c_during_a_run_is_one_line(tmp_path):
 def test_outputs_that_are_directories_and_warnings_in_one_line(tmp_path, capsys):
     assert main(["run", "paper-beam", "--out", str(tmp_path)]) == 2
     assert "argument --out" in capsys.readouterr().err
-    stored = Path(__file__).parent.parent / "data" / "bodies" / "coupler-8el-k5.h5"
-    assert main(["info", str(stored)]) == 0
+    old = Path(__file__).parent / "data" / "coupler-8el-k5-before-checksums.h5"  # warns: no checksums
+    assert main(["info", str(old)]) == 0
     err = capsys.readouterr().err
     assert err.startswith("fibs: warning: ") and "no checksums" in err and err.count("\n") == 1, err
 

@@ -219,7 +219,6 @@ def stored_body_scene(**solver):
     return raw
 
 
-@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
 def test_solver_reduce_is_not_ignored_with_a_body_file():
     refused(stored_body_scene(reduce=4), "solver.reduce", "k = 5")
     s = parse_scene(stored_body_scene(), "ok.toml")  # left out: the file's k
@@ -227,7 +226,6 @@ def test_solver_reduce_is_not_ignored_with_a_body_file():
     assert parse_scene(stored_body_scene(reduce=5), "ok.toml").solver["reduce"] == 5
 
 
-@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
 def test_the_ibs_history_that_cannot_fit_is_refused(monkeypatch):
     import stepper.resources as resources
 
