@@ -234,7 +234,7 @@ def figure(example: str, entries: list, path: Path, peers=()):
     signals = FIGURE_SIGNALS[example]
     colors = {"ffr": "k", "ibs": "C7", "lagrange": "C0", "hermite": "C1", "modal": "C2", "modal+static": "C3"}
     markers = {5e-4: "v", 2e-4: "s", 1e-4: "o", 5e-5: "^", 2.5e-5: "D"}
-    fig, axes = plt.subplots(1, len(signals), figsize=(6 * len(signals), 5.5), squeeze=False)
+    fig, axes = plt.subplots(1, len(signals), figsize=(6 * len(signals), 6), squeeze=False)
     for ax, s in zip(axes[0], signals):
         for e in entries:
             group = e["method"] if e["basis"] is None else e["basis"] + ("+static" if e["static_correction"] else "")
@@ -248,12 +248,13 @@ def figure(example: str, entries: list, path: Path, peers=()):
         front = pareto_front(entries, s)
         ax.step([e["wall_s"] for e in front], [max(1 - e[f"r2_{s}"], 1e-12) for e in front], "r-", where="post",
                 lw=1.2, label="Pareto front")
-        for e in front[-3:]:
-            ax.annotate(e["key"].replace("ibs-reduced/", ""), (e["wall_s"], max(1 - e[f"r2_{s}"], 1e-12)), fontsize=6)
-        for i, (label, values) in enumerate(PAPER_TABLE_1.get(example, {}).items()):
+        _label_front(ax, front[-3:], s)
+        box = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85}
+        for label, values in PAPER_TABLE_1.get(example, {}).items():
             if s in values and values[s] < 1:  # the paper's R² is of the whole signal
                 ax.axhline(1 - values[s], color="gold", ls="--", lw=1)
-                ax.annotate(f"paper Table 1: {label}", (ax.get_xlim()[0], 1 - values[s]), fontsize=7, va="bottom")
+                ax.annotate(f"paper Table 1: {label}", (0.99, 1 - values[s]), xycoords=("axes fraction", "data"),
+                            fontsize=7, ha="right", va="bottom", bbox=box)
         ax.set_xlabel("wall time of the run, warm (s)")
         label = REFERENCE_SIGNALS[example][s.removesuffix("_band")].label + (f" below {BAND_HZ:g} Hz" if s.endswith("_band") else "")
         ax.set_ylabel(f"1 - R² against the reference: {label}")
@@ -264,12 +265,27 @@ def figure(example: str, entries: list, path: Path, peers=()):
                 plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="", label="clamped (hollow)"),
                 plt.Line2D([], [], color="r", label="Pareto front")]
     if peers:
-        handles.append(plt.Line2D([], [], color="m", marker="P", ls="", label=peers[0]["peer"].split(" ")[0] + " (peer)"))
+        name = peers[0]["peer"].split()  # e.g. "exudyn 1.13.6 ANCFCable2D"
+        handles.append(plt.Line2D([], [], color="m", marker="P", ls="", label=f"{name[0]} {name[-1]} (peer)"))
     fig.legend(handles=handles, fontsize=8, loc="center right")
     fig.suptitle(f"{example}: accuracy against wall time")
-    fig.tight_layout(rect=(0, 0, 0.9, 1))
+    fig.tight_layout(rect=(0, 0, 0.88, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _label_front(ax, points: list, signal: str):
+    """Name the front's most accurate points in a column at the lower left, with arrows: the
+    axes grow downwards by a decade and a half, so the column sits where no point is (and the
+    front's lower left is empty by definition)."""
+    errors = [max(1 - e[f"r2_{signal}"], 1e-12) for e in points]
+    low, high = ax.get_ylim()
+    ax.set_ylim(min(low, min(errors) / 30), high)
+    box = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "0.6", "alpha": 0.9}
+    for i, (e, err) in enumerate(sorted(zip(points, errors), key=lambda pair: -pair[1])):
+        ax.annotate(e["key"].replace("ibs-reduced/", ""), (e["wall_s"], err), xytext=(0.02, 0.15 - 0.06 * i),
+                    textcoords="axes fraction", fontsize=6.5, ha="left", va="center", bbox=box,
+                    arrowprops={"arrowstyle": "-", "color": "0.4", "lw": 0.6, "shrinkB": 3})
 
 
 def pareto(example: str, out, log=lambda m: print(m, file=sys.stderr, flush=True), peers=None) -> dict:
