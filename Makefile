@@ -13,7 +13,9 @@ OUT = out
 
 .PHONY: demo test benchmarks setup apt-packages clean
 
+# the stepper's kernels compiled once per version of stepper/ (a progress line; at once when current)
 setup: apt-packages $(VENV)/.installed
+	@$(PY) -m fibs.warm_up
 
 # Debian's DOLFINx installs for /usr/bin/python3 only; OpenBLAS replaces the reference BLAS.
 apt-packages:

@@ -58,10 +58,16 @@ def _plain_reference_counts() -> bool:
 PLAIN_REFCOUNTS = ENABLED and os.environ.get("FIBS_PLAIN_REFCOUNTS", "") == "1" and _plain_reference_counts()
 
 
-def _versioned_cache_dir() -> Path:
+def _sources_digest() -> str:
     sources = sorted(Path(__file__).parent.rglob("*.py"))
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
-    cache = Path(__file__).parent / "__pycache__" / f"numba-{digest}"
+    return hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
+
+
+SOURCES_DIGEST = _sources_digest()  # of every stepper source: the compiled kernels' version
+
+
+def _versioned_cache_dir() -> Path:
+    cache = Path(__file__).parent / "__pycache__" / f"numba-{SOURCES_DIGEST}"
     for old in cache.parent.glob("numba-*"):
         try:
             stale = old != cache and time.time() - old.stat().st_mtime > STALE_AFTER_S

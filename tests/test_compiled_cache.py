@@ -48,3 +48,26 @@ def test_a_changed_callee_in_another_file_is_recompiled(tmp_path):
     os.utime(first, (hour_ago, hour_ago))
     assert _run(tmp_path) == 9.0
     assert list((package / "__pycache__").glob("numba-*")) != [first] and not first.exists()  # stale: removed
+
+
+def test_the_warm_up_runs_every_method_and_history():
+    """make setup's warm-up (fibs.warm_up) compiles what any run calls only if it runs them all."""
+    from fibs.warm_up import RUNS
+    from stepper.history import HISTORIES
+    from stepper.methods import METHODS, history_for
+
+    assert {method for _, method, _ in RUNS} == set(METHODS)
+    assert {history_for(m, h, "computed", None) for _, m, h in RUNS if m.startswith("ibs")} == set(HISTORIES)
+    assert {example for example, _, _ in RUNS} == {"paper-beam", "paper-slider-crank"}  # free and jointed
+
+
+def test_the_warm_up_runs_once_per_version(tmp_path, monkeypatch):
+    """It writes its marker after a whole warm-up; with the marker there it returns at once."""
+    import fibs.warm_up as warm
+
+    done = tmp_path / "warm-marker"
+    monkeypatch.setattr(warm, "marker", lambda: done)
+    monkeypatch.setattr(warm, "RUNS", warm.RUNS[:2])  # the rest: as the whole suite runs them
+    assert warm.main() == 0 and done.exists()
+    monkeypatch.setattr(warm, "warm_up", lambda: pytest.fail("warmed up again"))
+    assert warm.main() == 0
