@@ -65,7 +65,9 @@ def _one_step(A_lag, lag, margin):
         raise IdentificationError(f"the identified realization is unstable (spectral radius {radius:.6f} > 1): "
                                   "lower the order, or low-pass and lengthen the record")
     if radius > 1.0:
-        z = np.where(np.abs(z) > 1.0, z / np.abs(z), z)
+        outside = np.abs(z) > 1.0
+        z = z.copy()
+        z[outside] /= np.abs(z[outside])
         A = np.real(V @ np.diag(z) @ np.linalg.inv(V))
     return A, z, V
 
