@@ -219,7 +219,6 @@ def stored_body_scene(**solver):
     return raw
 
 
-@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
 def test_solver_reduce_is_not_ignored_with_a_body_file():
     refused(stored_body_scene(reduce=4), "solver.reduce", "k = 5")
     s = parse_scene(stored_body_scene(), "ok.toml")  # left out: the file's k
@@ -227,7 +226,6 @@ def test_solver_reduce_is_not_ignored_with_a_body_file():
     assert parse_scene(stored_body_scene(reduce=5), "ok.toml").solver["reduce"] == 5
 
 
-@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
 def test_the_ibs_history_that_cannot_fit_is_refused(monkeypatch):
     import stepper.resources as resources
 
@@ -253,12 +251,13 @@ def test_the_reduction_refuses_more_stations_than_nodes():
     import dataclasses
 
     from fibs.presets import PAPER_COUPLER, build_fe_model
+    from irf_gen.held import hold
     from irf_gen.reduction import reduction
 
     model = build_fe_model(dataclasses.replace(PAPER_COUPLER, elements=2, reference_conditions="clamped"))
     with pytest.raises(ValueError, match="more stations than the model's 3 nodes"):
-        reduction(model, 5, "clamped")
-    assert reduction(model, 3, "clamped").T.shape == (9, 3)
+        reduction(hold(model, "clamped"), 5)
+    assert reduction(hold(model, "clamped"), 3).T.shape == (9, 3)
 
 
 def test_a_singular_newton_matrix_during_the_run_is_a_newton_failure(monkeypatch):

@@ -8,6 +8,7 @@ import pytest
 import scipy.sparse as sp
 
 from irf_gen.inertia import floating_frame_inertia
+from irf_gen.held import hold
 from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
 from irf_gen.sections import circular, rectangular
@@ -111,7 +112,7 @@ def assert_planar_restriction(spatial, planar):
 
 @pytest.mark.parametrize("which", ["pinned-roller", "clamped", "modal"])
 def test_planar_data_are_the_in_plane_restriction_on_a_solid(solid, which):
-    B = reduction(solid, 6, "clamped", "modal", True, True).T if which == "modal" else held(solid, which)
+    B = reduction(hold(solid, "clamped"), 6, "modal", True, True).T if which == "modal" else held(solid, which)
     square = which == "modal"  # the full set's square entries are left out, as a sparse set's are
     assert_planar_restriction(spatial_inertia(solid, B, square), floating_frame_inertia(solid, B, square))
 
@@ -130,7 +131,7 @@ def test_planar_data_are_the_in_plane_restriction_of_the_spatial_beam():
     for A, A_planar in ((spatial.M, planar.M), (spatial.K, planar.K)):
         restricted = (embed.T @ A @ embed).toarray()
         assert np.abs(restricted - A_planar.toarray()).max() <= 1e-12 * np.abs(restricted).max()
-    for B in (held(planar).toarray(), reduction(planar, 5, "pinned-roller").T):
+    for B in (held(planar).toarray(), reduction(hold(planar, "pinned-roller"), 5).T):
         assert_planar_restriction(spatial_inertia(spatial, embed @ B), floating_frame_inertia(planar, B))
 
 
@@ -172,7 +173,7 @@ def test_kinetic_energy_of_nodal_velocities_matches_the_invariants(request, name
     if basis == "full":
         B = held(model, "clamped").toarray()
     else:
-        B = reduction(model, 4, "pinned-roller", basis, basis == "modal", spatial=True).T
+        B = reduction(hold(model, "pinned-roller"), 4, basis, basis == "modal", spatial=True).T
     d = spatial_inertia(model, B)
     M_ff = B.T @ (model.M @ B)
     # the mass matrix of the coordinates: its translational part plus a beam's rotary part

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from irf_gen.held import hold
 from irf_gen.reduction import reduction
 from irf_gen.reduction.hermite import hermite_shapes, linear_shapes
 from irf_gen.reduction._common import section_kinematics
@@ -115,7 +116,7 @@ def test_reductions_hold_the_conditions_and_converge_from_above(beam, basis, kin
     full, full_error = held_eigenvalues(beam, kind)
     errors, slack = [], []
     for size in NESTED[basis]:
-        T = reduction(beam, size, kind, basis).T
+        T = reduction(hold(beam, kind), size, basis).T
         assert T.shape[1] == reduced_coordinates(basis, size, model="beam3d")
         assert np.linalg.matrix_rank(T) == T.shape[1]
         bound = 4 * C.shape[1] * EPS * np.abs(C).max(axis=1)[:, None] * np.abs(T).max(axis=0)
@@ -141,11 +142,11 @@ def test_modal_static_correction_takes_forces_and_moments_in_space(beam, solid, 
     assert interface_loads(beam).shape == (beam.n_dofs, 12)
     assert interface_loads(solid, spatial=True).shape == (solid.n_dofs, 12)
     for model, spatial in ((beam, False), (solid, True)):
-        red = reduction(model, 6, kind, "modal", static_correction=True, spatial=spatial)
+        red = reduction(hold(model, kind), 6, "modal", static_correction=True, spatial=spatial)
         assert red.attrs == {"modes": 6, "static_modes": static}
         C = reference_constraints(model, kind)
         assert np.abs(C @ red.T).max() <= 1e-10 * np.abs(C).max() * np.abs(red.T).max()
         Mr = red.T.T @ (model.M @ red.T)
         assert np.abs(Mr - np.eye(Mr.shape[0])).max() < 1e-9  # M-orthonormal
     # a solid's planar body keeps its planar static correction (forces in x, y at the free ends)
-    assert reduction(solid, 6, "clamped", "modal", static_correction=True).attrs["static_modes"] == 2
+    assert reduction(hold(solid, "clamped"), 6, "modal", static_correction=True).attrs["static_modes"] == 2

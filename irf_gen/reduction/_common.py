@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from irf_gen.fe_model import FEModel, X, Y, Z_OR_ROTATION
-from irf_gen.reference_conditions import constrained_basis, reference_constraints
+from irf_gen.held import Held
+from irf_gen.reference_conditions import constrained_basis
 from irf_gen.spatial_beam_model import RX, RY, RZ, UX, UY, UZ
 
 
@@ -54,28 +55,27 @@ def station_rigid_modes(model: FEModel) -> int:
     return 6 if model.kind == "beam3d" else 3
 
 
-def station_constraints(model: FEModel, S: np.ndarray, reference_conditions: str) -> np.ndarray:
+def station_constraints(held: Held, S: np.ndarray) -> np.ndarray:
     """The reference conditions as constraints on the station values: C S (S the section
     kinematics), reduced to its leading row space of the dimension of the station fields' rigid
     motions (station_rigid_modes). A solid's out-of-plane rows vanish on the in-plane station
     fields but for its mesh's asymmetry (1e-7 of the others at 74,000 dofs): they are dropped.
     The rows kept must hold the rigid motions, which the station fields reproduce exactly."""
-    count = station_rigid_modes(model)
-    CS = reference_constraints(model, reference_conditions) @ S
-    _, s, Vt = np.linalg.svd(CS, full_matrices=False)
-    held = Vt[:count]
-    rigid = np.linalg.lstsq(S, model.rigid_modes()[:, :count], rcond=None)[0]
+    count = station_rigid_modes(held.model)
+    _, s, Vt = np.linalg.svd(held.constraints @ S, full_matrices=False)
+    rows = Vt[:count]
+    rigid = np.linalg.lstsq(S, held.model.rigid_modes()[:, :count], rcond=None)[0]
     rigid /= np.linalg.norm(rigid, axis=0)
-    if s.size < count or np.linalg.svd(held @ rigid, compute_uv=False)[-1] < 1e-6:
-        raise ValueError(f"reduction: the reference conditions {reference_conditions!r} do not hold the station "
+    if s.size < count or np.linalg.svd(rows @ rigid, compute_uv=False)[-1] < 1e-6:
+        raise ValueError(f"reduction: the reference conditions {held.reference_conditions!r} do not hold the station "
                          "fields' rigid motions. Fix: choose reference conditions that hold the body "
                          + ("in space" if count == 6 else "in its plane"))
-    return held
+    return rows
 
 
-def held_fields(model: FEModel, S: np.ndarray, reference_conditions: str) -> np.ndarray:
+def held_fields(held: Held, S: np.ndarray) -> np.ndarray:
     """T = S B_s: the station fields that satisfy the reference conditions."""
-    return S @ constrained_basis(station_constraints(model, S, reference_conditions)).toarray()
+    return S @ constrained_basis(station_constraints(held, S)).toarray()
 
 
 def check_stations(model: FEModel, k: int):
