@@ -19,6 +19,7 @@ from fibs.preset_checks import check_compare, check_irf_options, check_preset
 from stepper.body_file import REFERENCE_CONDITIONS, read_body, realization_group
 from stepper.history import AUTO, HISTORY_CHOICES
 from stepper.limits import BASES, outside
+from stepper.load_cases import canonical_cases
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
@@ -63,6 +64,14 @@ def _list(check):
 
 def _floats(text):
     return _list(_checked(low=0.0))(text)
+
+
+def _point(text):
+    """X,Y (m): a body-frame point."""
+    values = _list(_checked())(text)
+    if len(values) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a point X,Y (two numbers in m, e.g. 0.5,0)")
+    return tuple(values)
 
 
 MESH_ONLY = ("material", "frame", "roller", "interfaces", "degree", "name")
@@ -166,7 +175,7 @@ def _irf(args, comm):
     body = build_body(model, reference_conditions, settings, args.reduce, measured, name=name,
                       progress=Progress("IRF", settings.n_samples - 1, "samples"), irf_sets=sets,
                       modes=args.modes or SPARSE_MODES, stages=stages, basis=args.basis,
-                      static_correction=args.static_correction)
+                      static_correction=args.static_correction, load_points=args.load_point or ())
     with stages("write", str(args.out)):
         write_body_file(args.out, body, command=" ".join(sys.argv))
     print(info_text(args.out))
@@ -208,6 +217,10 @@ def info_text(path) -> str:
                 lines.append(f"  realization identified from the {source} IRFs ({_optional(r.attrs, 'method')}): "
                              f"order {_optional(r.attrs, 'order')} from ERA of order {_optional(r.attrs, 'era_order')}, "
                              "modes (Hz) " + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:6]))
+        if body.load_cases is not None:
+            lines.append(f"  load cases of geometric stiffening: {len(canonical_cases(len(body.load_cases.points)))} "
+                         "(frame acceleration, angular acceleration, spin, forces at " + ", ".join(
+                             f"({p[0]:.4g}, {p[1]:.4g})" for p in body.load_cases.points) + " m)")
         if body.interfaces:
             lines.append("  interfaces (joints and sensors at their centroids act on the face mean): " + ", ".join(
                 f"{name} at x = {face.centroid[0]:.4g} m, {face.weights.sum():.4g} m^2"
@@ -407,6 +420,9 @@ def parser():
     irf.add_argument("--roller", help="mesh: surface group held transversally (pinned-roller's far end)")
     irf.add_argument("--interfaces", type=lambda t: [v.strip() for v in t.split(",") if v.strip()],
                      help="mesh: more surface groups (comma separated) where joints and sensors attach")
+    irf.add_argument("--load-point", action="append", type=_point, metavar="X,Y",
+                     help="a point (m, body frame) where a joint or load acts, beside the ends (beams) or faces "
+                     "(solids): geometric stiffening's load cases get forces there; repeatable")
     irf.add_argument("--degree", type=int, choices=[1, 2], help="mesh: element degree (default 2: linear tets lock)")
     irf.add_argument("--name", help="mesh: body name (default the file's stem)")
     irf.add_argument("--no-full-irf", action="store_true", help="IRFs for the reduced coordinates only")

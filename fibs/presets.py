@@ -22,6 +22,7 @@ class BeamSpec:
     elements: int = 41
     basis: str = "lagrange"  # of the reduction (irf_gen.reduction.BASES)
     static_correction: bool = False  # modal basis: add the ends' static correction modes
+    load_points: tuple = ()  # (x, y) points beside the ends where loads act: load cases (irf_gen.load_cases)
 
 
 # Paper 4.1: aluminium beam, 41 elements, 123 flexible dofs.
@@ -60,8 +61,11 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
     with ``identify_order`` also the modal realization `fibs identify` fits to them. Without
     ``reduced_irf`` the reduction gets no IRFs (ffr-reduced needs none)."""
     # the basis joined the spec later: Lagrange bodies keep the cache key they had before
-    shape = {k: v for k, v in spec.items() if (k, v) not in (("basis", "lagrange"), ("static_correction", False))}
-    key = {"spec": shape, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping}
+    shape = {k: v for k, v in spec.items() if (k, v) not in (("basis", "lagrange"), ("static_correction", False))
+             and not (k == "load_points" and not v)}
+    # "load_cases": files made before them (issue 22) hold no geometric stiffness of load cases
+    key = {"spec": shape, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping,
+           "load_cases": 1}
     if not reduced_irf:
         key["reduced_irf"] = False
     if measured:
@@ -72,10 +76,11 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
         from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
 
         log(f"generating body file {path} (once; cached)")
-        beam = BeamSpec(**{k: v for k, v in spec.items() if k != "model"})
+        beam = BeamSpec(**{k: tuple(map(tuple, v)) if k == "load_points" else v for k, v in spec.items()
+                           if k != "model"})
         body = build_body(build_fe_model(beam, spec.get("model", "beam")), beam.reference_conditions,
                           IRFSettings(dt=dt, duration=duration, damping=damping), reduce_k=reduce_k,
-                          basis=beam.basis, static_correction=beam.static_correction,
+                          basis=beam.basis, static_correction=beam.static_correction, load_points=beam.load_points,
                           irf_sets=("full",) * full_irf + ("reduction",) * reduced_irf,
                           measured=MeasuredSettings(coordinates="reduction" if reduce_k else "full",
                                                     **{k: v for k, v in measured.items() if k != "identify_order"})

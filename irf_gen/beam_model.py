@@ -12,6 +12,7 @@ from pathlib import Path
 from tempfile import TemporaryDirectory
 
 import numpy as np
+import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel, check_rod
 from meshes.beam_line import beam_line_mesh
@@ -59,16 +60,24 @@ def planar_beam_model(length: float, radius: float, E: float, rho: float, nu: fl
     dx_shear = ufl.dx(metadata={"quadrature_degree": 0})  # one point: no shear locking
     k = E * A * d(w[0]) * d(dw[0]) * dx + E * I * d(w[2]) * d(dw[2]) * dx + k_shear * gamma * dgamma * dx_shear
     m = rho * A * (w[0] * dw[0] + w[1] * dw[1]) * dx + rho * I * w[2] * dw[2] * dx
-    # centrifugal pre-stress of a beam spinning about x = 0 at unit rate: N(x) = rho A (L^2 - x^2) / 2
-    x = ufl.SpatialCoordinate(mesh)[0]
-    k_geo = rho * A * (length**2 - x**2) / 2 * d(w[1]) * d(dw[1]) * dx
-    K, M, K_geo = (dc.assemble_owned_rows(form) for form in (k, m, k_geo))  # serial: all rows
+    K, M = (dc.assemble_owned_rows(form) for form in (k, m))  # serial: all rows
+    # Geometric stiffness of the axial force N = EA u' of a displacement field (a load case's,
+    # irf_gen.load_cases): int N w' dw' dx. On linear elements N is constant per cell (a DG0
+    # field) and, the bar being nodally exact in 1D, the mean of the exact N over the cell; w' is
+    # constant too, so this K_G equals the one of the exact N.
+    geometric = dc.coefficient_assembler(lambda u: E * A * d(u[0]) * d(w[1]) * d(dw[1]) * dx_shear, V)
 
     # Renumber nodes by x so the dof map reads naturally: node j at x_j, dofs 3j, 3j+1, 3j+2.
     x = dc.node_coordinates(V)[:, 0]
     order = np.argsort(x, kind="stable")
     dofs = (3 * order[:, None] + np.arange(3)).ravel()
-    K, M, K_geo = (A_[dofs][:, dofs].tocsr() for A_ in (K, M, K_geo))
+    K, M = (A_[dofs][:, dofs].tocsr() for A_ in (K, M))
+
+    def geometric_stiffness(u: np.ndarray) -> sp.csr_matrix:
+        field = np.empty(u.size)
+        field[dofs] = u  # new dof i is DOLFINx's dofs[i]
+        return geometric(field)[dofs][:, dofs].tocsr()
+
     n_nodes = x.size
     coords = np.zeros((n_nodes, 3))
     coords[:, 0] = x[order]
@@ -78,5 +87,6 @@ def planar_beam_model(length: float, radius: float, E: float, rho: float, nu: fl
         node_coords=coords, length=float(length),
         material={"E": E, "rho": rho, "nu": nu, "radius": radius, "area": A, "second_moment": I,
                   "shear": shear, "elements": elements},
-        mesh_hash=mesh_hash, end_a_nodes=np.array([0]), end_b_nodes=np.array([n_nodes - 1]), K_geometric=K_geo,
+        mesh_hash=mesh_hash, end_a_nodes=np.array([0]), end_b_nodes=np.array([n_nodes - 1]),
+        geometric_stiffness=geometric_stiffness,
     )

@@ -11,12 +11,14 @@ import scipy.sparse as sp
 from irf_gen.fe_model import FEModel
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
+from irf_gen.load_cases import attachment_points, geometric_stiffness, held_responses, unit_loads
 from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints, unheld_rigid_modes
 from irf_gen.sparse_set import SPARSE_MODES, sparse_coordinate_set
 from irf_gen.stages import Stages
 from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, VERSION
 from stepper.damping import damping_matrix, describe
+from stepper.load_cases import KINDS as LOAD_CASE_KINDS
 from stepper.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
 
 
@@ -91,8 +93,6 @@ def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None
     w, _ = normal_modes(data["M_ff"], data["K_ff"])
     data["frequencies_hz"] = w / (2 * np.pi)
     data["basis"] = basis
-    if model.K_geometric is not None:
-        data["K_geometric"] = _dense(basis.T @ (model.K_geometric @ basis))
     if irf is not None:
         data.update(_irf_data(data["M_ff"], data["K_ff"], irf, progress))
     return data
@@ -124,12 +124,15 @@ def held_basis(model: FEModel, reference_conditions: str) -> sp.csr_matrix:
 def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | None = IRFSettings(),
                reduce_k: int | None = None, measured: MeasuredSettings | None = None,
                name: str = "body", progress=None, irf_sets=("full", "reduction"), algebra: str | None = None,
-               modes: int = SPARSE_MODES, stages=None, basis: str = "lagrange", static_correction: bool = False) -> dict:
+               modes: int = SPARSE_MODES, stages=None, basis: str = "lagrange", static_correction: bool = False,
+               load_points=()) -> dict:
     """All data of a body file. ``irf_sets`` names the coordinate sets that get IRFs (the
     full set's are large: 123 x 123 x 8001 doubles for the paper's beam). ``reduce_k`` is the
     size of the reduction ``basis`` (irf_gen.reduction): k stations, or modes for ``modal``. ``algebra``:
     ``"dense"`` or ``"sparse"`` for the full set (default by size, ``choose_algebra``); a
-    sparse full set keeps its lowest ``modes`` frequencies and no IRFs."""
+    sparse full set keeps its lowest ``modes`` frequencies and no IRFs. The load cases of
+    geometric stiffening (irf_gen.load_cases) get forces at the model's ends or faces and at
+    ``load_points`` ((x, y), m) too."""
     stages = stages or Stages(stream=False)
     algebra = choose_algebra(model, algebra)
     if algebra == "sparse" and irf is not None and "full" in irf_sets:
@@ -141,13 +144,17 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
                          "(no M_ff, K_ff). Fix: measure the reduction (--measured-on reduction)")
     with stages("reference conditions", reference_conditions):
         held = held_basis(model, reference_conditions)
+    points = attachment_points(model, load_points)
+    loads, cases = unit_loads(model, points)
     if algebra == "sparse":
-        full = sparse_coordinate_set(model, held, reference_conditions, modes, stages)
+        full = sparse_coordinate_set(model, held, reference_conditions, modes, stages, loads)
+        static = full.pop("static")
     else:
         with stages("full set", f"{held.shape[1]} coordinates, dense"):
             full = coordinate_set(model, held, irf if "full" in irf_sets else None, progress=progress)
+            static = held_responses(held, full["K_ff"], loads)
     body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full,
-            "stages": stages.records}
+            "stages": stages.records, "load_cases": {"points": points, "cases": cases}}
     if reduce_k:
         with stages("reduction", f"{basis} {reduce_k}, Ritz model"):
             red = reduction(model, reduce_k, reference_conditions, basis, static_correction)
@@ -159,6 +166,11 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
         if red.stations is not None:
             body["reduction"]["stations"] = red.stations
         body["reduction_attrs"] = {"basis": red.basis, **red.attrs}
+    bases = {name: body[name]["basis"] for name in ("full", "reduction") if name in body and
+             not (name == "full" and algebra == "sparse")}  # a sparse full set keeps no n x n matrices
+    with stages("load cases", f"{cases.shape[0]} cases, geometric stiffness of {', '.join(bases)}"):
+        for name, stack in geometric_stiffness(model, static, bases).items():
+            body[name]["K_G"] = stack
     if measured is not None:
         body["measured"] = measured_irf(body, measured, irf)
     return body
@@ -181,7 +193,7 @@ def _write_set(f, prefix: str, data: dict):
     g = f.require_group(prefix) if prefix else f
     write_sparse(g, "basis", data["basis"])
     mats = g.create_group("matrices")
-    for key in ("M_ff", "K_ff", "K_geometric"):
+    for key in ("M_ff", "K_ff", "K_G"):
         if key in data:
             write_array(mats, key, data[key])
     inertia = g.create_group("inertia")
@@ -218,6 +230,11 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
         write_sparse(free, "M", model.M)
         write_sparse(free, "K", model.K)
         _write_set(f, "", body["full"])
+        cases = f.create_group("load_cases")
+        write_array(cases, "points", body["load_cases"]["points"])
+        for column, key in enumerate(("kind", "component", "point")):
+            write_array(cases, key, body["load_cases"]["cases"][:, column])
+        cases.attrs["kinds"] = ", ".join(f"{i} = {kind}" for i, kind in enumerate(LOAD_CASE_KINDS))
         if model.interfaces:
             faces = f.create_group("interfaces")
             for name, (nodes, weights) in model.interfaces.items():

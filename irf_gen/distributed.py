@@ -147,6 +147,23 @@ class RowOperator:
         return out
 
 
+class FieldMatrix(RowOperator):
+    """A sparse matrix that each rank assembles from a field, e.g. the geometric stiffness of a
+    displacement's stress, called on rank 0 with the field (canonical order): rank 0 scatters
+    each rank its rows, each assembles its rows (``assemble``: own field values -> own rows, PETSc
+    numbering), rank 0 gets the matrix in canonical order (``gather_rows``). Collective, as
+    RowOperator."""
+
+    def __init__(self, comm, name: str, numbering: Numbering, assemble):
+        self.numbering = numbering
+        super().__init__(comm, name, numbering.rows, assemble)
+
+    def _run(self, u):
+        comm = self.comm
+        mine = comm.scatter([u[rows] for rows in self.every_rows] if comm.rank == 0 else None, root=0)
+        return gather_rows(comm, self.apply(mine), self.numbering)
+
+
 TASK_TAG = 11  # point-to-point tag of rank 0's task messages
 
 
@@ -164,7 +181,7 @@ def serve(comm) -> None:
     until it posts None, sleeping in between."""
     from irf_gen.sparse_modes import distributed_modes
 
-    tasks = {"modes": lambda count, shift: distributed_modes(comm, None, None, count, shift)}
+    tasks = {"modes": lambda count, shift, loads=0: distributed_modes(comm, None, None, count, shift, loads=loads)}
     while True:
         while not comm.Iprobe(source=0, tag=TASK_TAG):
             time.sleep(0.005)

@@ -63,9 +63,9 @@ def scalar_space(mesh, family: str, degree: int):
 
 
 def assemble_owned_rows(a) -> sp.csr_matrix:
-    """This rank's rows of an assembled bilinear form (CSR, rows x all global columns), in
-    PETSc's global numbering (all rows in serial)."""
-    A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(a))
+    """This rank's rows of an assembled bilinear form (UFL or compiled; CSR, rows x all global
+    columns), in PETSc's global numbering (all rows in serial)."""
+    A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(a) if isinstance(a, ufl.Form) else a)
     A.assemble()
     first, last = A.getOwnershipRange()
     indptr, indices, data = A.getValuesCSR()
@@ -100,6 +100,21 @@ def action_assembler(a, V):
             field.x.scatter_forward()
             out[:, c] = assemble_vector(L)
         return out
+
+    return apply
+
+
+def coefficient_assembler(make_form, V):
+    """``apply(U) -> A(u)``: the bilinear form ``make_form(u)`` of a field u in V (e.g. the
+    geometric stiffness of the stress of a displacement), compiled once, assembled for this
+    rank's owned dof values U of u (ghost values exchanged first): this rank's rows (CSR)."""
+    field = dolfinx.fem.Function(V)
+    a = dolfinx.fem.form(make_form(field))
+
+    def apply(U: np.ndarray) -> sp.csr_matrix:
+        field.x.array[: U.size] = U
+        field.x.scatter_forward()
+        return assemble_owned_rows(a)
 
     return apply
 

@@ -31,10 +31,12 @@ class FEModel:
     end_b_nodes: np.ndarray = None  # nodes on the end x = length
     end_a_weights: np.ndarray = None  # area weights of end_a_nodes (solid), m^2
     end_b_weights: np.ndarray = None
-    K_geometric: sp.csr_matrix = None  # geometric stiffness per unit spin rate^2 (kg m^2 ... N m s^2)
     interfaces: dict = field(default_factory=dict)  # name -> (nodes, area weights m^2): faces joints act on
     # X (n x c, dense) -> K X assembled cell by cell (a solid's, irf_gen.solid_model), or None
     stiffness_action: Callable | None = field(default=None, compare=False, repr=False)
+    # u (n,) -> K_G (n x n, N/m, sparse): the geometric stiffness of the stress of the displacement
+    # u (irf_gen.load_cases); collective for a distributed solid (rank 0 calls it, irf_gen.distributed)
+    geometric_stiffness: Callable | None = field(default=None, compare=False, repr=False)
 
     @property
     def n_dofs(self) -> int:

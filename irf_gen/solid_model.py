@@ -13,7 +13,8 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from irf_gen.distributed import RowOperator, canonical_numbering, gather_faces, gather_rows, idle_barrier, world
+from irf_gen.distributed import (FieldMatrix, RowOperator, canonical_numbering, gather_faces, gather_rows, idle_barrier,
+                                 world)
 from irf_gen.fe_model import FEModel, check_rod
 from irf_gen.stages import Stages
 from meshes.solid_beam import PHYSICAL, solid_beam_mesh
@@ -77,8 +78,8 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
     lam, mu = lame_parameters(E, nu)
     eps = lambda w: ufl.sym(ufl.grad(w))  # noqa: E731
-    sigma = 2 * mu * eps(u) + lam * ufl.tr(eps(u)) * ufl.Identity(3)
-    stiffness = ufl.inner(sigma, eps(v)) * ufl.dx
+    stress = lambda w: 2 * mu * eps(w) + lam * ufl.tr(eps(w)) * ufl.Identity(3)  # noqa: E731
+    stiffness = ufl.inner(stress(u), eps(v)) * ufl.dx
     # each gathered as soon as it is assembled: the second reuses the first's memory
     K, M = (gather_rows(comm, dc.assemble_owned_rows(a), numbering)
             for a in (stiffness, rho * ufl.inner(u, v) * ufl.dx))
@@ -98,6 +99,10 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
     # near-rigid part cancels inside each cell, before the partition-dependent sums
     # (FEModel.stiffness_times)
     action = RowOperator(comm, "stiffness action", numbering.rows, dc.action_assembler(stiffness, V))
+    # the initial-stress form of a displacement's stress sigma (a load case's, irf_gen.load_cases):
+    # int sigma_ij du_k,i dv_k,j dV
+    geometric = FieldMatrix(comm, "geometric stiffness", numbering, dc.coefficient_assembler(
+        lambda w: ufl.inner(ufl.dot(ufl.grad(u), stress(w)), ufl.grad(v)) * ufl.dx, V))
     if comm.rank != 0:
         return None
     for name, (nodes, _) in interfaces.items():
@@ -113,5 +118,5 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
         material={"E": E, "rho": rho, "nu": nu, "degree": degree},
         mesh_hash=hashlib.sha256(Path(msh).read_bytes()).hexdigest(),
         end_a_nodes=a[0], end_b_nodes=b[0], end_a_weights=a[1], end_b_weights=b[1], interfaces=interfaces,
-        stiffness_action=action,
+        stiffness_action=action, geometric_stiffness=geometric,
     )

@@ -28,17 +28,19 @@ def petsc_matrix(A: sp.spmatrix, comm=None, rows=None):
     return out
 
 
-def lowest_modes(K, M, count: int, shift: float = 0.0, comm=None, stages=None) -> tuple[np.ndarray, np.ndarray]:
+def lowest_modes(K, M, count: int, shift: float = 0.0, comm=None, stages=None, loads=None):
     """The ``count`` eigenpairs of K x = lambda M x nearest above ``shift`` (which must lie below
     the lowest eigenvalue), ascending: (eigenvalues, vectors as columns). K, M: SciPy sparse
     matrices on rank 0 of ``comm`` (MPI world by default), whose other ranks take part through
     ``irf_gen.distributed.serve``. ``stages`` (irf_gen.stages) times the factorisation and the
-    iterations."""
+    iterations. With ``loads`` (columns) also the static responses K^-1 loads by the same
+    factorisation (``static_responses``), as a third result."""
     from irf_gen.distributed import post, world
 
     comm = comm or world()
-    post(comm, ("modes", count, shift))  # the task the other ranks wait for
-    return distributed_modes(comm, K, M, count, shift, stages)
+    columns = 0 if loads is None else loads.shape[1]
+    post(comm, ("modes", count, shift, columns))  # the task the other ranks wait for
+    return distributed_modes(comm, K, M, count, shift, stages, loads if loads is not None else columns)
 
 
 def _row_blocks(n: int, parts: int) -> list:
@@ -72,8 +74,9 @@ def _scatter_rows(comm, X, blocks) -> sp.csr_matrix:
     return sp.csr_matrix((arrays[1], arrays[0], indptr), shape=(indptr.size - 1, columns))
 
 
-def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
-    """Collective: rank 0's K, M (SciPy) split by rows over ``comm``, solved by SLEPc with MUMPS."""
+def distributed_modes(comm, K, M, count: int, shift: float, stages=None, loads=0):
+    """Collective: rank 0's K, M (SciPy) split by rows over ``comm``, solved by SLEPc with MUMPS;
+    ``loads``: rank 0's load columns (their count on the other ranks) for static_responses."""
     from petsc4py import PETSc
     from slepc4py import SLEPc
 
@@ -83,6 +86,7 @@ def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
     with stages("factorisation", f"MUMPS Cholesky of K - sigma M on {comm.size} rank(s)"):
         if comm.size == 1:
             A, B = petsc_matrix(K), petsc_matrix(M)
+            blocks = [(0, K.shape[0])]
         else:
             blocks = _row_blocks(K.shape[0], comm.size) if comm.rank == 0 else None
             mine = comm.scatter(blocks, root=0)
@@ -128,9 +132,58 @@ def distributed_modes(comm, K, M, count: int, shift: float, stages=None):
             rows = comm.gather(vector.getArray().copy(), root=0) if comm.size > 1 else [vector.getArray().copy()]
             pairs.append((value, np.concatenate(rows) if comm.rank == 0 else None))
         vector.destroy()
+        pairs = sorted(pairs, key=lambda pair: pair[0])[:count]
+        values = np.array([v for v, _ in pairs])
+        vectors = np.column_stack([x for _, x in pairs]) if comm.rank == 0 else None
+        if isinstance(loads, np.ndarray) or loads:
+            columns = loads if comm.rank else loads.shape[1]
+            solve = lambda F: _solve_columns(comm, st.getKSP(), A, F, blocks, columns)  # noqa: E731
+            with stages("static responses", f"{columns} loads, the same factorisation"):
+                return values, vectors, static_responses(solve, K, M, loads, shift, values, vectors, comm.rank == 0)
     finally:
         for obj in (eps, A, B):
             obj.destroy()
-    pairs = sorted(pairs, key=lambda pair: pair[0])[:count]
-    values = np.array([v for v, _ in pairs])
-    return values, (np.column_stack([x for _, x in pairs]) if comm.rank == 0 else None)
+    return values, vectors
+
+
+def _solve_columns(comm, ksp, A, F, blocks, columns):
+    """(A - sigma B)^-1 F by the factorisation in ``ksp``, for rank 0's columns F (rows split by
+    ``blocks`` over the ranks); collective, the result on rank 0."""
+    b, x = A.createVecLeft(), A.createVecRight()
+    out = np.empty(F.shape) if comm.rank == 0 else None
+    for j in range(columns):
+        pieces = [F[a:e, j] for a, e in blocks] if comm.rank == 0 else None
+        b.setArray(comm.scatter(pieces, root=0) if comm.size > 1 else pieces[0])
+        ksp.solve(b, x)
+        parts = comm.gather(x.getArray().copy(), root=0) if comm.size > 1 else [x.getArray().copy()]
+        if comm.rank == 0:
+            out[:, j] = np.concatenate(parts)
+    b.destroy()
+    x.destroy()
+    return out
+
+
+def static_responses(solve, K, M, F, shift, values, vectors, root):
+    """K^-1 F through ``solve`` = (K - shift M)^-1 (the factorisation of the modes): exact for
+    shift 0 (a held K). Below 0 K is a free-free one, singular, and F must carry no rigid-body
+    resultant: the response M-orthogonal to the rigid modes is wanted (inertia relief, the
+    mean-axis structure's). (K - shift M)^-1 scales each mode's part by lambda / (lambda - shift)
+    instead of 1: the computed modes are corrected exactly, the others (lambda above the modes
+    found, where |shift| / lambda is small) by one refinement step. Collective; rank 0 gets the
+    result (``root``: this is rank 0, which holds K, M, F and the modes)."""
+    X = solve(F)
+    if shift == 0.0:
+        return X
+    if root:
+        Phi = vectors / np.sqrt(np.einsum("ij,ij->j", vectors, M @ vectors))
+        rigid = np.abs(values) < 1e-6 * abs(shift)
+        elastic, null, lam = Phi[:, ~rigid], Phi[:, rigid], values[~rigid]
+
+        def corrected(X, F):  # the computed modes' parts exact, no rigid part
+            X = X + elastic @ ((1 / lam - 1 / (lam - shift))[:, None] * (elastic.T @ F))
+            return X - null @ (null.T @ (M @ X))
+
+        X = corrected(X, F)
+        residual = F - K @ X
+    step = solve(residual if root else None)
+    return X + corrected(step, residual) if root else None

@@ -15,10 +15,12 @@ SPARSE_MODES = 12  # frequencies a sparse full set stores by default: the lowest
 
 
 def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_conditions: str, modes: int,
-                          stages=None) -> dict:
+                          stages=None, loads=None) -> dict:
     """A large full set by sparse products: its inertia vectors and its lowest ``modes``
     frequencies (SLEPc shift-invert); its n x n matrices are left out of the body file (they
-    are basis^T free/M basis etc., docs/file-format.md), so it is used through a reduction."""
+    are basis^T free/M basis etc., docs/file-format.md), so it is used through a reduction.
+    With nodal ``loads`` (n_dofs x cases) also the held structure's static displacements under
+    them (``static``, n_dofs x cases), by the factorisation the modes made."""
     problem = too_big(sparse_modes_bytes(model.n_dofs))
     if problem:  # before the factorisation fails in MUMPS, or the kernel kills the process
         raise ValueError(f"the modes of this {model.n_dofs}-dof {model.kind} (a sparse Cholesky factorisation) "
@@ -26,16 +28,21 @@ def sparse_coordinate_set(model: FEModel, basis: sp.csr_matrix, reference_condit
     stages = stages or Stages(stream=False)
     with stages("inertia", f"{basis.shape[1]} coordinates, sparse products"):
         data = floating_frame_inertia(model, basis, square=False)
+    static = None
     if free_free_modes(reference_conditions):  # eliminating dense mean-axis rows would fill in
-        fields = free_free_elastic_modes(model, modes, stages)
+        fields, static = free_free_elastic_modes(model, modes, stages, loads)
     else:
         with stages("held matrices", "basis^T K basis, basis^T M basis"):
             K_ff, M_ff = basis.T @ (model.K @ basis), basis.T @ (model.M @ basis)
-        fields = basis @ lowest_modes(K_ff, M_ff, modes, stages=stages)[1]
+        found = lowest_modes(K_ff, M_ff, modes, stages=stages, loads=None if loads is None else basis.T @ loads)
+        fields = basis @ found[1]
+        static = None if loads is None else basis @ found[2]
     with stages("Rayleigh quotients", f"{modes} modes, K by {'element-wise action' if model.stiffness_action else 'K'}"):
         lam = np.sort(rayleigh_quotients(model, fields))
     data["frequencies_hz"] = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
     data["basis"] = basis
+    if static is not None:
+        data["static"] = static
     return data
 
 
@@ -49,16 +56,25 @@ def rayleigh_quotients(model: FEModel, fields: np.ndarray) -> np.ndarray:
                                                                                     model.M @ fields)
 
 
-def free_free_elastic_modes(model: FEModel, count: int, stages=None) -> np.ndarray:
+def free_free_elastic_modes(model: FEModel, count: int, stages=None, loads=None):
     """The lowest ``count`` elastic mode shapes (columns) of the free-free model, its rigid modes
     skipped. Shifted below zero, K - sigma M is positive definite; |sigma| = 1e-8 of the largest
     nodal K/M ratio keeps it well conditioned while round-off leaves rigid eigenvalues near
-    eps of that ratio, far below |sigma| and below any elastic one of a body with L/h < 10^3."""
-    rigid = model.rigid_modes().shape[1]
+    eps of that ratio, far below |sigma| and below any elastic one of a body with L/h < 10^3.
+    With nodal ``loads`` also the mean-axis structure's static displacements under them (else
+    None): the free body's under the loads with their rigid-body resultant balanced by the rigid
+    motion's inertia (inertia relief), M-orthogonal to the rigid modes."""
+    R = model.rigid_modes()
+    rigid = R.shape[1]
     shift = -1e-8 * float(np.max(model.K.diagonal() / model.M.diagonal()))
-    lam, shapes = lowest_modes(model.K, model.M, count + rigid, shift, stages=stages)
+    relieved = None
+    if loads is not None:  # f - M R (R^T M R)^-1 R^T f
+        MR = model.M @ R
+        relieved = loads - MR @ np.linalg.solve(R.T @ MR, R.T @ loads)
+    found = lowest_modes(model.K, model.M, count + rigid, shift, stages=stages, loads=relieved)
+    lam, shapes = found[:2]
     zero = int(np.sum(np.abs(lam) < 1e-6 * abs(shift)))
     if zero != rigid:
         raise ValueError(f"the free-free {model.kind} has {zero} zero-frequency modes, not its {rigid} rigid ones. "
                          "Fix: mesh the body as one connected part (no loose or duplicate nodes)")
-    return shapes[:, rigid:]
+    return shapes[:, rigid:], (found[2] if loads is not None else None)

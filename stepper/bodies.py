@@ -12,8 +12,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from stepper import floating_frame as ff
-from stepper.body_file import Body, CoordinateSet, Inertia
+from stepper.body_file import Body, BodyFileError, CoordinateSet, Inertia
 from stepper.compiled import kernel
+from stepper.load_cases import case_count, coefficients_into
 from stepper.loads import PointForce
 from stepper.material_points import material_point
 from stepper.tables import FRAME_BODY, LINEAR_FE, POINT_MASS
@@ -149,22 +150,29 @@ class FloatingBody:
         self.floating = "floating_frame" in self.effects
         self.terms = {"centrifugal": "centrifugal" in self.effects and self.floating,
                       "coriolis": "coriolis" in self.effects and self.floating}
-        self.K_spin = None
-        if "geometric_stiffening" in self.effects:
-            if self.coords.K_geometric is None:
-                raise ValueError(f"body {self.name!r}: geometric_stiffening needs the body file's "
-                                 "matrices/K_geometric (beam models); regenerate it with `fibs irf`")
-            self.K_spin = self.coords.K_geometric
+        # geometric stiffening by load cases (stepper.load_cases): the K_G stack (cases, n, n) of the
+        # file's cases, for the effect (refused with the fix where the file has none) and, without
+        # it, for the advisor (stepper.effect_checks); usable while every point a force or joint
+        # acts on is an attachment point of the file's cases
+        self.stiffening = "geometric_stiffening" in self.effects and self.body is not None
+        self.K_G = self.body.geometric_stiffness(self.coords.name) if self.stiffening else self.coords.K_G
+        self.cases_usable = self.K_G is not None
+        points = self.body.load_cases.points if self.K_G is not None else np.zeros((0, 3))
+        self.n_cases = case_count(len(points)) if self.K_G is not None else 0
+        self.active = np.flatnonzero(np.abs(self.K_G).max(axis=(1, 2)) > 0) if self.stiffening else np.zeros(0, int)
+        # the active cases' K_G stacked for one product (cases n x n); empty without the effect
+        self.geometric = (np.ascontiguousarray(self.K_G[self.active].reshape(-1, self.coords.n)) if self.stiffening
+                          else np.zeros((0, self.coords.n)))
         empty = np.zeros((0, 0))
-        # the arrays the step loop's tables take (stepper.integrator._pack): M_ff, K_ff, C_ff,
-        # K_spin (empty when absent); the applied forces' body points p0 (k x 2, m), their shape
-        # rows N (k x 2 x n) and which of them turn with the body
+        # the arrays the step loop's tables take (stepper.integrator._pack): M_ff, K_ff, C_ff
+        # (empty when absent); the applied forces' body points p0 (k x 2, m), their shape
+        # rows N (k x 2 x n), which of them turn with the body and their attachment points
         self.elastic_matrices = tuple(np.ascontiguousarray(m, dtype=float) for m in (
-            self.M_ff, self.K_ff, empty if self.damping is None else self.damping,
-            empty if self.K_spin is None else self.K_spin))
+            self.M_ff, self.K_ff, empty if self.damping is None else self.damping))
         self._no_coupling = np.zeros(0)
         self.force_points, self.force_shapes = np.zeros((0, 2)), np.zeros((0, 2, self.coords.n))
         self.force_in_body_frame = np.zeros(0, dtype=bool)
+        self.force_attachments = np.zeros(0, dtype=np.int64)
         self._loads_at = (None,)  # (t, forces, torque) of the last evaluation
 
     n_frame = 3  # R, theta
@@ -177,6 +185,7 @@ class FloatingBody:
     def add_force(self, force: PointForce) -> None:
         self.forces.append(force)
         self.force_in_body_frame = np.append(self.force_in_body_frame, force.frame == "body")
+        self.force_attachments = np.append(self.force_attachments, self.attachment(*force.point, "a force"))
         self._loads_at = (None,)
         h = self.point(*force.point)
         self.force_points = np.vstack([self.force_points, h.p0[None]])
@@ -185,6 +194,38 @@ class FloatingBody:
     def add_torque(self, torque) -> None:
         self.torques.append(torque)
         self._loads_at = (None,)
+
+    def attachment(self, x: float, y: float = 0.0, what: str = "a load") -> int:
+        """The load cases' attachment point at (x, y) (stepper.load_cases), -1 if none. With the
+        geometric_stiffening effect every force and joint point must be one; without it a point
+        that is not leaves the cases unused (the advisor cannot weigh them)."""
+        if self.K_G is None:
+            return -1
+        i = self.body.load_cases.attachment(x, y, self.body.length)
+        if i < 0 and self.stiffening:
+            raise BodyFileError(self.body.path, "group /load_cases", f"has no load case at the point ({x:g}, {y:g}) m "
+                                f"where {what} acts on body {self.name!r} (geometric_stiffening weighs the loads "
+                                "there)", f"regenerate the body file with `fibs irf ... --load-point {x:g},{y:g}` (a "
+                                "scene's generated bodies get their points)")
+        self.cases_usable = self.cases_usable and i >= 0
+        return i
+
+    def load_case_coefficients(self, t, Q, dQ, nm, joint_forces=None, joint_torque=0.0):
+        """The load cases' coefficients c and their frame derivatives dc (stepper.load_cases) at a
+        state, from its mean angular velocity, the applied loads and the joints' ``joint_forces`` (attachment points
+        x 2, inertial, N) and ``joint_torque`` (N m; none by default: a body alone)."""
+        c, dc = np.empty(self.n_cases), np.empty((self.n_cases, 3))
+        points = self.body.load_cases.points[:, :2]
+        attached = np.zeros((len(points), 2)) if joint_forces is None else np.array(joint_forces, float)
+        forces, torque = self._loads(t, Q)
+        np.add.at(attached, self.force_attachments, forces)
+        m, I0 = self.inertia.mass, self.inertia.I0
+        theta, q = self._frame(Q)
+        omega = ff.mean_angular_velocity(self.mass_rows(Q), m, I0, self.inertia.S1 @ q, float(theta),
+                                         np.ascontiguousarray(dQ, float))
+        coefficients_into(c, dc, float(theta), omega, m, I0 / m, self.inertia.I02 - I0 @ I0 / m,
+                          np.ascontiguousarray(points), attached, torque + joint_torque, nm.c_v)
+        return c, dc
 
     def point(self, x: float, y: float = 0.0) -> PointHandle:
         if self.body is None:  # rigid
@@ -233,9 +274,16 @@ class FloatingBody:
         the frame rows and columns: (r, frame-frame, frame-elastic, elastic-frame). Exact in the
         inertia-dominant terms; the neglected ones are O(theta_dot^2 beta dt^2) relative, so
         Newton converges in a few iterations. With ``coupling`` (floating IBS, Eq. 14) the
-        elastic structure's own force is the coupling factor lambda, whose response the IRFs give."""
+        elastic structure's own force is the coupling factor lambda, whose response the IRFs give.
+        Geometric stiffening weighs the applied loads only here: a body alone has no joint
+        reactions (the step loop adds them, stepper.step_kernel._load_cases)."""
         theta, q = self._frame(Q)
-        return ff._newton_terms(*self.inertia.arrays, *self.elastic_matrices, self.floating,
+        weights, rates = np.zeros(0), np.zeros((0, 3))
+        if self.stiffening:
+            c, dc = self.load_case_coefficients(t, Q, dQ, nm)
+            weights, rates = c[self.active], np.ascontiguousarray(dc[self.active])
+        return ff._newton_terms(*self.inertia.arrays, *self.elastic_matrices, self.geometric, weights, rates,
+                                self.floating,
                                 float(self.terms["centrifugal"]), float(self.terms["coriolis"]), float(theta), q,
                                 Q, dQ, ddQ, self._no_coupling if coupling is None else coupling,
                                 self.generalized_force(t, Q), nm.c_a, nm.c_v)

@@ -16,6 +16,8 @@ import scipy.sparse as sp
 
 from stepper.h5io import check_seal, csr_from_parts, has_checksum, read_array
 from stepper.limits import BASES, reduced_coordinates
+from stepper.load_cases import KINDS as LOAD_CASE_KINDS
+from stepper.load_cases import PLANAR_COMPONENTS, canonical_cases
 
 FORMAT = "floating-ibs body"
 VERSION = 2  # 2: the full set may be sparse (no n x n datasets, lowest frequencies only)
@@ -31,7 +33,7 @@ class BodyFileError(ValueError):
     """A body file that cannot be used, with the dataset at fault and what to do."""
 
     def __init__(self, path, where, problem, fix):
-        self.path, self.where = str(path), where
+        self.path, self.where, self.problem, self.fix = str(path), where, problem, fix
         super().__init__(f"{path}: {where}: {problem}. Fix: {fix}")
 
 
@@ -81,7 +83,7 @@ class CoordinateSet:
     frequencies_hz: np.ndarray
     irf: IRF | None
     stations: np.ndarray | None = None
-    K_geometric: np.ndarray | None = None  # centrifugal stiffening per unit spin rate^2
+    K_G: np.ndarray | None = None  # (cases, n, n): geometric stiffness per unit load case (stepper.load_cases)
     basis_name: str | None = None  # the reduction's basis (stepper.limits.BASES); None for the full set
     size: int | None = None  # the reduction's k stations, or modes for basis "modal"
 
@@ -111,6 +113,26 @@ class Interface:
     centroid: np.ndarray  # (3,) m
 
 
+POINT_TOLERANCE = 1e-6  # of the body's length: a scene's point is a stored attachment point this close
+
+
+@dataclass(frozen=True)
+class LoadCases:
+    """The load cases of geometric stiffening (group /load_cases): their attachment points; each
+    coordinate set holds the cases' geometric stiffness (``CoordinateSet.K_G``) in the order of
+    stepper.load_cases.canonical_cases."""
+
+    points: np.ndarray  # (p, 3) body-frame reference coordinates, m
+
+    def attachment(self, x: float, y: float, length: float) -> int:
+        """Index of the stored point at (x, y), or -1."""
+        if not len(self.points):
+            return -1
+        distance = np.hypot(self.points[:, 0] - x, self.points[:, 1] - y)
+        i = int(np.argmin(distance))
+        return i if distance[i] <= POINT_TOLERANCE * length else -1
+
+
 @dataclass
 class Body:
     path: Path
@@ -122,6 +144,8 @@ class Body:
     free_K: sp.csr_matrix
     sets: dict = field(default_factory=dict)
     interfaces: dict = field(default_factory=dict)  # name -> Interface (solids from meshes with groups)
+    load_cases: LoadCases | None = None
+    legacy_geometric: bool = False  # holds the hub-only matrices/K_geometric of files before issue 22
     _file: h5py.File | None = None
 
     @property
@@ -142,6 +166,25 @@ class Body:
     def close(self):
         if self._file is not None:
             self._file.close()
+
+    def geometric_stiffness(self, name: str) -> np.ndarray:
+        """The K_G stack of coordinate set ``name`` for the geometric_stiffening effect, or a
+        BodyFileError saying why the file has none and what to do."""
+        cs = self.coordinates(name)
+        if cs.K_G is not None:
+            return cs.K_G
+        regenerate = "regenerate the body file with this version's `fibs irf` (or let the scene generate it)"
+        if self.legacy_geometric:
+            raise BodyFileError(self.path, "dataset matrices/K_geometric", "is the geometric stiffness of one load "
+                                "case, a beam spun about its end x = 0, which files before issue 22 held; "
+                                "geometric_stiffening now needs the body's load cases (group /load_cases)", regenerate)
+        if self.load_cases is None:
+            raise BodyFileError(self.path, "group /load_cases", "is missing: geometric_stiffening needs the geometric "
+                                "stiffness of the body's load cases", regenerate)
+        where = "/" if name == "full" else f"/{name}/"
+        raise BodyFileError(self.path, f"dataset {where}matrices/K_G", f"is not stored: the {name} set is "
+                            f"{'sparse' if cs.sparse else 'without load cases'}", "use the file's reduction "
+                            "(method ibs-reduced or ffr-reduced)" if cs.sparse else regenerate)
 
 
 REGENERATE = "regenerate the file with `fibs irf`"
@@ -271,7 +314,7 @@ class _Reader:
         return IRF(H=H, dt=float(dt), method=str(method), attrs=dict(H.attrs))
 
 
-def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version) -> CoordinateSet:
+def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version, order=None) -> CoordinateSet:
     g = lambda key: f"{prefix}{key}"  # noqa: E731
     if not prefix and version >= SPARSE_SET_VERSION and g("matrices/M_ff") not in r.f:
         return _read_sparse_set(r, name, n_dofs, mass)
@@ -287,11 +330,54 @@ def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version) -> Coordi
     basis = _read_basis(r, prefix, n, n_dofs)
     irf = r.irf(g("irf/H"), n, IRF_METHODS) if g("irf/H") in r.f else None
     basis_name, size, stations = _reduction_layout(r, prefix, n, length) if prefix else (None, None, None)
-    K_geo = r.need(g("matrices/K_geometric"), (n, n)) if g("matrices/K_geometric") in r.f else None
-    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_geometric=K_geo,
+    K_G = _read_geometric(r, g("matrices/K_G"), order, n) if order is not None and g("matrices/K_G") in r.f else None
+    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_G=K_G,
                          inertia=Inertia(mass=mass, **inertia),
                          frequencies_hz=r.need(g("modal/frequencies_hz"), (n,)), irf=irf, stations=stations,
                          basis_name=basis_name, size=size)
+
+
+def _read_load_cases(r: _Reader):
+    """Group /load_cases: the attachment points and, per case, its kind, component and point.
+    Returns (LoadCases, order): order[i] is the file's row of canonical case i."""
+    points = r.need("load_cases/points")
+    if points.ndim != 2 or points.shape[1] != 3:
+        r.fail("dataset load_cases/points", f"has shape {points.shape}, expected (points, 3)")
+    kind = r.need("load_cases/kind", integer=True)
+    if kind.ndim != 1:
+        r.fail("dataset load_cases/kind", f"has shape {kind.shape}, expected (cases,)")
+    component = r.need("load_cases/component", kind.shape, integer=True)
+    point = r.need("load_cases/point", kind.shape, integer=True)
+    rows = {}
+    for i, (k, c, p) in enumerate(zip(kind.tolist(), component.tolist(), point.tolist())):
+        if not 0 <= k < len(LOAD_CASE_KINDS):
+            r.fail("dataset load_cases/kind", f"row {i} is {k}, not a kind of load case (0 to "
+                   f"{len(LOAD_CASE_KINDS) - 1}: {', '.join(LOAD_CASE_KINDS)})")
+        if c not in PLANAR_COMPONENTS[k]:
+            r.fail("dataset load_cases/component", f"row {i} is {c}: not a planar load case's component of kind "
+                   f"{LOAD_CASE_KINDS[k]} ({', '.join(map(str, PLANAR_COMPONENTS[k]))}; docs/file-format.md)")
+        if (p != -1) if LOAD_CASE_KINDS[k] != "point_force" else not 0 <= p < len(points):
+            r.fail("dataset load_cases/point", f"row {i} is {p}: a point force names a row of load_cases/points, "
+                   "the other cases -1")
+        if (k, c, p) in rows:
+            r.fail("dataset load_cases/kind", f"repeats the case of row {rows[(k, c, p)]} in row {i}")
+        rows[(k, c, p)] = i
+    missing = [case for case in canonical_cases(len(points)) if case not in rows]
+    if missing:
+        k, c, p = missing[0]
+        r.fail("group /load_cases", f"lacks the case {LOAD_CASE_KINDS[k]} component {c}" + (f" at point {p}" if p >= 0
+               else "") + ": the cases of a body are all its inertial fields and both components at each point")
+    return LoadCases(points), np.array([rows[case] for case in canonical_cases(len(points))], dtype=np.int64)
+
+
+def _read_geometric(r: _Reader, name, order, n):
+    """A coordinate set's K_G stack (cases, n, n), symmetric, in canonical case order."""
+    K_G = r.need(name, (order.size, n, n))[order]
+    scale = np.maximum(np.abs(K_G).max(axis=(1, 2)), 1e-300)
+    asymmetry = np.abs(K_G - K_G.transpose(0, 2, 1)).max(axis=(1, 2)) / scale
+    if np.any(asymmetry > 1e-10):
+        r.fail(f"dataset {name}", f"case {int(order[np.argmax(asymmetry)])} is not symmetric")
+    return np.ascontiguousarray(K_G)
 
 
 def _reduction_layout(r: _Reader, prefix, n, length):
@@ -341,7 +427,7 @@ def _read_sparse_set(r: _Reader, name, n_dofs, mass) -> CoordinateSet:
     """A full set without its n x n datasets (version 2): basis, inertia vectors, lowest frequencies."""
     basis = _read_basis(r, "", None, n_dofs)
     n = basis.shape[1]
-    for key in ("matrices/K_ff", "inertia/S2", "inertia/S3", "irf/H"):
+    for key in ("matrices/K_ff", "matrices/K_G", "inertia/S2", "inertia/S3", "irf/H"):
         if key in r.f:
             r.fail(f"dataset {key}", "is stored although matrices/M_ff is not (a sparse set has neither)")
     inertia = _read_inertia(r, "", {"I0": (2,), "S1": (2, n), "I02": (), "I03": (n,), "I04": (n,)})
@@ -424,9 +510,13 @@ def _read(r: _Reader) -> Body:
     body = Body(path=path, attrs=dict(f.attrs), node_coords=node_coords, dof_node=dof_node,
                 dof_component=dof_component, free_M=r.need("free/M", (n_dofs, n_dofs)),
                 free_K=r.need("free/K", (n_dofs, n_dofs)), _file=f)
-    body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version)
+    order = None
+    if "load_cases" in f:
+        body.load_cases, order = _read_load_cases(r)
+    body.legacy_geometric = any(key in f for key in ("matrices/K_geometric", "reduction/matrices/K_geometric"))
+    body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version, order)
     if "reduction" in f:
-        body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version)
+        body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version, order)
     for name in f["interfaces"] if "interfaces" in f else ():
         body.interfaces[name] = _read_interface(r, f"interfaces/{name}", node_coords)
     if "measured/irf/H" in f:

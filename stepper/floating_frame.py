@@ -216,14 +216,18 @@ def newton_work_size(n):
 
 
 @kernel
-def _newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin,
-                       floating, c, k, theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v):
+def _newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff,
+                       geometric, weights, weight_rates, products, floating, c, k, theta, q, Q, dQ, ddQ, coupling, Q_e,
+                       c_a, c_v):
     """Residual r = M Qdd + K Q - Q_v - Q_e of Eq. 12/15 and the frame border of Newton's
     matrix c_a M + c_v D + K, into r (3+n), J_bb (3 x 3), J_be (3 x n) and J_eb (n x 3), with
     the mass matrix and kinematics at (theta, q) (the state's, or the initial frame's for the
     linear model). With ``coupling`` (size n, floating IBS, Eq. 14) it stands for the elastic
-    force M_ff q_f'' + C_ff q_f' + K_ff q_f. An empty C_ff or K_spin leaves that term out.
-    ``work``: newton_work_size(n) doubles."""
+    force M_ff q_f'' + C_ff q_f' + K_ff q_f. An empty C_ff leaves damping out. Geometric
+    stiffening (stepper.load_cases, not in Eq. 12): K_G(c) q = sum_i c_i K_G,i q for the cases
+    stacked in ``geometric`` (cases n x n), c in ``weights`` and dc/d(R, theta) in
+    ``weight_rates`` (cases x 3), all K_G,i q in one product into ``products`` (cases n); none
+    if ``weights`` is empty. ``work``: newton_work_size(n) doubles."""
     n = q.size
     S1q, S2q, Qv, theta_column = work[:2], work[2:2 + n], work[2 + n:5 + 2 * n], work[5 + 2 * n:5 + 3 * n]
     spin, S3dq, temporary = work[5 + 3 * n:5 + 4 * n], work[5 + 4 * n:5 + 5 * n], work[5 + 5 * n:5 + 6 * n]
@@ -268,22 +272,26 @@ def _newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I0, S1, I02, I03, I04, S
             matvec(C_ff, dQ[3:], temporary)
             for j in range(n):
                 r[3 + j] += temporary[j]
-    if K_spin.size:  # axial pre-stress of the spin (not in Eq. 12)
-        matvec(K_spin, Q[3:], temporary)
-        for j in range(n):
-            r[3 + j] += dQ[2] ** 2 * temporary[j]
-            J_eb[j, 2] += c_v * 2 * dQ[2] * temporary[j]
+    if weights.size:  # the pre-stress of the loads of the moment, the columns of its coefficients' frame terms
+        matvec(geometric, Q[3:], products)
+        for i in range(weights.size):
+            for j in range(n):
+                g = products[i * n + j]
+                r[3 + j] += weights[i] * g
+                for m in range(3):
+                    J_eb[j, m] += weight_rates[i, m] * g
     for i in range(3 + n):
         r[i] -= Q_e[i]
 
 
 @kernel
-def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, K_spin, floating, c, k,
-                  theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v):
+def _newton_terms(mass, I0, S1, I02, I03, I04, S2, S3, M_ff, K_ff, C_ff, geometric, weights, weight_rates, floating,
+                  c, k, theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v):
     n = q.size
     r, J_bb, J_be, J_eb = np.empty(3 + n), np.empty((3, 3)), np.empty((3, n)), np.empty((n, 3))
     _newton_terms_into(r, J_bb, J_be, J_eb, np.empty(newton_work_size(n)), mass, I0, S1, I02, I03, I04, S2, S3,
-                       M_ff, K_ff, C_ff, K_spin, floating, c, k, theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v)
+                       M_ff, K_ff, C_ff, geometric, weights, weight_rates, np.empty(geometric.shape[0]), floating,
+                       c, k, theta, q, Q, dQ, ddQ, coupling, Q_e, c_a, c_v)
     return r, J_bb, J_be, J_eb
 
 
@@ -325,6 +333,18 @@ def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
     out = np.empty((3, 2))
     _point_kinematics_into(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq, out)
     return out[0], out[1], out[2]
+
+
+@kernel
+def mean_angular_velocity(rows, mass, I0, S1q, theta, dQ):
+    """The body's mean angular velocity H_c / I_c (rad/s, Tisserand's): its angular momentum about
+    its centre of mass over its moment of inertia there, from the mass matrix's frame rows at the
+    state (``rows``, _mass_rows_into; S1 q given) and the velocities dQ. The frame's own rate
+    theta_dot follows the body point or tangent the frame is fixed to, with its vibration."""
+    c, s = np.cos(theta), np.sin(theta)
+    d0, d1 = _rotate(c, s, (I0[0] + S1q[0]) / mass, (I0[1] + S1q[1]) / mass)  # centre of mass - frame origin
+    p0, p1, h = rows[0] @ dQ, rows[1] @ dQ, rows[2] @ dQ  # momentum; angular momentum about the frame origin
+    return (h - (d0 * p1 - d1 * p0)) / (rows[2, 2] - mass * (d0**2 + d1**2))
 
 
 @kernel

@@ -18,15 +18,19 @@ from stepper.bordered_newton import frozen_size
 from stepper.history import HISTORIES, RecursiveHistory, first_sample, samples_held
 from stepper.joints import drives, joint_table
 from stepper.newmark import Newmark
+from stepper.load_cases import buckled, compressive_ratio
 from stepper.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
                                  S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL, S_RELATIVE, S_SCALE,
-                                 S_TOLERANCE, V_CONTRACTION, V_RESIDUAL, V_SCALE, V_THRESHOLD, V_VIOLATION, advance)
-from stepper.tables import (BALANCED, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FORCES, FRAME_BODY, GX,
-                            GY, G_INVERTIBLE, HAS_DAMPING, HAS_SPIN, HISTORY, I02, LINEAR_FE, MASS, MODAL_STATE_SPACE,
-                            NEAR, ORDER, O_A, O_ACC, O_B, O_BODY_FRAME, O_C, O_CA, O_FORCE_TABLE, O_G, O_GINV, O_I0,
-                            O_I03, O_I04, O_INPUT_SHAPES, O_INVERSE, O_K, O_KNOWN, O_LAM, O_M, O_MODAL_LOAD, O_MOMENTUM,
-                            O_MU, O_NEAR, O_POINTS, O_RATE, O_S1, O_S2, O_S3, O_SHAPES, O_SPIN, O_STATE, O_TORQUE_TABLE,
-                            SEGMENTED, STATE_SPACE, Buffer, body_rows)
+                                 S_TOLERANCE, V_CONTRACTION, V_RESIDUAL, V_SCALE, V_THRESHOLD, V_VIOLATION, _load_cases,
+                                 advance)
+from stepper.tables import (ACTIVE, ATTACHMENTS, BALANCED, CAPACITY, CASES, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT,
+                            FIR, FORCES, FRAME_BODY, GX, GY, G_INVERTIBLE, HAS_DAMPING, HISTORY, I02, LINEAR_FE, MASS,
+                            MODAL_STATE_SPACE, NEAR, ORDER, O_A, O_ACC, O_ACTIVE, O_ATTACHED, O_ATTACHMENT_POINTS, O_B,
+                            O_BODY_FRAME, O_C, O_CA, O_CASE_WORK, O_COEFFICIENTS, O_FORCE_ATTACHMENT, O_FORCE_TABLE,
+                            O_G, O_GEOMETRIC, O_GINV, O_I0, O_I03, O_I04, O_INPUT_SHAPES, O_INVERSE, O_K, O_KNOWN,
+                            O_LAM, O_M, O_MODAL_LOAD, O_MOMENTUM, O_MU, O_NEAR, O_POINTS, O_PRODUCTS, O_RATE, O_RATES,
+                            O_S1, O_S2, O_S3, O_SHAPES, O_STATE, O_TORQUE_TABLE, O_WEIGHT_RATES, O_WEIGHTS, SEGMENTED,
+                            STATE_SPACE, STIFFENING, Buffer, body_rows)
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,19 @@ class NewtonFailure(RuntimeError):
         super().__init__(f"Newton did not converge at step {step} (t = {t:.6g} s) after {iterations} iterations: "
                          f"residual norm {residual_norm:.3e}. {diagnosis(changes, threshold, scale)} (a partial "
                          "result file is kept, marked incomplete)")
+
+
+class Buckling(NewtonFailure):
+    """A body's K_ff + K_G(c) lost positive definiteness: its compressive pre-stress passed the
+    critical load (stepper.load_cases). The steps done are kept, the result marked incomplete."""
+
+    def __init__(self, step, t, body, ratio):
+        self.step, self.t, self.residual_norm, self.body, self.ratio = step, t, float("nan"), body, ratio
+        RuntimeError.__init__(self, f"body {body!r} buckled at t = {t:.6g} s: its compressive load reached {ratio:.4f} "
+                              "times the critical one (P/P_cr, the largest eigenvalue of -K_G against K_ff), so "
+                              "K_ff + K_G is no longer positive definite and the linear-elastic body cannot carry it. "
+                              "Fix: keep the axial load below the critical one (the advisor warns from 0.8 of it), or "
+                              "stiffen the body (a partial result file is kept, marked incomplete)")
 
 
 ROUND_OFF_ULPS = 1e4  # increments below this many ulps of the coordinates are round-off
@@ -144,6 +161,22 @@ class Problem:
         ends = np.cumsum([j.n_eq for j in self.joints], dtype=int)
         self.joint_rows = [slice(int(e - j.n_eq), int(e)) for j, e in zip(self.joints, ends)]
         self.multipliers = np.zeros(self.n_constraints)
+
+    @property
+    def case_bodies(self) -> list:
+        """(body index, slice of the coefficients in a recorded row's tail) of the bodies whose
+        load cases are weighed (stepper.load_cases): a file with cases, every point attached."""
+        out, at = [], 3 * self.n + self.n_constraints
+        for i, b in enumerate(self.bodies):
+            cases = b.n_cases if getattr(b, "cases_usable", False) else 0
+            if cases:
+                out.append((i, slice(at, at + cases)))
+                at += cases
+        return out
+
+    @property
+    def n_coefficients(self) -> int:
+        return sum(sl.stop - sl.start for _, sl in self.case_bodies)
 
     def split(self, v):
         return [v[s] for s in self.slices]
@@ -262,9 +295,10 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
             for column, a in zip((O_I0, O_S1, O_I03, O_I04, O_S2, O_S3), (inertia.I0, inertia.S1, inertia.I03,
                                                                          inertia.I04, inertia.S2, inertia.S3)):
                 BI[i, column] = buf.add(a)
-            M_ff, K_ff, C_ff, K_spin = body.elastic_matrices
-            BI[i, O_M], BI[i, O_K], BI[i, O_C], BI[i, O_SPIN] = (buf.add(a) for a in (M_ff, K_ff, C_ff, K_spin))
-            BI[i, HAS_DAMPING], BI[i, HAS_SPIN] = C_ff.size > 0, K_spin.size > 0
+            M_ff, K_ff, C_ff = body.elastic_matrices
+            BI[i, O_M], BI[i, O_K], BI[i, O_C] = (buf.add(a) for a in (M_ff, K_ff, C_ff))
+            BI[i, HAS_DAMPING] = C_ff.size > 0
+            _pack_load_cases(BI, buf, i, body)
             BF[i, CENTRIFUGAL], BF[i, CORIOLIS] = body.terms["centrifugal"], body.terms["coriolis"]
             BF[i, GX], BF[i, GY] = body.g
             BI[i, O_POINTS], BI[i, O_SHAPES] = buf.add(body.force_points), buf.add(body.force_shapes)
@@ -313,6 +347,44 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
     return BI, BF, F, views
 
 
+def _pack_load_cases(BI, buf, i, body):
+    """A frame body's load cases (stepper.tables): their coefficients' workspace where they are
+    weighed, and with the effect the active cases' stacked K_G."""
+    cases = body.n_cases if body.cases_usable else 0
+    if not cases:
+        return
+    points = (cases - 4) // 2
+    BI[i, CASES], BI[i, ATTACHMENTS] = cases, points
+    BI[i, O_COEFFICIENTS], BI[i, O_RATES], BI[i, O_ATTACHED] = (buf.add(np.zeros(size)) for size in
+                                                                (cases, 3 * cases, 2 * points))
+    BI[i, O_FORCE_ATTACHMENT] = buf.add(body.force_attachments)
+    BI[i, O_ATTACHMENT_POINTS] = buf.add(body.body.load_cases.points[:, :2])
+    BI[i, O_CASE_WORK] = buf.add(np.zeros(2 + body.coords.n + 3 * body.n))
+    if body.stiffening:
+        active = len(body.active)
+        BI[i, STIFFENING], BI[i, ACTIVE] = True, active
+        BI[i, O_ACTIVE], BI[i, O_GEOMETRIC] = buf.add(body.active), buf.add(body.geometric)
+        BI[i, O_WEIGHTS], BI[i, O_WEIGHT_RATES], BI[i, O_PRODUCTS] = (buf.add(np.zeros(size)) for size in (
+            active, 3 * active, active * body.coords.n))
+
+
+def _first_buckled(problem: Problem, rows) -> tuple | None:
+    """(row index, body name, load ratio) of the first of the recorded ``rows`` (a call's steps,
+    the state before them unbuckled) at which a body with geometric stiffening has buckled, its
+    K_ff + K_G(c) no longer positive definite (stepper.load_cases), or None: a Cholesky of the
+    last row, and where that fails a bisection for the first (the loads rise within a call)."""
+    for i, sl in problem.case_bodies:
+        body = problem.bodies[i]
+        if not (body.stiffening and len(rows) and buckled(body.K_ff, body.K_G, rows[-1, sl])):
+            continue
+        good, bad = -1, len(rows) - 1
+        while bad - good > 1:
+            middle = (good + bad) // 2
+            good, bad = (good, middle) if buckled(body.K_ff, body.K_G, rows[middle, sl]) else (middle, bad)
+        return bad, body.name, compressive_ratio(body.K_ff, body.K_G, rows[bad, sl])
+    return None
+
+
 @serial_blas()
 def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(), observe=None,
         progress=None):
@@ -333,11 +405,18 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     ddQ = initial_accelerations(problem, 0.0, Q, dQ)
     for c, Qb, dQb, ddQb in zip(problem.coordinates, problem.split(Q), problem.split(dQ), problem.split(ddQ)):
         c.start(Qb, dQb, ddQb, nm, n_steps)
-    if observe:
-        observe(np.zeros(1), np.concatenate([Q, dQ, ddQ, problem.multipliers])[None])
     # constraint rows and multipliers scaled like the inertia terms (conditioning)
     scale = nm.c_a * max(np.max(np.abs(np.diag(b.mass_matrix(Qb)))) for b, Qb in zip(problem.bodies, problem.split(Q)))
     BI, BF, F, histories = _pack(problem, nm, n_steps, Q, dQ)
+    first_row = np.concatenate([Q, dQ, ddQ, problem.multipliers, np.zeros(problem.n_coefficients)])
+    if problem.n_coefficients:  # the initial load-case coefficients, by the step loop's function
+        _load_cases(BI, BF, F, *problem.joint_table[:3], 0, *(np.ascontiguousarray(a, float) for a in (
+            Q, dQ, problem.multipliers)), np.empty((problem.joint_table[2].shape[0], 2)), np.empty(problem.n), 0.0,
+            True)
+        for i, sl in problem.case_bodies:
+            first_row[sl] = F[BI[i, O_COEFFICIENTS]:BI[i, O_COEFFICIENTS] + sl.stop - sl.start]
+    if observe:
+        observe(np.zeros(1), first_row[None])
     drive = drives(problem.joints, np.arange(n_steps + 1) * nm.dt)
     settings = np.zeros(9)
     settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
@@ -349,7 +428,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     changes = np.zeros(newton.max_iterations)
     Q, dQ, ddQ, lam = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ, problem.multipliers / scale))
     reactions = problem.multipliers.astype(float).copy()
-    out = np.empty((min(MAX_CHUNK, n_steps), 3 * problem.n + problem.n_constraints))
+    out = np.empty((min(MAX_CHUNK, n_steps), first_row.size))
     step, chunk = 1, 16
     while step <= n_steps:
         called = _time.perf_counter()
@@ -359,8 +438,16 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
         finally:  # the steps done, also before a singular matrix's LinAlgError
             done = int(counters[C_DONE])
             problem.multipliers = reactions.copy()
-            if observe and done >= step:
-                observe(np.arange(step, done + 1) * nm.dt, out[:done + 1 - step])
+            rows = out[:max(done + 1 - step, 0)]
+            # buckling, checked between the calls, also where Newton fails (in place of its
+            # failure): never a NaN or a Newton traceback; the steps are kept up to it
+            buckling = _first_buckled(problem, rows)
+            if buckling is not None:
+                rows = rows[:buckling[0] + 1]
+            if len(rows) and observe:
+                observe(np.arange(step, step + len(rows)) * nm.dt, rows)
+            if buckling is not None:
+                raise Buckling(step + buckling[0] + 1, (step + buckling[0]) * nm.dt, *buckling[1:])
         if counters[C_FAILED]:
             failed = int(counters[C_FAILED])
             raise NewtonFailure(failed, failed * nm.dt, float(values[V_RESIDUAL]), newton.max_iterations,

@@ -138,7 +138,8 @@ def joint_table(joints, bodies, starts):
             body = bodies[names.index(bp.body)]
             h = body.point(*bp.point)
             JI[j, column] = len(PI)
-            PI.append((names.index(bp.body), offset, h.N.shape[1]))
+            attachment = body.attachment(*bp.point, f"joint {joint.name!r}") if hasattr(body, "attachment") else -1
+            PI.append((names.index(bp.body), offset, h.N.shape[1], attachment))
             PF.append(h.p0)
             shapes.append(np.ascontiguousarray(h.N, float).ravel())
             offset += h.N.size
@@ -150,7 +151,7 @@ def joint_table(joints, bodies, starts):
             JI[j, column] = starts[names.index(name)] + 2
         constants = joint.constants()
         JF[j, :len(constants)] = constants
-    return (JI, JF, np.array(PI, dtype=np.int64).reshape(-1, 3), np.array(PF, float).reshape(-1, 2),
+    return (JI, JF, np.array(PI, dtype=np.int64).reshape(-1, 4), np.array(PF, float).reshape(-1, 2),
             np.concatenate(shapes) if shapes else np.zeros(0))
 
 
@@ -252,3 +253,32 @@ def constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m):
             tau[row] -= a0
             tau[row + 1] -= a1
     return tau
+
+
+@kernel
+def point_reactions_into(JI, JF, multipliers, forces, torques):
+    """The joints' forces on their body points (rows of the point table PI, inertial, N) into
+    ``forces`` (points x 2) and their torques on frame angles (N m) into ``torques`` (one per
+    coordinate, zero but at angles): -lambda^T dC/dr_point and -lambda^T dC/dtheta for the
+    multipliers lambda (N, N m; the joints' rows): a revolute's or a weld's -lambda on point a
+    and +lambda on point b, a slider's -lambda n on its point; a driver's -lambda on its angle,
+    a weld's angle row -lambda on the angle of b and +lambda on that of a."""
+    forces[:] = 0.0
+    torques[:] = 0.0
+    for j in range(JI.shape[0]):
+        kind, row = JI[j, J_KIND], JI[j, J_ROW]
+        if kind == ANGLE_DRIVER:
+            torques[JI[j, J_THETA_A]] -= multipliers[row]
+            continue
+        if kind == WELD:
+            torques[JI[j, J_THETA_B]] -= multipliers[row + 2]
+            torques[JI[j, J_THETA_A]] += multipliers[row + 2]
+        for point, sign in ((JI[j, J_A], -1.0), (JI[j, J_B], 1.0)):
+            if point < 0:  # the ground
+                continue
+            if kind == POINT_ON_LINE:
+                forces[point, 0] += sign * multipliers[row] * JF[j, J_NX]
+                forces[point, 1] += sign * multipliers[row] * JF[j, J_NY]
+            else:
+                forces[point, 0] += sign * multipliers[row]
+                forces[point, 1] += sign * multipliers[row + 1]

@@ -45,7 +45,10 @@ class Recorder:
         n, m = self.problem.n, self.problem.n_constraints
         self.columns = {"time": slice(0, 1), "Q": slice(1, 1 + n), "dQ": slice(1 + n, 1 + 2 * n),
                         "ddQ": slice(1 + 2 * n, 1 + 3 * n), "multipliers": slice(1 + 3 * n, 1 + 3 * n + m)}
-        self.buffer = np.empty((self.buffer_states, 1 + 3 * n + m))
+        # then each weighed body's load-case coefficients (stepper.load_cases, Problem.case_bodies)
+        self.case_columns = {self.problem.bodies[i].name: slice(1 + sl.start, 1 + sl.stop)
+                             for i, sl in self.problem.case_bodies}
+        self.buffer = np.empty((self.buffer_states, 1 + 3 * n + m + self.problem.n_coefficients))
         self.count = self.buffered = 0  # states recorded, and of those not yet derived
         self.derived = {}  # name -> list of arrays, one per derivation
         self.configurations = {name: ([], []) for name in self.bodies}
@@ -96,6 +99,8 @@ class Recorder:
         multipliers = new[:, self.columns["multipliers"]]
         for j, rows in zip(self.problem.joints, self.problem.joint_rows):  # force on the joint's first body, N
             parts[f"reaction/{j.name}"] = -multipliers[:, rows]
+        for name, columns in self.case_columns.items():
+            parts[f"load_cases/{name}"] = new[:, columns].copy()
         for key, value in parts.items():
             self.derived.setdefault(key, []).append(value)
 
@@ -121,6 +126,11 @@ class Recorder:
     def angle(self, body) -> dict:
         values = self._series(f"angle/{body}")
         return {"angle": values[:, 0], "angular_velocity": values[:, 1]}
+
+    def load_case_coefficients(self, body) -> np.ndarray | None:
+        """The body's load-case coefficients at each state (states x cases, stepper.load_cases),
+        or None where its cases are not weighed."""
+        return self._series(f"load_cases/{body}") if body in self.case_columns else None
 
     @property
     def reactions(self) -> dict:

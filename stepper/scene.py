@@ -163,10 +163,42 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     if solver["reduce"] is None:
         solver["reduce"] = REDUCE_DEFAULT
     _check_points_on_flexible(scene)
-    if top["effects"] is None and any(cs.K_geometric is None for bf in scene.body_files.values()
-                                      for cs in bf.sets.values()):
-        scene.effects -= {"geometric_stiffening"}  # not available for this body model
+    if {"geometric_stiffening", "elasticity"} <= scene.effects and solver["method"] != "linear":
+        problem = _load_case_problem(scene, coordinate_set_of(solver["method"]))
+        if problem is not None and top["effects"] is None:
+            scene.effects -= {"geometric_stiffening"}  # by default only where the body files weigh every load
+        elif problem is not None:
+            raise problem
     return scene
+
+
+def _load_points(scene, name):
+    """(key, [x, y]) of every point of body ``name`` where a joint or a force acts."""
+    return [(key, point) for key, body, point in _body_points(scene)
+            if body == name and key.startswith(("joints", "loads"))]
+
+
+def _load_case_problem(scene, cs_name) -> SceneError | None:
+    """geometric_stiffening weighs the load cases of each flexible body's file: the file must
+    have them for the coordinate set the method uses, at every point a joint or force acts on.
+    What is missing, as the SceneError to raise, or None."""
+    for i, b in enumerate(scene.bodies):
+        body = scene.body_files.get(b["name"])
+        if body is None:
+            continue
+        try:
+            body.geometric_stiffness(cs_name)
+        except BodyFileError as exc:
+            return SceneError(scene.path, f"bodies[{i}].body_file", f"{exc.path}: {exc.where}: {exc.problem}",
+                              f"{exc.fix}; or leave geometric_stiffening out of the scene's effects")
+        for key, (x, y) in _load_points(scene, b["name"]):
+            if body.load_cases.attachment(x, y, body.length) < 0:
+                stored = ", ".join(f"({p[0]:g}, {p[1]:g})" for p in body.load_cases.points)
+                return SceneError(scene.path, key, f"is ({x:g}, {y:g}) m on body {b['name']!r}, where {body.path} has "
+                                  f"no load case (geometric_stiffening weighs the loads there; its points: {stored} m)",
+                                  f"regenerate the body file with `fibs irf ... --load-point {x:g},{y:g}`, or leave "
+                                  "geometric_stiffening out of the scene's effects")
+    return None
 
 
 
@@ -182,6 +214,13 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         needs_irf = _needs_irf(scene, None)  # the IRFs it will get are Newmark's
         reduce_k = (solver["reduce"] or REDUCE_DEFAULT) if cs_name == "reduction" else None
         _check_generation_memory(scene, where, b["generate"], reduce_k, needs_irf)
+        # the load cases of geometric stiffening get forces where the scene's joints and forces act
+        # (the ends are always among them: irf_gen.load_cases.default_points)
+        length = b["generate"]["length"]
+        extra = sorted({tuple(point) for _, point in _load_points(scene, b["name"])
+                        if not (point[1] == 0.0 and point[0] in (0.0, length))})
+        if extra:
+            b["generate"]["load_points"] = [list(point) for point in extra]
         try:
             # full IRFs only where they are convolved (not through the exact realization)
             body = generate_body(b["generate"], solver["dt"], solver["duration"], reduce_k,

@@ -17,15 +17,19 @@ from stepper.compiled import kernel
 from stepper.dense import matmul, matvec, solve_in_place, vecmat
 from stepper.history.partitioned import near_history_into
 from stepper.history.recursive import advance_modal_state, advance_state, modal_output_into
-from stepper.joints import constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives
+from stepper.joints import (constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives,
+                            point_reactions_into)
+from stepper.load_cases import coefficients_into
 from stepper.newmark import history_terms_into, new_rates_into, predictor_into
-from stepper.tables import (BALANCED, BORDER, CAPACITY, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT, FIR, FLOATING,
-                            FORCES, FRAME, FRAME_BODY, GX, GY, G_INVERTIBLE, HAS_DAMPING, HAS_SPIN, HISTORY, I02, KIND,
-                            LINEAR_FE, MASS, MODAL_STATE_SPACE, NEAR, ORDER, O_A, O_ACC, O_B, O_BODY_FRAME, O_C, O_CA,
-                            O_FORCE_TABLE, O_G, O_GINV, O_I0, O_I03, O_I04, O_INPUT_SHAPES, O_INVERSE, O_K, O_KNOWN,
-                            O_LAM, O_M, O_MODAL_LOAD, O_MOMENTUM, O_MU, O_NEAR, O_POINTS, O_RATE, O_S1, O_S2, O_S3,
-                            O_SHAPES, O_SPIN, O_STATE, O_TORQUE_TABLE, POINT_MASS, SEGMENTED, SIZE, START, STATE_SPACE,
-                            THETA0)
+from stepper.tables import (ACTIVE, ATTACHMENTS, BALANCED, BORDER, CAPACITY, CASES, CENTRIFUGAL, CONVOLUTION, CORIOLIS,
+                            COUNT, FIR, FLOATING, FORCES, FRAME, FRAME_BODY, GX, GY, G_INVERTIBLE, HAS_DAMPING,
+                            HISTORY, I02, KIND, LINEAR_FE, MASS, MODAL_STATE_SPACE, NEAR, ORDER, O_A, O_ACC, O_ACTIVE,
+                            O_ATTACHED, O_ATTACHMENT_POINTS, O_B, O_BODY_FRAME, O_C, O_CA, O_CASE_WORK, O_COEFFICIENTS,
+                            O_FORCE_ATTACHMENT, O_FORCE_TABLE, O_G, O_GEOMETRIC, O_GINV, O_I0, O_I03, O_I04,
+                            O_INPUT_SHAPES, O_INVERSE, O_K, O_KNOWN, O_LAM, O_M, O_MODAL_LOAD, O_MOMENTUM, O_MU,
+                            O_NEAR, O_POINTS, O_PRODUCTS, O_RATE, O_RATES, O_S1, O_S2, O_S3, O_SHAPES, O_STATE,
+                            O_TORQUE_TABLE, O_WEIGHT_RATES, O_WEIGHTS, P_ATTACHMENT, P_BODY, POINT_MASS, SEGMENTED,
+                            SIZE, START, STATE_SPACE, STIFFENING, THETA0)
 
 # settings (float array): Newmark's dt, beta, gamma; Newton's tolerance, relative tolerance,
 # constraint scale, iteration limit, refresh_after, refresh_interval
@@ -135,15 +139,64 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, 
     mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
     none = _matrix(F, 0, 0, 0)  # an empty view: the term left out, without an allocation
     damping = _matrix(F, BI[b, O_C], ne, ne) if BI[b, HAS_DAMPING] else none
-    spin = _matrix(F, BI[b, O_SPIN], ne, ne) if BI[b, HAS_SPIN] else none
+    a = BI[b, ACTIVE] if BI[b, STIFFENING] else 0  # geometric stiffening's cases (_load_cases)
     coupling = xb[3:] if BI[b, CONVOLUTION] else F[0:0]
     theta, q = _frame(BI, BF, b, Qb)
     Q_e = work[:n]
     _generalized_force(BI, BF, F, b, step, Qb, Q_e)
     ff._newton_terms_into(r, J_bb, J_be, J_eb, work[n:], mass, I0, S1, I02, I03, I04, S2, S3,
-                          _matrix(F, BI[b, O_M], ne, ne), _matrix(F, BI[b, O_K], ne, ne), damping, spin,
+                          _matrix(F, BI[b, O_M], ne, ne), _matrix(F, BI[b, O_K], ne, ne), damping,
+                          _matrix(F, BI[b, O_GEOMETRIC], a * ne, ne), _vector(F, BI[b, O_WEIGHTS], a),
+                          _matrix(F, BI[b, O_WEIGHT_RATES], a, 3), _vector(F, BI[b, O_PRODUCTS], a * ne),
                           BI[b, FLOATING] != 0, BF[b, CENTRIFUGAL], BF[b, CORIOLIS], theta, q, Qb, dQb, ddQb,
                           coupling, Q_e, c_a, c_v)
+
+
+@kernel
+def _load_cases(BI, BF, F, JI, JF, PI, step, Q, dQ, multipliers, joint_forces, joint_torques, c_v, recording):
+    """The load cases' coefficients c of the bodies with geometric stiffening (``recording``: of
+    every body that has usable cases, for the record) at a state, from its mean angular velocity,
+    its applied
+    forces and torques and the joints' reactions of the multipliers (N, N m) on its attachment
+    points and angle (stepper.load_cases, stepper.joints.point_reactions_into), into each body's
+    O_COEFFICIENTS and O_RATES, the active cases' into O_WEIGHTS and O_WEIGHT_RATES.
+    ``joint_forces``, ``joint_torques``: workspace (body points x 2, coordinates)."""
+    if JI.shape[0]:
+        point_reactions_into(JI, JF, multipliers, joint_forces, joint_torques)
+    for b in range(BI.shape[0]):
+        m = BI[b, CASES]
+        if m == 0 or not (recording or BI[b, STIFFENING]):
+            continue
+        s, n, k, p = BI[b, START], BI[b, SIZE], BI[b, FORCES], BI[b, ATTACHMENTS]
+        attached = _matrix(F, BI[b, O_ATTACHED], p, 2)
+        attached[:] = 0.0
+        forces, torque = _forces(BI, F, b, step, Q[s + 2])
+        at = _vector(F, BI[b, O_FORCE_ATTACHMENT], k)
+        for i in range(k):
+            attached[int(at[i])] += forces[i]
+        for point in range(PI.shape[0]):
+            if PI[point, P_BODY] == b and PI[point, P_ATTACHMENT] >= 0:
+                attached[PI[point, P_ATTACHMENT]] += joint_forces[point]
+        if JI.shape[0]:
+            torque += joint_torques[s + 2]
+        mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
+        theta, q = _frame(BI, BF, b, Q[s:s + n])
+        work = F[BI[b, O_CASE_WORK]:BI[b, O_CASE_WORK] + 2 + (n - 3) + 3 * n]
+        S1q, S2q, rows = work[:2], work[2:n - 1], work[n - 1:].reshape((3, n))
+        matvec(S1, q, S1q)
+        matvec(S2, q, S2q)
+        ff._mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q)
+        omega = ff.mean_angular_velocity(rows, mass, I0, S1q, theta, dQ[s:s + n])
+        c, dc = _vector(F, BI[b, O_COEFFICIENTS], m), _matrix(F, BI[b, O_RATES], m, 3)
+        coefficients_into(c, dc, theta, omega, mass, I0 / mass, I02 - (I0[0]**2 + I0[1]**2) / mass,
+                          _matrix(F, BI[b, O_ATTACHMENT_POINTS], p, 2), attached, torque, c_v)
+        if BI[b, STIFFENING]:
+            a = BI[b, ACTIVE]
+            active, weights = _vector(F, BI[b, O_ACTIVE], a), _vector(F, BI[b, O_WEIGHTS], a)
+            rates = _matrix(F, BI[b, O_WEIGHT_RATES], a, 3)
+            for i in range(a):
+                weights[i] = c[int(active[i])]
+                rates[i] = dc[int(active[i])]
 
 
 @kernel
@@ -171,8 +224,11 @@ def _elastic_block(BI, BF, F, b, dQb, c_a, c_v):
             J += c_v * _matrix(F, BI[b, O_C], ne, ne)
     if BF[b, CORIOLIS] != 0.0:
         J -= c_v * 2 * dQb[2] * _matrix(F, BI[b, O_S3], ne, ne)
-    if BI[b, HAS_SPIN]:
-        J += dQb[2] ** 2 * _matrix(F, BI[b, O_SPIN], ne, ne)
+    if BI[b, STIFFENING]:  # K_G(c) of the latest coefficients (_load_cases)
+        a = BI[b, ACTIVE]
+        weights, stack = _vector(F, BI[b, O_WEIGHTS], a), _matrix(F, BI[b, O_GEOMETRIC], a * ne, ne)
+        for i in range(weights.size):
+            J += weights[i] * stack[i * ne:(i + 1) * ne]
     if BI[b, CONVOLUTION]:
         J = J @ _matrix(F, BI[b, O_G], ne, ne)
         for i in range(ne):
@@ -371,8 +427,9 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
     """Steps first .. last - 1 from the state (Q, dQ, ddQ) of step first - 1, in place. ``lam``:
     the scaled multipliers of Newton's unknowns; ``reactions`` the joints' multipliers; ``drives``
     the drivers' (angle, rate, acceleration) per step; ``out`` rows [Q, dQ, ddQ, reactions] per
-    step done. Returns at ``last``, at a failed step (counters[C_FAILED]) or after a step that
-    completed a partitioned history's input block."""
+    step done, then the load-case coefficients of the bodies that have them (stepper.load_cases).
+    Returns at ``last``, at a failed step (counters[C_FAILED]) or after a step that completed a
+    partitioned history's input block."""
     dt, beta, gamma = settings[S_DT], settings[S_BETA], settings[S_GAMMA]
     scale = settings[S_SCALE]
     c_a, c_v = 1.0 / (beta * dt**2), gamma / (beta * dt)
@@ -384,11 +441,16 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
     a_int, v_int, x, x_pred, Qn, dQn, ddQn = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), \
         np.empty(n), np.empty(n)
     r, C, C_Q, C_Q_lam, dq = np.zeros(n + m), np.zeros(m), np.zeros((m, n)), np.zeros(n), np.empty(n)
+    # geometric stiffening: the multipliers in N and the joints' loads on their points and angles (_load_cases)
+    multipliers, joint_forces, joint_torques = np.empty(m), np.empty((PI.shape[0], 2)), np.empty(n)
     # linear FE models and point masses without joints: the residual is affine in the unknowns
     # and their frozen matrix exact (constant), so the first increment lands on the solution
     affine = m == 0
+    stiffened, recorded = False, 0
     for b in range(nb):
         affine = affine and BI[b, KIND] != FRAME_BODY
+        stiffened = stiffened or BI[b, STIFFENING] != 0
+        recorded += BI[b, CASES]
     for step in range(first, last):
         drive = drives[step]
         history_terms_into(Q, dQ, ddQ, dt, beta, gamma, a_int, v_int)
@@ -397,6 +459,10 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         converged, threshold = False, 0.0
         for it in range(int(settings[S_MAX_ITERATIONS])):
             new_rates_into(Qn, a_int, v_int, dt, beta, gamma, ddQn, dQn)
+            if stiffened:  # the loads of this iterate: the residual is exact, the matrix drops dc/dlambda
+                for j in range(m):
+                    multipliers[j] = scale * lam[j]
+                _load_cases(BI, BF, F, JI, JF, PI, step, Qn, dQn, multipliers, joint_forces, joint_torques, c_v, False)
             _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb, work)
             # slow convergence refactors the frozen blocks; a step that iterates on only to
             # measure the contraction again (CONTRACTION_AGE) is not slow
@@ -456,7 +522,13 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             reactions[:] = np.linalg.solve(C_Q @ np.ascontiguousarray(C_Q.T), -(C_Q @ r[:n]))
         block_done = _commit_histories(BI, F, x, dt, work)
         row = out[step - first]
-        row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:] = Q, dQ, ddQ, reactions
+        row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:3 * n + m] = Q, dQ, ddQ, reactions
+        if recorded:  # the step's load-case coefficients, from its state and reactions
+            _load_cases(BI, BF, F, JI, JF, PI, step, Q, dQ, reactions, joint_forces, joint_torques, 0.0, True)
+            at = 3 * n + m
+            for b in range(nb):
+                row[at:at + BI[b, CASES]] = _vector(F, BI[b, O_COEFFICIENTS], BI[b, CASES])
+                at += BI[b, CASES]
         counters[C_DONE] = step
         if block_done:
             return

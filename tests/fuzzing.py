@@ -398,4 +398,4 @@ def check_structure(mutation) -> str:
 
 def _optional_dataset(name):
     """Datasets a body file may lack (docs/file-format.md)."""
-    return name.endswith(("irf/H", "K_geometric")) or name.startswith("measured/")
+    return name.endswith(("irf/H", "matrices/K_G")) or name.startswith("measured/")

@@ -1,5 +1,6 @@
 """Scene files: the paper presets as scenes, what each effect switch changes, bad input."""
 import copy
+import re
 import shutil
 import tomllib
 import warnings
@@ -421,11 +422,15 @@ def _spin_up(name, duration):
 
 def test_spin_without_geometric_stiffening_is_warned_with_the_numbers():
     """Kane's spin-up, w(t) = (W/T) (t - T/(2 pi) sin(2 pi t/T)), W = 6 rad/s, T = 15 s, at 6 s:
-    1.839 rad/s, 48 % of the cantilever's first frequency (3.8 rad/s, Kane's)."""
+    1.839 rad/s. The hub's tension stiffens the cantilever's first mode by Southwell's
+    coefficient, w^2 = w0^2 + 1.193 W^2 from the pre-stress alone, so its load ratio is about
+    1.193 (W / w0)^2 = 0.28 with w0 = 3.79 rad/s (Kane's 3.8), shifting it by about half that."""
     w = 6.0 / 15.0 * (6.0 - 15.0 / (2 * np.pi) * np.sin(2 * np.pi * 6.0 / 15.0))
-    with pytest.warns(UserWarning, match=rf"spin reached {w:.4g} rad/s, 4\d % of its first frequency \(3\.79"
-                                         r".*geometric_stiffening"):
+    with pytest.warns(UserWarning, match=r"load ratio of (0\.\d+) at t = 6 s.*shifts its lowest frequencies by about "
+                                         r"\d+ %.*geometric_stiffening") as record:
         _spin_up("spin-up-unstiffened.toml", 6.0)
+    ratio = next(float(m.group(1)) for r in record if (m := re.search(r"load ratio of (0\.\d+)", str(r.message))))
+    assert ratio == pytest.approx(1.193 * (w / 3.79) ** 2, rel=0.03)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # with the effect in, nothing to say
         _spin_up("spin-up.toml", 6.0)

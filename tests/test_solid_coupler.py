@@ -63,3 +63,29 @@ def test_slider_crank_with_the_solid_coupler_moves_as_with_the_beam(couplers):
     amplitude_s, amplitude_b = np.abs(defl_s).max(), np.abs(defl_b).max()
     assert amplitude_b > 5e-5  # the coupler does bend (0.1 mm)
     assert amplitude_s == pytest.approx(amplitude_b, rel=0.05)
+
+
+def test_the_solid_s_load_cases_give_the_beam_s_pre_stress(couplers):
+    """Geometric stiffening's load cases (issue 22) of the solid, from its 3D static stresses and
+    the initial-stress form on the sparse pipeline's factorisation, against the beam's: with the
+    same Lagrange stations the reduced coordinates are the same station values of u and v, so the
+    K_G of a free spin about the centre (its centrifugal field and the frame's acceleration) and of
+    an axial force at end b agree over the transverse coordinates to the solid's transverse stresses
+    and mesh (1 %). (The solid's initial-stress form also stiffens u by N u'^2, which the beam leaves
+    out: N / EA of the axial stiffness, 1e-7 here.)"""
+    from stepper.load_cases import canonical_cases
+
+    L = PAPER_COUPLER.length
+    for loads in ({0: L / 2, 3: 1.0}, {"end b, x": 1.0}):
+        K_G = {}
+        for name, body in couplers.items():
+            cases = canonical_cases(len(body.load_cases.points))
+            end_b = body.load_cases.attachment(L, 0.0, L)
+            c = np.zeros(len(cases))
+            for i, case in enumerate(cases):
+                c[i] = loads.get(i, 0.0) if "end b, x" not in loads else float(case == (3, 0, end_b))
+            K_G[name] = np.tensordot(c, body.coordinates("reduction").K_G, axes=1)
+        v = np.flatnonzero(np.abs(np.diag(K_G["beam"])) > 0)  # the transverse station values
+        assert 0 < v.size < K_G["beam"].shape[0]
+        bending = np.ix_(v, v)
+        assert np.abs(K_G["solid"][bending] - K_G["beam"][bending]).max() <= 0.01 * np.abs(K_G["beam"]).max(), loads

@@ -57,9 +57,15 @@ def stubby_solid():
 
 @pytest.mark.parametrize("kind", ["pinned-roller", "mean-axis"])
 def test_sparse_equals_dense_on_a_solid(stubby_solid, kind):
-    """Face-mean rows (eliminated, sparse) and mean axes (free-free modes, 6 rigid ones skipped)."""
-    sparse, dense = both(stubby_solid, kind)
+    """Face-mean rows (eliminated, sparse) and mean axes (free-free modes, 6 rigid ones skipped);
+    the load cases' static responses by the modes' factorisation (mean axes: the shifted free-free
+    one, its computed modes corrected exactly and one refinement) against dense Cholesky's, seen in
+    the reduction's geometric stiffness."""
+    sparse, dense = both(stubby_solid, kind, reduce_k=3)
     assert_same_full_set(sparse["full"], dense["full"], stubby_solid.length)
+    assert "K_G" not in sparse["full"]  # a sparse full set keeps no n x n matrices
+    Ks, Kd = sparse["reduction"]["K_G"], dense["reduction"]["K_G"]
+    assert np.abs(Ks - Kd).max() <= 1e-8 * np.abs(Kd).max()
 
 
 def test_sparse_body_file_is_version_2_and_refuses_full_set_methods(paper_coupler, tmp_path):

@@ -3,12 +3,14 @@ stiffness gave it, before geometric stiffening came from load cases (issue 22).
 
 The old effect was theta_dot^2 K_G q with K_G of the pre-stress N(x) = rho A (L^2 - x^2) / 2 of
 a beam spun about its end x = 0: exact for this cantilever on a hub (frame at the root, clamped
-reference conditions, the hub at rest). Its load-case form must reproduce it
-(tests/test_geometric_stiffening.py: R^2 >= 0.99999 of the tip deflection). This file holds
+reference conditions, the hub at rest) while the beam is rigid; the load cases that replaced it
+also weigh what the deflected beam's own motion adds (tests/test_geometric_stiffening.py,
+docs/accuracy.md: R^2 0.99964 of the tip deflection against this run). This file holds
 the run made at commit 41a23a9 (the last with the old effect): `ffr`, dt = 5e-3 s, 20 s, the
 tip's elastic deflection in the frame (m) and its inertial position (m) at every step.
 
-    python data/reference/spin_up_tip.py   # rewrites spin_up_tip.csv with the code at hand
+    python data/reference/spin_up_tip.py   # rewrites spin_up_tip.csv with the code at hand: run it at
+                                           # commit 41a23a9 (a worktree of it) for the stored series
 """
 import os
 import tempfile
