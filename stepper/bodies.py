@@ -86,13 +86,22 @@ def _linear_point_states(body, h: PointHandle, Qs, dQs, ddQs):
 
 
 @kernel
-def applied_forces(nominal, body_frame, theta):
-    """Point forces (k x 2, N) in the inertial frame: the rows fixed in the body turned by theta."""
-    forces = nominal.copy()
+def applied_forces_into(nominal, body_frame, theta, forces):
+    """Point forces (k x 2, N) in the inertial frame into ``forces``: the rows fixed in the body
+    turned by theta."""
     c, s = np.cos(theta), np.sin(theta)
     for i in range(forces.shape[0]):
         if body_frame[i]:
-            forces[i] = ff._turn(c, s, nominal[i])
+            forces[i, 0], forces[i, 1] = ff._rotate(c, s, nominal[i, 0], nominal[i, 1])
+        else:
+            forces[i, 0], forces[i, 1] = nominal[i, 0], nominal[i, 1]
+
+
+@kernel
+def applied_forces(nominal, body_frame, theta):
+    """applied_forces_into, into a new array."""
+    forces = np.empty_like(nominal)
+    applied_forces_into(nominal, body_frame, theta, forces)
     return forces
 
 
@@ -219,12 +228,11 @@ class FloatingBody:
         attached = np.zeros((len(points), 2)) if joint_forces is None else np.array(joint_forces, float)
         forces, torque = self._loads(t, Q)
         np.add.at(attached, self.force_attachments, forces)
-        m, I0 = self.inertia.mass, self.inertia.I0
         theta, q = self._frame(Q)
-        omega = ff.mean_angular_velocity(self.mass_rows(Q), m, I0, self.inertia.S1 @ q, float(theta),
-                                         np.ascontiguousarray(dQ, float))
-        coefficients_into(c, dc, float(theta), omega, m, I0 / m, self.inertia.I02 - I0 @ I0 / m,
-                          np.ascontiguousarray(points), attached, torque + joint_torque, nm.c_v)
+        mass, I0, _, I02 = self.inertia.arrays[:4]
+        omega = ff.mean_angular_velocity(*self.inertia.arrays, float(theta), q, np.ascontiguousarray(dQ, float))
+        coefficients_into(c, dc, float(theta), omega, mass, I0, I02, np.ascontiguousarray(points), attached,
+                          torque + joint_torque, nm.c_v)
         return c, dc
 
     def point(self, x: float, y: float = 0.0) -> PointHandle:

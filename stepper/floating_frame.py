@@ -336,15 +336,26 @@ def point_kinematics(theta, dtheta, ddtheta, R, dR, ddR, p, N_p, dq, ddq):
 
 
 @kernel
-def mean_angular_velocity(rows, mass, I0, S1q, theta, dQ):
+def mean_angular_velocity(mass, I0, S1, I02, I03, I04, S2, S3, theta, q, dQ):
     """The body's mean angular velocity H_c / I_c (rad/s, Tisserand's): its angular momentum about
-    its centre of mass over its moment of inertia there, from the mass matrix's frame rows at the
-    state (``rows``, _mass_rows_into; S1 q given) and the velocities dQ. The frame's own rate
-    theta_dot follows the body point or tangent the frame is fixed to, with its vibration."""
+    its centre of mass over its moment of inertia there, at (theta, q) and the velocities dQ, from
+    Eq. 12's frame rows (momentum M_R. dQ, angular momentum about the frame origin M_theta. dQ)
+    without forming them. The frame's own rate theta_dot follows the body point or tangent the
+    frame is fixed to, with its vibration."""
     c, s = np.cos(theta), np.sin(theta)
-    d0, d1 = _rotate(c, s, (I0[0] + S1q[0]) / mass, (I0[1] + S1q[1]) / mass)  # centre of mass - frame origin
-    p0, p1, h = rows[0] @ dQ, rows[1] @ dQ, rows[2] @ dQ  # momentum; angular momentum about the frame origin
-    return (h - (d0 * p1 - d1 * p0)) / (rows[2, 2] - mass * (d0**2 + d1**2))
+    w, dq = dQ[2], dQ[3:]
+    r0, r1 = I0[0] + S1[0] @ q, I0[1] + S1[1] @ q  # first moment in the body frame
+    m0, m1 = _rotate(-s, c, r0, r1)  # A_theta (I0 + S1 q)
+    a0, a1 = _rotate(c, s, S1[0] @ dq, S1[1] @ dq)  # A S1 q_dot
+    p0, p1 = mass * dQ[0] + m0 * w + a0, mass * dQ[1] + m1 * w + a1
+    inertia = I02 + 2 * (I03 @ q)
+    h = m0 * dQ[0] + m1 * dQ[1] + I04 @ dq
+    for i in range(q.size):
+        inertia += q[i] * (S2[i] @ q)
+        h += q[i] * (S3[i] @ dq)
+    h += inertia * w
+    d0, d1 = _rotate(c, s, r0 / mass, r1 / mass)  # centre of mass - frame origin
+    return (h - (d0 * p1 - d1 * p0)) / (inertia - mass * (d0**2 + d1**2))
 
 
 @kernel

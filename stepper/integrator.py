@@ -19,7 +19,7 @@ from stepper.history import HISTORIES, RecursiveHistory, first_sample, samples_h
 from stepper.joints import drives, joint_table
 from stepper.newmark import Newmark
 from stepper.load_cases import buckled, compressive_ratio
-from stepper.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
+from stepper.step_kernel import (ALL, C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
                                  S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL, S_RELATIVE, S_SCALE,
                                  S_TOLERANCE, V_CONTRACTION, V_RESIDUAL, V_SCALE, V_THRESHOLD, V_VIOLATION, _load_cases,
                                  advance)
@@ -359,7 +359,7 @@ def _pack_load_cases(BI, buf, i, body):
                                                                 (cases, 3 * cases, 2 * points))
     BI[i, O_FORCE_ATTACHMENT] = buf.add(body.force_attachments)
     BI[i, O_ATTACHMENT_POINTS] = buf.add(body.body.load_cases.points[:, :2])
-    BI[i, O_CASE_WORK] = buf.add(np.zeros(2 + body.coords.n + 3 * body.n))
+    BI[i, O_CASE_WORK] = buf.add(np.zeros((len(body.forces), 2)))
     if body.stiffening:
         active = len(body.active)
         BI[i, STIFFENING], BI[i, ACTIVE] = True, active
@@ -412,7 +412,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     if problem.n_coefficients:  # the initial load-case coefficients, by the step loop's function
         _load_cases(BI, BF, F, *problem.joint_table[:3], 0, *(np.ascontiguousarray(a, float) for a in (
             Q, dQ, problem.multipliers)), np.empty((problem.joint_table[2].shape[0], 2)), np.empty(problem.n), 0.0,
-            True)
+            ALL)
         for i, sl in problem.case_bodies:
             first_row[sl] = F[BI[i, O_COEFFICIENTS]:BI[i, O_COEFFICIENTS] + sl.stop - sl.start]
     if observe:

@@ -61,15 +61,17 @@ def case_count(points: int) -> int:
 
 
 @kernel
-def coefficients_into(c, dc, theta, omega, mass, centre, inertia, points, point_forces, torque, c_v):
-    """The coefficients c (canonical_cases order) of a body of ``mass`` (kg), centre of mass
-    ``centre`` (2, body frame, m) and moment of inertia about it ``inertia`` (kg m^2), at frame
-    angle theta (rad) and mean angular velocity omega (rad/s), loaded by the inertial forces
-    ``point_forces`` (p x 2, N) on its attachment points ``points`` (p x 2, body frame, m) and by
-    ``torque`` on its frame angle (N m), into c; and into dc (cases x 3) their derivatives over
-    Newton's frame unknowns (R_x, R_y, theta) through omega (d omega / d theta' = 1; c_v =
-    dQ'/dQ): the dependence on the multipliers, the elastic rates and the angle in A^T left out."""
+def coefficients_into(c, dc, theta, omega, mass, I0, I02, points, point_forces, torque, c_v):
+    """The coefficients c (canonical_cases order) of a body of ``mass`` (kg), first moment ``I0``
+    (2, kg m) and second moment ``I02`` (kg m^2) about the frame origin (Eq. 12; its centre of mass
+    r_c = I0 / mass, I_c = I02 - mass |r_c|^2), at frame angle theta (rad) and mean angular velocity
+    omega (rad/s), loaded by the inertial forces ``point_forces`` (p x 2, N) on its attachment
+    points ``points`` (p x 2, body frame, m) and by ``torque`` on its frame angle (N m), into c;
+    and into dc (cases x 3) their derivatives over Newton's frame unknowns (R_x, R_y, theta)
+    through omega (d omega / d theta' = 1; c_v = dQ'/dQ): the dependence on the multipliers, the
+    elastic rates and the angle in A^T left out."""
     cos, sin = np.cos(theta), np.sin(theta)
+    x, y = I0[0] / mass, I0[1] / mass  # r_c
     F0 = F1 = 0.0
     moment = torque
     for p in range(point_forces.shape[0]):
@@ -77,13 +79,13 @@ def coefficients_into(c, dc, theta, omega, mass, centre, inertia, points, point_
         b0, b1 = cos * f0 + sin * f1, -sin * f0 + cos * f1  # A^T f
         c[4 + 2 * p], c[5 + 2 * p] = b0, b1
         F0, F1 = F0 + b0, F1 + b1
-        moment += (points[p, 0] - centre[0]) * b1 - (points[p, 1] - centre[1]) * b0
-    alpha, w2 = moment / inertia, omega**2
-    c[0] = F0 / mass + alpha * centre[1] + w2 * centre[0]  # a_c - alpha e_z x r_c + omega^2 r_c
-    c[1] = F1 / mass - alpha * centre[0] + w2 * centre[1]
+        moment += (points[p, 0] - x) * b1 - (points[p, 1] - y) * b0
+    alpha, w2 = moment / (I02 - mass * (x**2 + y**2)), omega**2
+    c[0] = F0 / mass + alpha * y + w2 * x  # a_c - alpha e_z x r_c + omega^2 r_c
+    c[1] = F1 / mass - alpha * x + w2 * y
     c[2], c[3] = alpha, w2
     dc[:] = 0.0
-    dc[0, 2], dc[1, 2], dc[3, 2] = 2 * c_v * omega * centre[0], 2 * c_v * omega * centre[1], 2 * c_v * omega
+    dc[0, 2], dc[1, 2], dc[3, 2] = 2 * c_v * omega * x, 2 * c_v * omega * y, 2 * c_v * omega
 
 
 def combined(stack: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -109,7 +111,7 @@ def compressive_ratio(K_ff: np.ndarray, stack: np.ndarray, c: np.ndarray) -> flo
     return float(sl.eigh(-combined(stack, c), K_ff, eigvals_only=True, subset_by_index=[n - 1, n - 1])[0])
 
 
-RITZ_MODES = 12  # lowest modes of the held structure in which the advisor measures load ratios
+RITZ_MODES = 6  # lowest modes of the held structure in which the advisor measures load ratios
 
 
 class LoadRatios:

@@ -11,7 +11,7 @@ history sums (stepper.history) and the bordered elimination (stepper.bordered_ne
 import numpy as np
 
 from stepper import floating_frame as ff
-from stepper.bodies import applied_forces, linear_fe_residual, point_mass_residual
+from stepper.bodies import applied_forces, applied_forces_into, linear_fe_residual, point_mass_residual
 from stepper.bordered_newton import bordered_solve, bordered_work
 from stepper.compiled import kernel
 from stepper.dense import matmul, matvec, solve_in_place, vecmat
@@ -152,44 +152,43 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, 
                           coupling, Q_e, c_a, c_v)
 
 
+STIFFENED, OTHERS, ALL = range(3)  # whose load-case coefficients _load_cases evaluates
+
+
 @kernel
-def _load_cases(BI, BF, F, JI, JF, PI, step, Q, dQ, multipliers, joint_forces, joint_torques, c_v, recording):
-    """The load cases' coefficients c of the bodies with geometric stiffening (``recording``: of
-    every body that has usable cases, for the record) at a state, from its mean angular velocity,
-    its applied
-    forces and torques and the joints' reactions of the multipliers (N, N m) on its attachment
-    points and angle (stepper.load_cases, stepper.joints.point_reactions_into), into each body's
+def _load_cases(BI, BF, F, JI, JF, PI, step, Q, dQ, multipliers, joint_forces, joint_torques, c_v, which):
+    """The load cases' coefficients c at a state of the bodies with usable cases (``which``):
+    STIFFENED those with geometric stiffening (each Newton iterate), OTHERS the rest (a step's record:
+    the stiffened ones' are their last iterate's, within Newton's tolerance of the step's), or ALL;
+    each from its mean angular velocity,
+    its applied forces and torques and the joints' reactions of the multipliers (N, N m) on its
+    attachment points and angle (stepper.load_cases, stepper.joints.point_reactions_into), into each body's
     O_COEFFICIENTS and O_RATES, the active cases' into O_WEIGHTS and O_WEIGHT_RATES.
     ``joint_forces``, ``joint_torques``: workspace (body points x 2, coordinates)."""
     if JI.shape[0]:
         point_reactions_into(JI, JF, multipliers, joint_forces, joint_torques)
     for b in range(BI.shape[0]):
         m = BI[b, CASES]
-        if m == 0 or not (recording or BI[b, STIFFENING]):
+        if m == 0 or (which == STIFFENED and not BI[b, STIFFENING]) or (which == OTHERS and BI[b, STIFFENING]):
             continue
         s, n, k, p = BI[b, START], BI[b, SIZE], BI[b, FORCES], BI[b, ATTACHMENTS]
-        attached = _matrix(F, BI[b, O_ATTACHED], p, 2)
+        attached, forces = _matrix(F, BI[b, O_ATTACHED], p, 2), _matrix(F, BI[b, O_CASE_WORK], k, 2)
+        applied_forces_into(_matrix(F, BI[b, O_FORCE_TABLE] + step * 2 * k, k, 2), _vector(F, BI[b, O_BODY_FRAME], k),
+                            Q[s + 2], forces)
         attached[:] = 0.0
-        forces, torque = _forces(BI, F, b, step, Q[s + 2])
         at = _vector(F, BI[b, O_FORCE_ATTACHMENT], k)
         for i in range(k):
             attached[int(at[i])] += forces[i]
         for point in range(PI.shape[0]):
             if PI[point, P_BODY] == b and PI[point, P_ATTACHMENT] >= 0:
                 attached[PI[point, P_ATTACHMENT]] += joint_forces[point]
-        if JI.shape[0]:
-            torque += joint_torques[s + 2]
+        torque = F[BI[b, O_TORQUE_TABLE] + step] + (joint_torques[s + 2] if JI.shape[0] else 0.0)
         mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
         theta, q = _frame(BI, BF, b, Q[s:s + n])
-        work = F[BI[b, O_CASE_WORK]:BI[b, O_CASE_WORK] + 2 + (n - 3) + 3 * n]
-        S1q, S2q, rows = work[:2], work[2:n - 1], work[n - 1:].reshape((3, n))
-        matvec(S1, q, S1q)
-        matvec(S2, q, S2q)
-        ff._mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, theta, q, S1q, S2q)
-        omega = ff.mean_angular_velocity(rows, mass, I0, S1q, theta, dQ[s:s + n])
+        omega = ff.mean_angular_velocity(mass, I0, S1, I02, I03, I04, S2, S3, theta, q, dQ[s:s + n])
         c, dc = _vector(F, BI[b, O_COEFFICIENTS], m), _matrix(F, BI[b, O_RATES], m, 3)
-        coefficients_into(c, dc, theta, omega, mass, I0 / mass, I02 - (I0[0]**2 + I0[1]**2) / mass,
-                          _matrix(F, BI[b, O_ATTACHMENT_POINTS], p, 2), attached, torque, c_v)
+        coefficients_into(c, dc, theta, omega, mass, I0, I02, _matrix(F, BI[b, O_ATTACHMENT_POINTS], p, 2), attached,
+                          torque, c_v)
         if BI[b, STIFFENING]:
             a = BI[b, ACTIVE]
             active, weights = _vector(F, BI[b, O_ACTIVE], a), _vector(F, BI[b, O_WEIGHTS], a)
@@ -462,7 +461,8 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             if stiffened:  # the loads of this iterate: the residual is exact, the matrix drops dc/dlambda
                 for j in range(m):
                     multipliers[j] = scale * lam[j]
-                _load_cases(BI, BF, F, JI, JF, PI, step, Qn, dQn, multipliers, joint_forces, joint_torques, c_v, False)
+                _load_cases(BI, BF, F, JI, JF, PI, step, Qn, dQn, multipliers, joint_forces, joint_torques, c_v,
+                            STIFFENED)
             _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb, work)
             # slow convergence refactors the frozen blocks; a step that iterates on only to
             # measure the contraction again (CONTRACTION_AGE) is not slow
@@ -524,7 +524,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         row = out[step - first]
         row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:3 * n + m] = Q, dQ, ddQ, reactions
         if recorded:  # the step's load-case coefficients, from its state and reactions
-            _load_cases(BI, BF, F, JI, JF, PI, step, Q, dQ, reactions, joint_forces, joint_torques, 0.0, True)
+            _load_cases(BI, BF, F, JI, JF, PI, step, Q, dQ, reactions, joint_forces, joint_torques, 0.0, OTHERS)
             at = 3 * n + m
             for b in range(nb):
                 row[at:at + BI[b, CASES]] = _vector(F, BI[b, O_COEFFICIENTS], BI[b, CASES])

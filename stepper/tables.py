@@ -28,8 +28,8 @@ BF_COLUMNS = 9
 # at O_COEFFICIENTS; their frame derivatives, CASES x 3, at O_RATES) of a body whose file has
 # load cases and whose every force and joint point is an attachment point (ATTACHMENTS of them,
 # body frame, ATTACHMENTS x 2, at O_ATTACHMENT_POINTS; the forces on them, ATTACHMENTS x 2, at
-# O_ATTACHED; each applied force's point at O_FORCE_ATTACHMENT; room for S1 q, S2 q and the mass
-# rows, 2 + n + 3 (3 + n), at O_CASE_WORK); with the effect (STIFFENING)
+# O_ATTACHED; each applied force's point at O_FORCE_ATTACHMENT; room for the applied forces,
+# FORCES x 2, at O_CASE_WORK); with the effect (STIFFENING)
 # the ACTIVE cases whose K_G is not zero, their indices at O_ACTIVE, their matrices stacked
 # (ACTIVE n x n) at O_GEOMETRIC, their c and rates at O_WEIGHTS and O_WEIGHT_RATES, and room for
 # the products K_G,i q at O_PRODUCTS

@@ -144,7 +144,8 @@ def rotating_beam_frequencies(body, rate, stiffening=True):
     G[np.ix_(ux, uy)] = M[np.ix_(ux, ux)]
     G = 2 * rate * (G - G.T)
     n = M.shape[0]
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K + K_G - rate**2 * M_t), -np.linalg.solve(M, G)]])
+    stiffness = K + K_G - rate**2 * M_t
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, stiffness), -np.linalg.solve(M, G)]])
     lam = np.linalg.eigvals(A)
     return np.sort(lam.imag[lam.imag > 1e-6 * rate]) / (2 * np.pi)
 
