@@ -17,6 +17,9 @@ is the steadier measure of the work. Each process first runs one step, timed apa
 ``first_call_s``: the kernels' compilation (cold) or their loading from the cache (warm), paid
 once per process; the timed run follows. Also: the paper beam's `ibs` over 1.6 s
 against 0.8 s, three runs each (the realization's history sum is O(N), the FFT's O(N log N)).
+Geometric stiffening by load cases (issue 22): the paper beam's `ibs-reduced` at k = 8 with the
+effect (``+stiffening``) against the same without it, the ratio of their warm step times and CPU
+times (target: at most 1.3).
 
 Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per body).
 """
@@ -35,17 +38,20 @@ from irf_gen.stages import peak_rss_bytes  # noqa: E402  (VmHWM: not carried ove
 
 KS = (3, 5, 8, 12, 16)
 WARM_RUNS = 3  # warm processes per configuration; the median is reported
-EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs/partitioned", "ibs-reduced", "ibs-reduced/partitioned"),
+EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs/partitioned", "ibs-reduced", "ibs-reduced/partitioned",
+                          "ibs-reduced+stiffening"),
             "paper-slider-crank": ("ffr", "ibs", "ibs/partitioned", "ibs-reduced", "ibs-reduced/partitioned")}
 TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
            "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
+STIFFENING_K, STIFFENING_RATIO = 8, 1.3  # the effect's cost target: at most 1.3x the run without it
 
 
 def child(example, method, k, duration, fraction=1.0):
     """One timed run in this process, over ``fraction`` of the body file's ``duration``; prints
     its JSON. ``method``: a fibs method (its default history), or method/history."""
     t0 = time.perf_counter()
-    method, history = split(method)
+    method, history, stiffening = split(method)
+    options = {"stiffening": True} if stiffening else {}
     from fibs.body_sources import example_body
     from fibs.examples import EXAMPLES as SPECS
     from stepper.newmark import Newmark
@@ -54,10 +60,10 @@ def child(example, method, k, duration, fraction=1.0):
     spec = SPECS[example]
     body = example_body(spec.body, method, k, spec.dt, duration, history=history)
     t1 = time.perf_counter()  # one step first: the kernels' compilation (cold) or loading from the cache (warm)
-    simulate(spec.build(body, method, spec.dt, spec.dt, history=history).problem, Newmark(spec.dt), spec.dt,
+    simulate(spec.build(body, method, spec.dt, spec.dt, history=history, **options).problem, Newmark(spec.dt), spec.dt,
              show_progress=False)
     first_call = time.perf_counter() - t1
-    ex = spec.build(body, method, spec.dt, duration * fraction, history=history)
+    ex = spec.build(body, method, spec.dt, duration * fraction, history=history, **options)
     t1, c1 = time.perf_counter(), time.process_time()
     out = simulate(ex.problem, Newmark(spec.dt), duration * fraction, ex.sensors, method, show_progress=False)
     t2, c2 = time.perf_counter(), time.process_time()
@@ -71,9 +77,11 @@ def child(example, method, k, duration, fraction=1.0):
 
 
 def split(method):
-    """(fibs method, history) of a configuration's name, e.g. ibs/partitioned."""
+    """(fibs method, history, geometric stiffening) of a configuration's name, e.g. ibs/partitioned,
+    ibs-reduced+stiffening."""
+    method, stiffening = (method[:-len("+stiffening")], True) if method.endswith("+stiffening") else (method, False)
     method, _, history = method.partition("/")
-    return method, history or "auto"
+    return method, history or "auto", stiffening
 
 
 def run_child(example, method, k, duration, env, fraction=1.0):
@@ -87,10 +95,28 @@ def run_child(example, method, k, duration, env, fraction=1.0):
 def configurations(quick):
     for example, methods in EXAMPLES.items():
         for method in methods:
-            for k in (KS if split(method)[0] == "ibs-reduced" else (None,)):
-                if quick and k not in (None, 5):
+            stiffened = split(method)[2]
+            for k in ((STIFFENING_K,) if stiffened else KS if split(method)[0] == "ibs-reduced" else (None,)):
+                if quick and k not in (None, 5) and not (k == STIFFENING_K and method.startswith("ibs-reduced")
+                                                        and split(method)[1] == "auto"):
                     continue
                 yield example, method, k
+
+
+def stiffening_ratio(results) -> dict:
+    """The paper beam's ibs-reduced at k = STIFFENING_K with geometric stiffening over without:
+    warm step time and CPU time (medians of their runs in this one benchmark run)."""
+    warm = {r["method"]: r["warm"] for r in results if r["example"] == "paper-beam" and r["k"] == STIFFENING_K}
+    if not {"ibs-reduced+stiffening", "ibs-reduced"} <= set(warm):
+        return {}
+    on, off = warm["ibs-reduced+stiffening"], warm["ibs-reduced"]
+    out = {"k": STIFFENING_K, "target": STIFFENING_RATIO, "ratio": on["steps_s"] / off["steps_s"],
+           "cpu_ratio": on["run_cpu_s"] / off["run_cpu_s"],
+           "iterations": [on["mean_iterations"], off["mean_iterations"]]}
+    log(f"step_cost: geometric stiffening, paper beam ibs-reduced k={STIFFENING_K}: {out['ratio']:.3f}x the steps' "
+        f"wall time without it (cpu {out['cpu_ratio']:.3f}x, target <= {STIFFENING_RATIO}); Newton iterations "
+        f"{on['mean_iterations']:.2f} against {off['mean_iterations']:.2f}")
+    return out
 
 
 def label(method, k):
@@ -126,7 +152,8 @@ def figure(results, path):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", help="folder for step_cost.json and step_cost.png (required)")
-    p.add_argument("--quick", action="store_true", help="k = 5 only, no 1.6 s run")
+    p.add_argument("--quick", action="store_true", help="k = 5 only (and k = 8 with and without geometric "
+                   "stiffening), no 1.6 s run")
     p.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.child:
@@ -176,8 +203,9 @@ def main(argv=None):
                                     "cpu_ratio": long["run_cpu_s"] / short["run_cpu_s"]}
                 log(f"step_cost: {method} 1.6 s / 0.8 s = {doubling[method]['ratio']:.2f} (medians of {WARM_RUNS}; "
                     f"cpu {doubling[method]['cpu_ratio']:.2f})")
+    stiffening = stiffening_ratio(results)
     summary = {"machine": machine(), "dt_s": 1e-4, "results": results, "doubling": doubling,
-               "targets_s": TARGETS}
+               "targets_s": TARGETS, "stiffening": stiffening}
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "step_cost.json", summary)
     figure(results, out / "step_cost.png")

@@ -10,6 +10,11 @@ from stepper.methods import flexible_body
 from stepper.results import PointSensor
 
 
+def _effects(stiffening: bool) -> set:
+    """A flexible body's effects (stepper.bodies): Eq. 12's, and geometric stiffening if asked."""
+    return {"floating_frame", "centrifugal", "coriolis"} | ({"geometric_stiffening"} if stiffening else set())
+
+
 @dataclass
 class Example:
     problem: Problem
@@ -19,18 +24,21 @@ class Example:
 
 
 def paper_beam(body, method: str, dt: float = 1e-4, duration: float = 0.8, force_scale: float = 1.0,
-               history=AUTO) -> Example:
-    """Paper 4.1: the free-free beam along X, hit at its tip (x = L) in Y by Eq. 29's pulse."""
+               history=AUTO, stiffening: bool = False) -> Example:
+    """Paper 4.1: the free-free beam along X, hit at its tip (x = L) in Y by Eq. 29's pulse; with
+    ``stiffening`` also geometric stiffening (not in the paper's Eq. 12)."""
     n_steps = int(round(duration / dt))
-    beam, coords = flexible_body(method, "beam", body, n_steps, history=history, dt=dt)
+    beam, coords = flexible_body(method, "beam", body, n_steps, history=history, dt=dt, effects=_effects(stiffening))
     beam.add_force(PointForce("beam", (body.length, 0.0), (0.0, 1.0), paper_pulse(force_scale)))
     return Example(Problem([beam], [coords]), [PointSensor("tip", "beam", (body.length, 0.0))], duration, dt)
 
 
 def paper_slider_crank(coupler_body, method: str, dt: float = 1e-4, duration: float = 0.5,
-                       crank_rate: float = 25.0, rigid_coupler: bool = False, history=AUTO) -> Example:
+                       crank_rate: float = 25.0, rigid_coupler: bool = False, history=AUTO,
+                       stiffening: bool = False) -> Example:
     """Paper 4.2: rigid crank OA (0.15 m), flexible coupler AB (0.3 m), slider B on the X axis
-    with the crank's mass; revolute joints at O, A, B; crank along X at 25 rad/s; no gravity."""
+    with the crank's mass; revolute joints at O, A, B; crank along X at 25 rad/s; no gravity;
+    with ``stiffening`` the coupler's geometric stiffening (not in the paper's Eq. 12)."""
     from stepper.bodies import PointMass, rigid_body
     from stepper.joints import BodyPoint, PointOnLine, Revolute
 
@@ -46,7 +54,7 @@ def paper_slider_crank(coupler_body, method: str, dt: float = 1e-4, duration: fl
         coords = DirectCoordinates(coupler)
     else:
         coupler, coords = flexible_body(method, "coupler", coupler_body, n_steps, R0=(r_oa, 0.0), history=history,
-                                        dt=dt)
+                                        dt=dt, effects=_effects(stiffening))
     slider = PointMass("slider", m_oa, R0=(r_oa + l_ab, 0.0))
     joints = [Revolute("O", BodyPoint("crank", (0.0, 0.0)), ground=(0.0, 0.0)),
               Revolute("A", BodyPoint("crank", (r_oa, 0.0)), BodyPoint("coupler", (0.0, 0.0))),
