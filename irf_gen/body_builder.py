@@ -13,6 +13,7 @@ from irf_gen.fe_model import FEModel
 from irf_gen.held import choose_algebra, hold
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
+from irf_gen.load_cases import attachment_points, geometric_stiffness, held_responses, unit_loads
 from irf_gen.reduction import reduction
 from irf_gen.spatial_inertia import spatial_inertia
 from irf_gen.sparse_set import SPARSE_MODES, sparse_coordinate_set
@@ -21,6 +22,7 @@ from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, SPARSE_SET_VERSIO
 from stepper.dof_components import COMPONENTS, describe_components
 from stepper.spatial_data import KINEMATICS, PLANAR, SPATIAL, SPATIAL_GROUP, SPATIAL_VERSION, kinematics_text
 from stepper.damping import damping_matrix, describe
+from stepper.load_cases import KINDS as LOAD_CASE_KINDS
 from stepper.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
 
 
@@ -97,8 +99,6 @@ def coordinate_set(model: FEModel, basis, irf: IRFSettings | None, progress=None
     data["modes"] = sl.eigh(data["K_ff"], data["M_ff"])  # (w², shapes): ascending, M-normalised
     data["frequencies_hz"] = np.sqrt(np.clip(data["modes"][0], 0.0, None)) / (2 * np.pi)
     data["basis"] = basis
-    if model.K_geometric is not None:
-        data["K_geometric"] = _dense(basis.T @ (model.K_geometric @ basis))
     if irf is not None:
         data.update(_irf_data(data["M_ff"], data["K_ff"], irf, progress))
     return data
@@ -123,13 +123,16 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
                reduce_k: int | None = None, measured: MeasuredSettings | None = None,
                name: str = "body", progress=None, irf_sets=("full", "reduction"), algebra: str | None = None,
                modes: int = SPARSE_MODES, stages=None, basis: str = "lagrange", static_correction: bool = False,
-               spatial: bool | None = None) -> dict:
+               spatial: bool | None = None, load_points=()) -> dict:
     """All data of a body file. ``irf_sets`` names the coordinate sets that get IRFs (the
     full set's are large: 123 x 123 x 8001 doubles for the paper's beam). ``reduce_k`` is the
     size of the reduction ``basis`` (irf_gen.reduction): k stations, or modes for ``modal``. ``algebra``:
     ``"dense"`` or ``"sparse"`` for the full set (default by size, ``choose_algebra``); a
     sparse full set keeps its lowest ``modes`` frequencies and no IRFs. ``spatial``: add the
-    spatial inertia data (``body_kinematics``: a spatial beam always has them, a solid on request)."""
+    spatial inertia data (``body_kinematics``: a spatial beam always has them, a solid on request).
+    The load cases of geometric stiffening (irf_gen.load_cases) get forces at the model's ends or
+    faces and at ``load_points`` ((x, y), m) too; a model without a geometric stiffness (the
+    spatial beam, so far) gets none."""
     stages = stages or Stages(stream=False)
     kinematics = body_kinematics(model, spatial)
     spatial = SPATIAL in kinematics
@@ -143,8 +146,12 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
                          "(no M_ff, K_ff). Fix: measure the reduction (--measured-on reduction)")
     with stages("reference conditions", reference_conditions):
         held = hold(model, reference_conditions, algebra)
+    with_cases = model.geometric_stiffness is not None
+    points = attachment_points(model, load_points) if with_cases else None
+    loads, cases = unit_loads(model, points) if with_cases else (None, None)
     if algebra == "sparse":
-        full = sparse_coordinate_set(held, modes, stages)
+        full = sparse_coordinate_set(held, modes, stages, loads)
+        static = full.pop("static", None)
         if spatial:
             with stages("spatial inertia", f"{held.n} coordinates, sparse products"):
                 full[SPATIAL_GROUP] = spatial_inertia(model, held.basis, square=False)
@@ -153,8 +160,10 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
             full = coordinate_set(model, held.basis, irf if "full" in irf_sets else None, progress=progress,
                                   spatial=spatial)
         held.matrices, held.modes = (full["K_ff"], full["M_ff"]), full["modes"]  # the modal reduction's
+        static = held_responses(held, loads) if with_cases else None
     body = {"model": model, "name": name, "reference_conditions": reference_conditions, "full": full,
-            "stages": stages.records, "kinematics": kinematics}
+            "stages": stages.records, "kinematics": kinematics,
+            "load_cases": {"points": points, "cases": cases} if with_cases else None}
     if reduce_k:
         with stages("reduction", f"{basis} {reduce_k}, Ritz model"):
             red = reduction(held, reduce_k, basis, static_correction, spatial)
@@ -166,6 +175,12 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
         if red.stations is not None:
             body["reduction"]["stations"] = red.stations
         body["reduction_attrs"] = {"basis": red.basis, **red.attrs}
+    bases = {name: body[name]["basis"] for name in ("full", "reduction") if name in body and
+             not (name == "full" and algebra == "sparse")}  # a sparse full set keeps no n x n matrices
+    if with_cases:
+        with stages("load cases", f"{cases.shape[0]} cases, geometric stiffness of {', '.join(bases)}"):
+            for name, stack in geometric_stiffness(model, static, bases).items():
+                body[name]["K_G"] = stack
     if measured is not None:
         body["measured"] = measured_irf(body, measured, irf)
     return body
@@ -188,7 +203,7 @@ def _write_set(f, prefix: str, data: dict, kinematics: tuple):
     g = f.require_group(prefix) if prefix else f
     write_sparse(g, "basis", data["basis"])
     mats = g.create_group("matrices")
-    for key in ("M_ff", "K_ff", "K_geometric"):
+    for key in ("M_ff", "K_ff", "K_G"):
         if key in data:
             write_array(mats, key, data[key])
     if PLANAR in kinematics:
@@ -236,6 +251,12 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
         write_sparse(free, "M", model.M)
         write_sparse(free, "K", model.K)
         _write_set(f, "", body["full"], kinematics)
+        if body["load_cases"] is not None:
+            cases = f.create_group("load_cases")
+            write_array(cases, "points", body["load_cases"]["points"])
+            for column, key in enumerate(("kind", "component", "point")):
+                write_array(cases, key, body["load_cases"]["cases"][:, column])
+            cases.attrs["kinds"] = ", ".join(f"{i} = {kind}" for i, kind in enumerate(LOAD_CASE_KINDS))
         if model.interfaces:
             faces = f.create_group("interfaces")
             for name, (nodes, weights) in model.interfaces.items():
