@@ -367,7 +367,7 @@ def refused(raw, tmp_path, key, *words):
 
 
 def test_a_file_with_the_hub_only_stiffness_is_refused_with_the_fix(tmp_path):
-    old = ROOT / "data" / "bodies" / "coupler-8el-k5.h5"  # version 1, before issue 22: matrices/K_geometric
+    old = ROOT / "tests" / "data" / "coupler-8el-k5-before-checksums.h5"  # before issue 22: matrices/K_geometric
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # it has no checksums either
         refused(crank_scene(old, tmp_path), tmp_path, "bodies[1].body_file", "matrices/K_geometric",
