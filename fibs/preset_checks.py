@@ -1,12 +1,10 @@
 """Checks of a preset run's options (``fibs run paper-beam ...``) before any body file is
 generated or read: methods the example supports, a duration of at least one step, Newmark
 parameters, stations the model can hold, and the memory the run will need."""
-from fibs.compare import compare_runs, solver_overrides
 from fibs.presets import BODIES
 from stepper.history import AUTO
 from stepper.methods import coordinate_set_of, history_for
-from stepper.newmark import parameter_problem
-from stepper.limits import STATIC_MODES_MAX, reduced_coordinates, size_problem
+from stepper.limits import STATIC_MODES_MAX, parameter_problem, reduced_coordinates, size_problem
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 
 PRESET_ENTITIES = 4  # bodies, sensors and joints of the presets, at most (the slider-crank)
@@ -25,7 +23,7 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
         _refuse("--duration", f"{duration:g} s is shorter than one step (dt = {dt:g} s)", "give duration >= dt")
     bad = parameter_problem(dt, beta, gamma, method)
     if bad:
-        _refuse(f"--{bad[0]}", f"{bad[0]} {bad[1]}", bad[2].replace("beta = ", "--beta ").replace("gamma = ", "--gamma "))
+        _refuse(f"--{bad[0]}", bad[1], bad[2].replace("beta = ", "--beta ").replace("gamma = ", "--gamma "))
     beam = BODIES[spec.body]
     reduced = coordinate_set_of(method) == "reduction"
     bad = size_problem(basis, k, beam.elements + 1) if body_file is None else None  # also when unused: no silent k
@@ -75,6 +73,7 @@ def check_irf_options(args, spec):
 
 def check_compare(example, dt, duration, k, sweep):
     """``fibs compare``'s options for every run it will make, before the first one."""
+    from fibs.compare import compare_runs, solver_overrides
     if example.endswith(".toml"):
         from stepper.scene import load_scene
 

@@ -15,7 +15,7 @@ from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints, unheld_rigid_modes
 from irf_gen.sparse_set import SPARSE_MODES, sparse_coordinate_set
 from irf_gen.stages import Stages
-from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, VERSION
+from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, VERSION, BodyFileError, check_body_file
 from stepper.damping import damping_matrix, describe
 from stepper.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
 
@@ -195,12 +195,23 @@ def _write_set(f, prefix: str, data: dict):
         write_array(g.create_group("irf"), "H", data["H"], chunk_time=64, **data["H_attrs"])
 
 
+def _generated(tmp, path):
+    """The checks of a body just written under the temporary name ``tmp``: a failure is the inputs'."""
+    try:
+        check_body_file(tmp)
+    except BodyFileError as exc:
+        raise BodyFileError(path, exc.where, f"{exc.problem}, in the body as generated (so not written)",
+                            "give inputs of physical size: the material (E, rho, nu; SI units), the geometry "
+                            "and the time step") from None
+
+
 def write_body_file(path, body: dict, command: str = "") -> Path:
-    """Write atomically: an interrupted run leaves no file under ``path``."""
+    """Write atomically: an interrupted run leaves no file under ``path``, and neither does a body
+    that fails the reader's checks (``check_body_file``: NaN from extreme inputs, say)."""
     model: FEModel = body["model"]
     # the lowest version that describes the file: older readers keep reading dense bodies
     version = VERSION if "M_ff" not in body["full"] else 1
-    with atomic_h5(path, libver=CHECKSUMMED_LIBVER, sealed=True) as f:
+    with atomic_h5(path, libver=CHECKSUMMED_LIBVER, sealed=True, validate=lambda tmp: _generated(tmp, path)) as f:
         f.attrs.update({
             "format": FORMAT, "version": version, "units": "SI", "name": body["name"], "checksums": CHECKSUMS,
             "model": model.kind, "mass": body["full"]["mass"], "length": model.length,

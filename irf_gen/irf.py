@@ -13,9 +13,8 @@ import numpy as np
 import scipy.linalg as sl
 import scipy.signal as ss
 
+from stepper.limits import IRF_BETA, IRF_GAMMA  # noqa: F401 (the rule for which the trapezoidal convolution is exact)
 from stepper.newmark import Newmark
-
-IRF_BETA, IRF_GAMMA = 0.25, 0.5  # the rule for which the trapezoidal convolution is exact
 
 
 def _load_patterns(n, inputs):

@@ -15,14 +15,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from stepper.h5io import check_seal, csr_from_parts, has_checksum, read_array
-from stepper.limits import BASES, reduced_coordinates
+from stepper.limits import BASES, IRF_BETA, IRF_GAMMA, MODELS, REFERENCE_CONDITIONS, reduced_coordinates
 
 FORMAT = "floating-ibs body"
 VERSION = 2  # 2: the full set may be sparse (no n x n datasets, lowest frequencies only)
 SPARSE_SET_VERSION = 2
 CHECKSUMS = "fletcher32"  # root attribute 'checksums' of files whose datasets all carry one
-MODELS = ("beam", "solid")
-REFERENCE_CONDITIONS = ("pinned-roller", "clamped", "mean-axis")
 IRF_METHODS = ("newmark", "modal")
 INERTIA_KEYS = ("I0", "S1", "I02", "I03", "I04", "S2", "S3")
 
@@ -31,8 +29,13 @@ class BodyFileError(ValueError):
     """A body file that cannot be used, with the dataset at fault and what to do."""
 
     def __init__(self, path, where, problem, fix):
-        self.path, self.where = str(path), where
+        self.path, self.where, self.problem, self.fix = str(path), where, problem, fix
         super().__init__(f"{path}: {where}: {problem}. Fix: {fix}")
+
+    @property
+    def what(self) -> str:
+        """The message without its fix, for a caller that gives its own (a scene key's)."""
+        return f"{self.path}: {self.where}: {self.problem}"
 
 
 @dataclass(frozen=True)
@@ -145,6 +148,9 @@ class Body:
 
 
 REGENERATE = "regenerate the file with `fibs irf`"
+# H_1 of an undamped Newmark IRF against dt/2 S^-1, in S's diagonal scaling: round-off leaves
+# below 1e-12 (the paper beam, its coupler); another dt or beta differs in the leading digits
+FIRST_SAMPLE_AGREES = 1e-8
 
 
 class BodyFileWarning(UserWarning):
@@ -267,8 +273,40 @@ class _Reader:
         if method not in methods:
             self.fail(f"dataset {name}", f"has attribute method {method!r}", f"it must be one of: {', '.join(methods)}; "
                       f"{REGENERATE}")
+        for key, rule in (("newmark_beta", IRF_BETA), ("newmark_gamma", IRF_GAMMA)):
+            value = H.attrs.get(key, rule)  # files before the attribute: Newmark IRFs were always made so
+            if method == "newmark" and not (isinstance(value, (float, np.floating)) and value == rule):
+                self.fail(f"dataset {name}", f"has attribute {key} {value!r}; Newmark IRFs are made with beta = "
+                          f"{IRF_BETA:g}, gamma = {IRF_GAMMA:g}, the rule for which the IBS convolution is exact",
+                          REGENERATE)
+        if H.shape[2] < 2:
+            self.fail(f"dataset {name}", f"has {H.shape[2]} samples; an IRF needs H_0 and at least H_1",
+                      "regenerate the IRFs with `fibs irf`")
         self._checksum(name, H)
         return IRF(H=H, dt=float(dt), method=str(method), attrs=dict(H.attrs))
+
+    def first_sample(self, name, irf: IRF, M_ff, K_ff):
+        """An undamped Newmark IRF's first sample is H_1 = dt/2 S^-1, S = M_ff + beta dt^2 K_ff (the
+        impulse spread over the first step, irf_gen.irf): its dt, its rule and the matrices agree.
+        Compared in S's diagonal scaling, which removes the units of rotations against translations."""
+        if irf.method != "newmark" or str(irf.attrs.get("damping", "none")) != "none":
+            return
+        try:
+            H1 = np.asarray(irf.H[:, :, 1], dtype=float)
+        except OSError as exc:  # a Fletcher32 mismatch
+            self.fail(f"dataset {name}", f"cannot be read, its bytes are damaged ({exc})")
+        if not np.all(np.isfinite(H1)):
+            self.fail(f"dataset {name}", "contains NaN or Inf", "regenerate the IRFs with `fibs irf`")
+        if not np.any(H1):
+            self.fail(f"dataset {name}", "is zero at lag 1 (H_1 = 0), where a structure responds to an impulse at "
+                      "once", "regenerate the IRFs with `fibs irf`")
+        S = M_ff + IRF_BETA * irf.dt**2 * K_ff
+        d = np.sqrt(np.diag(S))
+        error = np.abs((H1 @ S) * d[:, None] / d[None, :] - irf.dt / 2 * np.eye(S.shape[0])).max() / (irf.dt / 2)
+        if not error <= FIRST_SAMPLE_AGREES:
+            self.fail(f"dataset {name}", f"does not start as the Newmark IRF of its matrices at its attribute dt = "
+                      f"{irf.dt:g} s: H_1 (M_ff + dt^2/4 K_ff) differs from dt/2 by {error:.3g} of it (the dt, the "
+                      "matrices or the IRF changed after writing?)", "regenerate the IRFs with `fibs irf`")
 
 
 def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version) -> CoordinateSet:
@@ -286,6 +324,8 @@ def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version) -> Coordi
     inertia = _read_inertia(r, prefix, shapes)
     basis = _read_basis(r, prefix, n, n_dofs)
     irf = r.irf(g("irf/H"), n, IRF_METHODS) if g("irf/H") in r.f else None
+    if irf is not None:
+        r.first_sample(g("irf/H"), irf, M_ff, K_ff)
     basis_name, size, stations = _reduction_layout(r, prefix, n, length) if prefix else (None, None, None)
     K_geo = r.need(g("matrices/K_geometric"), (n, n)) if g("matrices/K_geometric") in r.f else None
     return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_geometric=K_geo,
@@ -375,7 +415,9 @@ def read_body(path) -> Body:
     except OSError as exc:
         raise BodyFileError(path, "file", f"cannot be read ({exc.strerror})", "check the path and its permissions") from None
     try:
-        f = h5py.File(path, "r")
+        # no HDF5 file lock: files are replaced by renames, never written in place (and a writer
+        # checking its new file holds stepper.h5io's lock on it)
+        f = h5py.File(path, "r", locking=False)
     except OSError as exc:
         raise BodyFileError(path, "file", f"is not an HDF5 file ({exc})", "pass a body file written by `fibs irf`") from None
     try:
@@ -425,6 +467,7 @@ def _read(r: _Reader) -> Body:
                 dof_component=dof_component, free_M=r.need("free/M", (n_dofs, n_dofs)),
                 free_K=r.need("free/K", (n_dofs, n_dofs)), _file=f)
     body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version)
+    _attributes_agree(r, body, version, mass, length)
     if "reduction" in f:
         body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version)
     for name in f["interfaces"] if "interfaces" in f else ():
@@ -441,9 +484,31 @@ def _read(r: _Reader) -> Body:
     if r.unverified or not r.sealed:
         what = f"{len(r.unverified)} datasets, e.g. {r.unverified[0]}, and " if r.unverified else ""
         warnings.warn(BodyFileWarning(f"{path}: has no checksums ({what}no seal), so damaged bytes would go "
-                                      "unnoticed. Fix: regenerate it with `fibs irf` (files written since issue 13 "
-                                      "carry a seal and Fletcher32 checksums)"), stacklevel=3)
+                                      "unnoticed. Fix: regenerate it with `fibs irf`, which seals the files it "
+                                      "writes and checksums their datasets"), stacklevel=3)
     return body
+
+
+def _attributes_agree(r: _Reader, body: Body, version, mass, length):
+    """The root attributes against what the data say: an unsealed file's can be edited unnoticed,
+    and a wrong one would pass every check of its own type and range."""
+    x, off_axis = body.node_coords[:, 0], float(np.abs(body.node_coords[:, 1:]).max())
+    if not (abs(x.min()) <= 1e-6 * length and abs(x.max() - length) <= 1e-6 * length):
+        r.fail("root attribute 'length'", f"is {length:g} m, but the nodes span x = {x.min():g} to {x.max():g} m "
+               "(a body's axis runs along x from 0 to its length)")
+    if (body.kind == "beam") != (off_axis <= 1e-9 * length):
+        where = (f"leave the x axis (by up to {off_axis:g} m), as a solid's do" if body.kind == "beam"
+                 else "all lie on the x axis, as a beam's do")
+        r.fail("root attribute 'model'", f"is {body.kind!r}, but the nodes {where}")
+    translation = (body.dof_component == 0).astype(float)  # every node moved 1 m along x
+    moved = float(translation @ (body.free_M @ translation))
+    if not abs(moved - mass) <= 1e-6 * mass:
+        r.fail("root attribute 'mass'", f"is {mass:.6g} kg, but the free mass matrix gives {moved:.6g} kg (the "
+               "kinetic energy of a rigid translation)")
+    lowest = SPARSE_SET_VERSION if body.sets["full"].sparse else 1
+    if version != lowest:
+        r.fail("root attribute 'version'", f"is {version}, but the file holds a {'sparse' if lowest > 1 else 'dense'} "
+               f"full set, which version {lowest} describes (a file carries the lowest version that describes it)")
 
 
 def measured_irf(body: Body, coordinates: str) -> IRF:
@@ -481,7 +546,16 @@ def identified_realization(body: Body, coordinates: str, source: str = "measured
         raise BodyFileError(body.path, where, "is missing", f"identify one from the {source} IRFs with "
                             f"`fibs identify BODY.h5 --order R{' --irf computed' if source == 'computed' else ''}`")
     g = f[group]
-    A, B, C = (read_array(g[k]) for k in ("A", "B", "C"))
+    parts = {}
+    for key in ("A", "B", "C"):
+        try:
+            parts[key] = np.asarray(read_array(g[key]))
+        except (KeyError, ValueError) as exc:  # missing, or its checksum failed
+            raise BodyFileError(body.path, f"dataset /{group}/{key}", f"cannot be read ({exc})", "identify it again") from None
+        if parts[key].ndim != 2 or parts[key].dtype.kind != "f" or not np.all(np.isfinite(parts[key])):
+            raise BodyFileError(body.path, f"dataset /{group}/{key}", "is not a finite real matrix",
+                                "identify it again")
+    A, B, C = parts["A"], parts["B"], parts["C"]
     n, r = body.coordinates(coordinates).n, A.shape[0]
     if g.attrs.get("coordinates") != coordinates or A.shape != (r, r) or B.shape != (r, n) or C.shape != (n, r):
         raise BodyFileError(body.path, where, f"covers {g.attrs.get('coordinates')!r} with A {A.shape}, B {B.shape}, "
@@ -531,6 +605,44 @@ class StoredIRF:
         if not np.isfinite(np.sum(H)) and not np.all(np.isfinite(H)):
             raise BodyFileError(self.path, self.where, "contains NaN or Inf", "regenerate the IRFs with `fibs irf`")
         return H
+
+
+def check_body_file(path) -> None:
+    """Every check of the reader and every sample of the IRFs (check_irf_contents)."""
+    body = read_body(path)
+    try:
+        check_irf_contents(body)
+    finally:
+        body.close()
+
+
+def stored_irfs(body: Body) -> list:
+    """(dataset name, IRF) of every IRF the file stores: each coordinate set's, the measured one."""
+    out = [("irf/H" if name == "full" else f"{name}/irf/H", cs.irf) for name, cs in body.sets.items() if cs.irf]
+    if body._file is not None and "measured/irf/H" in body._file:
+        H = body._file["measured/irf/H"]
+        out.append(("measured/irf/H", IRF(H=H, dt=float(H.attrs["dt"]), method=str(H.attrs.get("method", "")),
+                                         attrs=dict(H.attrs))))
+    return out
+
+
+def check_irf_contents(body: Body, lags_per_block: int = 64) -> None:
+    """Every stored IRF read through, a block of lags at a time (the files' chunks along time):
+    finite, not all zero, and as long as its ``duration`` attribute says. A run checks the
+    samples it reads; `fibs info` and the writer check them all."""
+    for name, irf in stored_irfs(body):
+        n_t = irf.H.shape[2]
+        stored = StoredIRF(irf.H, n_t, body.path, f"dataset {name}")
+        largest = max(float(np.abs(stored[:, :, a:a + lags_per_block]).max(initial=0.0))
+                      for a in range(0, n_t, lags_per_block))
+        if not largest > 0:
+            raise BodyFileError(body.path, f"dataset {name}", f"is all zeros over its {n_t} samples; a structure "
+                                "responds to an impulse", "regenerate the IRFs with `fibs irf`")
+        duration = irf.attrs.get("duration")
+        if duration is not None and not abs((n_t - 1) * irf.dt - duration) <= 1e-9 * duration + 1e-12 * irf.dt:
+            raise BodyFileError(body.path, f"dataset {name}", f"has {n_t} samples, {(n_t - 1) * irf.dt:g} s at its dt "
+                                f"= {irf.dt:g} s, but its attribute duration says {duration:g} s",
+                                "regenerate the IRFs with `fibs irf`")
 
 
 def load_irf(body: Body, coordinates: str, n_samples: int | None = None, source: str = "computed",

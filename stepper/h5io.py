@@ -1,6 +1,6 @@
 """Small HDF5 helpers shared by every file this project writes: atomic writes, checksummed
 datasets, sparse matrices."""
-import glob
+import fcntl
 import os
 import shutil
 import zlib
@@ -11,12 +11,19 @@ import h5py
 import numpy as np
 import scipy.sparse as sp
 
-PARTIAL = ".{name}.partial-"
+PARTIAL = ".{name}.partial-"  # + the writer's pid
 # Object headers v2 (HDF5 >= 1.8) carry checksums of the metadata, attributes included;
 # dataset bytes get Fletcher32 (or, for scalars, which cannot be chunked, a CRC-32 attribute).
 CHECKSUMMED_LIBVER = ("v108", "latest")
 SCALAR_CRC = "crc32"
 
+
+# A temporary file's writer holds an exclusive flock on it while it writes: the kernel drops the
+# lock when the writer dies, SIGKILL included, so a lock that can be taken means no one writes.
+# Where no lock can be had (a file system without flock; the moments between creating the file
+# and locking it, and between unlocking and renaming it), its pid decides: the writer is alive
+# if a process with that pid lives and started before the file was last written (a pid reused by
+# a later process does not protect a dead writer's file).
 
 def _alive(pid: int) -> bool:
     try:
@@ -28,42 +35,113 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def remove_stale_partials(path: Path) -> list:
-    """Temporary files of ``path`` left by writers that died (SIGKILL, power loss)."""
+def process_start(pid: int) -> float | None:
+    """When process ``pid`` started (s since the epoch, never later than it did), or None if
+    unknown (no /proc): the boot time /proc/stat gives is truncated to a second."""
+    try:
+        ticks = int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19])
+        boot = next(int(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
+                    if line.startswith("btime "))
+        return boot + ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, StopIteration):
+        return None
+
+
+def _lock(tmp: Path):
+    """Create ``tmp`` and hold an exclusive lock on it; the open file, or None without flock."""
+    fh = open(tmp, "wb")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:  # no flock here (some network file systems): the pid rule alone
+        pass
+    return fh
+
+
+def _being_written(tmp: Path) -> bool:
+    """Whether a live process may still be writing the temporary file ``tmp``."""
+    try:
+        with open(tmp, "rb") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return True  # its writer holds the lock
+            except OSError:
+                pass  # no flock: the pid decides
+            else:
+                fcntl.flock(fh, fcntl.LOCK_UN)
+            written = os.fstat(fh.fileno()).st_mtime
+    except FileNotFoundError:
+        return False
+    except OSError:  # not ours to judge (another user's, unreadable)
+        return True
+    pid = tmp.name.rsplit("-", 1)[-1]
+    if not pid.isdigit() or int(pid) == os.getpid():
+        return False  # this process writes one file at a time, under the lock
+    if not _alive(int(pid)):
+        return False
+    started = process_start(int(pid))
+    return started is None or started <= written
+
+
+def remove_stale_partials(folder) -> list:
+    """Temporary files in ``folder`` (of any target) whose writers died (SIGKILL, power loss)."""
     removed = []
-    for tmp in glob.glob(str(path.with_name(PARTIAL.format(name=glob.escape(path.name)) + "*"))):
-        pid = tmp.rsplit("-", 1)[-1]
-        if pid.isdigit() and (int(pid) == os.getpid() or not _alive(int(pid))):
-            Path(tmp).unlink(missing_ok=True)
-            removed.append(tmp)
+    for tmp in sorted(Path(folder).glob(PARTIAL.format(name="*") + "*")):
+        if not _being_written(tmp):
+            try:
+                tmp.unlink(missing_ok=True)
+            except OSError:  # another user's, in a shared folder
+                continue
+            removed.append(str(tmp))
     return removed
+
+
+_OWN = set()  # this process's temporary files of the writes in progress
+
+
+def remove_own_partials() -> None:
+    """Remove this process's temporary files (fibs.boundary, on a signal that exits at once)."""
+    for tmp in list(_OWN):
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
 
 
 @contextmanager
 def replacing(path):
     """A temporary name beside ``path``, renamed onto it on success and removed otherwise
-    (also on KeyboardInterrupt and fibs's SIGTERM)."""
+    (also on KeyboardInterrupt and fibs's SIGTERM); the writer holds a lock on it meanwhile.
+    Stale temporary files in the folder are removed first."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    remove_stale_partials(path)
+    remove_stale_partials(path.parent)
     tmp = path.with_name(PARTIAL.format(name=path.name) + str(os.getpid()))
+    _OWN.add(tmp)
+    lock = _lock(tmp)
     try:
         yield tmp
+        lock.close()  # unlocked: the pid covers the moment before the rename
         os.replace(tmp, path)
     finally:
+        lock.close()
         if tmp.exists():
             tmp.unlink()
+        _OWN.discard(tmp)
 
 
 @contextmanager
-def atomic_h5(path, libver=None, sealed=False):
+def atomic_h5(path, libver=None, sealed=False, validate=None):
     """Open ``path`` for writing under a temporary name; rename into place only on success.
-    ``sealed``: reserve a user block and write a checksum of the whole file into it (``seal``)."""
+    ``sealed``: reserve a user block and write a checksum of the whole file into it (``seal``).
+    ``validate(tmp)``: raises if the written file fails its checks, which then never takes the name."""
     with replacing(path) as tmp:
-        with h5py.File(tmp, "w", libver=libver, userblock_size=SEAL_SIZE if sealed else 0) as f:
+        with h5py.File(tmp, "w", libver=libver, userblock_size=SEAL_SIZE if sealed else 0, locking=False) as f:
             yield f
         if sealed:
             seal(tmp)
+        if validate:
+            validate(tmp)
 
 
 @contextmanager
@@ -73,7 +151,7 @@ def atomic_h5_edit(path):
     sealed = check_seal(path)
     with replacing(path) as tmp:
         shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "r+") as f:
+        with h5py.File(tmp, "r+", locking=False) as f:
             yield f
         if sealed:
             seal(tmp)
@@ -109,9 +187,13 @@ def seal(path) -> None:
 
 def check_seal(path) -> bool:
     """True if ``path`` is sealed and intact, False if it is a plain HDF5 file (no seal);
-    ValueError if the seal is damaged or the bytes changed since it was written."""
+    ValueError if the seal is damaged, the file truncated or its bytes changed since it was written."""
     with open(path, "rb") as fh:
         head = fh.read(SEAL_SIZE)
+        if not head:
+            raise ValueError("is empty (0 bytes)")
+        if len(head) < SEAL_SIZE and SEAL_MAGIC.startswith(head[:len(SEAL_MAGIC)]):
+            raise ValueError(f"is truncated: {len(head)} bytes, shorter than its seal ({SEAL_SIZE} bytes)")
         if head.startswith(HDF5_SIGNATURE) or len(head) < SEAL_SIZE:
             return False
         try:
@@ -122,9 +204,12 @@ def check_seal(path) -> bool:
         except (ValueError, KeyError, UnicodeDecodeError):
             raise ValueError("has a damaged seal (the checksum block at its start)") from None
         actual = _crc_after_seal(fh)
+    if actual[1] < size:
+        raise ValueError(f"is truncated: {actual[1]} of the {size} bytes it was written with follow its seal "
+                         "(an interrupted copy or download?)")
     if actual != (crc, size):
         raise ValueError(f"has changed since it was written: CRC-32 {actual[0]:08x} over {actual[1]} bytes, "
-                         f"sealed {crc:08x} over {size} bytes (damaged, or edited without stepper.h5io.seal)")
+                         f"sealed {crc:08x} over {size} bytes (damaged, or edited by a program other than floating-ibs)")
     return True
 
 

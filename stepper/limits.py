@@ -1,6 +1,7 @@
-"""Physical limits of the generator's inputs, in one place for every caller: the scene
-checker (which names the scene key) and the offline generator (``fibs irf``, Python use).
-Each function returns None or (key, problem, fix)."""
+"""Physical limits of the inputs (the generator's, Newmark's parameters), in one place for
+every caller: the scene checker (which names the scene key), the command line's option checks
+and the offline generator (``fibs irf``, Python use). Each function returns None or (key,
+problem, fix). Plain Python: the checks of an argument import nothing heavy."""
 import math
 
 
@@ -15,11 +16,23 @@ def outside(value, low=None, high=None, open_low=False, open_high=False):
     return " and ".join(x for x in (lo, hi) if x) or "a number"
 
 
+# Physical ranges of the generator's inputs (SI). Outside them the data are no material or rod
+# a machine is made of, and the FE matrices under- or overflow (rho = 1e-308 gave a body file
+# of NaNs; radius = 1e-150 a division by zero in the forms).
+MATERIAL_RANGES = {"E": (1e3, 1e13, "Pa", "soft gels (1e3) to beyond diamond (1.2e12)"),
+                   "rho": (0.1, 1e5, "kg/m^3", "the lightest aerogels (0.16) to beyond osmium (22,590)")}
+# below 10 nm a rod is a few dozen atoms across (no continuum); beyond 1e6 m float64 resolves
+# its section to worse than 1e-10 m (stepper.scene_schema's geometry limit)
+SIZE_RANGE = (1e-8, 1e6)
+
+
 def material_problem(E, rho, nu, model="solid"):
     """An isotropic linear-elastic material (Pa, kg/m^3, -) the models can take."""
     for key, value in (("E", E), ("rho", rho)):
-        if not (math.isfinite(value) and value > 0):
-            return key, f"is {value:g}; it must be > 0", "give a positive value (SI units: Pa, kg/m^3)"
+        low, high, unit, span = MATERIAL_RANGES[key]
+        if not (math.isfinite(value) and low <= value <= high):
+            return key, f"is {value:g} {unit}; it must be within [{low:g}, {high:g}] {unit}", \
+                f"give the material's value in {unit} (structural materials span {span})"
     # outside, the shear modulus E / (2 (1 + nu)) or the bulk modulus breaks; the solid model
     # (irf_gen.solid_model) takes 0 <= nu only; at 0.5 its displacement formulation locks
     low = -1.0 if model == "beam" else 0.0
@@ -32,15 +45,18 @@ def material_problem(E, rho, nu, model="solid"):
 def rod_problem(length, radius, E, rho, nu, model="beam"):
     """A straight circular rod (m, m, Pa, kg/m^3, -): what the beam and solid models can mesh.
     Only the beam model needs a slender rod; the solid one meshes a stubby cylinder too."""
-    if not (math.isfinite(radius) and radius > 0):
-        return "radius", f"is {radius:g}; it must be > 0", "give a positive value (SI units)"
+    low, high = SIZE_RANGE
+    if not (math.isfinite(radius) and low <= radius <= high):
+        return "radius", f"is {radius:g} m; it must be within [{low:g}, {high:g}] m", \
+            "give the rod's radius in m (continuum mechanics needs more than a few atoms across)"
     bad = material_problem(E, rho, nu, model)
     if bad:
         return bad
     # beam theory needs a slender rod; the solid model meshes stubby cylinders too
-    shortest = 2 * radius if model == "beam" else 0.0
-    if not (math.isfinite(length) and length > 0 and length >= shortest):
-        return "length", f"is {length:g}; it must be > 0 and >= {shortest:g} m (2 radius for a beam)", \
+    shortest = max(2 * radius if model == "beam" else 0.0, low)
+    if not (math.isfinite(length) and shortest <= length <= high):
+        return "length", f"is {length:g} m; it must be within [{shortest:g}, {high:g}] m" + \
+            (" (at least the diameter for a beam)" if model == "beam" else ""), \
             "give a slender rod for the beam model: a length of at least its diameter (m)"
     return None
 
@@ -56,6 +72,11 @@ def stations_problem(k, nodes):
 
 
 BASES = ("lagrange", "hermite", "modal")  # the reduction bases (irf_gen.reduction)
+MODELS = ("beam", "solid")  # the FE models of a body (irf_gen.beam_model, irf_gen.solid_model)
+REFERENCE_CONDITIONS = ("pinned-roller", "clamped", "mean-axis")  # how the auxiliary structure is held
+# Newmark's average acceleration rule: the IRFs' (irf_gen.irf), for which IBS's trapezoidal
+# convolution is exact, so also the rule of every IBS run (parameter_problem)
+IRF_BETA, IRF_GAMMA = 0.25, 0.5
 STATIC_MODES_MAX = 6  # a planar beam's modal static correction: unit loads in x, y and moments at both ends
 
 
@@ -73,3 +94,33 @@ def size_problem(basis, size, nodes):
 def reduced_coordinates(basis: str, size: int, static_modes: int = 0) -> int:
     """Elastic coordinates of a planar reduction: k stations or m modes (+ static modes)."""
     return {"lagrange": 2 * size - 3, "hermite": 3 * size - 3, "modal": size + static_modes}[basis]
+
+
+DEFAULTS_FIX = "use beta = 0.25, gamma = 0.5 (the defaults)"
+
+
+def stability_problem(beta: float, gamma: float):
+    """(parameter, problem) if Newmark's scheme is not unconditionally stable, else None."""
+    if not gamma >= 0.5:
+        return "gamma", f"is {gamma:g}; below 1/2 Newmark's scheme is not unconditionally stable"
+    if not beta >= 0.25 * (gamma + 0.5) ** 2:
+        return "beta", (f"is {beta:g}; with gamma = {gamma:g} Newmark's scheme is not unconditionally stable, "
+                        f"which needs beta >= (gamma + 1/2)^2 / 4 = {0.25 * (gamma + 0.5) ** 2:g}")
+    return None
+
+
+def parameter_problem(dt: float, beta: float, gamma: float, method: str):
+    """(parameter, problem, fix) for Newmark parameters (stepper.newmark) a run of ``method``
+    cannot use, or None. Beyond 1 the numerical damping swamps the physics; IBS convolves IRFs
+    made with 1/4, 1/2."""
+    for key, value in (("beta", beta), ("gamma", gamma)):
+        if value > 1:
+            return key, f"is {value:g}: above 1 the numerical damping swamps the physics", DEFAULTS_FIX
+    bad = stability_problem(beta, gamma)
+    if bad:
+        return (*bad, DEFAULTS_FIX)
+    for key, value, ibs_value in (("beta", beta, IRF_BETA), ("gamma", gamma, IRF_GAMMA)):
+        if method.startswith("ibs") and value != ibs_value:
+            return key, (f"is {value:g}, but IBS convolves IRFs made with beta = 1/4, gamma = 1/2"), \
+                "use beta = 0.25, gamma = 0.5 with ibs methods"
+    return None

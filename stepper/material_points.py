@@ -1,4 +1,6 @@
 """Material points of a flexible body: body-frame position p = p0 + N_p q (m)."""
+import json
+
 import numpy as np
 
 from stepper.body_file import Body, BodyFileError, CoordinateSet
@@ -35,6 +37,57 @@ def material_point(body: Body, cs: CoordinateSet, x: float, y: float = 0.0) -> t
             return face.centroid[:2].copy(), np.vstack([w @ _rows(body, basis, face.nodes, c) for c in (0, 1)])
     node = int(np.argmin(np.hypot(coords[:, 0] - x, coords[:, 1] - y) + np.abs(coords[:, 2])))
     return coords[node, :2].copy(), np.vstack([rows(node, 0), rows(node, 1)])
+
+
+def off_body(body: Body, x: float, y: float):
+    """None if (x, y) is a material point of the body (body frame, m), else (problem, fix).
+
+    A beam's points lie along its axis, 0 <= x <= length, and within its section, |y| <= the
+    radius its body file records (a file that records none is given the benefit of the doubt).
+    A solid's lie in or on it, to its mesh's resolution: within the reach of a nearby node, the
+    longest element edge at that node (to the nodes its stiffness couples it to). A body file
+    keeps no cells, but a point of an element lies within that reach of each of its nodes."""
+    if body.kind == "beam":
+        length = body.length
+        if not -1e-12 * length <= x <= length * (1 + 1e-12):
+            return f"has x = {x:g} m, off the beam (0 to its length {length:g} m)", \
+                f"give x between 0 and {length:g} m"
+        radius = section_radius(body)
+        if radius is not None and not abs(y) <= radius * (1 + 1e-12):
+            return f"has y = {y:g} m, outside the beam's section (radius {radius:g} m about its axis y = 0)", \
+                f"give |y| <= {radius:g} m (a point of the section), or put the point on another body"
+        return None
+    tree, reach = _node_reach(body)
+    gaps, nodes = (np.atleast_1d(v) for v in tree.query([x, y, 0.0], k=min(16, reach.size)))
+    if np.any(gaps <= reach[nodes] * (1 + 1e-9)):
+        return None
+    near = body.node_coords[nodes[0]]
+    return f"lies {gaps[0]:.3g} m from the nearest node of the solid (x = {near[0]:.4g}, y = {near[1]:.4g}, " \
+           f"z = {near[2]:.4g} m), beyond the elements there", \
+        "give a point in or on the solid (body-frame x, y at z = 0, m)"
+
+
+def _node_reach(body: Body):
+    """A k-d tree of the nodes and each node's reach: its longest edge to a node its free
+    stiffness couples it to (m); once per body."""
+    if "_node_reach" not in body.__dict__:
+        from scipy.spatial import cKDTree
+
+        K = body.free_K.tocoo()
+        a, b = body.dof_node[K.row], body.dof_node[K.col]
+        reach = np.zeros(body.node_coords.shape[0])
+        np.maximum.at(reach, a, np.linalg.norm(body.node_coords[a] - body.node_coords[b], axis=1))
+        body.__dict__["_node_reach"] = cKDTree(body.node_coords), reach
+    return body.__dict__["_node_reach"]
+
+
+def section_radius(body: Body) -> float | None:
+    """The radius of a beam's circular section, as its body file's material records it (m)."""
+    try:
+        radius = json.loads(body.attrs.get("material", "{}")).get("radius")
+    except (ValueError, AttributeError, TypeError):
+        return None
+    return float(radius) if isinstance(radius, (int, float)) and radius > 0 else None
 
 
 def _rows(body: Body, basis, nodes, component) -> np.ndarray:

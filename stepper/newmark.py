@@ -4,6 +4,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stepper.compiled import kernel
+from stepper.limits import stability_problem
 
 
 @dataclass(frozen=True)
@@ -15,9 +16,9 @@ class Newmark:
     def __post_init__(self):
         if not self.dt > 0:
             raise ValueError(f"Newmark: time step dt must be > 0 s, got {self.dt}")
-        if not (self.gamma >= 0.5 and self.beta >= 0.25 * (self.gamma + 0.5) ** 2):
-            raise ValueError(f"Newmark: beta = {self.beta}, gamma = {self.gamma} is not unconditionally "
-                             "stable; use gamma >= 1/2 and beta >= (gamma + 1/2)^2 / 4")
+        bad = stability_problem(self.beta, self.gamma)
+        if bad:
+            raise ValueError(f"Newmark: {bad[0]} {bad[1]}")
 
     @property
     def c_a(self) -> float:
@@ -34,26 +35,6 @@ class Newmark:
 
     def new_rates(self, q_new, a_int, v_int):
         return new_rates(q_new, a_int, v_int, self.dt, self.beta, self.gamma)
-
-
-DEFAULTS_FIX = "use beta = 0.25, gamma = 0.5 (the defaults)"
-
-
-def parameter_problem(dt: float, beta: float, gamma: float, method: str):
-    """(parameter, problem, fix) for Newmark parameters a run of ``method`` cannot use, or None.
-    Beyond 1 the numerical damping swamps the physics; IBS convolves IRFs made with 1/4, 1/2."""
-    for key, value in (("beta", beta), ("gamma", gamma)):
-        if value > 1:
-            return key, f"is {value:g}: above 1 the numerical damping swamps the physics", DEFAULTS_FIX
-    try:
-        Newmark(dt, beta, gamma)
-    except ValueError as exc:
-        return "beta", str(exc), DEFAULTS_FIX
-    for key, value, ibs_value in (("beta", beta, 0.25), ("gamma", gamma, 0.5)):
-        if method.startswith("ibs") and value != ibs_value:
-            return key, (f"is {value:g}, but IBS convolves IRFs made with beta = 1/4, gamma = 1/2"), \
-                "use beta = 0.25, gamma = 0.5 with ibs methods"
-    return None
 
 
 # The step loop's forms write into given (1-D) arrays; the others serve any shape.

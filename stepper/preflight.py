@@ -40,10 +40,25 @@ def singular_body(problem, Q):
 
 
 def mass_spread(problem, Q):
-    """Largest over smallest diagonal entry of the problem's mass matrix: the Newton matrix is
-    scaled by the largest, so a spread of 1e15 leaves the lightest body about one digit."""
+    """(largest over smallest diagonal entry of the problem's mass matrix, index of the largest,
+    index of the smallest): the Newton matrix is scaled by the largest, so a spread of 1e15 leaves
+    the lightest coordinate about one digit."""
     d = np.diag(problem.mass_matrix(Q))
-    return float(np.max(d) / np.min(d)) if d.size and np.min(d) > 0 else np.inf
+    if not d.size:
+        return 1.0, 0, 0
+    hi, lo = int(np.argmax(d)), int(np.argmin(d))
+    return (float(d[hi] / d[lo]) if d[lo] > 0 else np.inf), hi, lo
+
+
+def coordinate_name(problem, index) -> tuple[int, str]:
+    """(body index, words) of coordinate ``index`` of the problem: a frame coordinate or an elastic one."""
+    for i, (body, sl) in enumerate(zip(problem.bodies, problem.slices)):
+        if sl.start <= index < sl.stop:
+            k = index - sl.start
+            if k < body.n_frame:
+                return i, ("x", "y", "angle")[k] + (" (its mass)" if k < 2 else " (its inertia about the frame origin)")
+            return i, f"elastic coordinate {k - body.n_frame}"
+    raise IndexError(index)
 
 
 def dependent_joint(problem, t, Q):

@@ -21,15 +21,18 @@ from stepper.damping import describe
 from stepper.integrator import DirectCoordinates, NewtonSettings, Problem, consistent_initial_state
 from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
 from stepper.loads import PointForce, Torque
+from stepper.material_points import off_body
 from stepper.methods import coordinate_set_of, flexible_body, history_for
 from stepper.newmark import Newmark
-from stepper.preflight import SPREAD_LIMIT, dependent_joint, initial_coordinates, mass_spread, singular_body
+from stepper.preflight import (SPREAD_LIMIT, coordinate_name, dependent_joint, initial_coordinates, mass_spread,
+                               singular_body)
 from stepper.limits import STATIC_MODES_MAX, reduced_coordinates
 from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes
 from stepper.results import PointSensor
 from stepper.scene_checks import check_body, check_joint, check_linear, check_load, check_sensor, check_solver
-from stepper.scene_schema import (BODY, INITIAL, JOINT, LOAD, OUTPUT, REDUCE_DEFAULT, SENSOR, SOLVER, TOP,
-                                  VELOCITY_COORDINATE, SceneError, check_memory, in_range, table, unique_names)
+from stepper.scene_schema import (BODY, INITIAL, JOINT, LOAD, OUTPUT, REDUCE_DEFAULT, SENSOR, SOLVER, STATE, TOP,
+                                  VELOCITY_COORDINATE, SceneError, check_memory, in_range, scene_warning, table,
+                                  unique_names)
 
 EFFECTS = ("floating_frame", "elasticity", "centrifugal", "coriolis", "geometric_stiffening", "gravity", "damping")
 
@@ -50,6 +53,7 @@ class Scene:
     output: dict
     independent: tuple
     body_files: dict = field(default_factory=dict)  # body name -> Body (flexible)
+    given: list = field(default_factory=list)  # per body, the initial-state keys its table gives
     memory: int = 0  # bytes the run will hold (stepper.resources), summed as bodies are opened
 
     @property
@@ -67,19 +71,19 @@ def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True
     ``generate_body(spec: dict, dt, duration, reduce_k, full_irf, damping)`` makes a body file
     from mesh + material when a body says ``generate``; without it such scenes are refused."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    try:  # utf-8-sig: a byte-order mark (Windows editors write one) carries no content
+        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except FileNotFoundError:
-        raise SceneError(path, "file", "does not exist", "check the path") from None
+        raise SceneError(path, None, "does not exist", "check the path") from None
     except IsADirectoryError:
-        raise SceneError(path, "file", "is a directory, not a scene file", "give the path of a .toml file") from None
+        raise SceneError(path, None, "is a directory, not a scene file", "give the path of a .toml file") from None
     except UnicodeDecodeError as exc:
-        raise SceneError(path, "file", f"is not UTF-8 text (byte {exc.start})",
+        raise SceneError(path, None, f"is not UTF-8 text (byte {exc.start})",
                          "save the scene as UTF-8 (TOML files must be UTF-8)") from None
     except OSError as exc:
-        raise SceneError(path, "file", f"cannot be read ({exc.strerror})", "check the path and its permissions") from None
+        raise SceneError(path, None, f"cannot be read ({exc.strerror})", "check the path and its permissions") from None
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError(path, "file", f"is not valid TOML ({exc})", "fix the syntax") from None
+        raise SceneError(path, None, f"is not valid TOML ({exc})", "fix the syntax") from None
     if solver_overrides and isinstance(raw.get("solver"), dict):
         raw["solver"].update({k: v for k, v in solver_overrides.items() if v is not None})
     bodies = raw.get("bodies") if generate_overrides and isinstance(raw.get("bodies"), list) else ()
@@ -118,6 +122,7 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     bad = sorted(set(effects) - set(EFFECTS))
     if bad:
         raise SceneError(path, "effects", f"names unknown effect {bad[0]!r}", f"use any of: {', '.join(EFFECTS)}")
+    _warn_unsimulated(path, top["gravity"], bodies, effects)
 
     joints = [table(path, f"joints[{i}]", j, JOINT) for i, j in enumerate(top["joints"])]
     unique_names(path, "joints", joints)
@@ -138,7 +143,7 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     initial = table(path, "initial", top["initial"], INITIAL)
     independent = []
     for entry in initial["independent_velocities"]:
-        body, _, coordinate = entry.partition(".")
+        body, _, coordinate = entry.rpartition(".")  # a body name may hold a dot; a coordinate does not
         usable = ("x_velocity", "y_velocity") if kinds.get(body) == "point_mass" else VELOCITY_COORDINATE
         if body not in names or coordinate not in usable:
             raise SceneError(path, "initial.independent_velocities", f"entry {entry!r} is not BODY.COORDINATE",
@@ -156,7 +161,8 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
                  "shorten solver.duration or lengthen solver.dt")
 
     scene = Scene(path, top["name"] or path.stem, frozenset(effects), tuple(top["gravity"]), solver, bodies, joints,
-                  loads, sensors, output, tuple(independent), memory=records)
+                  loads, sensors, output, tuple(independent), memory=records,
+                  given=[set(raw) & set(STATE) for raw in raw_bodies])
     for i, b in enumerate(bodies):
         if b["kind"] == "flexible" and open_bodies:
             scene.body_files[b["name"]] = _open_body_file(scene, i, b, generate_body)
@@ -168,6 +174,17 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
         scene.effects -= {"geometric_stiffening"}  # not available for this body model
     return scene
 
+
+
+def _warn_unsimulated(path, gravity, bodies, effects):
+    """Inputs of an effect that an explicit effects list leaves out: said, not silently dropped."""
+    if any(gravity) and "gravity" not in effects:
+        scene_warning(path, "gravity", f"is {list(gravity)} m/s^2, but the effects leave out 'gravity', so the run "
+                      "does not simulate it", "add 'gravity' to effects, or remove gravity")
+    for i, b in enumerate(bodies):
+        if b.get("damping") and "damping" not in effects:
+            scene_warning(path, f"bodies[{i}].damping", f"is given, but the effects leave out 'damping', so body "
+                          f"{b['name']!r} is simulated undamped", "add 'damping' to effects, or remove the damping")
 
 
 def _open_body_file(scene: Scene, i, b, generate_body):
@@ -189,12 +206,16 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         except np.linalg.LinAlgError as exc:  # the model's matrices are not definite: not a usable rod
             raise SceneError(scene.path, f"{where}.generate", f"gives an FE model whose matrices are singular ({exc})",
                              "give a slender rod (length >> radius) with realistic material data") from None
+        except BodyFileError as exc:  # the generated body failed its checks, and was not cached
+            raise SceneError(scene.path, f"{where}.generate", f"gives a body that fails its checks ({exc.where}: "
+                             f"{exc.problem})", "give a rod of physical size and material data (SI units)") from None
     else:
         file = (scene.path.parent / b["body_file"]).resolve()
         try:
             body = read_body(file)
         except BodyFileError as exc:
-            raise SceneError(scene.path, f"{where}.body_file", str(exc), "point body_file at a valid body file") from None
+            raise SceneError(scene.path, f"{where}.body_file", exc.what, f"{exc.fix}, or point body_file at another "
+                             "body file") from None
         if cs_name == "reduction":
             _check_file_reduction(scene, where, body)
     stored = body.sets[cs_name].irf if cs_name in body.sets else None
@@ -220,8 +241,8 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         try:
             irf = measured_irf(body, cs_name)
         except BodyFileError as exc:
-            raise SceneError(scene.path, f"{where}.measured", str(exc), "give the body a [bodies.measured] "
-                             "table (generated bodies) or a body file made with `fibs irf --measured`") from None
+            raise SceneError(scene.path, f"{where}.measured", exc.what, f"{exc.fix}; a generated body takes a "
+                             "[bodies.measured] table") from None
     if abs(irf.dt - solver["dt"]) > 1e-12 * solver["dt"]:
         raise SceneError(scene.path, "solver.dt", f"is {solver['dt']} s but the IRFs of {body.path} have "
                          f"dt = {irf.dt} s", f"set solver.dt = {irf.dt} or regenerate with `fibs irf --dt {solver['dt']}`")
@@ -229,8 +250,8 @@ def _open_body_file(scene: Scene, i, b, generate_body):
         try:
             identified_realization(body, cs_name)
         except BodyFileError as exc:
-            raise SceneError(scene.path, f"{where}.measured", str(exc), "give bodies.measured.identify_order "
-                             "(generated bodies) or run `fibs identify` on the body file") from None
+            raise SceneError(scene.path, f"{where}.measured", exc.what, f"{exc.fix}; a generated body takes "
+                             "bodies.measured.identify_order") from None
     elif needs_irf and irf.H.shape[2] < int(round(solver["duration"] / solver["dt"])) + 1:
         raise SceneError(scene.path, "solver.duration", f"is {solver['duration']} s but the IRFs of {body.path} "
                          f"cover {(irf.H.shape[2] - 1) * irf.dt:g} s", "shorten the run or regenerate with a "
@@ -266,12 +287,13 @@ def _body_points(scene):
 
 
 def _check_points_on_flexible(scene):
-    """Points on a flexible body lie along it, 0 <= x <= length (its material points)."""
-    for key, name, (x, _) in _body_points(scene):
+    """Points on a flexible body are its material points: along a beam and within its section,
+    in or on a solid (stepper.material_points)."""
+    for key, name, (x, y) in _body_points(scene):
         if name in scene.body_files:
-            length = scene.body_files[name].length
-            in_range(scene.path, key, x, -1e-12 * length, length * (1 + 1e-12),
-                   fix=f"give x between 0 and the length {length:g} m of body {name!r}")
+            bad = off_body(scene.body_files[name], x, y)
+            if bad:
+                raise SceneError(scene.path, key, f"[{x:g}, {y:g}] on body {name!r} {bad[0]}", bad[1])
 
 
 def _check_file_reduction(scene, where, body):
@@ -358,11 +380,17 @@ def _check_problem(scene, problem):
         raise SceneError(scene.path, f"bodies[{i}]", f"gives body {b['name']!r} a mass matrix at t = 0 that is not "
                          f"positive definite or too ill-conditioned to solve with (scaled condition {condition:.3g})",
                          "check its mass, inertia and centre (kg, kg m^2, m) or its body file")
-    spread = mass_spread(problem, Q0)
+    spread, hi, lo = mass_spread(problem, Q0)
     if not spread <= SPREAD_LIMIT:
-        raise SceneError(scene.path, "bodies", f"have masses and inertias {spread:.3g} times apart, beyond "
-                         f"{SPREAD_LIMIT:g}: the heaviest body's scale leaves the lightest without digits",
-                         "give the bodies masses (kg) and inertias (kg m^2) within 15 decades of each other")
+        (i, heavy), (j, light) = coordinate_name(problem, hi), coordinate_name(problem, lo)
+        one = i == j
+        raise SceneError(scene.path, f"bodies[{i}]" if one else "bodies", f"give{'s' if one else ''} a mass matrix "
+                         f"whose diagonal spans {spread:.3g}, beyond {SPREAD_LIMIT:g}: from "
+                         f"{scene.bodies[j]['name']!r} {light} to {scene.bodies[i]['name']!r} {heavy}; scaled by "
+                         "the largest, the smallest keeps no digits",
+                         f"give body {scene.bodies[i]['name']!r} a machine's proportions (its length, section and "
+                         "material data in SI units)" if one else "give the bodies masses (kg) and inertias "
+                         "(kg m^2) within 15 decades of each other")
     dependent = dependent_joint(problem, 0.0, Q0)
     if dependent is None:
         _check_initial_state(scene, problem, Q0)
@@ -376,18 +404,43 @@ def _check_problem(scene, problem):
 
 
 def _check_initial_state(scene, problem, Q0):
-    """The run's own first step, done here: positions onto the joints, dependent velocities."""
+    """The run's own first step, done here: positions onto the joints, dependent velocities
+    (a given one the joints replace is said, with what replaces it)."""
     dQ0 = np.concatenate([b.initial_state()[1] for b in problem.bodies])
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the run warns about a projection itself
-            consistent_initial_state(problem, 0.0, Q0, dQ0)
+            _, dQ = consistent_initial_state(problem, 0.0, Q0, dQ0)
+    except np.linalg.LinAlgError:  # numpy's own words would name no key
+        raise SceneError(scene.path, "bodies", "give initial positions and velocities whose joint equations are "
+                         "not finite", "give initial states of a physical size (m, rad, m/s, rad/s)") from None
     except ValueError as exc:
         velocities = "velocit" in str(exc)
         raise SceneError(scene.path, "initial.independent_velocities" if velocities else "bodies",
                          str(exc).split(";")[0], "prescribe fewer independent velocities (initial."
                          "independent_velocities), or give velocities the joints allow" if velocities else
                          "give initial positions (bodies.position, bodies.angle) that the joints can reach") from None
+    _warn_replaced_velocities(scene, problem, dQ0, dQ)
+
+
+def _warn_replaced_velocities(scene, problem, given, used):
+    """Given initial velocities that the joints make dependent (Eq. 24) and replace by another value."""
+    independent = ", ".join(f"{body}.{next(k for k, c in VELOCITY_COORDINATE.items() if c == i)}"
+                            for body, i in scene.independent) or "none"
+    for i, b in enumerate(scene.bodies):
+        keys = (("velocity", (0, 1), "m/s"), ("angular_velocity", (2,), "rad/s"))
+        for key, coordinates, unit in keys:
+            if key not in scene.given[i] or (key == "angular_velocity" and b["kind"] == "point_mass"):
+                continue
+            rows = [problem.index(b["name"], c) for c in coordinates]
+            old, new = given[rows], used[rows]
+            if np.any(np.abs(new - old) > 1e-9 * np.maximum(1.0, np.maximum(np.abs(old), np.abs(new)))):
+                new = np.where(np.abs(new) <= 1e-12 * max(1.0, np.abs(new).max()), 0.0, new)  # round-off
+                shown = (lambda v: f"{v[0]:.6g}") if len(rows) == 1 else (lambda v: f"[{v[0]:.6g}, {v[1]:.6g}]")
+                scene_warning(scene.path, f"bodies[{i}].{key}", f"is {shown(old)} {unit}, but the joints make it "
+                              f"dependent on the independent velocities ({independent}): the run starts body "
+                              f"{b['name']!r} at {shown(new)} {unit} instead",
+                              f"leave it out, or list it in initial.independent_velocities")
 
 
 def _joint(j):

@@ -7,19 +7,23 @@ import numpy as np
 
 from stepper.body_file import MODELS, REFERENCE_CONDITIONS
 from stepper.history import HISTORY_CHOICES
-from stepper.limits import BASES, rod_problem, size_problem
+from stepper.limits import BASES, parameter_problem, rod_problem, size_problem
 from stepper.methods import METHODS
-from stepper.newmark import parameter_problem
 from stepper.scene_schema import (BODY_KEYS, DAMPING, DAMPING_KEYS, GENERATE, JOINT_KEYS, LIST_OF_NUMBERS,
                                   LOAD_KEYS, MASS_FIX, MASS_RANGE, MEASURED, MIN_CHORD, NUMBER, POINT,
                                   REDUCE_DEFAULT, REQUIRED, TEXT, SceneError, in_range, known_body,
-                                  nonzero_vector, only_keys, positive, table)
-from stepper.time_functions import PARAMETERS, TimeFunction
+                                  nonzero_vector, only_keys, positive, scene_warning, table)
+from stepper.time_functions import PARAMETERS, TimeFunction, pulses, rise
+
+# time steps over a pulse for its response to be resolved: the steps then deliver a half sine's
+# impulse to 1 % (their trapezoidal sum; 5 % at 4 steps), the usual dt <= t_d / 10 of pulse loading
+RESOLVED_STEPS = 10
 
 
-def time_function(path, where, data, solver):
+def time_function(path, where, data, solver, what="it"):
     """A time function (docs/scenes.md), checked so that it is finite over the run and
-    resolved by the time step (a sine above the Nyquist frequency 1/(2 dt) is aliased)."""
+    resolved by the time step (a sine above the Nyquist frequency 1/(2 dt) is aliased, a pulse
+    between two steps is never applied); ``what`` names its load or driver in messages."""
     kind = data.get("kind") if isinstance(data, dict) else None
     if not isinstance(kind, str) or kind not in PARAMETERS:
         raise SceneError(path, f"{where}.kind", f"is {kind!r}",
@@ -43,7 +47,37 @@ def time_function(path, where, data, solver):
                fix=f"give a frequency in Hz between 0 and the Nyquist frequency 1/(2 dt) = {0.5 / solver['dt']:g} Hz")
     f = TimeFunction(kind, params)
     finite_over_run(path, where, f, params, solver)
+    sampled_by_steps(path, where, f, solver, what)
     return f
+
+
+def sampled_by_steps(path, where, f, solver, what):
+    """The run applies loads and drivers at its steps t = k dt only: a pulse no step falls in is
+    lost (refused: the run would answer another question), one of fewer than RESOLVED_STEPS steps
+    is coarse (a warning), a ramp or spin-up shorter than a step becomes a jump (a warning: the
+    final value is still reached)."""
+    dt, end = solver["dt"], solver["steps"] * solver["dt"]
+    for a, b in pulses(f):
+        if b <= 0.0 or a >= end:
+            scene_warning(path, where, f"{what} acts over {a:g} to {b:g} s only, outside the run (0 to {end:g} s)",
+                          "move it into the run (start, times) or lengthen solver.duration")
+            continue
+        need = f"give solver.dt <= {(b - a) / RESOLVED_STEPS:.3g} s ({RESOLVED_STEPS} steps over the pulse)"
+        first, last = math.ceil(max(a, 0.0) / dt - 1e-9), math.floor(min(b, end) / dt + 1e-9)
+        steps = np.arange(first, last + 1) * dt
+        if steps.size <= 2 and not np.any(f.value(steps)):
+            raise SceneError(path, where, f"{what} is a pulse over {a:g} to {b:g} s, {(b - a) / dt:.3g} of a time step "
+                             f"(dt = {dt:g} s): it falls between the steps, where the run applies loads and motions, "
+                             "so the run would never apply it", f"{need}, or a longer pulse")
+        if b - a < RESOLVED_STEPS * dt:
+            scene_warning(path, where, f"{what} is a pulse over {a:g} to {b:g} s, {(b - a) / dt:.3g} time steps "
+                          f"(dt = {dt:g} s): too few to resolve its impulse and the response to it", need)
+    span = rise(f)
+    if span and span[1] - span[0] < dt and span[0] < end:
+        scene_warning(path, where, f"{what} is a {f.kind} over {span[0]:g} to {span[1]:g} s, shorter than a time step "
+                      f"(dt = {dt:g} s), so the run applies it as a jump",
+                      f"give solver.dt <= {(span[1] - span[0]) / RESOLVED_STEPS:.3g} s ({RESOLVED_STEPS} steps over "
+                      "it), or a longer one")
 
 
 def finite_over_run(path, where, f, params, solver):
@@ -181,7 +215,7 @@ def check_joint(path, where, j, given, kinds, solver):
                              "give body = \"NAME\" and function = { kind = \"spin_up\", ... }")
         known_body(path, f"{where}.body", j["body"], names)
         on_point_mass(path, f"{where}.body", kinds, j["body"], needs_angle=True)
-        j["function"] = time_function(path, f"{where}.function", j["function"], solver)
+        j["function"] = time_function(path, f"{where}.function", j["function"], solver, f"driver {j['name']!r}")
         return
     if j["a"] is None:
         raise SceneError(path, f"{where}.a", "is missing", "give a = { body = \"NAME\", point = [x, y] }")
@@ -208,7 +242,7 @@ def check_load(path, where, ld, given, kinds, solver):
     nonzero_vector(path, f"{where}.direction", ld["direction"])
     on_point_mass(path, f"{where}.point" if ld["kind"] == "force" else f"{where}.kind", kinds, ld["body"],
                    ld["point"], ld["kind"] == "torque" or ld["frame"] == "body")
-    ld["magnitude"] = time_function(path, f"{where}.magnitude", ld["magnitude"], solver)
+    ld["magnitude"] = time_function(path, f"{where}.magnitude", ld["magnitude"], solver, f"load {ld['name']!r}")
 
 
 def check_sensor(path, where, s, kinds):

@@ -13,9 +13,25 @@ from stepper.limits import outside
 from stepper.resources import too_big
 
 
+def scene_message(path, key, problem, fix) -> str:
+    """``FILE: key 'KEY': PROBLEM. Fix: FIX``; a problem of the whole file (key None) names no key."""
+    return f"{path}: {'' if key is None else f'key {key!r}: '}{problem}. Fix: {fix}"
+
+
 class SceneError(ValueError):
     def __init__(self, path, key, problem, fix):
-        super().__init__(f"{path}: key '{key}': {problem}. Fix: {fix}")
+        super().__init__(scene_message(path, key, problem, fix))
+
+
+class SceneWarning(UserWarning):
+    """A scene that runs, but not as its author may think (an input that is not simulated, a
+    load the time step resolves coarsely); said once, in SceneError's form."""
+
+
+def scene_warning(path, key, problem, fix) -> None:
+    import warnings
+
+    warnings.warn(SceneWarning(scene_message(path, key, problem, fix)), stacklevel=3)
 
 
 # each key has a type and, where it applies, a default
@@ -59,7 +75,9 @@ def check_type(value, kind):
 
 
 def describe_kind(kind):
-    return f"a vector of {kind[1]} numbers" if isinstance(kind, tuple) else f"a {kind}"
+    if isinstance(kind, tuple):
+        return f"a vector of {kind[1]} numbers"
+    return f"{'an' if kind[0] in 'aeiou' else 'a'} {kind}"
 
 
 def table(path, where, data, spec):
@@ -94,7 +112,9 @@ def table(path, where, data, spec):
 _GEOMETRY = (1e6, "float64 would resolve a body's shape to worse than 1e-10 m")
 MAGNITUDE_LIMITS = {**{key: _GEOMETRY for key in ("position", "centre", "point", "ground", "origin", "chord",
                                                   "outline")},
-                    "velocity": (2.99792458e8, "the speed of light, m/s")}
+                    "velocity": (2.99792458e8, "the speed of light, m/s"),
+                    # the strongest surface gravity in nature; the effect or not, gravity is checked
+                    "gravity": (1e12, "the surface gravity of a neutron star, m/s^2")}
 
 
 def in_range(path, where, value, low=None, high=None, open_low=False, open_high=False, fix=None):
@@ -122,7 +142,12 @@ def nonzero_vector(path, where, v):
 
 
 def unique_names(path, where, items):
+    """Every entry has its own name, which is not empty (messages and result groups use it)."""
     names = [x["name"] for x in items]
+    for i, name in enumerate(names):
+        if not name.strip() or "/" in name:
+            raise SceneError(path, f"{where}[{i}].name", f"is {name!r}", "give a name of at least one character "
+                             "other than spaces, without '/' (it names the entry's group in the result file)")
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise SceneError(path, where, f"has the repeated name {repeated[0]!r}", "give each entry its own name")
@@ -184,4 +209,5 @@ def check_memory(path, where, needed, what, fix):
 
 def known_body(path, where, name, names):
     if name not in names:
-        raise SceneError(path, where, f"names unknown body {name!r}", f"use one of the bodies: {', '.join(names)}")
+        raise SceneError(path, where, f"names unknown body {name!r}",
+                         f"use one of the bodies: {', '.join(repr(n) for n in names)}")

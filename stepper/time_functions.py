@@ -36,6 +36,37 @@ def series(f, times: np.ndarray) -> np.ndarray:
     return np.array([f(t) for t in times], float)
 
 
+def pulses(f) -> list:
+    """The pulses of ``f``: intervals [a, b] (s) outside which it is zero around them (a
+    triangle, a half sine, each run of non-zero segments of a table); none for the kinds that
+    keep acting once started (constant, step, ramp, sine, spin_up)."""
+    p = f.params
+    if f.kind == "triangle":
+        return [(p.get("start", 0.0), p.get("start", 0.0) + 2 * p["rise"])]
+    if f.kind == "half_sine":
+        return [(p.get("start", 0.0), p.get("start", 0.0) + p["duration"])]
+    if f.kind != "table":
+        return []
+    times, values = p["times"], p["values"]
+    out, first = [], None
+    for i in range(len(times) - 1):
+        if values[i] or values[i + 1]:  # non-zero inside the segment
+            first = i if first is None else first
+            if i + 2 == len(times) or not (values[i + 1] or values[i + 2]):
+                out.append((times[first], times[i + 1]))
+                first = None
+    return out
+
+
+def rise(f) -> tuple | None:
+    """[a, b] (s) over which a ramp or a spin-up goes to its final value, else None."""
+    if f.kind == "ramp":
+        return f.params.get("start", 0.0), f.params["end"]
+    if f.kind == "spin_up":
+        return 0.0, f.params["time"]
+    return None
+
+
 def _constant(p, t):
     return p["value"], 0.0, 0.0
 

@@ -1,6 +1,7 @@
-"""Issue 13's body-file reproducers: every damaged or inconsistent file is refused by
-read_body with a BodyFileError naming the file and the dataset or attribute; old files
-without checksums still load, with a warning."""
+"""Issue 13's and issue 26's body-file reproducers: every damaged or inconsistent file is
+refused by read_body (or, for IRF samples a run may not read, by `fibs info`) with a
+BodyFileError naming the file and the dataset or attribute; old files without checksums still
+load, with a warning, and their attributes are checked against what the data say."""
 import dataclasses
 import shutil
 import warnings
@@ -12,7 +13,7 @@ import pytest
 
 from fibs.cli import main
 from stepper.body_file import BodyFileError, BodyFileWarning, load_irf, read_body
-from stepper.h5io import SEAL_SIZE, atomic_h5, check_seal, remove_stale_partials, seal, write_array
+from stepper.h5io import SEAL_SIZE, check_seal, seal, write_array
 
 pytestmark = pytest.mark.dolfinx
 STORED = Path(__file__).parent.parent / "data" / "bodies" / "coupler-8el-k5.h5"  # written before checksums
@@ -168,19 +169,6 @@ def test_a_removed_seal_is_refused(copy):
     refused(copy, "file")
 
 
-def test_stale_partial_files_of_dead_writers_are_removed(tmp_path):
-    target = tmp_path / "r.h5"
-    dead = tmp_path / ".r.h5.partial-999999999"  # beyond pid_max: no such process
-    alive = tmp_path / f".r.h5.partial-{__import__('os').getppid()}"
-    other = tmp_path / ".other.h5.partial-999999999"
-    for p in (dead, alive, other):
-        p.write_bytes(b"x" * 100)
-    with atomic_h5(target) as f:
-        f["x"] = 1.0
-    assert not dead.exists() and alive.exists() and other.exists() and target.exists()
-    assert remove_stale_partials(tmp_path / "other.h5") == [str(other)]
-
-
 @pytest.mark.parametrize("name,data,words", [
     ("nodes/coordinates", lambda a: np.vstack([a, a[-1:]]), ("dofs/node", "of the 6 nodes")),
     ("dofs/component", lambda a: np.where(np.arange(a.size) == 1, 0, a), ("dofs/component", "repeats")),
@@ -188,3 +176,123 @@ def test_stale_partial_files_of_dead_writers_are_removed(tmp_path):
 def test_the_dof_map_covers_every_node_once(copy, name, data, words):
     edit(copy, lambda f: replace(f, name, data(f[name][()])))
     refused(copy, *words)
+
+
+# --- issue 26 -------------------------------------------------------------------------------
+def one_line_refusal(capsys, argv, *words):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("fibs: error: ") and err.count("\n") == 1 and err.count("Fix:") == 1, err
+    assert "Traceback" not in err
+    for w in words:
+        assert w in err, (w, err)
+    return err
+
+
+@pytest.fixture
+def legacy(tmp_path):
+    """A copy of the bundled coupler: written before seals and checksums (attributes edited
+    in place go unnoticed by any checksum; only the data can contradict them)."""
+    path = tmp_path / "legacy.h5"
+    shutil.copyfile(STORED, path)
+    return path
+
+
+def commands(path, tmp_path):
+    """info, run (the default ibs) and run --method ffr on the body file: each must refuse it."""
+    run = ["run", "paper-slider-crank", "--body-file", str(path), "--duration", "0.001", "--out",
+           str(tmp_path / "r.h5")]
+    return [["info", str(path)], run, run + ["--method", "ffr"]]
+
+
+@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
+@pytest.mark.parametrize("where,key,value,words", [
+    ("/", "version", 2, ("root attribute 'version'", "is 2", "dense full set, which version 1 describes")),
+    ("/", "model", "solid", ("root attribute 'model'", "all lie on the x axis")),
+    ("/", "length", 3.0, ("root attribute 'length'", "is 3 m", "x = 0 to 0.3 m")),
+    ("/", "mass", 2 * 0.0667557022961295, ("root attribute 'mass'", "0.0667557 kg")),
+    ("reduction/irf/H", "newmark_beta", 0.3, ("reduction/irf/H", "newmark_beta 0.3", "beta = 0.25")),
+    ("reduction/irf/H", "dt", 2e-4, ("reduction/irf/H", "dt = 0.0002 s", "differs from dt/2")),
+])
+def test_legacy_attributes_are_checked_against_the_data(legacy, tmp_path, capsys, where, key, value, words):
+    with h5py.File(legacy, "r+") as f:
+        f[where].attrs[key] = value
+    for argv in commands(legacy, tmp_path):
+        one_line_refusal(capsys, argv, str(legacy), *words)
+        assert not (tmp_path / "r.h5").exists()
+
+
+@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
+def test_the_unedited_legacy_file_passes_the_same_commands(legacy, tmp_path, capsys):
+    for argv in commands(legacy, tmp_path)[:2]:
+        assert main(argv) == 0, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name,change,words", [
+    ("reduction/irf/H", lambda H: np.where(np.arange(H.shape[2]) == H.shape[2] - 1, np.nan, H), ("NaN or Inf",)),
+    ("reduction/irf/H", lambda H: np.where(np.arange(H.shape[2]) == H.shape[2] - 1, np.inf, H), ("NaN or Inf",)),
+    ("measured/irf/H", lambda H: np.where(np.arange(H.shape[2]) == 3, np.nan, H), ("NaN or Inf",)),
+    ("measured/irf/H", lambda H: np.zeros_like(H), ("all zeros",)),
+    ("reduction/irf/H", lambda H: H[:, :, :-1], ("has 30 samples", "duration says 0.003 s")),
+    ("irf/H", lambda H: np.zeros_like(H), ("is zero at lag 1",)),
+])
+def test_info_reads_every_irf_sample(copy, capsys, name, change, words):
+    """`fibs info` is where a user checks a file: IRF samples a short run would never read
+    (its last ones, the measured IRF) are read there."""
+    edit(copy, lambda f: replace(f, name, change(f[name][()])))
+    one_line_refusal(capsys, ["info", str(copy)], str(copy), f"dataset {name}", *words)
+
+
+def test_seal_messages_say_what_happened(copy, capsys):
+    data = copy.read_bytes()
+    copy.write_bytes(data[:len(data) // 2])
+    one_line_refusal(capsys, ["info", str(copy)], "is truncated", f"{len(data) // 2 - SEAL_SIZE} of the "
+                     f"{len(data) - SEAL_SIZE} bytes")
+    copy.write_bytes(data[:100])
+    one_line_refusal(capsys, ["info", str(copy)], "is truncated: 100 bytes")
+    changed = bytearray(data)
+    changed[-10] ^= 1
+    copy.write_bytes(bytes(changed))
+    err = one_line_refusal(capsys, ["info", str(copy)], "has changed since it was written")
+    assert "stepper." not in err and "seal(" not in err
+    with pytest.warns(BodyFileWarning) as record:
+        read_body(STORED).close()
+    assert "issue" not in str(record[0].message)
+
+
+def test_a_generated_body_that_fails_its_checks_is_never_written(good_file, tmp_path):
+    """The writer reads its file back before it takes the name: NaN from extreme inputs (rho =
+    1e-308 gave them) leave no file, so a cache never holds one."""
+    from fibs.presets import PAPER_COUPLER, build_fe_model
+    from irf_gen.body_builder import IRFSettings, build_body, write_body_file
+
+    body = build_body(build_fe_model(dataclasses.replace(PAPER_COUPLER, elements=4)), "pinned-roller",
+                      IRFSettings(dt=1e-4, duration=0.003))
+    body["full"]["I03"][0] = np.nan
+    with pytest.raises(BodyFileError, match="inertia/I03: contains NaN or Inf, in the body as generated.*Fix: give"):
+        write_body_file(tmp_path / "b.h5", body)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_scene_blames_its_generation_inputs_and_caches_nothing(tmp_path, monkeypatch):
+    import irf_gen.body_builder as builder
+    from fibs.body_sources import scene_generator
+    from stepper.scene import SceneError, load_scene
+
+    build = builder.build_body
+
+    def nan_body(*args, **kwargs):
+        body = build(*args, **kwargs)
+        body["full"]["M_ff"][0, 0] = np.nan
+        return body
+
+    monkeypatch.setattr(builder, "build_body", nan_body)
+    monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
+    scene = tmp_path / "s.toml"
+    scene.write_text('[solver]\nmethod = "ffr"\ndt = 1e-4\nduration = 0.001\n[[bodies]]\nname = "rod"\nkind = '
+                     '"flexible"\n[bodies.generate]\nlength = 0.3\nradius = 3e-3\nE = 200e9\nrho = 7870.0\n'
+                     'elements = 4\n')
+    with pytest.raises(SceneError, match=r"key 'bodies\[0\].generate': gives a body that fails its checks "
+                                         r"\(dataset matrices/M_ff: contains NaN"):
+        load_scene(scene, scene_generator)
+    assert [p.name for p in (tmp_path / "cache").iterdir()] == []

@@ -89,7 +89,7 @@ def test_scene_options_that_do_not_apply_and_scene_paths(tmp_path, capsys):
     folder.mkdir()
     assert main(["run", str(folder), "--out", str(tmp_path / "r.h5")]) == 2
     err = capsys.readouterr().err
-    assert f"{folder}: key 'file': is a directory" in err and err.count("\n") == 1
+    assert f"{folder}: is a directory" in err and err.count("\n") == 1
     assert main(["run", str(scene), "--out", str(tmp_path / "r.h5")]) == 0, capsys.readouterr().err  # control
     assert (tmp_path / "r.h5").exists()
 

@@ -1,6 +1,8 @@
-"""Issue 13's scene reproducers: each bad scene stops before any step with one SceneError
-that names the file, the key and the fix (no traceback from numpy, no silent acceptance)."""
+"""Issue 13's and issue 26's scene reproducers: each bad scene stops before any step with one
+SceneError that names the file, the key and the fix (no traceback from numpy, no silent
+acceptance); a scene that runs other than its author may think gets one SceneWarning so."""
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -112,11 +114,11 @@ def test_function_kind_that_is_not_a_string():
 def test_directory_and_non_utf8_scene_files(tmp_path):
     folder = tmp_path / "DIR.toml"
     folder.mkdir()
-    with pytest.raises(SceneError, match=f"{folder}: key 'file': is a directory.*Fix:"):
+    with pytest.raises(SceneError, match=f"{folder}: is a directory.*Fix:"):
         load_scene(folder)
     latin = tmp_path / "latin.toml"
     latin.write_bytes('name = "Müller"\n'.encode("latin-1"))
-    with pytest.raises(SceneError, match=f"{latin}: key 'file': is not UTF-8.*Fix:"):
+    with pytest.raises(SceneError, match=f"{latin}: is not UTF-8.*Fix:"):
         load_scene(latin)
 
 
@@ -306,4 +308,185 @@ def test_scenes_and_presets_refuse_the_same_newmark_parameters(capsys, method, b
     assert main(["run", "paper-beam", "--method", method, "--beta", str(beta), "--gamma", str(gamma),
                  "--out", "/nonexistent/r.h5"]) == 2
     err = capsys.readouterr().err
-    assert f"argument --{key}: {key} " in err and words in err and "Fix:" in err, err
+    value = beta if key == "beta" else gamma
+    assert f"argument --{key}: is {value:g}" in err and words in err and err.count("Fix:") == 1, err
+
+
+# --- issue 26: what was accepted without a word -------------------------------------------
+SCENES = Path(__file__).parent.parent / "data" / "scenes"
+
+
+def warned(raw, key, *words, build_it=False):
+    """The scene loads, with a SceneWarning naming the file, ``key`` and a fix (one line)."""
+    from stepper.scene_schema import SceneWarning
+
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        s = parse_scene(raw, "/scenes/w.toml", open_bodies=False)
+        if build_it:
+            build(s)
+    messages = [str(w.message) for w in record if issubclass(w.category, SceneWarning)]
+    hits = [m for m in messages if m.startswith(f"/scenes/w.toml: key '{key}': ")]
+    assert len(hits) == 1 and hits[0].count("Fix: ") == 1 and "\n" not in hits[0], messages
+    for w in words:
+        assert w in hits[0], (w, hits[0])
+    return hits[0]
+
+
+def quiet(raw, build_it=True):
+    """The scene loads (and builds) without any SceneWarning."""
+    from stepper.scene_schema import SceneWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SceneWarning)
+        s = parse_scene(raw, "/scenes/ok.toml", open_bodies=False)
+        return build(s) if build_it else s
+
+
+def hub_with_torque(magnitude, dt=1e-3, duration=4.0):
+    raw = tomllib.loads((SCENES / "hub-appendage.toml").read_text())
+    raw["loads"][0]["magnitude"] = magnitude
+    raw["solver"].update(dt=dt, duration=duration)
+    return raw
+
+
+def test_a_pulse_between_two_steps_is_refused_with_the_dt_it_needs():
+    """The issue's hub-appendage: a triangle torque rising over 2e-4 s, sampled every 1e-3 s,
+    is zero at every step (the run moved nothing): refused, naming the load and the dt."""
+    lost = {"kind": "triangle", "peak": 2.0, "rise": 2e-4}
+    refused(hub_with_torque(lost), "loads[0].magnitude", "load 'motor'", "0 to 0.0004 s", "dt = 0.001 s",
+            "never apply it", "solver.dt <= 4e-05 s")
+    spike = {"kind": "table", "times": [0.0, 0.0101, 0.0102, 0.0103, 1.0], "values": [0.0, 0.0, 5.0, 0.0, 0.0]}
+    refused(hub_with_torque(spike), "loads[0].magnitude", "0.0101 to 0.0103 s")  # a table's spike too
+    drive = {"name": "d", "kind": "angle_driver", "body": "block",
+             "function": {"kind": "half_sine", "peak": 1.0, "duration": 5e-4, "start": 2e-3}}
+    refused(scene(joints=[drive]), "joints[0].function", "driver 'd'", "solver.dt <= 5e-05 s")
+
+
+def test_the_dt_the_message_asks_for_delivers_the_pulse():
+    """Independent check of that dt: a free rigid block under the same torque pulse, started
+    off the step grid, spins up by the pulse's impulse over the inertia (2 x 2e-4 / 0.1 N m s /
+    kg m^2 = 4e-3 rad/s) to the trapezoidal rule's 1 % at 10 steps over the pulse."""
+    pulse = {"kind": "triangle", "peak": 2.0, "rise": 2e-4, "start": 3e-5}
+    raw = scene(solver={"dt": 4e-5, "duration": 1e-3}, loads=[{"name": "motor", "kind": "torque", "body": "block",
+                                                              "magnitude": pulse}])
+    problem, sensors = quiet(raw)
+    out = simulate(problem, parse_scene(raw, "ok.toml").newmark, 1e-3, sensors, show_progress=False)
+    assert out.recorder.angle("block")["angular_velocity"][-1] == pytest.approx(4e-3, rel=1e-2)
+
+
+def test_coarse_ramps_and_pulses_outside_the_run_are_said():
+    coarse = {"kind": "half_sine", "peak": 2.0, "duration": 4e-3}  # 4 steps
+    warned(hub_with_torque(coarse), "loads[0].magnitude", "4 time steps", "solver.dt <= 0.0004 s")
+    late = {"kind": "triangle", "peak": 2.0, "rise": 0.1, "start": 5.0}
+    warned(hub_with_torque(late), "loads[0].magnitude", "outside the run (0 to 4 s)")
+    jump = {"kind": "ramp", "value": 2.0, "start": 0.1, "end": 0.1005}
+    warned(hub_with_torque(jump), "loads[0].magnitude", "shorter than a time step", "as a jump")
+    spin = {"name": "d", "kind": "angle_driver", "body": "block", "function": {"kind": "spin_up", "rate": 1.0,
+                                                                               "time": 5e-4}}
+    warned(scene(joints=[spin]), "joints[0].function", "spin_up over 0 to 0.0005 s", "as a jump")
+    quiet(hub_with_torque({"kind": "half_sine", "peak": 2.0, "duration": 0.5}), build_it=False)  # the scene's own
+
+
+STORED_RADIUS = 3e-3  # the bundled coupler's section (data/bodies/README.md)
+
+
+@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
+@pytest.mark.parametrize("point,ok", [([0.15, 0.0], True), ([0.15, STORED_RADIUS], True), ([0.3, -STORED_RADIUS], True),
+                                      ([0.15, 0.01], False), ([0.15, -1.0], False), ([0.31, 0.0], False)])
+def test_points_off_a_beam_s_section_are_refused(point, ok):
+    raw = stored_body_scene(method="ffr-reduced")
+    raw["sensors"] = [{"name": "s", "body": "coupler", "point": point}]
+    if ok:
+        parse_scene(raw, "ok.toml")
+    else:
+        refused(raw, "sensors[0].point", "coupler", *(("radius 0.003 m", "|y| <= 0.003 m") if point[0] <= 0.3 else
+                                                      ("length 0.3 m",)))
+
+
+def rigid_slider_crank(**coupler):
+    """The paper's slider-crank with its coupler rigid (the rod's mass and inertia)."""
+    raw = tomllib.loads((SCENES / "paper-slider-crank.toml").read_text())
+    m = 7870.0 * np.pi * 3e-3**2 * 0.3
+    raw["bodies"][1] = {"name": "coupler", "kind": "rigid", "mass": m, "inertia": m * 0.3**2 / 12,
+                        "centre": [0.15, 0.0], "position": [0.15, 0.0], **coupler}
+    raw.pop("effects")
+    raw["solver"].update(method="ffr", duration=0.01)
+    return raw
+
+
+def test_dependent_initial_velocities_that_are_replaced_are_said():
+    """At the dead centre the joints give the coupler -r/l times the crank's rate (-0.15/0.3 x
+    25 = -12.5 rad/s) and its end A the crank tip's speed r omega = 3.75 m/s: a given value the
+    run replaces by them is said, with what replaces it; the run starts from them either way."""
+    warned(rigid_slider_crank(angular_velocity=1e4), "bodies[1].angular_velocity", "is 10000 rad/s",
+           "crank.angular_velocity", "at -12.5 rad/s instead", build_it=True)
+    warned(rigid_slider_crank(velocity=[1.0, 1.0]), "bodies[1].velocity", "is [1, 1] m/s", "at [0, 3.75] m/s",
+           build_it=True)
+    quiet(rigid_slider_crank(angular_velocity=-12.5, velocity=[0.0, 3.75]))  # consistent: nothing to say
+    runs = []
+    for raw in (rigid_slider_crank(), rigid_slider_crank(angular_velocity=1e4)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            s = parse_scene(raw, "ok.toml")
+            problem, sensors = build(s)
+            runs.append(simulate(problem, s.newmark, 0.01, sensors, show_progress=False).recorder)
+    assert np.array_equal(runs[0].angle("coupler")["angular_velocity"], runs[1].angle("coupler")["angular_velocity"])
+
+
+@pytest.mark.parametrize("effects", [None, ["gravity"], []])
+def test_gravity_is_checked_whether_simulated_or_not(effects):
+    raw = scene(gravity=[1e300, -1e300], **({} if effects is None else {"effects": effects}))
+    refused(raw, "gravity", "1e+12", "neutron star")
+
+
+def test_inputs_of_an_effect_left_out_are_said():
+    warned(scene(gravity=[0.0, -9.81], effects=[]), "gravity", "leave out 'gravity'", "add 'gravity' to effects")
+    raw = scene(effects=["floating_frame", "elasticity"])
+    raw["bodies"].append({**DAMPED, "damping": {"kind": "modal", "ratio": 0.02}})
+    warned(raw, "bodies[1].damping", "simulated undamped", "add 'damping' to effects")
+    quiet(scene(gravity=[0.0, -9.81]))  # the default effects simulate it
+
+
+@pytest.mark.parametrize("name", ["", "  ", "a/b"])
+def test_names_that_name_nothing_are_refused(name):
+    raw = scene(sensors=[{"name": "s", "body": name}])
+    raw["bodies"][0]["name"] = name
+    refused(raw, "bodies[0].name", repr(name))
+
+
+def test_a_body_name_with_a_dot_takes_independent_velocities():
+    raw = scene(joints=[{**PIN, "a": {"body": "block.1"}}], initial={"independent_velocities":
+                                                                    ["block.1.angular_velocity"]})
+    raw["bodies"][0]["name"] = "block.1"
+    assert parse_scene(raw, "ok.toml").independent == (("block.1", 2),)
+
+
+def test_wording_of_the_schema_and_of_file_errors(tmp_path):
+    message = refused(scene(solver={"newton_max_iterations": 1.5}), "solver.newton_max_iterations", "not an integer")
+    assert "a integer" not in message
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + '[solver]\ndt = 1e-3\nduration = 0.01\n[[bodies]]\nname = "b"\nkind = '
+                    '"point_mass"\nmass = 2.0\n'.encode())
+    assert load_scene(bom).bodies[0]["name"] == "b"  # a byte-order mark carries no content
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[solver\n")
+    with pytest.raises(SceneError) as info:
+        load_scene(bad)
+    assert str(info.value).startswith(f"{bad}: is not valid TOML (")  # the file's problem names no key
+
+
+def test_a_bad_body_file_gives_one_fix(tmp_path):
+    raw = stored_body_scene()
+    raw["bodies"][0]["body_file"] = str(tmp_path / "missing.h5")
+    message = refused(raw, "bodies[0].body_file", "missing.h5: file: does not exist")
+    assert message.count("Fix:") == 1
+
+
+def test_generation_inputs_out_of_physical_range_are_refused_before_generating():
+    """rho = 1e-308 gave a body file of NaNs, cached, and then an error blaming that file."""
+    for change, key, words in (({"rho": 1e-308}, "rho", ("kg/m^3", "aerogels")), ({"E": 1e300}, "E", ("Pa",)),
+                               ({"radius": 1e-150}, "radius", ("1e-08",)), ({"length": 1e7}, "length", ("1e+06",))):
+        raw = scene()
+        raw["bodies"].append({"name": "rod", "kind": "flexible", "generate": {**ROD, **change}})
+        refused(raw, f"bodies[1].generate.{key}", *words)
