@@ -2,11 +2,17 @@
 with the traceback for errors that are not the user's input).
 
 Exit codes: 0 done, 2 bad input (the message names the file, key or dataset and the fix),
-1 an internal error (the log file has the traceback), 130 SIGINT, 143 SIGTERM. Temporary
-files are removed on the way out: SIGTERM raises ``Terminated`` so every ``finally`` (the
-atomic writers in stepper.h5io) runs, as it does for Ctrl-C's KeyboardInterrupt. During a
-time-stepping run (stepper.simulate) both signals instead end the run after the steps in progress,
-with the result file written and marked incomplete.
+1 an internal error (the log file has the traceback), 130 SIGINT, 143 SIGTERM.
+
+Signals, from the first line fibs runs (``install``, before the heavy imports) to its exit:
+while a module is being imported (numpy, numba, DOLFINx: the first seconds of a command, and
+DOLFINx again when a body is generated) an exception raised into the import would surface as an
+ImportError from an extension's initialisation, or leave the import half done; there the
+signal removes the temporary files of the writes in progress (stepper.h5io) and exits at once
+with its line. Everywhere else SIGINT raises KeyboardInterrupt and SIGTERM ``Terminated``, so
+every ``finally`` runs (the atomic writers remove their temporary files). During a time-stepping
+run (stepper.simulate) both instead end the run after the steps in progress, with the result
+file written and marked incomplete. Nothing here imports numpy: `fibs --help` stays light.
 """
 import os
 import signal
@@ -17,21 +23,63 @@ from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
-
-from stepper.body_file import BodyFileError
+LINES = {signal.SIGINT: "interrupted (Ctrl-C)", signal.SIGTERM: "terminated (SIGTERM)"}
 
 
 class Terminated(BaseException):
     """SIGTERM, raised in the main thread (BaseException: no library ``except Exception`` eats it)."""
 
 
+def _importing(frame) -> bool:
+    """Whether ``frame`` (where a signal arrived) runs inside an import."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib._bootstrap"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def exit_now(signum) -> None:
+    """Remove this process's temporary files, say why in one line and exit 128 + signum."""
+    h5io = sys.modules.get("stepper.h5io")  # loaded by every writer; never imported from a handler
+    if h5io is not None:
+        h5io.remove_own_partials()
+    try:
+        sys.stdout.flush()
+    except (OSError, ValueError, RuntimeError):  # a closed pipe, or a write the signal interrupted
+        pass
+    os.write(2, f"fibs: {LINES[signum]}; temporary files removed\n".encode())
+    os._exit(128 + signum)
+
+
+def _handler(signum, frame):
+    if _importing(frame):
+        exit_now(signum)
+    if signum == signal.SIGTERM:
+        raise Terminated()
+    raise KeyboardInterrupt()
+
+
+def _at_once(signum, frame):
+    exit_now(signum)
+
+
+def install(at_once=False) -> dict:
+    """SIGINT and SIGTERM as the module docstring says; ``at_once``: exit wherever they arrive
+    (once the command is done, so that no exception meets the interpreter's shutdown). Returns
+    the handlers they replace (``restore``)."""
+    return {signum: signal.signal(signum, _at_once if at_once else _handler) for signum in LINES}
+
+
+def restore(previous: dict) -> None:
+    for signum, handler in previous.items():
+        signal.signal(signum, handler)
+
+
 @contextmanager
 def terminate_as_exception():
-    def handler(signum, frame):
-        raise Terminated()
-
-    previous = signal.signal(signal.SIGTERM, handler)
+    """SIGTERM raises ``Terminated`` within (SIGINT raises KeyboardInterrupt, Python's default)."""
+    previous = signal.signal(signal.SIGTERM, _handler)
     try:
         yield
     finally:
@@ -59,40 +107,71 @@ def write_log(argv, exc) -> Path | None:
         return None
 
 
+def _loaded(module, name):
+    """A class of a module if that module was imported, else None: an exception of a module
+    never imported cannot have been raised (and importing it here would load numba)."""
+    return getattr(sys.modules.get(module), name, None)
+
+
+def _signal_behind(exc) -> int | None:
+    """SIGINT or SIGTERM if ``exc`` is, or was raised while handling, one (an extension's
+    ImportError from its initialisation, say)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, KeyboardInterrupt):
+            return signal.SIGINT
+        if isinstance(exc, Terminated):
+            return signal.SIGTERM
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def guarded(func, args, argv) -> int:
     """Run ``func(args)``; map every way out to an exit code and at most one stderr line."""
-    from stepper.compiled import quiet_compile_hints
-    from stepper.integrator import NewtonFailure
-    from stepper.simulate import Interrupted
-
     try:
         with terminate_as_exception(), warnings.catch_warnings():
             warnings.simplefilter("default")
-            quiet_compile_hints()
+            for category in (DeprecationWarning, PendingDeprecationWarning):  # the libraries' notes to their users'
+                warnings.filterwarnings("ignore", category=category)          # developers (llvmlite's, numba's)
+            compiled = sys.modules.get("stepper.compiled")
+            if compiled:  # numba's hints, hidden where it loads, would show again under "default"
+                compiled.quiet_compile_hints()
             warnings.showwarning = _one_line_warning  # restored on leaving catch_warnings
             func(args)
         return 0
-    except Terminated:
-        print("fibs: terminated (SIGTERM); temporary files removed", file=sys.stderr)
-        return 143
-    except KeyboardInterrupt:
-        print("fibs: interrupted (Ctrl-C); temporary files removed", file=sys.stderr)
-        return 130
-    except Interrupted as exc:  # a run stopped by a signal after a whole step, its result written
+    except BaseException as exc:  # noqa: BLE001 - every way out gets its code and one line
+        return _exit_code(exc, argv)
+
+
+def _exit_code(exc, argv) -> int:
+    if isinstance(exc, SystemExit):  # argparse's, after the usage or the help
+        raise exc
+    signum = _signal_behind(exc)
+    if signum is not None:
+        print(f"fibs: {LINES[signum]}; temporary files removed", file=sys.stderr)
+        return 128 + signum
+    interrupted = _loaded("stepper.simulate", "Interrupted")
+    if interrupted and isinstance(exc, interrupted):  # a run stopped by a signal after a whole step, its result written
         print(f"fibs: {exc}", file=sys.stderr)
         return exc.exit_code
-    except np.linalg.LinAlgError as exc:  # a ValueError in spirit, but never a user's message
+    if not isinstance(exc, Exception):
+        raise exc
+    from stepper.body_file import BodyFileError  # h5py: only once something failed
+
+    linalg = _loaded("numpy.linalg", "LinAlgError")
+    if linalg and isinstance(exc, linalg):  # a ValueError in spirit, but never a user's message
         return _internal(argv, exc)
-    except (BodyFileError, ValueError, FileNotFoundError, NewtonFailure) as exc:
+    newton = _loaded("stepper.integrator", "NewtonFailure")
+    if isinstance(exc, (BodyFileError, ValueError, FileNotFoundError) + ((newton,) if newton else ())):
         print(f"fibs: error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # the machine's, not the code's: permissions, disk space, a path
+    if isinstance(exc, OSError):  # the machine's, not the code's: permissions, disk space, a path
         where = exc.filename or "a file"
         print(f"fibs: error: {where}: {exc.strerror or exc}. Fix: check the path, its permissions and the free "
               "disk space", file=sys.stderr)
         return 2
-    except Exception as exc:  # incl. MemoryError: one line, the traceback in the log
-        return _internal(argv, exc)
+    return _internal(argv, exc)  # incl. MemoryError: one line, the traceback in the log
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):

@@ -1,24 +1,18 @@
 """``fibs``: generate body files, inspect them, run and compare the paper's examples.
 
-Offline subcommands (``irf``) import DOLFINx lazily; ``run``, ``info`` and ``compare`` need
-only numpy, scipy and h5py once the body files exist.
+Each command imports what it uses, in its function: parsing the arguments (and ``--help``)
+needs only the standard library and the names of the choices; ``info`` numpy, scipy and h5py;
+``run`` and ``compare`` also numba; ``irf`` (and a scene's generated bodies) DOLFINx.
 """
 import argparse
-import dataclasses
-import json
 import math
 import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from fibs.body_sources import example_body, scene_generator
-from fibs.boundary import guarded
-from fibs.preset_checks import check_compare, check_irf_options, check_preset
-from stepper.body_file import REFERENCE_CONDITIONS, read_body, realization_group
+from fibs import boundary
 from stepper.history import AUTO, HISTORY_CHOICES
-from stepper.limits import BASES, outside
+from stepper.limits import BASES, REFERENCE_CONDITIONS, outside
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
@@ -91,18 +85,17 @@ def _only_for(args, options, what):
             raise ValueError(f"argument --{option.replace('_', '-')}: applies to {what} only. Fix: leave it out")
 
 
-def irf_model(args, stages):
-    """(FE model, reference conditions, body name) of a preset or of the user's mesh."""
-    from fibs.presets import BODIES, build_fe_model
+def check_irf_arguments(args):
+    """`fibs irf`'s options, checked before anything heavy is imported or built (on every rank)."""
+    from fibs.preset_checks import check_irf_options
+    from fibs.presets import BODIES
 
     if args.body in BODIES:
         _only_for(args, MESH_ONLY, "a mesh body (fibs irf MESH.msh)")
         _only_for(args, ("group",), "a geometry file (fibs irf PART.step)")
-        spec = BODIES[args.body]
-        check_irf_options(args, spec)
-        model = build_fe_model(spec, args.model or "beam", args.elements, args.element_size, stages=stages)
-        return model, args.reference_conditions or spec.reference_conditions, args.body
-    from irf_gen.user_mesh import MeshBody, geometry_mesh, mesh_model, parse_material
+        check_irf_options(args, BODIES[args.body])
+        return
+    from irf_gen.user_mesh import parse_material
 
     _only_for(args, PRESET_ONLY, "the presets (paper-beam, paper-coupler)")
     if not _is_geometry(args.body):
@@ -112,6 +105,22 @@ def irf_model(args, stages):
     if args.material is None:
         raise ValueError("argument --material: is missing; a mesh needs its material. Fix: give e.g. "
                          "--material E=70e9,rho=2700,nu=0.33 (Pa, kg/m^3)")
+    parse_material(args.material)
+
+
+def irf_model(args, stages):
+    """(FE model, reference conditions, body name) of a preset or of the user's mesh (its
+    options checked: check_irf_arguments)."""
+    import dataclasses
+
+    from fibs.presets import BODIES, build_fe_model
+
+    if args.body in BODIES:
+        spec = BODIES[args.body]
+        model = build_fe_model(spec, args.model or "beam", args.elements, args.element_size, stages=stages)
+        return model, args.reference_conditions or spec.reference_conditions, args.body
+    from irf_gen.user_mesh import MeshBody, geometry_mesh, mesh_model, parse_material
+
     spec = MeshBody(Path(args.body), parse_material(args.material), args.reference_conditions or "pinned-roller",
                     args.frame, args.roller, tuple(args.interfaces or ()), args.degree or 2)
     name = args.name or Path(args.body).stem
@@ -125,6 +134,12 @@ def irf_model(args, stages):
 def cmd_irf(args):
     """Under mpirun every rank assembles its part; rank 0 then builds and writes the body file
     while the others serve its collective tasks (the modes); they print internal errors only."""
+    try:
+        check_irf_arguments(args)  # before MPI starts (0.4 s)
+    except ValueError:
+        if _launched_rank() != 0:  # bad input: every rank finds it, rank 0 says it
+            sys.stderr = open(os.devnull, "w")
+        raise
     from irf_gen.distributed import post, world
 
     comm = world()
@@ -142,6 +157,14 @@ def cmd_irf(args):
     finally:
         if comm.rank == 0:
             post(comm, None)  # done: release the other ranks
+
+
+def _launched_rank() -> int:
+    """This process's rank as mpirun's environment gives it (Open MPI, MPICH), without MPI."""
+    for key in ("OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"):
+        if os.environ.get(key, "").isdigit():
+            return int(os.environ[key])
+    return 0
 
 
 def _irf(args, comm):
@@ -173,8 +196,14 @@ def _irf(args, comm):
 
 
 def info_text(path) -> str:
+    """What a body file holds, once every check of it passed, IRF samples included."""
+    import json
+
+    from stepper.body_file import check_irf_contents, read_body, realization_group
+
     body = read_body(path)
     try:
+        check_irf_contents(body)
         a = body.attrs
         full = body.coordinates("full")
         lines = [f"{path}: {a['format']} v{a['version']} ({a['units']})",
@@ -227,7 +256,7 @@ def _optional(attrs, key) -> str:
     if key not in attrs:
         return "(not recorded)"
     value = attrs[key]
-    return f"{value:g}" if isinstance(value, (float, np.floating)) else str(value)
+    return f"{value:g}" if isinstance(value, float) or type(value).__name__.startswith("float") else str(value)
 
 
 def cmd_info(args):
@@ -235,6 +264,7 @@ def cmd_info(args):
 
 
 def run_scene(args):
+    from fibs.body_sources import scene_generator
     from stepper.scene import build, load_scene
     from stepper.simulate import simulate
 
@@ -256,8 +286,7 @@ def run_scene(args):
 
 def cmd_run(args):
     from fibs.examples import EXAMPLES
-    from stepper.newmark import Newmark
-    from stepper.simulate import simulate
+    from fibs.preset_checks import check_preset
 
     if args.static_correction and (args.basis or "lagrange") != "modal" and not args.example.endswith(".toml"):
         raise ValueError("argument --static-correction: applies to --basis modal only. Fix: add --basis modal or "
@@ -287,6 +316,10 @@ def cmd_run(args):
     basis = {"basis": args.basis or "lagrange", "static_correction": args.static_correction}
     check_preset(args.example, spec, args.method, args.dt, duration, args.nodes, args.beta, args.gamma,
                  args.body_file, **basis, history=args.history)
+    from fibs.body_sources import example_body  # h5py, numba: once the options are checked
+    from stepper.newmark import Newmark
+    from stepper.simulate import simulate
+
     body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file, args.history, **basis)
     options = {"force_scale": 1.0 if args.force_scale is None else args.force_scale} if args.example == "paper-beam" else {}
     ex = spec.build(body, args.method, args.dt, duration, history=args.history, **options)
@@ -299,6 +332,8 @@ def cmd_run(args):
 
 
 def cmd_identify(args):
+    import numpy as np
+
     from irf_gen.identify import identify_body_file
 
     ident, fit = identify_body_file(args.file, args.order, args.block_rows, args.plot, args.irf)
@@ -317,6 +352,7 @@ def cmd_identify(args):
 
 def cmd_compare(args):
     from fibs.compare import compare
+    from fibs.preset_checks import check_compare
 
     check_compare(args.example, args.dt, args.duration, args.nodes, args.sweep)
     compare(args.example, args.json, args.plots, args.dt, args.duration, args.nodes, args.sweep)
@@ -346,6 +382,9 @@ def demo_measured(scene_path, folder):
     import json
     import tomllib
 
+    import numpy as np
+
+    from fibs.body_sources import scene_generator
     from stepper.metrics import r_squared
     from stepper.scene import build, parse_scene
     from stepper.simulate import simulate
@@ -485,13 +524,43 @@ def parser():
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """``fibs ARGS``; ``argv`` None: this process is fibs (the signals exit it at once once the
+    command is done), else a caller's (its signal handlers are restored on return)."""
+    own = argv is None
+    previous = boundary.install()  # the first thing fibs does: before any heavy import
+    argv = sys.argv[1:] if own else list(argv)
     try:
-        args = parser().parse_args(argv)
-    except SystemExit as exc:  # argparse has printed usage and the bad argument
+        return boundary.guarded(_dispatch, argv, argv)
+    except SystemExit as exc:  # argparse has printed the usage and the bad argument, or the help
         return exc.code
-    return guarded(args.func, args, argv)
+    finally:
+        boundary.install(at_once=True) if own else boundary.restore(previous)
 
+
+def _dispatch(argv):
+    args = parser().parse_args(argv)
+    folders = _written_folders(args)
+    if folders:
+        from stepper.h5io import remove_stale_partials
+
+        for folder in folders:
+            remove_stale_partials(folder)
+    args.func(args)
+
+
+def _written_folders(args) -> list:
+    """The folders a command may write to: its outputs', and the body-file cache where it may
+    generate bodies. There it removes the temporary files of writers that died (SIGKILL)."""
+    folders = [Path(getattr(args, key)).parent for key in ("out", "csv", "json") if getattr(args, key, None)]
+    folders += [Path(getattr(args, key)) for key in ("plots", "out") if getattr(args, key, None)
+                and (key == "plots" or args.command in ("pareto", "demo"))]  # folders themselves
+    if args.command == "identify":
+        folders.append(Path(args.file).parent)
+    if args.command in ("run", "compare", "pareto", "demo"):
+        from fibs.presets import cache_dir
+
+        folders.append(cache_dir())
+    return [f for f in dict.fromkeys(folders) if f.is_dir()]
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -4,7 +4,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from stepper.history import AUTO
-from stepper.integrator import DirectCoordinates, Problem
 from stepper.loads import PointForce, paper_pulse
 from stepper.methods import flexible_body
 from stepper.results import PointSensor
@@ -12,7 +11,7 @@ from stepper.results import PointSensor
 
 @dataclass
 class Example:
-    problem: Problem
+    problem: object  # stepper.integrator.Problem (which loads numba: imported by the builders)
     sensors: list
     duration: float  # s
     dt: float  # s
@@ -21,6 +20,8 @@ class Example:
 def paper_beam(body, method: str, dt: float = 1e-4, duration: float = 0.8, force_scale: float = 1.0,
                history=AUTO) -> Example:
     """Paper 4.1: the free-free beam along X, hit at its tip (x = L) in Y by Eq. 29's pulse."""
+    from stepper.integrator import Problem
+
     n_steps = int(round(duration / dt))
     beam, coords = flexible_body(method, "beam", body, n_steps, history=history, dt=dt)
     beam.add_force(PointForce("beam", (body.length, 0.0), (0.0, 1.0), paper_pulse(force_scale)))
@@ -32,6 +33,7 @@ def paper_slider_crank(coupler_body, method: str, dt: float = 1e-4, duration: fl
     """Paper 4.2: rigid crank OA (0.15 m), flexible coupler AB (0.3 m), slider B on the X axis
     with the crank's mass; revolute joints at O, A, B; crank along X at 25 rad/s; no gravity."""
     from stepper.bodies import PointMass, rigid_body
+    from stepper.integrator import DirectCoordinates, Problem
     from stepper.joints import BodyPoint, PointOnLine, Revolute
 
     r_oa, l_ab, radius, rho = 0.15, 0.3, 3e-3, 7870.0

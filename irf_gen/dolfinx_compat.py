@@ -12,7 +12,10 @@ import dolfinx
 import dolfinx.fem
 import dolfinx.fem.petsc
 import ufl
-from dolfinx.io import gmshio
+from meshes.gmsh_session import gmsh_api
+
+gmsh_api()  # before dolfinx.io.gmshio imports it: Gmsh 4.8 would take the process's Ctrl-C
+from dolfinx.io import gmshio  # noqa: E402
 
 # FFCx adds a handler to the root logger and distutils (which compiles each new form) resets
 # the root level to INFO: keep its "building ..." chatter out of the user's terminal.
@@ -30,8 +33,7 @@ def read_msh(path, gdim: int, comm=MPI.COMM_SELF):
 
     Opens the file in Gmsh and converts the model: 0.5.2's ``read_from_msh`` has a bug.
     """
-    import gmsh
-
+    gmsh = gmsh_api()
     root = comm.rank == 0
     if root:
         gmsh.initialize(readConfigFiles=False)

@@ -1,13 +1,28 @@
-"""One place that opens and closes the Gmsh API, so builders stay plain geometry."""
+"""One place that imports, opens and closes the Gmsh API, so builders stay plain geometry."""
+import signal
+import sys
+import threading
 from contextlib import contextmanager
 from pathlib import Path
+
+
+def gmsh_api():
+    """The ``gmsh`` module, imported so that the process keeps its own Ctrl-C: Gmsh 4.8 sets
+    SIGINT to the default action when imported (Ctrl-C then kills the process outright, its
+    temporary files left behind) and restores the handler it found only in gmsh.finalize."""
+    if "gmsh" not in sys.modules:
+        previous = signal.getsignal(signal.SIGINT)
+        import gmsh  # noqa: F401
+
+        if previous is not None and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, previous)
+    return sys.modules["gmsh"]
 
 
 @contextmanager
 def gmsh_model(name: str):
     """Yield an initialised ``gmsh`` module with a fresh model; always finalise."""
-    import gmsh
-
+    gmsh = gmsh_api()
     gmsh.initialize(readConfigFiles=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
@@ -41,7 +56,7 @@ DIMENSION_NAMES = {0: "point", 1: "curve", 2: "surface", 3: "volume"}
 def physical_groups(path: Path) -> dict:
     """{name: (dimension, tag)} of the physical groups in a Gmsh file; unnamed groups as
     ``"<dimension> <tag>"``. Raises ValueError naming the file if Gmsh cannot open it."""
-    import gmsh
+    gmsh = gmsh_api()
 
     path = Path(path)
     if not path.is_file():

@@ -6,16 +6,16 @@
 - ``ibs``: floating IBS, Eq. 17-20, with the full IRFs.
 - ``ibs-reduced``: floating IBS with the reduced IRFs (Eq. 21-22).
 """
+from __future__ import annotations
+
 import warnings
 
 import numpy as np
 
-from stepper.bodies import FloatingBody, LinearFEBody
-from stepper.body_file import Body, BodyFileError, identified_realization, load_irf, realization_group
-from stepper.damping import damping_matrix
 from stepper.history import AUTO
-from stepper.integrator import ConvolutionCoordinates, DirectCoordinates
-from stepper.realization import Realization, newmark_realization
+
+# the bodies, the step loop's coordinates and the realizations load numba: imported by the
+# functions that build a body, so that the names below serve the option checks without it
 
 METHODS = ("linear", "ffr", "ffr-reduced", "ibs", "ibs-reduced")
 # a stored Newmark IRF against its exact realization, relative to its largest value: the two
@@ -36,6 +36,11 @@ def flexible_body(method: str, name: str, body: Body, n_steps: int, R0=(0.0, 0.0
     (stepper.damping) applied by FFR directly and by IBS through its (damped) IRFs.
     ``history`` (IBS): see stepper.history and history_for; ``recursive`` couples through a
     realization (coupling_realization), which needs the run's time step ``dt`` (s)."""
+    from stepper.bodies import FloatingBody, LinearFEBody
+    from stepper.body_file import load_irf
+    from stepper.damping import damping_matrix
+    from stepper.integrator import ConvolutionCoordinates, DirectCoordinates
+
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     if method == "linear":
@@ -88,6 +93,10 @@ def coupling_realization(body: Body, coordinates: str, irf_source: str, damping,
     (order 2n), built from the constrained structure's M_ff, K_ff and damping, the data the IRFs
     were made from; for measured IRFs, and computed ones that are not Newmark's (modal), the one
     `fibs identify` stored."""
+    from stepper.body_file import BodyFileError, identified_realization, realization_group
+    from stepper.damping import damping_matrix
+    from stepper.realization import newmark_realization
+
     coords = body.coordinates(coordinates)
     coords.require_matrices(body.path, "the recursive history")
     irf = coords.irf
@@ -114,6 +123,8 @@ def coupling_realization(body: Body, coordinates: str, irf_source: str, damping,
 def _check_reproduces(realization: Realization, body: Body, coordinates: str) -> None:
     """The stored computed IRF is the realization's, in windows of lags at its start, middle
     and end (a few MB read, where the whole is 0.97 GB for the paper beam)."""
+    from stepper.body_file import BodyFileError, load_irf
+
     H, _ = load_irf(body, coordinates, source="computed", in_memory=False)
     n = H.shape[2]
     for start in sorted({s for s in (1, n // 2, n - CHECKED_LAGS) if 1 <= s < n}):  # H_0 = 0 is no lag

@@ -1,15 +1,9 @@
 """Issue 13's command-line reproducers: bad arguments are refused before anything runs
-(never replaced by defaults), errors are one line, internal errors leave a log file, and
-SIGTERM / SIGINT remove temporary files and exit 143 / 130 with one line."""
-import os
-import signal
-import subprocess
-import sys
-import textwrap
+(never replaced by defaults), errors are one line, internal errors leave a log file (the
+signals: tests/test_signals.py)."""
 import time
 from pathlib import Path
 
-import h5py
 import pytest
 
 import fibs.cli as cli
@@ -108,80 +102,6 @@ def test_an_internal_error_is_one_line_and_a_log_file(tmp_path, monkeypatch, cap
     assert str(log) in err
     text = log.read_text()
     assert text.startswith("fibs info x.h5") and "Traceback" in text and "in boom" in text
-
-
-WRITER = textwrap.dedent("""
-    import sys, time
-    from fibs.boundary import guarded
-    from stepper.h5io import atomic_h5
-
-    def slow(args):
-        with atomic_h5(sys.argv[1]) as f:
-            f["x"] = [1.0] * 1000
-            f.flush()
-            print("writing", flush=True)
-            time.sleep(60)
-
-    sys.exit(guarded(slow, None, []))
-""")
-
-
-def _ctrl_c_default():
-    """A child of a suite started from a background shell inherits SIGINT ignored, and Python
-    then installs no KeyboardInterrupt; give it the terminal's default, as a user's fibs has."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def _writer(tmp_path):
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent.parent)}
-    child = subprocess.Popen([sys.executable, "-c", WRITER, str(tmp_path / "out.h5")], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, env=env, preexec_fn=_ctrl_c_default)
-    assert child.stdout.readline() == "writing\n"
-    assert len(list(tmp_path.glob(".out.h5.partial-*"))) == 1  # mid-write: the temporary file exists
-    return child
-
-
-@pytest.mark.parametrize("signum,code,words", [(signal.SIGTERM, 143, "terminated (SIGTERM)"),
-                                               (signal.SIGINT, 130, "interrupted (Ctrl-C)")])
-def test_signals_during_a_write_remove_the_temporary_file(tmp_path, signum, code, words):
-    child = _writer(tmp_path)
-    child.send_signal(signum)
-    _, err = child.communicate(timeout=30)
-    assert child.returncode == code
-    assert err == f"fibs: {words}; temporary files removed\n"
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_sigkill_leaves_a_partial_that_the_next_write_removes(tmp_path):
-    child = _writer(tmp_path)
-    child.kill()
-    child.communicate(timeout=30)
-    (partial,) = tmp_path.glob(".out.h5.partial-*")
-    from stepper.h5io import atomic_h5
-
-    with atomic_h5(tmp_path / "out.h5") as f:
-        f["x"] = 2.0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.h5"]
-
-
-def test_ctrl_c_during_a_run_is_one_line(tmp_path):
-    scene = tmp_path / "long.toml"
-    scene.write_text(RIGID.format(duration=20.0))  # 200,000 steps: about a minute, 0.3 GB of records
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent.parent), "FIBS_FLUSH_EVERY_S": "0.2"}
-    child = subprocess.Popen([sys.executable, "-m", "fibs.cli", "run", str(scene), "--out", str(tmp_path / "r.h5")],
-                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, env=env,
-                             preexec_fn=_ctrl_c_default)
-    deadline = time.time() + 120  # imports, checks, compilation: wait for the run's first flush
-    while not (tmp_path / "r.h5").exists() and time.time() < deadline and child.poll() is None:
-        time.sleep(0.1)
-    child.send_signal(signal.SIGINT)
-    _, err = child.communicate(timeout=30)
-    assert child.returncode == 130 and "Traceback" not in err, err
-    last = err.strip().splitlines()[-1]  # the run ends after the steps in progress, its steps written
-    assert last.startswith("fibs: stopped by SIGINT after step ") and last.endswith("marked incomplete")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml", "r.h5"]
-    with h5py.File(tmp_path / "r.h5") as f:
-        assert not f.attrs["complete"] and f["time"].shape == (int(f.attrs["steps"]) + 1,)
 
 
 def test_outputs_that_are_directories_and_warnings_in_one_line(tmp_path, capsys):

@@ -21,23 +21,34 @@ H[n_out, n_in, n_t], or a Realization for ``recursive``), and offers ``push(mu)`
 ``near_history`` and the realization's recursion, over the histories' arrays, and returns to
 Python for ``far_update`` only.
 """
-import numpy as np
+import importlib
 
-from stepper.history.direct import DirectHistory
-from stepper.history.partitioned import PartitionedHistory
-from stepper.history.recursive import RecursiveHistory
-from stepper.realization import Realization
-
-HISTORIES = {"partitioned": PartitionedHistory, "direct": DirectHistory, "recursive": RecursiveHistory}
 AUTO = "auto"
-HISTORY_CHOICES = (AUTO, *HISTORIES)
+# one module per history, stepper.history.<name>, holding its class; imported when first asked
+# for (HISTORIES, or the class by name): their compiled sums load numba, which the commands that
+# only name the histories (`fibs --help`, the scene checks of `fibs info`'s neighbours) never need
+_CLASSES = {"partitioned": "PartitionedHistory", "direct": "DirectHistory", "recursive": "RecursiveHistory"}
+HISTORY_CHOICES = (AUTO, *_CLASSES)
 
 
-def first_sample(kernel) -> np.ndarray:
+def __getattr__(name):
+    if name == "HISTORIES":
+        return {key: __getattr__(cls) for key, cls in _CLASSES.items()}
+    module = next((key for key, cls in _CLASSES.items() if cls == name), None)
+    if module is None:
+        raise AttributeError(f"module 'stepper.history' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"stepper.history.{module}"), name)
+
+
+def first_sample(kernel):
     """H_1 of an IRF or a realization (C B)."""
+    from stepper.realization import Realization
+
     return kernel.C @ kernel.B if isinstance(kernel, Realization) else kernel[:, :, 1]
 
 
 def samples_held(kernel) -> float:
     """How many samples a kernel can give: a stored IRF's length, a realization's all."""
-    return np.inf if isinstance(kernel, Realization) else kernel.shape[2]
+    from stepper.realization import Realization
+
+    return float("inf") if isinstance(kernel, Realization) else kernel.shape[2]
