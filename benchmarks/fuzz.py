@@ -49,7 +49,11 @@ def main(argv=None):
     fuzzing.small_body_file()
     timings, failed = {}, None
     for name in ("test_fuzzed_scenes", "test_fuzzed_flexible_scenes", "test_fuzzed_command_lines",
-                 "test_fuzzed_body_file_bytes", "test_fuzzed_body_file_structure"):
+                 "test_fuzzed_body_file_bytes", "test_fuzzed_body_file_structure",
+                 # issue 26's classes
+                 "test_fuzzed_pulses_against_the_time_step", "test_fuzzed_points_against_the_section",
+                 "test_fuzzed_dependent_initial_velocities", "test_fuzzed_gravity_and_its_effect",
+                 "test_fuzzed_body_attributes_against_the_data"):
         test = getattr(test_fuzz, name)
         started = time.perf_counter()
         real_stderr, sys.stderr = sys.stderr, io.StringIO()

@@ -282,6 +282,16 @@ class _Reader:
         if H.shape[2] < 2:
             self.fail(f"dataset {name}", f"has {H.shape[2]} samples; an IRF needs H_0 and at least H_1",
                       "regenerate the IRFs with `fibs irf`")
+        span = (H.shape[2] - 1) * dt
+        for key in ("duration", "record_length_s"):  # computed, measured-style
+            said = H.attrs.get(key)
+            if said is not None and not abs(span - said) <= 1e-9 * span:
+                self.fail(f"dataset {name}", f"has {H.shape[2]} samples, {span:g} s at its dt = {dt:g} s, but its "
+                          f"attribute {key} says {said:g} s", "regenerate the IRFs with `fibs irf`")
+        rate = H.attrs.get("rate_hz")
+        if rate is not None and not abs(rate * dt - 1.0) <= 1e-9:
+            self.fail(f"dataset {name}", f"has attribute dt = {dt:g} s, but its attribute rate_hz = {rate:g} Hz "
+                      f"gives {1 / rate:g} s", "regenerate the IRFs with `fibs irf --measured`")
         self._checksum(name, H)
         return IRF(H=H, dt=float(dt), method=str(method), attrs=dict(H.attrs))
 
@@ -628,8 +638,8 @@ def stored_irfs(body: Body) -> list:
 
 def check_irf_contents(body: Body, lags_per_block: int = 64) -> None:
     """Every stored IRF read through, a block of lags at a time (the files' chunks along time):
-    finite, not all zero, and as long as its ``duration`` attribute says. A run checks the
-    samples it reads; `fibs info` and the writer check them all."""
+    finite and not all zero. A run checks the samples it reads; `fibs info` and the writer
+    check them all."""
     for name, irf in stored_irfs(body):
         n_t = irf.H.shape[2]
         stored = StoredIRF(irf.H, n_t, body.path, f"dataset {name}")
@@ -638,11 +648,6 @@ def check_irf_contents(body: Body, lags_per_block: int = 64) -> None:
         if not largest > 0:
             raise BodyFileError(body.path, f"dataset {name}", f"is all zeros over its {n_t} samples; a structure "
                                 "responds to an impulse", "regenerate the IRFs with `fibs irf`")
-        duration = irf.attrs.get("duration")
-        if duration is not None and not abs((n_t - 1) * irf.dt - duration) <= 1e-9 * duration + 1e-12 * irf.dt:
-            raise BodyFileError(body.path, f"dataset {name}", f"has {n_t} samples, {(n_t - 1) * irf.dt:g} s at its dt "
-                                f"= {irf.dt:g} s, but its attribute duration says {duration:g} s",
-                                "regenerate the IRFs with `fibs irf`")
 
 
 def load_irf(body: Body, coordinates: str, n_samples: int | None = None, source: str = "computed",

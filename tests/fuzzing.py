@@ -38,7 +38,7 @@ BASE_SCENE = {
     "loads": [{"name": "motor", "kind": "torque", "body": "crank",
                "magnitude": {"kind": "sine", "amplitude": 0.1, "frequency": 5.0, "phase": 0.0}},
               {"name": "push", "body": "coupler", "point": [0.1, 0.0], "direction": [0.0, 1.0], "frame": "body",
-               "magnitude": {"kind": "triangle", "peak": 1.0, "rise": 0.002}},
+               "magnitude": {"kind": "triangle", "peak": 1.0, "rise": 0.005}},  # 10 steps: resolved
               {"name": "spring", "body": "slider", "magnitude": {"kind": "table", "times": [0.0, 0.01],
                                                                "values": [0.0, 1.0]}},
               {"name": "kick", "body": "slider", "direction": [1.0, 0.0], "magnitude": STEP}],
@@ -399,3 +399,228 @@ def check_structure(mutation) -> str:
 def _optional_dataset(name):
     """Datasets a body file may lack (docs/file-format.md)."""
     return name.endswith(("irf/H", "K_geometric")) or name.startswith("measured/")
+
+
+# --- issue 26's classes: inputs that ran without a word ----------------------------------
+# Each mutator makes an input of one class; its oracle decides from the input alone, by its
+# own means (the time function sampled at every step, the body's known section, the velocities
+# the run started from, the effects given, the attribute against the original file), whether
+# it must be refused, said (a SceneWarning naming the key) or may pass quietly.
+def _scene_outcome(raw, steps=0):
+    """(SceneError message or None, SceneWarning messages, the built problem or None)."""
+    import warnings
+
+    from stepper.scene import SceneError, build, parse_scene
+    from stepper.scene_schema import SceneWarning
+
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        try:
+            scene = parse_scene(copy.deepcopy(raw), "/fuzz/scene.toml")
+            problem, sensors = build(scene)
+        except SceneError as exc:
+            message = str(exc)
+            assert message.startswith("/fuzz/scene.toml: key '") and message.count("Fix: ") == 1, message
+            return message, [], None
+    said = [str(w.message) for w in record if issubclass(w.category, SceneWarning)]
+    for message in said:
+        assert message.startswith("/fuzz/scene.toml: key '") and message.count("Fix: ") == 1, message
+    return None, said, (scene, problem, sensors)
+
+
+def _named(messages, key):
+    return [m for m in messages if m.startswith(f"/fuzz/scene.toml: key '{key}'")]
+
+
+PULSE_KINDS = ["triangle", "half_sine", "table", "ramp"]
+
+
+@st.composite
+def pulse_mutations(draw):
+    """A load of BASE_SCENE (dt = 1e-3 s, 0.01 s) given a pulse or a ramp from a hundredth of a
+    step to twenty steps long, on or off the step grid, inside or beyond the run."""
+    raw = copy.deepcopy(BASE_SCENE)
+    i = draw(st.integers(0, len(raw["loads"]) - 1))
+    dt = raw["solver"]["dt"]
+    length = dt * draw(st.sampled_from([0.01, 0.3, 0.5, 0.99, 1.0, 1.5, 2.0, 4.0, 9.99, 10.0, 20.0]))
+    start = dt * draw(st.sampled_from([0.0, 0.1, 0.5, 0.999, 1.0, 3.7, 9.5, 10.0, 12.0]))
+    kind = draw(st.sampled_from(PULSE_KINDS))
+    f = {"triangle": {"kind": "triangle", "peak": 1.0, "rise": length / 2, "start": start},
+         "half_sine": {"kind": "half_sine", "peak": 1.0, "duration": length, "start": start},
+         "table": {"kind": "table", "times": [start, start + length / 2, start + length], "values": [0.0, 1.0, 0.0]},
+         "ramp": {"kind": "ramp", "value": 1.0, "start": start, "end": start + length}}[kind]
+    raw["loads"][i]["magnitude"] = f
+    return i, raw
+
+
+def check_pulse(case) -> str:
+    """A pulse no step sees must be refused; one of fewer than 10 steps, one outside the run
+    and a ramp shorter than a step must be said; the others pass quietly."""
+    from stepper.time_functions import TimeFunction
+
+    i, raw = case
+    key = f"loads[{i}].magnitude"
+    spec = dict(raw["loads"][i]["magnitude"])
+    kind = spec.pop("kind")
+    f = TimeFunction(kind, spec)
+    dt, n = raw["solver"]["dt"], int(round(raw["solver"]["duration"] / raw["solver"]["dt"]))
+    steps = np.arange(n + 1) * dt
+    a, b = (spec["times"][0], spec["times"][-1]) if kind == "table" else (spec["start"], spec.get("end", spec[
+        "start"] + 2 * spec.get("rise", 0.0) + spec.get("duration", 0.0)))
+    within = np.linspace(max(a, 0.0), min(b, n * dt), 1001)  # where it acts during the run, finely
+    lost = kind != "ramp" and np.any(f.value(within)) and not np.any(f.value(steps))
+    outside = kind != "ramp" and (b <= 0.0 or a >= n * dt)
+    coarse = (b - a < 10 * dt) if kind != "ramp" else (b - a < dt and a < n * dt)
+    error, said, _ = _scene_outcome(raw)
+    if lost:
+        assert error and f"key '{key}'" in error and "solver.dt <=" in error, (case, error)
+        return _count("pulses", "lost: refused")
+    assert error is None, (case, error)
+    if outside or coarse:
+        assert _named(said, key), (case, said)
+        return _count("pulses", "said")
+    assert not _named(said, key), (case, said)
+    return _count("pulses", "resolved: quiet")
+
+
+SECTION = 3e-3  # m: the small body file's radius (fibs.presets.PAPER_COUPLER), its length 0.3 m
+# keys of flexible_scene() that put a point on the flexible coupler
+COUPLER_POINTS = [("sensors", 0, "point"), ("loads", 1, "point"), ("joints", 2, "b")]
+
+
+@st.composite
+def point_mutations(draw):
+    """A point of flexible_scene() on its coupler moved along and across the beam: on the axis,
+    within, on and just off the section, far off it (the issue's [0.5, 5.0]), past the ends."""
+    raw = flexible_scene()
+    table, i, key = draw(st.sampled_from(COUPLER_POINTS))
+    x = draw(st.sampled_from([0.0, 0.1, 0.15, 0.3, 0.3000001, -1e-4, 0.31]))
+    y = SECTION * draw(st.sampled_from([0.0, 0.5, -1.0, 1.0, 1.01, -1.5, 10.0, 5.0 / SECTION]))
+    if key == "b":  # a joint's side: the slider hinge B on the coupler's end
+        raw[table][i]["a"] = {"body": "coupler", "point": [x, y]}
+        where = f"{table}[{i}].a.point"
+    else:
+        raw[table][i][key] = [x, y]
+        where = f"{table}[{i}].point"
+    return where, (x, y), raw
+
+
+def check_point(case) -> str:
+    where, (x, y), raw = case
+    off = not (0.0 <= x <= 0.3 and abs(y) <= SECTION)
+    error, said, _ = _scene_outcome(raw)
+    if off:
+        assert error and f"key '{where}'" in error, (case, error)
+        return _count("points", "off the body: refused")
+    assert error is None or f"key '{where}'" not in error, (case, error)
+    return _count("points", "on the body: " + ("refused otherwise" if error else "accepted"))
+
+
+VELOCITY_KEYS = [(1, "angular_velocity"), (1, "velocity"), (2, "velocity"), (0, "velocity")]
+
+
+@st.composite
+def velocity_mutations(draw):
+    """An initial velocity of BASE_SCENE's coupler, slider or crank given: dependent on the
+    crank's rate (the independent one) through the joints, or consistent with it by chance."""
+    raw = copy.deepcopy(BASE_SCENE)
+    i, key = draw(st.sampled_from(VELOCITY_KEYS))
+    values = st.sampled_from([0.0, 1.0, -2.5, 1e4, 1e-9, 3e6])
+    raw["bodies"][i][key] = draw(values) if key == "angular_velocity" else [draw(values), draw(values)]
+    return i, key, raw
+
+
+def check_velocity(case) -> str:
+    """A given velocity the run starts from another value must be said, naming it."""
+    i, key, raw = case
+    error, said, built = _scene_outcome(raw)
+    if error:
+        return _count("velocities", "refused")
+    scene, problem, sensors = built
+    from stepper.integrator import consistent_initial_state
+    from stepper.preflight import initial_coordinates
+
+    Q0 = initial_coordinates(problem)
+    dQ0 = np.concatenate([b.initial_state()[1] for b in problem.bodies])
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, dQ = consistent_initial_state(problem, 0.0, Q0, dQ0)  # what the run starts from (its own call)
+    rows = [problem.index(raw["bodies"][i]["name"], c) for c in ((2,) if key == "angular_velocity" else (0, 1))]
+    scale = np.maximum(1.0, np.maximum(np.abs(dQ0[rows]), np.abs(dQ[rows])))
+    replaced = np.any(np.abs(dQ[rows] - dQ0[rows]) > 1e-9 * scale)
+    named = _named(said, f"bodies[{i}].{key}")
+    assert bool(named) == bool(replaced), (case, said, dQ0[rows], dQ[rows])
+    return _count("velocities", "replaced: said" if replaced else "kept: quiet")
+
+
+@st.composite
+def gravity_mutations(draw):
+    """BASE_SCENE's gravity, ordinary to beyond any planet's, with effects that do or do not
+    simulate it (the default list, or an explicit one)."""
+    raw = copy.deepcopy(BASE_SCENE)
+    g = st.sampled_from([0.0, -9.81, 1.62, 1e3, 1e12, -1.01e12, 1e300, -1e300])
+    raw["gravity"] = [draw(g), draw(g)]
+    effects = draw(st.sampled_from([None, [], ["gravity"], ["floating_frame", "elasticity"]]))
+    if effects is not None:
+        raw["effects"] = effects
+    return raw
+
+
+def check_gravity(raw) -> str:
+    error, said, _ = _scene_outcome(raw)
+    g = raw["gravity"]
+    if max(abs(v) for v in g) > 1e12:
+        assert error and "key 'gravity'" in error, (raw, error)
+        return _count("gravity", "beyond physics: refused")
+    assert error is None or "key 'gravity'" not in error, (raw, error)
+    unsimulated = any(g) and raw.get("effects") is not None and "gravity" not in raw["effects"]
+    if error:
+        return _count("gravity", "refused otherwise")
+    assert bool(_named(said, "gravity")) == unsimulated, (raw, said)
+    return _count("gravity", "not simulated: said" if unsimulated else "simulated or none: quiet")
+
+
+# attribute -> plausible wrong values (of the right type and range: only the data contradict them)
+SEMANTIC_ATTRS = {("/", "version"): [1, 2], ("/", "model"): ["beam", "solid"], ("/", "length"): [0.3, 0.15, 0.6, 3.0],
+                  ("/", "mass"): [0.5, 1.0, 2.0], ("reduction/irf/H", "dt"): [1e-4, 5e-5, 2e-4],
+                  ("reduction/irf/H", "newmark_beta"): [0.25, 0.3, 0.2], ("irf/H", "newmark_gamma"): [0.5, 0.6],
+                  ("irf/H", "duration"): [0.003, 0.0031, 0.006], ("measured/irf/H", "dt"): [1e-4, 2e-4]}
+
+
+@st.composite
+def attribute_mutations(draw):
+    """An attribute of the small body file set to a value of the right type and range, which
+    its data may contradict; resealed (so, to the reader, the file of a writer that lied)."""
+    where, key = draw(st.sampled_from(sorted(SEMANTIC_ATTRS)))
+    value = draw(st.sampled_from(SEMANTIC_ATTRS[(where, key)]))
+    return where, key, value
+
+
+def check_attribute(mutation) -> str:
+    """A changed attribute must be refused by read_body or, for IRF samples, by `fibs info`'s
+    checks (check_body_file); one left at its value loads."""
+    import h5py
+
+    from stepper.body_file import BodyFileError, check_body_file
+    from stepper.h5io import seal
+
+    where, key, value = mutation
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "edited.h5"
+        shutil.copyfile(small_body_file(), path)
+        with h5py.File(path, "r+") as f:
+            old = f[where].attrs[key]
+            new = value * f.attrs["mass"] if key == "mass" else value  # masses: multiples of the true one
+            f[where].attrs[key] = new
+        seal(path)
+        changed = not (old == new if isinstance(new, str) else np.isclose(float(old), float(new), rtol=1e-12, atol=0))
+        try:
+            check_body_file(path)
+        except BodyFileError as exc:
+            assert changed, f"an unchanged attribute was refused: {mutation}: {exc}"
+            assert str(exc).startswith(f"{path}: ") and str(exc).count("Fix:") == 1, str(exc)
+            return _count("body attributes", "contradicted: refused")
+        assert not changed, f"an attribute the data contradict was accepted: {mutation} ({old!r} -> {new!r})"
+        return _count("body attributes", "unchanged: loaded")

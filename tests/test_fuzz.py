@@ -57,3 +57,34 @@ def test_fuzzed_body_file_bytes(edits):
 @given(fuzzing.structure_mutations())
 def test_fuzzed_body_file_structure(mutation):
     fuzzing.check_structure(mutation)
+
+
+# issue 26's classes: each input refused, said or quiet as its own oracle decides
+@fuzz_settings(150)
+@given(fuzzing.pulse_mutations())
+def test_fuzzed_pulses_against_the_time_step(case):
+    fuzzing.check_pulse(case)
+
+
+@fuzz_settings(100)
+@given(fuzzing.point_mutations())
+def test_fuzzed_points_against_the_section(case):
+    fuzzing.check_point(case)
+
+
+@fuzz_settings(100)
+@given(fuzzing.velocity_mutations())
+def test_fuzzed_dependent_initial_velocities(case):
+    fuzzing.check_velocity(case)
+
+
+@fuzz_settings(100)
+@given(fuzzing.gravity_mutations())
+def test_fuzzed_gravity_and_its_effect(raw):
+    fuzzing.check_gravity(raw)
+
+
+@fuzz_settings(100)
+@given(fuzzing.attribute_mutations())
+def test_fuzzed_body_attributes_against_the_data(mutation):
+    fuzzing.check_attribute(mutation)
