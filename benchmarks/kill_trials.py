@@ -24,33 +24,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import ROOT, log, machine, write_json  # noqa: E402
 
-SCENE = (ROOT / "tests" / "test_cli_checks.py").read_text().split('RIGID = """', 1)[1].split('"""', 1)[0]
-
-
-def fibs():
-    script = Path(sys.executable).with_name("fibs")
-    return [str(script)] if script.exists() else [sys.executable, "-m", "fibs.cli"]
-
-
-def target_state(path: Path, kind: str) -> str:
-    """'absent', 'complete', 'incomplete' or 'CORRUPT: ...'."""
-    import h5py
-
-    from stepper.body_file import read_body
-
-    if not path.exists():
-        return "absent"
-    try:
-        if kind == "irf":
-            read_body(path).close()
-            return "complete"
-        with h5py.File(path) as f:
-            rows, steps = f["time"].shape[0], int(f.attrs["steps"])
-            if rows != steps + 1:
-                return f"CORRUPT: {rows} rows for {steps} steps"
-            return "complete" if f.attrs["complete"] else "incomplete"
-    except Exception as exc:  # noqa: BLE001 - any failure to read is what this counts
-        return f"CORRUPT: {type(exc).__name__}: {exc}"
+sys.path.insert(0, str(ROOT / "tests"))
+from signal_trials import fibs, target_state  # noqa: E402
+from test_cli_checks import RIGID as SCENE  # noqa: E402
 
 
 def trial(kind, signum, folder: Path, delay: float, env) -> dict:

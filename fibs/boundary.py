@@ -5,14 +5,16 @@ Exit codes: 0 done, 2 bad input (the message names the file, key or dataset and 
 1 an internal error (the log file has the traceback), 130 SIGINT, 143 SIGTERM.
 
 Signals, from the first line fibs runs (``install``, before the heavy imports) to its exit:
-while a module is being imported (numpy, numba, DOLFINx: the first seconds of a command, and
-DOLFINx again when a body is generated) an exception raised into the import would surface as an
-ImportError from an extension's initialisation, or leave the import half done; there the
-signal removes the temporary files of the writes in progress (stepper.h5io) and exits at once
-with its line. Everywhere else SIGINT raises KeyboardInterrupt and SIGTERM ``Terminated``, so
-every ``finally`` runs (the atomic writers remove their temporary files). During a time-stepping
-run (stepper.simulate) both instead end the run after the steps in progress, with the result
-file written and marked incomplete. Nothing here imports numpy: `fibs --help` stays light.
+within the command (``guarded``, argument parsing included) SIGINT raises KeyboardInterrupt
+and SIGTERM ``Terminated``, so every ``finally`` runs (the atomic writers remove their
+temporary files); during a time-stepping run (stepper.simulate) both instead end the run after
+the steps in progress, with the result file written and marked incomplete. While a module is
+being imported (numpy, numba, DOLFINx: the first seconds of a command, and DOLFINx again when a
+body is generated), an exception raised into the import would come back as an ImportError of
+an extension's initialisation, or leave the import half done; there, and outside the command,
+the signal removes the temporary files of the writes in progress (stepper.h5io) and exits at
+once with its line. Once the exit code is known both are ignored (``done``). Nothing here
+imports numpy: `fibs --help` stays light.
 """
 import os
 import signal
@@ -52,23 +54,29 @@ def exit_now(signum) -> None:
     os._exit(128 + signum)
 
 
+_RAISING = False  # within ``guarded``'s command, where an exception reaches its handlers
+
+
 def _handler(signum, frame):
-    if _importing(frame):
+    if _importing(frame) or not _RAISING:  # outside the command (its start, its end): nothing to unwind
         exit_now(signum)
     if signum == signal.SIGTERM:
         raise Terminated()
     raise KeyboardInterrupt()
 
 
-def _at_once(signum, frame):
-    exit_now(signum)
+def install() -> dict:
+    """SIGINT and SIGTERM as the module docstring says; returns the handlers they replace."""
+    return {signum: signal.signal(signum, _handler) for signum in LINES}
 
 
-def install(at_once=False) -> dict:
-    """SIGINT and SIGTERM as the module docstring says; ``at_once``: exit wherever they arrive
-    (once the command is done, so that no exception meets the interpreter's shutdown). Returns
-    the handlers they replace (``restore``)."""
-    return {signum: signal.signal(signum, _at_once if at_once else _handler) for signum in LINES}
+def done() -> None:
+    """The command is done, its files written and closed: a signal now changes nothing, so it is
+    ignored. (The interpreter's shutdown sets the handlers of Python functions back to the
+    default, which would end a finished command by the signal, exit -2 or -15; an ignored
+    signal it leaves ignored.)"""
+    for signum in LINES:
+        signal.signal(signum, signal.SIG_IGN)
 
 
 def restore(previous: dict) -> None:
@@ -129,7 +137,9 @@ def _signal_behind(exc) -> int | None:
 
 def guarded(func, args, argv) -> int:
     """Run ``func(args)``; map every way out to an exit code and at most one stderr line."""
+    global _RAISING
     try:
+        _RAISING = True
         with terminate_as_exception(), warnings.catch_warnings():
             warnings.simplefilter("default")
             for category in (DeprecationWarning, PendingDeprecationWarning):  # the libraries' notes to their users'
@@ -141,7 +151,10 @@ def guarded(func, args, argv) -> int:
             func(args)
         return 0
     except BaseException as exc:  # noqa: BLE001 - every way out gets its code and one line
+        _RAISING = False
         return _exit_code(exc, argv)
+    finally:
+        _RAISING = False
 
 
 def _exit_code(exc, argv) -> int:

@@ -524,8 +524,8 @@ def parser():
 
 
 def main(argv=None):
-    """``fibs ARGS``; ``argv`` None: this process is fibs (the signals exit it at once once the
-    command is done), else a caller's (its signal handlers are restored on return)."""
+    """``fibs ARGS``; ``argv`` None: this process is fibs (once the command is done, signals are
+    ignored until it has exited), else a caller's (its signal handlers are restored on return)."""
     own = argv is None
     previous = boundary.install()  # the first thing fibs does: before any heavy import
     argv = sys.argv[1:] if own else list(argv)
@@ -534,7 +534,7 @@ def main(argv=None):
     except SystemExit as exc:  # argparse has printed the usage and the bad argument, or the help
         return exc.code
     finally:
-        boundary.install(at_once=True) if own else boundary.restore(previous)
+        boundary.done() if own else boundary.restore(previous)
 
 
 def _dispatch(argv):

@@ -13,27 +13,15 @@ import sys
 import time
 from pathlib import Path
 
+from test_cli_checks import RIGID
+
 ROOT = Path(__file__).resolve().parent.parent
 STORED = ROOT / "data" / "bodies" / "coupler-8el-k5.h5"
 LINES = {signal.SIGINT: "fibs: interrupted (Ctrl-C); temporary files removed",
          signal.SIGTERM: "fibs: terminated (SIGTERM); temporary files removed"}
 # a rigid body turning for 3 s at dt = 1e-4 s: 30,000 steps, about a second of stepping after
 # the imports and the checks (and the compilation on a machine's first run)
-SCENE = """
-[solver]
-dt = 1e-4
-duration = 3.0
-[[bodies]]
-name = "block"
-kind = "rigid"
-mass = 1.0
-inertia = 0.1
-angular_velocity = 1.0
-[[sensors]]
-name = "s"
-body = "block"
-point = [1.0, 0.0]
-"""
+SCENE = RIGID.format(duration=3.0)
 COMMANDS = {  # name -> argv after `fibs`, in a folder of its own
     "run": lambda folder: ["run", str(folder / "scene.toml"), "--out", str(folder / "r.h5")],
     "irf": lambda folder: ["irf", "paper-coupler", "--elements", "20", "--duration", "0.8", "--out",
@@ -91,7 +79,7 @@ def trial(command: str, signum: int, delay: float, folder: Path) -> dict:
         problems.append(f"temporary files left: {left}")
     if (folder / "logs").exists() and any((folder / "logs").iterdir()):
         problems.append("a log file was written")
-    state = target_state(command, folder)
+    state = "none" if command == "info" else target_state(folder / TARGETS[command], command)
     out["target"] = state
     if state.startswith("CORRUPT"):
         problems.append(state)
@@ -102,11 +90,12 @@ def trial(command: str, signum: int, delay: float, folder: Path) -> dict:
     return out
 
 
-def target_state(command: str, folder: Path) -> str:
-    """'none' (info writes nothing), 'absent', 'complete', 'incomplete' or 'CORRUPT: ...'."""
-    if command == "info":
-        return "none"
-    path = folder / ("r.h5" if command == "run" else "body.h5")
+TARGETS = {"run": "r.h5", "irf": "body.h5"}
+
+
+def target_state(path: Path, kind: str) -> str:
+    """What a `fibs run` (kind "run") or `fibs irf` ("irf") left at its target ``path``:
+    'absent', 'complete', 'incomplete' or 'CORRUPT: ...'."""
     if not path.exists():
         return "absent"
     import h5py
@@ -114,7 +103,7 @@ def target_state(command: str, folder: Path) -> str:
     from stepper.body_file import read_body
 
     try:
-        if command == "irf":
+        if kind == "irf":
             read_body(path).close()
             return "complete"
         with h5py.File(path, "r") as f:

@@ -187,3 +187,25 @@ def test_ctrl_c_during_a_run_is_one_line(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml", "r.h5"]
     with h5py.File(tmp_path / "r.h5") as f:
         assert not f.attrs["complete"] and f["time"].shape == (int(f.attrs["steps"]) + 1,)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_once_the_command_is_done_changes_nothing(signum):
+    """The matrix's `fibs run` signalled as it exited died of the signal (exit -2, -15): the
+    interpreter's shutdown sets Python handlers back to the default. Once the exit code is known,
+    fibs ignores both (here an atexit function holds the shutdown open)."""
+    script = textwrap.dedent(f"""
+        import atexit, sys, time
+        atexit.register(lambda: (print("exiting", flush=True), time.sleep(2)))
+        sys.argv = ["fibs", "info", {str(signal_trials.STORED)!r}]
+        from fibs.cli import main
+        sys.exit(main())
+    """)
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             env=ENV, preexec_fn=signal_trials._default_signals)
+    deadline = time.time() + 60
+    while child.stdout.readline() != "exiting\n" and time.time() < deadline:
+        pass
+    child.send_signal(signum)
+    assert child.wait(timeout=60) == 0
+    assert "Traceback" not in child.stderr.read()
