@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stepper.h5io import atomic_h5
+from stepper.h5io import atomic_h5, replacing
 
 RESULT_FORMAT, RESULT_VERSION = "floating-ibs result", 1
 
@@ -176,7 +176,7 @@ def write_csv(path, rec: Recorder) -> None:
     for name, values in rec.reactions.items():
         for i, column in enumerate(np.asarray(values).T):
             cols[f"{name}.reaction_{i}_N"] = column
-    with open(path, "w", newline="") as fh:
+    with replacing(path) as tmp, open(tmp, "w", newline="") as fh:  # atomically, as the result file
         w = csv.writer(fh)
         w.writerow(cols)
         w.writerows(zip(*cols.values()))

@@ -64,8 +64,8 @@ def sampled_by_steps(path, where, f, solver, what):
             continue
         need = f"give solver.dt <= {(b - a) / RESOLVED_STEPS:.3g} s ({RESOLVED_STEPS} steps over the pulse)"
         first, last = math.ceil(max(a, 0.0) / dt - 1e-9), math.floor(min(b, end) / dt + 1e-9)
-        steps = np.arange(first, last + 1) * dt
-        if steps.size <= 2 and not np.any(f.value(steps)):
+        # at most two steps at its ends may see it at zero; from three on, one lies inside
+        if last - first < 2 and not np.any(f.value(np.arange(first, last + 1) * dt)):
             raise SceneError(path, where, f"{what} is a pulse over {a:g} to {b:g} s, {(b - a) / dt:.3g} of a time step "
                              f"(dt = {dt:g} s): it falls between the steps, where the run applies loads and motions, "
                              "so the run would never apply it", f"{need}, or a longer pulse")

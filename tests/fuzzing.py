@@ -442,8 +442,10 @@ def pulse_mutations(draw):
     raw = copy.deepcopy(BASE_SCENE)
     i = draw(st.integers(0, len(raw["loads"]) - 1))
     dt = raw["solver"]["dt"]
-    length = dt * draw(st.sampled_from([0.01, 0.3, 0.5, 0.99, 1.0, 1.5, 2.0, 4.0, 9.99, 10.0, 20.0]))
-    start = dt * draw(st.sampled_from([0.0, 0.1, 0.5, 0.999, 1.0, 3.7, 9.5, 10.0, 12.0]))
+    length = dt * draw(st.one_of(st.sampled_from([0.01, 0.3, 0.5, 0.99, 1.0, 1.5, 2.0, 4.0, 9.99, 10.0, 20.0]),
+                                 st.floats(1e-3, 30.0)))
+    start = dt * draw(st.one_of(st.sampled_from([0.0, 0.1, 0.5, 0.999, 1.0, 3.7, 9.5, 10.0, 12.0]),
+                                st.floats(-5.0, 15.0)))
     kind = draw(st.sampled_from(PULSE_KINDS))
     f = {"triangle": {"kind": "triangle", "peak": 1.0, "rise": length / 2, "start": start},
          "half_sine": {"kind": "half_sine", "peak": 1.0, "duration": length, "start": start},
@@ -467,9 +469,9 @@ def check_pulse(case) -> str:
     steps = np.arange(n + 1) * dt
     a, b = (spec["times"][0], spec["times"][-1]) if kind == "table" else (spec["start"], spec.get("end", spec[
         "start"] + 2 * spec.get("rise", 0.0) + spec.get("duration", 0.0)))
-    within = np.linspace(max(a, 0.0), min(b, n * dt), 1001)  # where it acts during the run, finely
-    lost = kind != "ramp" and np.any(f.value(within)) and not np.any(f.value(steps))
     outside = kind != "ramp" and (b <= 0.0 or a >= n * dt)
+    within = np.linspace(max(a, 0.0), min(b, n * dt), 1001)  # where it acts during the run, finely
+    lost = kind != "ramp" and not outside and np.any(f.value(within)) and not np.any(f.value(steps))
     coarse = (b - a < 10 * dt) if kind != "ramp" else (b - a < dt and a < n * dt)
     error, said, _ = _scene_outcome(raw)
     if lost:
@@ -494,8 +496,9 @@ def point_mutations(draw):
     within, on and just off the section, far off it (the issue's [0.5, 5.0]), past the ends."""
     raw = flexible_scene()
     table, i, key = draw(st.sampled_from(COUPLER_POINTS))
-    x = draw(st.sampled_from([0.0, 0.1, 0.15, 0.3, 0.3000001, -1e-4, 0.31]))
-    y = SECTION * draw(st.sampled_from([0.0, 0.5, -1.0, 1.0, 1.01, -1.5, 10.0, 5.0 / SECTION]))
+    x = draw(st.one_of(st.sampled_from([0.0, 0.1, 0.15, 0.3, 0.3000001, -1e-4, 0.31]), st.floats(-0.05, 0.35)))
+    y = SECTION * draw(st.one_of(st.sampled_from([0.0, 0.5, -1.0, 1.0, 1.01, -1.5, 10.0, 5.0 / SECTION]),
+                                 st.floats(-3.0, 3.0)))
     if key == "b":  # a joint's side: the slider hinge B on the coupler's end
         raw[table][i]["a"] = {"body": "coupler", "point": [x, y]}
         where = f"{table}[{i}].a.point"
@@ -507,7 +510,7 @@ def point_mutations(draw):
 
 def check_point(case) -> str:
     where, (x, y), raw = case
-    off = not (0.0 <= x <= 0.3 and abs(y) <= SECTION)
+    off = not (-3e-13 <= x <= 0.3 * (1 + 1e-12) and abs(y) <= SECTION * (1 + 1e-12))  # round-off allowed
     error, said, _ = _scene_outcome(raw)
     if off:
         assert error and f"key '{where}'" in error, (case, error)
@@ -525,7 +528,7 @@ def velocity_mutations(draw):
     crank's rate (the independent one) through the joints, or consistent with it by chance."""
     raw = copy.deepcopy(BASE_SCENE)
     i, key = draw(st.sampled_from(VELOCITY_KEYS))
-    values = st.sampled_from([0.0, 1.0, -2.5, 1e4, 1e-9, 3e6])
+    values = st.one_of(st.sampled_from([0.0, 1.0, -1.0, -2.5, 1e4, 1e-9, 3e6]), st.floats(-100.0, 100.0))
     raw["bodies"][i][key] = draw(values) if key == "angular_velocity" else [draw(values), draw(values)]
     return i, key, raw
 
@@ -560,7 +563,8 @@ def gravity_mutations(draw):
     """BASE_SCENE's gravity, ordinary to beyond any planet's, with effects that do or do not
     simulate it (the default list, or an explicit one)."""
     raw = copy.deepcopy(BASE_SCENE)
-    g = st.sampled_from([0.0, -9.81, 1.62, 1e3, 1e12, -1.01e12, 1e300, -1e300])
+    g = st.one_of(st.sampled_from([0.0, -9.81, 1.62, 1e3, 1e12, -1.01e12, 1e300, -1e300]),
+                  st.floats(-1e13, 1e13), st.floats(-100.0, 100.0))
     raw["gravity"] = [draw(g), draw(g)]
     effects = draw(st.sampled_from([None, [], ["gravity"], ["floating_frame", "elasticity"]]))
     if effects is not None:
@@ -583,8 +587,9 @@ def check_gravity(raw) -> str:
 
 
 # attribute -> plausible wrong values (of the right type and range: only the data contradict them)
+# (the first value of each is the file's own)
 SEMANTIC_ATTRS = {("/", "version"): [1, 2], ("/", "model"): ["beam", "solid"], ("/", "length"): [0.3, 0.15, 0.6, 3.0],
-                  ("/", "mass"): [0.5, 1.0, 2.0], ("reduction/irf/H", "dt"): [1e-4, 5e-5, 2e-4],
+                  ("/", "mass"): [1.0, 0.5, 2.0], ("reduction/irf/H", "dt"): [1e-4, 5e-5, 2e-4],
                   ("reduction/irf/H", "newmark_beta"): [0.25, 0.3, 0.2], ("irf/H", "newmark_gamma"): [0.5, 0.6],
                   ("irf/H", "duration"): [0.003, 0.0031, 0.006], ("measured/irf/H", "dt"): [1e-4, 2e-4]}
 
@@ -595,6 +600,9 @@ def attribute_mutations(draw):
     its data may contradict; resealed (so, to the reader, the file of a writer that lied)."""
     where, key = draw(st.sampled_from(sorted(SEMANTIC_ATTRS)))
     value = draw(st.sampled_from(SEMANTIC_ATTRS[(where, key)]))
+    if isinstance(value, float) and draw(st.booleans()):  # or a number near the true one, beyond round-off
+        factor = draw(st.floats(0.5, 2.0).filter(lambda f: abs(f - 1.0) > 1e-3))
+        value = SEMANTIC_ATTRS[(where, key)][0] * factor
     return where, key, value
 
 

@@ -296,3 +296,18 @@ def test_a_scene_blames_its_generation_inputs_and_caches_nothing(tmp_path, monke
                                          r"\(dataset matrices/M_ff: contains NaN"):
         load_scene(scene, scene_generator)
     assert [p.name for p in (tmp_path / "cache").iterdir()] == []
+
+
+def test_a_non_finite_realization_is_named_not_numpy_s_words(copy):
+    """numpy's "Array must not contain infs or NaNs" came through from the realization's
+    eigenvalues: the reader names the dataset instead."""
+    from irf_gen.identify import identify_body_file
+    from stepper.body_file import identified_realization
+
+    identify_body_file(copy, 4)
+    edit(copy, lambda f: replace(f, "measured/realization/A", np.full_like(f["measured/realization/A"][()], np.nan)))
+    body = read_body(copy)
+    with pytest.raises(BodyFileError, match="measured/realization/A: is not a finite real matrix.*Fix:") as info:
+        identified_realization(body, "reduction")
+    body.close()
+    assert "infs or NaNs" not in str(info.value)

@@ -195,7 +195,10 @@ def test_gravity_switch():
     t = falling.recorder.arrays()["time"]
     y = falling.recorder.point("c")["position"][:, 1]
     assert np.allclose(y, -0.5 * 9.81 * t**2, rtol=0, atol=1e-10)  # Newmark is exact for constant g
-    resting = run_raw({**raw, "effects": []})
+    from stepper.scene_schema import SceneWarning
+
+    with pytest.warns(SceneWarning, match="key 'gravity'.*leave out 'gravity'"):  # given, not simulated: said
+        resting = run_raw({**raw, "effects": []})
     assert np.all(resting.recorder.point("c")["position"] == 0.0)
 
 
@@ -437,3 +440,58 @@ def test_large_rotation_of_the_linear_model_is_warned():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         run_raw(beam_scene("ffr", ALL, duration=0.8, dt=4e-4))
+
+
+# --- issue 26 -------------------------------------------------------------------------------
+def refused_scene(raw, key, *words):
+    with pytest.raises(SceneError) as info:
+        build(parse_scene(copy.deepcopy(raw), "/scenes/bad.toml", generator))
+    message = str(info.value)
+    assert message.startswith(f"/scenes/bad.toml: key '{key}': ") and message.count("Fix: ") == 1, message
+    for w in words:
+        assert w in message, (w, message)
+    return message
+
+
+def test_the_issue_s_points_off_a_beam_s_axis():
+    """A sensor at [9, 9] on a 10 m beam of radius 0.045 m, a load at [0.5, 5.0] on the 5 mm
+    paper beam: only x was checked; the section's radius now bounds y."""
+    wide = {**ROD, "length": 10.0, "radius": 0.045, "elements": 4}
+    raw = beam_scene(generate=wide, duration=0.01, extra={"sensors": [{"name": "s", "body": "beam", "point": [9.0, 9.0]}]})
+    raw["loads"] = []
+    refused_scene(raw, "sensors[0].point", "radius 0.045 m", "|y| <= 0.045 m")
+    raw = tomllib.loads((SCENES / "paper-beam.toml").read_text())
+    raw["solver"].update(method="ffr", duration=0.01)
+    raw["loads"][0]["point"] = [0.5, 5.0]
+    refused_scene(raw, "loads[0].point", "[0.5, 5]", "radius 0.005 m")
+    raw["loads"][0]["point"] = [0.5, 0.005]  # on the section's edge: a material point
+    run_raw(raw)
+
+
+def test_points_in_and_off_a_solid(tmp_path):
+    """A solid's points lie in or on it, to its mesh's resolution (element size here = the
+    3 mm radius): its axis and surface are in, a point a few radii off is out."""
+    from irf_gen.body_builder import build_body, write_body_file
+    from irf_gen.solid_model import solid_beam_model
+
+    model = solid_beam_model(0.3, 3e-3, 200e9, 7870.0, 0.3, 3e-3, degree=1, order=1)
+    path = write_body_file(tmp_path / "solid.h5", build_body(model, "pinned-roller", None))
+    raw = {"solver": {"method": "ffr", "dt": 1e-4, "duration": 0.001},  # read, not run (a sparse full set)
+           "bodies": [{"name": "rod", "kind": "flexible", "body_file": str(path)}]}
+    for point, ok in (([0.15, 0.0], True), ([0.15, 3e-3], True), ([0.0, 0.0], True), ([0.15, 0.01], False),
+                      ([9.0, 9.0], False), ([0.5, 0.0], False)):
+        raw["sensors"] = [{"name": "s", "body": "rod", "point": point}]
+        if ok:
+            parse_scene(copy.deepcopy(raw), "ok.toml", open_bodies=True)
+        else:
+            refused_scene(raw, "sensors[0].point", "from the nearest node of the solid", "in or on the solid")
+
+
+def test_a_one_body_scene_of_a_million_metres_is_told_what_it_has():
+    """Not "masses and inertias 6.56e+18 times apart" across bodies it does not have: the one
+    body's mass matrix, from its elastic coordinates to its frame angle's inertia."""
+    raw = beam_scene(generate={**ROD, "length": 1e6, "elements": 4}, duration=0.01)
+    raw["loads"], raw["sensors"] = [], []
+    message = refused_scene(raw, "bodies[0]", "mass matrix whose diagonal spans", "'beam' elastic coordinate",
+                            "'beam' angle", "give body 'beam' a machine's proportions")
+    assert "masses and inertias" not in message
