@@ -13,7 +13,7 @@ being imported (numpy, numba, DOLFINx: the first seconds of a command, and DOLFI
 body is generated), an exception raised into the import would come back as an ImportError of
 an extension's initialisation, or leave the import half done; there, and outside the command,
 the signal removes the temporary files of the writes in progress (stepper.h5io) and exits at
-once with its line. Once the exit code is known both are ignored (``done``). Nothing here
+once with its line. Once the exit code is known both are ignored (``finish``). Nothing here
 imports numpy: `fibs --help` stays light.
 """
 import os
@@ -70,13 +70,23 @@ def install() -> dict:
     return {signum: signal.signal(signum, _handler) for signum in LINES}
 
 
-def done() -> None:
-    """The command is done, its files written and closed: a signal now changes nothing, so it is
-    ignored. (The interpreter's shutdown sets the handlers of Python functions back to the
-    default, which would end a finished command by the signal, exit -2 or -15; an ignored
-    signal it leaves ignored.)"""
+def finish(code) -> int:
+    """The end of a process that is fibs, once ``code`` is known and the files are written and
+    closed. A signal now changes nothing, so it is ignored: the interpreter's shutdown sets the
+    handlers of Python functions back to the default, which would end a finished command by the
+    signal (exit -2, -15), and leaves an ignored one ignored. A command a signal ended exits
+    without the interpreter's shutdown: what the signal interrupted (numba loading a kernel, say)
+    may not survive it (2 of 900 trials segfaulted there, after their line)."""
     for signum in LINES:
         signal.signal(signum, signal.SIG_IGN)
+    if code in tuple(128 + signum for signum in LINES):
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
+    return code
 
 
 def restore(previous: dict) -> None:

@@ -530,11 +530,13 @@ def main(argv=None):
     previous = boundary.install()  # the first thing fibs does: before any heavy import
     argv = sys.argv[1:] if own else list(argv)
     try:
-        return boundary.guarded(_dispatch, argv, argv)
+        code = boundary.guarded(_dispatch, argv, argv)
     except SystemExit as exc:  # argparse has printed the usage and the bad argument, or the help
-        return exc.code
-    finally:
-        boundary.done() if own else boundary.restore(previous)
+        code = exc.code
+    if own:
+        return boundary.finish(code)
+    boundary.restore(previous)
+    return code
 
 
 def _dispatch(argv):

@@ -162,7 +162,7 @@ def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
 
     scene = Scene(path, top["name"] or path.stem, frozenset(effects), tuple(top["gravity"]), solver, bodies, joints,
                   loads, sensors, output, tuple(independent), memory=records,
-                  given=[set(raw) & set(STATE) for raw in raw_bodies])
+                  given=[set(given) & set(STATE) for given in raw_bodies])
     for i, b in enumerate(bodies):
         if b["kind"] == "flexible" and open_bodies:
             scene.body_files[b["name"]] = _open_body_file(scene, i, b, generate_body)
