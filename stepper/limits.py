@@ -19,7 +19,8 @@ def outside(value, low=None, high=None, open_low=False, open_high=False):
 # Physical ranges of the generator's inputs (SI). Outside them the data are no material or rod
 # a machine is made of, and the FE matrices under- or overflow (rho = 1e-308 gave a body file
 # of NaNs; radius = 1e-150 a division by zero in the forms).
-MATERIAL_RANGES = {"E": (1e3, 1e13, "Pa", "soft gels (1e3) to beyond diamond (1.2e12)"),
+MATERIAL_RANGES = {"E": (1e3, 1e18, "Pa", "soft gels (1e3) to diamond (1.2e12), and up to 1e18 for a near-rigid "
+                              "body (a rigid-limit check multiplies a metal's E by 1e4 to 1e6)"),
                    "rho": (0.1, 1e5, "kg/m^3", "the lightest aerogels (0.16) to beyond osmium (22,590)")}
 # below 10 nm a rod is a few dozen atoms across (no continuum); beyond 1e6 m float64 resolves
 # its section to worse than 1e-10 m (stepper.scene_schema's geometry limit)

@@ -206,17 +206,18 @@ def commands(path, tmp_path):
 
 
 @pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
-@pytest.mark.parametrize("where,key,value,words", [
-    ("/", "version", 2, ("root attribute 'version'", "is 2", "dense full set, which version 1 describes")),
-    ("/", "model", "solid", ("root attribute 'model'", "all lie on the x axis")),
-    ("/", "length", 3.0, ("root attribute 'length'", "is 3 m", "x = 0 to 0.3 m")),
-    ("/", "mass", 2 * 0.0667557022961295, ("root attribute 'mass'", "0.0667557 kg")),
-    ("reduction/irf/H", "newmark_beta", 0.3, ("reduction/irf/H", "newmark_beta 0.3", "beta = 0.25")),
-    ("reduction/irf/H", "dt", 2e-4, ("reduction/irf/H", "dt = 0.0002 s", "differs from dt/2")),
+@pytest.mark.parametrize("where,changes,words", [
+    ("/", {"version": 2}, ("root attribute 'version'", "is 2", "dense full set, which version 1 describes")),
+    ("/", {"model": "solid"}, ("root attribute 'model'", "all lie on the x axis")),
+    ("/", {"length": 3.0}, ("root attribute 'length'", "is 3 m", "x = 0 to 0.3 m")),
+    ("/", {"mass": 2 * 0.0667557022961295}, ("root attribute 'mass'", "0.0667557 kg")),
+    ("reduction/irf/H", {"newmark_beta": 0.3}, ("reduction/irf/H", "newmark_beta 0.3", "beta = 0.25")),
+    ("reduction/irf/H", {"dt": 2e-4}, ("reduction/irf/H", "dt = 0.0002 s", "duration says 0.1 s")),
+    ("reduction/irf/H", {"dt": 2e-4, "duration": 0.2}, ("reduction/irf/H", "dt = 0.0002 s", "differs from dt/2")),
 ])
-def test_legacy_attributes_are_checked_against_the_data(legacy, tmp_path, capsys, where, key, value, words):
+def test_legacy_attributes_are_checked_against_the_data(legacy, tmp_path, capsys, where, changes, words):
     with h5py.File(legacy, "r+") as f:
-        f[where].attrs[key] = value
+        f[where].attrs.update(changes)
     for argv in commands(legacy, tmp_path):
         one_line_refusal(capsys, argv, str(legacy), *words)
         assert not (tmp_path / "r.h5").exists()
