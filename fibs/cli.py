@@ -1,27 +1,19 @@
 """``fibs``: generate body files, inspect them, run and compare the paper's examples.
 
-Offline subcommands (``irf``) import DOLFINx lazily; ``run``, ``info`` and ``compare`` need
-only numpy, scipy and h5py once the body files exist.
+Each command imports what it uses, in its function: parsing the arguments (and ``--help``)
+needs only the standard library and the names of the choices; ``info`` numpy, scipy and h5py;
+``run`` and ``compare`` also numba; ``irf`` (and a scene's generated bodies) DOLFINx.
 """
 import argparse
-import dataclasses
-import json
 import math
 import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from fibs.body_sources import example_body, scene_generator
-from fibs.boundary import guarded
-from fibs.preset_checks import check_compare, check_irf_options, check_preset
-from fibs.presets import MODELS
-from irf_gen.sections import SHAPES
-from stepper.body_file import REFERENCE_CONDITIONS, read_body, realization_group
+from fibs import boundary
+from stepper.dof_components import COMPONENTS
 from stepper.history import AUTO, HISTORY_CHOICES
-from stepper.limits import BASES, outside
-from stepper.load_cases import canonical_cases
+from stepper.limits import BASES, REFERENCE_CONDITIONS, SECTIONS, outside
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
@@ -102,20 +94,17 @@ def _only_for(args, options, what):
             raise ValueError(f"argument --{option.replace('_', '-')}: applies to {what} only. Fix: leave it out")
 
 
-def irf_model(args, stages):
-    """(FE model, reference conditions, body name) of a preset or of the user's mesh."""
-    from fibs.presets import BODIES, build_fe_model
+def check_irf_arguments(args):
+    """`fibs irf`'s options, checked before anything heavy is imported or built (on every rank)."""
+    from fibs.preset_checks import check_irf_options
+    from fibs.presets import BODIES
 
     if args.body in BODIES:
         _only_for(args, MESH_ONLY, "a mesh body (fibs irf MESH.msh)")
         _only_for(args, ("group",), "a geometry file (fibs irf PART.step)")
-        spec = BODIES[args.body]
-        if args.section or args.width or args.height:  # the spatial beam's section (fibs.presets.build_fe_model)
-            spec = dataclasses.replace(spec, section=args.section or "circular", width=args.width, height=args.height)
-        check_irf_options(args, spec)
-        model = build_fe_model(spec, args.model or "beam", args.elements, args.element_size, stages=stages)
-        return model, args.reference_conditions or spec.reference_conditions, args.body
-    from irf_gen.user_mesh import MeshBody, geometry_mesh, mesh_model, parse_material
+        check_irf_options(args, _preset_spec(args))
+        return
+    from irf_gen.user_mesh import parse_material
 
     _only_for(args, PRESET_ONLY, "the presets (paper-beam, paper-coupler)")
     if not _is_geometry(args.body):
@@ -125,6 +114,34 @@ def irf_model(args, stages):
     if args.material is None:
         raise ValueError("argument --material: is missing; a mesh needs its material. Fix: give e.g. "
                          "--material E=70e9,rho=2700,nu=0.33 (Pa, kg/m^3)")
+    parse_material(args.material)
+
+
+def _preset_spec(args):
+    """The preset body of ``fibs irf PRESET``, with the spatial beam's section if given."""
+    import dataclasses
+
+    from fibs.presets import BODIES
+
+    spec = BODIES[args.body]
+    if args.section or args.width or args.height:  # the spatial beam's section (fibs.presets.build_fe_model)
+        spec = dataclasses.replace(spec, section=args.section or "circular", width=args.width, height=args.height)
+    return spec
+
+
+def irf_model(args, stages):
+    """(FE model, reference conditions, body name) of a preset or of the user's mesh (its
+    options checked: check_irf_arguments)."""
+    import dataclasses
+
+    from fibs.presets import BODIES, build_fe_model
+
+    if args.body in BODIES:
+        spec = _preset_spec(args)
+        model = build_fe_model(spec, args.model or "beam", args.elements, args.element_size, stages=stages)
+        return model, args.reference_conditions or spec.reference_conditions, args.body
+    from irf_gen.user_mesh import MeshBody, geometry_mesh, mesh_model, parse_material
+
     spec = MeshBody(Path(args.body), parse_material(args.material), args.reference_conditions or "pinned-roller",
                     args.frame, args.roller, tuple(args.interfaces or ()), args.degree or 2)
     name = args.name or Path(args.body).stem
@@ -138,6 +155,12 @@ def irf_model(args, stages):
 def cmd_irf(args):
     """Under mpirun every rank assembles its part; rank 0 then builds and writes the body file
     while the others serve its collective tasks (the modes); they print internal errors only."""
+    try:
+        check_irf_arguments(args)  # before MPI starts (0.4 s)
+    except ValueError:
+        if _launched_rank() != 0:  # bad input: every rank finds it, rank 0 says it
+            sys.stderr = open(os.devnull, "w")
+        raise
     from irf_gen.distributed import post, world
 
     comm = world()
@@ -155,6 +178,14 @@ def cmd_irf(args):
     finally:
         if comm.rank == 0:
             post(comm, None)  # done: release the other ranks
+
+
+def _launched_rank() -> int:
+    """This process's rank as mpirun's environment gives it (Open MPI, MPICH), without MPI."""
+    for key in ("OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"):
+        if os.environ.get(key, "").isdigit():
+            return int(os.environ[key])
+    return 0
 
 
 def _irf(args, comm):
@@ -187,8 +218,15 @@ def _irf(args, comm):
 
 
 def info_text(path) -> str:
+    """What a body file holds, once every check of it passed, IRF samples included."""
+    import json
+
+    from stepper.body_file import check_irf_contents, read_body, realization_group
+    from stepper.load_case_layout import canonical_cases
+
     body = read_body(path)
     try:
+        check_irf_contents(body)
         a = body.attrs
         full = body.coordinates("full")
         lines = [f"{path}: {a['format']} v{a['version']} ({a['units']}), kinematics {', '.join(body.kinematics)}",
@@ -243,6 +281,8 @@ def info_text(path) -> str:
 
 def _spatial_lines(body) -> list:
     """The spatial data of each coordinate set (version 3): its datasets and the rigid inertia."""
+    import numpy as np
+
     from stepper.dof_components import describe_components
     from stepper.spatial_data import SPATIAL_KEYS
 
@@ -263,7 +303,7 @@ def _optional(attrs, key) -> str:
     if key not in attrs:
         return "(not recorded)"
     value = attrs[key]
-    return f"{value:g}" if isinstance(value, (float, np.floating)) else str(value)
+    return f"{value:g}" if isinstance(value, float) or type(value).__name__.startswith("float") else str(value)
 
 
 def cmd_info(args):
@@ -271,6 +311,7 @@ def cmd_info(args):
 
 
 def run_scene(args):
+    from fibs.body_sources import scene_generator
     from stepper.scene import build, load_scene
     from stepper.simulate import simulate
 
@@ -292,8 +333,7 @@ def run_scene(args):
 
 def cmd_run(args):
     from fibs.examples import EXAMPLES
-    from stepper.newmark import Newmark
-    from stepper.simulate import simulate
+    from fibs.preset_checks import check_preset
 
     if args.static_correction and (args.basis or "lagrange") != "modal" and not args.example.endswith(".toml"):
         raise ValueError("argument --static-correction: applies to --basis modal only. Fix: add --basis modal or "
@@ -323,6 +363,10 @@ def cmd_run(args):
     basis = {"basis": args.basis or "lagrange", "static_correction": args.static_correction}
     check_preset(args.example, spec, args.method, args.dt, duration, args.nodes, args.beta, args.gamma,
                  args.body_file, **basis, history=args.history)
+    from fibs.body_sources import example_body  # h5py, numba: once the options are checked
+    from stepper.newmark import Newmark
+    from stepper.simulate import simulate
+
     body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file, args.history, **basis)
     options = {"force_scale": 1.0 if args.force_scale is None else args.force_scale} if args.example == "paper-beam" else {}
     ex = spec.build(body, args.method, args.dt, duration, history=args.history, **options)
@@ -335,6 +379,8 @@ def cmd_run(args):
 
 
 def cmd_identify(args):
+    import numpy as np
+
     from irf_gen.identify import identify_body_file
 
     ident, fit = identify_body_file(args.file, args.order, args.block_rows, args.plot, args.irf)
@@ -353,6 +399,7 @@ def cmd_identify(args):
 
 def cmd_compare(args):
     from fibs.compare import compare
+    from fibs.preset_checks import check_compare
 
     check_compare(args.example, args.dt, args.duration, args.nodes, args.sweep)
     compare(args.example, args.json, args.plots, args.dt, args.duration, args.nodes, args.sweep)
@@ -382,6 +429,9 @@ def demo_measured(scene_path, folder):
     import json
     import tomllib
 
+    import numpy as np
+
+    from fibs.body_sources import scene_generator
     from stepper.metrics import r_squared
     from stepper.scene import build, parse_scene
     from stepper.simulate import simulate
@@ -430,9 +480,9 @@ def parser():
     irf.add_argument("--method", choices=["newmark", "modal"], default="newmark")
     irf.add_argument("--damping", type=_checked(low=0.0, high=1.0, open_high=True), default=0.0, help="modal damping ratio of every mode")
     irf.add_argument("--elements", type=COUNT, help="beam elements (default 41; presets)")
-    irf.add_argument("--model", choices=MODELS, help="presets: the planar beam (default), the solid model or the "
+    irf.add_argument("--model", choices=tuple(COMPONENTS), help="presets: the planar beam (default), the solid model or the "
                      "spatial beam beam3d (6 dofs per node; spatial kinematics only)")
-    irf.add_argument("--section", choices=SHAPES, help="beam3d: the section, circular (the preset's radius, default) or "
+    irf.add_argument("--section", choices=SECTIONS, help="beam3d: the section, circular (the preset's radius, default) or "
                      "rectangular (--width, --height)")
     irf.add_argument("--width", type=POSITIVE, help="beam3d, rectangular section: width along y, m")
     irf.add_argument("--height", type=POSITIVE, help="beam3d, rectangular section: height along z, m")
@@ -531,13 +581,45 @@ def parser():
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """``fibs ARGS``; ``argv`` None: this process is fibs (once the command is done, signals are
+    ignored until it has exited), else a caller's (its signal handlers are restored on return)."""
+    own = argv is None
+    previous = boundary.install()  # the first thing fibs does: before any heavy import
+    argv = sys.argv[1:] if own else list(argv)
     try:
-        args = parser().parse_args(argv)
-    except SystemExit as exc:  # argparse has printed usage and the bad argument
-        return exc.code
-    return guarded(args.func, args, argv)
+        code = boundary.guarded(_dispatch, argv, argv)
+    except SystemExit as exc:  # argparse has printed the usage and the bad argument, or the help
+        code = exc.code
+    if own:
+        return boundary.finish(code)
+    boundary.restore(previous)
+    return code
 
+
+def _dispatch(argv):
+    args = parser().parse_args(argv)
+    folders = _written_folders(args)
+    if folders:
+        from stepper.h5io import remove_stale_partials
+
+        for folder in folders:
+            remove_stale_partials(folder)
+    args.func(args)
+
+
+def _written_folders(args) -> list:
+    """The folders a command may write to: its outputs', and the body-file cache where it may
+    generate bodies. There it removes the temporary files of writers that died (SIGKILL)."""
+    folders = [Path(getattr(args, key)).parent for key in ("out", "csv", "json") if getattr(args, key, None)]
+    folders += [Path(getattr(args, key)) for key in ("plots", "out") if getattr(args, key, None)
+                and (key == "plots" or args.command in ("pareto", "demo"))]  # folders themselves
+    if args.command == "identify":
+        folders.append(Path(args.file).parent)
+    if args.command in ("run", "compare", "pareto", "demo"):
+        from fibs.presets import cache_dir
+
+        folders.append(cache_dir())
+    return [f for f in dict.fromkeys(folders) if f.is_dir()]
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -18,11 +18,11 @@ from irf_gen.reduction import reduction
 from irf_gen.spatial_inertia import spatial_inertia
 from irf_gen.sparse_set import SPARSE_MODES, sparse_coordinate_set
 from irf_gen.stages import Stages
-from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, SPARSE_SET_VERSION
+from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, SPARSE_SET_VERSION, BodyFileError, check_body_file
 from stepper.dof_components import COMPONENTS, describe_components
 from stepper.spatial_data import KINEMATICS, PLANAR, SPATIAL, SPATIAL_GROUP, SPATIAL_VERSION, kinematics_text
 from stepper.damping import damping_matrix, describe
-from stepper.load_cases import KINDS as LOAD_CASE_KINDS
+from stepper.load_case_layout import KINDS as LOAD_CASE_KINDS
 from stepper.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
 
 
@@ -222,13 +222,24 @@ def _write_set(f, prefix: str, data: dict, kinematics: tuple):
         write_array(g.create_group("irf"), "H", data["H"], chunk_time=64, **data["H_attrs"])
 
 
+def _generated(tmp, path):
+    """The checks of a body just written under the temporary name ``tmp``: a failure is the inputs'."""
+    try:
+        check_body_file(tmp)
+    except BodyFileError as exc:
+        raise BodyFileError(path, exc.where, f"{exc.problem}, in the body as generated (so not written)",
+                            "give inputs of physical size: the material (E, rho, nu; SI units), the geometry "
+                            "and the time step") from None
+
+
 def write_body_file(path, body: dict, command: str = "") -> Path:
-    """Write atomically: an interrupted run leaves no file under ``path``."""
+    """Write atomically: an interrupted run leaves no file under ``path``, and neither does a body
+    that fails the reader's checks (``check_body_file``: NaN from extreme inputs, say)."""
     model: FEModel = body["model"]
     kinematics = body.get("kinematics", (PLANAR,))
     # the lowest version that describes the file: older readers keep reading planar dense bodies
     version = SPATIAL_VERSION if SPATIAL in kinematics else SPARSE_SET_VERSION if "M_ff" not in body["full"] else 1
-    with atomic_h5(path, libver=CHECKSUMMED_LIBVER, sealed=True) as f:
+    with atomic_h5(path, libver=CHECKSUMMED_LIBVER, sealed=True, validate=lambda tmp: _generated(tmp, path)) as f:
         f.attrs.update({
             "format": FORMAT, "version": version, "units": "SI", "name": body["name"], "checksums": CHECKSUMS,
             "model": model.kind, "mass": body["full"]["mass"], "length": model.length,

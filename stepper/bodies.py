@@ -14,7 +14,8 @@ import numpy as np
 from stepper import floating_frame as ff
 from stepper.body_file import Body, BodyFileError, CoordinateSet, Inertia
 from stepper.compiled import kernel
-from stepper.load_cases import case_count, coefficients_into
+from stepper.load_case_layout import case_count
+from stepper.load_cases import coefficients_into
 from stepper.loads import PointForce
 from stepper.material_points import material_point
 from stepper.tables import FRAME_BODY, LINEAR_FE, POINT_MASS

@@ -35,29 +35,11 @@ docs/accuracy.md has the measurements.)
 
 In space the same kinds gain components (3 translations, 3 angular accelerations, the 6
 products omega_i omega_j in Voigt order xx, yy, zz, yz, xz, xy, 3 force components per point):
-the component codes below are already the spatial ones, the plane uses the subset.
+the component codes (stepper.load_case_layout) are already the spatial ones, the plane uses the subset.
 """
 import numpy as np
 
 from stepper.compiled import kernel
-
-KINDS = ("translation", "angular_acceleration", "angular_velocity_squared", "point_force")
-TRANSLATION, ANGULAR_ACCELERATION, ANGULAR_VELOCITY_SQUARED, POINT_FORCE = range(4)
-# the components a planar body has, per kind: axes 0 = x, 1 = y, 2 = z; products in Voigt order (2 = zz)
-PLANAR_COMPONENTS = ((0, 1), (2,), (2,), (0, 1))
-INERTIAL_CASES = 4  # translation x, y, angular acceleration, angular velocity squared: then 2 per point
-
-
-def canonical_cases(points: int) -> list:
-    """(kind, component, point) of every case of a planar body with ``points`` attachment points,
-    in the order of the coefficient vector c: the inertial cases, then x and y of each point
-    (point -1: none)."""
-    cases = [(kind, component, -1) for kind in range(POINT_FORCE) for component in PLANAR_COMPONENTS[kind]]
-    return cases + [(POINT_FORCE, component, p) for p in range(points) for component in PLANAR_COMPONENTS[POINT_FORCE]]
-
-
-def case_count(points: int) -> int:
-    return INERTIAL_CASES + 2 * points
 
 
 @kernel

@@ -73,7 +73,7 @@ def test_the_solid_s_load_cases_give_the_beam_s_pre_stress(couplers):
     an axial force at end b agree over the transverse coordinates to the solid's transverse stresses
     and mesh (1 %). (The solid's initial-stress form also stiffens u by N u'^2, which the beam leaves
     out: N / EA of the axial stiffness, 1e-7 here.)"""
-    from stepper.load_cases import canonical_cases
+    from stepper.load_case_layout import canonical_cases
 
     L = PAPER_COUPLER.length
     for loads in ({0: L / 2, 3: 1.0}, {"end b, x": 1.0}):

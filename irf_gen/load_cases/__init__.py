@@ -16,8 +16,8 @@ import scipy.sparse as sp
 from irf_gen.fe_model import FEModel
 from irf_gen.load_cases import angular_acceleration, angular_velocity_squared, point_force, translation
 from stepper.body_file import POINT_TOLERANCE
-from stepper.load_cases import KINDS as KIND_NAMES
-from stepper.load_cases import canonical_cases
+from stepper.load_case_layout import KINDS as KIND_NAMES
+from stepper.load_case_layout import canonical_cases
 
 KINDS = {"translation": translation, "angular_acceleration": angular_acceleration,
          "angular_velocity_squared": angular_velocity_squared, "point_force": point_force}

@@ -4,7 +4,7 @@ the stepper applies the force through (stepper.material_points.nodal_interpolati
 import numpy as np
 
 from irf_gen.fe_model import FEModel
-from stepper.load_cases import PLANAR_COMPONENTS, POINT_FORCE
+from stepper.load_case_layout import PLANAR_COMPONENTS, POINT_FORCE
 from stepper.material_points import nodal_interpolation
 
 

@@ -4,7 +4,7 @@ field. Gravity is the field of a frame acceleration -g (stepper.load_cases)."""
 import numpy as np
 
 from irf_gen.fe_model import FEModel
-from stepper.load_cases import PLANAR_COMPONENTS, TRANSLATION
+from stepper.load_case_layout import PLANAR_COMPONENTS, TRANSLATION
 
 
 def loads(model: FEModel, points: np.ndarray) -> list:
