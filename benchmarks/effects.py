@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _common import log, machine, write_json  # noqa: E402
 from fibs.body_sources import scene_generator  # noqa: E402  (fibs sets single-threaded BLAS, as the command line)
-from stepper.scene import build, parse_scene  # noqa: E402
+from stepper.scene.parse import build, parse_scene  # noqa: E402
 from stepper.simulate import simulate  # noqa: E402
 
 SETS = {

@@ -26,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import log, machine, write_json  # noqa: E402
 
-from stepper.history import DirectHistory, PartitionedHistory  # noqa: E402
+from stepper.solve.history import DirectHistory, PartitionedHistory  # noqa: E402
 
 SIZES = (7, 33, 123)  # kernel n x n: 7 and 33 reduced-size, 123 the paper beam's full set
 STEPS = (1000, 2000, 4000, 8000)  # 8000 = the paper's 0.8 s at dt = 1e-4 s

@@ -6,7 +6,7 @@ Two body files, the two the cache of fibs.presets.cached_body holds for the demo
   full     full-set IRFs (the ``ibs`` method), 123 x 123 x 8001 doubles;
   reduced  k = 5 reduction with IRFs for the reduced set only (``ibs-reduced``).
 Each is generated with irf_gen.body_builder.build_body, written with write_body_file and
-read back with stepper.body_file.read_body + load_irf. Reads come from the page cache
+read back with stepper.io.body_file.read_body + load_irf. Reads come from the page cache
 (the file was just written), so they measure HDF5 and copying, not the disk.
 
 The peak memory (ru_maxrss) of loading the full IRF and building the PartitionedHistory an
@@ -77,7 +77,7 @@ def reset_peak_rss() -> None:
 
 def body_file_record(path: Path, coordinates: str) -> dict:
     """Open, read the IRF of ``coordinates`` into memory, and report sizes and times."""
-    from stepper.body_file import load_irf, read_body
+    from stepper.io.body_file import load_irf, read_body
 
     t0 = time.perf_counter()
     body = read_body(path)
@@ -96,7 +96,7 @@ def body_file_record(path: Path, coordinates: str) -> dict:
 
 def make_body_file(path: Path, model, spec, settings, reduce_k, irf_sets) -> dict:
     from irf_gen.body_builder import build_body, write_body_file
-    from stepper.progress import Progress
+    from stepper.runtime.progress import Progress
 
     t0 = time.perf_counter()
     body = build_body(model, spec.reference_conditions, settings, reduce_k=reduce_k, name="paper-beam",
@@ -112,13 +112,13 @@ def memory_probe(path: str, n_steps: int) -> dict:
     """Child-process part: peak RSS of load_irf + PartitionedHistory, as an ibs run sets up."""
     import numpy as np
 
-    from stepper.body_file import load_irf, read_body
-    from stepper.history import PartitionedHistory
+    from stepper.io.body_file import load_irf, read_body
+    from stepper.solve.history import PartitionedHistory
 
     baseline, ru_baseline = peak_rss_bytes(), ru_maxrss_bytes()  # interpreter, numpy, scipy, h5py
     body = read_body(path)
     t0 = time.perf_counter()
-    H, _ = load_irf(body, "full", n_steps + 1)  # as stepper.methods.flexible_body
+    H, _ = load_irf(body, "full", n_steps + 1)  # as stepper.solve.methods.flexible_body
     t1 = time.perf_counter()
     after_load, ru_load = peak_rss_bytes(), ru_maxrss_bytes()
     hist = PartitionedHistory(H, n_steps + 1)  # as ConvolutionCoordinates.start

@@ -4,7 +4,7 @@
     benchmarks/realization_orders.py --out DIR
 
 The paper beam (123 held dofs, 0.8 s, dt = 1e-4 s): the exact Newmark realization in the
-lowest m modes of the held structure (order 2m, stepper.realization.newmark_realization with
+lowest m modes of the held structure (order 2m, stepper.solve.realization.newmark_realization with
 ``modes``), coupled by the recursive history; tip Y velocity and acceleration against `ffr`
 on all 123 dofs. Writes DIR/realization_orders.json.
 """
@@ -25,10 +25,10 @@ def main(argv=None):
     args = p.parse_args(argv)
     from fibs.body_sources import example_body
     from fibs.examples import paper_beam
-    from stepper.integrator import ConvolutionCoordinates
-    from stepper.metrics import r_squared
-    from stepper.newmark import Newmark
-    from stepper.realization import newmark_realization
+    from stepper.solve.integrator import ConvolutionCoordinates
+    from fibs.metrics import r_squared
+    from stepper.solve.newmark import Newmark
+    from stepper.solve.realization import newmark_realization
     from stepper.simulate import simulate
 
     dt, T = 1e-4, 0.8

@@ -54,7 +54,7 @@ def child(example, method, k, duration, fraction=1.0):
     options = {"stiffening": True} if stiffening else {}
     from fibs.body_sources import example_body
     from fibs.examples import EXAMPLES as SPECS
-    from stepper.newmark import Newmark
+    from stepper.solve.newmark import Newmark
     from stepper.simulate import simulate
 
     spec = SPECS[example]

@@ -20,8 +20,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import log, machine, write_json  # noqa: E402
 from fibs.reference import SIGNALS, csv_path, on_common_times, read_histories  # noqa: E402
-from stepper.load_cases import LoadRatios  # noqa: E402
-from stepper.metrics import r_squared  # noqa: E402
+from stepper.model.load_cases import LoadRatios  # noqa: E402
+from fibs.metrics import r_squared  # noqa: E402
 
 BEAM_CASES = {"41 el, ffr, dt 1e-4": dict(method="ffr", dt=1e-4, elements=41),
               "164 el, 12 modes, dt 2.5e-5": dict(method="ffr-reduced", dt=2.5e-5, elements=164, size=12,
@@ -31,7 +31,7 @@ BEAM_CASES = {"41 el, ffr, dt 1e-4": dict(method="ffr", dt=1e-4, elements=41),
 def run(example, case, stiffening, duration):
     from fibs.body_sources import example_body
     from fibs.examples import EXAMPLES
-    from stepper.newmark import Newmark
+    from stepper.solve.newmark import Newmark
     from stepper.simulate import simulate
 
     options = dict(case)

@@ -2,8 +2,8 @@
 asks for (generated on first use, then cached). Shared by ``fibs run`` and ``fibs compare``."""
 import sys
 
-from stepper.body_file import read_body
-from stepper.history import AUTO
+from stepper.io.body_file import read_body
+from stepper.solve.history import AUTO
 
 
 def _log(message):
@@ -15,7 +15,7 @@ def example_body(body_name, method, k, dt, duration, body_file=None, history=AUT
     ``overrides`` replacing its BeamSpec fields); the recursive history needs no full IRFs, and
     ffr-reduced no IRFs at all."""
     from fibs.presets import cached_body
-    from stepper.methods import coordinate_set_of, history_for
+    from stepper.solve.methods import coordinate_set_of, history_for
 
     if body_file:
         return read_body(body_file)

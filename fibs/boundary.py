@@ -12,7 +12,7 @@ the steps in progress, with the result file written and marked incomplete. While
 being imported (numpy, numba, DOLFINx: the first seconds of a command, and DOLFINx again when a
 body is generated), an exception raised into the import would come back as an ImportError of
 an extension's initialisation, or leave the import half done; there, and outside the command,
-the signal removes the temporary files of the writes in progress (stepper.h5io) and exits at
+the signal removes the temporary files of the writes in progress (stepper.io.h5io) and exits at
 once with its line. Once the exit code is known both are ignored (``finish``). Nothing here
 imports numpy: `fibs --help` stays light.
 """
@@ -43,7 +43,7 @@ def _importing(frame) -> bool:
 
 def exit_now(signum) -> None:
     """Remove this process's temporary files, say why in one line and exit 128 + signum."""
-    h5io = sys.modules.get("stepper.h5io")  # loaded by every writer; never imported from a handler
+    h5io = sys.modules.get("stepper.io.h5io")  # loaded by every writer; never imported from a handler
     if h5io is not None:
         h5io.remove_own_partials()
     try:
@@ -154,7 +154,7 @@ def guarded(func, args, argv) -> int:
             warnings.simplefilter("default")
             for category in (DeprecationWarning, PendingDeprecationWarning):  # the libraries' notes to their users'
                 warnings.filterwarnings("ignore", category=category)          # developers (llvmlite's, numba's)
-            compiled = sys.modules.get("stepper.compiled")
+            compiled = sys.modules.get("stepper.runtime.compiled")
             if compiled:  # numba's hints, hidden where it loads, would show again under "default"
                 compiled.quiet_compile_hints()
             warnings.showwarning = _one_line_warning  # restored on leaving catch_warnings
@@ -180,12 +180,12 @@ def _exit_code(exc, argv) -> int:
         return exc.exit_code
     if not isinstance(exc, Exception):
         raise exc
-    from stepper.body_file import BodyFileError  # h5py: only once something failed
+    from stepper.io.body_file import BodyFileError  # h5py: only once something failed
 
     linalg = _loaded("numpy.linalg", "LinAlgError")
     if linalg and isinstance(exc, linalg):  # a ValueError in spirit, but never a user's message
         return _internal(argv, exc)
-    newton = _loaded("stepper.integrator", "NewtonFailure")
+    newton = _loaded("stepper.solve.integrator", "NewtonFailure")
     if isinstance(exc, (BodyFileError, ValueError, FileNotFoundError) + ((newton,) if newton else ())):
         print(f"fibs: error: {exc}", file=sys.stderr)
         return 2

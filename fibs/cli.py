@@ -11,9 +11,9 @@ import sys
 from pathlib import Path
 
 from fibs import boundary
-from stepper.dof_components import COMPONENTS
-from stepper.history import AUTO, HISTORY_CHOICES
-from stepper.limits import BASES, REFERENCE_CONDITIONS, SECTIONS, outside
+from stepper.io.dof_components import COMPONENTS
+from stepper.solve.history import AUTO, HISTORY_CHOICES
+from stepper.runtime.limits import BASES, REFERENCE_CONDITIONS, SECTIONS, outside
 
 EXAMPLE_NAMES = ("paper-beam", "paper-slider-crank")
 DEMO_SWEEP = [3, 5, 8, 12, 16]  # k: reaches R^2(acceleration) >= 0.99 on the paper beam
@@ -193,7 +193,7 @@ def _irf(args, comm):
     from irf_gen.distributed import serve
     from irf_gen.sparse_set import SPARSE_MODES
     from irf_gen.stages import Stages
-    from stepper.progress import Progress
+    from stepper.runtime.progress import Progress
 
     stages = Stages(stream=None if comm.rank == 0 else False)
     model, reference_conditions, name = irf_model(args, stages)
@@ -221,8 +221,8 @@ def info_text(path) -> str:
     """What a body file holds, once every check of it passed, IRF samples included."""
     import json
 
-    from stepper.body_file import check_irf_contents, read_body, realization_group
-    from stepper.load_case_layout import canonical_cases
+    from stepper.io.body_file import check_irf_contents, read_body, realization_group
+    from stepper.io.load_case_layout import canonical_cases
 
     body = read_body(path)
     try:
@@ -283,8 +283,8 @@ def _spatial_lines(body) -> list:
     """The spatial data of each coordinate set (version 3): its datasets and the rigid inertia."""
     import numpy as np
 
-    from stepper.dof_components import describe_components
-    from stepper.spatial_data import SPATIAL_KEYS
+    from stepper.io.dof_components import describe_components
+    from stepper.io.spatial_data import SPATIAL_KEYS
 
     if "spatial" not in body.kinematics:
         return []
@@ -312,7 +312,7 @@ def cmd_info(args):
 
 def run_scene(args):
     from fibs.body_sources import scene_generator
-    from stepper.scene import build, load_scene
+    from stepper.scene.parse import build, load_scene
     from stepper.simulate import simulate
 
     scene = load_scene(args.example, scene_generator,
@@ -324,7 +324,7 @@ def run_scene(args):
     out = simulate(problem, scene.newmark, scene.solver["duration"], sensors, scene.solver["method"], args.out, csv,
                    configurations, newton=scene.newton, label=f"{scene.name} {scene.solver['method']}")
     if scene.output["xdmf"]:
-        from stepper.xdmf import write_xdmf
+        from stepper.io.xdmf import write_xdmf
 
         for path in write_xdmf(args.out, problem, out.recorder):
             print(f"wrote {path}")
@@ -364,7 +364,7 @@ def cmd_run(args):
     check_preset(args.example, spec, args.method, args.dt, duration, args.nodes, args.beta, args.gamma,
                  args.body_file, **basis, history=args.history)
     from fibs.body_sources import example_body  # h5py, numba: once the options are checked
-    from stepper.newmark import Newmark
+    from stepper.solve.newmark import Newmark
     from stepper.simulate import simulate
 
     body = example_body(spec.body, args.method, args.nodes, args.dt, duration, args.body_file, args.history, **basis)
@@ -432,8 +432,8 @@ def demo_measured(scene_path, folder):
     import numpy as np
 
     from fibs.body_sources import scene_generator
-    from stepper.metrics import r_squared
-    from stepper.scene import build, parse_scene
+    from fibs.metrics import r_squared
+    from stepper.scene.parse import build, parse_scene
     from stepper.simulate import simulate
 
     raw = tomllib.loads(Path(scene_path).read_text())
@@ -600,7 +600,7 @@ def _dispatch(argv):
     args = parser().parse_args(argv)
     folders = _written_folders(args)
     if folders:
-        from stepper.h5io import remove_stale_partials
+        from stepper.io.h5io import remove_stale_partials
 
         for folder in folders:
             remove_stale_partials(folder)

@@ -15,8 +15,8 @@ import numpy as np
 from fibs.body_sources import example_body, scene_generator
 from fibs.examples import EXAMPLES
 from fibs.signals import accuracy, chosen, histories, point_signals, rate_signal
-from stepper.history import AUTO
-from stepper.newmark import Newmark
+from stepper.solve.history import AUTO
+from stepper.solve.newmark import Newmark
 from stepper.simulate import simulate
 
 CONFIG_TIMES = tuple(np.round(np.arange(0.0, 0.81, 0.1), 10))
@@ -49,7 +49,7 @@ def _run(name, method, k, dt, duration, log, history=AUTO):
     t0 = time.perf_counter()
     label = f"{method}{'' if k is None else f' k={k}'}{'' if history == AUTO else f' ({history})'}"
     if name.endswith(".toml"):
-        from stepper.scene import build, load_scene
+        from stepper.scene.parse import build, load_scene
 
         scene = load_scene(name, scene_generator, solver_overrides(method, dt, duration, k, history))
         problem, sensors = build(scene)
@@ -70,7 +70,7 @@ def _run(name, method, k, dt, duration, log, history=AUTO):
 def scene_setup(path):
     """Signals, methods and defaults of a scene file: its first sensor's Y velocity and
     acceleration and the angular velocity of its first body."""
-    from stepper.scene import load_scene
+    from stepper.scene.parse import load_scene
 
     scene = load_scene(path, open_bodies=False)  # only the keys are needed here
     sensor, body = scene.sensors[0]["name"] if scene.sensors else None, scene.bodies[0]["name"]

@@ -3,20 +3,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stepper.history import AUTO
-from stepper.loads import PointForce, paper_pulse
-from stepper.methods import flexible_body
-from stepper.results import PointSensor
+from stepper.solve.history import AUTO
+from stepper.model.loads import PointForce, paper_pulse
+from stepper.solve.methods import flexible_body
+from stepper.io.results import PointSensor
 
 
 def _effects(stiffening: bool) -> set:
-    """A flexible body's effects (stepper.bodies): Eq. 12's, and geometric stiffening if asked."""
+    """A flexible body's effects (stepper.model.bodies): Eq. 12's, and geometric stiffening if asked."""
     return {"floating_frame", "centrifugal", "coriolis"} | ({"geometric_stiffening"} if stiffening else set())
 
 
 @dataclass
 class Example:
-    problem: object  # stepper.integrator.Problem (which loads numba: imported by the builders)
+    problem: object  # stepper.solve.integrator.Problem (which loads numba: imported by the builders)
     sensors: list
     duration: float  # s
     dt: float  # s
@@ -26,7 +26,7 @@ def paper_beam(body, method: str, dt: float = 1e-4, duration: float = 0.8, force
                history=AUTO, stiffening: bool = False) -> Example:
     """Paper 4.1: the free-free beam along X, hit at its tip (x = L) in Y by Eq. 29's pulse; with
     ``stiffening`` also geometric stiffening (not in the paper's Eq. 12)."""
-    from stepper.integrator import Problem
+    from stepper.solve.integrator import Problem
 
     n_steps = int(round(duration / dt))
     beam, coords = flexible_body(method, "beam", body, n_steps, history=history, dt=dt, effects=_effects(stiffening))
@@ -40,9 +40,9 @@ def paper_slider_crank(coupler_body, method: str, dt: float = 1e-4, duration: fl
     """Paper 4.2: rigid crank OA (0.15 m), flexible coupler AB (0.3 m), slider B on the X axis
     with the crank's mass; revolute joints at O, A, B; crank along X at 25 rad/s; no gravity;
     with ``stiffening`` the coupler's geometric stiffening (not in the paper's Eq. 12)."""
-    from stepper.bodies import PointMass, rigid_body
-    from stepper.integrator import DirectCoordinates, Problem
-    from stepper.joints import BodyPoint, PointOnLine, Revolute
+    from stepper.model.bodies import PointMass, rigid_body
+    from stepper.solve.integrator import DirectCoordinates, Problem
+    from stepper.model.joints import BodyPoint, PointOnLine, Revolute
 
     r_oa, l_ab, radius, rho = 0.15, 0.3, 3e-3, 7870.0
     if coupler_body is not None and abs(coupler_body.length - l_ab) > 1e-12:

@@ -18,8 +18,8 @@ import numpy as np
 
 from fibs.reference import REFERENCE_SIGNALS, STORED_DT, csv_path, read_histories, run_example
 from fibs.signals import BAND_HZ, accuracy
-from stepper.h5io import replacing
-from stepper.integrator import NewtonFailure
+from stepper.io.h5io import replacing
+from stepper.solve.integrator import NewtonFailure
 
 # paper Table 1 (R² against its own FE model, dt = 1e-4 s; no wall times given)
 PAPER_TABLE_1 = {"paper-beam": {"floating IBS (paper)": {"v": 1.00000, "a": 0.99842},
@@ -33,7 +33,7 @@ FIGURE_SIGNALS = {"paper-beam": ("v", "a", "a_band"), "paper-slider-crank": ("v_
 
 @dataclass(frozen=True)
 class Point:
-    method: str  # stepper.methods.METHODS
+    method: str  # stepper.solve.methods.METHODS
     dt: float  # s
     elements: int = 41
     reference_conditions: str = "pinned-roller"

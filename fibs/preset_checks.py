@@ -2,11 +2,11 @@
 generated or read: methods the example supports, a duration of at least one step, Newmark
 parameters, stations the model can hold, and the memory the run will need."""
 from fibs.presets import BODIES
-from stepper.history import AUTO
-from stepper.methods import coordinate_set_of, history_for
-from stepper.limits import (BEAM_DOFS_PER_NODE, STATIC_MODES_MAX, parameter_problem, reduced_coordinates,
+from stepper.solve.history import AUTO
+from stepper.solve.methods import coordinate_set_of, history_for
+from stepper.runtime.limits import (BEAM_DOFS_PER_NODE, STATIC_MODES_MAX, parameter_problem, reduced_coordinates,
                             size_problem, static_modes_max)
-from stepper.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
+from stepper.runtime.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
 
 PRESET_ENTITIES = 4  # bodies, sensors and joints of the presets, at most (the slider-crank)
 
@@ -80,7 +80,7 @@ def check_compare(example, dt, duration, k, sweep):
     """``fibs compare``'s options for every run it will make, before the first one."""
     from fibs.compare import compare_runs, solver_overrides
     if example.endswith(".toml"):
-        from stepper.scene import load_scene
+        from stepper.scene.parse import load_scene
 
         for _, method, kk, history in compare_runs(("ffr", "ibs", "ibs-reduced"), k, sweep):
             load_scene(example, None, solver_overrides(method, dt, duration, kk, history), open_bodies=False)

@@ -5,7 +5,7 @@ import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from stepper.body_file import read_body
+from stepper.io.body_file import read_body
 
 
 @dataclass(frozen=True)

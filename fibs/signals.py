@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stepper.metrics import r_squared, raae
+from fibs.metrics import r_squared, raae
 
 BAND_HZ = 500.0  # the paper's spectra (Fig. 7) end here; above it the pulse leaves undamped ringing
 

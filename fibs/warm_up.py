@@ -6,7 +6,7 @@ Runs every method a few steps on the bundled body file (data/bodies/coupler-8el-
 DOLFINx needed), each history of the IBS methods, free (the paper beam's set-up: a point load)
 and jointed (the slider-crank's: rigid crank, point mass, four joints). Running the real code
 compiles exactly the specialisations a run asks for, whatever the kernels' signatures are, and
-numba caches them (stepper.compiled). A marker beside the cache, named by the digest of the
+numba caches them (stepper.runtime.compiled). A marker beside the cache, named by the digest of the
 stepper's sources and the numba version, says they are current: then this returns at once.
 """
 import sys
@@ -27,7 +27,7 @@ RUNS = [("paper-beam", "linear", "auto"), ("paper-beam", "ffr", "auto"), ("paper
 
 def marker() -> Path | None:
     """The file that says the kernels of these sources are compiled (None: numba is off)."""
-    from stepper import compiled
+    from stepper.runtime import compiled
 
     if not compiled.ENABLED:
         return None
@@ -39,8 +39,8 @@ def marker() -> Path | None:
 def warm_up(log=lambda m: print(m, file=sys.stderr, flush=True)) -> float:
     """Compile (or load) every kernel a run uses; the wall time it took (s)."""
     from fibs.examples import EXAMPLES
-    from stepper.body_file import read_body
-    from stepper.newmark import Newmark
+    from stepper.io.body_file import read_body
+    from stepper.solve.newmark import Newmark
     from stepper.simulate import simulate
 
     t0 = time.perf_counter()

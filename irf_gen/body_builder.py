@@ -18,12 +18,12 @@ from irf_gen.reduction import reduction
 from irf_gen.spatial_inertia import spatial_inertia
 from irf_gen.sparse_set import SPARSE_MODES, sparse_coordinate_set
 from irf_gen.stages import Stages
-from stepper.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, SPARSE_SET_VERSION, BodyFileError, check_body_file
-from stepper.dof_components import COMPONENTS, describe_components
-from stepper.spatial_data import KINEMATICS, PLANAR, SPATIAL, SPATIAL_GROUP, SPATIAL_VERSION, kinematics_text
-from stepper.damping import damping_matrix, describe
-from stepper.load_case_layout import KINDS as LOAD_CASE_KINDS
-from stepper.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
+from stepper.io.body_file import CHECKSUMS, FORMAT, INERTIA_KEYS, SPARSE_SET_VERSION, BodyFileError, check_body_file
+from stepper.io.dof_components import COMPONENTS, describe_components
+from stepper.io.spatial_data import KINEMATICS, PLANAR, SPATIAL, SPATIAL_GROUP, SPATIAL_VERSION, kinematics_text
+from stepper.model.damping import damping_matrix, describe
+from stepper.io.load_case_layout import KINDS as LOAD_CASE_KINDS
+from stepper.io.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
 
 
 @dataclass(frozen=True)
@@ -255,7 +255,7 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
         write_array(dofs, "node", model.dof_node)
         write_array(dofs, "component", model.dof_component)
         dofs.attrs["components"] = describe_components(model.kind)
-        if version >= SPATIAL_VERSION:  # what each component is (stepper.dof_components)
+        if version >= SPATIAL_VERSION:  # what each component is (stepper.io.dof_components)
             dofs.attrs["component_kind"] = [kind for kind, _ in COMPONENTS[model.kind]]
             dofs.attrs["component_axis"] = np.array([axis for _, axis in COMPONENTS[model.kind]], dtype=np.int64)
         free = f.create_group("free")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sl
 
-from stepper.realization import Realization
+from stepper.solve.realization import Realization
 
 
 class IdentificationError(ValueError):

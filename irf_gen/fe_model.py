@@ -5,8 +5,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from stepper.dof_components import COMPONENTS, ROTATION, TRANSLATION, axis_of
-from stepper.material_points import dof_table
+from stepper.io.dof_components import COMPONENTS, ROTATION, TRANSLATION, axis_of
+from stepper.model.material_points import dof_table
 
 # dof components of the planar beam and the solid (the spatial beam's: irf_gen.spatial_beam_model)
 X, Y, Z_OR_ROTATION = 0, 1, 2
@@ -21,7 +21,7 @@ class FEModel:
     """
 
     # "beam" (planar: u_x, u_y, rotation about z per node), "solid" (u_x, u_y, u_z) or "beam3d"
-    # (u_x, u_y, u_z, rotations about x, y, z): stepper.dof_components
+    # (u_x, u_y, u_z, rotations about x, y, z): stepper.io.dof_components
     kind: str
     M: sp.csr_matrix
     K: sp.csr_matrix
@@ -48,7 +48,7 @@ class FEModel:
 
     @property
     def components(self) -> tuple:
-        """What each dof component is: (translation or rotation, axis) (stepper.dof_components)."""
+        """What each dof component is: (translation or rotation, axis) (stepper.io.dof_components)."""
         return COMPONENTS[self.kind]
 
     @property
@@ -122,8 +122,8 @@ class FEModel:
 
 
 def check_rod(length, radius, E, rho, nu, model="beam"):
-    """The generator's inputs within physical limits (stepper.limits), else a ValueError."""
-    from stepper.limits import rod_problem
+    """The generator's inputs within physical limits (stepper.runtime.limits), else a ValueError."""
+    from stepper.runtime.limits import rod_problem
 
     bad = rod_problem(length, radius, E, rho, nu, model)
     if bad:

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from irf_gen.era import Identified, ModalFit, era, modal_fit, stabilisation, stabilisation_figure
-from stepper.body_file import BodyFileError, measured_irf, read_body, realization_group
-from stepper.h5io import atomic_h5_edit, write_array
-from stepper.realization import modal_newmark_realization
+from stepper.io.body_file import BodyFileError, measured_irf, read_body, realization_group
+from stepper.io.h5io import atomic_h5_edit, write_array
+from stepper.solve.realization import modal_newmark_realization
 
 
 def identify_body_file(path, order: int, block_rows: int | None = None, plot=None,

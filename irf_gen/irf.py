@@ -13,8 +13,8 @@ import numpy as np
 import scipy.linalg as sl
 import scipy.signal as ss
 
-from stepper.limits import IRF_BETA, IRF_GAMMA  # noqa: F401 (the rule for which the trapezoidal convolution is exact)
-from stepper.newmark import Newmark
+from stepper.runtime.limits import IRF_BETA, IRF_GAMMA  # noqa: F401 (the rule for which the trapezoidal convolution is exact)
+from stepper.solve.newmark import Newmark
 
 
 def _load_patterns(n, inputs):

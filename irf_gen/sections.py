@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from stepper.limits import SECTIONS as SHAPES  # noqa: E402 - the names the CLI offers without numpy
+from stepper.runtime.limits import SECTIONS as SHAPES  # noqa: E402 - the names the CLI offers without numpy
 
 
 @dataclass(frozen=True)

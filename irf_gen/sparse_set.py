@@ -9,7 +9,7 @@ from irf_gen.inertia import floating_frame_inertia
 from irf_gen.reference_conditions import free_free_modes
 from irf_gen.sparse_modes import lowest_modes
 from irf_gen.stages import Stages
-from stepper.resources import sparse_modes_bytes, too_big
+from stepper.runtime.resources import sparse_modes_bytes, too_big
 
 SPARSE_MODES = 12  # frequencies a sparse full set stores by default: the lowest ones
 

@@ -26,9 +26,9 @@ import numpy as np
 from irf_gen.fe_model import FEModel
 from irf_gen.sections import Section
 from meshes.beam_line import beam_line_mesh
-from stepper.limits import material_problem
+from stepper.runtime.limits import material_problem
 
-UX, UY, UZ, RX, RY, RZ = range(6)  # dof components (stepper.dof_components.COMPONENTS["beam3d"])
+UX, UY, UZ, RX, RY, RZ = range(6)  # dof components (stepper.io.dof_components.COMPONENTS["beam3d"])
 DOFS_PER_NODE = 6
 SHEAR = ("timoshenko", "euler-bernoulli")
 

@@ -15,7 +15,7 @@ from irf_gen.fe_model import FEModel
 from irf_gen.reference_conditions import REFERENCE_CONDITIONS, held_faces
 from irf_gen.stages import Stages
 from meshes.gmsh_session import DIMENSION_NAMES, physical_groups
-from stepper.limits import material_problem
+from stepper.runtime.limits import material_problem
 
 MATERIAL_KEYS = ("E", "rho", "nu")  # Pa, kg/m^3, -
 

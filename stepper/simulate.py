@@ -3,7 +3,7 @@
 A run with a result file writes it every ``flush_every`` seconds of wall time while it goes
 (atomically, marked ``complete = False``), so a killed run keeps its steps up to the last
 flush; SIGTERM and SIGINT end the run after the steps of the current call of the compiled loop
-(stepper.integrator.CHUNK_SECONDS) with the file written.
+(stepper.solve.integrator.CHUNK_SECONDS) with the file written.
 """
 import os
 import signal
@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stepper.effect_checks import effect_warnings
-from stepper.integrator import NewtonFailure, NewtonSettings, run
-from stepper.newmark import Newmark
-from stepper.progress import Progress
-from stepper.results import Recorder, write_csv, write_result
+from stepper.scene.effect_checks import effect_warnings
+from stepper.solve.integrator import NewtonFailure, NewtonSettings, run
+from stepper.solve.newmark import Newmark
+from stepper.runtime.progress import Progress
+from stepper.io.results import Recorder, write_csv, write_result
 
 FLUSH_EVERY_S = float(os.environ.get("FIBS_FLUSH_EVERY_S", 10.0))  # wall-time period of the result flushes, s
 

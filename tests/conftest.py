@@ -51,7 +51,7 @@ def cli_body_file(tmp_path_factory):
     """``make(name, args)``: run `fibs irf ARGS --out NAME.h5` in a temporary folder and reopen the
     body file (closed at the session's end)."""
     from fibs.cli import main
-    from stepper.body_file import read_body
+    from stepper.io.body_file import read_body
 
     opened = []
 
@@ -71,7 +71,7 @@ def make_body_file(tmp_path_factory):
     """``make(name, spec, dt, duration, reduce_k=None, irf_sets=...)``: write and reopen a
     body file of a fibs.presets.BeamSpec (offline side, DOLFINx)."""
     from irf_gen.body_builder import IRFSettings, build_body, write_body_file
-    from stepper.body_file import read_body
+    from stepper.io.body_file import read_body
 
     def make(name, spec, dt, duration, reduce_k=None, irf_sets=("full", "reduction")):
         path = tmp_path_factory.mktemp("bodies") / f"{name}.h5"

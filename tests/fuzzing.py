@@ -138,8 +138,8 @@ def check_scene(raw, steps=3) -> str:
 def _check_scene(raw, steps):
     import warnings
 
-    from stepper.integrator import NewtonFailure
-    from stepper.scene import SceneError, build, parse_scene
+    from stepper.solve.integrator import NewtonFailure
+    from stepper.scene.parse import SceneError, build, parse_scene
     from stepper.simulate import simulate
 
     try:
@@ -245,7 +245,7 @@ def small_body_file() -> Path:
 
 def snapshot(path):
     """Everything the stepper reads from a body file, IRFs included."""
-    from stepper.body_file import load_irf, read_body
+    from stepper.io.body_file import load_irf, read_body
 
     b = read_body(path)
     try:
@@ -273,7 +273,7 @@ def byte_mutations(draw):
 
 def check_bytes(edits) -> str:
     """A damaged sealed file is refused; only an edit that changed nothing may load."""
-    from stepper.body_file import BodyFileError
+    from stepper.io.body_file import BodyFileError
 
     good = small_body_file()
     data = bytearray(good.read_bytes())
@@ -361,8 +361,8 @@ def _invalid(name, data, how):
 def check_structure(mutation) -> str:
     import h5py
 
-    from stepper.body_file import BodyFileError
-    from stepper.h5io import seal, write_array
+    from stepper.io.body_file import BodyFileError
+    from stepper.io.h5io import seal, write_array
 
     kind, name, how = mutation
     with tempfile.TemporaryDirectory() as tmp:
@@ -410,8 +410,8 @@ def _scene_outcome(raw, steps=0):
     """(SceneError message or None, SceneWarning messages, the built problem or None)."""
     import warnings
 
-    from stepper.scene import SceneError, build, parse_scene
-    from stepper.scene_schema import SceneWarning
+    from stepper.scene.parse import SceneError, build, parse_scene
+    from stepper.scene.schema import SceneWarning
 
     with warnings.catch_warnings(record=True) as record:
         warnings.simplefilter("always")
@@ -458,7 +458,7 @@ def pulse_mutations(draw):
 def check_pulse(case) -> str:
     """A pulse no step sees must be refused; one of fewer than 10 steps, one outside the run
     and a ramp shorter than a step must be said; the others pass quietly."""
-    from stepper.time_functions import TimeFunction
+    from stepper.model.time_functions import TimeFunction
 
     i, raw = case
     key = f"loads[{i}].magnitude"
@@ -540,8 +540,8 @@ def check_velocity(case) -> str:
     if error:
         return _count("velocities", "refused")
     scene, problem, sensors = built
-    from stepper.integrator import consistent_initial_state
-    from stepper.preflight import initial_coordinates
+    from stepper.solve.integrator import consistent_initial_state
+    from stepper.scene.preflight import initial_coordinates
 
     Q0 = initial_coordinates(problem)
     dQ0 = np.concatenate([b.initial_state()[1] for b in problem.bodies])
@@ -611,8 +611,8 @@ def check_attribute(mutation) -> str:
     checks (check_body_file); one left at its value loads."""
     import h5py
 
-    from stepper.body_file import BodyFileError, check_body_file
-    from stepper.h5io import seal
+    from stepper.io.body_file import BodyFileError, check_body_file
+    from stepper.io.h5io import seal
 
     where, key, value = mutation
     with tempfile.TemporaryDirectory() as tmp:

@@ -100,7 +100,7 @@ def target_state(path: Path, kind: str) -> str:
         return "absent"
     import h5py
 
-    from stepper.body_file import read_body
+    from stepper.io.body_file import read_body
 
     try:
         if kind == "irf":

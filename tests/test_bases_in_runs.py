@@ -9,9 +9,9 @@ import pytest
 
 from fibs.examples import paper_beam
 from fibs.presets import PAPER_BEAM, build_fe_model
-from stepper.body_file import read_body
-from stepper.metrics import r_squared
-from stepper.newmark import Newmark
+from stepper.io.body_file import read_body
+from fibs.metrics import r_squared
+from stepper.solve.newmark import Newmark
 from stepper.simulate import simulate
 
 pytestmark = pytest.mark.dolfinx

@@ -11,8 +11,8 @@ import pytest
 import scipy.sparse as sp
 
 from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
-from stepper.body_file import FORMAT, INERTIA_KEYS, VERSION, BodyFileError, load_irf, read_body
-from stepper.h5io import seal
+from stepper.io.body_file import FORMAT, INERTIA_KEYS, VERSION, BodyFileError, load_irf, read_body
+from stepper.io.h5io import seal
 from tolerances import roundoff
 
 pytestmark = pytest.mark.dolfinx
@@ -264,7 +264,7 @@ def test_broken_sparse_matrix(broken, name, change, words):
 
 
 def test_basis_with_wrong_row_count(broken, coupler_8):
-    from stepper.h5io import write_sparse
+    from stepper.io.h5io import write_sparse
 
     def change(f):
         del f["reduction/basis"]
@@ -277,7 +277,7 @@ def test_basis_with_wrong_row_count(broken, coupler_8):
 
 
 def test_basis_with_wrong_column_count(broken, coupler_8):
-    from stepper.h5io import write_sparse
+    from stepper.io.h5io import write_sparse
 
     def change(f):
         del f["basis"]
@@ -345,7 +345,7 @@ def test_a_stored_irf_block_reads_into_a_buffer_and_is_checked(broken, bad):
 def test_a_wide_irf_is_chunked_by_blocks_of_inputs(tmp_path):
     """123 inputs: chunks of 16 inputs x 64 samples (within HDF5's 1 MiB chunk cache), so a
     window of a few inputs reads a sixteenth of what chunks of all inputs would."""
-    from stepper.h5io import CHUNK_BYTES, write_array
+    from stepper.io.h5io import CHUNK_BYTES, write_array
 
     with h5py.File(tmp_path / "wide.h5", "w") as f:
         ds = write_array(f, "H", np.zeros((123, 123, 200)), chunk_time=64)

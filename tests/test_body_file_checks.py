@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from fibs.cli import main
-from stepper.body_file import BodyFileError, BodyFileWarning, load_irf, read_body
-from stepper.h5io import SEAL_SIZE, check_seal, seal, write_array
+from stepper.io.body_file import BodyFileError, BodyFileWarning, load_irf, read_body
+from stepper.io.h5io import SEAL_SIZE, check_seal, seal, write_array
 
 pytestmark = pytest.mark.dolfinx
 OLD = Path(__file__).parent / "data" / "coupler-8el-k5-before-checksums.h5"  # a file written before checksums
@@ -205,7 +205,7 @@ def commands(path, tmp_path):
     return [["info", str(path)], run, run + ["--method", "ffr"]]
 
 
-@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
+@pytest.mark.filterwarnings("ignore::stepper.io.body_file.BodyFileWarning")
 @pytest.mark.parametrize("where,changes,words", [
     ("/", {"version": 2}, ("root attribute 'version'", "is 2", "dense full set, which version 1 describes")),
     ("/", {"model": "solid"}, ("root attribute 'model'", "all lie on the x axis")),
@@ -223,7 +223,7 @@ def test_legacy_attributes_are_checked_against_the_data(legacy, tmp_path, capsys
         assert not (tmp_path / "r.h5").exists()
 
 
-@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
+@pytest.mark.filterwarnings("ignore::stepper.io.body_file.BodyFileWarning")
 def test_the_unedited_legacy_file_passes_the_same_commands(legacy, tmp_path, capsys):
     for argv in commands(legacy, tmp_path)[:2]:
         assert main(argv) == 0, capsys.readouterr().err
@@ -278,7 +278,7 @@ def test_a_generated_body_that_fails_its_checks_is_never_written(good_file, tmp_
 def test_a_scene_blames_its_generation_inputs_and_caches_nothing(tmp_path, monkeypatch):
     import irf_gen.body_builder as builder
     from fibs.body_sources import scene_generator
-    from stepper.scene import SceneError, load_scene
+    from stepper.scene.parse import SceneError, load_scene
 
     build = builder.build_body
 
@@ -303,7 +303,7 @@ def test_a_non_finite_realization_is_named_not_numpy_s_words(copy):
     """numpy's "Array must not contain infs or NaNs" came through from the realization's
     eigenvalues: the reader names the dataset instead."""
     from irf_gen.identify import identify_body_file
-    from stepper.body_file import identified_realization
+    from stepper.solve.realization import identified_realization
 
     identify_body_file(copy, 4)
     edit(copy, lambda f: replace(f, "measured/realization/A", np.full_like(f["measured/realization/A"][()], np.nan)))

@@ -15,9 +15,9 @@ from fibs.cli import main
 from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
 from irf_gen.sections import rectangular
 from irf_gen.spatial_beam_model import spatial_beam_model
-from stepper.body_file import BodyFileError, load_irf, read_body
-from stepper.newmark import Newmark
-from stepper.spatial_data import SPATIAL_KEYS
+from stepper.io.body_file import BodyFileError, load_irf, read_body
+from stepper.solve.newmark import Newmark
+from stepper.io.spatial_data import SPATIAL_KEYS
 from test_body_file_checks import edit, refused, replace  # an edited, resealed file; its refusal
 
 pytestmark = pytest.mark.dolfinx
@@ -161,7 +161,7 @@ def test_a_solid_with_rotary_data_is_refused(solid_file, tmp_path):
 
 
 def test_a_planar_scene_refuses_a_spatial_only_body(beam_file, tmp_path):
-    from stepper.scene import SceneError, load_scene
+    from stepper.scene.parse import SceneError, load_scene
 
     raw = (SCENES / "paper-beam.toml").read_text()
     start, end = raw.index("  [bodies.generate]"), raw.index("[[loads]]")

@@ -3,8 +3,8 @@ dense solve of the same Newton system, for an FFR body and a floating-IBS body w
 unknowns lambda reach the coordinates through G (Eq. 17: q_e = G lambda)."""
 import numpy as np
 
-from stepper.bordered_newton import bordered_solve, bordered_work
-from stepper.tables import BI_COLUMNS, BORDER, CONVOLUTION, O_INVERSE, SIZE, START
+from stepper.solve.bordered_newton import bordered_solve, bordered_work
+from stepper.model.tables import BI_COLUMNS, BORDER, CONVOLUTION, O_INVERSE, SIZE, START
 
 
 def test_bordered_solve_equals_the_dense_solve_in_unknowns_and_coordinates():

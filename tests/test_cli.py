@@ -89,7 +89,8 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
     its two lowest held frequencies within 2 %; refusals leave the file as it was."""
     import shutil
 
-    from stepper.body_file import identified_realization, read_body
+    from stepper.io.body_file import read_body
+    from stepper.solve.realization import identified_realization
 
     path = tmp_path / "ab.h5"
     shutil.copyfile(coupler_file, path)
@@ -114,7 +115,7 @@ def test_identify_stores_a_realization_that_finds_the_fe_frequencies(coupler_fil
 def test_modal_irfs_drive_the_free_beam_through_their_identified_realization(tmp_path, capsys):
     """Issue 10's commands: exact modal IRFs of the reduction (a 0.4 s record), identified at full
     order, couple the free paper beam over 0.8 s as the Newmark IRFs do."""
-    from stepper.metrics import r_squared
+    from fibs.metrics import r_squared
 
     body = tmp_path / "modal.h5"
     assert main(["irf", "paper-beam", "--method", "modal", "--reduce", "8", "--no-full-irf", "--duration", "0.4",
@@ -137,7 +138,7 @@ def test_the_basis_is_chosen_on_the_command_line(tmp_path, monkeypatch, capsys):
     """`fibs irf --basis`, `fibs run --basis` (a preset, and every generated body of a scene)."""
     from pathlib import Path
 
-    from stepper.body_file import read_body
+    from stepper.io.body_file import read_body
 
     monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
     body = tmp_path / "ab.h5"

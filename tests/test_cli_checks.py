@@ -61,9 +61,9 @@ def test_runs_that_cannot_work_are_refused_up_front(argv, words, tmp_path, capsy
 
 def test_the_preset_memory_check_counts_what_the_history_keeps(monkeypatch):
     """Full ibs over 8 s of the paper beam convolves 123 x 123 x 80,001 IRFs by FFT (19 GB by
-    stepper.resources' estimate of the history), and keeps 246 states through the default
+    stepper.runtime.resources' estimate of the history), and keeps 246 states through the default
     history's exact realization: only the first is refused on an 8 GiB machine."""
-    import stepper.resources as resources
+    import stepper.runtime.resources as resources
     from fibs.examples import EXAMPLES
     from fibs.preset_checks import check_preset
 

@@ -1,5 +1,5 @@
 """The kernels' cache follows every source it compiles in: numba alone would keep running a
-cached kernel whose callee, in another file, has changed (stepper.compiled)."""
+cached kernel whose callee, in another file, has changed (stepper.runtime.compiled)."""
 import os
 import shutil
 import subprocess
@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from stepper import compiled
+from stepper.runtime import compiled
 
 pytestmark = pytest.mark.skipif(not compiled.ENABLED, reason="numba not available or FIBS_NO_JIT set")
 
-CALLER = """from package.compiled import kernel
+CALLER = """from package.runtime.compiled import kernel
 from package.callee import g
 
 
@@ -34,14 +34,16 @@ def test_a_changed_callee_in_another_file_is_recompiled(tmp_path):
     package = tmp_path / "package"
     package.mkdir()
     (package / "__init__.py").write_text("")
-    shutil.copy(compiled.__file__, package / "compiled.py")
+    (package / "runtime").mkdir()  # stepper's layout: the cache covers the package above runtime/
+    (package / "runtime" / "__init__.py").write_text("")
+    shutil.copy(compiled.__file__, package / "runtime" / "compiled.py")
     (package / "caller.py").write_text(CALLER)
     callee = package / "callee.py"
-    callee.write_text("from package.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x\n")
+    callee.write_text("from package.runtime.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x\n")
     assert _run(tmp_path) == 5.0
     assert _run(tmp_path) == 5.0  # from the cache
     (first,) = (package / "__pycache__").glob("numba-*")
-    callee.write_text("from package.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x * x\n")
+    callee.write_text("from package.runtime.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x * x\n")
     assert _run(tmp_path) == 9.0
     assert first.exists()  # another version's, recently used: kept
     hour_ago = time.time() - 2 * compiled.STALE_AFTER_S
@@ -53,8 +55,8 @@ def test_a_changed_callee_in_another_file_is_recompiled(tmp_path):
 def test_the_warm_up_runs_every_method_and_history():
     """make setup's warm-up (fibs.warm_up) compiles what any run calls only if it runs them all."""
     from fibs.warm_up import RUNS
-    from stepper.history import HISTORIES
-    from stepper.methods import METHODS, history_for
+    from stepper.solve.history import HISTORIES
+    from stepper.solve.methods import METHODS, history_for
 
     assert {method for _, method, _ in RUNS} == set(METHODS)
     assert {history_for(m, h, "computed", None) for _, m, h in RUNS if m.startswith("ibs")} == set(HISTORIES)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from fibs.reference import REFERENCE_SIGNALS, csv_path, read_histories
-from stepper.integrator import NewtonSettings
+from stepper.solve.integrator import NewtonSettings
 
 converged = pytest.importorskip("converged")  # data/reference/ is on the path (conftest)
 pytestmark = pytest.mark.dolfinx

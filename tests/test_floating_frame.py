@@ -3,8 +3,8 @@ hand-derived quadratic velocity vector), on random inertia data of the right str
 import numpy as np
 import pytest
 
-from stepper import floating_frame as ff
-from stepper.body_file import Inertia
+from stepper.model.frames import planar as ff
+from stepper.io.body_file import Inertia
 
 
 @pytest.fixture(scope="module")

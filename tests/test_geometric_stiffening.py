@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from stepper.body_file import BodyFileError, read_body
-from stepper.h5io import seal, write_array
-from stepper.metrics import r_squared
-from stepper.scene import SceneError, build, parse_scene
+from stepper.io.body_file import BodyFileError, read_body
+from stepper.io.h5io import seal, write_array
+from fibs.metrics import r_squared
+from stepper.scene.parse import SceneError, build, parse_scene
 from stepper.simulate import simulate
 from test_scenes import cache, generator  # noqa: F401  (generated bodies in a private cache, as the scenes' tests)
 
@@ -195,7 +195,7 @@ def test_on_a_hub_the_load_cases_follow_the_axial_force_closer_than_the_hub_form
     beam's own motion in the turning frame, and the beam's mean rotation is not the root's. Against
     the FE model's own axial force EA u'(q) of the run the cases' pre-stress is off by 2.2e-4 rms,
     the hub formula's by 2.0e-3: the hub formula is the one further from the model."""
-    import stepper.integrator as integrator
+    import stepper.solve.integrator as integrator
 
     reference = np.loadtxt(ROOT / "data" / "reference" / "spin_up_tip.csv", delimiter=",", skiprows=1)
     s = scene("spin-up.toml")
@@ -380,7 +380,7 @@ def test_a_file_without_load_cases_is_refused_with_the_fix(small_file, tmp_path)
     refused(crank_scene(path, tmp_path), tmp_path, "bodies[1].body_file", "group /load_cases", "is missing",
             "regenerate the body file")
     with pytest.raises(BodyFileError, match=r"group /load_cases: is missing.*Fix: regenerate"):  # the Python API
-        from stepper.methods import flexible_body
+        from stepper.solve.methods import flexible_body
         flexible_body("ffr", "coupler", read_body(path), 10, effects={"floating_frame", "geometric_stiffening"})
 
 

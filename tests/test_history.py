@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from stepper.history import DirectHistory, PartitionedHistory, RecursiveHistory
-from stepper.realization import newmark_realization
+from stepper.solve.history import DirectHistory, PartitionedHistory, RecursiveHistory
+from stepper.solve.realization import newmark_realization
 
 
 @pytest.mark.parametrize("keep_bytes", [2**28, 2**12])  # all spectra kept; long segments transformed at use
@@ -139,7 +139,7 @@ def test_newmark_rates_of_a_non_newmark_displacement_grow_at_nyquist():
     Jordan block at -1. For Newmark's own q the recovered acceleration is exact; for the exact
     continuous free vibration of the same oscillator its error grows linearly with the step
     count, at the Nyquist frequency, far beyond the acceleration itself."""
-    from stepper.newmark import Newmark
+    from stepper.solve.newmark import Newmark
 
     w, dt, n = 2 * np.pi * 300.0, 1e-4, 4000  # rad/s, s
     nm = Newmark(dt)

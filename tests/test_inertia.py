@@ -10,8 +10,8 @@ from irf_gen.held import hold
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.reduction import reduction
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
-from stepper.body_file import INERTIA_KEYS, Inertia
-from stepper.floating_frame import mass_matrix, quadratic_velocity, rotation, rotation_derivative
+from stepper.io.body_file import INERTIA_KEYS, Inertia
+from stepper.model.frames.planar import mass_matrix, quadratic_velocity, rotation, rotation_derivative
 from tolerances import assert_symmetric, roundoff
 
 pytestmark = pytest.mark.dolfinx

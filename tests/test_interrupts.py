@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from fibs.examples import paper_slider_crank
-from stepper.body_file import read_body
-from stepper.newmark import Newmark
-from stepper.results import Recorder
+from stepper.io.body_file import read_body
+from stepper.solve.newmark import Newmark
+from stepper.io.results import Recorder
 from stepper.simulate import Interrupted, simulate
 
 ROOT = Path(__file__).parent.parent
@@ -55,9 +55,9 @@ def test_sigkill_leaves_the_last_flush(tmp_path):
 import sys
 sys.path.insert(0, {str(ROOT)!r})
 from fibs.examples import paper_slider_crank
-from stepper.body_file import read_body
-from stepper.newmark import Newmark
-from stepper.results import Recorder
+from stepper.io.body_file import read_body
+from stepper.solve.newmark import Newmark
+from stepper.io.results import Recorder
 from stepper.simulate import simulate
 ex = paper_slider_crank(read_body({str(BODY)!r}), "ffr-reduced", 1e-4, 60.0)
 simulate(ex.problem, Newmark(1e-4), 60.0, ex.sensors, out={str(out)!r}, show_progress=False, flush_every=0.2)

@@ -9,7 +9,7 @@ import scipy.linalg as sl
 
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
 from irf_gen.reference_conditions import constrained_basis, reference_constraints
-from stepper.newmark import Newmark
+from stepper.solve.newmark import Newmark
 
 
 def held(model, kind="pinned-roller"):

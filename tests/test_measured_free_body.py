@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from fibs.presets import PAPER_BEAM, build_fe_model
-from stepper.body_file import read_body
-from stepper.integrator import Problem
-from stepper.loads import PointForce, paper_pulse
-from stepper.methods import flexible_body
-from stepper.metrics import r_squared
-from stepper.newmark import Newmark
-from stepper.results import PointSensor
+from stepper.io.body_file import read_body
+from stepper.solve.integrator import Problem
+from stepper.model.loads import PointForce, paper_pulse
+from stepper.solve.methods import flexible_body
+from fibs.metrics import r_squared
+from stepper.solve.newmark import Newmark
+from stepper.io.results import PointSensor
 from stepper.simulate import simulate
 
 pytestmark = pytest.mark.dolfinx
@@ -125,7 +125,7 @@ def test_the_slider_crank_through_measured_coupler_irfs(tmp_path, monkeypatch):
     from pathlib import Path
 
     from fibs.body_sources import scene_generator
-    from stepper.scene import build, parse_scene
+    from stepper.scene.parse import build, parse_scene
 
     monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
     path = Path(__file__).parent.parent / "data" / "scenes" / "paper-slider-crank.toml"

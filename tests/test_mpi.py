@@ -51,7 +51,7 @@ def fibs(tmp_path, name, ranks, extra=()):
 
 def datasets(f):
     """name -> array (CSR groups as dense-comparable scipy matrices)."""
-    from stepper.h5io import read_sparse
+    from stepper.io.h5io import read_sparse
 
     out = {}
 

@@ -17,12 +17,12 @@ from slider_crank_rigid import exact_crank as _exact_crank
 from slider_crank_rigid import inertia_J as _inertia_J
 from slider_crank_rigid import slider_x as _slider_x
 from fibs.presets import PAPER_COUPLER
-from stepper.bodies import FloatingBody, PointMass, rigid_body
-from stepper.integrator import DirectCoordinates, Problem
-from stepper.joints import AngleDriver, BodyPoint, PointOnLine, Revolute
-from stepper.metrics import r_squared
-from stepper.newmark import Newmark
-from stepper.results import PointSensor
+from stepper.model.bodies import FloatingBody, PointMass, rigid_body
+from stepper.solve.integrator import DirectCoordinates, Problem
+from stepper.model.joints import AngleDriver, BodyPoint, PointOnLine, Revolute
+from fibs.metrics import r_squared
+from stepper.solve.newmark import Newmark
+from stepper.io.results import PointSensor
 from stepper.simulate import simulate
 
 # Paper 4.2's geometry and the rigid mechanism's exact solution: data/reference/slider_crank_rigid.py
@@ -409,7 +409,7 @@ def test_a_mean_axis_coupler_moves_the_slider_crank_as_the_pinned_roller_one(tmp
     from pathlib import Path
 
     from fibs.body_sources import scene_generator
-    from stepper.scene import build, parse_scene
+    from stepper.scene.parse import build, parse_scene
 
     monkeypatch.setenv("FIBS_CACHE", str(tmp_path / "cache"))
     path = Path(__file__).parent.parent / "data" / "scenes" / "paper-slider-crank.toml"

@@ -11,10 +11,10 @@ from scipy.integrate import solve_ivp
 
 from fibs.examples import paper_beam
 from fibs.presets import PAPER_BEAM
-import stepper.integrator as integrator
-from stepper.integrator import NewtonFailure, NewtonSettings
-from stepper.metrics import r_squared
-from stepper.newmark import Newmark
+import stepper.solve.integrator as integrator
+from stepper.solve.integrator import NewtonFailure, NewtonSettings
+from fibs.metrics import r_squared
+from stepper.solve.newmark import Newmark
 from stepper.simulate import simulate
 
 pytestmark = pytest.mark.dolfinx
@@ -54,7 +54,7 @@ def test_ibs_reproduces_ffr(beam_full):
 
 
 def test_recursive_ibs_reproduces_ffr_beyond_the_stored_irf(beam_full):
-    """The exact realization of the Newmark IRFs (stepper.realization) couples like the IRFs
+    """The exact realization of the Newmark IRFs (stepper.solve.realization) couples like the IRFs
     themselves, and for any duration: twice the 0.1 s the body file's IRFs cover."""
     ffr, ibs = _run(beam_full, "ffr", 1e-4, 0.2), _run(beam_full, "ibs", 1e-4, 0.2, history="recursive")
     for key in ("velocity", "acceleration"):

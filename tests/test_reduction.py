@@ -13,7 +13,7 @@ from irf_gen.reduction import BASES, reduction
 from irf_gen.reduction.hermite import hermite_shapes, linear_shapes
 from irf_gen.reduction.lagrange import lagrange_basis, lagrange_stations
 from irf_gen.reference_conditions import REFERENCE_CONDITIONS, constrained_basis, reference_constraints
-from stepper.limits import BASES as STEPPER_BASES, reduced_coordinates
+from stepper.runtime.limits import BASES as STEPPER_BASES, reduced_coordinates
 from tolerances import EPS, generalized_eigenvalues
 
 pytestmark = pytest.mark.dolfinx

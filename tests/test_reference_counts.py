@@ -1,4 +1,4 @@
-"""Plain (non-atomic) array reference counts (stepper.compiled, FIBS_PLAIN_REFCOUNTS=1, what the
+"""Plain (non-atomic) array reference counts (stepper.runtime.compiled, FIBS_PLAIN_REFCOUNTS=1, what the
 fibs command runs with) free every array they should, and change no result: a run is bitwise
 the same as with numba's atomic counts."""
 import json
@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stepper import compiled
+from stepper.runtime import compiled
 
 pytestmark = pytest.mark.skipif(not compiled.ENABLED, reason="numba not available or FIBS_NO_JIT set")
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,8 +20,8 @@ import json
 import numba
 import numpy as np
 from numba.core.runtime import rtsys
-from stepper import compiled
-from stepper.floating_frame import velocity_acceleration
+from stepper.runtime import compiled
+from stepper.model.frames.planar import velocity_acceleration
 
 
 @numba.njit
@@ -45,8 +45,8 @@ import sys
 import numpy as np
 from fibs.body_sources import example_body
 from fibs.examples import EXAMPLES
-from stepper import compiled
-from stepper.newmark import Newmark
+from stepper.runtime import compiled
+from stepper.solve.newmark import Newmark
 from stepper.simulate import simulate
 spec = EXAMPLES["paper-slider-crank"]
 body = example_body(spec.body, "ibs-reduced", 5, spec.dt, 0.05)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stepper.scene import SceneError, build, load_scene, parse_scene
+from stepper.scene.parse import SceneError, build, load_scene, parse_scene
 from stepper.simulate import simulate
 
 BLOCK = {"name": "block", "kind": "rigid", "mass": 1.0, "inertia": 0.1, "centre": [0.5, 0.0]}
@@ -188,7 +188,7 @@ def test_keys_that_do_not_apply_to_the_kind():
 
 
 def test_sizes_that_cannot_fit_are_refused_with_the_number(monkeypatch):
-    import stepper.resources as resources
+    import stepper.runtime.resources as resources
 
     monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 8 * 2**30)
     message = refused(scene(solver={"dt": 1e-12, "duration": 1e9}), "solver.duration", "EB of memory", "8.59 GB")
@@ -196,7 +196,7 @@ def test_sizes_that_cannot_fit_are_refused_with_the_number(monkeypatch):
 
 
 def test_memory_estimate_of_the_ibs_history():
-    from stepper.resources import irf_history_bytes, too_big
+    from stepper.runtime.resources import irf_history_bytes, too_big
 
     assert irf_history_bytes(123, 123, 8000) == 123 * 123 * 8000 * 8
     assert too_big(10, available=20) is None
@@ -229,7 +229,7 @@ def test_solver_reduce_is_not_ignored_with_a_body_file():
 
 
 def test_the_ibs_history_that_cannot_fit_is_refused(monkeypatch):
-    import stepper.resources as resources
+    import stepper.runtime.resources as resources
 
     monkeypatch.setattr(resources, "available_bytes", lambda meminfo=None: 70_000)  # the recorder (66 kB) fits
     message = refused(stored_body_scene(history="partitioned"), "solver.duration", "IBS history of bodies[0]",
@@ -239,7 +239,7 @@ def test_the_ibs_history_that_cannot_fit_is_refused(monkeypatch):
 
 
 def test_generator_inputs_are_checked_by_the_generator_itself():
-    """Python callers of irf_gen get the same limits as scenes (stepper.limits), before DOLFINx."""
+    """Python callers of irf_gen get the same limits as scenes (stepper.runtime.limits), before DOLFINx."""
     from irf_gen.beam_model import planar_beam_model
 
     for kwargs, key in (({"nu": -1.0}, "nu"), ({"length": 1e-9}, "length"), ({"E": 0.0}, "E")):
@@ -266,10 +266,10 @@ def test_a_singular_newton_matrix_during_the_run_is_a_newton_failure(monkeypatch
     """A singular matrix in the compiled step loop raises numpy's LinAlgError; from a step it
     becomes a NewtonFailure with the step: the steps done are kept and the run is marked
     incomplete (what the CLI reports in one line)."""
-    import stepper.integrator as integrator
-    from stepper.bordered_newton import bordered_solve, bordered_work
-    from stepper.integrator import NewtonFailure
-    from stepper.tables import BI_COLUMNS, BORDER, SIZE
+    import stepper.solve.integrator as integrator
+    from stepper.solve.bordered_newton import bordered_solve, bordered_work
+    from stepper.solve.integrator import NewtonFailure
+    from stepper.model.tables import BI_COLUMNS, BORDER, SIZE
 
     BI = np.zeros((1, BI_COLUMNS), dtype=np.int64)
     BI[0, SIZE] = BI[0, BORDER] = 3  # a rigid body whose frame block is singular
@@ -317,7 +317,7 @@ SCENES = Path(__file__).parent.parent / "data" / "scenes"
 
 def warned(raw, key, *words, build_it=False):
     """The scene loads, with a SceneWarning naming the file, ``key`` and a fix (one line)."""
-    from stepper.scene_schema import SceneWarning
+    from stepper.scene.schema import SceneWarning
 
     with warnings.catch_warnings(record=True) as record:
         warnings.simplefilter("always")
@@ -334,7 +334,7 @@ def warned(raw, key, *words, build_it=False):
 
 def quiet(raw, build_it=True):
     """The scene loads (and builds) without any SceneWarning."""
-    from stepper.scene_schema import SceneWarning
+    from stepper.scene.schema import SceneWarning
 
     with warnings.catch_warnings():
         warnings.simplefilter("error", SceneWarning)
@@ -390,7 +390,7 @@ def test_coarse_ramps_and_pulses_outside_the_run_are_said():
 STORED_RADIUS = 3e-3  # the bundled coupler's section (data/bodies/README.md)
 
 
-@pytest.mark.filterwarnings("ignore::stepper.body_file.BodyFileWarning")
+@pytest.mark.filterwarnings("ignore::stepper.io.body_file.BodyFileWarning")
 @pytest.mark.parametrize("point,ok", [([0.15, 0.0], True), ([0.15, STORED_RADIUS], True), ([0.3, -STORED_RADIUS], True),
                                       ([0.15, 0.01], False), ([0.15, -1.0], False), ([0.31, 0.0], False)])
 def test_points_off_a_beam_s_section_are_refused(point, ok):

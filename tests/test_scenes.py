@@ -14,12 +14,12 @@ from hypothesis import strategies as st
 
 from fibs.cli import main as fibs_main
 from fibs.examples import paper_beam
-from stepper.body_file import BodyFileError
-from stepper.h5io import seal
-from stepper.metrics import r_squared
-from stepper.integrator import NewtonSettings
-from stepper.newmark import Newmark
-from stepper.scene import SceneError, build, load_scene, parse_scene
+from stepper.io.body_file import BodyFileError
+from stepper.io.h5io import seal
+from fibs.metrics import r_squared
+from stepper.solve.integrator import NewtonSettings
+from stepper.solve.newmark import Newmark
+from stepper.scene.parse import SceneError, build, load_scene, parse_scene
 from stepper.simulate import simulate
 
 pytestmark = pytest.mark.dolfinx
@@ -160,7 +160,7 @@ def test_the_default_history_stands_the_realization_in_only_for_the_irf_it_is(tm
     which then runs. Measured and modal IRFs are convolved as they are."""
     from types import SimpleNamespace
 
-    from stepper.methods import history_for
+    from stepper.solve.methods import history_for
 
     convolved = {"solver": {"method": "ibs", "dt": 1e-4, "duration": 0.05, "history": "partitioned"}}
     good = parse_scene(beam_scene("ibs", ALL, duration=0.05, extra=convolved), tmp_path / "s.toml",
@@ -196,7 +196,7 @@ def test_gravity_switch():
     t = falling.recorder.arrays()["time"]
     y = falling.recorder.point("c")["position"][:, 1]
     assert np.allclose(y, -0.5 * 9.81 * t**2, rtol=0, atol=1e-10)  # Newmark is exact for constant g
-    from stepper.scene_schema import SceneWarning
+    from stepper.scene.schema import SceneWarning
 
     with pytest.warns(SceneWarning, match="key 'gravity'.*leave out 'gravity'"):  # given, not simulated: said
         resting = run_raw({**raw, "effects": []})

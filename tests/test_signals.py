@@ -68,7 +68,7 @@ def test_a_signal_inside_an_extension_s_initialisation_is_not_an_internal_error(
 WRITER = textwrap.dedent("""
     import sys, time
     from fibs.boundary import guarded
-    from stepper.h5io import atomic_h5
+    from stepper.io.h5io import atomic_h5
 
     def slow(args):
         with atomic_h5(sys.argv[1]) as f:
@@ -134,7 +134,7 @@ def test_a_reused_pid_does_not_keep_a_dead_writer_s_partial(tmp_path):
     """Where no lock tells (a file system without flock, or the moments around the lock), the
     writer's pid does: a process of that pid that started after the file was last written is
     not its writer. Without the lock, a live pid keeps a file it may be writing."""
-    from stepper.h5io import process_start, remove_stale_partials
+    from stepper.io.h5io import process_start, remove_stale_partials
 
     parent = os.getppid()  # alive; started before this test
     started = process_start(parent)
@@ -152,7 +152,7 @@ def test_two_writers_starting_at_once_keep_each_other_s_files(tmp_path):
     """Each writer removes the folder's stale temporary files as it starts: not each other's."""
     script = textwrap.dedent("""
         import sys, time
-        from stepper.h5io import atomic_h5
+        from stepper.io.h5io import atomic_h5
         time.sleep(max(0.0, float(sys.argv[2]) - time.time()))  # start together
         with atomic_h5(sys.argv[1]) as f:
             f["x"] = [1.0] * 100000

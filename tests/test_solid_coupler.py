@@ -11,7 +11,7 @@ import pytest
 
 from fibs.examples import paper_slider_crank
 from fibs.presets import PAPER_COUPLER
-from stepper.newmark import Newmark
+from stepper.solve.newmark import Newmark
 from stepper.simulate import simulate
 
 pytestmark = pytest.mark.dolfinx
@@ -26,7 +26,7 @@ ELEMENT_SIZE = 0.002
 def couplers(tmp_path_factory):
     from irf_gen.body_builder import IRFSettings, build_body, write_body_file
     from irf_gen.solid_model import solid_beam_model
-    from stepper.body_file import read_body
+    from stepper.io.body_file import read_body
     from fibs.presets import build_fe_model
 
     c = PAPER_COUPLER
@@ -73,7 +73,7 @@ def test_the_solid_s_load_cases_give_the_beam_s_pre_stress(couplers):
     an axial force at end b agree over the transverse coordinates to the solid's transverse stresses
     and mesh (1 %). (The solid's initial-stress form also stiffens u by N u'^2, which the beam leaves
     out: N / EA of the axial stiffness, 1e-7 here.)"""
-    from stepper.load_case_layout import canonical_cases
+    from stepper.io.load_case_layout import canonical_cases
 
     L = PAPER_COUPLER.length
     for loads in ({0: L / 2, 3: 1.0}, {"end b, x": 1.0}):

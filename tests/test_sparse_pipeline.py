@@ -72,8 +72,8 @@ def test_sparse_body_file_is_version_2_and_refuses_full_set_methods(paper_couple
     import h5py
 
     from irf_gen.body_builder import IRFSettings, build_body, write_body_file
-    from stepper.body_file import BodyFileError, read_body
-    from stepper.methods import flexible_body
+    from stepper.io.body_file import BodyFileError, read_body
+    from stepper.solve.methods import flexible_body
 
     paths = {}
     for algebra in ("sparse", "dense"):
@@ -105,8 +105,8 @@ def test_a_damaged_sparse_set_is_refused(paper_coupler, tmp_path, damage):
     import h5py
 
     from irf_gen.body_builder import build_body, write_body_file
-    from stepper.body_file import BodyFileError, read_body
-    from stepper.h5io import seal
+    from stepper.io.body_file import BodyFileError, read_body
+    from stepper.io.h5io import seal
 
     path = write_body_file(tmp_path / "sparse.h5", build_body(paper_coupler, "pinned-roller", None, algebra="sparse"))
     with h5py.File(path, "r+") as f:
@@ -141,11 +141,11 @@ def test_reference_conditions_that_leave_rigid_modes_are_refused(stubby_solid):
 
 
 def test_a_solid_too_large_for_the_memory_is_refused_before_the_factorisation(stubby_solid, monkeypatch):
-    """The estimate (stepper.resources.sparse_modes_bytes, 12 MB for 1041 dofs) against a
+    """The estimate (stepper.runtime.resources.sparse_modes_bytes, 12 MB for 1041 dofs) against a
     machine with 1 MB available."""
-    import stepper.resources
+    import stepper.runtime.resources
     from irf_gen.body_builder import build_body
 
-    monkeypatch.setattr(stepper.resources, "available_bytes", lambda meminfo=None: 10**6)
+    monkeypatch.setattr(stepper.runtime.resources, "available_bytes", lambda meminfo=None: 10**6)
     with pytest.raises(ValueError, match="coarser mesh"):
         build_body(stubby_solid, "pinned-roller", None, algebra="sparse")

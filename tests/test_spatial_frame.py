@@ -13,7 +13,7 @@ import pytest
 from scipy.linalg import expm, expm_frechet
 
 from stepper.model.frames import spatial as sp
-from stepper.newmark import Newmark
+from stepper.solve.newmark import Newmark
 from tolerances import EPS
 
 N_ELASTIC = 4
@@ -541,10 +541,10 @@ def test_lie_group_newmark_on_a_free_body():
 def test_planar_motion_is_the_planar_module():
     """A flat body (particles and shapes in the XY plane) turning about Z: the spatial mass matrix
     and quadratic velocity vector, restricted to [R_x, R_y, omega_z, q], are the planar module's
-    Eq. 12 (stepper.floating_frame, invariants of the same particles: h = -Q_v there), and the
+    Eq. 12 (stepper.model.frames.planar, invariants of the same particles: h = -Q_v there), and the
     out-of-plane rows vanish. The planar limit of issue 23 at the level of the body terms."""
-    from stepper import floating_frame as ff
-    from stepper.body_file import Inertia
+    from stepper.model.frames import planar as ff
+    from stepper.io.body_file import Inertia
     rng = np.random.default_rng(60)
     n, K = N_ELASTIC, 8
     x0 = np.column_stack([rng.standard_normal((K, 2)), np.zeros(K)])

@@ -14,7 +14,7 @@ from irf_gen.reference_conditions import constrained_basis, reference_constraint
 from irf_gen.sections import circular, rectangular
 from irf_gen.spatial_beam_model import spatial_beam_model
 from irf_gen.spatial_inertia import spatial_inertia
-from stepper.spatial_data import SPATIAL_KEYS, SpatialInertia
+from stepper.io.spatial_data import SPATIAL_KEYS, SpatialInertia
 
 pytestmark = pytest.mark.dolfinx
 

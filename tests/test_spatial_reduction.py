@@ -18,7 +18,7 @@ from irf_gen.reference_conditions import (REFERENCE_CONDITIONS, constrained_basi
 from irf_gen.sections import rectangular
 from irf_gen.spatial_beam_model import spatial_beam_model
 from irf_gen.spatial_inertia import spatial_inertia
-from stepper.limits import reduced_coordinates
+from stepper.runtime.limits import reduced_coordinates
 from tolerances import EPS, generalized_eigenvalues
 
 pytestmark = pytest.mark.dolfinx

@@ -1,4 +1,4 @@
-"""The compiled step loop (stepper.step_kernel.advance) against the same source run by the
+"""The compiled step loop (stepper.solve.step_kernel.advance) against the same source run by the
 interpreter, and against itself called in steps of other lengths: a miscompiled loop (numba
 once wrote an inverse into a temporary instead of the problem's buffer) or a state lost between
 calls would show here, not only as a physics test failing somewhere else."""
@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import stepper.integrator as integrator
+import stepper.solve.integrator as integrator
 from fibs.examples import paper_slider_crank
-from stepper.body_file import read_body
-from stepper.newmark import Newmark
+from stepper.io.body_file import read_body
+from stepper.solve.newmark import Newmark
 
 BODIES = Path(__file__).parent.parent / "data" / "bodies"
 

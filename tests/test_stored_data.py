@@ -20,9 +20,9 @@ for name in ("dolfinx", "gmsh", "petsc4py", "ufl"):
     sys.modules[name] = None  # any import of them now raises ImportError
 sys.path.insert(0, {str(DATA.parent)!r})
 from fibs.examples import paper_slider_crank
-from stepper.body_file import read_body
-from stepper.metrics import r_squared
-from stepper.newmark import Newmark
+from stepper.io.body_file import read_body
+from fibs.metrics import r_squared
+from stepper.solve.newmark import Newmark
 from stepper.simulate import simulate
 body = read_body({str(DATA / "bodies" / "coupler-8el-k5.h5")!r})
 w = []

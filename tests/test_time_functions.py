@@ -3,8 +3,8 @@ rate and acceleration are the derivatives of its value."""
 import numpy as np
 import pytest
 
-from stepper.loads import paper_pulse
-from stepper.time_functions import PARAMETERS, TimeFunction, series
+from stepper.model.loads import paper_pulse
+from stepper.model.time_functions import PARAMETERS, TimeFunction, series
 
 KINDS = {"constant": {"value": 2.0}, "step": {"value": 3.0, "start": 0.3}, "ramp": {"value": 1.5, "start": 0.2, "end": 0.7},
          "triangle": {"peak": 10.0, "rise": 0.25, "start": 0.1}, "sine": {"amplitude": 0.5, "frequency": 2.0, "phase": 0.3,

@@ -79,7 +79,7 @@ def test_first_bending_frequency_is_the_beam_s(panel_body):
 
 
 def test_a_point_at_an_interface_moves_with_the_face_mean(panel_body):
-    from stepper.material_points import material_point
+    from stepper.model.material_points import material_point
 
     red = panel_body.coordinates("reduction")
     face = panel_body.interfaces["tip"]

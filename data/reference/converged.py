@@ -39,7 +39,7 @@ from fibs.presets import cache_dir  # noqa: E402
 from fibs.reference import (REFERENCE_SIGNALS, STORED_DT, csv_path, read_histories, run_example,  # noqa: E402
                             write_histories)
 from fibs.signals import BAND_HZ, band_split, on_common_times  # noqa: E402
-from stepper.h5io import replacing  # noqa: E402
+from stepper.io.h5io import replacing  # noqa: E402
 
 
 

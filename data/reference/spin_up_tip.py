@@ -25,7 +25,7 @@ CSV = Path(__file__).with_suffix(".csv")
 def main():
     os.environ.setdefault("FIBS_CACHE", tempfile.mkdtemp(prefix="spin-up-reference-"))
     from fibs.body_sources import scene_generator
-    from stepper.scene import build, load_scene
+    from stepper.scene.parse import build, load_scene
     from stepper.simulate import simulate
 
     scene = load_scene(ROOT / "data" / "scenes" / "spin-up.toml", scene_generator)

@@ -7,17 +7,17 @@ conditions) is solved statically, u = B (B^T K B)^-1 B^T f, and the geometric st
 that stress is assembled by the model (``FEModel.geometric_stiffness``: a beam's
 int N w' dw' dx, a solid's initial-stress form int sigma : (grad du^T grad u) dV), then
 projected onto every coordinate set the file stores. What the coefficients are, and why their
-sum does not depend on the reference conditions, is in stepper.load_cases. Adding a kind is a
-module, a line in ``KINDS`` and its name and components in ``stepper.load_cases``.
+sum does not depend on the reference conditions, is in stepper.model.load_cases. Adding a kind is a
+module, a line in ``KINDS`` and its name and components in ``stepper.model.load_cases``.
 """
 import numpy as np
 import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
 from irf_gen.load_cases import angular_acceleration, angular_velocity_squared, point_force, translation
-from stepper.body_file import POINT_TOLERANCE
-from stepper.load_case_layout import KINDS as KIND_NAMES
-from stepper.load_case_layout import canonical_cases
+from stepper.io.body_file import POINT_TOLERANCE
+from stepper.io.load_case_layout import KINDS as KIND_NAMES
+from stepper.io.load_case_layout import canonical_cases
 
 KINDS = {"translation": translation, "angular_acceleration": angular_acceleration,
          "angular_velocity_squared": angular_velocity_squared, "point_force": point_force}
@@ -44,7 +44,7 @@ def attachment_points(model: FEModel, extra=()) -> np.ndarray:
 
 def unit_loads(model: FEModel, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Nodal loads of every case (n_dofs x cases) and the cases (cases x 3: kind code, component,
-    point), in the stepper's order (stepper.load_cases.canonical_cases)."""
+    point), in the stepper's order (stepper.model.load_cases.canonical_cases)."""
     found = {}
     for code, module in enumerate(KINDS.values()):
         for component, point, f in module.loads(model, points):

@@ -4,7 +4,7 @@ the rigid rotation field, which turns a beam's sections too (their rotary inerti
 import numpy as np
 
 from irf_gen.fe_model import FEModel
-from stepper.load_case_layout import ANGULAR_ACCELERATION, PLANAR_COMPONENTS
+from stepper.io.load_case_layout import ANGULAR_ACCELERATION, PLANAR_COMPONENTS
 
 
 def loads(model: FEModel, points: np.ndarray) -> list:

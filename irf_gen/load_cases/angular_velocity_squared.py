@@ -5,7 +5,7 @@ products omega_i omega_j are components of this kind."""
 import numpy as np
 
 from irf_gen.fe_model import FEModel
-from stepper.load_case_layout import ANGULAR_VELOCITY_SQUARED, PLANAR_COMPONENTS
+from stepper.io.load_case_layout import ANGULAR_VELOCITY_SQUARED, PLANAR_COMPONENTS
 
 
 def loads(model: FEModel, points: np.ndarray) -> list:

@@ -1,11 +1,11 @@
 """``point_force``: a unit force (N) along a body axis at an attachment point, where a joint or
 an applied load acts. Its nodal loads are the point's interpolation transposed, the same map
-the stepper applies the force through (stepper.material_points.nodal_interpolation)."""
+the stepper applies the force through (stepper.model.material_points.nodal_interpolation)."""
 import numpy as np
 
 from irf_gen.fe_model import FEModel
-from stepper.load_case_layout import PLANAR_COMPONENTS, POINT_FORCE
-from stepper.material_points import nodal_interpolation
+from stepper.io.load_case_layout import PLANAR_COMPONENTS, POINT_FORCE
+from stepper.model.material_points import nodal_interpolation
 
 
 def loads(model: FEModel, points: np.ndarray) -> list:

@@ -6,7 +6,7 @@ columns hold the reference conditions exactly; ``held`` is the held structure
 matrices and modes), built once per body. The reduced model is the
 Ritz model T^T M T, T^T K T: its IRFs make ``ibs-reduced`` agree with FFR on the same reduced
 coordinates, so its error is the basis's alone. Adding a basis is one module and a line in
-``BASES`` (and its coordinate count in ``stepper.limits.reduced_coordinates``).
+``BASES`` (and its coordinate count in ``stepper.runtime.limits.reduced_coordinates``).
 
 - ``lagrange``: polynomials through k stations (the paper's), 2k - 3 coordinates (a spatial
   beam's u, v, w, phi: 4k - 6).
@@ -19,7 +19,7 @@ coordinates, so its error is the basis's alone. Adding a basis is one module and
 """
 from irf_gen.reduction import hermite, lagrange, modal
 from irf_gen.reduction._common import Reduction
-from stepper.limits import BASES as BASIS_NAMES
+from stepper.runtime.limits import BASES as BASIS_NAMES
 
 BASES = {"lagrange": lagrange, "hermite": hermite, "modal": modal}
 assert tuple(BASES) == BASIS_NAMES  # the stepper validates names without importing irf_gen

@@ -79,7 +79,7 @@ def held_fields(held: Held, S: np.ndarray) -> np.ndarray:
 
 
 def check_stations(model: FEModel, k: int):
-    from stepper.limits import stations_problem
+    from stepper.runtime.limits import stations_problem
 
     bad = stations_problem(k, np.unique(model.node_coords[:, 0]).size)
     if bad:

@@ -6,7 +6,7 @@ Each kind (one module here) gives linear constraints ``C u = 0`` on the free-fre
 end b). A solid is held through area-weighted means over its end faces (its centroids and
 mean rotations), plus the out-of-plane rigid modes a 3D body has. Adding a kind is one module
 with ``constraints(model) -> rows`` and ``HELD_FACES``, a line in ``KINDS`` and its name in
-``stepper.body_file.REFERENCE_CONDITIONS`` (which the stepper validates without irf_gen); a kind whose held modes are the
+``stepper.io.body_file.REFERENCE_CONDITIONS`` (which the stepper validates without irf_gen); a kind whose held modes are the
 free-free elastic modes says so with ``FREE_FREE_MODES = True`` (the sparse pipeline then
 finds them without the eliminated matrices, whose dense rows would fill in).
 """
@@ -16,7 +16,7 @@ import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
 from irf_gen.reference_conditions import clamped, mean_axis, pinned_roller
-from stepper.body_file import REFERENCE_CONDITIONS
+from stepper.io.body_file import REFERENCE_CONDITIONS
 
 KINDS = {"pinned-roller": pinned_roller, "clamped": clamped, "mean-axis": mean_axis}
 assert tuple(KINDS) == REFERENCE_CONDITIONS  # the stepper validates names without importing irf_gen

@@ -39,7 +39,7 @@ with the invariants (w = N q', G_ab = int rho u_a w_b = E[a, b].q'):
     h_f = sum_ab omega_a omega_b E[b, a] - |omega|^2 sum_a E[a, a]        (centrifugal: int rho N^T omega x (omega x u))
         - 2 sum_a omega_a (S[a+1, a+2] - S[a+2, a+1]) q'                  (Coriolis: 2 int rho N^T omega x w)
 The switches ``c`` (centrifugal) and ``k`` (coriolis) mean what they mean in the planar
-module (stepper.floating_frame): they drop the coupling of the spin with the deformation.
+module (stepper.model.frames.planar): they drop the coupling of the spin with the deformation.
 c weighs the deformation's part of c and J in h_R and h_w (the rigid body's omega x (omega x I1)
 and omega x J0 omega, J0 = J(0), always stay) and all of h_f's centrifugal term; k weighs every
 term linear in q'. Each term is tested against Lagrange's equations of an independent particle
@@ -58,15 +58,15 @@ against c_v k dh_w/dq'. Both are far below the frozen elastic block's own error 
 the residual is exact, so the answer is. elastic_block_into writes the elastic block exactly.
 Workspaces are given (the ``_into`` functions allocate nothing).
 
-Kernels compiled as the planar module's (stepper.compiled); SI units throughout.
+Kernels compiled as the planar module's (stepper.runtime.compiled); SI units throughout.
 """
 import math
 from fractions import Fraction
 
 import numpy as np
 
-from stepper.compiled import kernel
-from stepper.dense import matvec
+from stepper.runtime.compiled import kernel
+from stepper.runtime.dense import matvec
 
 # -- rotations -------------------------------------------------------------------------------------
 

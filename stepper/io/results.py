@@ -1,0 +1,192 @@
+"""Recording sensors during a run and writing result files (docs/file-format.md). SI units."""
+import csv
+from dataclasses import dataclass
+
+import numpy as np
+
+from stepper.io.h5io import atomic_h5, replacing
+
+RESULT_FORMAT, RESULT_VERSION = "floating-ibs result", 1
+
+
+@dataclass(frozen=True)
+class PointSensor:
+    """Inertial position, velocity and acceleration of a material point of a body; with
+    ``chord`` (two body-frame points of the same body) also its signed distance from the
+    chord through them (``deflection``, m, positive to the chord's left)."""
+
+    name: str
+    body: str
+    point: tuple = (0.0, 0.0)  # body-frame reference coordinates, m
+    chord: tuple | None = None
+
+
+@dataclass
+class Recorder:
+    """Collects the run's states from the integrator's ``observe`` callback (times, and rows of
+    Q, dQ, ddQ and the joint multipliers) into a buffer and derives the recorded series from a full
+    buffer, or when asked, each body's in one call over the buffered states (bodies'
+    ``observables`` and ``point_states``): the step loop only copies its state."""
+
+    problem: object
+    sensors: list
+    configuration_times: tuple = ()
+    buffer_states: int = 512
+
+    def __post_init__(self):
+        self.bodies = {b.name: (b, s) for b, s in zip(self.problem.bodies, self.problem.slices)}
+        for s in self.sensors:
+            if s.body not in self.bodies:
+                raise ValueError(f"sensor {s.name!r} names unknown body {s.body!r}; bodies: {sorted(self.bodies)}")
+        self.handles = [self.bodies[s.body][0].point(*s.point) for s in self.sensors]
+        self.chords = {s.name: [self.bodies[s.body][0].point(*p) for p in s.chord] for s in self.sensors if s.chord}
+        self.local = {s.name for s, h in zip(self.sensors, self.handles)
+                      if h.N.shape[1] and h.N.shape[1] == self.bodies[s.body][0].n - self.bodies[s.body][0].n_frame}
+        n, m = self.problem.n, self.problem.n_constraints
+        self.columns = {"time": slice(0, 1), "Q": slice(1, 1 + n), "dQ": slice(1 + n, 1 + 2 * n),
+                        "ddQ": slice(1 + 2 * n, 1 + 3 * n), "multipliers": slice(1 + 3 * n, 1 + 3 * n + m)}
+        # then each weighed body's load-case coefficients (stepper.model.load_cases, Problem.case_bodies)
+        self.case_columns = {self.problem.bodies[i].name: slice(1 + sl.start, 1 + sl.stop)
+                             for i, sl in self.problem.case_bodies}
+        self.buffer = np.empty((self.buffer_states, 1 + 3 * n + m + self.problem.n_coefficients))
+        self.count = self.buffered = 0  # states recorded, and of those not yet derived
+        self.derived = {}  # name -> list of arrays, one per derivation
+        self.configurations = {name: ([], []) for name in self.bodies}
+        self._pending_times = sorted(self.configuration_times)
+
+    def __call__(self, times, states):
+        """Record states (rows [Q, dQ, ddQ, multipliers]) at ``times`` (s)."""
+        at = 0
+        while at < len(times):
+            if self.buffered == self.buffer.shape[0]:
+                self._derive()
+            k = min(len(times) - at, self.buffer.shape[0] - self.buffered)
+            self.buffer[self.buffered:self.buffered + k, 0] = times[at:at + k]
+            self.buffer[self.buffered:self.buffered + k, 1:] = states[at:at + k]
+            self.count += k
+            self.buffered += k
+            at += k
+        n = self.problem.n
+        while self._pending_times and times[-1] >= self._pending_times[0] - 1e-12:
+            i = int(np.argmax(np.asarray(times) >= self._pending_times.pop(0) - 1e-12))
+            for name, (body, sl) in self.bodies.items():
+                self.configurations[name][0].append(times[i])
+                self.configurations[name][1].append(body.nodal_positions(states[i, :n][sl]))
+
+    def _derive(self):
+        """The series of the buffered states, appended to ``derived``; empties the buffer."""
+        new = self.buffer[:self.buffered]
+        self.buffered = 0
+        Q, dQ, ddQ = (new[:, self.columns[k]] for k in ("Q", "dQ", "ddQ"))
+        parts = {"time": new[:, 0].copy()}  # the buffer is reused
+        totals = 0.0
+        for name, (body, sl) in self.bodies.items():
+            values = body.observables(np.ascontiguousarray(Q[:, sl]), np.ascontiguousarray(dQ[:, sl]))
+            totals = totals + values[:, :5]
+            parts[f"angle/{name}"] = values[:, 5:]
+        parts["kinetic"], parts["potential"] = totals[:, 0], totals[:, 1]
+        parts["linear"], parts["angular"] = totals[:, 2:4], totals[:, 4]
+        for sensor, h in zip(self.sensors, self.handles):
+            body, sl = self.bodies[sensor.body]
+            states = [np.ascontiguousarray(x[:, sl]) for x in (Q, dQ, ddQ)]
+            parts[f"point/{sensor.name}"] = body.point_states(h, *states)
+            if sensor.name in self.local:  # elastic displacement in the body frame
+                parts[f"local/{sensor.name}"] = states[0][:, body.n_frame:] @ h.N.T
+            if sensor.name in self.chords:
+                a, b = (body.point_states(c, *states)[0] for c in self.chords[sensor.name])
+                p, d = parts[f"point/{sensor.name}"][0] - a, b - a
+                parts[f"deflection/{sensor.name}"] = (d[:, 0] * p[:, 1] - d[:, 1] * p[:, 0]) / np.hypot(d[:, 0], d[:, 1])
+        multipliers = new[:, self.columns["multipliers"]]
+        for j, rows in zip(self.problem.joints, self.problem.joint_rows):  # force on the joint's first body, N
+            parts[f"reaction/{j.name}"] = -multipliers[:, rows]
+        for name, columns in self.case_columns.items():
+            parts[f"load_cases/{name}"] = new[:, columns].copy()
+        for key, value in parts.items():
+            self.derived.setdefault(key, []).append(value)
+
+    def _series(self, key, axis=0):
+        if self.buffered or not self.derived:
+            self._derive()
+        return np.concatenate(self.derived[key], axis=axis)
+
+    def arrays(self) -> dict:
+        a = {k: self._series(k) for k in ("time", "kinetic", "potential", "linear", "angular")}
+        a["total"] = a["kinetic"] + a["potential"]
+        return a
+
+    def point(self, name) -> dict:
+        pos, vel, acc = self._series(f"point/{name}", axis=1)
+        out = {"position": pos, "velocity": vel, "acceleration": acc}
+        if name in self.chords:
+            out["deflection"] = self._series(f"deflection/{name}")
+        if name in self.local:
+            out["displacement"] = self._series(f"local/{name}")
+        return out
+
+    def angle(self, body) -> dict:
+        values = self._series(f"angle/{body}")
+        return {"angle": values[:, 0], "angular_velocity": values[:, 1]}
+
+    def load_case_coefficients(self, body) -> np.ndarray | None:
+        """The body's load-case coefficients at each state (states x cases, stepper.model.load_cases),
+        or None where its cases are not weighed."""
+        return self._series(f"load_cases/{body}") if body in self.case_columns else None
+
+    @property
+    def reactions(self) -> dict:
+        """Per joint, the reaction on its first body (inertial, N), one row per state."""
+        return {j.name: self._series(f"reaction/{j.name}") for j in self.problem.joints}
+
+
+def write_result(path, rec: Recorder, attrs: dict) -> None:
+    """Write the result file atomically; ``attrs['complete']`` says whether the run finished."""
+    a = rec.arrays()
+    with atomic_h5(path) as f:
+        f.attrs.update({"format": RESULT_FORMAT, "version": RESULT_VERSION, "units": "SI", **attrs})
+        f["time"] = a["time"]
+        en = f.create_group("energy")
+        for k in ("kinetic", "potential", "total"):
+            en[k] = a[k]
+        mom = f.create_group("momentum")
+        mom["linear"], mom["angular"] = a["linear"].reshape(-1, 2), a["angular"]
+        for s in rec.sensors:
+            g = f.create_group(f"sensors/{s.name}")
+            g.attrs["body"], g.attrs["point"] = s.body, s.point
+            for k, v in rec.point(s.name).items():
+                g[k] = v if k == "deflection" else v.reshape(-1, 2)
+        for name, values in rec.reactions.items():
+            f[f"joints/{name}/reaction"] = values
+        for name in rec.bodies:
+            g = f.create_group(f"bodies/{name}")
+            for k, v in rec.angle(name).items():
+                g[k] = v
+            times, pos = rec.configurations[name]
+            if times:
+                c = g.create_group("configurations")
+                c["time"], c["positions"] = np.asarray(times), np.asarray(pos)
+
+
+def write_csv(path, rec: Recorder) -> None:
+    """The same time series as CSV, one column per component (SI units in the header)."""
+    a = rec.arrays()
+    cols = {"time_s": a["time"], "kinetic_J": a["kinetic"], "potential_J": a["potential"], "total_J": a["total"],
+            "momentum_x_Ns": a["linear"].reshape(-1, 2)[:, 0], "momentum_y_Ns": a["linear"].reshape(-1, 2)[:, 1],
+            "angular_momentum_Nms": a["angular"]}
+    for name in rec.bodies:
+        for k, v in rec.angle(name).items():
+            cols[f"{name}.{k}_{'rad' if k == 'angle' else 'rad_per_s'}"] = v
+    units = {"position": "m", "velocity": "m_per_s", "acceleration": "m_per_s2"}
+    for s in rec.sensors:
+        for k, v in rec.point(s.name).items():
+            if k == "deflection":
+                cols[f"{s.name}.deflection_m"] = v
+                continue
+            for i, axis in enumerate("xy"):
+                cols[f"{s.name}.{k}_{axis}_{units.get(k, 'm')}"] = v.reshape(-1, 2)[:, i]
+    for name, values in rec.reactions.items():
+        for i, column in enumerate(np.asarray(values).T):
+            cols[f"{name}.reaction_{i}_N"] = column
+    with replacing(path) as tmp, open(tmp, "w", newline="") as fh:  # atomically, as the result file
+        w = csv.writer(fh)
+        w.writerow(cols)
+        w.writerows(zip(*cols.values()))

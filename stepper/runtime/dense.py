@@ -1,0 +1,85 @@
+"""Dense products written into given arrays (views of a workspace), for the compiled kernels:
+a fresh result array costs about 80 ns there (allocation and its bookkeeping), more than a
+small product's arithmetic, and a BLAS call about 100 ns. Below BLAS_FROM entries the
+products are plain loops; from there BLAS, which is faster on the full models' 123 x 123
+blocks (its one result array costs little there; the arguments may be strided views).
+"""
+import numpy as np
+
+from stepper.runtime.compiled import kernel
+
+BLAS_FROM = 1024  # matrix entries from which BLAS beats the loops (measured: 32 x 32)
+
+
+@kernel
+def matvec(A, x, out):
+    """out = A x."""
+    if A.shape[0] * A.shape[1] >= BLAS_FROM:
+        out[:] = np.ascontiguousarray(A) @ np.ascontiguousarray(x)
+        return
+    for i in range(A.shape[0]):
+        total = 0.0
+        for j in range(A.shape[1]):
+            total += A[i, j] * x[j]
+        out[i] = total
+
+
+@kernel
+def vecmat(x, A, out):
+    """out = x A (A^T x)."""
+    if A.shape[0] * A.shape[1] >= BLAS_FROM:
+        out[:] = np.ascontiguousarray(x) @ np.ascontiguousarray(A)
+        return
+    out[:] = 0.0
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            out[j] += x[i] * A[i, j]
+
+
+@kernel
+def matmul(A, B, out):
+    """out = A B."""
+    if A.shape[0] * A.shape[1] * B.shape[1] >= 8 * BLAS_FROM:
+        out[:] = np.ascontiguousarray(A) @ np.ascontiguousarray(B)
+        return
+    out[:] = 0.0
+    for i in range(A.shape[0]):
+        for k in range(A.shape[1]):
+            a = A[i, k]
+            for j in range(B.shape[1]):
+                out[i, j] += a * B[k, j]
+
+
+@kernel
+def solve_in_place(A, b):
+    """b = A^-1 b by Gaussian elimination with partial pivoting, overwriting A and b (a small
+    system formed afresh each time); numpy's LinAlgError for a zero pivot or a non-finite
+    entry, as np.linalg.solve."""
+    n = b.size
+    for i in range(n):
+        if not np.isfinite(b[i]):
+            raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+        for j in range(n):
+            if not np.isfinite(A[i, j]):
+                raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if A[p, k] == 0.0:
+            raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
+        if p != k:
+            for j in range(k, n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            b[k], b[p] = b[p], b[k]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= f * A[k, j]
+            b[i] -= f * b[k]
+    for k in range(n - 1, -1, -1):
+        total = b[k]
+        for j in range(k + 1, n):
+            total -= A[k, j] * b[j]
+        b[k] = total / A[k, k]

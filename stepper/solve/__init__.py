@@ -1,0 +1,1 @@
+"""Time stepping: Newmark, bordered Newton, the compiled step loop, histories, realizations, methods."""
