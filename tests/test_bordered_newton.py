@@ -3,7 +3,7 @@ dense solve of the same Newton system, for an FFR body and a floating-IBS body w
 unknowns lambda reach the coordinates through G (Eq. 17: q_e = G lambda)."""
 import numpy as np
 
-from stepper.solve.bordered_newton import bordered_solve, bordered_work
+from stepper.solve.bordered_newton import bordered_solve, bordered_work_size, newton_blocks
 from stepper.model.tables import BI_COLUMNS, BORDER, CONVOLUTION, O_INVERSE, SIZE, START
 
 
@@ -28,8 +28,11 @@ def test_bordered_solve_equals_the_dense_solve_in_unknowns_and_coordinates():
     C_Q = rng.standard_normal((m, n))  # over the coordinates
     r = rng.standard_normal(n + m)
     dx, dq = np.empty(n + m), np.empty(n)
-    bordered_solve(BI, F, r, [np.ascontiguousarray(k[0]) for k in blocks], [k[1] for k in blocks],
-                   [k[2] for k in blocks], C_Q, scale, bordered_work(BI, m), dx, dq)
+    work = np.zeros(bordered_work_size(BI, m))
+    for b, block in enumerate(blocks):  # the blocks where the bodies' terms write them
+        for into, given in zip(newton_blocks(BI, m, work, b), block):
+            into[:] = given
+    bordered_solve(BI, F, r, C_Q, scale, work, dx, dq)
     # the whole matrix over the unknowns: J_be and C_Q reach lambda through G
     to_coordinates = np.eye(n)
     A = np.zeros((n + m, n + m))

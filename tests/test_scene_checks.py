@@ -267,15 +267,15 @@ def test_a_singular_newton_matrix_during_the_run_is_a_newton_failure(monkeypatch
     becomes a NewtonFailure with the step: the steps done are kept and the run is marked
     incomplete (what the CLI reports in one line)."""
     import stepper.solve.integrator as integrator
-    from stepper.solve.bordered_newton import bordered_solve, bordered_work
+    from stepper.solve.bordered_newton import bordered_solve, bordered_work_size
     from stepper.solve.integrator import NewtonFailure
     from stepper.model.tables import BI_COLUMNS, BORDER, SIZE
 
     BI = np.zeros((1, BI_COLUMNS), dtype=np.int64)
     BI[0, SIZE] = BI[0, BORDER] = 3  # a rigid body whose frame block is singular
     with pytest.raises(np.linalg.LinAlgError):
-        bordered_solve(BI, np.zeros(1), np.ones(3), [np.zeros((3, 3))], [np.zeros((3, 0))], [np.zeros((0, 3))],
-                       np.zeros((0, 3)), 1.0, bordered_work(BI, 0), np.empty(3), np.empty(3))
+        bordered_solve(BI, np.zeros(1), np.ones(3), np.zeros((0, 3)), 1.0, np.zeros(bordered_work_size(BI, 0)),
+                       np.empty(3), np.empty(3))
     s = parse_scene(scene(), "ok.toml")
     problem, sensors = build(s)
     advance = integrator.advance

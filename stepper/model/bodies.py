@@ -14,6 +14,7 @@ import numpy as np
 from stepper.model.frames import planar as ff
 from stepper.io.body_file import Body, BodyFileError, CoordinateSet, Inertia
 from stepper.runtime.compiled import kernel
+from stepper.runtime.dense import matvec
 from stepper.io.load_case_layout import case_count
 from stepper.model.load_cases import coefficients_into
 from stepper.model.loads import PointForce
@@ -107,19 +108,38 @@ def applied_forces(nominal, body_frame, theta):
 
 
 @kernel
-def linear_fe_residual(M, K, shapes, forces, Q, ddQ):
-    """Eq. 28: M Qdd + K Q minus the point forces' work, sum N_i^T f_i."""
-    r = M @ ddQ + K @ Q
+def linear_fe_residual_into(M, K, shapes, forces, Q, ddQ, r, temporary):
+    """Eq. 28 into r: M Qdd + K Q minus the point forces' work, sum N_i^T f_i. ``temporary``:
+    Q's size of doubles."""
+    matvec(M, ddQ, r)
+    matvec(K, Q, temporary)
+    for j in range(r.size):
+        r[j] += temporary[j]
     for i in range(forces.shape[0]):
-        r -= shapes[i].T @ forces[i]
+        for j in range(r.size):
+            r[j] -= shapes[i, 0, j] * forces[i, 0] + shapes[i, 1, j] * forces[i, 1]
+
+
+@kernel
+def linear_fe_residual(M, K, shapes, forces, Q, ddQ):
+    r = np.empty(Q.size)
+    linear_fe_residual_into(M, K, shapes, forces, Q, ddQ, r, np.empty(Q.size))
     return r
 
 
 @kernel
+def point_mass_residual_into(mass, g, forces, ddQ, r):
+    """m (Qdd - g) minus the point forces, into r (2)."""
+    for j in range(2):
+        r[j] = mass * (ddQ[j] - g[j])
+        for i in range(forces.shape[0]):
+            r[j] -= forces[i, j]
+
+
+@kernel
 def point_mass_residual(mass, g, forces, ddQ):
-    r = mass * (ddQ - g)
-    for i in range(forces.shape[0]):
-        r -= forces[i]
+    r = np.empty(2)
+    point_mass_residual_into(mass, g, forces, ddQ, r)
     return r
 
 

@@ -184,12 +184,25 @@ def _point(BI, BF, PI, PF, JN, p, Q, position, J):
 
 
 @kernel
-def constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q):
-    """C(Q, t) (m,) into C and C_Q (m x n) into the zeroed C_Q, each point evaluated once."""
+def constraint_work_size(BI):
+    """Doubles of constraint_terms_into's workspace: a point's position, its Jacobian over the
+    largest body and the joint's vector."""
     largest = 0
     for b in range(BI.shape[0]):
         largest = max(largest, BI[b, SIZE])
-    position, J_all, r = np.empty(2), np.empty((2, largest)), np.empty(2)
+    return 4 + 2 * largest
+
+
+@kernel
+def constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q):
+    """C(Q, t) (m,) into C and C_Q (m x n) into the zeroed C_Q, each point evaluated once."""
+    constraint_terms_into(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q, np.empty(constraint_work_size(BI)))
+
+
+@kernel
+def constraint_terms_into(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q, work):
+    """constraint_terms with its workspace (constraint_work_size(BI) doubles)."""
+    position, r, J_all = work[:2], work[2:4], work[4:].reshape((2, (work.size - 4) // 2))
     for j in range(JI.shape[0]):
         kind, row = JI[j, J_KIND], JI[j, J_ROW]
         if kind == ANGLE_DRIVER:
@@ -234,12 +247,22 @@ def constraint_time_derivatives(JI, drive, m):
 
 @kernel
 def constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m):
-    """tau of Eq. 26: C_Q Qdd = tau = -C_tt - (d C_Q/dt) Qdot, the Jacobian's rate from each
-    point's acceleration at Qdd = 0 (stepper.model.bodies.point_jacobian_rate); angle rows are linear."""
-    tau = -constraint_time_derivatives(JI, drive, m)[1]
+    """tau of Eq. 26 (m,): constraint_acceleration_rhs_into, into a new array."""
+    tau = np.empty(m)
+    constraint_acceleration_rhs_into(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, tau)
+    return tau
+
+
+@kernel
+def constraint_acceleration_rhs_into(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, tau):
+    """tau of Eq. 26 into tau: C_Q Qdd = tau = -C_tt - (d C_Q/dt) Qdot, the Jacobian's rate from
+    each point's acceleration at Qdd = 0 (stepper.model.bodies.point_jacobian_rate); angle rows
+    are linear, a driver's -C_tt its prescribed acceleration."""
+    tau[:] = 0.0
     for j in range(JI.shape[0]):
         kind, row = JI[j, J_KIND], JI[j, J_ROW]
         if kind == ANGLE_DRIVER:
+            tau[row] = drive[j, 2]
             continue
         a0 = a1 = 0.0
         for point, sign in ((JI[j, J_A], 1.0), (JI[j, J_B], -1.0)):
@@ -252,7 +275,6 @@ def constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m):
         else:
             tau[row] -= a0
             tau[row + 1] -= a1
-    return tau
 
 
 @kernel

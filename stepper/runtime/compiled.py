@@ -11,6 +11,10 @@ old joints running (and mixing the two gave "NRT_adapt_ndarray_to_python: descr 
 So the cache sits in __pycache__/numba-<digest of the stepper's sources>, unless
 NUMBA_CACHE_DIR says where; other versions' directories are removed once untouched for an hour
 (a process of another version may still be writing to its own).
+
+``borrowed`` gives the step loop (stepper.solve.step_kernel) views whose references are not
+counted: numba's runtime counts them with atomic instructions, which cost the loop more than
+its arithmetic did.
 """
 import hashlib
 import os
@@ -26,36 +30,6 @@ except ImportError:  # the stepper still runs on numpy alone, slower
 
 ENABLED = numba is not None and os.environ.get("FIBS_NO_JIT", "") in ("", "0")
 STALE_AFTER_S = 3600.0  # s: another version's cache untouched this long is removed
-
-
-def _plain_reference_counts() -> bool:
-    """Have numba's runtime count array references with plain increments instead of
-    lock-prefixed atomic ones. The kernels' small arrays make those counts the largest cost:
-    perf put 45 % of the slider-crank's ibs-reduced step loop in them. Plain counts are exact
-    where no two threads run numba code at once: every kernel here holds the GIL (numba's
-    default) and the stepper starts no threads. Only a whole process can choose this (the
-    counts serve every numba function in it), so it is opt-in: FIBS_PLAIN_REFCOUNTS=1, which
-    the fibs command sets (fibs/__init__.py). It must be chosen before numba builds its runtime,
-    at the first compiled function; returns whether it took effect."""
-    from numba.core.runtime import nrt, nrtdynmod
-    if nrt.rtsys._init or not hasattr(nrtdynmod, "_define_atomic_inc_dec"):
-        return False
-    from llvmlite import ir
-
-    def plain_inc_dec(module, op, ordering):  # nrtdynmod's signature; returns the new count
-        word = nrtdynmod._word_type
-        function = ir.Function(module, ir.FunctionType(word, [word.as_pointer()]), name=f"nrt_atomic_{op}")
-        builder = ir.IRBuilder(function.append_basic_block())
-        count = getattr(builder, op)(builder.load(function.args[0]), ir.Constant(word, 1))
-        builder.store(count, function.args[0])
-        builder.ret(count)
-        return function
-
-    nrtdynmod._define_atomic_inc_dec = plain_inc_dec
-    return True
-
-
-PLAIN_REFCOUNTS = ENABLED and os.environ.get("FIBS_PLAIN_REFCOUNTS", "") == "1" and _plain_reference_counts()
 
 
 def _sources_digest() -> str:
@@ -94,3 +68,32 @@ quiet_compile_hints()
 
 def kernel(function):
     return numba.njit(cache=True)(function) if ENABLED else function
+
+
+def borrowed(array):
+    """The same array without its reference to the memory's owner, in a compiled kernel (the
+    array itself in Python). numba counts an array's references with atomic instructions at
+    every view taken and dropped, and the step loop takes thousands a step: perf put 45 % of it
+    in those counts. Views of a borrowed array are counted not at all. Only for an array that
+    the caller keeps alive for the whole call (an argument passed from Python, never one
+    allocated in the kernel), and never returned or stored beyond the call."""
+    return array
+
+
+if ENABLED:
+    from numba.core import cgutils
+    from numba.extending import intrinsic, overload
+
+    @intrinsic
+    def _without_owner(typingctx, array):
+        def codegen(context, builder, signature, args):
+            view = cgutils.create_struct_proxy(array)(context, builder, value=args[0])
+            view.meminfo = cgutils.get_null_value(view.meminfo.type)
+            view.parent = cgutils.get_null_value(view.parent.type)
+            return view._getvalue()
+
+        return array(array), codegen
+
+    @overload(borrowed)
+    def _borrowed(array):
+        return lambda array: _without_owner(array)

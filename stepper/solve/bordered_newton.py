@@ -24,30 +24,67 @@ from stepper.model.tables import BORDER, CONVOLUTION, O_INVERSE, SIZE, START
 
 
 @kernel
-def bordered_work(BI, m):
-    """The arrays bordered_solve fills, made once per run: the small system (A, rhs), its frame
-    unknowns' indices, and per body the columns [J_eb, scale C_Q,e^T, r_e], the coordinates'
-    responses T E^-1 [...] (ne x (nb + m + 1) each), the coupling rows [J_be; scale C_Q,e],
-    their product with the responses (nb + m rows) and the elastic unknowns' right-hand side (ne)."""
+def _border_count(BI):
+    """The frame unknowns of all bodies: the small system's rows, less the multipliers'."""
     nf = 0
     for b in range(BI.shape[0]):
         nf += BI[b, BORDER]
-    border, at = np.empty(nf, np.int64), 0  # the frame unknowns' indices, in the small system's order
+    return nf
+
+
+@kernel
+def _body_work_size(nb, ne, m):
+    """Doubles of one body's part of the workspace (bordered_work_size): its Newton blocks (nb x nb, nb x ne, ne x nb),
+    the columns [J_eb, scale C_Q,e^T, r_e] and the coordinates' responses T E^-1 [...] (ne x
+    (nb + m + 1) each), the coupling rows [J_be; scale C_Q,e] (nb + m rows), their product with
+    the responses (nb + m rows) and the elastic unknowns' right-hand side (ne)."""
+    return nb * nb + 2 * nb * ne + 2 * ne * (nb + m + 1) + (nb + m) * ne + (nb + m) * (nb + m + 1) + ne
+
+
+@kernel
+def bordered_work_size(BI, m):
+    """Doubles of the workspace bordered_solve fills (one flat array, made once per run): the
+    small system (A, rhs), then each body's part (_body_work_size)."""
+    nf = _border_count(BI)
+    size = (nf + m) * (nf + m) + nf + m
     for b in range(BI.shape[0]):
-        for i in range(BI[b, BORDER]):
-            border[at + i] = BI[b, START] + i
-        at += BI[b, BORDER]
-    columns, responses, rows, update = [np.zeros((0, 0)) for _ in range(0)], [np.zeros((0, 0)) for _ in range(0)], \
-        [np.zeros((0, 0)) for _ in range(0)], [np.zeros((0, 0)) for _ in range(0)]
-    right = [np.zeros(0) for _ in range(0)]
-    for b in range(BI.shape[0]):
-        nb, ne = BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER]
-        columns.append(np.zeros((ne, nb + m + 1)))
-        responses.append(np.zeros((ne, nb + m + 1)))
-        rows.append(np.zeros((nb + m, ne)))
-        update.append(np.zeros((nb + m, nb + m + 1)))
-        right.append(np.zeros(ne))
-    return np.zeros((nf + m, nf + m)), np.zeros(nf + m), border, columns, responses, rows, update, right
+        size += _body_work_size(BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER], m)
+    return size
+
+
+@kernel
+def _body_work(BI, m, b):
+    """Body b's part of the workspace: its offset, frame and elastic unknowns' counts."""
+    nf = _border_count(BI)
+    o = (nf + m) * (nf + m) + nf + m
+    for c in range(b):
+        o += _body_work_size(BI[c, BORDER], BI[c, SIZE] - BI[c, BORDER], m)
+    return o, BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER]
+
+
+@kernel
+def newton_blocks(BI, m, work, b):
+    """Body b's Newton blocks in bordered_solve's workspace ``work``: frame-frame (nb x nb),
+    frame-elastic over the coordinates (nb x ne) and elastic-frame (ne x nb), for the body's
+    terms to fill."""
+    o, nb, ne = _body_work(BI, m, b)
+    return (work[o:o + nb * nb].reshape((nb, nb)), work[o + nb * nb:o + nb * (nb + ne)].reshape((nb, ne)),
+            work[o + nb * (nb + ne):o + nb * (nb + 2 * ne)].reshape((ne, nb)))
+
+
+@kernel
+def _elimination_work(BI, m, work, b):
+    """Body b's columns, responses, rows, update and right-hand side (_body_work_size)."""
+    o, nb, ne = _body_work(BI, m, b)
+    o += nb * (nb + 2 * ne)
+    k = nb + m + 1
+    columns, responses = work[o:o + ne * k].reshape((ne, k)), work[o + ne * k:o + 2 * ne * k].reshape((ne, k))
+    o += 2 * ne * k
+    rows = work[o:o + (nb + m) * ne].reshape((nb + m, ne))
+    o += (nb + m) * ne
+    update = work[o:o + (nb + m) * k].reshape((nb + m, k))
+    o += (nb + m) * k
+    return columns, responses, rows, update, work[o:o + ne]
 
 
 @kernel
@@ -63,7 +100,7 @@ def _eliminate(A, rhs, b0, b1, nf, frozen, J_be, J_eb, r_e, C_Q_e, scale, column
     frame unknowns are positions b0:b1, the multipliers nf: on. Fills ``responses`` with the
     elastic coordinates' responses T E^-1 [J_eb, scale C_Q,e^T, r_e] (to the frame unknowns,
     the multipliers, r_e), ``frozen`` being E^-1 or [E^-1; G E^-1]; ``columns``, ``rows``,
-    ``update``: workspace (bordered_work)."""
+    ``update``: workspace (bordered_work_size)."""
     nb, m, ne = J_eb.shape[1], C_Q_e.shape[0], r_e.size
     for i in range(ne):  # one product, one pass over the frozen block
         for j in range(nb):
@@ -101,51 +138,61 @@ def _back_substitute(R, rhs, b0, b1, nf, out):
 
 
 @kernel
-def bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, scale, work, dx, dq):
+def bordered_solve(BI, F, r, C_Q, scale, work, dx, dq):
     """The Newton increment for residual ``r`` (bodies' rows, then constraint rows) of the
     Problem in tables BI, F (stepper.model.tables; each body's frozen block at O_INVERSE), in the
-    unknowns into dx (bodies', then multipliers) and in the coordinates into dq. ``J_bb``,
-    ``J_be``, ``J_eb``: per body its frame-frame, frame-elastic (over the coordinates) and
-    elastic-frame blocks; C_Q the constraint Jacobian over the coordinates (rows and columns
-    scaled by ``scale``). A body's elastic unknowns e couple to its own frame unknowns b and to
-    the multipliers m only, so eliminating them subtracts [J_be; C_Q,e] T E^-1 [J_eb, C_Q,e^T]
-    from the (b, m) rows and columns. ``work``: bordered_work(BI, m)."""
-    A, rhs, border, columns, responses, rows, update, right = work
-    nb, n, m, nf = BI.shape[0], C_Q.shape[1], C_Q.shape[0], border.size
+    unknowns into dx (bodies', then multipliers) and in the coordinates into dq. ``work``:
+    bordered_work_size(BI, m) doubles, holding per body its frame-frame, frame-elastic (over the
+    coordinates) and elastic-frame blocks (newton_blocks); C_Q the constraint Jacobian over the
+    coordinates (rows and columns scaled by ``scale``). A body's elastic unknowns e couple to
+    its own frame unknowns b and to the multipliers m only, so eliminating them subtracts
+    [J_be; C_Q,e] T E^-1 [J_eb, C_Q,e^T] from the (b, m) rows and columns."""
+    nb, n, m, nf = BI.shape[0], C_Q.shape[1], C_Q.shape[0], _border_count(BI)
+    A, rhs = work[:(nf + m) * (nf + m)].reshape((nf + m, nf + m)), work[(nf + m) * (nf + m):(nf + m) * (nf + m + 1)]
     A[:] = 0.0
-    for i in range(nf):
-        rhs[i] = r[border[i]]
-        for j in range(m):
-            A[i, nf + j] = scale * C_Q[j, border[i]]
-            A[nf + j, i] = scale * C_Q[j, border[i]]
+    at = 0
+    for b in range(nb):  # the frame unknowns, in the small system's order
+        for i in range(BI[b, BORDER]):
+            row = BI[b, START] + i
+            rhs[at] = r[row]
+            for j in range(m):
+                A[at, nf + j] = scale * C_Q[j, row]
+                A[nf + j, at] = scale * C_Q[j, row]
+            at += 1
     for j in range(m):
         rhs[nf + j] = r[n + j]
     at = 0
     for b in range(nb):
         b0, b1 = at, at + BI[b, BORDER]
-        A[b0:b1, b0:b1] = J_bb[b]
+        J_bb, J_be, J_eb = newton_blocks(BI, m, work, b)
+        A[b0:b1, b0:b1] = J_bb
         e0, e1 = BI[b, START] + BI[b, BORDER], BI[b, START] + BI[b, SIZE]
         if e1 > e0:
+            columns, responses, rows, update, _ = _elimination_work(BI, m, work, b)
             frozen = F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + frozen_size(BI, b)].reshape((-1, e1 - e0))
-            _eliminate(A, rhs, b0, b1, nf, frozen, J_be[b], J_eb[b], r[e0:e1], C_Q[:, e0:e1], scale,
-                       columns[b], responses[b], rows[b], update[b])
+            _eliminate(A, rhs, b0, b1, nf, frozen, J_be, J_eb, r[e0:e1], C_Q[:, e0:e1], scale, columns, responses,
+                       rows, update)
         at = b1
     for i in range(nf + m):
         rhs[i] = -rhs[i]
     solve_in_place(A, rhs)  # rhs is now the small system's solution
-    for i in range(nf):
-        dx[border[i]] = dq[border[i]] = rhs[i]
+    at = 0
+    for b in range(nb):
+        for i in range(BI[b, BORDER]):
+            dx[BI[b, START] + i] = dq[BI[b, START] + i] = rhs[at]
+            at += 1
     for j in range(m):
         dx[n + j] = rhs[nf + j]
     at = 0
     for b in range(nb):
         b0, b1 = at, at + BI[b, BORDER]
         e0, e1 = BI[b, START] + BI[b, BORDER], BI[b, START] + BI[b, SIZE]
-        _back_substitute(responses[b], rhs, b0, b1, nf, dq[e0:e1])  # dq_e = -T E^-1 [...][dx_b; dx_m; 1]
+        columns, responses, _, _, right = _elimination_work(BI, m, work, b)
+        _back_substitute(responses, rhs, b0, b1, nf, dq[e0:e1])  # dq_e = -T E^-1 [...][dx_b; dx_m; 1]
         if BI[b, CONVOLUTION]:  # dx_e = -E^-1 [...][dx_b; dx_m; 1], the right-hand side first
-            _back_substitute(columns[b], rhs, b0, b1, nf, right[b])
+            _back_substitute(columns, rhs, b0, b1, nf, right)
             inverse = F[BI[b, O_INVERSE]:BI[b, O_INVERSE] + (e1 - e0) ** 2].reshape((e1 - e0, e1 - e0))
-            matvec(inverse, right[b], dx[e0:e1])
+            matvec(inverse, right, dx[e0:e1])
         else:
             dx[e0:e1] = dq[e0:e1]
         at = b1

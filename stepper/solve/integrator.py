@@ -22,7 +22,7 @@ from stepper.model.load_cases import buckled, compressive_ratio
 from stepper.solve.step_kernel import (ALL, C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
                                  S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL, S_RELATIVE, S_SCALE,
                                  S_TOLERANCE, V_CONTRACTION, V_RESIDUAL, V_SCALE, V_THRESHOLD, V_VIOLATION, _load_cases,
-                                 advance)
+                                 advance, step_work_size)
 from stepper.model.tables import (ACTIVE, ATTACHMENTS, BALANCED, CAPACITY, CASES, CENTRIFUGAL, CONVOLUTION, CORIOLIS, COUNT,
                             FIR, FORCES, FRAME_BODY, GX, GY, G_INVERTIBLE, HAS_DAMPING, HISTORY, I02, LINEAR_FE, MASS,
                             MODAL_STATE_SPACE, NEAR, ORDER, O_A, O_ACC, O_ACTIVE, O_ATTACHED, O_ATTACHMENT_POINTS, O_B,
@@ -429,12 +429,13 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     Q, dQ, ddQ, lam = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ, problem.multipliers / scale))
     reactions = problem.multipliers.astype(float).copy()
     out = np.empty((min(MAX_CHUNK, n_steps), first_row.size))
+    workspace = np.zeros(step_work_size(BI, problem.n_constraints, problem.joint_table[2].shape[0]))
     step, chunk = 1, 16
     while step <= n_steps:
         called = _time.perf_counter()
         try:
             advance(BI, BF, F, *problem.joint_table, drive, settings, Q, dQ, ddQ, lam, reactions, step,
-                    min(step + chunk, n_steps + 1), out, counters, values, changes)
+                    min(step + chunk, n_steps + 1), out, counters, values, changes, workspace)
         finally:  # the steps done, also before a singular matrix's LinAlgError
             done = int(counters[C_DONE])
             problem.multipliers = reactions.copy()

@@ -11,17 +11,17 @@ history sums (stepper.solve.history) and the bordered elimination (stepper.solve
 import numpy as np
 
 from stepper.model.frames import planar as ff
-from stepper.model.bodies import applied_forces, applied_forces_into, linear_fe_residual, point_mass_residual
-from stepper.solve.bordered_newton import bordered_solve, bordered_work
-from stepper.runtime.compiled import kernel
+from stepper.model.bodies import applied_forces_into, linear_fe_residual_into, point_mass_residual_into
+from stepper.solve.bordered_newton import bordered_solve, bordered_work_size, newton_blocks
+from stepper.runtime.compiled import borrowed, kernel
 from stepper.runtime.dense import matmul, matvec, solve_in_place, vecmat
 from stepper.solve.history.partitioned import near_history_into
 from stepper.solve.history.recursive import advance_modal_state, advance_state, modal_output_into
-from stepper.model.joints import (constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives,
-                            point_reactions_into)
+from stepper.model.joints import (constraint_acceleration_rhs_into, constraint_terms_into, constraint_work_size,
+                                  point_reactions_into)
 from stepper.model.load_cases import coefficients_into
 from stepper.solve.newmark import history_terms_into, new_rates_into, predictor_into
-from stepper.model.tables import (ACTIVE, ATTACHMENTS, BALANCED, BORDER, CAPACITY, CASES, CENTRIFUGAL, CONVOLUTION, CORIOLIS,
+from stepper.model.tables import (ANGLE_DRIVER, J_KIND, J_ROW, ACTIVE, ATTACHMENTS, BALANCED, BORDER, CAPACITY, CASES, CENTRIFUGAL, CONVOLUTION, CORIOLIS,
                             COUNT, FIR, FLOATING, FORCES, FRAME, FRAME_BODY, GX, GY, G_INVERTIBLE, HAS_DAMPING,
                             HISTORY, I02, KIND, LINEAR_FE, MASS, MODAL_STATE_SPACE, NEAR, ORDER, O_A, O_ACC, O_ACTIVE,
                             O_ATTACHED, O_ATTACHMENT_POINTS, O_B, O_BODY_FRAME, O_C, O_CA, O_CASE_WORK, O_COEFFICIENTS,
@@ -73,19 +73,22 @@ def _frame(BI, BF, b, Qb):
 
 
 @kernel
-def _forces(BI, F, b, step, theta):
-    """Point forces (inertial, N) and torque (N m) of body b at a step, from its load table."""
+def _forces(BI, F, b, step, theta, forces):
+    """Point forces (inertial, N) of body b at a step, from its load table, into ``forces``
+    (FORCES x 2); returns the torque (N m)."""
     k = BI[b, FORCES]
-    nominal = _matrix(F, BI[b, O_FORCE_TABLE] + step * 2 * k, k, 2)
-    return applied_forces(nominal, _vector(F, BI[b, O_BODY_FRAME], k), theta), F[BI[b, O_TORQUE_TABLE] + step]
+    applied_forces_into(_matrix(F, BI[b, O_FORCE_TABLE] + step * 2 * k, k, 2), _vector(F, BI[b, O_BODY_FRAME], k),
+                        theta, forces)
+    return F[BI[b, O_TORQUE_TABLE] + step]
 
 
 @kernel
-def _generalized_force(BI, BF, F, b, step, Qb, out):
-    """Q_e of a frame body (stepper.model.frames.planar._generalized_force_into) at a step, into out."""
+def _generalized_force(BI, BF, F, b, step, Qb, out, forces):
+    """Q_e of a frame body (stepper.model.frames.planar._generalized_force_into) at a step, into
+    out; ``forces``: workspace (FORCES x 2)."""
     n, k = Qb.size - 3, BI[b, FORCES]
     theta, q = _frame(BI, BF, b, Qb)
-    forces, torque = _forces(BI, F, b, step, Qb[2])
+    torque = _forces(BI, F, b, step, Qb[2], forces)
     points = _matrix(F, BI[b, O_POINTS], k, 2)
     shapes = F[BI[b, O_SHAPES]:BI[b, O_SHAPES] + k * 2 * n].reshape((k, 2, n))
     ff._generalized_force_into(out, BF[b, MASS], _vector(F, BI[b, O_I0], 2), _matrix(F, BI[b, O_S1], 2, n), theta, q,
@@ -94,28 +97,22 @@ def _generalized_force(BI, BF, F, b, step, Qb, out):
 
 @kernel
 def body_work_size(BI):
-    """Doubles of workspace the largest body takes: in _body_terms Q_e and
-    floating_frame._newton_terms_into's; in _balance_momenta 8 n + 14; in the histories' updates
-    mu or twice a modal state's modes."""
+    """Doubles of workspace the largest body takes: in _body_terms Q_e (or a linear model's
+    temporary), its forces (FORCES x 2) and floating_frame._newton_terms_into's; in
+    _balance_momenta 8 n + 14 and the forces; in the histories' updates mu or twice a modal
+    state's modes."""
     size = 0
     for b in range(BI.shape[0]):
-        ne = BI[b, SIZE] - 3
-        size = max(size, 3 + ne + ff.newton_work_size(ne), 8 * (ne + 3) + 14, ne + BI[b, ORDER])
+        n, forces = BI[b, SIZE], 2 * BI[b, FORCES]
+        size = max(size, n + forces + ff.newton_work_size(n - 3), 8 * n + 14 + forces, n - 3 + BI[b, ORDER])
     return size
 
 
 @kernel
-def newton_blocks(BI):
-    """Each body's Newton blocks (frame-frame, frame-elastic over the coordinates, elastic-frame),
-    filled in place by _body_terms every iteration."""
-    J_bb, J_be, J_eb = [np.zeros((0, 0)) for _ in range(0)], [np.zeros((0, 0)) for _ in range(0)], \
-        [np.zeros((0, 0)) for _ in range(0)]  # empty lists of 2-D arrays (numba types them so)
-    for b in range(BI.shape[0]):
-        n, nb = BI[b, SIZE], BI[b, BORDER]
-        J_bb.append(np.zeros((nb, nb)))
-        J_be.append(np.zeros((nb, n - nb)))
-        J_eb.append(np.zeros((n - nb, nb)))
-    return J_bb, J_be, J_eb
+def _forces_work(BI, b, work, at):
+    """Body b's forces (FORCES x 2) in ``work`` from ``at``."""
+    k = BI[b, FORCES]
+    return work[at:at + 2 * k].reshape((k, 2))
 
 
 @kernel
@@ -124,15 +121,17 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, 
     frame-elastic over the coordinates, elastic-frame) into the blocks, as the bodies'
     newton_terms; in floating IBS the elastic rows are Eq. 20's, over lambda."""
     n = BI[b, SIZE]
+    forces = _forces_work(BI, b, work, n)
     if BI[b, KIND] == LINEAR_FE:
         k = BI[b, FORCES]
-        forces = _forces(BI, F, b, step, 0.0)[0]
+        _forces(BI, F, b, step, 0.0, forces)
         shapes = F[BI[b, O_SHAPES]:BI[b, O_SHAPES] + k * 2 * n].reshape((k, 2, n))
-        r[:] = linear_fe_residual(_matrix(F, BI[b, O_M], n, n), _matrix(F, BI[b, O_K], n, n), shapes, forces, Qb, ddQb)
+        linear_fe_residual_into(_matrix(F, BI[b, O_M], n, n), _matrix(F, BI[b, O_K], n, n), shapes, forces, Qb, ddQb,
+                                r, work[:n])
         return
     if BI[b, KIND] == POINT_MASS:
-        forces = _forces(BI, F, b, step, 0.0)[0]
-        r[:] = point_mass_residual(BF[b, MASS], BF[b, GX:GY + 1], forces, ddQb)
+        _forces(BI, F, b, step, 0.0, forces)
+        point_mass_residual_into(BF[b, MASS], BF[b, GX:GY + 1], forces, ddQb, r)
         J_bb[0, 0], J_bb[0, 1], J_bb[1, 0], J_bb[1, 1] = c_a * BF[b, MASS], 0.0, 0.0, c_a * BF[b, MASS]
         return
     ne = n - 3
@@ -143,8 +142,8 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, 
     coupling = xb[3:] if BI[b, CONVOLUTION] else F[0:0]
     theta, q = _frame(BI, BF, b, Qb)
     Q_e = work[:n]
-    _generalized_force(BI, BF, F, b, step, Qb, Q_e)
-    ff._newton_terms_into(r, J_bb, J_be, J_eb, work[n:], mass, I0, S1, I02, I03, I04, S2, S3,
+    _generalized_force(BI, BF, F, b, step, Qb, Q_e, forces)
+    ff._newton_terms_into(r, J_bb, J_be, J_eb, work[n + forces.size:], mass, I0, S1, I02, I03, I04, S2, S3,
                           _matrix(F, BI[b, O_M], ne, ne), _matrix(F, BI[b, O_K], ne, ne), damping,
                           _matrix(F, BI[b, O_GEOMETRIC], a * ne, ne), _vector(F, BI[b, O_WEIGHTS], a),
                           _matrix(F, BI[b, O_WEIGHT_RATES], a, 3), _vector(F, BI[b, O_PRODUCTS], a * ne),
@@ -178,10 +177,12 @@ def _load_cases(BI, BF, F, JI, JF, PI, step, Q, dQ, multipliers, joint_forces, j
         attached[:] = 0.0
         at = _vector(F, BI[b, O_FORCE_ATTACHMENT], k)
         for i in range(k):
-            attached[int(at[i])] += forces[i]
+            for j in range(2):  # in place, component by component (an array's += makes a temporary)
+                attached[int(at[i]), j] += forces[i, j]
         for point in range(PI.shape[0]):
             if PI[point, P_BODY] == b and PI[point, P_ATTACHMENT] >= 0:
-                attached[PI[point, P_ATTACHMENT]] += joint_forces[point]
+                for j in range(2):
+                    attached[PI[point, P_ATTACHMENT], j] += joint_forces[point, j]
         torque = F[BI[b, O_TORQUE_TABLE] + step] + (joint_torques[s + 2] if JI.shape[0] else 0.0)
         mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
         theta, q = _frame(BI, BF, b, Q[s:s + n])
@@ -199,12 +200,14 @@ def _load_cases(BI, BF, F, JI, JF, PI, step, Q, dQ, multipliers, joint_forces, j
 
 
 @kernel
-def _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, c_a, c_v, r, J_bb, J_be, J_eb, work):
-    """Every body's _body_terms: residuals into r (the bodies' rows), blocks into the lists."""
+def _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, c_a, c_v, r, m, bordered, work):
+    """Every body's _body_terms: residuals into r (the bodies' rows), blocks into their place in
+    ``bordered`` (bordered_solve's workspace, m multipliers)."""
     for b in range(BI.shape[0]):
         s, n = BI[b, START], BI[b, SIZE]
+        J_bb, J_be, J_eb = newton_blocks(BI, m, bordered, b)
         _body_terms(BI, BF, F, b, step, Q[s:s + n], dQ[s:s + n], ddQ[s:s + n], x[s:s + n], c_a, c_v, r[s:s + n],
-                    J_bb[b], J_be[b], J_eb[b], work)
+                    J_bb, J_be, J_eb, work)
 
 
 @kernel
@@ -357,11 +360,12 @@ def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
             work[2 * n + 2:2 * n + 5]
         rows, Pi = work[2 * n + 5:5 * n + 5].reshape((3, n)), work[5 * n + 5:8 * n + 5].reshape((3, n))
         A = work[8 * n + 5:8 * n + 14].reshape((3, 3))
+        forces = _forces_work(BI, b, work, 8 * n + 14)
         matvec(S1, Qb[3:], S1q)
         matvec(S2, Qb[3:], S2q)
         ff._mass_rows_into(rows, mass, I0, S1, I02, I03, I04, S3, Qb[2], Qb[3:], S1q, S2q)
         ff._momentum_matrix_into(Pi, rows, I0, S1, Qb)
-        _generalized_force(BI, BF, F, b, step, Qb, Q_e)
+        _generalized_force(BI, BF, F, b, step, Qb, Q_e, forces)
         ff.momentum_rate_into(Q_e, Qb, rate)
         momentum, last_rate = _vector(F, BI[b, O_MOMENTUM], 3), _vector(F, BI[b, O_RATE], 3)
         for i in range(3):
@@ -377,71 +381,176 @@ def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
 
 
 @kernel
-def frame_mass(BI, BF, F, Q):
-    """The mass matrix's block over the frame coordinates (R, theta; a point mass's R; all of a
-    linear FE model's), and those coordinates' indices."""
+def _frame_count(BI):
+    """The frame coordinates of all bodies (R, theta; a point mass's R; all of a linear FE model's)."""
     size = 0
     for b in range(BI.shape[0]):
         size += BI[b, FRAME]
-    M, index, at = np.zeros((size, size)), np.empty(size, np.int64), 0
+    return size
+
+
+@kernel
+def projection_work_size(BI, m):
+    """Doubles of _project_rates' workspace (and _least_squares_reactions' after it): the frame
+    mass block and its factors, C_Q's frame columns, M^-1 C_f^T, S and its factors, two vectors of
+    the constraints' size, one of the frame coordinates' and frame_mass_into's shape products."""
+    f, largest = _frame_count(BI), 0
+    for b in range(BI.shape[0]):
+        largest = max(largest, BI[b, SIZE])
+    return 2 * f * f + 2 * m * f + 2 * m * m + 2 * m + f + 2 + largest
+
+
+@kernel
+def frame_mass_into(BI, BF, F, Q, M, work):
+    """The mass matrix's block over the frame coordinates (_frame_count, in the bodies' order)
+    into M; ``work``: 2 + the largest body's size of doubles."""
+    M[:] = 0.0
+    at = 0
     for b in range(BI.shape[0]):
         s, n, nf = BI[b, START], BI[b, SIZE], BI[b, FRAME]
-        for i in range(nf):
-            index[at + i] = s + i
         if BI[b, KIND] == FRAME_BODY:
             mass, I0, S1, I02, I03, I04, S2, S3 = _inertia(BI, BF, F, b)
             theta, q = _frame(BI, BF, b, Q[s:s + n])
-            ff._frame_block_into(M[at:at + 3, at:at + 3], mass, I0, I02, I03, theta, q, S1 @ q, S2 @ q)
+            S1q, S2q = work[:2], work[2:2 + q.size]
+            matvec(S1, q, S1q)
+            matvec(S2, q, S2q)
+            ff._frame_block_into(M[at:at + 3, at:at + 3], mass, I0, I02, I03, theta, q, S1q, S2q)
         elif BI[b, KIND] == LINEAR_FE:
             M[at:at + n, at:at + n] = _matrix(F, BI[b, O_M], n, n)
         else:
             M[at, at] = M[at + 1, at + 1] = BF[b, MASS]
         at += nf
-    return M, index
 
 
 @kernel
-def _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q):
+def _correct_frame_rates(BI, S, factors, MinvCT, v, rates):
+    """The frame coordinates' rates (_frame_count's order) minus M^-1 C_f^T S^-1 v, v overwritten;
+    ``factors``: S's size of workspace."""
+    factors[:] = S
+    solve_in_place(factors, v)
+    at = 0
+    for b in range(BI.shape[0]):
+        for i in range(BI[b, FRAME]):
+            total = 0.0
+            for j in range(v.size):
+                total += MinvCT[at, j] * v[j]
+            rates[BI[b, START] + i] -= total
+            at += 1
+
+
+@kernel
+def _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q, work):
     """Mass-orthogonal projection of the frame velocities and accelerations onto the
     constraints' first and second derivatives (Eq. 24, 25), after each step (Bayo & Ledesma
     1996). Index-3 Newmark with gamma = 1/2 leaves the velocity constraint violated by an
     undamped, sign-flipping error that shows as energy error; this removes it. Elastic
-    rates are left alone: in floating IBS they belong to the convolution."""
-    m = C_Q.shape[0]
-    M, f = frame_mass(BI, BF, F, Q)
-    C_t = constraint_time_derivatives(JI, drive, m)[0]
-    Cf = np.empty((m, f.size))
-    for i in range(f.size):
-        Cf[:, i] = C_Q[:, f[i]]
-    MinvCT = np.linalg.solve(M, np.ascontiguousarray(Cf.T))
-    S = Cf @ MinvCT
-    dQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ dQ + C_t)
-    tau = constraint_acceleration_rhs(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, m)
-    ddQ[f] -= MinvCT @ np.linalg.solve(S, C_Q @ ddQ - tau)
+    rates are left alone: in floating IBS they belong to the convolution. ``work``:
+    projection_work_size doubles."""
+    m, f = C_Q.shape[0], _frame_count(BI)
+    M, factors = work[:f * f].reshape((f, f)), work[f * f:2 * f * f].reshape((f, f))
+    at = 2 * f * f
+    Cf, MinvCT = work[at:at + m * f].reshape((m, f)), work[at + m * f:at + 2 * m * f].reshape((f, m))
+    at += 2 * m * f
+    S, S_factors = work[at:at + m * m].reshape((m, m)), work[at + m * m:at + 2 * m * m].reshape((m, m))
+    at += 2 * m * m
+    v, tau, column = work[at:at + m], work[at + m:at + 2 * m], work[at + 2 * m:at + 2 * m + f]
+    frame_mass_into(BI, BF, F, Q, M, work[at + 2 * m + f:])
+    at = 0
+    for b in range(BI.shape[0]):  # C_Q's frame columns
+        for i in range(BI[b, FRAME]):
+            for j in range(m):
+                Cf[j, at] = C_Q[j, BI[b, START] + i]
+            at += 1
+    for j in range(m):  # M^-1 C_f^T, a column at a time
+        factors[:] = M
+        for i in range(f):
+            column[i] = Cf[j, i]
+        solve_in_place(factors, column)
+        for i in range(f):
+            MinvCT[i, j] = column[i]
+    matmul(Cf, MinvCT, S)
+    matvec(C_Q, dQ, v)
+    for j in range(JI.shape[0]):  # + C_t: a driver's prescribed rate, negated
+        if JI[j, J_KIND] == ANGLE_DRIVER:
+            v[JI[j, J_ROW]] -= drive[j, 1]
+    _correct_frame_rates(BI, S, S_factors, MinvCT, v, dQ)
+    constraint_acceleration_rhs_into(BI, BF, JI, JF, PI, PF, JN, drive, Q, dQ, tau)
+    matvec(C_Q, ddQ, v)
+    for j in range(m):
+        v[j] -= tau[j]
+    _correct_frame_rates(BI, S, S_factors, MinvCT, v, ddQ)
+
+
+@kernel
+def _least_squares_reactions(C_Q, r, reactions, normal):
+    """The multipliers that best balance the residual r (the bodies' rows) by the normal
+    equations, (C_Q C_Q^T) reactions = -C_Q r, into reactions; ``normal``: m x m workspace."""
+    m, n = C_Q.shape
+    for i in range(m):
+        total = 0.0
+        for k in range(n):
+            total += C_Q[i, k] * r[k]
+        reactions[i] = -total
+        for j in range(m):
+            product = 0.0
+            for k in range(n):
+                product += C_Q[i, k] * C_Q[j, k]
+            normal[i, j] = product
+    solve_in_place(normal, reactions)
+
+
+@kernel
+def step_work_size(BI, m, points):
+    """Doubles of advance's workspace for the bodies BI, m constraint rows and the joints' body
+    points."""
+    n = 0
+    for b in range(BI.shape[0]):
+        n += BI[b, SIZE]
+    return body_work_size(BI) + bordered_work_size(BI, m) + constraint_work_size(BI) + projection_work_size(BI, m) + \
+        12 * n + 4 * m + m * n + 2 * points
 
 
 @kernel
 def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, reactions, first, last, out,
-            counters, values, changes):
+            counters, values, changes, workspace):
     """Steps first .. last - 1 from the state (Q, dQ, ddQ) of step first - 1, in place. ``lam``:
     the scaled multipliers of Newton's unknowns; ``reactions`` the joints' multipliers; ``drives``
     the drivers' (angle, rate, acceleration) per step; ``out`` rows [Q, dQ, ddQ, reactions] per
     step done, then the load-case coefficients of the bodies that have them (stepper.model.load_cases).
-    Returns at ``last``, at a failed step (counters[C_FAILED]) or after a step that completed a
-    partitioned history's input block."""
+    ``workspace``: step_work_size doubles, every array a step fills (a fresh array costs more
+    than a small product). Returns at ``last``, at a failed step (counters[C_FAILED]) or after
+    a step that completed a partitioned history's input block.
+
+    The caller keeps every array alive for the call, so the loop works on borrowed views of
+    them (stepper.runtime.compiled.borrowed): none of the views it takes is reference-counted."""
+    BI, BF, F, JI, JF, PI, PF, JN = borrowed(BI), borrowed(BF), borrowed(F), borrowed(JI), borrowed(JF), \
+        borrowed(PI), borrowed(PF), borrowed(JN)
+    drives, settings, Q, dQ, ddQ, lam, reactions = borrowed(drives), borrowed(settings), borrowed(Q), borrowed(dQ), \
+        borrowed(ddQ), borrowed(lam), borrowed(reactions)
+    out, counters, values, changes, W = borrowed(out), borrowed(counters), borrowed(values), borrowed(changes), \
+        borrowed(workspace)
     dt, beta, gamma = settings[S_DT], settings[S_BETA], settings[S_GAMMA]
     scale = settings[S_SCALE]
     c_a, c_v = 1.0 / (beta * dt**2), gamma / (beta * dt)
     n, m, nb = Q.size, lam.size, BI.shape[0]
-    # the arrays every step fills, made once per call: a fresh array costs more than a small product
-    J_bb, J_be, J_eb = newton_blocks(BI)
-    work = np.empty(body_work_size(BI))
-    bordered, dx = bordered_work(BI, m), np.empty(n + m)
-    a_int, v_int, x, x_pred, Qn, dQn, ddQn = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), \
-        np.empty(n), np.empty(n)
-    r, C, C_Q, C_Q_lam, dq = np.zeros(n + m), np.zeros(m), np.zeros((m, n)), np.zeros(n), np.empty(n)
+    at = body_work_size(BI)
+    work, bordered = W[:at], W[at:at + bordered_work_size(BI, m)]
+    at += bordered.size
+    constraint_work = W[at:at + constraint_work_size(BI)]
+    at += constraint_work.size
+    projection_work = W[at:at + projection_work_size(BI, m)]
+    at += projection_work.size
+    dx, r, C, C_Q = W[at:at + n + m], W[at + n + m:at + 2 * (n + m)], W[at + 2 * (n + m):at + 2 * (n + m) + m], \
+        W[at + 2 * (n + m) + m:at + 2 * (n + m) + m + m * n].reshape((m, n))
+    at += 2 * (n + m) + m + m * n
+    a_int, v_int, x, x_pred, Qn = W[at:at + n], W[at + n:at + 2 * n], W[at + 2 * n:at + 3 * n], \
+        W[at + 3 * n:at + 4 * n], W[at + 4 * n:at + 5 * n]
+    dQn, ddQn, C_Q_lam, dq = W[at + 5 * n:at + 6 * n], W[at + 6 * n:at + 7 * n], W[at + 7 * n:at + 8 * n], \
+        W[at + 8 * n:at + 9 * n]
+    at += 9 * n
     # geometric stiffening: the multipliers in N and the joints' loads on their points and angles (_load_cases)
-    multipliers, joint_forces, joint_torques = np.empty(m), np.empty((PI.shape[0], 2)), np.empty(n)
+    multipliers, joint_torques = W[at:at + m], W[at + m:at + m + n]
+    joint_forces = W[at + m + n:at + m + n + 2 * PI.shape[0]].reshape((PI.shape[0], 2))
     # linear FE models and point masses without joints: the residual is affine in the unknowns
     # and their frozen matrix exact (constant), so the first increment lands on the solution
     affine = m == 0
@@ -463,7 +572,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                     multipliers[j] = scale * lam[j]
                 _load_cases(BI, BF, F, JI, JF, PI, step, Qn, dQn, multipliers, joint_forces, joint_torques, c_v,
                             STIFFENED)
-            _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, J_bb, J_be, J_eb, work)
+            _all_body_terms(BI, BF, F, step, Qn, dQn, ddQn, x, c_a, c_v, r, m, bordered, work)
             # slow convergence refactors the frozen blocks; a step that iterates on only to
             # measure the contraction again (CONTRACTION_AGE) is not slow
             measuring = step - counters[C_MEASURED] >= CONTRACTION_AGE
@@ -480,20 +589,23 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                 counters[C_REFRESHED] = step
             if m:
                 C_Q[:] = 0.0
-                constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Qn, C, C_Q)
+                constraint_terms_into(BI, BF, JI, JF, PI, PF, JN, drive, Qn, C, C_Q, constraint_work)
                 vecmat(lam, C_Q, C_Q_lam)
                 for i in range(n):
                     r[i] += scale * C_Q_lam[i]
                 for j in range(m):
                     r[n + j] = scale * C[j]
-            bordered_solve(BI, F, r, J_bb, J_be, J_eb, C_Q, scale, bordered, dx, dq)
+            bordered_solve(BI, F, r, C_Q, scale, bordered, dx, dq)
             counters[C_ITERATIONS] += 1
-            x += dx[:n]
-            lam += dx[n:]
+            for i in range(n):  # in place, entry by entry (an array's += makes a temporary)
+                x[i] += dx[i]
+            for j in range(m):
+                lam[j] += dx[n + j]
             change = _largest(dq)  # the largest coordinate change (lambda's through G)
             changes[it] = change
             threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * _largest(Qn)
-            Qn += dq
+            for i in range(n):
+                Qn[i] += dq[i]
             if it >= 2 and changes[it - 1] > 0.0:
                 values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
             if change <= threshold or (affine and np.isfinite(change)) or (
@@ -511,15 +623,15 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         _balance_momenta(BI, BF, F, step, Q, dQ, dt, work)
         if m:
             C_Q[:] = 0.0
-            constraint_terms(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q)
-            values[V_VIOLATION] = max(values[V_VIOLATION], np.max(np.abs(C)))
-            _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q)
+            constraint_terms_into(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q, constraint_work)
+            values[V_VIOLATION] = max(values[V_VIOLATION], _largest(C))
+            _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q, projection_work)
             # reactions consistent with the projected accelerations (second order in dt); the
             # blocks are recomputed by the next step's first iteration
-            _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, 0.0, 0.0, r, J_bb, J_be, J_eb, work)
+            _all_body_terms(BI, BF, F, step, Q, dQ, ddQ, x, 0.0, 0.0, r, m, bordered, work)
             # least squares by the normal equations: C_Q has full row rank here (Newton's small
             # system would be singular otherwise), and an SVD costs 20 us on the slider-crank
-            reactions[:] = np.linalg.solve(C_Q @ np.ascontiguousarray(C_Q.T), -(C_Q @ r[:n]))
+            _least_squares_reactions(C_Q, r, reactions, projection_work[:m * m].reshape((m, m)))
         block_done = _commit_histories(BI, F, x, dt, work)
         row = out[step - first]
         row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:3 * n + m] = Q, dQ, ddQ, reactions
