@@ -151,7 +151,9 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, 
                           coupling, Q_e, c_a, c_v)
 
 
-STIFFENED, OTHERS, ALL = range(3)  # whose load-case coefficients _load_cases evaluates
+# whose load-case coefficients _load_cases evaluates; int64, not constants: numba compiles a
+# function anew for each constant integer a kernel passes it (a literal type of its own)
+STIFFENED, OTHERS, ALL = (np.int64(i) for i in range(3))
 
 
 @kernel

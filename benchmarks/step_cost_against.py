@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""benchmarks/step_cost.py's cases, warm, for this checkout and another one in one run: the
+ratio of their step times, measured side by side on the same (possibly loaded) machine.
+
+    benchmarks/step_cost_against.py OTHER --out DIR [--quick] [--runs 3] [--only TEXT] [--skip TEXT]
+        [--other-env NAME=VALUE ...]
+
+OTHER: another checkout (e.g. `git worktree add /tmp/before <commit>`); each checkout's
+processes run its own code and numba cache, the other's with ``--other-env`` set (the plain
+reference counts of before issue 25: FIBS_PLAIN_REFCOUNTS=1). Per case one untimed run each
+(compiling or loading), then ``--runs`` runs each, alternating which goes first, and two more
+where a run takes under 2 s; the medians of the steps' wall time (``steps_s``) and CPU time
+(``run_cpu_s``) and the ratios this / other, with the ratio of the smallest CPU times (the least
+disturbed runs). Writes DIR/step_cost_against.json and prints a Markdown table.
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import step_cost  # noqa: E402
+from _common import ROOT, log, machine, write_json  # noqa: E402
+
+DURATIONS = {"paper-beam": 0.8, "paper-slider-crank": 0.5}  # s: step_cost's (its examples' defaults)
+
+
+def run(tree: Path, env: dict, example, method, k) -> dict:
+    cmd = [sys.executable, str(tree / "benchmarks" / "step_cost.py"), "--child", example, method, str(k or 0),
+           str(DURATIONS[example]), "1.0"]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tree)
+    if proc.returncode:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("other", type=Path, help="the other checkout")
+    p.add_argument("--out", required=True, help="folder for step_cost_against.json")
+    p.add_argument("--quick", action="store_true", help="step_cost's --quick cases")
+    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--only", default="", help="cases whose 'example method k' contains this")
+    p.add_argument("--skip", default="", help="cases whose 'example method k' contains this are left out")
+    p.add_argument("--other-env", action="append", default=[], help="NAME=VALUE for the other's processes")
+    args = p.parse_args(argv)
+    base = {key: value for key, value in os.environ.items() if key not in ("NUMBA_CACHE_DIR", "PYTHONPATH")}
+    trees = {"this": (ROOT, dict(base, PYTHONPATH=str(ROOT))),
+             "other": (args.other.resolve(), dict(base, PYTHONPATH=str(args.other.resolve()),
+                                                  **dict(e.split("=", 1) for e in args.other_env)))}
+    rows = []
+    print("| example | case | other (s) | this (s) | this/other wall | CPU | smallest CPU |\n|---|---|---:|---:|---:|---:|---:|")
+    for example, method, k in step_cost.configurations(args.quick):
+        name = f"{example} {method} {k}"
+        if args.only not in name or (args.skip and args.skip in name):
+            continue
+        runs = {"this": [], "other": []}
+        for version, (tree, env) in trees.items():
+            run(tree, env, example, method, k)
+        for i in range(args.runs + 2):
+            if i >= args.runs and runs["other"][0]["steps_s"] > 2.0:
+                break
+            for version in ("other", "this") if i % 2 == 0 else ("this", "other"):
+                runs[version].append(run(*trees[version], example, method, k))
+        wall = {v: statistics.median(r["steps_s"] for r in rs) for v, rs in runs.items()}
+        cpu = {v: statistics.median(r["run_cpu_s"] for r in rs) for v, rs in runs.items()}
+        least = {v: min(r["run_cpu_s"] for r in rs) for v, rs in runs.items()}
+        row = {"example": example, "method": method, "k": k, "steps_s": wall, "run_cpu_s": cpu,
+               "ratio": wall["this"] / wall["other"], "cpu_ratio": cpu["this"] / cpu["other"],
+               "smallest_cpu_ratio": least["this"] / least["other"], "load_average": os.getloadavg()[0],
+               "runs": {v: [{key: r[key] for key in ("steps_s", "run_cpu_s")} for r in rs] for v, rs in runs.items()}}
+        rows.append(row)
+        print(f"| {example} | {step_cost.label(method, k)} | {wall['other']:.3f} | {wall['this']:.3f} | "
+              f"{row['ratio']:.3f} | {row['cpu_ratio']:.3f} | {row['smallest_cpu_ratio']:.3f} |", flush=True)
+    log(f"step_cost_against: {len(rows)} cases")
+    return write_json(Path(args.out) / "step_cost_against.json", {"machine": machine(), "other": str(args.other),
+                                                                   "rows": rows})
+
+
+if __name__ == "__main__":
+    main()
