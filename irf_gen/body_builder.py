@@ -131,8 +131,8 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
     sparse full set keeps its lowest ``modes`` frequencies and no IRFs. ``spatial``: add the
     spatial inertia data (``body_kinematics``: a spatial beam always has them, a solid on request).
     The load cases of geometric stiffening (irf_gen.load_cases) get forces at the model's ends or
-    faces and at ``load_points`` ((x, y), m) too; a model without a geometric stiffness (the
-    spatial beam, so far) gets none."""
+    faces and at ``load_points`` ((x, y) or (x, y, z), m) too, with the spatial components where
+    the file serves spatial kinematics (the planar ones among them)."""
     stages = stages or Stages(stream=False)
     kinematics = body_kinematics(model, spatial)
     spatial = SPATIAL in kinematics
@@ -147,8 +147,8 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
     with stages("reference conditions", reference_conditions):
         held = hold(model, reference_conditions, algebra)
     with_cases = model.geometric_stiffness is not None
-    points = attachment_points(model, load_points) if with_cases else None
-    loads, cases = unit_loads(model, points) if with_cases else (None, None)
+    points = attachment_points(model, load_points, spatial) if with_cases else None
+    loads, cases = unit_loads(model, points, spatial) if with_cases else (None, None)  # a spatial body's: spatial
     if algebra == "sparse":
         full = sparse_coordinate_set(held, modes, stages, loads)
         static = full.pop("static", None)

@@ -16,12 +16,29 @@ polar one is the torsion dof's only inertia (without it M is singular), and the 
 Timoshenko's rotary inertia, kept as in the planar element, so that the spatial beam moving in
 its x-y plane is the planar beam exactly. The section is doubly symmetric (centroid = shear
 centre, principal axes y and z): no coupling between the planes, torsion and the axial motion.
+
+Geometric stiffness (the load cases of geometric stiffening, irf_gen.load_cases): the initial-stress
+terms of the axial force N = E A u_x' of a displacement field,
+
+    K_G = int N (u_y' du_y' + u_z' du_z' + (I_p / A) theta_x' dtheta_x') dx,
+
+both bending planes and the torsion (Wagner's term of a doubly symmetric section: the fibres at
+distance rho from the axis tilt by rho theta_x' as the section twists, and the axial stress
+N / A over them gives N I_p / A; a compressed bar buckles in torsion where N I_p / A reaches
+G J). It is the solid's initial-stress form int sigma_xx |d(u_y, u_z)/dx|^2 dA dx integrated over
+the section with the beam's kinematics u = u_c + theta x (0, y, z) and sigma_xx = N / A; the
+bending moments' stresses, whose section integrals couple theta_x' with u_y', u_z' (lateral-
+torsional buckling of deep sections), and the axial terms sigma_xx u_x'^2 are left out, as the
+planar element (irf_gen.beam_model) leaves them: the spatial beam moving in its x-y plane keeps
+the planar beam's K_G exactly, and a spin or an end load stresses a straight beam through N. On
+linear elements N, u' and theta' are constant per cell, so one-point integration is exact.
 """
 import hashlib
 from pathlib import Path
 from tempfile import TemporaryDirectory
 
 import numpy as np
+import scipy.sparse as sp
 
 from irf_gen.fe_model import FEModel
 from irf_gen.sections import Section
@@ -83,12 +100,21 @@ def spatial_beam_model(length: float, section: Section, E: float, rho: float, nu
     m = (rho * A * (w[UX] * dw[UX] + w[UY] * dw[UY] + w[UZ] * dw[UZ])
          + rho * section.I_p * w[RX] * dw[RX] + rho * Iy * w[RY] * dw[RY] + rho * Iz * w[RZ] * dw[RZ]) * dx
     K, M = (dc.assemble_owned_rows(form) for form in (k, m))  # serial: all rows
+    polar_radius2 = section.I_p / A  # Wagner's torsion term of the axial stress (module docstring)
+    geometric = dc.coefficient_assembler(lambda u: E * A * d(u[UX]) * (
+        d(w[UY]) * d(dw[UY]) + d(w[UZ]) * d(dw[UZ]) + polar_radius2 * d(w[RX]) * d(dw[RX])) * dx_shear, V)
 
     # Renumber nodes by x: node j at x_j owns dofs 6j .. 6j + 5
     x = dc.node_coordinates(V)[:, 0]
     order = np.argsort(x, kind="stable")
     dofs = (DOFS_PER_NODE * order[:, None] + np.arange(DOFS_PER_NODE)).ravel()
     K, M = (A_[dofs][:, dofs].tocsr() for A_ in (K, M))
+
+    def geometric_stiffness(u: np.ndarray) -> sp.csr_matrix:
+        field = np.empty(u.size)
+        field[dofs] = u  # new dof i is DOLFINx's dofs[i]
+        return geometric(field)[dofs][:, dofs].tocsr()
+
     n_nodes = x.size
     coords = np.zeros((n_nodes, 3))
     coords[:, 0] = x[order]
@@ -97,4 +123,5 @@ def spatial_beam_model(length: float, section: Section, E: float, rho: float, nu
         dof_component=np.tile(np.arange(DOFS_PER_NODE), n_nodes), node_coords=coords, length=float(length),
         material={"E": E, "rho": rho, "nu": nu, **section.record(), "shear": shear, "elements": elements},
         mesh_hash=mesh_hash, end_a_nodes=np.array([0]), end_b_nodes=np.array([n_nodes - 1]),
+        geometric_stiffness=geometric_stiffness,
     )

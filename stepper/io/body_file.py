@@ -21,7 +21,7 @@ from stepper.runtime.limits import BASES, BEAM_DOFS_PER_NODE, IRF_BETA, IRF_GAMM
 from stepper.io.spatial_data import (PLANAR, SPATIAL, SPATIAL_VERSION, SpatialInertia, check_component_meaning,
                                   read_kinematics, read_spatial_inertia)
 from stepper.io.load_case_layout import KINDS as LOAD_CASE_KINDS
-from stepper.io.load_case_layout import PLANAR_COMPONENTS, canonical_cases
+from stepper.io.load_case_layout import canonical_cases, components
 
 FORMAT = "floating-ibs body"
 # 2: the full set may be sparse (no n x n datasets, lowest frequencies only); 3: spatial data
@@ -96,6 +96,7 @@ class CoordinateSet:
     irf: IRF | None
     stations: np.ndarray | None = None
     K_G: np.ndarray | None = None  # (cases, n, n): geometric stiffness per unit load case (stepper.model.load_cases)
+    K_G_spatial: np.ndarray | None = None  # the same of the spatial cases, in a file that serves spatial kinematics
     basis_name: str | None = None  # the reduction's basis (stepper.runtime.limits.BASES); None for the full set
     size: int | None = None  # the reduction's k stations, or modes for basis "modal"
     spatial: SpatialInertia | None = None  # version 3: <set>/spatial_inertia
@@ -132,8 +133,10 @@ POINT_TOLERANCE = 1e-6  # of the body's length: a scene's point is a stored atta
 @dataclass(frozen=True)
 class LoadCases:
     """The load cases of geometric stiffening (group /load_cases): their attachment points; each
-    coordinate set holds the cases' geometric stiffness (``CoordinateSet.K_G``) in the order of
-    stepper.model.load_cases.canonical_cases."""
+    coordinate set holds the cases' geometric stiffness in the order of
+    stepper.io.load_case_layout.canonical_cases: the planar cases' (``CoordinateSet.K_G``, in a file
+    that serves planar kinematics) and the spatial ones' (``K_G_spatial``, in one that serves
+    spatial kinematics; a file serving both stores the spatial cases, the planar ones among them)."""
 
     points: np.ndarray  # (p, 3) body-frame reference coordinates, m
 
@@ -185,12 +188,14 @@ class Body:
         if self._file is not None:
             self._file.close()
 
-    def geometric_stiffness(self, name: str) -> np.ndarray:
-        """The K_G stack of coordinate set ``name`` for the geometric_stiffening effect, or a
-        BodyFileError saying why the file has none and what to do."""
+    def geometric_stiffness(self, name: str, kinematics: str = PLANAR) -> np.ndarray:
+        """The K_G stack of coordinate set ``name`` for the geometric_stiffening effect of a
+        ``kinematics`` (planar or spatial) scene, or a BodyFileError saying why the file has none
+        and what to do."""
         cs = self.coordinates(name)
-        if cs.K_G is not None:
-            return cs.K_G
+        stack = cs.K_G_spatial if kinematics == SPATIAL else cs.K_G
+        if stack is not None:
+            return stack
         regenerate = "regenerate the body file with this version's `fibs irf` (or let the scene generate it)"
         if self.legacy_geometric:
             raise BodyFileError(self.path, "dataset matrices/K_geometric", "is the geometric stiffness of one load "
@@ -412,15 +417,19 @@ def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version, space, or
     if irf is not None:
         r.first_sample(g("irf/H"), irf, M_ff, K_ff)
     basis_name, size, stations = _reduction_layout(r, prefix, n, length, space.model) if prefix else (None, None, None)
-    K_G = _read_geometric(r, g("matrices/K_G"), order, n) if order is not None and g("matrices/K_G") in r.f else None
-    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_G=K_G, inertia=inertia,
+    K_G = _read_geometric(r, g("matrices/K_G"), order, n) if order is not None and g("matrices/K_G") in r.f else {}
+    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_G=K_G.get(PLANAR),
+                         K_G_spatial=K_G.get(SPATIAL), inertia=inertia,
                          frequencies_hz=r.need(g("modal/frequencies_hz"), (n,)), irf=irf, stations=stations,
                          basis_name=basis_name, size=size, spatial=space.read(r, prefix, basis, M_ff, mass))
 
 
-def _read_load_cases(r: _Reader):
-    """Group /load_cases: the attachment points and, per case, its kind, component and point.
-    Returns (LoadCases, order): order[i] is the file's row of canonical case i."""
+def _read_load_cases(r: _Reader, kinematics: tuple):
+    """Group /load_cases: the attachment points and, per case, its kind, component and point: the
+    planar cases in a file that serves planar kinematics only, else the spatial ones. Returns
+    (LoadCases, order): order[k][i] is the file's row of canonical case i of kinematics k."""
+    spatial = SPATIAL in kinematics
+    allowed, plane = components(spatial), "spatial" if spatial else "planar"
     points = r.need("load_cases/points")
     if points.ndim != 2 or points.shape[1] != 3:
         r.fail("dataset load_cases/points", f"has shape {points.shape}, expected (points, 3)")
@@ -434,31 +443,36 @@ def _read_load_cases(r: _Reader):
         if not 0 <= k < len(LOAD_CASE_KINDS):
             r.fail("dataset load_cases/kind", f"row {i} is {k}, not a kind of load case (0 to "
                    f"{len(LOAD_CASE_KINDS) - 1}: {', '.join(LOAD_CASE_KINDS)})")
-        if c not in PLANAR_COMPONENTS[k]:
-            r.fail("dataset load_cases/component", f"row {i} is {c}: not a planar load case's component of kind "
-                   f"{LOAD_CASE_KINDS[k]} ({', '.join(map(str, PLANAR_COMPONENTS[k]))}; docs/file-format.md)")
+        if c not in allowed[k]:
+            r.fail("dataset load_cases/component", f"row {i} is {c}: not a {plane} load case's component of kind "
+                   f"{LOAD_CASE_KINDS[k]} ({', '.join(map(str, allowed[k]))}; docs/file-format.md)")
         if (p != -1) if LOAD_CASE_KINDS[k] != "point_force" else not 0 <= p < len(points):
             r.fail("dataset load_cases/point", f"row {i} is {p}: a point force names a row of load_cases/points, "
                    "the other cases -1")
         if (k, c, p) in rows:
             r.fail("dataset load_cases/kind", f"repeats the case of row {rows[(k, c, p)]} in row {i}")
         rows[(k, c, p)] = i
-    missing = [case for case in canonical_cases(len(points)) if case not in rows]
+    missing = [case for case in canonical_cases(len(points), spatial) if case not in rows]
     if missing:
         k, c, p = missing[0]
         r.fail("group /load_cases", f"lacks the case {LOAD_CASE_KINDS[k]} component {c}" + (f" at point {p}" if p >= 0
-               else "") + ": the cases of a body are all its inertial fields and both components at each point")
-    return LoadCases(points), np.array([rows[case] for case in canonical_cases(len(points))], dtype=np.int64)
+               else "") + f": the cases of a {plane} body are all its inertial fields and every force component at "
+               "each point")
+    order = {kind: np.array([rows[case] for case in canonical_cases(len(points), kind == SPATIAL)], dtype=np.int64)
+             for kind in kinematics}
+    return LoadCases(points), order
 
 
-def _read_geometric(r: _Reader, name, order, n):
-    """A coordinate set's K_G stack (cases, n, n), symmetric, in canonical case order."""
-    K_G = r.need(name, (order.size, n, n))[order]
+def _read_geometric(r: _Reader, name, order: dict, n) -> dict:
+    """A coordinate set's K_G stack (cases, n, n), symmetric, in each kinematics' canonical case
+    order (``order``: _read_load_cases)."""
+    rows = max(order.values(), key=len)  # the file's cases: all of them (the spatial ones, when served)
+    K_G = r.need(name, (rows.size, n, n))
     scale = np.maximum(np.abs(K_G).max(axis=(1, 2)), 1e-300)
     asymmetry = np.abs(K_G - K_G.transpose(0, 2, 1)).max(axis=(1, 2)) / scale
     if np.any(asymmetry > 1e-10):
-        r.fail(f"dataset {name}", f"case {int(order[np.argmax(asymmetry)])} is not symmetric")
-    return np.ascontiguousarray(K_G)
+        r.fail(f"dataset {name}", f"case {int(np.argmax(asymmetry))} is not symmetric")
+    return {kind: np.ascontiguousarray(K_G[rows_k]) for kind, rows_k in order.items()}
 
 
 def _reduction_layout(r: _Reader, prefix, n, length, model):
@@ -603,7 +617,7 @@ def _read(r: _Reader) -> Body:
     space = _Space(model, kinematics, dof_component, body.free_M)
     order = None
     if "load_cases" in f:
-        body.load_cases, order = _read_load_cases(r)
+        body.load_cases, order = _read_load_cases(r, kinematics)
     body.legacy_geometric = any(key in f for key in ("matrices/K_geometric", "reduction/matrices/K_geometric"))
     body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version, space, order)
     _attributes_agree(r, body, version, mass, length)

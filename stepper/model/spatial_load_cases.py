@@ -1,0 +1,139 @@
+"""Geometric stiffening by load cases in space (issue 23; the planar side: stepper.model.load_cases):
+the coefficients c of the spatial cases, K_G(t) = sum_i c_i(t) K_G,i with the stack of a body
+file that serves spatial kinematics (``Body.geometric_stiffness(name, "spatial")``). The cases,
+in the body frame (origin the frame's, reference geometry), in the canonical order
+(stepper.io.load_case_layout.canonical_cases(p, spatial=True)):
+
+- ``translation`` x, y, z: the d'Alembert field -rho e_i of a unit acceleration of the frame;
+- ``angular_acceleration`` about x, y, z: the field -rho e_a x r;
+- ``angular_velocity_squared``, the six products omega_a omega_b (Voigt xx, yy, zz, yz, xz, xy):
+  the centrifugal field rho (|omega|^2 I - omega omega^T) r is sum_k (omega_a omega_b)_k times
+  case k's field (irf_gen.load_cases.angular_velocity_squared);
+- ``point_force`` x, y, z at each attachment point: a unit force there.
+
+The coefficients are those of inertia relief, as in the plane. The forces f_p on the attachment
+points (applied loads and the joints' reactions, given in the inertial frame, turned into the
+body frame by A^T) and the torque T on the body (applied torques and the joints' reaction
+torques, inertial) give the body's mean rigid motion: its centre of mass r_c = I1 / m
+accelerates at a_c = sum f_p / m, and with the inertia tensor I_c about r_c (the full tensor:
+I_c = J - m (|r_c|^2 I - r_c r_c^T), J about the frame origin) the angular momentum balance about
+r_c, I_c alpha + omega x I_c omega = sum (p - r_c) x f_p + A^T T, gives alpha. omega is the body's
+mean angular velocity (body frame: H_c = I_c omega, the angular momentum about the centre of mass,
+not the frame's rate, for the planar module's reasons). The rigid field's acceleration at the
+frame origin is a_o = a_c - alpha x r_c - omega x (omega x r_c), so
+
+    c = [a_o (3), alpha (3), omega_a omega_b (6, Voigt), A^T f_p (3 per point)].
+
+The sum of the cases' loads is then self-equilibrated with the torque: its resultant vanishes and
+its moment about the origin is -A^T T (the torque acts where the reference conditions hold the
+body), up to the sections' own omega x J_rot omega of a spatial beam, which no case carries and
+its axial-force K_G would not see (tests/test_spatial_stiffening.py). So the stress does not
+depend on the reference conditions. Gravity adds nothing (stepper.model.load_cases).
+"""
+import numpy as np
+
+from stepper.io.load_case_layout import case_count
+from stepper.model.frames.spatial import _cross_into, _dot, _turn_into  # the frame's 3-vector kernels
+from stepper.runtime.compiled import kernel
+
+INERTIAL = 12  # the spatial cases before the points': 3 translations, 3 angular accelerations, 6 products
+VOIGT_A = np.array([0, 1, 2, 1, 0, 0])  # (a, b) of each product, stepper.io.load_case_layout.VOIGT
+VOIGT_B = np.array([0, 1, 2, 2, 2, 1])
+assert case_count(0, True) == INERTIAL
+SPATIAL_WORK = 54  # doubles of spatial_coefficients_into's workspace
+
+
+@kernel
+def _inverse3(M, out):
+    """out = M^-1 of a 3 x 3 matrix (its adjugate over its determinant)."""
+    for i in range(3):
+        for j in range(3):
+            a, b = (j + 1) % 3, (j + 2) % 3
+            d, e = (i + 1) % 3, (i + 2) % 3
+            out[i, j] = M[a, d] * M[b, e] - M[a, e] * M[b, d]  # cofactor of M[j, i]
+    det = M[0, 0] * out[0, 0] + M[0, 1] * out[1, 0] + M[0, 2] * out[2, 0]
+    for i in range(3):
+        for j in range(3):
+            out[i, j] /= det
+
+
+@kernel
+def spatial_coefficients_into(c, dc, A, omega, mass, I1, J, points, point_forces, torque, work):
+    """The coefficients c (12 + 3p, canonical order) of a body of ``mass`` (kg), first moment
+    ``I1`` (3, kg m) and inertia tensor ``J`` (3 x 3, kg m^2) about the frame origin (body frame;
+    stepper.io.spatial_data.SpatialInertia, at the state or the reference), at orientation ``A``
+    (3 x 3, body to inertial) and mean angular velocity ``omega`` (3, body frame, rad/s), loaded
+    by the forces ``point_forces`` (p x 3, inertial, N) on its attachment points ``points``
+    (p x 3, body frame, m) and by ``torque`` (3, inertial, N m), into c; and into dc (cases x 3)
+    their derivatives over omega (A, the forces and the inertia held). ``work``: SPATIAL_WORK
+    doubles (nothing is allocated)."""
+    r, F, moment, tmp = work[0:3], work[3:6], work[6:9], work[9:12]
+    f, alpha, H, col, out = work[12:15], work[15:18], work[18:21], work[21:24], work[24:27]
+    Ic, Ic_inv, G = work[27:36].reshape(3, 3), work[36:45].reshape(3, 3), work[45:54].reshape(3, 3)
+    _turn_into(A, torque, moment, True)  # A^T T
+    for i in range(3):
+        r[i] = I1[i] / mass
+        F[i] = 0.0
+    for p in range(point_forces.shape[0]):
+        _turn_into(A, point_forces[p], f, True)
+        for i in range(3):
+            c[INERTIAL + 3 * p + i] = f[i]
+            F[i] += f[i]
+            tmp[i] = points[p, i] - r[i]
+        _cross_into(tmp, f, alpha)
+        for i in range(3):
+            moment[i] += alpha[i]
+    r2 = _dot(r, r)
+    for i in range(3):
+        for j in range(3):
+            Ic[i, j] = J[i, j] - mass * ((r2 if i == j else 0.0) - r[i] * r[j])
+    _turn_into(Ic, omega, H, False)  # I_c omega
+    _cross_into(omega, H, tmp)
+    for i in range(3):
+        tmp[i] = moment[i] - tmp[i]
+    _inverse3(Ic, Ic_inv)
+    _turn_into(Ic_inv, tmp, alpha, False)
+    w_r, w2 = _dot(omega, r), _dot(omega, omega)
+    _cross_into(alpha, r, tmp)
+    for i in range(3):  # a_o = a_c - alpha x r_c - (omega (omega . r_c) - r_c |omega|^2)
+        c[i] = F[i] / mass - tmp[i] - (omega[i] * w_r - r[i] * w2)
+        c[3 + i] = alpha[i]
+    for k in range(6):
+        c[6 + k] = omega[VOIGT_A[k]] * omega[VOIGT_B[k]]
+    # derivatives over omega: d alpha = -I_c^-1 (omega~ I_c - (I_c omega)~), d(omega x (omega x r)) =
+    # (omega . r) I + omega r^T - 2 r omega^T, d(alpha x r) = -r~ d alpha
+    dc[:, :] = 0.0
+    for k in range(3):
+        for i in range(3):
+            col[i] = Ic[i, k]
+        _cross_into(omega, col, out)  # omega~ I_c e_k
+        G[0, k], G[1, k], G[2, k] = out[0], out[1], out[2]
+    G[0, 1] += H[2]  # - (I_c omega)~
+    G[0, 2] -= H[1]
+    G[1, 0] -= H[2]
+    G[1, 2] += H[0]
+    G[2, 0] += H[1]
+    G[2, 1] -= H[0]
+    for k in range(3):
+        for i in range(3):
+            dc[3 + i, k] = -(Ic_inv[i, 0] * G[0, k] + Ic_inv[i, 1] * G[1, k] + Ic_inv[i, 2] * G[2, k])
+        for i in range(3):
+            col[i] = dc[3 + i, k]
+        _cross_into(col, r, out)  # d alpha x r
+        for i in range(3):
+            dc[i, k] = -out[i] - ((w_r if i == k else 0.0) + omega[i] * r[k] - 2.0 * r[i] * omega[k])
+    for k in range(6):
+        a, b = VOIGT_A[k], VOIGT_B[k]
+        dc[6 + k, a] += omega[b]
+        dc[6 + k, b] += omega[a]
+
+
+def spatial_coefficients(A, omega, mass, I1, J, points, point_forces, torque):
+    """(c, dc) of spatial_coefficients_into, allocated (for tests and Python callers)."""
+    points = np.ascontiguousarray(np.reshape(points, (-1, 3)), dtype=float)
+    c, dc = np.empty(INERTIAL + 3 * len(points)), np.empty((INERTIAL + 3 * len(points), 3))
+    spatial_coefficients_into(c, dc, np.ascontiguousarray(A, dtype=float), np.asarray(omega, float), float(mass),
+                              np.asarray(I1, float), np.ascontiguousarray(J, dtype=float), points,
+                              np.ascontiguousarray(np.reshape(point_forces, (-1, 3)), dtype=float),
+                              np.asarray(torque, float), np.empty(SPATIAL_WORK))
+    return c, dc
