@@ -262,7 +262,8 @@ def info_text(path) -> str:
                              "modes (Hz) " + ", ".join(f"{f:.4g}" for f in r["frequencies_hz"][:6]))
         lines += _spatial_lines(body)
         if body.load_cases is not None:
-            lines.append(f"  load cases of geometric stiffening: {len(canonical_cases(len(body.load_cases.points)))} "
+            cases = canonical_cases(len(body.load_cases.points), "spatial" in body.kinematics)
+            lines.append(f"  load cases of geometric stiffening: {len(cases)} "
                          "(frame acceleration, angular acceleration, spin, forces at " + ", ".join(
                              f"({p[0]:.4g}, {p[1]:.4g})" for p in body.load_cases.points) + " m)")
         if body.interfaces:

@@ -120,17 +120,21 @@ def axial_force_stiffness(model, integral) -> np.ndarray:
     return K
 
 
-@pytest.fixture(scope="module")
-def cantilever(tmp_path_factory):
-    """SP2's beam: the paper beam in space, clamped at its root x = 0 (its frame's origin), through
-    its body file."""
+def cantilever_file(folder, elements=ELEMENTS, shear="timoshenko"):
+    """SP2's beam: the paper beam in space, clamped at its root x = 0 (its frame's origin): its FE
+    model and its body file, read back."""
     from irf_gen.body_builder import build_body, write_body_file
     from irf_gen.sections import circular
     from irf_gen.spatial_beam_model import spatial_beam_model
 
-    model = spatial_beam_model(L, circular(R, NU), E, RHO, NU, elements=ELEMENTS)
-    path = write_body_file(tmp_path_factory.mktemp("sp2") / "cantilever.h5", build_body(model, "clamped", None))
+    model = spatial_beam_model(L, circular(R, NU), E, RHO, NU, elements=elements, shear=shear)
+    path = write_body_file(folder / f"cantilever-{elements}-{shear}.h5", build_body(model, "clamped", None))
     return model, read_body(path)
+
+
+@pytest.fixture(scope="module")
+def cantilever(tmp_path_factory):
+    return cantilever_file(tmp_path_factory.mktemp("sp2"))
 
 
 def test_a_spin_and_an_end_force_give_the_axial_forces_in_both_planes_and_the_torsion(cantilever):
@@ -254,3 +258,29 @@ def test_a_spatial_case_s_bad_component_is_refused_in_one_line(cantilever, tmp_p
     message = str(e.value)
     assert "dataset load_cases/component" in message and "not a spatial load case's component" in message
     assert "Fix:" in message and "\n" not in message
+
+
+def convergence_table(counts=(5, 10, 20, 40, 80)):
+    """SP2's first flapwise and lead-lag lambda per mesh, against the published table and against
+    the Euler-Bernoulli Galerkin reference (data/reference/southwell.py); the last row the
+    Euler-Bernoulli limit of the element (shear rigid, rotary inertia kept)."""
+    import tempfile
+    from pathlib import Path
+
+    from southwell import lambdas
+
+    print("elements  Omega-bar  flap lambda  vs published  vs Galerkin   lag lambda  vs sqrt(pub^2 - Ob^2)  vs Galerkin")
+    with tempfile.TemporaryDirectory() as folder:
+        for elements, shear in [(n, "timoshenko") for n in counts] + [(counts[-1], "euler-bernoulli")]:
+            body = cantilever_file(Path(folder), elements, shear)[1]
+            for omega_bar, published in PUBLISHED_FLAP.items():
+                w_flap, w_lag, scale = spinning_frequencies(body, omega_bar)
+                flap, lag = w_flap / scale, w_lag / scale
+                print(f"{elements:5d}{' EB' if shear != 'timoshenko' else '   '} {omega_bar:6g}     {flap:.5f}     "
+                      f"{flap / published - 1:+.2e}     {flap / lambdas(omega_bar, 'flap', 1)[0] - 1:+.2e}     "
+                      f"{lag:.5f}     {lag / np.sqrt(published**2 - omega_bar**2) - 1:+.2e}             "
+                      f"{lag / lambdas(omega_bar, 'lag', 1)[0] - 1:+.2e}")
+
+
+if __name__ == "__main__":  # docs/accuracy.md's SP2 table
+    convergence_table()
