@@ -101,6 +101,45 @@ def test_the_weighed_cases_are_self_equilibrated(free_beam):
     np.testing.assert_allclose(resultant[3:], -A.T @ torque + np.cross(omega, J_rot @ omega), atol=1e-12 * scale)
 
 
+def test_the_mean_angular_velocity_is_the_nodal_angular_momentum_over_the_central_inertia(free_beam):
+    """omega = I_c^-1 H_c from the frame module's mass rows against the same from the nodes here:
+    the deformed free-free beam (identity basis, u = x0 + q), its nodal velocities in the body
+    frame, omega_f x u + q' (the sections: omega_f + q'_rot) plus A^T R', its momentum about the
+    centre of mass and inertia tensor there from M; a rigid motion's mean rate is the frame's."""
+    from irf_gen.spatial_inertia import spatial_inertia
+    from stepper.model.frames.spatial import exp_rotation, mass_rows_into, mass_work_size
+    from stepper.model.spatial_load_cases import mean_angular_velocity
+
+    model = free_beam
+    n = model.n_dofs
+    d = spatial_inertia(model, np.eye(n))
+    rng = np.random.default_rng(11)
+    A, q = exp_rotation(rng.normal(size=3)), 1e-3 * rng.normal(size=n)
+    v = np.concatenate([rng.normal(size=3), rng.normal(size=3), 0.1 * rng.normal(size=n)])
+    rows = np.empty((6, 6 + n))
+    mass_rows_into(rows, np.empty(mass_work_size(n)), d["mass"], d["I1"], d["X0"], d["S_bar"], d["s"], d["S"],
+                   d["J_rot"], d["C_rot"], A, q)
+    omega, d_omega = mean_angular_velocity(rows, A, d["mass"], v)
+    # the nodes: translation modes T, rotation modes about the deformed positions, the velocity field
+    t = model.translation_axis
+    u = model.reference_positions() + q  # along each translation dof's axis (0 on the rotations)
+    x = np.zeros((model.node_coords.shape[0], 3))
+    x[model.dof_node[t >= 0], t[t >= 0]] = u[t >= 0]
+    T = np.column_stack([t == a for a in range(3)]).astype(float)
+    turn = np.column_stack([np.where(t >= 0, np.cross(np.eye(3)[a], x[model.dof_node])[np.arange(n), np.maximum(t, 0)],
+                                     0.0) + (model.rotation_axis == a) for a in range(3)])
+    field = T @ (A.T @ v[:3]) + turn @ v[3:6] + v[6:]
+    M = model.M
+    mass = T[:, 0] @ (M @ T[:, 0])
+    r_c = T.T @ (M @ u) / mass
+    H_c = turn.T @ (M @ field) - np.cross(r_c, T.T @ (M @ field))
+    I_c = turn.T @ (M @ turn) - mass * (r_c @ r_c * np.eye(3) - np.outer(r_c, r_c))
+    np.testing.assert_allclose(omega, np.linalg.solve(I_c, H_c), rtol=1e-10)
+    np.testing.assert_allclose(d_omega @ v, omega, rtol=1e-10)  # linear in v
+    rigid = np.concatenate([v[:6], np.zeros(n)])
+    np.testing.assert_allclose(mean_angular_velocity(rows, A, d["mass"], rigid)[0], v[3:6], rtol=1e-10)
+
+
 # --- the spatial beam's geometric stiffness ----------------------------------------------------
 
 def axial_force_stiffness(model, integral) -> np.ndarray:

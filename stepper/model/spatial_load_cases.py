@@ -19,7 +19,8 @@ accelerates at a_c = sum f_p / m, and with the inertia tensor I_c about r_c (the
 I_c = J - m (|r_c|^2 I - r_c r_c^T), J about the frame origin) the angular momentum balance about
 r_c, I_c alpha + omega x I_c omega = sum (p - r_c) x f_p + A^T T, gives alpha. omega is the body's
 mean angular velocity (body frame: H_c = I_c omega, the angular momentum about the centre of mass,
-not the frame's rate, for the planar module's reasons). The rigid field's acceleration at the
+not the frame's rate, for the planar module's reasons: ``mean_angular_velocity_into``, from the
+mass matrix's frame rows). The rigid field's acceleration at the
 frame origin is a_o = a_c - alpha x r_c - omega x (omega x r_c), so
 
     c = [a_o (3), alpha (3), omega_a omega_b (6, Voigt), A^T f_p (3 per point)].
@@ -41,6 +42,7 @@ VOIGT_A = np.array([0, 1, 2, 1, 0, 0])  # (a, b) of each product, stepper.io.loa
 VOIGT_B = np.array([0, 1, 2, 2, 2, 1])
 assert case_count(0, True) == INERTIAL
 SPATIAL_WORK = 54  # doubles of spatial_coefficients_into's workspace
+MEAN_WORK = 30  # and of mean_angular_velocity_into's
 
 
 @kernel
@@ -55,6 +57,54 @@ def _inverse3(M, out):
     for i in range(3):
         for j in range(3):
             out[i, j] /= det
+
+
+@kernel
+def _central_inertia_into(Ic, J, mass, r):
+    """I_c = J - m (|r|^2 I - r r^T): the inertia tensor about the centre of mass r from J about the origin."""
+    r2 = _dot(r, r)
+    for i in range(3):
+        for j in range(3):
+            Ic[i, j] = J[i, j] - mass * ((r2 if i == j else 0.0) - r[i] * r[j])
+
+
+@kernel
+def mean_angular_velocity_into(omega, d_omega, rows, A, mass, v, work):
+    """The body's mean angular velocity (body frame, rad/s) into ``omega``: I_c^-1 H_c, with H_c its
+    angular momentum about its centre of mass, from the frame rows [M_R.; M_w.] of its mass matrix
+    at the state (``rows``, 6 x (6 + n): stepper.model.frames.spatial.mass_rows_into; M_Rw = -A c~
+    gives the first moment c, M_ww the inertia tensor J about the frame origin) and the velocities
+    v = [R', omega_frame, q']: H_c = M_w. v - r_c x A^T M_R. v, r_c = c / m. A rigid motion's is
+    the frame's rate; the elastic rates add theirs (a frame fixed to a material point follows its
+    vibration, the mean does not). Into ``d_omega`` (3 x (6 + n)) its derivatives over v at the
+    configuration (the R' columns vanish). ``work``: MEAN_WORK doubles."""
+    r, P, H, tmp = work[0:3], work[3:6], work[6:9], work[9:12]
+    Ic, Ic_inv = work[12:21].reshape(3, 3), work[21:30].reshape(3, 3)
+    r[0], r[1], r[2] = 0.0, 0.0, 0.0
+    for a in range(3):  # c = A^T (-M_Rw) read off c~: c_x = c~[2, 1], c_y = c~[0, 2], c_z = c~[1, 0]
+        r[0] -= A[a, 2] * rows[a, 4]
+        r[1] -= A[a, 0] * rows[a, 5]
+        r[2] -= A[a, 1] * rows[a, 3]
+    for a in range(3):
+        r[a] /= mass
+        tmp[a] = _dot(rows[a], v)  # inertial momentum
+        H[a] = _dot(rows[3 + a], v)
+    _turn_into(A, tmp, P, True)
+    _cross_into(r, P, tmp)
+    for a in range(3):
+        H[a] -= tmp[a]
+    _central_inertia_into(Ic, rows[3:6, 3:6], mass, r)
+    _inverse3(Ic, Ic_inv)
+    _turn_into(Ic_inv, H, omega, False)
+    for j in range(rows.shape[1]):  # I_c^-1 (M_w.[:, j] - r_c x A^T M_R.[:, j])
+        for a in range(3):
+            tmp[a] = A[0, a] * rows[0, j] + A[1, a] * rows[1, j] + A[2, a] * rows[2, j]
+        _cross_into(r, tmp, P)
+        for a in range(3):
+            H[a] = rows[3 + a, j] - P[a]
+        _turn_into(Ic_inv, H, tmp, False)
+        for a in range(3):
+            d_omega[a, j] = tmp[a]
 
 
 @kernel
@@ -83,10 +133,7 @@ def spatial_coefficients_into(c, dc, A, omega, mass, I1, J, points, point_forces
         _cross_into(tmp, f, alpha)
         for i in range(3):
             moment[i] += alpha[i]
-    r2 = _dot(r, r)
-    for i in range(3):
-        for j in range(3):
-            Ic[i, j] = J[i, j] - mass * ((r2 if i == j else 0.0) - r[i] * r[j])
+    _central_inertia_into(Ic, J, mass, r)
     _turn_into(Ic, omega, H, False)  # I_c omega
     _cross_into(omega, H, tmp)
     for i in range(3):
@@ -126,6 +173,15 @@ def spatial_coefficients_into(c, dc, A, omega, mass, I1, J, points, point_forces
         a, b = VOIGT_A[k], VOIGT_B[k]
         dc[6 + k, a] += omega[b]
         dc[6 + k, b] += omega[a]
+
+
+def mean_angular_velocity(rows, A, mass, v):
+    """(omega, d_omega) of mean_angular_velocity_into, allocated."""
+    omega, d_omega = np.empty(3), np.empty((3, rows.shape[1]))
+    mean_angular_velocity_into(omega, d_omega, np.ascontiguousarray(rows, dtype=float),
+                               np.ascontiguousarray(A, dtype=float), float(mass), np.asarray(v, float),
+                               np.empty(MEAN_WORK))
+    return omega, d_omega
 
 
 def spatial_coefficients(A, omega, mass, I1, J, points, point_forces, torque):
