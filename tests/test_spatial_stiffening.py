@@ -193,6 +193,29 @@ def test_a_spin_and_an_end_force_give_the_axial_forces_in_both_planes_and_the_to
         assert np.abs(K_G - want).max() <= 1e-9 * np.abs(spin).max(), case
 
 
+def test_in_its_plane_the_spatial_beam_has_the_planar_beam_s_cases(cantilever):
+    """The planar paper beam on the same mesh, clamped: its K_G of every planar case equals the
+    spatial beam's same case over the in-plane coordinates (u_x, u_y, theta_z of each node)."""
+    import dataclasses
+
+    from fibs.presets import PAPER_BEAM, build_fe_model
+    from irf_gen.body_builder import build_body
+    from irf_gen.spatial_beam_model import RZ, UX, UY
+
+    planar = build_body(build_fe_model(dataclasses.replace(PAPER_BEAM, elements=ELEMENTS)), "clamped", None)
+    _, body = cantilever
+    cs = body.coordinates("full")
+    component = coordinate_components(body, cs)
+    node = body.dof_node[abs(cs.basis.tocsc()).indices]
+    in_plane = np.flatnonzero(np.isin(component, (UX, UY, RZ)))
+    in_plane = in_plane[np.lexsort((component[in_plane], node[in_plane]))]  # per node: u_x, u_y, theta_z
+    spatial_cases = canonical_cases(2, spatial=True)
+    for i, case in enumerate(canonical_cases(2)):
+        K_G = cs.K_G_spatial[spatial_cases.index(case)][np.ix_(in_plane, in_plane)]
+        scale = np.abs(planar["full"]["K_G"]).max()
+        assert np.abs(K_G - planar["full"]["K_G"][i]).max() <= 1e-9 * scale, case
+
+
 # --- SP2: the Southwell cantilever ------------------------------------------------------------
 
 def coordinate_components(body, cs) -> np.ndarray:
