@@ -193,6 +193,34 @@ def test_a_spin_and_an_end_force_give_the_axial_forces_in_both_planes_and_the_to
         assert np.abs(K_G - want).max() <= 1e-9 * np.abs(spin).max(), case
 
 
+@pytest.mark.parametrize("kind", ["pinned-roller", "clamped", "mean-axis"])
+def test_a_free_tumble_gives_the_free_beam_tension_whatever_the_reference_conditions(free_beam, kind):
+    """Tumbling freely (no loads) at a random omega, not about a principal axis (so the gyroscopic
+    moment turns it: alpha != 0), the cases weighed by the online coefficients sum to the free
+    beam's tension N(s) = rho A (omega_y^2 + omega_z^2) (L^2/4 - s^2) / 2, s from the centre, zero
+    at both ends, for any held structure; the full set and a modal reduction alike."""
+    from irf_gen.body_builder import build_body
+
+    model = free_beam
+    body = build_body(model, kind, None, reduce_k=6, basis="modal")
+    d = body["full"]["spatial_inertia"]
+    J = d["X0"].trace() * np.eye(3) - d["X0"] + d["J_rot"]  # about the frame origin, at q = 0
+    omega = np.random.default_rng(5).normal(size=3) * [3.0, 20.0, 20.0]
+    points = body["load_cases"]["points"]
+    c, _ = spatial_coefficients(np.eye(3), omega, d["mass"], d["I1"], J, points, np.zeros_like(points), np.zeros(3))
+    assert np.abs(c[3:6]).max() > 1.0  # the gyroscopic moment accelerates it
+    rhoA = RHO * model.material["area"]
+    spin = omega[1]**2 + omega[2]**2
+    F = lambda s: rhoA * spin / 2 * (L**2 / 4 * s - s**3 / 3)  # noqa: E731  (antiderivative of N)
+    exact = axial_force_stiffness(model, lambda a, b: F(b - L / 2) - F(a - L / 2))
+    for name in ("full", "reduction"):
+        B = body[name]["basis"]
+        B = B.toarray() if hasattr(B, "toarray") else B
+        reference = B.T @ exact @ B
+        K_G = np.tensordot(c, body[name]["K_G"], axes=1)
+        assert np.abs(K_G - reference).max() <= 1e-9 * np.abs(reference).max(), name
+
+
 def test_in_its_plane_the_spatial_beam_has_the_planar_beam_s_cases(cantilever):
     """The planar paper beam on the same mesh, clamped: its K_G of every planar case equals the
     spatial beam's same case over the in-plane coordinates (u_x, u_y, theta_z of each node)."""
