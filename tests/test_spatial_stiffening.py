@@ -334,6 +334,12 @@ def test_a_solid_serving_both_kinematics_keeps_its_planar_cases(tmp_path):
         assert (gap > 1e-6 * scale) if i == spin else (gap <= 1e-12 * scale), i
 
 
+def test_a_spatial_scene_finds_its_points_in_three_dimensions(cantilever):
+    cases = cantilever[1].load_cases
+    assert cases.attachment(L, 0.0, L) == cases.attachment(L, 0.0, L, z=0.0) == 1
+    assert cases.attachment(L, 0.0, L, z=1e-3) == -1  # off the stored tip by 1 mm along z
+
+
 def test_a_spatial_case_s_bad_component_is_refused_in_one_line(cantilever, tmp_path):
     path = tmp_path / "edited.h5"
     shutil.copyfile(cantilever[1].path, path)
@@ -359,7 +365,8 @@ def convergence_table(counts=(5, 10, 20, 40, 80)):
 
     from southwell import lambdas
 
-    print("elements  Omega-bar  flap lambda  vs published  vs Galerkin   lag lambda  vs sqrt(pub^2 - Ob^2)  vs Galerkin")
+    print("elements  Omega-bar  flap lambda  vs published  vs Galerkin   lag lambda  "
+          "vs sqrt(pub^2 - Ob^2)  vs Galerkin")
     with tempfile.TemporaryDirectory() as folder:
         for elements, shear in [(n, "timoshenko") for n in counts] + [(counts[-1], "euler-bernoulli")]:
             body = cantilever_file(Path(folder), elements, shear)[1]

@@ -140,11 +140,12 @@ class LoadCases:
 
     points: np.ndarray  # (p, 3) body-frame reference coordinates, m
 
-    def attachment(self, x: float, y: float, length: float) -> int:
-        """Index of the stored point at (x, y), or -1."""
+    def attachment(self, x: float, y: float, length: float, z: float | None = None) -> int:
+        """Index of the stored point at (x, y) (a planar scene's points), or in space at (x, y, z); -1 if none."""
         if not len(self.points):
             return -1
-        distance = np.hypot(self.points[:, 0] - x, self.points[:, 1] - y)
+        distance = (np.hypot(self.points[:, 0] - x, self.points[:, 1] - y) if z is None
+                    else np.linalg.norm(self.points - np.array([x, y, z]), axis=1))
         i = int(np.argmin(distance))
         return i if distance[i] <= POINT_TOLERANCE * length else -1
 
