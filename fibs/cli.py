@@ -115,6 +115,11 @@ def check_irf_arguments(args):
         raise ValueError("argument --material: is missing; a mesh needs its material. Fix: give e.g. "
                          "--material E=70e9,rho=2700,nu=0.33 (Pa, kg/m^3)")
     parse_material(args.material)
+    from irf_gen.interfaces import parse_interfaces
+
+    if args.basis == "craig-bampton" and not parse_interfaces(args.interfaces or ())[1]:
+        raise ValueError("argument --basis craig-bampton: needs interfaces of a kind. Fix: give --interfaces "
+                         "NAME=rigid or NAME=averaged (face groups of the mesh), e.g. --interfaces hinge=rigid,tip=averaged")
 
 
 def _preset_spec(args):
@@ -142,8 +147,11 @@ def irf_model(args, stages):
         return model, args.reference_conditions or spec.reference_conditions, args.body
     from irf_gen.user_mesh import MeshBody, geometry_mesh, mesh_model, parse_material
 
+    from irf_gen.interfaces import parse_interfaces
+
+    faces, kinds = parse_interfaces(args.interfaces or ())
     spec = MeshBody(Path(args.body), parse_material(args.material), args.reference_conditions or "pinned-roller",
-                    args.frame, args.roller, tuple(args.interfaces or ()), args.degree or 2)
+                    args.frame, args.roller, faces, kinds=kinds, degree=args.degree or 2)
     name = args.name or Path(args.body).stem
     if not _is_geometry(args.body):
         return mesh_model(spec, stages), spec.reference_conditions, name
@@ -458,7 +466,8 @@ def demo_measured(scene_path, folder):
 
 def _basis_arguments(p, default):
     p.add_argument("--basis", choices=BASES, default=default, help="reduction basis (default lagrange, or the scene's "
-                   "generated bodies'): lagrange, hermite (values and slopes at the stations), modal (held modes)")
+                   "generated bodies'): lagrange, hermite (values and slopes at the stations), modal (held modes), "
+                   "craig-bampton (a mesh's interfaces fixed: modes and the constraint modes of its interface points)")
     p.add_argument("--static-correction", action="store_true", help="basis modal: add static correction modes for "
                    "unit loads at both ends")
 
@@ -499,7 +508,10 @@ def parser():
     irf.add_argument("--frame", help="mesh: surface group at x = 0 held by the reference conditions (the frame's end)")
     irf.add_argument("--roller", help="mesh: surface group held transversally (pinned-roller's far end)")
     irf.add_argument("--interfaces", type=lambda t: [v.strip() for v in t.split(",") if v.strip()],
-                     help="mesh: more surface groups (comma separated) where joints and sensors attach")
+                     help="mesh: more surface groups (comma separated) where joints and sensors attach; NAME=rigid "
+                     "(RBE2: the face moves rigidly with a 6-dof interface point) or NAME=averaged (RBE3: the point "
+                     "follows the face's mean translation and rotation) makes it an interface point (stored in the "
+                     "body file; --basis craig-bampton reduces on them)")
     irf.add_argument("--load-point", action="append", type=_point, metavar="X,Y",
                      help="a point (m, body frame) where a joint or load acts, beside the ends (beams) or faces "
                      "(solids): geometric stiffening's load cases get forces there; repeatable")

@@ -12,6 +12,7 @@ import scipy.sparse as sp
 from irf_gen.fe_model import FEModel
 from irf_gen.held import choose_algebra, hold
 from irf_gen.inertia import floating_frame_inertia
+from irf_gen.interfaces import face, point_map
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
 from irf_gen.load_cases import attachment_points, geometric_stiffness, held_responses, unit_loads
 from irf_gen.reduction import reduction
@@ -274,6 +275,11 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
                 g = faces.create_group(name)
                 write_array(g, "nodes", np.asarray(nodes, dtype=np.int64))
                 write_array(g, "weights", np.asarray(weights, dtype=float))
+                if name in model.interface_kinds:  # an interface point (irf_gen.interfaces)
+                    point, D = point_map(model, *face(model, name))
+                    g.attrs["kind"] = model.interface_kinds[name]
+                    write_array(g, "point", point)
+                    write_sparse(g, "map", D)
         if "reduction" in body:
             _write_set(f, "reduction", body["reduction"], kinematics)
             f["reduction"].attrs.update(body["reduction_attrs"])

@@ -30,6 +30,7 @@ class MeshBody:
     frame: str | None = None  # surface held at end a (x = 0), where the floating frame sits
     roller: str | None = None  # surface held transversally (pinned-roller's end b)
     interfaces: tuple = field(default_factory=tuple)  # more surfaces for joints and sensors
+    kinds: dict = field(default_factory=dict)  # group -> interface kind ("rigid", "averaged"): irf_gen.interfaces
     degree: int = 2
     source: Path | None = None  # the geometry file (STEP ...) ``path`` was meshed from: messages name it
 
@@ -79,7 +80,7 @@ def check_groups(spec: MeshBody) -> dict:
                              f"the body on it. Fix: name a surface group of {spec.shown} (it has: {have})")
     named = [(role, getattr(spec, role)) for role in ("frame", "roller") if getattr(spec, role)]
     faces = {}
-    for role, name in named + [("interfaces", n) for n in spec.interfaces]:
+    for role, name in named + [("interfaces", n) for n in (*spec.interfaces, *spec.kinds)]:
         if name not in groups:
             raise ValueError(f"{spec.shown}: physical group {name!r} (--{role}): is not in the mesh (it has: {have}). "
                              "Fix: name one of its surface groups, or add it "
@@ -115,7 +116,8 @@ def mesh_model(spec: MeshBody, stages=None) -> FEModel:
             raise ValueError(f"{spec.shown}: physical group {spec.frame!r} (--frame): its centroid is at x = "
                              f"{centre[0]:g} m, not at x = 0 where the frame sits. Fix: name the face at x = 0")
     return dataclasses.replace(model, material={**spec.material, "degree": spec.degree, "mesh": spec.shown.name,
-                                                "frame": spec.frame, "roller": spec.roller})
+                                                "frame": spec.frame, "roller": spec.roller},
+                               interface_kinds=dict(spec.kinds))
 
 
 @contextmanager

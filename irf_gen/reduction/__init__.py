@@ -16,12 +16,15 @@ coordinates, so its error is the basis's alone. Adding a basis is one module and
 - ``modal``: the lowest m constrained modes of the held structure, optionally with static
   correction modes for unit loads at both ends (in space, ``spatial``: forces and moments about
   all three axes).
+- ``craig-bampton``: a jointed solid's: the lowest m modes with its interfaces (irf_gen.interfaces)
+  fixed, plus the static constraint modes of each interface point's 6 dofs, held by the
+  reference conditions (m + 6 i - 6 coordinates for i interfaces).
 """
-from irf_gen.reduction import hermite, lagrange, modal
+from irf_gen.reduction import craig_bampton, hermite, lagrange, modal
 from irf_gen.reduction._common import Reduction
 from stepper.runtime.limits import BASES as BASIS_NAMES
 
-BASES = {"lagrange": lagrange, "hermite": hermite, "modal": modal}
+BASES = {"lagrange": lagrange, "hermite": hermite, "modal": modal, "craig-bampton": craig_bampton}
 assert tuple(BASES) == BASIS_NAMES  # the stepper validates names without importing irf_gen
 
 __all__ = ["BASES", "Reduction", "reduction"]

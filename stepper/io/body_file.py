@@ -17,7 +17,8 @@ import scipy.sparse as sp
 
 from stepper.io.dof_components import COMPONENTS
 from stepper.io.h5io import check_seal, csr_from_parts, has_checksum, read_array
-from stepper.runtime.limits import BASES, BEAM_DOFS_PER_NODE, IRF_BETA, IRF_GAMMA, REFERENCE_CONDITIONS, reduced_coordinates
+from stepper.runtime.limits import (BASES, BEAM_DOFS_PER_NODE, INTERFACE_KINDS, IRF_BETA, IRF_GAMMA, REFERENCE_CONDITIONS,
+                                    reduced_coordinates)
 from stepper.io.spatial_data import (PLANAR, SPATIAL, SPATIAL_VERSION, SpatialInertia, check_component_meaning,
                                   read_kinematics, read_spatial_inertia)
 from stepper.io.load_case_layout import KINDS as LOAD_CASE_KINDS
@@ -124,6 +125,9 @@ class Interface:
     nodes: np.ndarray  # (p,) int
     weights: np.ndarray  # (p,) area weights, m^2
     centroid: np.ndarray  # (3,) m
+    kind: str | None = None  # an interface point's: "rigid" or "averaged" (INTERFACE_KINDS); None: a face only
+    point: np.ndarray | None = None  # (3,) m: the interface point (the face's weighted centroid)
+    map: sp.csr_matrix | None = None  # (6, n_dofs): [u_P; theta] = map @ u, nodal dofs u
 
 
 POINT_TOLERANCE = 1e-6  # of the body's length: a scene's point is a stored attachment point this close
@@ -471,7 +475,7 @@ def _reduction_layout(r: _Reader, prefix, n, length, model):
     basis = basis.decode() if isinstance(basis, bytes) else str(basis)
     if basis not in BASES:
         r.fail(f"group /{group} attribute 'basis'", f"is {basis!r}, not one of {', '.join(BASES)}")
-    if basis == "modal":
+    if basis in ("modal", "craig-bampton"):  # m modes + static (correction or constraint) modes
         m, extra = attrs.get("modes"), attrs.get("static_modes", 0)
         if not (isinstance(m, (int, np.integer)) and isinstance(extra, (int, np.integer)) and m >= 1 and extra >= 0
                 and m + extra == n):
@@ -523,14 +527,38 @@ def _read_sparse_set(r: _Reader, name, n_dofs, mass, space) -> CoordinateSet:
                          inertia=inertia, spatial=space.read(r, "", basis, None, mass))
 
 
-def _read_interface(r: _Reader, where, node_coords) -> Interface:
+def _read_interface(r: _Reader, where, node_coords, dof_node, dof_component) -> Interface:
     nodes = r.need(f"{where}/nodes", integer=True)
     weights = r.need(f"{where}/weights", nodes.shape)
     if nodes.ndim != 1 or nodes.size == 0 or nodes.min() < 0 or nodes.max() >= node_coords.shape[0]:
         r.fail(f"dataset {where}/nodes", f"is not a list of nodes in [0, {node_coords.shape[0] - 1}]")
     if not weights.sum() > 0:  # a quadratic face's corner weights are 0, slightly negative when curved
         r.fail(f"dataset {where}/weights", f"sum to {weights.sum():g} m^2; a face's area must be > 0")
-    return Interface(nodes, weights, weights @ node_coords[nodes] / weights.sum())
+    centroid = weights @ node_coords[nodes] / weights.sum()
+    if "kind" not in r.f[where].attrs:  # a face only (files before interface points, or a held face)
+        return Interface(nodes, weights, centroid)
+    kind = r.f[where].attrs["kind"]
+    kind = kind.decode() if isinstance(kind, bytes) else str(kind)
+    if kind not in INTERFACE_KINDS:
+        r.fail(f"group /{where} attribute 'kind'", f"is {kind!r}, not one of {', '.join(INTERFACE_KINDS)}")
+    point = r.need(f"{where}/point", (3,))
+    if np.abs(point - centroid).max() > 1e-9 * max(np.abs(node_coords).max(), 1e-300):
+        r.fail(f"dataset {where}/point", f"is {point.tolist()} m, not the face's weighted centroid {centroid.tolist()} m")
+    D = r.need(f"{where}/map", (6, dof_node.size))
+    # a rigid motion of the body moves the interface point's coordinates by that motion exactly
+    x0 = node_coords[dof_node] - point
+    rigid = np.zeros((dof_node.size, 6))
+    for axis in range(3):
+        on = dof_component == axis  # a solid's translation components are its axes
+        rigid[on, axis] = 1.0
+        for about in range(3):
+            rigid[on, 3 + about] = np.cross(np.eye(3)[about], x0[on])[:, axis]
+    scale = np.abs(node_coords).max()  # m: rotations per translation are 1/m, translations per rotation m
+    error = np.abs((D @ rigid - np.eye(6)) * np.kron([[1, 1 / scale], [scale, 1]], np.ones((3, 3)))).max()
+    if not error <= 1e-9:
+        r.fail(f"dataset {where}/map", f"moves the interface point by {error:.3g} off a unit rigid motion of the body "
+               "(it must read the face's mean translation and rotation)")
+    return Interface(nodes, weights, centroid, kind, point, D)
 
 
 def read_body(path) -> Body:
@@ -610,7 +638,7 @@ def _read(r: _Reader) -> Body:
     if "reduction" in f:
         body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version, space, order)
     for name in f["interfaces"] if "interfaces" in f else ():
-        body.interfaces[name] = _read_interface(r, f"interfaces/{name}", node_coords)
+        body.interfaces[name] = _read_interface(r, f"interfaces/{name}", node_coords, dof_node, dof_component)
     if "measured/irf/H" in f:
         H = f["measured/irf/H"]
         on = H.attrs.get("coordinates", "")

@@ -72,7 +72,8 @@ def stations_problem(k, nodes):
     return None
 
 
-BASES = ("lagrange", "hermite", "modal")  # the reduction bases (irf_gen.reduction)
+BASES = ("lagrange", "hermite", "modal", "craig-bampton")  # the reduction bases (irf_gen.reduction)
+INTERFACE_KINDS = ("rigid", "averaged")  # how a solid's face carries its interface point (irf_gen.interfaces)
 BEAM_DOFS_PER_NODE = {"beam": 3, "beam3d": 6}  # a planar and a spatial beam; as many are held
 REFERENCE_CONDITIONS = ("pinned-roller", "clamped", "mean-axis")  # how the auxiliary structure is held
 SECTIONS = ("circular", "rectangular")  # a beam's cross-sections (irf_gen.sections)
@@ -92,6 +93,8 @@ STATIC_MODES_MAX = static_modes_max("beam")  # a planar beam's: unit loads in x,
 def size_problem(basis, size, nodes, model="beam"):
     """The reduction's size for ``basis`` on a beam with ``nodes`` nodes (3 dofs each for a planar
     beam, 6 for a spatial one, as many held)."""
+    if basis == "craig-bampton":
+        return "basis", "is craig-bampton, a jointed solid's reduction", "use lagrange, hermite or modal on a beam"
     if basis != "modal":
         return stations_problem(size, nodes)
     held = BEAM_DOFS_PER_NODE[model] * (nodes - 1)
@@ -107,7 +110,8 @@ def reduced_coordinates(basis: str, size: int, static_modes: int = 0, model: str
     spatial beam's (``model="beam3d"``) u, v, w and the twist phi (4k - 6; Hermite 6k - 6)."""
     if model == "beam3d":
         return {"lagrange": 4 * size - 6, "hermite": 6 * size - 6, "modal": size + static_modes}[basis]
-    return {"lagrange": 2 * size - 3, "hermite": 3 * size - 3, "modal": size + static_modes}[basis]
+    return {"lagrange": 2 * size - 3, "hermite": 3 * size - 3, "modal": size + static_modes,
+            "craig-bampton": size + static_modes}[basis]
 
 
 DEFAULTS_FIX = "use beta = 0.25, gamma = 0.5 (the defaults)"
