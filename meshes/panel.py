@@ -40,6 +40,20 @@ def panel_mesh(length: float, width: float, thickness: float, element_size: floa
         return write_msh(gmsh, path)
 
 
+def panel_step(length: float, width: float, thickness: float, path: Path) -> Path:
+    """The panel's solid (no mesh, no groups) as a STEP file written by Gmsh's OpenCASCADE kernel:
+    what a CAD tool would export (``fibs irf PANEL.step --group hinge=x=0 ...``). Built in metres
+    (OCCTargetUnit M); the STEP writer converts to the millimetres it declares."""
+    if min(length, width, thickness) <= 0:
+        raise ValueError(f"panel_step: need length, width and thickness > 0 (m), got {length}, {width}, {thickness}")
+    with gmsh_model("panel") as gmsh:
+        gmsh.option.setString("Geometry.OCCTargetUnit", "M")
+        gmsh.model.occ.addBox(0.0, -thickness / 2, -width / 2, length, thickness, width)
+        gmsh.model.occ.synchronize()
+        gmsh.write(str(path))
+    return Path(path)
+
+
 if __name__ == "__main__":
     import argparse
 

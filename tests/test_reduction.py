@@ -37,7 +37,7 @@ def test_the_stepper_knows_every_basis():
     assert tuple(BASES) == STEPPER_BASES
 
 
-@pytest.mark.parametrize("basis", list(BASES))
+@pytest.mark.parametrize("basis", [b for b in BASES if b != "craig-bampton"])  # a jointed solid's: test_jointed_solid.py
 @pytest.mark.parametrize("model_name", ["paper_beam", "paper_coupler"])
 def test_reduced_frequencies_converge_to_the_full_model(request, model_name, basis):
     model = request.getfixturevalue(model_name)

@@ -45,7 +45,8 @@ def fixed_interface(model: FEModel, names: list) -> tuple:
     particular fields P (n_dofs x 6 i): unit coordinates of each interface point, the others fixed."""
     pairs = [conditions(model, name) for name in names]
     rows = sp.vstack([r for r, _ in pairs]).tocsr()
-    shared = np.flatnonzero(np.bincount(rows.indices, minlength=model.n_dofs) > 1)
+    touched = np.concatenate([np.unique(r.indices) for r, _ in pairs])  # each interface's dofs
+    shared = np.flatnonzero(np.bincount(touched, minlength=model.n_dofs) > 1)
     if shared.size:
         raise ValueError(f"reduction: interfaces {', '.join(names)}: the faces share dof {shared[0]} (faces that "
                          "meet at an edge). Fix: name faces apart from each other as interfaces")
