@@ -102,6 +102,9 @@ def check_irf_arguments(args):
     if args.body in BODIES:
         _only_for(args, MESH_ONLY, "a mesh body (fibs irf MESH.msh)")
         _only_for(args, ("group",), "a geometry file (fibs irf PART.step)")
+        if args.basis == "craig-bampton":
+            raise ValueError("argument --basis craig-bampton: applies to a mesh body with interface points (fibs irf "
+                             "MESH.msh --interfaces NAME=rigid). Fix: use lagrange, hermite or modal on a preset")
         check_irf_options(args, _preset_spec(args))
         return
     from irf_gen.user_mesh import parse_material
@@ -117,7 +120,7 @@ def check_irf_arguments(args):
     parse_material(args.material)
     from irf_gen.interfaces import parse_interfaces
 
-    if args.basis == "craig-bampton" and not parse_interfaces(args.interfaces or ())[1]:
+    if not parse_interfaces(args.interfaces or ())[1] and args.basis == "craig-bampton":
         raise ValueError("argument --basis craig-bampton: needs interfaces of a kind. Fix: give --interfaces "
                          "NAME=rigid or NAME=averaged (face groups of the mesh), e.g. --interfaces hinge=rigid,tip=averaged")
 
@@ -252,7 +255,9 @@ def info_text(path) -> str:
                              f"{cs.irf.method}, {H.size * 8 / 1e6:.1f} MB")
         if "reduction" in body.sets:
             red = body.coordinates("reduction")
-            where = (f"{red.size} modes + {red.n - red.size} static correction modes" if red.stations is None else f"k = {red.size} stations at "
+            statics = "constraint modes of the interface points" if red.basis_name == "craig-bampton" else \
+                "static correction modes"
+            where = (f"{red.size} modes + {red.n - red.size} {statics}" if red.stations is None else f"k = {red.size} stations at "
                      + ", ".join(f"{x:.3g}" for x in red.stations) + " m")
             lines.append(f"  reduction ({red.basis_name}): {where}, {red.n} coordinates, frequencies (Hz) "
                          + ", ".join(f"{f:.4g}" for f in red.frequencies_hz[:4]))
@@ -276,6 +281,7 @@ def info_text(path) -> str:
         if body.interfaces:
             lines.append("  interfaces (joints and sensors at their centroids act on the face mean): " + ", ".join(
                 f"{name} at x = {face.centroid[0]:.4g} m, {face.weights.sum():.4g} m^2"
+                + (f" ({face.kind} interface point)" if face.kind else "")
                 for name, face in body.interfaces.items()))
         if "stages" in a:
             lines.append("  stages (wall, peak RSS): " + ", ".join(
@@ -521,7 +527,9 @@ def parser():
     irf.add_argument("--modes", type=COUNT, help="frequencies a sparse full set (a solid above 2000 dofs) "
                      "stores: the lowest (default 12)")
     irf.add_argument("--measured", action="store_true", help="add measured-style IRFs")
-    irf.add_argument("--measured-on", choices=["full", "reduction"], default="reduction")
+    irf.add_argument("--measured-on", choices=["full", "reduction", "points"], default="reduction",
+                     help="the coordinate set measured, or points: the reduction at its interface points (a triaxial "
+                     "accelerometer and a hammer in x, y, z at each; --interfaces NAME=KIND)")
     irf.add_argument("--measured-rate", type=POSITIVE, help="sampling rate, Hz (default 1/dt)")
     irf.add_argument("--measured-length", type=POSITIVE, help="record length, s (default --duration)")
     irf.add_argument("--measured-snr", type=FINITE, default=40.0, help="signal-to-noise ratio, dB")

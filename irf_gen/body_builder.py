@@ -12,7 +12,7 @@ import scipy.sparse as sp
 from irf_gen.fe_model import FEModel
 from irf_gen.held import choose_algebra, hold
 from irf_gen.inertia import floating_frame_inertia
-from irf_gen.interfaces import face, point_map
+from irf_gen.interfaces import face, point_map, point_translations
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
 from irf_gen.load_cases import attachment_points, geometric_stiffness, held_responses, unit_loads
 from irf_gen.reduction import reduction
@@ -188,14 +188,26 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
 
 
 def measured_irf(body: dict, settings: MeasuredSettings, irf: IRFSettings) -> dict:
-    if settings.coordinates not in body:
-        raise ValueError(f"measured IRFs on {settings.coordinates!r} need that coordinate set (use --reduce K)")
-    cs = body[settings.coordinates]
+    """Hammer-test IRFs of a coordinate set, or (``coordinates="points"``) of the reduction at its
+    interface points: a triaxial accelerometer and a hammer in x, y, z at each (irf_gen.interfaces)."""
+    on = "reduction" if settings.coordinates == "points" else settings.coordinates
+    if on not in body:
+        raise ValueError(f"measured IRFs on {settings.coordinates!r} need the {on} coordinate set (use --reduce K)")
+    cs = body[on]
     rate = settings.rate or 1.0 / irf.dt
     record = settings.record_length or irf.duration
-    H, made = measured_style_irf(cs["M_ff"], cs["K_ff"], None, None, rate, record, settings.snr_db,
-                                 settings.seed, settings.lowpass_hz, irf.modal_ratios(normal_modes(cs["M_ff"], cs["K_ff"])[0]))
-    return {"H": H, "attrs": {**made, "coordinates": settings.coordinates, "dt": 1.0 / rate,
+    observed, where = None, {}
+    if settings.coordinates == "points":
+        names = [name for name in body["model"].interfaces if name in body["model"].interface_kinds]
+        if not names:
+            raise ValueError("measured IRFs on 'points': the body has no interface points. Fix: give --interfaces "
+                             "NAME=rigid or NAME=averaged")
+        observed = point_translations(body["model"], cs["basis"], names)
+        where = {"set": on, "points": ",".join(names), "channels": "x, y, z translation of each point in turn"}
+    H, made = measured_style_irf(cs["M_ff"], cs["K_ff"], observed, None if observed is None else observed.T, rate,
+                                 record, settings.snr_db, settings.seed, settings.lowpass_hz,
+                                 irf.modal_ratios(normal_modes(cs["M_ff"], cs["K_ff"])[0]))
+    return {"H": H, "attrs": {**made, "coordinates": settings.coordinates, **where, "dt": 1.0 / rate,
                               "method": "measured-style", "sample_time": "(j - 1/2) dt, H_0 = 0",
                               "units": "m/(N s)"}}
 

@@ -45,7 +45,8 @@ def identify_body_file(path, order: int, block_rows: int | None = None, plot=Non
         if plot:
             Path(plot).mkdir(parents=True, exist_ok=True)
             diagram = stabilisation(H, irf.dt, range(2, 2 * order + 1, 2), block_rows, lowpass)
-            stabilisation_figure(diagram, body.coordinates(coordinates).frequencies_hz,
+            measured_set = str(irf.attrs.get("set", coordinates))  # measured at points: of that set
+            stabilisation_figure(diagram, body.coordinates(measured_set).frequencies_hz,
                                  Path(plot) / "stabilisation.png", f"{path.name}: {source} IRFs, ERA")
     except ValueError as exc:
         if isinstance(exc, BodyFileError):

@@ -129,3 +129,43 @@ def test_craig_bampton_refuses_a_model_without_interface_kinds(bar):
 
     with pytest.raises(ValueError, match="needs a solid with interfaces of a kind .* has faces: hinge, tip"):
         reduction(hold(dataclasses.replace(bar, interface_kinds={}), "clamped"), MODES, "craig-bampton")
+
+
+def test_measured_irfs_at_the_interface_points_identify_to_the_noise_level(bar, tmp_path):
+    """Issue 24 item 5: a triaxial accelerometer and a hammer in x, y, z at each interface point of
+    the reduced bar (3 fixed-interface modes + the tip's constraint modes: 9 modes, to 6.4 kHz),
+    2 % modal damping, 20 kHz, 0.2 s, 40 dB of noise; `fibs identify`'s ERA and modal fit. The
+    identified modal model reproduces the noise-free IRFs to within the noise (1 % RMS), and the
+    three bending modes' frequencies within 0.1 %. The tip point's translations do not see the
+    torsion mode (its centroid does not move), so ERA does not find it; the hinge point is held."""
+    from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
+    from irf_gen.identify import identify_body_file
+    from irf_gen.interfaces import point_translations
+    from irf_gen.irf import measured_style_irf
+    from stepper.io.body_file import measured_irf, read_body
+
+    rate, record, zeta = 20e3, 0.2, 0.02
+    irf = IRFSettings(dt=1 / rate, duration=record, method="modal", damping={"kind": "modal", "ratio": zeta})
+    body = build_body(bar, "clamped", irf, reduce_k=3, basis="craig-bampton", irf_sets=(), modes=3, spatial=True,
+                      measured=MeasuredSettings(coordinates="points", snr_db=40.0, seed=3))
+    path = write_body_file(tmp_path / "measured.h5", body)
+    stored = read_body(path)
+    try:
+        assert measured_irf(stored, "points").H.shape[:2] == (6, 6)  # 3 channels at the hinge and the tip
+    finally:
+        stored.close()
+    ident, fit = identify_body_file(path, 18)
+    cs = body["reduction"]
+    O = point_translations(bar, cs["basis"], ["hinge", "tip"])
+    clean, _ = measured_style_irf(cs["M_ff"], cs["K_ff"], O, O.T, rate, record, None, damping_ratio=zeta)
+    noisy = body["measured"]["H"]
+    t = np.concatenate([[0.0], (np.arange(1, clean.shape[2]) - 0.5) / rate])
+    wd = fit.omega * np.sqrt(1 - fit.damping_ratios**2)
+    g = np.exp(-np.outer(t, fit.damping_ratios * fit.omega)) * np.sin(np.outer(t, wd)) / wd
+    identified = np.einsum("om,tm,im->oit", fit.shapes, g, fit.shapes)
+    identified[:, :, 0] = 0.0
+    noise = np.linalg.norm(noisy - clean) / np.linalg.norm(clean)
+    assert 0.005 < noise < 0.02  # 40 dB of each channel's RMS
+    assert np.linalg.norm(identified - clean) / np.linalg.norm(clean) < noise
+    bending = cs["frequencies_hz"][:3]
+    assert np.abs(fit.omega[:3] / (2 * np.pi) / bending - 1).max() < 1e-3

@@ -21,13 +21,13 @@ which the stepper checks body files against without irf_gen).
 """
 from irf_gen.fe_model import FEModel
 from irf_gen.interfaces import averaged, rigid
-from irf_gen.interfaces._common import face, face_point, point_map, rigid_motion
+from irf_gen.interfaces._common import face, face_point, point_map, point_translations, rigid_motion
 from stepper.runtime.limits import INTERFACE_KINDS
 
 KINDS = {"rigid": rigid, "averaged": averaged}
 assert tuple(KINDS) == INTERFACE_KINDS  # the stepper validates names without importing irf_gen
 
-__all__ = ["KINDS", "conditions", "face", "face_point", "parse_interfaces", "point_map",
+__all__ = ["KINDS", "conditions", "face", "face_point", "parse_interfaces", "point_map", "point_translations",
            "rigid_motion"]
 
 

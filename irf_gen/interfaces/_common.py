@@ -63,3 +63,10 @@ def point_map(model: FEModel, nodes, weights) -> tuple:
     D = sp.csr_matrix((D.ravel(), (np.repeat(np.arange(6), cols.size), np.tile(cols.ravel(), 6))),
                       shape=(6, model.n_dofs))
     return point, D
+
+
+def point_translations(model: FEModel, basis, names) -> np.ndarray:
+    """(3 p x n): the x, y, z translations of the interface points ``names`` in turn per
+    coordinate of ``basis`` (what triaxial accelerometers there see; the transpose carries a
+    hammer's x, y, z force at each point onto the coordinates)."""
+    return np.vstack([np.asarray(point_map(model, *face(model, name))[1][:3] @ basis) for name in names])

@@ -642,10 +642,13 @@ def _read(r: _Reader) -> Body:
     if "measured/irf/H" in f:
         H = f["measured/irf/H"]
         on = H.attrs.get("coordinates", "")
-        if on not in body.sets:
+        if on == "points":  # at the interface points, 3 channels each (docs/file-format.md)
+            r.irf("measured/irf/H", 3 * len(measured_points(r, body)), ("measured-style",))
+        elif on not in body.sets:
             r.fail("dataset measured/irf/H", f"has attribute coordinates {on!r}", "it must name a coordinate set of the "
-                   f"file ({', '.join(body.sets)}); {REGENERATE}")
-        r.irf("measured/irf/H", body.sets[on].n, ("measured-style",))
+                   f"file ({', '.join(body.sets)}) or 'points'; {REGENERATE}")
+        else:
+            r.irf("measured/irf/H", body.sets[on].n, ("measured-style",))
     if r.checksummed and not r.sealed:
         r.fail("file", "declares checksums but has no seal (its user block was removed?)")
     if r.unverified or not r.sealed:
@@ -654,6 +657,21 @@ def _read(r: _Reader) -> Body:
                                       "unnoticed. Fix: regenerate it with `fibs irf`, which seals the files it "
                                       "writes and checksums their datasets"), stacklevel=3)
     return body
+
+
+def measured_points(r: _Reader, body: Body) -> list:
+    """The interface points a measured IRF on 'points' names (attribute ``points``), each an
+    interface point of the file, and its coordinate set (attribute ``set``) one of the file's."""
+    attrs = r.f["measured/irf/H"].attrs
+    names = [name for name in str(attrs.get("points", "")).split(",") if name]
+    missing = [name for name in names if name not in body.interfaces or body.interfaces[name].kind is None]
+    if not names or missing:
+        r.fail("dataset measured/irf/H", f"has attribute points {attrs.get('points', '')!r}; it must name interface "
+               f"points of the file ({', '.join(n for n, i in body.interfaces.items() if i.kind) or 'none'})")
+    if attrs.get("set", "") not in body.sets:
+        r.fail("dataset measured/irf/H", f"has attribute set {attrs.get('set', '')!r}; it must name a coordinate set "
+               f"of the file ({', '.join(body.sets)})")
+    return names
 
 
 def _attributes_agree(r: _Reader, body: Body, version, mass, length):
@@ -689,7 +707,7 @@ def measured_irf(body: Body, coordinates: str) -> IRF:
         raise BodyFileError(body.path, where, "is missing", "generate it with `fibs irf ... --measured`")
     H = f["measured/irf/H"]
     on = str(H.attrs.get("coordinates", ""))
-    n = body.coordinates(coordinates).n
+    n = 3 * len(str(H.attrs.get("points", "")).split(",")) if coordinates == "points" else body.coordinates(coordinates).n
     if on != coordinates or H.ndim != 3 or H.shape[:2] != (n, n):
         raise BodyFileError(body.path, where, f"covers the {on!r} coordinates with shape {H.shape}, not all {n} "
                             f"{coordinates!r} coordinates", f"generate it with `fibs irf ... --measured --measured-on "
