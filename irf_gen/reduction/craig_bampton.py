@@ -20,6 +20,7 @@ factorisation gives the constraint modes' static solves too."""
 import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp
+import scipy.sparse.linalg as spl
 
 from irf_gen.fe_model import FEModel
 from irf_gen.held import DENSE_LIMIT, Held
@@ -56,11 +57,10 @@ def fixed_interface(model: FEModel, names: list) -> tuple:
     S = sp.csr_matrix((np.ones(free.size), (free, np.arange(free.size))), shape=(model.n_dofs, free.size))
     means = rows[~single]  # averaged faces' rows: eliminated on the free dofs
     B = S @ constrained_basis((means @ S).toarray()) if means.shape[0] else S
-    # particular fields: the rows' minimum-norm solution for each target (faces apart: R R^T is
-    # block diagonal, the identity on a rigid face)
-    targets = sl.block_diag(*[t for _, t in pairs])
-    RRt = (rows @ rows.T).toarray()
-    P = rows.T @ np.linalg.solve(RRt, targets)
+    # particular fields: each interface's rows' minimum-norm solution for its targets, zero on the
+    # other faces (faces apart; R R^T is the identity on a rigid face, 6 x 6 on an averaged one)
+    P = np.hstack([np.asarray(r.T @ spl.splu(sp.csc_matrix(r @ r.T)).solve(np.asarray(t, float)))
+                   for r, t in pairs])
     if unheld_rigid_modes(model, rows):
         raise ValueError(f"reduction: interfaces {', '.join(names)}: fixed, they leave a rigid motion of the solid "
                          "free (averaged faces on one line?). Fix: name faces that together hold the body")
@@ -68,7 +68,7 @@ def fixed_interface(model: FEModel, names: list) -> tuple:
 
 
 def fixed_interface_modes(model: FEModel, B, m: int, loads=None) -> tuple:
-    """(w², Phi[, B^T K B)^-1 loads]) of the fixed-interface structure B: the lowest m, ascending."""
+    """(w², Phi[, (B^T K B)^-1 loads]) of the fixed-interface structure B: the lowest m, ascending."""
     K = (B.T @ model.stiffness_times(B)).tocsc()
     M = (B.T @ (model.M @ B)).tocsc()
     n = K.shape[0]
