@@ -82,13 +82,18 @@ def test_rigid_faces_move_rigidly_and_the_maps_read_rigid_motions(bar, reduced):
         assert (scale == 0) == (name == "hinge")  # held clamped there; the tip moves
 
 
-def test_the_body_file_stores_the_interface_points(bar, tmp_path):
+@pytest.fixture(scope="module")
+def bar_file(bar, tmp_path_factory):
     from irf_gen.body_builder import build_body, write_body_file
-    from stepper.io.body_file import read_body
 
     body = build_body(bar, "clamped", irf=None, reduce_k=MODES, basis="craig-bampton", spatial=True, modes=3)
-    path = write_body_file(tmp_path / "bar.h5", body)
-    stored = read_body(path)
+    return write_body_file(tmp_path_factory.mktemp("file") / "bar.h5", body)
+
+
+def test_the_body_file_stores_the_interface_points(bar_file):
+    from stepper.io.body_file import read_body
+
+    stored = read_body(bar_file)
     try:
         red = stored.coordinates("reduction")
         assert (red.basis_name, red.size, red.n) == ("craig-bampton", MODES, MODES + 6)
@@ -99,6 +104,49 @@ def test_the_body_file_stores_the_interface_points(bar, tmp_path):
         assert (tip.map @ red.basis).shape == (6, red.n)
     finally:
         stored.close()
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda f: f["interfaces/tip/map/data"].__setitem__(Ellipsis, 1.01 * f["interfaces/tip/map/data"][()]),
+     "dataset interfaces/tip/map: moves the interface point by 0.01"),
+    (lambda f: f["interfaces/tip"].attrs.__setitem__("kind", "glued"),
+     "group /interfaces/tip attribute 'kind': is 'glued', not one of rigid, averaged"),
+    (lambda f: f["interfaces/tip/point"].__setitem__(0, 0.2), "dataset interfaces/tip/point: is [0.2"),
+])
+def test_the_reader_refuses_interface_points_that_are_not_the_faces(bar_file, tmp_path, edit, message):
+    import shutil
+
+    import h5py
+
+    from stepper.io.body_file import BodyFileError, read_body
+    from stepper.io.h5io import seal
+
+    path = shutil.copy(bar_file, tmp_path / "edited.h5")
+    with h5py.File(path, "r+") as f:
+        edit(f)
+    seal(path)
+    with pytest.raises(BodyFileError) as err:
+        read_body(path).close()
+    assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_averaged_interfaces_converge_on_the_full_solid_from_above(bar):
+    """The tip averaged (it deforms freely; its point follows its means): the full solid is then
+    the bar clamped on its rigid hinge face only. Ritz bounds from above, nested spaces: the
+    errors are positive and fall with m."""
+    import dataclasses
+
+    from irf_gen.held import hold
+    from irf_gen.reduction import reduction
+    from irf_gen.reduction.craig_bampton import fixed_interface, fixed_interface_modes
+
+    model = dataclasses.replace(bar, interface_kinds={"hinge": "rigid", "tip": "averaged"})
+    full = np.sqrt(fixed_interface_modes(model, fixed_interface(model, ["hinge"])[0], 6)[0]) / (2 * math.pi)
+    held = hold(model, "clamped")
+    errors = np.array([frequencies_hz(model, reduction(held, m, "craig-bampton").T)[:6] / full - 1
+                       for m in (3, 6, 12, 24)])
+    assert np.all(errors > -1e-9) and np.all(np.diff(errors, axis=0) < 1e-9), errors
+    assert errors[-1].max() < 2e-4 and errors[0].max() > 10 * errors[-1].max(), errors
 
 
 @pytest.mark.parametrize("change, message", [
