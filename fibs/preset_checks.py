@@ -29,7 +29,7 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
     reduced = coordinate_set_of(method) == "reduction"
     bad = size_problem(basis, k, beam.elements + 1) if body_file is None else None  # also when unused: no silent k
     if bad:
-        _refuse("--nodes", bad[1], bad[2])
+        _refuse("--basis" if bad[0] == "basis" else "--nodes", bad[1], bad[2])
     steps = int(round(duration / dt))
     # elastic coordinates (3 dofs per node, 3 held)
     n = reduced_coordinates(basis, k, STATIC_MODES_MAX * static_correction) if reduced else 3 * beam.elements

@@ -188,7 +188,7 @@ def check_generate(path, where, given, solver):
                          "leave it out, or set basis = \"modal\"")
     bad = size_problem(g["basis"], solver["reduce"] or REDUCE_DEFAULT, g["elements"] + 1)
     if g["model"] == "beam" and (solver["method"].endswith("-reduced") or solver["reduce"] is not None) and bad:
-        raise SceneError(path, "solver.reduce", f"{bad[1]} ({where})", bad[2])
+        raise SceneError(path, f"{where}.basis" if bad[0] == "basis" else "solver.reduce", f"{bad[1]} ({where})", bad[2])
     return g
 
 
