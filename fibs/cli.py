@@ -102,6 +102,9 @@ def check_irf_arguments(args):
     if args.body in BODIES:
         _only_for(args, MESH_ONLY, "a mesh body (fibs irf MESH.msh)")
         _only_for(args, ("group",), "a geometry file (fibs irf PART.step)")
+        if args.basis == "craig-bampton":
+            raise ValueError("argument --basis craig-bampton: applies to a mesh body with interface points (fibs irf "
+                             "MESH.msh --interfaces NAME=rigid). Fix: use lagrange, hermite or modal on a preset")
         check_irf_options(args, _preset_spec(args))
         return
     from irf_gen.user_mesh import parse_material
@@ -115,6 +118,11 @@ def check_irf_arguments(args):
         raise ValueError("argument --material: is missing; a mesh needs its material. Fix: give e.g. "
                          "--material E=70e9,rho=2700,nu=0.33 (Pa, kg/m^3)")
     parse_material(args.material)
+    from irf_gen.interfaces import parse_interfaces
+
+    if not parse_interfaces(args.interfaces or ())[1] and args.basis == "craig-bampton":
+        raise ValueError("argument --basis craig-bampton: needs interfaces of a kind. Fix: give --interfaces "
+                         "NAME=rigid or NAME=averaged (face groups of the mesh), e.g. --interfaces hinge=rigid,tip=averaged")
 
 
 def _preset_spec(args):
@@ -142,8 +150,11 @@ def irf_model(args, stages):
         return model, args.reference_conditions or spec.reference_conditions, args.body
     from irf_gen.user_mesh import MeshBody, geometry_mesh, mesh_model, parse_material
 
+    from irf_gen.interfaces import parse_interfaces
+
+    faces, kinds = parse_interfaces(args.interfaces or ())
     spec = MeshBody(Path(args.body), parse_material(args.material), args.reference_conditions or "pinned-roller",
-                    args.frame, args.roller, tuple(args.interfaces or ()), args.degree or 2)
+                    args.frame, args.roller, faces, kinds=kinds, degree=args.degree or 2)
     name = args.name or Path(args.body).stem
     if not _is_geometry(args.body):
         return mesh_model(spec, stages), spec.reference_conditions, name
@@ -244,7 +255,9 @@ def info_text(path) -> str:
                              f"{cs.irf.method}, {H.size * 8 / 1e6:.1f} MB")
         if "reduction" in body.sets:
             red = body.coordinates("reduction")
-            where = (f"{red.size} modes + {red.n - red.size} static correction modes" if red.stations is None else f"k = {red.size} stations at "
+            statics = "constraint modes of the interface points" if red.basis_name == "craig-bampton" else \
+                "static correction modes"
+            where = (f"{red.size} modes + {red.n - red.size} {statics}" if red.stations is None else f"k = {red.size} stations at "
                      + ", ".join(f"{x:.3g}" for x in red.stations) + " m")
             lines.append(f"  reduction ({red.basis_name}): {where}, {red.n} coordinates, frequencies (Hz) "
                          + ", ".join(f"{f:.4g}" for f in red.frequencies_hz[:4]))
@@ -269,6 +282,7 @@ def info_text(path) -> str:
         if body.interfaces:
             lines.append("  interfaces (joints and sensors at their centroids act on the face mean): " + ", ".join(
                 f"{name} at x = {face.centroid[0]:.4g} m, {face.weights.sum():.4g} m^2"
+                + (f" ({face.kind} interface point)" if face.kind else "")
                 for name, face in body.interfaces.items()))
         if "stages" in a:
             lines.append("  stages (wall, peak RSS): " + ", ".join(
@@ -459,7 +473,8 @@ def demo_measured(scene_path, folder):
 
 def _basis_arguments(p, default):
     p.add_argument("--basis", choices=BASES, default=default, help="reduction basis (default lagrange, or the scene's "
-                   "generated bodies'): lagrange, hermite (values and slopes at the stations), modal (held modes)")
+                   "generated bodies'): lagrange, hermite (values and slopes at the stations), modal (held modes), "
+                   "craig-bampton (a mesh's interfaces fixed: modes and the constraint modes of its interface points)")
     p.add_argument("--static-correction", action="store_true", help="basis modal: add static correction modes for "
                    "unit loads at both ends")
 
@@ -500,7 +515,10 @@ def parser():
     irf.add_argument("--frame", help="mesh: surface group at x = 0 held by the reference conditions (the frame's end)")
     irf.add_argument("--roller", help="mesh: surface group held transversally (pinned-roller's far end)")
     irf.add_argument("--interfaces", type=lambda t: [v.strip() for v in t.split(",") if v.strip()],
-                     help="mesh: more surface groups (comma separated) where joints and sensors attach")
+                     help="mesh: more surface groups (comma separated) where joints and sensors attach; NAME=rigid "
+                     "(RBE2: the face moves rigidly with a 6-dof interface point) or NAME=averaged (RBE3: the point "
+                     "follows the face's mean translation and rotation) makes it an interface point (stored in the "
+                     "body file; --basis craig-bampton reduces on them)")
     irf.add_argument("--load-point", action="append", type=_point, metavar="X,Y",
                      help="a point (m, body frame) where a joint or load acts, beside the ends (beams) or faces "
                      "(solids): geometric stiffening's load cases get forces there; repeatable")
@@ -510,7 +528,9 @@ def parser():
     irf.add_argument("--modes", type=COUNT, help="frequencies a sparse full set (a solid above 2000 dofs) "
                      "stores: the lowest (default 12)")
     irf.add_argument("--measured", action="store_true", help="add measured-style IRFs")
-    irf.add_argument("--measured-on", choices=["full", "reduction"], default="reduction")
+    irf.add_argument("--measured-on", choices=["full", "reduction", "points"], default="reduction",
+                     help="the coordinate set measured, or points: the reduction at its interface points (a triaxial "
+                     "accelerometer and a hammer in x, y, z at each; --interfaces NAME=KIND)")
     irf.add_argument("--measured-rate", type=POSITIVE, help="sampling rate, Hz (default 1/dt)")
     irf.add_argument("--measured-length", type=POSITIVE, help="record length, s (default --duration)")
     irf.add_argument("--measured-snr", type=FINITE, default=40.0, help="signal-to-noise ratio, dB")
