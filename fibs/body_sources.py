@@ -15,12 +15,12 @@ def example_body(body_name, method, k, dt, duration, body_file=None, history=AUT
     ``overrides`` replacing its BeamSpec fields); the recursive history needs no full IRFs, and
     ffr-reduced no IRFs at all."""
     from fibs.presets import cached_body
-    from stepper.solve.methods import coordinate_set_of, history_for
+    from stepper.solve.coupling import IRF, coordinate_set_of, plan
 
     if body_file:
         return read_body(body_file)
     reduced = coordinate_set_of(method) == "reduction"
-    full_irf = method == "ibs" and history_for(method, history, "computed", None) != "recursive"
+    full_irf = method == "ibs" and plan(method, history).kernel == IRF
     return cached_body(body_name, dt, duration, k if reduced else None, full_irf,
                        log=_log, reduced_irf=not reduced or method == "ibs-reduced", **overrides)
 

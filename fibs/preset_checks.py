@@ -3,7 +3,7 @@ generated or read: methods the example supports, a duration of at least one step
 parameters, stations the model can hold, and the memory the run will need."""
 from fibs.presets import BODIES
 from stepper.solve.history import AUTO
-from stepper.solve.methods import coordinate_set_of, history_for
+from stepper.solve.coupling import IRF, coordinate_set_of, plan
 from stepper.runtime.limits import (BEAM_DOFS_PER_NODE, STATIC_MODES_MAX, parameter_problem, reduced_coordinates,
                             size_problem, static_modes_max)
 from stepper.runtime.resources import irf_generation_bytes, irf_history_bytes, recorder_bytes, too_big
@@ -35,7 +35,7 @@ def check_preset(name, spec, method, dt, duration, k, beta=0.25, gamma=0.5, body
     n = reduced_coordinates(basis, k, STATIC_MODES_MAX * static_correction) if reduced else 3 * beam.elements
     needed = recorder_bytes(steps, PRESET_ENTITIES, PRESET_ENTITIES, PRESET_ENTITIES)
     if method.startswith("ibs"):  # IRFs made for the reduction always, for the full set where convolved
-        convolved = history_for(method, history, "computed", None) != "recursive"
+        convolved = plan(method, history).kernel == IRF
         needed += max(irf_history_bytes(n, n, steps) if convolved else 0,
                       irf_generation_bytes(n, steps + 1) if convolved or reduced else 0)
     problem = too_big(needed)

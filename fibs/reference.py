@@ -37,7 +37,7 @@ def run_example(example: str, method: str, dt: float, duration: float | None = N
     reference_conditions, basis, static_correction); ``size`` is the reduction's k or modes."""
     from fibs.body_sources import example_body
     from fibs.examples import EXAMPLES
-    from stepper.solve.methods import coordinate_set_of
+    from stepper.solve.coupling import coordinate_set_of
     from stepper.solve.newmark import Newmark
     from stepper.simulate import simulate
 

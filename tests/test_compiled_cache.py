@@ -56,10 +56,11 @@ def test_the_warm_up_runs_every_method_and_history():
     """make setup's warm-up (fibs.warm_up) compiles what any run calls only if it runs them all."""
     from fibs.warm_up import RUNS
     from stepper.solve.history import HISTORIES
-    from stepper.solve.methods import METHODS, history_for
+    from stepper.solve.coupling import plan
+    from stepper.solve.methods import METHODS
 
     assert {method for _, method, _ in RUNS} == set(METHODS)
-    assert {history_for(m, h, "computed", None) for _, m, h in RUNS if m.startswith("ibs")} == set(HISTORIES)
+    assert {plan(m, h).history for _, m, h in RUNS if m.startswith("ibs")} == set(HISTORIES)
     assert {example for example, _, _ in RUNS} == {"paper-beam", "paper-slider-crank"}  # free and jointed
 
 

@@ -126,7 +126,8 @@ def test_coriolis_and_centrifugal_matter_when_it_turns():
 
 def test_without_elasticity_the_irfs_are_never_read(tmp_path):
     """A body file whose IRFs are NaN still runs rigidly; the same file fails with elasticity,
-    convolved or (the default history) stood in for by their exact realization."""
+    convolved (at the run's read) or (the default history) stood in for by their exact
+    realization (up front: the scene checks read the lags the realization is checked on)."""
     convolved = {"solver": {"method": "ibs", "dt": 1e-4, "duration": 0.1, "history": "partitioned"}}
     scene = parse_scene(beam_scene("ibs", ALL, duration=0.1, extra=convolved), tmp_path / "s.toml", generator)
     good = scene.body_files["beam"].path
@@ -148,7 +149,7 @@ def test_without_elasticity_the_irfs_are_never_read(tmp_path):
     for history in ("partitioned", "auto"):
         raw_flex = beam_scene("ibs", ALL, duration=0.1, extra={"solver": {**convolved["solver"], "history": history}})
         raw_flex["bodies"][0] = raw["bodies"][0]
-        with pytest.raises(BodyFileError, match="NaN"):
+        with pytest.raises(BodyFileError if history == "partitioned" else SceneError, match="NaN"):
             run_raw(raw_flex, tmp_path / "s.toml")
 
 
@@ -157,10 +158,8 @@ def test_the_default_history_stands_the_realization_in_only_for_the_irf_it_is(tm
     reading windows of them: the run is the FFT convolution's to round-off. A stored IRF that
     is not the realization's (its last lag 1e-5 of itself off, as another dt, damping or beta
     would leave it) is refused, naming the dataset and the history that convolves it as stored,
-    which then runs. Measured and modal IRFs are convolved as they are."""
-    from types import SimpleNamespace
-
-    from stepper.solve.methods import history_for
+    which then runs: up front, by the scene checks. Measured and modal IRFs are convolved as they are."""
+    from stepper.solve.coupling import plan
 
     convolved = {"solver": {"method": "ibs", "dt": 1e-4, "duration": 0.05, "history": "partitioned"}}
     good = parse_scene(beam_scene("ibs", ALL, duration=0.05, extra=convolved), tmp_path / "s.toml",
@@ -181,11 +180,12 @@ def test_the_default_history_stands_the_realization_in_only_for_the_irf_it_is(tm
 
     auto, fft = tip(run(good, "auto"), "velocity"), tip(run(good, "partitioned"), "velocity")
     assert np.abs(auto - fft).max() <= 1e-9 * np.abs(fft).max()
-    with pytest.raises(BodyFileError, match=r"dataset /irf/H: is not the exact Newmark realization.*partitioned"):
+    with pytest.raises(SceneError, match=r"solver.history.*dataset /irf/H: is not the exact Newmark realization.*"
+                       "partitioned"):
         run(edited, "auto")
     run(edited, "partitioned")
     for source, made in (("measured", "newmark"), ("computed", "modal")):
-        assert history_for("ibs", "auto", source, SimpleNamespace(method=made)) == "partitioned"
+        assert plan("ibs", "auto", source, made).history == "partitioned"
 
 
 def test_gravity_switch():

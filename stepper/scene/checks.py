@@ -8,6 +8,7 @@ import numpy as np
 from stepper.io.body_file import REFERENCE_CONDITIONS
 from stepper.solve.history import HISTORY_CHOICES
 from stepper.runtime.limits import BASES, parameter_problem, rod_problem, size_problem
+from stepper.solve.coupling import SOURCES
 from stepper.solve.methods import METHODS
 from stepper.scene.schema import (BODY_KEYS, DAMPING, DAMPING_KEYS, GENERATE, JOINT_KEYS, LIST_OF_NUMBERS,
                                   LOAD_KEYS, MASS_FIX, MASS_RANGE, MEASURED, MIN_CHORD, NUMBER, POINT,
@@ -101,7 +102,7 @@ def finite_over_run(path, where, f, params, solver):
 
 
 def check_solver(path, solver):
-    for key, choices in (("method", METHODS), ("irf", ("computed", "measured")), ("history", HISTORY_CHOICES)):
+    for key, choices in (("method", METHODS), ("irf", tuple(SOURCES)), ("history", HISTORY_CHOICES)):
         if solver[key] not in choices:
             raise SceneError(path, f"solver.{key}", f"is {solver[key]!r}", f"use one of: {', '.join(choices)}")
     positive(path, "solver.dt", solver["dt"])

@@ -11,7 +11,7 @@ O(N log N) work. ``RecursiveHistory`` evaluates it from a state-space realizatio
 IRF (stepper.solve.realization): O(order x inputs) per step, O(modes x (inputs + outputs)) for one
 in decoupled modes, no IRF in memory, runs of any length.
 
-``auto``, the default of scenes and presets, is stepper.solve.methods.history_for's choice: the
+``auto``, the default of scenes and presets, is stepper.solve.coupling.plan's choice: the
 IRFs' exact realization where they are computed by Newmark's rule (checked against the stored
 IRF), the stored IRF's partitioned sum where they are not (measured, modal).
 
@@ -26,15 +26,20 @@ import importlib
 AUTO = "auto"
 # one module per history, stepper.solve.history.<name>, holding its class; imported when first asked
 # for (HISTORIES, or the class by name): their compiled sums load numba, which the commands that
-# only name the histories (`fibs --help`, the scene checks of `fibs info`'s neighbours) never need
-_CLASSES = {"partitioned": "PartitionedHistory", "direct": "DirectHistory", "recursive": "RecursiveHistory"}
+# only name the histories (`fibs --help`, the scene checks of `fibs info`'s neighbours) never need;
+# with what it sums (stepper.solve.coupling): the stored IRF read as it goes, the IRF read into
+# memory first, or a realization
+IRF, IRF_IN_MEMORY, REALIZATION = "irf", "irf in memory", "realization"
+_CLASSES = {"partitioned": ("PartitionedHistory", IRF), "direct": ("DirectHistory", IRF_IN_MEMORY),
+            "recursive": ("RecursiveHistory", REALIZATION)}
+KERNELS = {key: sums for key, (_, sums) in _CLASSES.items()}
 HISTORY_CHOICES = (AUTO, *_CLASSES)
 
 
 def __getattr__(name):
     if name == "HISTORIES":
-        return {key: __getattr__(cls) for key, cls in _CLASSES.items()}
-    module = next((key for key, cls in _CLASSES.items() if cls == name), None)
+        return {key: __getattr__(cls) for key, (cls, _) in _CLASSES.items()}
+    module = next((key for key, (cls, _) in _CLASSES.items() if cls == name), None)
     if module is None:
         raise AttributeError(f"module 'stepper.solve.history' has no attribute {name!r}")
     return getattr(importlib.import_module(f"stepper.solve.history.{module}"), name)
