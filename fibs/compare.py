@@ -44,8 +44,33 @@ def solver_overrides(method, dt, duration, k, history=AUTO) -> dict:
             **({} if history == AUTO else {"history": history})}
 
 
+_SHOWN = {}  # the warnings passed on from the runs, each once (as the command's "default" filter shows them)
+
+
 def _run(name, method, k, dt, duration, log, history=AUTO):
-    """One run of a preset or a scene file: its outcome and wall time (s), set-up included."""
+    """One run of a preset or a scene file: its outcome, wall time (s, set-up included) and notes.
+    What a run's motion says of a choice the comparison made (stepper.scene.effect_checks: the
+    linear baseline's stretch; the paper's presets, which leave out what its Eq. 12 does) is a
+    note of the comparison, logged and kept in the summary; every other warning passes on."""
+    import warnings
+
+    from stepper.scene.effect_checks import EffectWarning
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always", EffectWarning)
+        out, wall, label = _timed_run(name, method, k, dt, duration, history)
+    chosen = method == "linear" or not name.endswith(".toml")
+    notes = [str(w.message) for w in seen if chosen and issubclass(w.category, EffectWarning)]
+    for w in seen:
+        if str(w.message) not in notes:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, registry=_SHOWN)
+    log(f"  {label:<30} {wall:7.2f} s")
+    for note in notes:
+        log(f"    note: {note}")
+    return out, wall, notes
+
+
+def _timed_run(name, method, k, dt, duration, history):
     t0 = time.perf_counter()
     label = f"{method}{'' if k is None else f' k={k}'}{'' if history == AUTO else f' ({history})'}"
     if name.endswith(".toml"):
@@ -62,9 +87,7 @@ def _run(name, method, k, dt, duration, log, history=AUTO):
         out = simulate(ex.problem, Newmark(dt), ex.duration, ex.sensors, method, configuration_times=CONFIG_TIMES,
                        label=label)
         body.close()
-    wall = time.perf_counter() - t0
-    log(f"  {label:<30} {wall:7.2f} s")
-    return out, wall
+    return out, time.perf_counter() - t0, label
 
 
 def scene_setup(path):
@@ -77,9 +100,22 @@ def scene_setup(path):
     signals = {**(point_signals(sensor) if sensor else {}), "omega": rate_signal(body)}
     flexible = any(b["kind"] == "flexible" for b in scene.bodies)
     methods = ("ffr", "ibs", "ibs-reduced") if flexible else ("ffr",)
-    if len(scene.bodies) == 1 and flexible and not scene.joints:
+    if len(scene.bodies) == 1 and flexible and not scene.joints and _linear_runs(scene):
         methods += ("linear",)
     return signals, methods, scene.solver["dt"], scene.solver["duration"]
+
+
+def _linear_runs(scene) -> bool:
+    """Whether the linear model (Eq. 28), the baseline of a free body, can run the scene: from
+    rest, with no torque or body-frame force on its flexible body (stepper.scene.checks)."""
+    from stepper.scene.checks import check_linear
+    from stepper.scene.schema import SceneError
+
+    try:
+        check_linear(scene.path, scene.bodies, scene.joints, scene.loads)
+    except SceneError:
+        return False
+    return True
 
 
 def physics_checks(out) -> dict:
@@ -114,9 +150,9 @@ def compare(name, json_path, plots, dt, duration, k, sweep, log=lambda m: print(
             for run, method, kk, history in compare_runs(method_names, k, sweep)}
     ref = histories(signals, runs["ffr"][0].recorder)
     methods = {}
-    for method, (out, wall) in runs.items():
+    for method, (out, wall, notes) in runs.items():
         entry = {"wall_s": wall, "integration_s": out.stats["wall_s"],
-                 "newton_iterations_per_step": out.stats["mean_iterations"]}
+                 "newton_iterations_per_step": out.stats["mean_iterations"], **({"notes": notes} if notes else {})}
         if method != "ffr":
             entry.update(accuracy(signals, ref, histories(signals, out.recorder)))
         if method.startswith("ibs-reduced"):
@@ -154,6 +190,7 @@ def table_text(name, signals, methods, k) -> str:
             continue
         cells = "".join(f"{m['r2_' + key]:16.7f}{m['raae_' + key]:16.3e}" for key in keys)
         rows.append(f"{method:<20}{cells}{m['wall_s']:9.2f}")
+    rows += [f"note ({method}): {note}" for method in order for note in methods[method].get("notes", ())]
     return "\n".join(rows)
 
 

@@ -475,14 +475,17 @@ def test_the_issue_s_points_off_a_beam_s_axis():
 
 def test_points_in_and_off_a_solid(tmp_path):
     """A solid's points lie in or on it, to its mesh's resolution (element size here = the
-    3 mm radius): its axis and surface are in, a point a few radii off is out."""
+    3 mm radius): its axis and surface are in, a point a few radii off is out. (Read, not run:
+    its full set is sparse, which ffr with elasticity refuses up front, naming the fix.)"""
     from irf_gen.body_builder import build_body, write_body_file
     from irf_gen.solid_model import solid_beam_model
 
     model = solid_beam_model(0.3, 3e-3, 200e9, 7870.0, 0.3, 3e-3, degree=1, order=1)
     path = write_body_file(tmp_path / "solid.h5", build_body(model, "pinned-roller", None))
-    raw = {"solver": {"method": "ffr", "dt": 1e-4, "duration": 0.001},  # read, not run (a sparse full set)
+    raw = {"solver": {"method": "ffr", "dt": 1e-4, "duration": 0.001},
            "bodies": [{"name": "rod", "kind": "flexible", "body_file": str(path)}]}
+    refused_scene({**raw, "sensors": []}, "bodies[0].body_file", "sparse, too large for method 'ffr'", "reduction")
+    raw["effects"] = ["floating_frame"]
     for point, ok in (([0.15, 0.0], True), ([0.15, 3e-3], True), ([0.0, 0.0], True), ([0.15, 0.01], False),
                       ([9.0, 9.0], False), ([0.5, 0.0], False)):
         raw["sensors"] = [{"name": "s", "body": "rod", "point": point}]

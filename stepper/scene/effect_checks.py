@@ -17,6 +17,11 @@ NEAR_BUCKLING = 0.8  # compressive load ratio P/P_cr worth a warning before the 
 LINEAR_ANGLE = 0.1  # rad: the linearised rotation of Eq. 28 stretches the body by ~angle^2 / 2
 
 
+class EffectWarning(UserWarning):
+    """What a run's motion says of a modelling choice (an effect left out, the linear model):
+    a caller that made the choice on purpose (fibs compare's baselines) reports it so."""
+
+
 def stiffening_messages(body: FloatingBody, times, coefficients) -> list[str]:
     """What the load ratios of a body's recorded load-case coefficients say (stepper.model.load_cases)."""
     ratios = LoadRatios(body.M_ff, body.K_ff, body.K_G)(coefficients)
@@ -26,7 +31,8 @@ def stiffening_messages(body: FloatingBody, times, coefficients) -> list[str]:
         messages.append(f"body {body.name!r}: its pre-stress reached a load ratio of {ratios[largest, 0]:.3g} at t = "
                         f"{times[largest]:.4g} s (K_G of its loads against K_ff), which shifts its lowest frequencies "
                         f"by about {50 * ratios[largest, 0]:.2g} %, without geometric stiffening; add "
-                        "'geometric_stiffening' to the scene's effects")
+                        "'geometric_stiffening' to the scene's effects (the paper's presets leave it out, as its "
+                        "Eq. 12 does; their scene files in data/scenes take it)")
     if ratios[compressive, 1] > NEAR_BUCKLING:
         messages.append(f"body {body.name!r}: its compressive load reached {ratios[compressive, 1]:.2f} of the "
                         f"critical one (P/P_cr) at t = {times[compressive]:.4g} s: it is near buckling"
@@ -49,5 +55,5 @@ def effect_warnings(problem, recorder) -> list[str]:
                                 f"which stretches it by about {100 * (1 / np.cos(min(turned, 1.5)) - 1):.0f} %; "
                                 "use a floating-frame method (ffr, ibs)")
     for message in messages:
-        warnings.warn(message, stacklevel=2)
+        warnings.warn(EffectWarning(message), stacklevel=2)
     return messages
