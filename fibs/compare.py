@@ -8,6 +8,7 @@ Full IBS runs twice: ``ibs`` through the IRFs' exact realization (the default hi
 import json
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +45,7 @@ def solver_overrides(method, dt, duration, k, history=AUTO) -> dict:
             **({} if history == AUTO else {"history": history})}
 
 
-_SHOWN = {}  # the warnings passed on from the runs, each once (as the command's "default" filter shows them)
+_SHOWN, _NOTED = {}, set()  # the warnings passed on from the runs and the notes logged: each once
 
 
 def _run(name, method, k, dt, duration, log, history=AUTO):
@@ -52,8 +53,6 @@ def _run(name, method, k, dt, duration, log, history=AUTO):
     What a run's motion says of a choice the comparison made (stepper.scene.effect_checks: the
     linear baseline's stretch; the paper's presets, which leave out what its Eq. 12 does) is a
     note of the comparison, logged and kept in the summary; every other warning passes on."""
-    import warnings
-
     from stepper.scene.effect_checks import EffectWarning
 
     with warnings.catch_warnings(record=True) as seen:
@@ -66,7 +65,9 @@ def _run(name, method, k, dt, duration, log, history=AUTO):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, registry=_SHOWN)
     log(f"  {label:<30} {wall:7.2f} s")
     for note in notes:
-        log(f"    note: {note}")
+        if note not in _NOTED:
+            log(f"    note: {note}")
+            _NOTED.add(note)
     return out, wall, notes
 
 
@@ -190,7 +191,11 @@ def table_text(name, signals, methods, k) -> str:
             continue
         cells = "".join(f"{m['r2_' + key]:16.7f}{m['raae_' + key]:16.3e}" for key in keys)
         rows.append(f"{method:<20}{cells}{m['wall_s']:9.2f}")
-    rows += [f"note ({method}): {note}" for method in order for note in methods[method].get("notes", ())]
+    noted = {}  # each note once, with the runs that gave it
+    for method in order:
+        for note in methods[method].get("notes", ()):
+            noted.setdefault(note, []).append(method)
+    rows += [f"note ({', '.join(runs)}): {note}" for note, runs in noted.items()]
     return "\n".join(rows)
 
 
