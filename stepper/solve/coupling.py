@@ -21,7 +21,9 @@ import warnings
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
-from stepper.io.body_file import IRF as StoredIRFData, Body, BodyFileError, measured_irf, realization_group
+import numpy as np
+
+from stepper.io.body_file import IRF as FileIRF, Body, BodyFileError, load_irf, measured_irf, realization_group
 from stepper.solve.history import AUTO, IRF_IN_MEMORY, KERNELS, REALIZATION
 
 IRF, EXACT, IDENTIFIED = "irf", "exact", "identified"  # what a coupling's history sums
@@ -80,6 +82,9 @@ def plan(method: str, history: str = AUTO, source: str = "computed", irf_method:
     (computed by Newmark's rule, or not stored: ``irf_method`` None), and convolves the stored
     IRFs as they are (partitioned) where they are not; a named history as given."""
     coordinates = coordinate_set_of(method)
+    if source not in SOURCES or history not in (AUTO, *KERNELS):
+        raise ValueError(f"IRF source {source!r}, history {history!r}: use a source of {', '.join(SOURCES)} and a "
+                         f"history of {AUTO}, {', '.join(KERNELS)}")
     if not method.startswith("ibs"):
         return Plan(coordinates, None, None)
     newmark = SOURCES[source].made(irf_method) == "newmark"
@@ -95,7 +100,7 @@ class Coupling:
     body: Body
     source: str  # the IRF source (SOURCES)
     plan: Plan
-    irf: StoredIRFData | None  # the source's IRF of the coordinate set, where one is read or checked
+    irf: FileIRF | None  # the source's IRF of the coordinate set, where one is read or checked
     realization: object | None  # stepper.solve.realization.Realization, for EXACT and IDENTIFIED
 
     @property
@@ -115,8 +120,6 @@ class Coupling:
         samples (in memory where the history sums them so, else read as it goes)."""
         if self.realization is not None:
             return self.realization, self.realization.dt
-        from stepper.io.body_file import load_irf
-
         return load_irf(self.body, self.coordinates, n_steps + 1, self.source,
                         in_memory=KERNELS[self.history] == IRF_IN_MEMORY)
 
@@ -129,11 +132,11 @@ def couple(body: Body, method: str, history: str = AUTO, source: str = "computed
     names the dataset and the setting to change."""
     if method == "linear":  # the free-free FE model (Eq. 28): no floating frame, no IRFs
         return Coupling(body, source, Plan("full", None, None), None, None)
-    coordinates = coordinate_set_of(method)
-    body.coordinates(coordinates).require_matrices(body.path, f"method {method!r}")
-    rule = SOURCES[source]
-    if not method.startswith("ibs"):
-        return Coupling(body, source, plan(method), None, None)
+    chosen = plan(method, history, source)  # the choices checked before the file is read
+    body.coordinates(chosen.coordinates).require_matrices(body.path, f"method {method!r}")
+    if chosen.history is None:
+        return Coupling(body, source, chosen, None, None)
+    coordinates, rule = chosen.coordinates, SOURCES[source]
     try:
         irf = rule.stored(body, coordinates)
     except BodyFileError as exc:
@@ -222,10 +225,6 @@ def _exact_realization(body, coordinates, irf, dt, damping):
 def _check_reproduces(realization, body: Body, coordinates: str) -> None:
     """The stored computed IRF is the realization's, in windows of lags at its start, middle
     and end (a few MB read, where the whole is 0.97 GB for the paper beam)."""
-    import numpy as np
-
-    from stepper.io.body_file import load_irf
-
     H, _ = load_irf(body, coordinates, source="computed", in_memory=False)
     n = H.shape[2]
     for start in sorted({s for s in (1, n // 2, n - CHECKED_LAGS) if 1 <= s < n}):  # H_0 = 0 is no lag
