@@ -126,7 +126,8 @@ def test_coriolis_and_centrifugal_matter_when_it_turns():
 
 def test_without_elasticity_the_irfs_are_never_read(tmp_path):
     """A body file whose IRFs are NaN still runs rigidly; the same file fails with elasticity,
-    convolved or (the default history) stood in for by their exact realization."""
+    convolved (at the run's read) or (the default history) stood in for by their exact
+    realization (up front: the scene checks read the lags the realization is checked on)."""
     convolved = {"solver": {"method": "ibs", "dt": 1e-4, "duration": 0.1, "history": "partitioned"}}
     scene = parse_scene(beam_scene("ibs", ALL, duration=0.1, extra=convolved), tmp_path / "s.toml", generator)
     good = scene.body_files["beam"].path
@@ -148,7 +149,7 @@ def test_without_elasticity_the_irfs_are_never_read(tmp_path):
     for history in ("partitioned", "auto"):
         raw_flex = beam_scene("ibs", ALL, duration=0.1, extra={"solver": {**convolved["solver"], "history": history}})
         raw_flex["bodies"][0] = raw["bodies"][0]
-        with pytest.raises(BodyFileError, match="NaN"):
+        with pytest.raises(BodyFileError if history == "partitioned" else SceneError, match="NaN"):
             run_raw(raw_flex, tmp_path / "s.toml")
 
 
@@ -157,10 +158,8 @@ def test_the_default_history_stands_the_realization_in_only_for_the_irf_it_is(tm
     reading windows of them: the run is the FFT convolution's to round-off. A stored IRF that
     is not the realization's (its last lag 1e-5 of itself off, as another dt, damping or beta
     would leave it) is refused, naming the dataset and the history that convolves it as stored,
-    which then runs. Measured and modal IRFs are convolved as they are."""
-    from types import SimpleNamespace
-
-    from stepper.solve.methods import history_for
+    which then runs: up front, by the scene checks. Measured and modal IRFs are convolved as they are."""
+    from stepper.solve.coupling import plan
 
     convolved = {"solver": {"method": "ibs", "dt": 1e-4, "duration": 0.05, "history": "partitioned"}}
     good = parse_scene(beam_scene("ibs", ALL, duration=0.05, extra=convolved), tmp_path / "s.toml",
@@ -181,11 +180,12 @@ def test_the_default_history_stands_the_realization_in_only_for_the_irf_it_is(tm
 
     auto, fft = tip(run(good, "auto"), "velocity"), tip(run(good, "partitioned"), "velocity")
     assert np.abs(auto - fft).max() <= 1e-9 * np.abs(fft).max()
-    with pytest.raises(BodyFileError, match=r"dataset /irf/H: is not the exact Newmark realization.*partitioned"):
+    with pytest.raises(SceneError, match=r"solver.history.*dataset /irf/H: is not the exact Newmark realization.*"
+                       "partitioned"):
         run(edited, "auto")
     run(edited, "partitioned")
     for source, made in (("measured", "newmark"), ("computed", "modal")):
-        assert history_for("ibs", "auto", source, SimpleNamespace(method=made)) == "partitioned"
+        assert plan("ibs", "auto", source, made).history == "partitioned"
 
 
 def test_gravity_switch():
@@ -475,14 +475,17 @@ def test_the_issue_s_points_off_a_beam_s_axis():
 
 def test_points_in_and_off_a_solid(tmp_path):
     """A solid's points lie in or on it, to its mesh's resolution (element size here = the
-    3 mm radius): its axis and surface are in, a point a few radii off is out."""
+    3 mm radius): its axis and surface are in, a point a few radii off is out. (Read, not run:
+    its full set is sparse, which ffr with elasticity refuses up front, naming the fix.)"""
     from irf_gen.body_builder import build_body, write_body_file
     from irf_gen.solid_model import solid_beam_model
 
     model = solid_beam_model(0.3, 3e-3, 200e9, 7870.0, 0.3, 3e-3, degree=1, order=1)
     path = write_body_file(tmp_path / "solid.h5", build_body(model, "pinned-roller", None))
-    raw = {"solver": {"method": "ffr", "dt": 1e-4, "duration": 0.001},  # read, not run (a sparse full set)
+    raw = {"solver": {"method": "ffr", "dt": 1e-4, "duration": 0.001},
            "bodies": [{"name": "rod", "kind": "flexible", "body_file": str(path)}]}
+    refused_scene({**raw, "sensors": []}, "bodies[0].body_file", "sparse, too large for method 'ffr'", "reduction")
+    raw["effects"] = ["floating_frame"]
     for point, ok in (([0.15, 0.0], True), ([0.15, 3e-3], True), ([0.0, 0.0], True), ([0.15, 0.01], False),
                       ([9.0, 9.0], False), ([0.5, 0.0], False)):
         raw["sensors"] = [{"name": "s", "body": "rod", "point": point}]
