@@ -14,6 +14,7 @@ from irf_gen.held import choose_algebra, hold
 from irf_gen.inertia import floating_frame_inertia
 from irf_gen.irf import IRF_BETA, IRF_GAMMA, measured_style_irf, modal_irf, newmark_irf, normal_modes
 from irf_gen.load_cases import attachment_points, geometric_stiffness, held_responses, unit_loads
+from irf_gen.mesh_fields import CELL_TYPES, nodal_fields, nodal_stress
 from irf_gen.reduction import reduction
 from irf_gen.spatial_inertia import spatial_inertia
 from irf_gen.sparse_set import SPARSE_MODES, sparse_coordinate_set
@@ -174,6 +175,11 @@ def build_body(model: FEModel, reference_conditions: str, irf: IRFSettings | Non
                 cs.update(_irf_data(cs["M_ff"], cs["K_ff"], irf, progress))
         if red.stations is not None:
             body["reduction"]["stations"] = red.stations
+        if model.cells is not None:  # for output only: the stress of u = basis @ q is stress_modes @ q
+            with stages("stress modes", f"{red.T.shape[1]} fields on {model.cells.shape[0]} cells"):
+                fields = nodal_fields(red.T, model.dof_node, model.dof_component, model.node_coords.shape[0])
+                body["reduction"]["stress_modes"] = nodal_stress(model.node_coords, model.cells, fields,
+                                                                 model.material["E"], model.material["nu"])
         body["reduction_attrs"] = {"basis": red.basis, **red.attrs}
     bases = {name: body[name]["basis"] for name in ("full", "reduction") if name in body and
              not (name == "full" and algebra == "sparse")}  # a sparse full set keeps no n x n matrices
@@ -218,8 +224,23 @@ def _write_set(f, prefix: str, data: dict, kinematics: tuple):
     write_array(g.create_group("modal"), "frequencies_hz", data["frequencies_hz"])
     if "stations" in data:
         write_array(g, "stations", data["stations"])
+    if "stress_modes" in data:
+        _write_output(g, "stress_modes", data["stress_modes"].astype(np.float32), units="Pa per unit coordinate",
+                      components="xx, yy, zz, yz, xz, xy")
     if "H" in data:
         write_array(g.create_group("irf"), "H", data["H"], chunk_time=64, **data["H_attrs"])
+
+
+OUTPUT_CHUNK_NODES = 16384  # nodes per chunk of an output dataset (a few MB)
+
+
+def _write_output(g, name: str, data: np.ndarray, **attrs):
+    """A dataset read for output only (node-major): chunked over nodes, compressed (shuffle,
+    gzip) and checksummed; float32 where it is a field to look at."""
+    chunks = (min(OUTPUT_CHUNK_NODES, data.shape[0]),) + data.shape[1:]
+    ds = g.create_dataset(name, data=data, chunks=chunks, shuffle=True, compression="gzip", compression_opts=4,
+                          fletcher32=True)
+    ds.attrs.update(attrs)
 
 
 def _generated(tmp, path):
@@ -268,6 +289,9 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
             for column, key in enumerate(("kind", "component", "point")):
                 write_array(cases, key, body["load_cases"]["cases"][:, column])
             cases.attrs["kinds"] = ", ".join(f"{i} = {kind}" for i, kind in enumerate(LOAD_CASE_KINDS))
+        if model.cells is not None:
+            _write_output(f.create_group("mesh"), "cells", model.cells.astype(np.int64),
+                          cell_type=CELL_TYPES[model.material["degree"]], nodes="rows of /nodes/coordinates")
         if model.interfaces:
             faces = f.create_group("interfaces")
             for name, (nodes, weights) in model.interfaces.items():

@@ -36,6 +36,7 @@ class FEModel:
     end_a_weights: np.ndarray = None  # area weights of end_a_nodes (solid), m^2
     end_b_weights: np.ndarray = None
     interfaces: dict = field(default_factory=dict)  # name -> (nodes, area weights m^2): faces joints act on
+    cells: np.ndarray | None = None  # a solid's tetrahedra over the nodes, VTK order (irf_gen.mesh_fields), for output
     # X (n x c, dense) -> K X assembled cell by cell (a solid's, irf_gen.solid_model), or None
     stiffness_action: Callable | None = field(default=None, compare=False, repr=False)
     # u (n,) -> K_G (n x n, N/m, sparse): the geometric stiffness of the stress of the displacement

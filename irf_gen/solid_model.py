@@ -16,6 +16,7 @@ import numpy as np
 from irf_gen.distributed import (FieldMatrix, RowOperator, canonical_numbering, gather_faces, gather_rows, idle_barrier,
                                  world)
 from irf_gen.fe_model import FEModel, check_rod
+from irf_gen.mesh_fields import mesh_cells
 from irf_gen.stages import Stages
 from meshes.solid_beam import PHYSICAL, solid_beam_mesh
 
@@ -118,5 +119,6 @@ def solid_model(msh: Path, E: float, rho: float, nu: float, degree: int, faces: 
         material={"E": E, "rho": rho, "nu": nu, "degree": degree},
         mesh_hash=hashlib.sha256(Path(msh).read_bytes()).hexdigest(),
         end_a_nodes=a[0], end_b_nodes=b[0], end_a_weights=a[1], end_b_weights=b[1], interfaces=interfaces,
+        cells=mesh_cells(msh, coords, degree),
         stiffness_action=action, geometric_stiffness=geometric,
     )
