@@ -310,6 +310,9 @@ def cmd_info(args):
     print(info_text(args.file))
 
 
+XDMF_FRAMES = 51  # frames of output.xdmf where the scene asks for no configurations
+
+
 def run_scene(args):
     from fibs.body_sources import scene_generator
     from stepper.scene.parse import build, load_scene
@@ -320,6 +323,8 @@ def run_scene(args):
                        generate_overrides={"basis": args.basis, "static_correction": args.static_correction or None})
     problem, sensors = build(scene)
     configurations = args.configurations if args.configurations is not None else scene.output["configurations"]
+    if scene.output["xdmf"] and not configurations:  # a time series needs frames: XDMF_FRAMES over the run
+        configurations = [scene.solver["duration"] * i / (XDMF_FRAMES - 1) for i in range(XDMF_FRAMES)]
     csv = args.csv or (str(Path(args.out).with_suffix(".csv")) if scene.output["csv"] else None)
     out = simulate(problem, scene.newmark, scene.solver["duration"], sensors, scene.solver["method"], args.out, csv,
                    configurations, newton=scene.newton, label=f"{scene.name} {scene.solver['method']}")
@@ -395,6 +400,13 @@ def cmd_identify(args):
     if args.plot:
         print(f"wrote {Path(args.plot) / 'stabilisation.png'}")
     print(info_text(args.file))
+
+
+def cmd_render(args):
+    from fibs.render import render
+
+    frames = render(args.file, args.out, args.field)
+    print(f"wrote {len(frames)} frames to {args.out} ({frames[0].name} ... {frames[-1].name})")
 
 
 def cmd_compare(args):
@@ -573,6 +585,14 @@ def parser():
                        help="which IRFs: the measured-style ones, or the computed ones of the reduction (else the "
                        "full set), e.g. modal IRFs, for --history recursive")
     ident.set_defaults(func=cmd_identify)
+
+    render = sub.add_parser("render", help="PNG frames of an XDMF time series of `fibs run` (output.xdmf), through "
+                            "ParaView's pvbatch, offscreen")
+    render.add_argument("file", help="RESULT.<body>.xdmf")
+    render.add_argument("--out", required=True, help="folder for frame_0000.png, ...")
+    render.add_argument("--field", default="von_mises", help="point data to colour by (default von_mises, else "
+                        "the displacement where the file has no stress)")
+    render.set_defaults(func=cmd_render)
 
     demo = sub.add_parser("demo", help="the paper's examples end to end (make demo)")
     demo.add_argument("--out", default="out")

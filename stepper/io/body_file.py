@@ -669,6 +669,46 @@ def measured_irf(body: Body, coordinates: str) -> IRF:
     return IRF(H=H, dt=float(H.attrs["dt"]), method=str(H.attrs.get("method", "")), attrs=dict(H.attrs))
 
 
+CELL_NODES = {"tetra": 4, "tetra10": 10}  # the cell types of /mesh/cells, nodes in VTK's order
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A solid's cells over its nodes (group /mesh), for output only."""
+
+    cells: np.ndarray  # (n_cells, nodes per cell) rows of Body.node_coords, VTK order
+    cell_type: str  # a key of CELL_NODES (meshio's and XDMF's names)
+
+
+def read_mesh(body: Body) -> Mesh | None:
+    """The cells of /mesh/cells, read and checked when asked (output after a run, not at opening);
+    None where the file has none (beams, files before them)."""
+    if body._file is None or "mesh/cells" not in body._file:
+        return None
+    r, where = _Reader(body._file, body.path, sealed=True), "dataset mesh/cells"
+    cells = r.need("mesh/cells", integer=True)
+    kind = body._file["mesh/cells"].attrs.get("cell_type")
+    if kind not in CELL_NODES:
+        r.fail(where, f"has attribute cell_type {kind!r}", f"it must be one of: {', '.join(CELL_NODES)}; {REGENERATE}")
+    n_nodes = body.node_coords.shape[0]
+    if cells.ndim != 2 or cells.shape[1] != CELL_NODES[kind] or not cells.size:
+        r.fail(where, f"has shape {cells.shape}, expected (n_cells >= 1, {CELL_NODES[kind]}) for {kind}")
+    if cells.min() < 0 or cells.max() >= n_nodes:
+        r.fail(where, f"holds nodes outside [0, {n_nodes - 1}] (rows of nodes/coordinates)")
+    return Mesh(cells, str(kind))
+
+
+def stress_modes(body: Body, coordinates: str) -> np.ndarray | None:
+    """The stress of each basis vector of a coordinate set at the nodes (n_nodes x 6 x n, Pa per
+    unit coordinate, xx, yy, zz, yz, xz, xy in the body frame), read and checked when asked; None
+    where the file has none (the full set, beams, older files)."""
+    where = "stress_modes" if coordinates == "full" else f"{coordinates}/stress_modes"
+    if body._file is None or where not in body._file:
+        return None
+    shape = (body.node_coords.shape[0], 6, body.coordinates(coordinates).n)
+    return _Reader(body._file, body.path, sealed=True).need(where, shape)
+
+
 def realization_group(source: str, coordinates: str) -> str:
     """Where `fibs identify` stores the realization identified from the ``source`` IRFs
     ("measured", or "computed": e.g. modal IRFs, which are not Newmark-consistent)."""

@@ -51,7 +51,10 @@ class Recorder:
         self.buffer = np.empty((self.buffer_states, 1 + 3 * n + m + self.problem.n_coefficients))
         self.count = self.buffered = 0  # states recorded, and of those not yet derived
         self.derived = {}  # name -> list of arrays, one per derivation
-        self.configurations = {name: ([], []) for name in self.bodies}
+        # per body the times and (Q, dQ) of its coordinates at configuration_times: copies only,
+        # the nodal fields are derived after the run (configurations, stepper.io.xdmf)
+        self.configuration_states = {name: ([], []) for name in self.bodies}
+        self._positions = {name: [] for name in self.bodies}
         self._pending_times = sorted(self.configuration_times)
 
     def __call__(self, times, states):
@@ -70,8 +73,17 @@ class Recorder:
         while self._pending_times and times[-1] >= self._pending_times[0] - 1e-12:
             i = int(np.argmax(np.asarray(times) >= self._pending_times.pop(0) - 1e-12))
             for name, (body, sl) in self.bodies.items():
-                self.configurations[name][0].append(times[i])
-                self.configurations[name][1].append(body.nodal_positions(states[i, :n][sl]))
+                self.configuration_states[name][0].append(times[i])
+                self.configuration_states[name][1].append((states[i, :n][sl].copy(), states[i, n:2 * n][sl].copy()))
+
+    @property
+    def configurations(self) -> dict:
+        """Per body the configuration times and inertial node positions (n_nodes x 2, m) there,
+        each derived once, when first asked for."""
+        for name, (_, states) in self.configuration_states.items():
+            done = self._positions[name]
+            done.extend(self.bodies[name][0].nodal_positions(Q) for Q, _ in states[len(done):])
+        return {name: (times, self._positions[name]) for name, (times, _) in self.configuration_states.items()}
 
     def _derive(self):
         """The series of the buffered states, appended to ``derived``; empties the buffer."""

@@ -1,0 +1,97 @@
+"""``fibs render RESULT.<body>.xdmf --out DIR``: PNG frames of an XDMF time series of ``fibs run``
+(stepper/io/xdmf.py) through ParaView's ``pvbatch``, offscreen. Debian's ParaView renders through
+X only, so where no display is set pvbatch runs in a virtual framebuffer (``xvfb-run``)."""
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+# run by pvbatch (ParaView's own Python): argv = xdmf, out folder, field; prints the frames as JSON
+FRAMES_SCRIPT = r'''
+import json, sys
+from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetColorTransferFunction, OpenDataFile, Render,
+                             SaveScreenshot, Show)
+source, out, field = sys.argv[1:4]
+reader = OpenDataFile(source)
+times = list(reader.TimestepValues) or [0.0]
+names = list(reader.PointData.keys())
+field = field if field in names else ("displacement" if "displacement" in names else None)
+bounds = [float("inf"), -float("inf")] * 3
+for t in times:  # the box the body moves through, for one camera over all frames
+    reader.UpdatePipeline(t)
+    b = reader.GetDataInformation().GetBounds()
+    bounds = [min(bounds[i], b[i]) if i % 2 == 0 else max(bounds[i], b[i]) for i in range(6)]
+view = GetActiveViewOrCreate("RenderView")
+view.ViewSize = [1280, 720]
+view.Background = [1.0, 1.0, 1.0]
+view.OrientationAxesVisibility = 1
+display = Show(reader, view)
+if field:
+    ColorBy(display, ("POINTS", field, "Magnitude"))
+    lut = GetColorTransferFunction(field)
+    lo, hi = float("inf"), -float("inf")
+    for t in times:
+        reader.UpdatePipeline(t)
+        r = reader.PointData[field].GetRange(-1)
+        lo, hi = min(lo, r[0]), max(hi, r[1])
+    lut.RescaleTransferFunction(lo, hi if hi > lo else lo + 1e-30)
+    display.SetScalarBarVisibility(view, True)
+centre = [(bounds[2 * i] + bounds[2 * i + 1]) / 2 for i in range(3)]
+size = max(bounds[2 * i + 1] - bounds[2 * i] for i in range(3)) or 1.0
+view.CameraFocalPoint = centre
+view.CameraPosition = [centre[0] + 0.3 * size, centre[1] - 0.6 * size, centre[2] + 1.6 * size]
+view.CameraViewUp = [0.0, 1.0, 0.0]
+view.CameraParallelProjection = 1
+view.CameraParallelScale = 0.6 * size
+written = []
+for i, t in enumerate(times):
+    view.ViewTime = t
+    Render(view)
+    path = f"{out}/frame_{i:04d}.png"
+    SaveScreenshot(path, view, ImageResolution=[1280, 720])
+    written.append(path)
+print("FRAMES " + json.dumps(written))
+'''
+
+
+def pvbatch_command() -> tuple[list | None, str]:
+    """How to run pvbatch here (the command's first words) and, where it cannot run, None and why."""
+    if shutil.which("pvbatch") is None:
+        return None, "pvbatch is not installed (Debian: apt-get install paraview python3-paraview xvfb)"
+    if os.environ.get("DISPLAY"):
+        return ["pvbatch"], ""
+    if shutil.which("xvfb-run") is None:
+        return None, "pvbatch renders through X and no display is set: install xvfb (apt-get install xvfb) or set DISPLAY"
+    return ["xvfb-run", "-a", "pvbatch"], ""
+
+
+def run_pvbatch(script: str, *args, timeout: float = 600.0) -> str:
+    """Run ``script`` (Python for ParaView) in pvbatch with ``args``; its standard output. One line
+    (ValueError) where pvbatch is absent or fails."""
+    command, why = pvbatch_command()
+    if command is None:
+        raise ValueError(f"pvbatch: {why}")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "script.py"
+        path.write_text(script)
+        done = subprocess.run([*command, str(path), *map(str, args)], capture_output=True, text=True, timeout=timeout)
+    if done.returncode != 0:
+        last = [line for line in (done.stderr or done.stdout).splitlines() if line.strip()][-1:] or ["no output"]
+        raise ValueError(f"pvbatch failed (exit {done.returncode}): {last[0].strip()}")
+    return done.stdout
+
+
+def render(xdmf, out, field: str = "von_mises") -> list:
+    """Frames of every time step of ``xdmf`` as ``out/frame_NNNN.png``, coloured by the point data
+    ``field`` (its magnitude), else by the displacement; the paths written."""
+    xdmf, out = Path(xdmf), Path(out)
+    if not xdmf.is_file():
+        raise ValueError(f"{xdmf}: does not exist. Fix: give the RESULT.<body>.xdmf of `fibs run` with output.xdmf = true")
+    out.mkdir(parents=True, exist_ok=True)
+    stdout = run_pvbatch(FRAMES_SCRIPT, xdmf.resolve(), out.resolve(), field)
+    line = next((line for line in stdout.splitlines() if line.startswith("FRAMES ")), None)
+    if line is None:
+        raise ValueError(f"pvbatch wrote no frames of {xdmf}")
+    return [Path(p) for p in json.loads(line[len("FRAMES "):])]
