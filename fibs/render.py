@@ -1,6 +1,7 @@
 """``fibs render RESULT.<body>.xdmf --out DIR``: PNG frames of an XDMF time series of ``fibs run``
 (stepper/io/xdmf.py) through ParaView's ``pvbatch``, offscreen. Debian's ParaView renders through
-X only, so where no display is set pvbatch runs in a virtual framebuffer (``xvfb-run``)."""
+X only, so where no display is set pvbatch runs on a virtual X server (``Xvfb``)."""
+import contextlib
 import json
 import os
 import shutil
@@ -11,8 +12,8 @@ from pathlib import Path
 # run by pvbatch (ParaView's own Python): argv = xdmf, out folder, field; prints the frames as JSON
 FRAMES_SCRIPT = r'''
 import json, sys
-from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetColorTransferFunction, OpenDataFile, Render,
-                             SaveScreenshot, Show)
+from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetColorTransferFunction, GetScalarBar, OpenDataFile,
+                             Render, SaveScreenshot, Show)
 source, out, field = sys.argv[1:4]
 reader = OpenDataFile(source)
 times = list(reader.TimestepValues) or [0.0]
@@ -25,6 +26,7 @@ for t in times:  # the box the body moves through, for one camera over all frame
     bounds = [min(bounds[i], b[i]) if i % 2 == 0 else max(bounds[i], b[i]) for i in range(6)]
 view = GetActiveViewOrCreate("RenderView")
 view.ViewSize = [1280, 720]
+view.UseColorPaletteForBackground = 0
 view.Background = [1.0, 1.0, 1.0]
 view.OrientationAxesVisibility = 1
 display = Show(reader, view)
@@ -38,6 +40,9 @@ if field:
         lo, hi = min(lo, r[0]), max(hi, r[1])
     lut.RescaleTransferFunction(lo, hi if hi > lo else lo + 1e-30)
     display.SetScalarBarVisibility(view, True)
+    bar = GetScalarBar(lut, view)
+    bar.Title, bar.ComponentTitle = field, ""
+    bar.TitleColor = bar.LabelColor = [0.0, 0.0, 0.0]
 centre = [(bounds[2 * i] + bounds[2 * i + 1]) / 2 for i in range(3)]
 size = max(bounds[2 * i + 1] - bounds[2 * i] for i in range(3)) or 1.0
 view.CameraFocalPoint = centre
@@ -57,14 +62,37 @@ print("FRAMES " + json.dumps(written))
 
 
 def pvbatch_command() -> tuple[list | None, str]:
-    """How to run pvbatch here (the command's first words) and, where it cannot run, None and why."""
+    """How to run pvbatch here, ``["pvbatch"]``, or ``["Xvfb", "pvbatch"]`` where it needs a
+    virtual display; None and why where it cannot run."""
     if shutil.which("pvbatch") is None:
         return None, "pvbatch is not installed (Debian: apt-get install paraview python3-paraview xvfb)"
     if os.environ.get("DISPLAY"):
         return ["pvbatch"], ""
-    if shutil.which("xvfb-run") is None:
+    if shutil.which("Xvfb") is None:
         return None, "pvbatch renders through X and no display is set: install xvfb (apt-get install xvfb) or set DISPLAY"
-    return ["xvfb-run", "-a", "pvbatch"], ""
+    return ["Xvfb", "pvbatch"], ""
+
+
+@contextlib.contextmanager
+def _display(command):
+    """The environment pvbatch runs in: with a virtual X server for ``["Xvfb", ...]``, which picks
+    a free display itself and names it when it is ready (-displayfd: no race between runs)."""
+    if command[0] != "Xvfb":
+        yield dict(os.environ)
+        return
+    read, write = os.pipe()
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1920x1080x24", "-nolisten", "tcp"],
+                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(write)
+    try:
+        with os.fdopen(read) as ready:
+            number = ready.readline().strip()
+        if not number:
+            raise ValueError(f"pvbatch: Xvfb did not start (exit {server.wait(10)}). Fix: set DISPLAY to an X display")
+        yield {**os.environ, "DISPLAY": f":{number}"}
+    finally:
+        server.terminate()
+        server.wait(10)
 
 
 def run_pvbatch(script: str, *args, timeout: float = 600.0) -> str:
@@ -73,12 +101,14 @@ def run_pvbatch(script: str, *args, timeout: float = 600.0) -> str:
     command, why = pvbatch_command()
     if command is None:
         raise ValueError(f"pvbatch: {why}")
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, _display(command) as env:
         path = Path(tmp) / "script.py"
         path.write_text(script)
-        done = subprocess.run([*command, str(path), *map(str, args)], capture_output=True, text=True, timeout=timeout)
+        done = subprocess.run(["pvbatch", str(path), *map(str, args)], capture_output=True, text=True,
+                              timeout=timeout, env=env)
     if done.returncode != 0:
-        last = [line for line in (done.stderr or done.stdout).splitlines() if line.strip()][-1:] or ["no output"]
+        errors = [line for line in (done.stderr + done.stdout).splitlines() if "ERR|" in line or "Error" in line]
+        last = errors[-1:] or [line for line in done.stderr.splitlines() if line.strip()][-1:] or ["no output"]
         raise ValueError(f"pvbatch failed (exit {done.returncode}): {last[0].strip()}")
     return done.stdout
 
