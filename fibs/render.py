@@ -17,6 +17,7 @@ from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetColorTransferFun
 source, out, field = sys.argv[1:4]
 reader = OpenDataFile(source)
 times = list(reader.TimestepValues) or [0.0]
+reader.UpdatePipeline(times[0])  # the arrays are known once data is read
 names = list(reader.PointData.keys())
 field = field if field in names else ("displacement" if "displacement" in names else None)
 bounds = [float("inf"), -float("inf")] * 3
@@ -33,6 +34,7 @@ display = Show(reader, view)
 if field:
     ColorBy(display, ("POINTS", field, "Magnitude"))
     lut = GetColorTransferFunction(field)
+    lut.AutomaticRescaleRangeMode = "Never"  # one range over all frames
     lo, hi = float("inf"), -float("inf")
     for t in times:
         reader.UpdatePipeline(t)
@@ -43,10 +45,11 @@ if field:
     bar = GetScalarBar(lut, view)
     bar.Title, bar.ComponentTitle = field, ""
     bar.TitleColor = bar.LabelColor = [0.0, 0.0, 0.0]
+Render(view)  # the first render resets the camera: set it after
 centre = [(bounds[2 * i] + bounds[2 * i + 1]) / 2 for i in range(3)]
 size = max(bounds[2 * i + 1] - bounds[2 * i] for i in range(3)) or 1.0
 view.CameraFocalPoint = centre
-view.CameraPosition = [centre[0] + 0.3 * size, centre[1] - 0.6 * size, centre[2] + 1.6 * size]
+view.CameraPosition = [centre[0] + 0.2 * size, centre[1] - 0.4 * size, centre[2] + 2.0 * size]
 view.CameraViewUp = [0.0, 1.0, 0.0]
 view.CameraParallelProjection = 1
 view.CameraParallelScale = 0.6 * size
@@ -73,22 +76,33 @@ def pvbatch_command() -> tuple[list | None, str]:
     return ["Xvfb", "pvbatch"], ""
 
 
+DISPLAYS = (20000, 60000)  # X display numbers tried for Xvfb: away from the :0, :99 ... others pick
+X_FAILED = "bad X server connection"  # pvbatch's words where the display did not serve it
+
+
 @contextlib.contextmanager
-def _display(command):
-    """The environment pvbatch runs in: with a virtual X server for ``["Xvfb", ...]``, which picks
-    a free display itself and names it when it is ready (-displayfd: no race between runs)."""
+def _display(command, attempt: int = 0):
+    """The environment pvbatch runs in: with a virtual X server for ``["Xvfb", ...]`` on a display
+    of this process's own (a shared :0 failed one run in six here), which says when it is ready
+    (-displayfd)."""
     if command[0] != "Xvfb":
         yield dict(os.environ)
         return
-    read, write = os.pipe()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1920x1080x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    try:
+    low, high = DISPLAYS
+    for k in range(8):  # a number in use: Xvfb exits at once, the next is tried
+        number = low + (os.getpid() * 8 + attempt * 64 + k) % (high - low)
+        read, write = os.pipe()
+        server = subprocess.Popen(["Xvfb", f":{number}", "-displayfd", str(write), "-screen", "0", "1920x1080x24",
+                                   "-nolisten", "tcp"], pass_fds=(write,), stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL)
+        os.close(write)
         with os.fdopen(read) as ready:
-            number = ready.readline().strip()
-        if not number:
-            raise ValueError(f"pvbatch: Xvfb did not start (exit {server.wait(10)}). Fix: set DISPLAY to an X display")
+            if ready.readline().strip():
+                break
+        server.wait(10)
+    else:
+        raise ValueError("pvbatch: Xvfb did not start on any of 8 displays. Fix: set DISPLAY to an X display")
+    try:
         yield {**os.environ, "DISPLAY": f":{number}"}
     finally:
         server.terminate()
@@ -101,11 +115,15 @@ def run_pvbatch(script: str, *args, timeout: float = 600.0) -> str:
     command, why = pvbatch_command()
     if command is None:
         raise ValueError(f"pvbatch: {why}")
-    with tempfile.TemporaryDirectory() as tmp, _display(command) as env:
+    with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "script.py"
         path.write_text(script)
-        done = subprocess.run(["pvbatch", str(path), *map(str, args)], capture_output=True, text=True,
-                              timeout=timeout, env=env)
+        for attempt in range(3):  # a display that did not serve: another server, another display
+            with _display(command, attempt) as env:
+                done = subprocess.run(["pvbatch", str(path), *map(str, args)], capture_output=True, text=True,
+                                      timeout=timeout, env=env)
+            if X_FAILED not in done.stderr:
+                break
     if done.returncode != 0:
         errors = [line for line in (done.stderr + done.stdout).splitlines() if "ERR|" in line or "Error" in line]
         last = errors[-1:] or [line for line in done.stderr.splitlines() if line.strip()][-1:] or ["no output"]

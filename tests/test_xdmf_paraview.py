@@ -209,6 +209,14 @@ def test_xdmf_reads_back_as_the_recorded_motion(run):
                          + 3 * (s[:, 3:]**2).sum(axis=1))
             assert np.allclose(step["von_mises"][()], vm, rtol=1e-5, atol=1e-6 * vm.max())
         assert np.abs(f[f"steps/{len(TIMES) - 1}/displacement"][()]).max() > 1e-5  # the coupler does bend
+    import meshio  # another XDMF reader: the cells, and the last step's displacement
+
+    with meshio.xdmf.TimeSeriesReader(str(run["xdmf"])) as reader:
+        _, cells = reader.read_points_cells()
+        assert reader.num_steps == len(TIMES) and cells[0].type == "tetra10"
+        t, point_data, _ = reader.read_data(len(TIMES) - 1)
+        assert t == TIMES[-1]
+        assert np.allclose(point_data["displacement"][k, :2], recorded["displacement"][-1], rtol=1e-6, atol=1e-15)
 
 
 PARAVIEW_READ = r'''
