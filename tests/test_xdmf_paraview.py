@@ -264,7 +264,10 @@ def test_render_writes_frames(run, tmp_path):
     assert image.shape[:2] == (720, 1280) and np.ptp(image[..., :3]) > 0.5  # the body drawn, not a blank frame
 
 
-def test_render_without_pvbatch_says_so_in_one_line(run, tmp_path, monkeypatch):
+def test_render_without_pvbatch_says_so_in_one_line(run, tmp_path, monkeypatch, capsys):
+    from fibs.cli import main
+
     monkeypatch.setenv("PATH", str(tmp_path))  # no pvbatch on it
-    with pytest.raises(ValueError, match=r"^pvbatch: pvbatch is not installed \(Debian: apt-get install paraview"):
-        render(run["xdmf"], tmp_path / "frames")
+    assert main(["render", str(run["xdmf"]), "--out", str(tmp_path / "frames")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fibs: error: pvbatch: pvbatch is not installed (Debian: apt-get")
