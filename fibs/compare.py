@@ -6,6 +6,7 @@ Full IBS runs twice: ``ibs`` through the IRFs' exact realization (the default hi
 ``ibs/partitioned`` convolving the stored IRFs by FFT, the same sum at another cost.
 """
 import json
+import re
 import sys
 import time
 import warnings
@@ -65,10 +66,15 @@ def _run(name, method, k, dt, duration, log, history=AUTO):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, registry=_SHOWN)
     log(f"  {label:<30} {wall:7.2f} s")
     for note in notes:
-        if note not in _NOTED:
+        if _gist(note) not in _NOTED:
             log(f"    note: {note}")
-            _NOTED.add(note)
+            _NOTED.add(_gist(note))
     return out, wall, notes
+
+
+def _gist(note: str) -> str:
+    """A note without its numbers: the same finding of another run (another t, ratio) is said once."""
+    return re.sub(r"\d+(\.\d+)?(e[-+]?\d+)?", "#", note)
 
 
 def _timed_run(name, method, k, dt, duration, history):
@@ -191,11 +197,11 @@ def table_text(name, signals, methods, k) -> str:
             continue
         cells = "".join(f"{m['r2_' + key]:16.7f}{m['raae_' + key]:16.3e}" for key in keys)
         rows.append(f"{method:<20}{cells}{m['wall_s']:9.2f}")
-    noted = {}  # each note once, with the runs that gave it
+    noted = {}  # each finding once (as the first run said it), with the runs that gave it
     for method in order:
         for note in methods[method].get("notes", ()):
-            noted.setdefault(note, []).append(method)
-    rows += [f"note ({', '.join(runs)}): {note}" for note, runs in noted.items()]
+            noted.setdefault(_gist(note), [note, []])[1].append(method)
+    rows += [f"note ({', '.join(runs)}): {note}" for note, runs in noted.values()]
     return "\n".join(rows)
 
 
