@@ -21,8 +21,19 @@ def modal_body(tmp_path_factory):
     return path
 
 
-def recursive_scene(body_file):
-    return {"solver": {"method": "ibs-reduced", "dt": DT, "duration": 0.01, "history": "recursive"},
+@pytest.fixture(scope="module")
+def measured_body(tmp_path_factory):
+    """Its measured-style IRFs at the k = 8 stations (40 dB, 500 Hz low-pass), identified."""
+    path = tmp_path_factory.mktemp("coupling") / "measured.h5"
+    assert main(["irf", "paper-beam", "--reduce", "8", "--no-full-irf", "--duration", str(RECORD), "--measured",
+                 "--measured-on", "reduction", "--measured-snr", "40", "--measured-lowpass", "500",
+                 "--out", str(path)]) == 0
+    assert main(["identify", str(path), "--order", "26"]) == 0
+    return path
+
+
+def recursive_scene(body_file, source="computed"):
+    return {"solver": {"method": "ibs-reduced", "dt": DT, "duration": 0.01, "history": "recursive", "irf": source},
             "effects": ["floating_frame", "elasticity", "centrifugal", "coriolis"],
             "bodies": [{"name": "beam", "kind": "flexible", "body_file": str(body_file)}],
             "loads": [{"name": "pulse", "body": "beam", "point": [1.0, 0.0], "direction": [0.0, 1.0],
@@ -49,18 +60,23 @@ def test_modal_irfs_with_the_recursive_history_are_refused_by_the_scene_checks(m
     assert "--irf computed" in message and "partitioned" in message, message
 
 
-def test_the_realization_is_loaded_and_checked_once_per_body(modal_body, tmp_path, monkeypatch):
-    """With the realization identified, one scene's checks and build compute its eigvals once, and
-    the build couples the body through the very realization the checks loaded."""
+@pytest.mark.parametrize("source", ["computed", "measured"])
+def test_the_realization_is_loaded_and_checked_once_per_body(source, modal_body, measured_body, tmp_path,
+                                                             monkeypatch):
+    """With the realization identified (from modal or from measured IRFs), one scene's checks and
+    build compute its eigvals once (the measured one twice before: at the check and at the build),
+    and the build couples the body through the very realization the checks loaded."""
     identified = tmp_path / "identified.h5"
-    identified.write_bytes(modal_body.read_bytes())
-    assert main(["identify", str(identified), "--irf", "computed", "--order", "26"]) == 0
+    identified.write_bytes((modal_body if source == "computed" else measured_body).read_bytes())
+    if source == "computed":
+        assert main(["identify", str(identified), "--irf", "computed", "--order", "26"]) == 0
     calls = []
     eigvals = np.linalg.eigvals
     monkeypatch.setattr(np.linalg, "eigvals", lambda A: calls.append(A.shape) or eigvals(A))
-    scene = parse_scene(recursive_scene(identified), tmp_path / "s.toml")
+    scene = parse_scene(recursive_scene(identified, source), tmp_path / "s.toml")
     problem, _ = build(scene)
     assert len(calls) == 1, calls
     coupling = scene.couplings["beam"]
-    assert (coupling.coordinates, coupling.history, coupling.kernel) == ("reduction", "recursive", IDENTIFIED)
+    assert (coupling.coordinates, coupling.source, coupling.history, coupling.kernel) == (
+        "reduction", source, "recursive", IDENTIFIED)
     assert problem.coordinates[0].kernel is coupling.realization
