@@ -59,8 +59,8 @@ def test_recursive_ibs_reproduces_ffr_beyond_the_stored_irf(beam_full):
     ffr, ibs = _run(beam_full, "ffr", 1e-4, 0.2), _run(beam_full, "ibs", 1e-4, 0.2, history="recursive")
     for key in ("velocity", "acceleration"):
         assert r_squared(_tip(ffr, key), _tip(ibs, key)) >= 0.999999
-    with pytest.raises(ValueError, match="exact realization"):
-        _run(beam_full, "ibs", 1e-4, 0.2)  # the stored IRFs alone cannot
+    with pytest.raises(ValueError, match=r'covers 0.1 s, the run 0.2 s.*solver.history = "recursive"'):
+        _run(beam_full, "ibs", 1e-4, 0.2)  # the stored IRFs alone cannot, and the fix names the realization
 
 
 def test_a_long_run_through_the_default_history_keeps_the_acceleration_of_ffr(make_body_file):
