@@ -1,0 +1,130 @@
+"""Rigid bodies and point masses in space (issue 23 item 5), for the spatial step loop beside
+the flexible bodies of stepper.model.frames.spatial.
+
+A rigid body is a spatial floating-frame body without elastic coordinates: unknowns [R, psi]
+(6; psi the step's incremental rotation), velocities [R', omega] (omega in the body frame).
+Its data are that module's inertia arrays with n = 0 (``inertia_arrays``, ``elastic_matrices``),
+so the loop evaluates it with the flexible body's kernels (mass_matrix, quadratic_velocity,
+newton_terms_into, generalized_force_into, energies_momenta), where they reduce to
+    M = [[m I, -A c~], [c~ A^T, J_O]],   h = [A omega x (omega x c), omega x J_O omega]
+(the centrifugal force of an offset centre and the gyroscopic moment), c = m x_c the first
+moment and J_O = J_c + m (|x_c|^2 I - x_c x_c^T) the inertia tensor about the frame origin
+(parallel axes) from the one about the centre of mass J_c.
+
+A point mass has unknowns [R] (3), M = m I and no h: point_mass_terms_into gives its residual
+m (R'' - g) - F and Newton block c_a m I. Both kinds give joint markers
+(stepper.model.spatial_joints.markers): ``marker_kind`` and ``marker_shapes``.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from stepper.model.spatial_joints.table import FRAME, POINT
+from stepper.runtime.compiled import kernel
+
+SYMMETRIC_TO = 1e-12  # relative asymmetry of an inertia tensor taken as round-off
+UNIT_TO = 1e-9  # |1 - |p|| of a unit quaternion
+
+
+def _three(value, where: str) -> np.ndarray:
+    v = np.asarray(value, float)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"{where} is {value!r}; give 3 finite components")
+    return v
+
+
+@dataclass
+class SpatialRigidBody:
+    """Mass (kg), inertia tensor about the centre of mass (3 x 3, body frame, kg m^2), centre of
+    mass (body frame, m); initial frame origin R0 (m), orientation (unit quaternion [w, x, y, z]),
+    velocity dR0 (m/s) and angular velocity omega0 (rad/s, body frame)."""
+
+    name: str
+    mass: float
+    inertia: tuple
+    centre: tuple = (0.0, 0.0, 0.0)
+    R0: tuple = (0.0, 0.0, 0.0)
+    orientation: tuple = (1.0, 0.0, 0.0, 0.0)
+    dR0: tuple = (0.0, 0.0, 0.0)
+    omega0: tuple = (0.0, 0.0, 0.0)
+
+    marker_kind = FRAME
+    n = 6
+
+    def __post_init__(self):
+        where = f"rigid body {self.name!r}"
+        if not (np.isfinite(self.mass) and self.mass > 0):
+            raise ValueError(f"{where}: mass {self.mass!r} kg; give a positive mass")
+        J_c = np.asarray(self.inertia, float)
+        if J_c.shape != (3, 3) or not np.all(np.isfinite(J_c)):
+            raise ValueError(f"{where}: inertia {self.inertia!r}; give a 3 x 3 tensor (kg m^2)")
+        if np.abs(J_c - J_c.T).max() > SYMMETRIC_TO * np.abs(J_c).max():
+            raise ValueError(f"{where}: inertia {J_c.tolist()} is not symmetric; give J_xy = J_yx, J_xz = J_zx, "
+                             "J_yz = J_zy")
+        moments = np.linalg.eigvalsh(0.5 * (J_c + J_c.T))
+        if not moments[0] > 0 or moments[2] > (moments[0] + moments[1]) * (1 + SYMMETRIC_TO):
+            raise ValueError(f"{where}: inertia's principal moments {moments.tolist()} kg m^2 are not a body's (each "
+                             "positive and none above the sum of the others); check the tensor (about the centre of "
+                             "mass, kg m^2)")
+        x_c = _three(self.centre, f"{where}: centre")
+        p = np.asarray(self.orientation, float)
+        if p.shape != (4,) or not abs(np.linalg.norm(p) - 1.0) <= UNIT_TO:
+            raise ValueError(f"{where}: orientation {self.orientation!r} is not a unit quaternion [w, x, y, z] "
+                             f"(norm {np.linalg.norm(p):.6g}); give one of norm 1")
+        for key in ("R0", "dR0", "omega0"):
+            _three(getattr(self, key), f"{where}: {key}")
+        J_O = J_c + self.mass * (x_c @ x_c * np.eye(3) - np.outer(x_c, x_c))
+        X0 = 0.5 * np.trace(J_O) * np.eye(3) - J_O  # int rho x x^T about the origin, as J_O = tr(X0) I - X0
+        empty = np.zeros((3, 0))
+        # frames.spatial's inertia arrays (mass, I1, X0, S_bar, s, S, J_rot, C_rot), and M_ff, K_ff, C_ff
+        self.inertia_arrays = (float(self.mass), self.mass * x_c, X0, empty, np.zeros((3, 3, 0)),
+                               np.zeros((3, 3, 0, 0)), np.zeros((3, 3)), empty)
+        self.elastic_matrices = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)))
+
+    def initial_state(self):
+        """x = [R, psi = 0], v = [R', omega] and the orientation's quaternion."""
+        return (np.concatenate([self.R0, np.zeros(3)]), np.concatenate([self.dR0, self.omega0]),
+                np.asarray(self.orientation, float) / np.linalg.norm(self.orientation))
+
+    def marker_shapes(self, point):
+        """A marker's point u0 (body frame, m), fixed in the body: N_u and N_rot have no columns."""
+        return _three(point, f"rigid body {self.name!r}: marker point"), np.zeros((3, 0)), np.zeros((3, 0))
+
+
+@dataclass
+class SpatialPointMass:
+    """Mass (kg) at R0 (m) with velocity dR0 (m/s)."""
+
+    name: str
+    mass: float
+    R0: tuple = (0.0, 0.0, 0.0)
+    dR0: tuple = (0.0, 0.0, 0.0)
+
+    marker_kind = POINT
+    n = 3
+
+    def __post_init__(self):
+        if not (np.isfinite(self.mass) and self.mass > 0):
+            raise ValueError(f"point mass {self.name!r}: mass {self.mass!r} kg; give a positive mass")
+        for key in ("R0", "dR0"):
+            _three(getattr(self, key), f"point mass {self.name!r}: {key}")
+
+    def initial_state(self):
+        return np.asarray(self.R0, float), np.asarray(self.dR0, float)
+
+    def marker_shapes(self, point):
+        """A marker is at the mass itself."""
+        if np.any(_three(point, f"point mass {self.name!r}: marker point")):
+            raise ValueError(f"point mass {self.name!r}: a marker at {tuple(point)} m off the mass; a point mass's "
+                             "markers are at the mass: give the point (0, 0, 0)")
+        return np.zeros(3), np.zeros((3, 0)), np.zeros((3, 0))
+
+
+@kernel
+def point_mass_terms_into(r, J, mass, g, force, ddR, c_a):
+    """A point mass's residual r = m (R'' - g) - F (3, N) and Newton block J = c_a m I (3 x 3)
+    for the force F (3, inertial, N) and gravity g (m/s^2)."""
+    for a in range(3):
+        r[a] = mass * (ddR[a] - g[a]) - force[a]
+        for b in range(3):
+            J[a, b] = c_a * mass if a == b else 0.0
