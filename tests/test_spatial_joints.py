@@ -8,6 +8,8 @@ vanish on a configuration built to satisfy the joint and keep their values under
 of both bodies; the velocities a joint allows are those its kind names (the null space of G);
 a revolute driver's angle is its definition; a joint that does not hold at t = 0 is refused in one
 line. The rigid body against Euler's equations and a torque-free symmetric top's analytic motion."""
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from scipy.linalg import expm, expm_frechet
@@ -17,7 +19,7 @@ from stepper.model.spatial_joints.basic import constraint_rhs_into, constraint_t
 from stepper.model.spatial_joints.joint import SpatialJoint, check_assembly, drives, joint_tables
 from stepper.model.spatial_joints.markers import Marker, marker_views, markers_into
 from stepper.model.spatial_joints.registry import KINDS
-from stepper.model.spatial_joints.table import FRAME, MF_AXES, MF_POINT, POINT
+from stepper.model.spatial_joints.table import FRAME, MF_AXES, MF_POINT
 from stepper.model.spatial_rigid import SpatialPointMass, SpatialRigidBody, point_mass_terms_into
 from stepper.model.time_functions import TimeFunction
 from tolerances import EPS
@@ -36,17 +38,15 @@ def rotation(seed):
 
 
 class Flexible:
-    """A stand-in flexible body: random shapes N_u, N_rot (3 x n) at each marker point."""
-
-    marker_kind = FRAME
+    """A stand-in flexible body: random shapes N, N_rot (3 x n) at each marker point."""
 
     def __init__(self, name, n, seed):
         self.name, self.n, self.rng, self.shapes = name, 6 + n, np.random.default_rng(seed), {}
 
-    def marker_shapes(self, point):
+    def point(self, *point):
         if point not in self.shapes:
             self.shapes[point] = tuple(0.3 * self.rng.standard_normal((3, self.n - 6)) for _ in range(2))
-        return (np.array(point, float), *self.shapes[point])
+        return SimpleNamespace(p0=np.array(point, float), N=self.shapes[point][0], N_rot=self.shapes[point][1])
 
 
 BODIES = [Flexible("beam", 3, 1), Flexible("plate", 2, 2),
@@ -75,14 +75,14 @@ def random_state(seed, psi_scale=0.4):
     x, A_n = np.empty(SIZE), np.array([rotation(seed * 10 + b) for b in range(len(BODIES))])
     for body, s in zip(BODIES, STARTS):
         x[s:s + 3] = rng.standard_normal(3)
-        if body.marker_kind == FRAME:
+        if getattr(body, "marker_kind", FRAME) == FRAME:
             x[s + 3:s + 6] = psi_scale * rng.standard_normal(3)
             x[s + 6:s + body.n] = 0.2 * rng.standard_normal(body.n - 6)
     return x, A_n
 
 
 def orientations(x, A_n):
-    return np.array([A_n[b] @ expm(skew(x[s + 3:s + 6])) if body.marker_kind == FRAME else np.eye(3)
+    return np.array([A_n[b] @ expm(skew(x[s + 3:s + 6])) if getattr(body, "marker_kind", FRAME) == FRAME else np.eye(3)
                      for b, (body, s) in enumerate(zip(BODIES, STARTS))])
 
 
@@ -135,7 +135,7 @@ def _motion(t, seed):
         x[s:s + 3] = a + w * t + c * np.sin(1.3 * t)
         v[s:s + 3] = w + 1.3 * c * np.cos(1.3 * t)
         A[b] = np.eye(3)
-        if body.marker_kind == FRAME:
+        if getattr(body, "marker_kind", FRAME) == FRAME:
             p, r, k = rng.standard_normal((3, 3))
             phi, dphi = p + r * t + 0.5 * k * t**2, r + k * t
             A_n = rotation(100 + b)
@@ -370,8 +370,8 @@ def test_bad_joints_and_bodies_are_refused_in_one_line():
         SpatialRigidBody("r", 1.0, np.eye(3), orientation=(2.0, 0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match=r"principal moments .* are not a body's"):
         SpatialRigidBody("r", 1.0, np.diag([1.0, 1.0, 3.0]))
-    with pytest.raises(ValueError, match=r"a marker at .* off the mass"):
-        SpatialPointMass("m", 1.0).marker_shapes((0.1, 0.0, 0.0))
+    with pytest.raises(ValueError, match=r"a point at .* off the mass"):
+        SpatialPointMass("m", 1.0).point(0.1)
 
 
 # -- rigid bodies ----------------------------------------------------------------------------------
@@ -383,14 +383,14 @@ def rigid_terms(body, A, psi, v, dv, c_a=0.0, c_v=0.0):
     r, J_bb = np.empty(6), np.empty((6, 6))
     empty = np.zeros(0)
     sp.newton_terms_into(r, J_bb, np.empty((6, 0)), np.empty((0, 6)), np.empty(sp.newton_work_size(0)),
-                         *body.inertia_arrays, *body.elastic_matrices, True, 1.0, 1.0, A, psi, empty, empty, v, dv,
+                         *body.arrays, *body.elastic_matrices, True, 1.0, 1.0, A, psi, empty, empty, v, dv,
                          empty, np.zeros(6), np.zeros((0, 3)), np.zeros((6, 0)), c_a, c_v)
     return r, J_bb
 
 
 def accelerations(body, A, v):
     """v' of the torque-free body from the shared kernels: M v' = -h."""
-    arrays = body.inertia_arrays
+    arrays = body.arrays
     M = sp.mass_matrix(*arrays, body.elastic_matrices[0], A, np.zeros(0))
     h = sp.quadratic_velocity(*arrays, A, np.zeros(0), v, 1.0, 1.0)
     return np.linalg.solve(M, -h)
@@ -413,7 +413,10 @@ def test_rigid_body_against_eulers_equations():
         c = np.asarray(centre)
         centre_acceleration = dv[:3] + A @ (np.cross(dv[3:], c) + np.cross(omega, np.cross(omega, c)))
         assert np.abs(centre_acceleration).max() <= 1e-13 * np.abs(dv).max()
-    gyroscopic = sp.quadratic_velocity(*SpatialRigidBody("r", 3.0, J).inertia_arrays, A, np.zeros(0), v, 1.0, 1.0)
+    c = np.array([0.1, -0.2, 0.3])  # the parallel axes: J about the origin from J about the centre
+    J_O = J + 3.0 * (c @ c * np.eye(3) - np.outer(c, c))
+    assert np.abs(SpatialRigidBody("r", 3.0, J, centre=c).inertia.inertia_tensor(np.zeros(0)) - J_O).max() <= 1e-15
+    gyroscopic = sp.quadratic_velocity(*SpatialRigidBody("r", 3.0, J).arrays, A, np.zeros(0), v, 1.0, 1.0)
     assert np.abs(gyroscopic[3:] - np.cross(omega, J @ omega)).max() <= 1e-14 * np.abs(J @ omega).max() ** 2
     assert not np.any(gyroscopic[:3])
 
@@ -473,4 +476,3 @@ def test_point_mass_terms():
     point_mass_terms_into(r, J, 2.0, np.array([0.0, 0.0, -9.81]), np.array([1.0, 2.0, 3.0]),
                           np.array([0.5, 1.0, -8.31]), 1e4)
     assert np.allclose(r, [0.0, 0.0, 0.0], atol=1e-12) and np.array_equal(J, 2e4 * np.eye(3))
-    assert POINT == SpatialPointMass.marker_kind

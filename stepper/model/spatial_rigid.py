@@ -3,8 +3,9 @@ the flexible bodies of stepper.model.frames.spatial.
 
 A rigid body is a spatial floating-frame body without elastic coordinates: unknowns [R, psi]
 (6; psi the step's incremental rotation), velocities [R', omega] (omega in the body frame).
-Its data are that module's inertia arrays with n = 0 (``inertia_arrays``, ``elastic_matrices``),
-so the loop evaluates it with the flexible body's kernels (mass_matrix, quadratic_velocity,
+Its data are that module's inertia arrays with n = 0 (``arrays``, ``elastic_matrices``; and as
+stepper.io.spatial_data.SpatialInertia, ``inertia``), so the loop evaluates it with the flexible
+body's kernels (mass_matrix, quadratic_velocity,
 newton_terms_into, generalized_force_into, energies_momenta), where they reduce to
     M = [[m I, -A c~], [c~ A^T, J_O]],   h = [A omega x (omega x c), omega x J_O omega]
 (the centrifugal force of an offset centre and the gyroscopic moment), c = m x_c the first
@@ -13,13 +14,16 @@ moment and J_O = J_c + m (|x_c|^2 I - x_c x_c^T) the inertia tensor about the fr
 
 A point mass has unknowns [R] (3), M = m I and no h: point_mass_terms_into gives its residual
 m (R'' - g) - F and Newton block c_a m I. Both kinds give joint markers
-(stepper.model.spatial_joints.markers): ``marker_kind`` and ``marker_shapes``.
+(stepper.model.spatial_joints.markers): ``point(x, y, z)`` (p0, N, N_rot) and ``marker_kind``.
 """
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
-from stepper.model.spatial_joints.table import FRAME, POINT
+from stepper.io.spatial_data import SPATIAL_KEYS, SpatialInertia
+from stepper.model.frames.spatial import quaternion_matrix
+from stepper.model.spatial_joints.table import POINT
 from stepper.runtime.compiled import kernel
 
 SYMMETRIC_TO = 1e-12  # relative asymmetry of an inertia tensor taken as round-off
@@ -48,7 +52,6 @@ class SpatialRigidBody:
     dR0: tuple = (0.0, 0.0, 0.0)
     omega0: tuple = (0.0, 0.0, 0.0)
 
-    marker_kind = FRAME
     n = 6
 
     def __post_init__(self):
@@ -76,19 +79,22 @@ class SpatialRigidBody:
         J_O = J_c + self.mass * (x_c @ x_c * np.eye(3) - np.outer(x_c, x_c))
         X0 = 0.5 * np.trace(J_O) * np.eye(3) - J_O  # int rho x x^T about the origin, as J_O = tr(X0) I - X0
         empty = np.zeros((3, 0))
+        self.inertia = SpatialInertia(float(self.mass), self.mass * x_c, X0, empty, np.zeros((3, 3, 0)),
+                                      np.zeros((3, 3, 0, 0)), np.zeros((3, 3)), empty)
         # frames.spatial's inertia arrays (mass, I1, X0, S_bar, s, S, J_rot, C_rot), and M_ff, K_ff, C_ff
-        self.inertia_arrays = (float(self.mass), self.mass * x_c, X0, empty, np.zeros((3, 3, 0)),
-                               np.zeros((3, 3, 0, 0)), np.zeros((3, 3)), empty)
+        self.arrays = tuple(getattr(self.inertia, key) for key in SPATIAL_KEYS)
         self.elastic_matrices = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)))
+        self.p0 = p / np.linalg.norm(p)
+        self.A0 = quaternion_matrix(self.p0)
 
     def initial_state(self):
-        """x = [R, psi = 0], v = [R', omega] and the orientation's quaternion."""
-        return (np.concatenate([self.R0, np.zeros(3)]), np.concatenate([self.dR0, self.omega0]),
-                np.asarray(self.orientation, float) / np.linalg.norm(self.orientation))
+        """x = [R, psi = 0] and v = [R', omega] (the orientation is p0)."""
+        return np.concatenate([self.R0, np.zeros(3)]), np.concatenate([self.dR0, self.omega0])
 
-    def marker_shapes(self, point):
-        """A marker's point u0 (body frame, m), fixed in the body: N_u and N_rot have no columns."""
-        return _three(point, f"rigid body {self.name!r}: marker point"), np.zeros((3, 0)), np.zeros((3, 0))
+    def point(self, x: float, y: float = 0.0, z: float = 0.0):
+        """The body point (x, y, z) (body frame, m): p0, fixed in the body (N, N_rot: no columns)."""
+        return SimpleNamespace(p0=_three((x, y, z), f"rigid body {self.name!r}: point"), N=np.zeros((3, 0)),
+                               N_rot=np.zeros((3, 0)))
 
 
 @dataclass
@@ -112,12 +118,12 @@ class SpatialPointMass:
     def initial_state(self):
         return np.asarray(self.R0, float), np.asarray(self.dR0, float)
 
-    def marker_shapes(self, point):
-        """A marker is at the mass itself."""
-        if np.any(_three(point, f"point mass {self.name!r}: marker point")):
-            raise ValueError(f"point mass {self.name!r}: a marker at {tuple(point)} m off the mass; a point mass's "
-                             "markers are at the mass: give the point (0, 0, 0)")
-        return np.zeros(3), np.zeros((3, 0)), np.zeros((3, 0))
+    def point(self, x: float = 0.0, y: float = 0.0, z: float = 0.0):
+        """The mass itself, the only point a marker or a force may take (its offset p0 is zero)."""
+        if np.any(_three((x, y, z), f"point mass {self.name!r}: point")):
+            raise ValueError(f"point mass {self.name!r}: a point at {(x, y, z)} m off the mass; a point mass's "
+                             "markers and loads are at the mass: give the point (0, 0, 0)")
+        return SimpleNamespace(p0=np.zeros(3), N=np.zeros((3, 0)), N_rot=np.zeros((3, 0)))
 
 
 @kernel

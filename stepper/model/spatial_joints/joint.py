@@ -10,7 +10,7 @@ from stepper.model.spatial_joints.basic import AXES, constraint_terms_into, wrap
 from stepper.model.spatial_joints.markers import Marker, marker_rows, marker_views, marker_work_size, markers_into
 from stepper.model.spatial_joints.registry import KINDS
 from stepper.model.spatial_joints.table import (ANGLE, C_AXIS_I, C_AXIS_J, C_JOINT, C_ROW, CI_COLUMNS, DOT1, DOT2,
-                                                MF_COLUMNS, MI_COLUMNS, POINT, SPHERICAL)
+                                                FRAME, MF_COLUMNS, MI_COLUMNS, POINT, SPHERICAL)
 from stepper.model.time_functions import series
 
 ASSEMBLED_TO = 1e-9  # a joint holds at t = 0 to this: rad, or m per m of its points' distance from the origin
@@ -65,9 +65,9 @@ class JointTables(NamedTuple):
 
 
 def joint_tables(joints, bodies, starts) -> JointTables:
-    """The tables of ``joints`` on ``bodies`` (each with ``name``, ``marker_kind`` and
-    ``marker_shapes``, stepper.model.spatial_joints.markers.marker_rows), whose unknowns start at
-    ``starts`` in x; each joint's markers i and j, then its basic constraints' rows in order."""
+    """The tables of ``joints`` on ``bodies`` (each with ``name`` and ``point``,
+    stepper.model.spatial_joints.markers.marker_rows), whose unknowns start at ``starts`` in x;
+    each joint's markers i and j, then its basic constraints' rows in order."""
     names = [body.name for body in bodies]
     MI, MF, MN, CI = [], [], [], []
     row = offset = 0
@@ -81,7 +81,7 @@ def joint_tables(joints, bodies, starts) -> JointTables:
                     raise ValueError(f"{where} names unknown body {marker.body!r}; bodies: {names}")
                 b = names.index(marker.body)
                 body, start = bodies[b], starts[b]
-                if body.marker_kind == POINT and joint.kind != "spherical":
+                if getattr(body, "marker_kind", FRAME) == POINT and joint.kind != "spherical":
                     raise ValueError(f"{where}: body {marker.body!r} is a point mass, which has no orientation for a "
                                      f"{joint.kind} joint's axes; join it with a spherical joint, or make it a rigid "
                                      "body")

@@ -20,7 +20,7 @@ import numpy as np
 
 from stepper.model.frames.spatial import (SMALL_WORK, body_vector_jacobian_into, body_vector_kinematics_into,
                                           direction_shape)
-from stepper.model.spatial_joints.table import (GROUND, M_BODY, M_ELASTIC, M_KIND, M_SHAPES, M_START, MF_AXES,
+from stepper.model.spatial_joints.table import (FRAME, GROUND, M_BODY, M_ELASTIC, M_KIND, M_SHAPES, M_START, MF_AXES,
                                                 MF_POINT, POINT, VECTORS)
 from stepper.runtime.compiled import kernel
 
@@ -58,17 +58,17 @@ class Marker:
 def marker_rows(marker: Marker, body, index: int, start: int, offset: int, where: str):
     """The marker's MI row, MF row and MN part (stepper.model.spatial_joints.table) on ``body``
     (None: the ground), the body's row ``index`` and first unknown ``start``, its shapes at
-    ``offset`` in MN. A body gives
-    ``marker_kind`` (FRAME or POINT) and ``marker_shapes(point)``: u0 (3,), N_u and N_rot
-    (3 x n) of the body point."""
+    ``offset`` in MN. A body gives ``point(x, y, z)``: the body point's p0 (3,), N (3 x n) and
+    N_rot (3 x n), and ``marker_kind`` where it is not FRAME (a point mass: POINT)."""
     axes = marker.triad(where)
     if body is None:
         point = np.asarray(marker.point, float)
         return np.array([GROUND, -1, -1, 0, offset]), np.concatenate([point, axes.ravel()]), np.zeros(0)
-    u0, N_u, N_rot = (np.asarray(a, float) for a in body.marker_shapes(tuple(marker.point)))
-    n = N_u.shape[1]
-    shapes = np.concatenate([N_u[None]] + [direction_shape(e, np.ascontiguousarray(N_rot))[None] for e in axes])
-    return np.array([body.marker_kind, index, start, n, offset]), np.concatenate([u0, axes.ravel()]), shapes.ravel()
+    h = body.point(*marker.point)
+    N_u, N_rot = (np.ascontiguousarray(a, float) for a in (h.N, h.N_rot))
+    shapes = np.concatenate([N_u[None]] + [direction_shape(e, N_rot)[None] for e in axes])
+    return (np.array([getattr(body, "marker_kind", FRAME), index, start, N_u.shape[1], offset]),
+            np.concatenate([np.asarray(h.p0, float), axes.ravel()]), shapes.ravel())
 
 
 @kernel
