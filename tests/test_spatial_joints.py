@@ -18,6 +18,8 @@ from stepper.model.frames import spatial as sp
 from stepper.model.spatial_joints.basic import constraint_rhs_into, constraint_terms_into, wrap_angle
 from stepper.model.spatial_joints.joint import SpatialJoint, check_assembly, drives, joint_tables
 from stepper.model.spatial_joints.markers import Marker, marker_views, markers_into
+from stepper.model.spatial_joints.mobility import check_not_locked
+from stepper.model.spatial_joints.reactions import marker_loads_into
 from stepper.model.spatial_joints.registry import KINDS
 from stepper.model.spatial_joints.table import FRAME, MF_AXES, MF_POINT
 from stepper.model.spatial_rigid import SpatialPointMass, SpatialRigidBody, point_mass_terms_into
@@ -176,6 +178,39 @@ def test_velocity_and_acceleration_right_hand_sides(kind, pair):
         f = joints[0].driver
         assert nu[-1] == f.rate(t) and np.all(nu[:-1] == 0.0)
         assert f.acceleration(t) != 0.0
+
+
+@pytest.mark.parametrize("kind, pair", CASES)
+def test_marker_loads_do_the_rows_virtual_work(kind, pair):
+    """For random multipliers, the markers' forces and moments do the work -lambda^T C_x dx of
+    the rows over any dx: f . dp + tau . A (dpsi + N_rot dq) per marker (q = 0, psi = 0)."""
+    joints = [make_joint(kind, pair, 18)]
+    tables = joint_tables(joints, BODIES, STARTS)
+    x, A_n = random_state(19, psi_scale=0.0)
+    for body, s in zip(BODIES, STARTS):
+        x[s + 6:s + body.n] = 0.0
+    A = orientations(x, A_n)
+    C, C_x = terms(tables, joints, x, A_n)
+    rng = np.random.default_rng(20)
+    lam, dx = rng.standard_normal(tables.rows), rng.standard_normal(SIZE)
+    forces, moments = np.empty((2, 3)), np.empty((2, 3))
+    work = np.empty(tables.work_size)
+    marker_loads_into(*tables[:4], x, A, lam, forces, moments, work)
+    markers_into(*tables[:3], x, x, A, False, work)
+    jacobians = marker_views(tables.MI, work)[3]
+    done = 0.0
+    for m, marker in enumerate((joints[0].i, joints[0].j)):
+        if marker.body is None:
+            continue
+        b = INDEX[marker.body]
+        s, body = STARTS[b], BODIES[b]
+        done += forces[m] @ (jacobians[m, 0, :, :body.n] @ dx[s:s + body.n])
+        if getattr(body, "marker_kind", FRAME) == FRAME:
+            N_rot = body.point(*marker.point).N_rot
+            done += moments[m] @ (A[b] @ (dx[s + 3:s + 6] + N_rot @ dx[s + 6:s + body.n]))
+        else:
+            assert not np.any(moments[m])
+    assert done == pytest.approx(-lam @ C_x @ dx, rel=1e-12, abs=1e-12 * np.abs(C_x).max() * np.abs(lam).max())
 
 
 def _triad(values, m):
@@ -372,6 +407,50 @@ def test_bad_joints_and_bodies_are_refused_in_one_line():
         SpatialRigidBody("r", 1.0, np.diag([1.0, 1.0, 3.0]))
     with pytest.raises(ValueError, match=r"a point at .* off the mass"):
         SpatialPointMass("m", 1.0).point(0.1)
+
+
+def four_bar(tilt_deg, c_kind="revolute", flexible=False):
+    """The four-bar of issue 23's SP5 (AB = 0.12 m, BC = 0.24 m, CD = 0.12 m, steel bars of
+    16 and 8 mm squares, driven at 0.6 rad/s at A) with rigid bars, joint C's axis tilted about BC;
+    with ``flexible`` bar BC a stand-in flexible body."""
+    def bar(name, length, along, R0, side, sign=1.0):
+        m = 7800.0 * side**2 * length
+        J_long, J_across = m * side**2 / 6, m * (length**2 + side**2) / 12
+        J = np.diag([J_long if along == 0 else J_across, J_long if along == 1 else J_across, J_across])
+        centre = np.zeros(3)
+        centre[along] = sign * length / 2
+        return SpatialRigidBody(name, m, J, centre=tuple(centre), R0=R0)
+
+    bc = Flexible("bar2", 3, 17) if flexible else bar("bar2", 0.24, 0, (0.0, 0.12, 0.0), 0.016)
+    bodies = [bar("bar1", 0.12, 1, (0.0, 0.0, 0.0), 0.016), bc, bar("bar3", 0.12, 1, (0.24, 0.12, 0.0), 0.008, -1.0)]
+    starts = np.concatenate([[0], np.cumsum([b.n for b in bodies])[:-1]])
+    axis = tuple(expm(skew(np.radians(tilt_deg) * np.array([1.0, 0.0, 0.0]))) @ [0.0, 0.0, 1.0])
+    joints = [SpatialJoint("A", "revolute", Marker(None), Marker("bar1"), TimeFunction("ramp", {"value": 7.2, "end": 12.0})),
+              SpatialJoint("B", "revolute", Marker("bar1", (0.0, 0.12, 0.0)), Marker("bar2")),
+              SpatialJoint("C", c_kind, Marker("bar2", (0.24, 0.0, 0.0), axis), Marker("bar3", axis=axis)),
+              SpatialJoint("D", "revolute", Marker("bar3", (0.0, -0.12, 0.0)), Marker(None, (0.24, 0.0, 0.0)))]
+    tables = joint_tables(joints, bodies, starts)
+    x = np.zeros(sum(b.n for b in bodies))
+    for body, s in zip(bodies, starts):
+        x[s:s + 3] = (0.0, 0.12, 0.0) if body is bc else body.R0
+    return joints, tables, x, np.array([np.eye(3)] * 3)
+
+
+def test_a_rigid_four_bar_with_a_tilted_axis_is_reported_locked():
+    """Parallel axes: the rigid four-bar moves (3 of its 21 rows redundant); joint C's axis tilted
+    by 5 deg: locked, in one line; a flexible bar BC, or a spherical joint at C, frees it."""
+    joints, tables, x, A = four_bar(0.0)
+    check_assembly(joints, tables, x, A)
+    check_not_locked(joints, tables, x, np.zeros(x.size), A)
+    joints, tables, x, A = four_bar(5.0)
+    check_assembly(joints, tables, x, A)
+    with pytest.raises(ValueError) as error:
+        check_not_locked(joints, tables, x, np.zeros(x.size), A)
+    message = str(error.value)
+    assert "\n" not in message and message.startswith("the joints 'A', 'B', 'C', 'D' lock the mechanism at t = 0 s")
+    assert "meets the driver 'A'" in message and "21 rows have rank 18" in message and "make a body flexible" in message
+    for joints, tables, x, A in (four_bar(5.0, flexible=True), four_bar(5.0, c_kind="spherical")):
+        check_not_locked(joints, tables, x, np.zeros(x.size), A)
 
 
 # -- rigid bodies ----------------------------------------------------------------------------------
