@@ -120,6 +120,8 @@ def test_jacobian_against_central_differences(kind, pair):
     fd = np.column_stack([derivatives(lambda e: terms(tables, joints, x + e * d, A_n)[0], 0.0, h)[1]
                           for d in np.eye(SIZE)])
     assert np.abs(C_x - fd).max() <= 1e-9 * np.abs(fd).max()
+    C_all, C_x_all = terms(tables.every_vector(), joints, x, A_n)  # the vectors left out are not read
+    assert np.array_equal(C, C_all) and np.array_equal(C_x, C_x_all)
     # only the joined bodies' columns
     joined = np.zeros(SIZE, bool)
     for body in pair:
@@ -196,7 +198,7 @@ def test_marker_loads_do_the_rows_virtual_work(kind, pair):
     forces, moments = np.empty((2, 3)), np.empty((2, 3))
     work = np.empty(tables.work_size)
     marker_loads_into(*tables[:4], x, A, lam, forces, moments, work)
-    markers_into(*tables[:3], x, x, A, False, work)
+    markers_into(*tables.every_vector()[:3], x, x, A, False, work)
     jacobians = marker_views(tables.MI, work)[3]
     done = 0.0
     for m, marker in enumerate((joints[0].i, joints[0].j)):
@@ -254,7 +256,7 @@ def assemble(kind, pair, seed, driven=False):
     s, body = STARTS[b], BODIES[b]
     x[s + 3:s + body.n] = 0.0  # undeformed, psi = 0
     work = np.empty(tables.work_size)
-    markers_into(*tables[:3], x, x, orientations(x, A_n), False, work)
+    markers_into(*tables.every_vector()[:3], x, x, orientations(x, A_n), False, work)
     values = marker_views(tables.MI, work)[0]
     triad, point = _assembled_triad(kind, _triad(values, 0), values[0, 0], rng)
     E = tables.MF[1, MF_AXES:MF_AXES + 9].reshape(3, 3)
@@ -302,7 +304,7 @@ def test_the_joint_allows_the_motions_its_kind_names(kind):
     s = STARTS[INDEX["block"]]
     x[s + 3:s + 6] = 0.0
     work = np.empty(tables.work_size)
-    markers_into(*tables[:3], x, x, A, False, work)
+    markers_into(*tables.every_vector()[:3], x, x, A, False, work)
     values = marker_views(tables.MI, work)[0]
     p_j = values[1, 0]
 
@@ -341,7 +343,7 @@ def test_revolute_driver_angle_is_its_definition(alpha, value):
     joints, tables, x, A_n = assemble("revolute", ("block", "arm"), 11)
     b = INDEX["arm"]
     work = np.empty(tables.work_size)
-    markers_into(*tables[:3], x, x, orientations(x, A_n), False, work)
+    markers_into(*tables.every_vector()[:3], x, x, orientations(x, A_n), False, work)
     values = marker_views(tables.MI, work)[0]
     z_i, x_i, x_j = values[0, 3], values[0, 1], values[1, 1]
     start = np.arctan2(x_j @ values[0, 2], x_j @ x_i)  # the assembled configuration's own angle

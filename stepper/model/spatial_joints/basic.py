@@ -45,6 +45,11 @@ class Basic:
     def rows(self) -> int:
         return 3 if self.kind == SPHERICAL else 1
 
+    def uses(self) -> tuple:
+        """The vectors of markers i and j it reads, as M_USES bits (0: the point, 1 + k: axis k)."""
+        axis_i, axis_j = 1 << (1 + self.axis_i), 1 << (1 + self.axis_j)
+        return {SPHERICAL: (1, 1), DOT1: (axis_i, axis_j), DOT2: (1 | axis_i, 1), ANGLE: (0b110, 0b10)}[self.kind]
+
 
 def spherical() -> Basic:
     return Basic(SPHERICAL, keeps="its markers' points coincide")

@@ -9,8 +9,8 @@ import numpy as np
 from stepper.model.spatial_joints.basic import AXES, constraint_terms_into, wrap_angle
 from stepper.model.spatial_joints.markers import Marker, marker_rows, marker_views, marker_work_size, markers_into
 from stepper.model.spatial_joints.registry import KINDS
-from stepper.model.spatial_joints.table import (ANGLE, C_AXIS_I, C_AXIS_J, C_JOINT, C_ROW, CI_COLUMNS, DOT1, DOT2,
-                                                FRAME, MF_COLUMNS, MI_COLUMNS, POINT, SPHERICAL)
+from stepper.model.spatial_joints.table import (ALL_VECTORS, ANGLE, C_AXIS_I, C_AXIS_J, C_JOINT, C_ROW, CI_COLUMNS,
+                                                DOT1, DOT2, FRAME, M_USES, MF_COLUMNS, MI_COLUMNS, POINT, SPHERICAL)
 from stepper.model.time_functions import series
 
 ASSEMBLED_TO = 1e-9  # a joint holds at t = 0 to this: rad, or m per m of its points' distance from the origin
@@ -63,6 +63,12 @@ class JointTables(NamedTuple):
         """Doubles of workspace the constraint kernels take."""
         return int(marker_work_size(self.MI))
 
+    def every_vector(self) -> "JointTables":
+        """The same tables with every marker vector evaluated (for messages that show them)."""
+        MI = self.MI.copy()
+        MI[:, M_USES] = ALL_VECTORS
+        return self._replace(MI=MI)
+
 
 def joint_tables(joints, bodies, starts) -> JointTables:
     """The tables of ``joints`` on ``bodies`` (each with ``name`` and ``point``,
@@ -86,6 +92,10 @@ def joint_tables(joints, bodies, starts) -> JointTables:
                                      f"{joint.kind} joint's axes; join it with a spherical joint, or make it a rigid "
                                      "body")
             mi, mf, mn = marker_rows(marker, body, b, start, offset, where)
+            if body is not None:
+                mi[M_USES] = 0
+                for basic in joint.constraints:
+                    mi[M_USES] |= basic.uses()[label == "j"]
             offset += mn.size
             pair.append(len(MI))
             MI.append(mi)
@@ -156,6 +166,7 @@ def check_assembly(joints, tables: JointTables, x, A, t: float = 0.0) -> None:
     revolute whose axes differ between its two bodies), a driver that does not start at the
     markers' angle or distance."""
     drive = drives(joints, t)
+    tables = tables.every_vector()
     C = np.empty(tables.rows)
     work = np.empty(tables.work_size)
     constraint_terms_into(*tables[:4], drive, x, A, C, np.empty((tables.rows, len(x))), work)

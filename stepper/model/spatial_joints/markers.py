@@ -20,8 +20,8 @@ import numpy as np
 
 from stepper.model.frames.spatial import (SMALL_WORK, body_vector_jacobian_into, body_vector_kinematics_into,
                                           direction_shape)
-from stepper.model.spatial_joints.table import (FRAME, GROUND, M_BODY, M_ELASTIC, M_KIND, M_SHAPES, M_START, MF_AXES,
-                                                MF_POINT, POINT, VECTORS)
+from stepper.model.spatial_joints.table import (ALL_VECTORS, FRAME, GROUND, M_BODY, M_ELASTIC, M_KIND, M_SHAPES,
+                                                M_START, M_USES, MF_AXES, MF_POINT, POINT, VECTORS)
 from stepper.runtime.compiled import kernel
 
 PARALLEL_BELOW = 1e-6  # |x x z| / (|x| |z|) below which a given x axis is taken as parallel to z
@@ -58,16 +58,16 @@ class Marker:
 def marker_rows(marker: Marker, body, index: int, start: int, offset: int, where: str):
     """The marker's MI row, MF row and MN part (stepper.model.spatial_joints.table) on ``body``
     (None: the ground), the body's row ``index`` and first unknown ``start``, its shapes at
-    ``offset`` in MN. A body gives ``point(x, y, z)``: the body point's p0 (3,), N (3 x n) and
+    ``offset`` in MN, every vector used. A body gives ``point(x, y, z)``: the body point's p0 (3,), N (3 x n) and
     N_rot (3 x n), and ``marker_kind`` where it is not FRAME (a point mass: POINT)."""
     axes = marker.triad(where)
     if body is None:
         point = np.asarray(marker.point, float)
-        return np.array([GROUND, -1, -1, 0, offset]), np.concatenate([point, axes.ravel()]), np.zeros(0)
+        return np.array([GROUND, -1, -1, 0, offset, ALL_VECTORS]), np.concatenate([point, axes.ravel()]), np.zeros(0)
     h = body.point(*marker.point)
     N_u, N_rot = (np.ascontiguousarray(a, float) for a in (h.N, h.N_rot))
     shapes = np.concatenate([N_u[None]] + [direction_shape(e, N_rot)[None] for e in axes])
-    return (np.array([getattr(body, "marker_kind", FRAME), index, start, N_u.shape[1], offset]),
+    return (np.array([getattr(body, "marker_kind", FRAME), index, start, N_u.shape[1], offset, ALL_VECTORS]),
             np.concatenate([np.asarray(h.p0, float), axes.ravel()]), shapes.ravel())
 
 
@@ -116,7 +116,8 @@ def markers_into(MI, MF, MN, x, v, A, with_rates, work):
     ``with_rates``, the velocities v (global [R', omega, q']): into marker_views(MI, work).
     ``A`` (bodies x 3 x 3): each body's orientation at its psi, A_n exp(psi~). A Jacobian is
     over the body's unknowns (marker_columns); at psi = 0 it is also the velocity's matrix over
-    v. ``work``: marker_work_size(MI) doubles."""
+    v. Only the vectors a marker's M_USES names are evaluated on a body (the others keep their
+    body-frame values). ``work``: marker_work_size(MI) doubles."""
     values, velocities, rates, jacobians, scratch = marker_views(MI, work)
     small, out = scratch[:SMALL_WORK], scratch[SMALL_WORK:SMALL_WORK + 9].reshape((3, 3))
     zero3, zeros = scratch[SMALL_WORK + 9:SMALL_WORK + 12], scratch[SMALL_WORK + 12:]
@@ -144,6 +145,8 @@ def markers_into(MI, MF, MN, x, v, A, with_rates, work):
         B = A[MI[m, M_BODY]]
         R, psi, q = x[s:s + 3], x[s + 3:s + 6], x[s + 6:s + 6 + n]
         for k in range(VECTORS):
+            if not (MI[m, M_USES] >> k) & 1:
+                continue
             u0 = MF[m, MF_POINT:MF_POINT + 3] if k == 0 else MF[m, MF_AXES + 3 * (k - 1):MF_AXES + 3 * k]
             body_vector_jacobian_into(k == 0, R, B, psi, u0, shapes[k], q, values[m, k], jacobians[m, k, :, :6 + n],
                                       small)
