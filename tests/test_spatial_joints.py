@@ -154,20 +154,25 @@ def _motion(t, seed):
 
 @pytest.mark.parametrize("kind, pair", CASES)
 def test_velocity_and_acceleration_right_hand_sides(kind, pair):
-    """Along a smooth motion (with the drivers' time functions): C' = G v - nu and
-    C'' = G v' - gamma, G = C_x at psi = 0, from time differences of C."""
+    """Along a smooth motion (with the drivers' time functions): C' = G v - nu, and the velocity
+    constraint's rate (G v - nu)' = C'' = G v' - gamma, G = C_x at psi = 0, from time differences
+    of C and of G v - nu."""
     joints = [make_joint(kind, pair, 5)]
     tables = joint_tables(joints, BODIES, STARTS)
     t, seed = 0.6, 6
 
-    def rows(t_):
-        x, A, _ = _motion(t_, seed)
-        C = np.empty(tables.rows)
-        constraint_terms_into(*tables[:4], drives(joints, t_), x, A, C, np.empty((tables.rows, SIZE)),
-                              np.empty(tables.work_size))
-        return C
+    def rows(t_, velocity=False):
+        x, A, v = _motion(t_, seed)
+        C, G, nu = np.empty(tables.rows), np.empty((tables.rows, SIZE)), np.empty(tables.rows)
+        work = np.empty(tables.work_size)
+        constraint_terms_into(*tables[:4], drives(joints, t_), x, A, C, G, work)
+        if not velocity:
+            return C
+        constraint_rhs_into(*tables[:4], drives(joints, t_), x, v, A, nu, np.empty(tables.rows), work)
+        return G @ v - nu
 
     C, dC, ddC = derivatives(rows, t, 2e-3)
+    _, velocity_rate, _ = derivatives(lambda t_: rows(t_, velocity=True), t, 1e-3)
     _, dv, _ = derivatives(lambda t_: _motion(t_, seed)[2], t, 2e-3)
     x, A, v = _motion(t, seed)
     G, nu, gamma = np.empty((tables.rows, SIZE)), np.empty(tables.rows), np.empty(tables.rows)
@@ -176,6 +181,8 @@ def test_velocity_and_acceleration_right_hand_sides(kind, pair):
     constraint_rhs_into(*tables[:4], drives(joints, t), x, v, A, nu, gamma, work)
     assert np.abs(dC - (G @ v - nu)).max() <= 1e-9 * np.abs(G @ v).max()
     assert np.abs(ddC - (G @ dv - gamma)).max() <= 1e-6 * np.abs(G @ dv).max()
+    scale = max(np.abs(G @ dv).max(), np.abs(gamma).max())
+    assert np.abs(velocity_rate - (G @ dv - gamma)).max() <= 1e-9 * scale
     if joints[0].driver is not None:
         f = joints[0].driver
         assert nu[-1] == f.rate(t) and np.all(nu[:-1] == 0.0)
@@ -427,7 +434,8 @@ def four_bar(tilt_deg, c_kind="revolute", flexible=False):
     bodies = [bar("bar1", 0.12, 1, (0.0, 0.0, 0.0), 0.016), bc, bar("bar3", 0.12, 1, (0.24, 0.12, 0.0), 0.008, -1.0)]
     starts = np.concatenate([[0], np.cumsum([b.n for b in bodies])[:-1]])
     axis = tuple(expm(skew(np.radians(tilt_deg) * np.array([1.0, 0.0, 0.0]))) @ [0.0, 0.0, 1.0])
-    joints = [SpatialJoint("A", "revolute", Marker(None), Marker("bar1"), TimeFunction("ramp", {"value": 7.2, "end": 12.0})),
+    drive = TimeFunction("ramp", {"value": 7.2, "end": 12.0})  # 0.6 rad/s
+    joints = [SpatialJoint("A", "revolute", Marker(None), Marker("bar1"), drive),
               SpatialJoint("B", "revolute", Marker("bar1", (0.0, 0.12, 0.0)), Marker("bar2")),
               SpatialJoint("C", c_kind, Marker("bar2", (0.24, 0.0, 0.0), axis), Marker("bar3", axis=axis)),
               SpatialJoint("D", "revolute", Marker("bar3", (0.0, -0.12, 0.0)), Marker(None, (0.24, 0.0, 0.0)))]
@@ -496,7 +504,7 @@ def test_rigid_body_against_eulers_equations():
         assert np.abs(centre_acceleration).max() <= 1e-13 * np.abs(dv).max()
     c = np.array([0.1, -0.2, 0.3])  # the parallel axes: J about the origin from J about the centre
     J_O = J + 3.0 * (c @ c * np.eye(3) - np.outer(c, c))
-    assert np.abs(SpatialRigidBody("r", 3.0, J, centre=c).inertia.inertia_tensor(np.zeros(0)) - J_O).max() <= 1e-15
+    assert np.abs(SpatialRigidBody("r", 3.0, J, centre=c).spatial.inertia_tensor(np.zeros(0)) - J_O).max() <= 1e-15
     gyroscopic = sp.quadratic_velocity(*SpatialRigidBody("r", 3.0, J).arrays, A, np.zeros(0), v, 1.0, 1.0)
     assert np.abs(gyroscopic[3:] - np.cross(omega, J @ omega)).max() <= 1e-14 * np.abs(J @ omega).max() ** 2
     assert not np.any(gyroscopic[:3])

@@ -4,7 +4,7 @@ the flexible bodies of stepper.model.frames.spatial.
 A rigid body is a spatial floating-frame body without elastic coordinates: unknowns [R, psi]
 (6; psi the step's incremental rotation), velocities [R', omega] (omega in the body frame).
 Its data are that module's inertia arrays with n = 0 (``arrays``, ``elastic_matrices``; and as
-stepper.io.spatial_data.SpatialInertia, ``inertia``), so the loop evaluates it with the flexible
+stepper.io.spatial_data.SpatialInertia, ``spatial``), so the loop evaluates it with the flexible
 body's kernels (mass_matrix, quadratic_velocity,
 newton_terms_into, generalized_force_into, energies_momenta), where they reduce to
     M = [[m I, -A c~], [c~ A^T, J_O]],   h = [A omega x (omega x c), omega x J_O omega]
@@ -79,10 +79,10 @@ class SpatialRigidBody:
         J_O = J_c + self.mass * (x_c @ x_c * np.eye(3) - np.outer(x_c, x_c))
         X0 = 0.5 * np.trace(J_O) * np.eye(3) - J_O  # int rho x x^T about the origin, as J_O = tr(X0) I - X0
         empty = np.zeros((3, 0))
-        self.inertia = SpatialInertia(float(self.mass), self.mass * x_c, X0, empty, np.zeros((3, 3, 0)),
+        self.spatial = SpatialInertia(float(self.mass), self.mass * x_c, X0, empty, np.zeros((3, 3, 0)),
                                       np.zeros((3, 3, 0, 0)), np.zeros((3, 3)), empty)
         # frames.spatial's inertia arrays (mass, I1, X0, S_bar, s, S, J_rot, C_rot), and M_ff, K_ff, C_ff
-        self.arrays = tuple(getattr(self.inertia, key) for key in SPATIAL_KEYS)
+        self.arrays = tuple(getattr(self.spatial, key) for key in SPATIAL_KEYS)
         self.elastic_matrices = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)))
         self.p0 = p / np.linalg.norm(p)
         self.A0 = quaternion_matrix(self.p0)

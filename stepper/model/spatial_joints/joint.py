@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 
 from stepper.model.spatial_joints.basic import AXES, constraint_terms_into, wrap_angle
-from stepper.model.spatial_joints.markers import Marker, marker_rows, marker_views, marker_work_size, markers_into
+from stepper.model.spatial_joints.markers import Marker, marker_rows, marker_views, marker_work_size
 from stepper.model.spatial_joints.registry import KINDS
 from stepper.model.spatial_joints.table import (ALL_VECTORS, ANGLE, C_AXIS_I, C_AXIS_J, C_JOINT, C_ROW, CI_COLUMNS,
                                                 DOT1, DOT2, FRAME, M_USES, MF_COLUMNS, MI_COLUMNS, POINT, SPHERICAL)
@@ -104,9 +104,9 @@ def joint_tables(joints, bodies, starts) -> JointTables:
         for basic in joint.constraints:
             CI.append([basic.kind, row, pair[0], pair[1], basic.axis_i, basic.axis_j, int(basic.driven), index])
             row += basic.rows
-    return JointTables(np.array(MI, dtype=np.int64).reshape(-1, MI_COLUMNS), np.array(MF, float).reshape(-1, MF_COLUMNS),
-                       np.concatenate(MN) if MN else np.zeros(0), np.array(CI, dtype=np.int64).reshape(-1, CI_COLUMNS),
-                       row)
+    return JointTables(np.array(MI, dtype=np.int64).reshape(-1, MI_COLUMNS),
+                       np.array(MF, float).reshape(-1, MF_COLUMNS), np.concatenate(MN) if MN else np.zeros(0),
+                       np.array(CI, dtype=np.int64).reshape(-1, CI_COLUMNS), row)
 
 
 def drives(joints, t) -> np.ndarray:
@@ -140,14 +140,15 @@ def _mismatch(entries, joint, values, C, drive):
             "their bodies' initial positions and orientations)"
     fix = "give both markers the same inertial axes at t = 0 (their axes, and their bodies' initial orientations)"
     if kind == DOT1:  # one axis of j across two of i: the angle between the two markers' third axes
-        sines = [C[e[C_ROW]] / np.linalg.norm(values[i, 1 + e[C_AXIS_I]]) / np.linalg.norm(values[j, 1 + e[C_AXIS_J]])
-                 for e in entries]
+        norm = np.linalg.norm
+        sines = [C[e[C_ROW]] / (norm(values[i, 1 + e[C_AXIS_I]]) * norm(values[j, 1 + e[C_AXIS_J]])) for e in entries]
         off = np.arcsin(min(1.0, np.linalg.norm(sines)))
         if len(entries) == 2:
             return off, f"the {AXES[aj]} axes {_vector(values[i, 1 + aj])} of marker i on {on[i]} and " \
                 f"{_vector(values[j, 1 + aj])} of marker j on {on[j]} are {np.degrees(off):.3g} deg apart", fix
-        return off, f"the {AXES[ai]} axis {_vector(values[i, 1 + ai])} of marker i on {on[i]} and the {AXES[aj]} axis " \
-            f"{_vector(values[j, 1 + aj])} of marker j on {on[j]} are {np.degrees(off):.3g} deg off perpendicular", fix
+        return off, f"the {AXES[ai]} axis {_vector(values[i, 1 + ai])} of marker i on {on[i]} and the {AXES[aj]} " \
+            f"axis {_vector(values[j, 1 + aj])} of marker j on {on[j]} are {np.degrees(off):.3g} deg off " \
+            "perpendicular", fix
     if kind == DOT2 and not driven:
         off = np.linalg.norm([C[e[C_ROW]] / np.linalg.norm(values[i, 1 + e[C_AXIS_I]]) for e in entries])
         return off / scale, f"marker j's point {_vector(p_j)} m on {on[j]} is {off:.3g} m off marker i's z axis " \
@@ -170,8 +171,7 @@ def check_assembly(joints, tables: JointTables, x, A, t: float = 0.0) -> None:
     C = np.empty(tables.rows)
     work = np.empty(tables.work_size)
     constraint_terms_into(*tables[:4], drive, x, A, C, np.empty((tables.rows, len(x))), work)
-    markers_into(tables.MI, tables.MF, tables.MN, x, x, A, False, work)
-    values = marker_views(tables.MI, work)[0]
+    values = marker_views(tables.MI, work)[0]  # the markers as the rows saw them
     groups = {}  # (joint, what its basic constraints keep): their CI rows
     for basic, entry in zip([basic for joint in joints for basic in joint.constraints], tables.CI):
         groups.setdefault((entry[C_JOINT], basic.keeps), []).append(entry)

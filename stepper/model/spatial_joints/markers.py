@@ -58,8 +58,8 @@ class Marker:
 def marker_rows(marker: Marker, body, index: int, start: int, offset: int, where: str):
     """The marker's MI row, MF row and MN part (stepper.model.spatial_joints.table) on ``body``
     (None: the ground), the body's row ``index`` and first unknown ``start``, its shapes at
-    ``offset`` in MN, every vector used. A body gives ``point(x, y, z)``: the body point's p0 (3,), N (3 x n) and
-    N_rot (3 x n), and ``marker_kind`` where it is not FRAME (a point mass: POINT)."""
+    ``offset`` in MN, every vector used. A body gives ``point(x, y, z)``: the body point's p0 (3,),
+    N (3 x n) and N_rot (3 x n), and ``marker_kind`` where it is not FRAME (a point mass: POINT)."""
     axes = marker.triad(where)
     if body is None:
         point = np.asarray(marker.point, float)
