@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from scipy.linalg import expm, expm_frechet
+from scipy.special import ellipk
 
 from stepper.model.frames import spatial as sp
 from stepper.model.spatial_joints.basic import constraint_rhs_into, constraint_terms_into, wrap_angle
@@ -558,6 +559,96 @@ def test_torque_free_symmetric_top_precesses_at_the_analytic_rates():
     assert np.abs(A[:, 2] - axis).max() <= 1e-9
     centre = state[:3] + A @ c
     assert np.abs(centre - (R0 + A0 @ c + u_c * t)).max() <= 1e-10
+
+
+def constrained_accelerations(body, joints, tables, x, A, v, t, g=np.zeros(3)):
+    """v' and lambda of one rigid body (unknowns 0..5) held by ``joints``: M v' + h + G^T lambda
+    = Q, G v' = gamma, from the kernels (the loop's index-1 form, for the tests' integrations)."""
+    arrays = body.arrays
+    M = sp.mass_matrix(*arrays, body.elastic_matrices[0], A[0], np.zeros(0))
+    h = sp.quadratic_velocity(*arrays, A[0], np.zeros(0), v, 1.0, 1.0)
+    none = np.zeros((0, 3))
+    Q = sp.generalized_force(arrays[0], arrays[1], arrays[3], A[0], np.zeros(0), none, np.zeros((0, 3, 0)), none,
+                             np.zeros(0, bool), none, np.zeros((0, 3, 0)), np.zeros(0, bool), g)[0]
+    m = tables.rows
+    C, G, nu, gamma, work = np.empty(m), np.empty((m, 6)), np.empty(m), np.empty(m), np.empty(tables.work_size)
+    drive = drives(joints, t)
+    constraint_terms_into(*tables[:4], drive, x, A, C, G, work)
+    constraint_rhs_into(*tables[:4], drive, x, v, A, nu, gamma, work)
+    solution = np.linalg.solve(np.block([[M, G.T], [G, np.zeros((m, m))]]), np.concatenate([Q - h, gamma]))
+    return solution[:6], solution[6:], C
+
+
+@pytest.mark.parametrize("kind", ["revolute", "spherical"])
+def test_a_compound_pendulum_swings_at_its_analytic_period(kind):
+    """A rigid body hung from the ground by a revolute about x (or a spherical joint, swinging in
+    the plane of a principal axis), released at 1 rad: integrated (RK4, in the test) from the
+    kernels' v' and lambda, its period is the elliptic-integral one,
+    T = 4 sqrt(J_P / (m g d)) K(sin^2(theta0 / 2)); energy and the rows hold."""
+    m, d, J_xx, theta0, g = 2.0, 0.5, 0.02, 1.0, np.array([0.0, 0.0, -9.81])
+    pivot_body, pivot = np.array([0.1, 0.2, 0.0]), np.array([0.3, -0.2, 1.0])
+    A0 = expm(skew([theta0, 0.0, 0.0]))
+    body = SpatialRigidBody("pendulum", m, np.diag([J_xx, 0.03, 0.015]), centre=(0.1, 0.2, -d),
+                            R0=tuple(pivot - A0 @ pivot_body))
+    joints = [SpatialJoint("pivot", kind, Marker(None, tuple(pivot), (1.0, 0.0, 0.0)),
+                           Marker("pendulum", tuple(pivot_body), (1.0, 0.0, 0.0)))]
+    tables = joint_tables(joints, [body], [0])
+    check_assembly(joints, tables, np.concatenate([body.R0, np.zeros(3)]), A0[None])
+
+    def rate(y):  # y = [R, A (9), v = [R', omega]]
+        A = y[3:12].reshape(3, 3)
+        dv = constrained_accelerations(body, joints, tables, np.concatenate([y[:3], np.zeros(3)]), A[None],
+                                       y[12:], 0.0, g)[0]
+        return np.concatenate([y[12:15], (A @ skew(y[15:])).ravel(), dv])
+
+    def angle(y):
+        r = y[3:12].reshape(3, 3) @ np.array([0.0, 0.0, -d])  # pivot to centre of mass
+        return np.arctan2(r[1], -r[2])
+
+    def energy(y):
+        A, v = y[3:12].reshape(3, 3), y[12:]
+        M = sp.mass_matrix(*body.arrays, body.elastic_matrices[0], A, np.zeros(0))
+        return 0.5 * v @ M @ v - m * g @ (y[:3] + A @ np.asarray(body.centre))
+
+    y = np.concatenate([body.R0, A0.ravel(), np.zeros(6)])
+    E0, dt, t, crossings = energy(y), 1e-3, 0.0, []
+    while len(crossings) < 2:
+        k1 = rate(y)
+        k2 = rate(y + dt / 2 * k1)
+        k3 = rate(y + dt / 2 * k2)
+        k4 = rate(y + dt * k3)
+        previous, y, t = angle(y), y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
+        if np.sign(angle(y)) != np.sign(previous):
+            crossings.append(t - dt * angle(y) / (angle(y) - previous))
+    period = 2 * (crossings[1] - crossings[0])
+    J_P = J_xx + m * d**2
+    want = 4 * np.sqrt(J_P / (m * 9.81 * d)) * ellipk(np.sin(theta0 / 2) ** 2)
+    assert period == pytest.approx(want, rel=1e-9)
+    assert abs(energy(y) - E0) <= 1e-9 * m * 9.81 * d
+    C = constrained_accelerations(body, joints, tables, np.concatenate([y[:3], np.zeros(3)]),
+                                  y[3:12].reshape(1, 3, 3), y[12:], t, g)[2]
+    assert np.abs(C).max() <= 1e-9
+
+
+def test_a_driven_revolute_applies_the_torque_of_the_spin_up():
+    """A rigid body on a revolute about z at its centre of mass, driven by spin_up: the kernels'
+    v' is the prescribed angular acceleration and the joint's loads on the body
+    (marker_loads_into) are the moment J_zz theta'' about z and no force."""
+    J = np.diag([0.3, 0.4, 0.5])
+    body = SpatialRigidBody("rotor", 4.0, J)
+    spin_up = TimeFunction("spin_up", {"rate": 3.0, "time": 2.0})
+    joints = [SpatialJoint("motor", "revolute", Marker(None), Marker("rotor"), spin_up)]
+    tables = joint_tables(joints, [body], [0])
+    t = 0.7
+    A = expm(skew([0.0, 0.0, spin_up.value(t)]))[None]
+    x, v = np.zeros(6), np.array([0.0, 0.0, 0.0, 0.0, 0.0, spin_up.rate(t)])
+    check_assembly(joints, tables, x, A, t)
+    dv, lam, _ = constrained_accelerations(body, joints, tables, x, A, v, t)
+    assert np.abs(dv - [0.0, 0.0, 0.0, 0.0, 0.0, spin_up.acceleration(t)]).max() <= 1e-13
+    forces, moments = np.empty((2, 3)), np.empty((2, 3))
+    marker_loads_into(*tables[:4], x, A, lam, forces, moments, np.empty(tables.work_size))
+    assert np.abs(forces[1]).max() <= 1e-13
+    assert np.abs(moments[1] - [0.0, 0.0, 0.5 * spin_up.acceleration(t)]).max() <= 1e-13
 
 
 def test_point_mass_terms():
