@@ -478,6 +478,17 @@ def rigid_terms(body, A, psi, v, dv, c_a=0.0, c_v=0.0):
     return r, J_bb
 
 
+def rk4(rate, y, dt, steps):
+    """y after ``steps`` classical Runge-Kutta steps of dt (the tests' own integrations)."""
+    for _ in range(steps):
+        k1 = rate(y)
+        k2 = rate(y + dt / 2 * k1)
+        k3 = rate(y + dt / 2 * k2)
+        k4 = rate(y + dt * k3)
+        y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y
+
+
 def accelerations(body, A, v):
     """v' of the torque-free body from the shared kernels: M v' = -h."""
     arrays = body.arrays
@@ -544,12 +555,7 @@ def test_torque_free_symmetric_top_precesses_at_the_analytic_rates():
         return np.concatenate([y[3:6], dv, (A @ skew(y[6:9])).ravel()])
 
     dt, steps = 2e-3, 1000
-    for _ in range(steps):
-        k1 = rate(state)
-        k2 = rate(state + dt / 2 * k1)
-        k3 = rate(state + dt / 2 * k2)
-        k4 = rate(state + dt * k3)
-        state = state + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    state = rk4(rate, state, dt, steps)
     t = dt * steps
     A, omega = state[9:].reshape(3, 3), state[6:9]
     Omega = (J3 - J1) / J1 * w3
@@ -561,15 +567,16 @@ def test_torque_free_symmetric_top_precesses_at_the_analytic_rates():
     assert np.abs(centre - (R0 + A0 @ c + u_c * t)).max() <= 1e-10
 
 
-def constrained_accelerations(body, joints, tables, x, A, v, t, g=np.zeros(3)):
+def constrained_accelerations(body, joints, tables, x, A, v, t, g=np.zeros(3), extra=0.0):
     """v' and lambda of one rigid body (unknowns 0..5) held by ``joints``: M v' + h + G^T lambda
-    = Q, G v' = gamma, from the kernels (the loop's index-1 form, for the tests' integrations)."""
+    = Q (gravity, and ``extra``), G v' = gamma, from the kernels (the loop's index-1 form, for the
+    tests' integrations)."""
     arrays = body.arrays
     M = sp.mass_matrix(*arrays, body.elastic_matrices[0], A[0], np.zeros(0))
     h = sp.quadratic_velocity(*arrays, A[0], np.zeros(0), v, 1.0, 1.0)
     none = np.zeros((0, 3))
     Q = sp.generalized_force(arrays[0], arrays[1], arrays[3], A[0], np.zeros(0), none, np.zeros((0, 3, 0)), none,
-                             np.zeros(0, bool), none, np.zeros((0, 3, 0)), np.zeros(0, bool), g)[0]
+                             np.zeros(0, bool), none, np.zeros((0, 3, 0)), np.zeros(0, bool), g)[0] + extra
     m = tables.rows
     C, G, nu, gamma, work = np.empty(m), np.empty((m, 6)), np.empty(m), np.empty(m), np.empty(tables.work_size)
     drive = drives(joints, t)
@@ -613,11 +620,7 @@ def test_a_compound_pendulum_swings_at_its_analytic_period(kind):
     y = np.concatenate([body.R0, A0.ravel(), np.zeros(6)])
     E0, dt, t, crossings = energy(y), 1e-3, 0.0, []
     while len(crossings) < 2:
-        k1 = rate(y)
-        k2 = rate(y + dt / 2 * k1)
-        k3 = rate(y + dt / 2 * k2)
-        k4 = rate(y + dt * k3)
-        previous, y, t = angle(y), y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
+        previous, y, t = angle(y), rk4(rate, y, dt, 1), t + dt
         if np.sign(angle(y)) != np.sign(previous):
             crossings.append(t - dt * angle(y) / (angle(y) - previous))
     period = 2 * (crossings[1] - crossings[0])

@@ -7,10 +7,10 @@ from typing import NamedTuple
 import numpy as np
 
 from stepper.model.spatial_joints.basic import AXES, constraint_terms_into, wrap_angle
-from stepper.model.spatial_joints.markers import Marker, marker_rows, marker_views, marker_work_size
+from stepper.model.spatial_joints.markers import Marker, MarkerTable, marker_views, marker_work_size
 from stepper.model.spatial_joints.registry import KINDS
 from stepper.model.spatial_joints.table import (ALL_VECTORS, ANGLE, C_AXIS_I, C_AXIS_J, C_JOINT, C_ROW, CI_COLUMNS,
-                                                DOT1, DOT2, FRAME, M_USES, MF_COLUMNS, MI_COLUMNS, POINT, SPHERICAL)
+                                                DOT1, DOT2, M_USES, SPHERICAL)
 from stepper.model.time_functions import series
 
 ASSEMBLED_TO = 1e-9  # a joint holds at t = 0 to this: rad, or m per m of its points' distance from the origin
@@ -74,39 +74,17 @@ def joint_tables(joints, bodies, starts) -> JointTables:
     """The tables of ``joints`` on ``bodies`` (each with ``name`` and ``point``,
     stepper.model.spatial_joints.markers.marker_rows), whose unknowns start at ``starts`` in x;
     each joint's markers i and j, then its basic constraints' rows in order."""
-    names = [body.name for body in bodies]
-    MI, MF, MN, CI = [], [], [], []
-    row = offset = 0
+    markers, CI, row = MarkerTable(bodies, starts), [], 0
     for index, joint in enumerate(joints):
-        pair = []
-        for label, marker in (("i", joint.i), ("j", joint.j)):
-            where = f"joint {joint.name!r}, marker {label}"
-            body, b, start = None, -1, -1
-            if marker.body is not None:
-                if marker.body not in names:
-                    raise ValueError(f"{where} names unknown body {marker.body!r}; bodies: {names}")
-                b = names.index(marker.body)
-                body, start = bodies[b], starts[b]
-                if getattr(body, "marker_kind", FRAME) == POINT and joint.kind != "spherical":
-                    raise ValueError(f"{where}: body {marker.body!r} is a point mass, which has no orientation for a "
-                                     f"{joint.kind} joint's axes; join it with a spherical joint, or make it a rigid "
-                                     "body")
-            mi, mf, mn = marker_rows(marker, body, b, start, offset, where)
-            if body is not None:
-                mi[M_USES] = 0
-                for basic in joint.constraints:
-                    mi[M_USES] |= basic.uses()[label == "j"]
-            offset += mn.size
-            pair.append(len(MI))
-            MI.append(mi)
-            MF.append(mf)
-            MN.append(mn)
+        axes_for = None if joint.kind == "spherical" else f"a {joint.kind} joint's axes; join it with a spherical " \
+            "joint, or make it a rigid body"
+        pair = [markers.add(marker, f"joint {joint.name!r}, marker {label}",
+                            np.bitwise_or.reduce([basic.uses()[label == "j"] for basic in joint.constraints]), axes_for)
+                for label, marker in (("i", joint.i), ("j", joint.j))]
         for basic in joint.constraints:
             CI.append([basic.kind, row, pair[0], pair[1], basic.axis_i, basic.axis_j, int(basic.driven), index])
             row += basic.rows
-    return JointTables(np.array(MI, dtype=np.int64).reshape(-1, MI_COLUMNS),
-                       np.array(MF, float).reshape(-1, MF_COLUMNS), np.concatenate(MN) if MN else np.zeros(0),
-                       np.array(CI, dtype=np.int64).reshape(-1, CI_COLUMNS), row)
+    return JointTables(*markers.arrays(), np.array(CI, dtype=np.int64).reshape(-1, CI_COLUMNS), row)
 
 
 def drives(joints, t) -> np.ndarray:

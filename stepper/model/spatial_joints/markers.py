@@ -21,7 +21,8 @@ import numpy as np
 from stepper.model.frames.spatial import (SMALL_WORK, body_vector_jacobian_into, body_vector_kinematics_into,
                                           direction_shape)
 from stepper.model.spatial_joints.table import (ALL_VECTORS, FRAME, GROUND, M_BODY, M_ELASTIC, M_KIND, M_SHAPES,
-                                                M_START, M_USES, MF_AXES, MF_POINT, POINT, VECTORS)
+                                                M_START, M_USES, MF_AXES, MF_COLUMNS, MF_POINT, MI_COLUMNS, POINT,
+                                                VECTORS)
 from stepper.runtime.compiled import kernel
 
 PARALLEL_BELOW = 1e-6  # |x x z| / (|x| |z|) below which a given x axis is taken as parallel to z
@@ -69,6 +70,42 @@ def marker_rows(marker: Marker, body, index: int, start: int, offset: int, where
     shapes = np.concatenate([N_u[None]] + [direction_shape(e, N_rot)[None] for e in axes])
     return (np.array([getattr(body, "marker_kind", FRAME), index, start, N_u.shape[1], offset, ALL_VECTORS]),
             np.concatenate([np.asarray(h.p0, float), axes.ravel()]), shapes.ravel())
+
+
+class MarkerTable:
+    """Markers' rows (MI, MF, MN of stepper.model.spatial_joints.table) as they are added, on the
+    bodies ``bodies`` names, whose unknowns start at ``starts``."""
+
+    def __init__(self, bodies, starts):
+        self.bodies, self.starts, self.names = bodies, starts, [body.name for body in bodies]
+        self.MI, self.MF, self.MN, self.size = [], [], [], 0
+
+    def add(self, marker: Marker, where: str, uses: int, axes_for: str | None) -> int:
+        """Add the marker whose vectors ``uses`` are read (M_USES bits), refusing an unknown body
+        and, where its axes are read (``axes_for``: what reads them, and the fix), a point mass;
+        returns its row."""
+        body, b, start = None, -1, -1
+        if marker.body is not None:
+            if marker.body not in self.names:
+                raise ValueError(f"{where} names unknown body {marker.body!r}; bodies: {self.names}")
+            b = self.names.index(marker.body)
+            body, start = self.bodies[b], self.starts[b]
+            if axes_for is not None and getattr(body, "marker_kind", FRAME) == POINT:
+                raise ValueError(f"{where}: body {marker.body!r} is a point mass, which has no orientation for "
+                                 f"{axes_for}")
+        mi, mf, mn = marker_rows(marker, body, b, start, self.size, where)
+        if body is not None:
+            mi[M_USES] = uses
+        self.MI.append(mi)
+        self.MF.append(mf)
+        self.MN.append(mn)
+        self.size += mn.size
+        return len(self.MI) - 1
+
+    def arrays(self):
+        """MI, MF, MN."""
+        return (np.array(self.MI, dtype=np.int64).reshape(-1, MI_COLUMNS), np.array(self.MF, float).reshape(
+            -1, MF_COLUMNS), np.concatenate(self.MN) if self.MN else np.zeros(0))
 
 
 @kernel
