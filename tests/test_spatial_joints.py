@@ -398,6 +398,26 @@ def test_a_joint_that_does_not_hold_at_t0_is_refused_in_one_line():
         check_assembly(off, joint_tables(off, BODIES, STARTS), x, orientations(x, A_n))
 
 
+def test_a_marker_on_a_face_takes_its_interface_points_shapes():
+    """A marker on a named face gets the point and small rotation the body's face() gives (an
+    interface's map times the basis): the same rows as a marker at that point."""
+
+    class Solid(Flexible):
+        def face(self, name):
+            assert name == "hinge"
+            return self.point(0.1, 0.2, 0.3)
+
+    solid = Solid("panel", 3, 30)
+    bodies, starts = [solid, BODIES[2]], [0, solid.n]
+    on_face = [SpatialJoint("hinge", "revolute", Marker("panel", face="hinge"), Marker("block"))]
+    at_point = [SpatialJoint("hinge", "revolute", Marker("panel", (0.1, 0.2, 0.3)), Marker("block"))]
+    for a, b in zip(joint_tables(on_face, bodies, starts), joint_tables(at_point, bodies, starts)):
+        assert np.array_equal(a, b)
+    with pytest.raises(ValueError, match=r"marker j: body 'block' has no named faces \(face 'top'\); give a point"):
+        joint_tables([SpatialJoint("j", "fixed", Marker("panel", face="hinge"), Marker("block", face="top"))],
+                     bodies, starts)
+
+
 def test_bad_joints_and_bodies_are_refused_in_one_line():
     with pytest.raises(ValueError, match=r"joint 'j', marker i: axis \(0.0, 0.0, 0.0\) is not a non-zero 3-vector"):
         joint_tables([SpatialJoint("j", "revolute", Marker("block", axis=(0, 0, 0)), Marker(None))], BODIES, STARTS)

@@ -8,6 +8,8 @@ item 5). A joint's axis is its markers' z.
 - On a rigid body (a flexible one with n = 0) both are fixed in the body.
 - On a point mass the point is the mass (its unknowns [R]); its triad does not turn.
 - On the ground (``body`` None) both are fixed in space (inertial, m).
+- On a named face of a solid (``face``: its interface, rigid or averaged, issue 24) the point and
+  the small rotation are the interface's: the body's ``face(name)`` gives them as ``point`` does.
 
 markers_into evaluates every marker of the table (stepper.model.spatial_joints.table) at a
 state once per call, for all the basic constraints that share it: each vector's inertial value,
@@ -30,14 +32,16 @@ PARALLEL_BELOW = 1e-6  # |x x z| / (|x| |z|) below which a given x axis is taken
 
 @dataclass(frozen=True)
 class Marker:
-    """A point (m) and a triad on body ``body`` (body frame; None: the ground, inertial). The
-    triad's z is ``axis`` (normalised); its x is ``x_axis`` made perpendicular to z (Gram-Schmidt;
-    by default the coordinate axis farthest from z, so any axis has one), y = z x x."""
+    """A point (m) and a triad on body ``body`` (body frame; None: the ground, inertial), or the
+    interface point of its face ``face``. The triad's z is ``axis`` (normalised); its x is
+    ``x_axis`` made perpendicular to z (Gram-Schmidt; by default the coordinate axis farthest
+    from z, so any axis has one), y = z x x."""
 
     body: str | None
     point: tuple = (0.0, 0.0, 0.0)
     axis: tuple = (0.0, 0.0, 1.0)
     x_axis: tuple | None = None
+    face: str | None = None
 
     def triad(self, where: str) -> np.ndarray:
         """The axes x, y, z as rows (3 x 3); ``where`` names the marker in an error."""
@@ -60,12 +64,19 @@ def marker_rows(marker: Marker, body, index: int, start: int, offset: int, where
     """The marker's MI row, MF row and MN part (stepper.model.spatial_joints.table) on ``body``
     (None: the ground), the body's row ``index`` and first unknown ``start``, its shapes at
     ``offset`` in MN, every vector used. A body gives ``point(x, y, z)``: the body point's p0 (3,),
-    N (3 x n) and N_rot (3 x n), and ``marker_kind`` where it is not FRAME (a point mass: POINT)."""
+    N (3 x n) and N_rot (3 x n), ``face(name)`` the same of a face's interface point where it has
+    named faces, and ``marker_kind`` where it is not FRAME (a point mass: POINT)."""
     axes = marker.triad(where)
     if body is None:
         point = np.asarray(marker.point, float)
         return np.array([GROUND, -1, -1, 0, offset, ALL_VECTORS]), np.concatenate([point, axes.ravel()]), np.zeros(0)
-    h = body.point(*marker.point)
+    if marker.face is None:
+        h = body.point(*marker.point)
+    elif hasattr(body, "face"):
+        h = body.face(marker.face)
+    else:
+        raise ValueError(f"{where}: body {marker.body!r} has no named faces (face {marker.face!r}); give a point "
+                         "instead, or a solid's face")
     N_u, N_rot = (np.ascontiguousarray(a, float) for a in (h.N, h.N_rot))
     shapes = np.concatenate([N_u[None]] + [direction_shape(e, N_rot)[None] for e in axes])
     return (np.array([getattr(body, "marker_kind", FRAME), index, start, N_u.shape[1], offset, ALL_VECTORS]),
