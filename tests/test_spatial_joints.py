@@ -17,6 +17,7 @@ from scipy.special import ellipk
 
 from stepper.model.frames import spatial as sp
 from stepper.model.spatial_joints.basic import constraint_rhs_into, constraint_terms_into, wrap_angle
+from stepper.model.spatial_joints.forces import constraint_forces_into, force_work_size
 from stepper.model.spatial_joints.joint import SpatialJoint, check_assembly, drives, joint_tables
 from stepper.model.spatial_joints.markers import Marker, marker_views, markers_into
 from stepper.model.spatial_joints.mobility import check_not_locked
@@ -188,6 +189,34 @@ def test_velocity_and_acceleration_right_hand_sides(kind, pair):
         f = joints[0].driver
         assert nu[-1] == f.rate(t) and np.all(nu[:-1] == 0.0)
         assert f.acceleration(t) != 0.0
+
+
+@pytest.mark.parametrize("kind, pair", CASES)
+def test_constraint_forces_and_their_geometric_stiffness(kind, pair):
+    """F = G^T lambda with G the velocity matrix (C_x at psi = 0, the same A), and F_x, over
+    [R, psi, q] away from psi = 0, against central differences of F in the chart."""
+    joints = [make_joint(kind, pair, 31)]
+    tables = joint_tables(joints, BODIES, STARTS)
+    x, A_n = random_state(32)
+    lam = np.random.default_rng(33).standard_normal(tables.rows)
+
+    def forces(y):
+        F, F_x = np.empty(SIZE), np.empty((SIZE, SIZE))
+        constraint_forces_into(*tables[:4], y, orientations(y, A_n), lam, F, F_x,
+                               np.empty(force_work_size(tables.MI, SIZE)))
+        return F, F_x
+
+    F, F_x = forces(x)
+    at_zero = x.copy()
+    for body, s in zip(BODIES, STARTS):
+        if getattr(body, "marker_kind", FRAME) == FRAME:
+            at_zero[s + 3:s + 6] = 0.0
+    G = np.empty((tables.rows, SIZE))
+    constraint_terms_into(*tables[:4], drives(joints, 0.3), at_zero, orientations(x, A_n), np.empty(tables.rows), G,
+                          np.empty(tables.work_size))
+    assert np.abs(F - G.T @ lam).max() <= 1e-13 * np.abs(G).max() * np.abs(lam).max() * tables.rows
+    fd = np.column_stack([derivatives(lambda e: forces(x + e * d)[0], 0.0, 1e-3)[1] for d in np.eye(SIZE)])
+    assert np.abs(F_x - fd).max() <= 1e-8 * np.abs(fd).max()
 
 
 @pytest.mark.parametrize("kind, pair", CASES)
