@@ -17,7 +17,9 @@ from stepper.model.spatial_force_elements.rotational import RotationalSpringDamp
 from stepper.model.spatial_force_elements.stop import Stop
 from stepper.model.spatial_force_elements.terms import element_terms_into
 from stepper.model.spatial_force_elements.translational import TranslationalSpringDamper
-from stepper.model.spatial_joints.joint import SpatialJoint, joint_tables
+from stepper.model.spatial_joints.basic import constraint_terms_into
+from stepper.model.spatial_joints.forces import constraint_forces_into, force_work_size
+from stepper.model.spatial_joints.joint import SpatialJoint, drives, joint_tables
 from stepper.model.spatial_joints.markers import Marker
 from stepper.model.spatial_rigid import SpatialRigidBody
 from test_spatial_joints import (BODIES, SIZE, STARTS, constrained_accelerations, derivatives, orientations,
@@ -184,3 +186,49 @@ def test_a_sprung_panel_deploys_and_latches_with_its_energy_balanced():
         lowest = min(lowest, np.arctan2((A @ [1.0, 0.0, 0.0]) @ [0.0, 0.0, -1.0], (A @ [1.0, 0.0, 0.0])[0]))
     assert lowest < -1e-3 and y[18] > 0.1 * energy(y0)  # the stop engaged, the dampers did work
     assert energy(y) == pytest.approx(energy(y0), rel=1e-6)
+
+
+def test_newton_on_a_hung_and_sprung_body_converges_quadratically():
+    """Static equilibrium of a rigid body on a spherical joint under gravity and a spring, by
+    Newton over [R, psi] and lambda with the kernels' exact matrix as the step loop would form it
+    (dynamic rows -Q_gravity - Q_spring + G^T lambda, their derivatives with F_x, the constraint
+    rows C, C_x): the residual falls quadratically to round-off."""
+    body = SpatialRigidBody("bob", 2.0, np.diag([0.02, 0.03, 0.025]), centre=(0.0, 0.0, -0.5))
+    joints = [SpatialJoint("pivot", "spherical", Marker(None), Marker("bob"))]
+    spring = TranslationalSpringDamper("pull", Marker("bob", (0.1, 0.0, -0.8)), Marker(None, (1.0, 0.3, -0.5)),
+                                       50.0, 0.0, 0.2)
+    bodies, starts, g = [body], [0], np.array([0.0, 0.0, -9.81])
+    joint_table, element_table = joint_tables(joints, bodies, starts), element_tables([spring], bodies, starts)
+    none = np.zeros((0, 3))
+
+    def residual(x, lam):
+        A = (body.A0 @ expm(skew(x[3:])))[None]
+        Q_g, F_theta, _ = sp.generalized_force(*body.arrays[:2], body.arrays[3], A[0], np.zeros(0), none,
+                                               np.zeros((0, 3, 0)), none, np.zeros(0, bool), none,
+                                               np.zeros((0, 3, 0)), np.zeros(0, bool), g)
+        Q_s, Q_sx, energies = np.empty(6), np.empty((6, 6)), np.empty((1, 2))
+        element_terms_into(*element_table, x, np.zeros(6), A, Q_s, Q_sx, np.empty((6, 6)), energies,
+                           np.empty(element_table.work_size(6)))
+        F, F_x = np.empty(6), np.empty((6, 6))
+        constraint_forces_into(*joint_table[:4], x, A, lam, F, F_x, np.empty(force_work_size(joint_table.MI, 6)))
+        C, C_x, G = np.empty(3), np.empty((3, 6)), np.empty((3, 6))
+        work = np.empty(joint_table.work_size)
+        constraint_terms_into(*joint_table[:4], drives(joints, 0.0), x, A, C, C_x, work)
+        constraint_terms_into(*joint_table[:4], drives(joints, 0.0), np.r_[x[:3], 0.0, 0.0, 0.0], A, np.empty(3), G,
+                              work)  # the velocity matrix: T(psi) = I
+        gravity_x = np.zeros((6, 6))
+        gravity_x[:, 3:] = F_theta @ sp.tangent(x[3:])
+        matrix = np.block([[-gravity_x - Q_sx + F_x, G.T], [C_x, np.zeros((3, 3))]])
+        return np.concatenate([-Q_g - Q_s + F, C]), matrix
+
+    x, lam, errors = np.zeros(6), np.zeros(3), []
+    for _ in range(12):
+        r, J = residual(x, lam)
+        errors.append(np.abs(r).max())
+        if errors[-1] < 1e-12:
+            break
+        step = np.linalg.solve(J, -r)
+        x, lam = x + step[:6], lam + step[6:]
+    assert errors[-1] < 1e-12 and len(errors) <= 8, errors
+    late = [(b, a) for a, b in zip(errors, errors[1:]) if 1e-10 < a < 1e-2]
+    assert late and all(b <= 10 * a * a for b, a in late), errors  # quadratic
