@@ -209,13 +209,10 @@ def test_newton_on_a_hung_and_sprung_body_converges_quadratically():
         Q_s, Q_sx, energies = np.empty(6), np.empty((6, 6)), np.empty((1, 2))
         element_terms_into(*element_table, x, np.zeros(6), A, Q_s, Q_sx, np.empty((6, 6)), energies,
                            np.empty(element_table.work_size(6)))
-        F, F_x = np.empty(6), np.empty((6, 6))
-        constraint_forces_into(*joint_table[:4], x, A, lam, F, F_x, np.empty(force_work_size(joint_table.MI, 6)))
-        C, C_x, G = np.empty(3), np.empty((3, 6)), np.empty((3, 6))
-        work = np.empty(joint_table.work_size)
-        constraint_terms_into(*joint_table[:4], drives(joints, 0.0), x, A, C, C_x, work)
-        constraint_terms_into(*joint_table[:4], drives(joints, 0.0), np.r_[x[:3], 0.0, 0.0, 0.0], A, np.empty(3), G,
-                              work)  # the velocity matrix: T(psi) = I
+        F, F_x, G = np.empty(6), np.empty((6, 6)), np.empty((3, 6))
+        constraint_forces_into(*joint_table[:4], x, A, lam, F, F_x, G, np.empty(force_work_size(joint_table.MI, 6)))
+        C, C_x = np.empty(3), np.empty((3, 6))
+        constraint_terms_into(*joint_table[:4], drives(joints, 0.0), x, A, C, C_x, np.empty(joint_table.work_size))
         gravity_x = np.zeros((6, 6))
         gravity_x[:, 3:] = F_theta @ sp.tangent(x[3:])
         matrix = np.block([[-gravity_x - Q_sx + F_x, G.T], [C_x, np.zeros((3, 3))]])

@@ -193,20 +193,20 @@ def test_velocity_and_acceleration_right_hand_sides(kind, pair):
 
 @pytest.mark.parametrize("kind, pair", CASES)
 def test_constraint_forces_and_their_geometric_stiffness(kind, pair):
-    """F = G^T lambda with G the velocity matrix (C_x at psi = 0, the same A), and F_x, over
-    [R, psi, q] away from psi = 0, against central differences of F in the chart."""
+    """F = G^T lambda with G the velocity matrix (C_x at psi = 0, the same A; also given), and F_x,
+    over [R, psi, q] away from psi = 0, against central differences of F in the chart."""
     joints = [make_joint(kind, pair, 31)]
     tables = joint_tables(joints, BODIES, STARTS)
     x, A_n = random_state(32)
     lam = np.random.default_rng(33).standard_normal(tables.rows)
 
     def forces(y):
-        F, F_x = np.empty(SIZE), np.empty((SIZE, SIZE))
-        constraint_forces_into(*tables[:4], y, orientations(y, A_n), lam, F, F_x,
+        F, F_x, G = np.empty(SIZE), np.empty((SIZE, SIZE)), np.empty((tables.rows, SIZE))
+        constraint_forces_into(*tables[:4], y, orientations(y, A_n), lam, F, F_x, G,
                                np.empty(force_work_size(tables.MI, SIZE)))
-        return F, F_x
+        return F, F_x, G
 
-    F, F_x = forces(x)
+    F, F_x, G_forces = forces(x)
     at_zero = x.copy()
     for body, s in zip(BODIES, STARTS):
         if getattr(body, "marker_kind", FRAME) == FRAME:
@@ -215,6 +215,7 @@ def test_constraint_forces_and_their_geometric_stiffness(kind, pair):
     constraint_terms_into(*tables[:4], drives(joints, 0.3), at_zero, orientations(x, A_n), np.empty(tables.rows), G,
                           np.empty(tables.work_size))
     assert np.abs(F - G.T @ lam).max() <= 1e-13 * np.abs(G).max() * np.abs(lam).max() * tables.rows
+    assert np.abs(G_forces - G).max() <= 1e-14 * np.abs(G).max()
     fd = np.column_stack([derivatives(lambda e: forces(x + e * d)[0], 0.0, 1e-3)[1] for d in np.eye(SIZE)])
     assert np.abs(F_x - fd).max() <= 1e-8 * np.abs(fd).max()
 

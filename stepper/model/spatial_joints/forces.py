@@ -52,14 +52,15 @@ def _row_scalar_into(kind, a_row, ai, aj, i, j, values, u, g, H, grad_s, grad_c)
 
 
 @kernel
-def constraint_forces_into(MI, MF, MN, CI, x, A, multipliers, F, F_x, work):
-    """F = G^T lambda (x.size; over the body-frame variations, as the residual takes it) and
-    F_x = dF/dx (x.size squared, psi columns through T(psi)), both overwritten, for the rows'
+def constraint_forces_into(MI, MF, MN, CI, x, A, multipliers, F, F_x, G, work):
+    """F = G^T lambda (x.size; over the body-frame variations, as the residual takes it),
+    F_x = dF/dx (x.size squared, psi columns through T(psi)) and G, the rows' velocity matrix
+    (rows x x.size: dF/dlambda = G^T, Newton's multiplier columns), all overwritten, for the rows'
     ``multipliers`` at the unknowns x and the bodies' orientations A (at their psi). ``work``:
     force_work_size(MI, x.size) doubles."""
     markers_into(MI, MF, MN, x, x, A, False, work)
     views = scalar_views(MI, work, x.size)
-    values, u, g, H, grad_s, grad_c = views[0], views[3], views[4], views[5], views[6], views[7]
+    values, u, g, H, grad_s, grad_c, gv = views[0], views[3], views[4], views[5], views[6], views[7], views[15]
     F[:] = 0.0
     F_x[:] = 0.0
     for b in range(CI.shape[0]):
@@ -68,4 +69,5 @@ def constraint_forces_into(MI, MF, MN, CI, x, A, multipliers, F, F_x, work):
             vm, vk, K = _row_scalar_into(kind, a_row, 1 + CI[b, C_AXIS_I], 1 + CI[b, C_AXIS_J], i, j, values, u, g,
                                          H, grad_s, grad_c)
             scalar_rows_into(MI, MF, MN, K, vm, vk, x, x, A, views)
+            G[row + a_row] = gv
             scalar_load_into(MI, MN, K, vm, vk, x, A, -multipliers[row + a_row], 0.0, 0.0, views, F, F_x, F_x)
