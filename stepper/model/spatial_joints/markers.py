@@ -131,7 +131,7 @@ def marker_columns(MI, m):
 
 
 @kernel
-def _widest(MI):
+def widest_columns(MI):
     widest = 1
     for m in range(MI.shape[0]):
         widest = max(widest, marker_columns(MI, m))
@@ -141,7 +141,7 @@ def _widest(MI):
 @kernel
 def marker_work_size(MI):
     """Doubles of workspace markers_into (and the constraint kernels) take."""
-    widest = _widest(MI)
+    widest = widest_columns(MI)
     return MI.shape[0] * VECTORS * 3 * (3 + widest) + SMALL_WORK + 12 + widest
 
 
@@ -149,7 +149,7 @@ def marker_work_size(MI):
 def marker_views(MI, work):
     """The parts of markers_into's workspace: values, velocities, rates (markers x 4 x 3; the
     point, then the axes x, y, z) and Jacobians (markers x 4 x 3 x widest), then the scratch."""
-    k, widest = MI.shape[0], _widest(MI)
+    k, widest = MI.shape[0], widest_columns(MI)
     size = k * VECTORS * 3
     values = work[:size].reshape((k, VECTORS, 3))
     velocities = work[size:2 * size].reshape((k, VECTORS, 3))

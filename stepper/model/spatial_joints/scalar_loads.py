@@ -17,7 +17,7 @@ here too (angle_into): the revolute driver's and the rotational elements' coordi
 import numpy as np
 
 from stepper.model.frames.spatial import tangent_into
-from stepper.model.spatial_joints.markers import _widest, marker_columns, marker_work_size, marker_views
+from stepper.model.spatial_joints.markers import marker_columns, marker_views, marker_work_size, widest_columns
 from stepper.model.spatial_joints.table import FRAME, M_BODY, M_ELASTIC, M_KIND, M_SHAPES, M_START, MF_AXES, \
     MF_POINT, POINT, VECTORS
 from stepper.runtime.compiled import kernel
@@ -28,7 +28,7 @@ FIXED_WORK = 141  # doubles of a scalar's small arrays
 @kernel
 def scalar_work_size(MI, unknowns):
     """Doubles of workspace the scalar loads take (with markers_into's), for ``unknowns`` entries of x."""
-    widest = _widest(MI)
+    widest = widest_columns(MI)
     return marker_work_size(MI) + FIXED_WORK + 18 * widest + 3 * widest * widest + 3 * unknowns
 
 
