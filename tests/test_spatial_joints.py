@@ -428,6 +428,44 @@ def test_a_joint_that_does_not_hold_at_t0_is_refused_in_one_line():
         check_assembly(off, joint_tables(off, BODIES, STARTS), x, orientations(x, A_n))
 
 
+def test_a_marker_at_a_beam_tip_moves_and_turns_with_its_section():
+    """The spatial FE beam (irf_gen.spatial_beam_model, Euler-Bernoulli limit) clamped at x = 0
+    with tip loads P_y, P_z and a torque T_x: a tip marker's point is at the deflections
+    P L^3 / (3 E I), its axis along the beam slopes by P L^2 / (2 E I) towards y and z, and its
+    x axis twists by T_x L / (G J): beam theory, through the marker's N_u and N_rot (the beam's
+    rotational dofs) in markers_into."""
+    from irf_gen.sections import circular
+    from irf_gen.spatial_beam_model import RX, RY, RZ, UX, UY, UZ, spatial_beam_model
+
+    L, r, E, nu = 1.0, 5e-3, 70e9, 0.33
+    model = spatial_beam_model(L, circular(r, nu), E, 2780.0, nu, elements=10, shear="euler-bernoulli")
+    xs = model.node_coords[model.dof_node, 0]
+    free = np.flatnonzero(xs > 1e-12)  # clamped at x = 0
+
+    def tip(component):
+        return np.flatnonzero((np.abs(xs - L) < 1e-12) & (model.dof_component == component))[0]
+
+    P_y, P_z, T_x = 0.3, -0.2, 0.01
+    f = np.zeros(len(xs))
+    f[tip(UY)], f[tip(UZ)], f[tip(RX)] = P_y, P_z, T_x
+    q = np.linalg.solve(model.K.toarray()[np.ix_(free, free)], f[free])
+    basis = np.eye(len(xs))[:, free]
+    shapes = SimpleNamespace(p0=np.array([L, 0.0, 0.0]), N=basis[[tip(UX), tip(UY), tip(UZ)]],
+                             N_rot=basis[[tip(RX), tip(RY), tip(RZ)]])
+    beam = SimpleNamespace(name="beam", n=6 + free.size, point=lambda *point: shapes)
+    joints = [SpatialJoint("tip", "fixed", Marker("beam", (L, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+                           Marker(None, (L, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)))]
+    tables = joint_tables(joints, [beam], [0]).every_vector()
+    x = np.concatenate([np.zeros(6), q])
+    work = np.empty(tables.work_size)
+    markers_into(*tables[:3], x, x, np.eye(3)[None], False, work)
+    point, x_axis, _, z_axis = marker_views(tables.MI, work)[0][0]
+    I, G = np.pi * r**4 / 4, E / (2 * (1 + nu))
+    assert point == pytest.approx([L, P_y * L**3 / (3 * E * I), P_z * L**3 / (3 * E * I)], rel=1e-7, abs=1e-12)
+    assert z_axis == pytest.approx([1.0, P_y * L**2 / (2 * E * I), P_z * L**2 / (2 * E * I)], rel=1e-7)
+    assert x_axis[2] == pytest.approx(T_x * L / (G * 2 * I), rel=1e-7)
+
+
 def test_a_marker_on_a_face_takes_its_interface_points_shapes():
     """A marker on a named face gets the point and small rotation the body's face() gives (an
     interface's map times the basis): the same rows as a marker at that point."""
