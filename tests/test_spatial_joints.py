@@ -20,7 +20,7 @@ from stepper.model.spatial_joints.basic import constraint_rhs_into, constraint_t
 from stepper.model.spatial_joints.forces import constraint_forces_into, force_work_size
 from stepper.model.spatial_joints.joint import SpatialJoint, check_assembly, drives, joint_tables
 from stepper.model.spatial_joints.markers import Marker, marker_views, markers_into
-from stepper.model.spatial_joints.mobility import check_not_locked
+from stepper.model.spatial_joints.mobility import check_not_locked, redundant_rows
 from stepper.model.spatial_joints.reactions import marker_loads_into
 from stepper.model.spatial_joints.registry import KINDS
 from stepper.model.spatial_joints.table import FRAME, MF_AXES, MF_POINT
@@ -507,7 +507,7 @@ def test_bad_joints_and_bodies_are_refused_in_one_line():
         SpatialPointMass("m", 1.0).point(0.1)
 
 
-def four_bar(tilt_deg, c_kind="revolute", flexible=False):
+def four_bar(tilt_deg, c_kind="revolute", flexible=False, d_kind="revolute"):
     """The four-bar of issue 23's SP5 (AB = 0.12 m, BC = 0.24 m, CD = 0.12 m, steel bars of
     16 and 8 mm squares, driven at 0.6 rad/s at A) with rigid bars, joint C's axis tilted about BC;
     with ``flexible`` bar BC a stand-in flexible body."""
@@ -523,11 +523,13 @@ def four_bar(tilt_deg, c_kind="revolute", flexible=False):
     bodies = [bar("bar1", 0.12, 1, (0.0, 0.0, 0.0), 0.016), bc, bar("bar3", 0.12, 1, (0.24, 0.12, 0.0), 0.008, -1.0)]
     starts = np.concatenate([[0], np.cumsum([b.n for b in bodies])[:-1]])
     axis = tuple(expm(skew(np.radians(tilt_deg) * np.array([1.0, 0.0, 0.0]))) @ [0.0, 0.0, 1.0])
+    cross = ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)) if d_kind == "universal" else ()  # D's arms along z and x
     drive = TimeFunction("ramp", {"value": 7.2, "end": 12.0})  # 0.6 rad/s
     joints = [SpatialJoint("A", "revolute", Marker(None), Marker("bar1"), drive),
               SpatialJoint("B", "revolute", Marker("bar1", (0.0, 0.12, 0.0)), Marker("bar2")),
               SpatialJoint("C", c_kind, Marker("bar2", (0.24, 0.0, 0.0), axis), Marker("bar3", axis=axis)),
-              SpatialJoint("D", "revolute", Marker("bar3", (0.0, -0.12, 0.0)), Marker(None, (0.24, 0.0, 0.0)))]
+              SpatialJoint("D", d_kind, Marker("bar3", (0.0, -0.12, 0.0), *cross),
+                           Marker(None, (0.24, 0.0, 0.0), *cross))]
     tables = joint_tables(joints, bodies, starts)
     x = np.zeros(sum(b.n for b in bodies))
     for body, s in zip(bodies, starts):
@@ -550,6 +552,25 @@ def test_a_rigid_four_bar_with_a_tilted_axis_is_reported_locked():
     assert "meets the driver 'A'" in message and "21 rows have rank 18" in message and "make a body flexible" in message
     for joints, tables, x, A in (four_bar(5.0, flexible=True), four_bar(5.0, c_kind="spherical")):
         check_not_locked(joints, tables, x, np.zeros(x.size), A)
+
+
+def test_the_rows_a_rigid_planar_four_bar_repeats_are_said_in_one_line():
+    """Parallel axes: 3 of the rigid four-bar's 21 rows (with its driver) repeat the plane's (rank
+    18), 2 with a universal joint at C; a spherical at C and a universal at D, or a flexible bar,
+    leave none."""
+    message = redundant_rows(*[four_bar(0.0)[k] for k in (0, 1, 2, 3)])
+    assert message is not None and "\n" not in message
+    assert message.startswith("the joints 'A', 'B', 'C', 'D' repeat 3 of their 21 rows at t = 0 s (rank 18)")
+    assert redundant_rows(*four_bar(0.0, flexible=True)) is None
+    joints, tables, x, A = four_bar(0.0, c_kind="universal")
+    assert tables.rows == 20 and redundant_rows(joints, tables, x, A) == \
+        "the joints 'A', 'B', 'C', 'D' repeat 2 of their 20 rows at t = 0 s (rank 18): the mechanism is " \
+        "over-constrained; give joints more freedom (e.g. a spherical and a universal joint for two revolutes of a " \
+        "planar four-bar), or make a body flexible"
+    joints, tables, x, A = four_bar(0.0, c_kind="spherical", d_kind="universal")
+    assert tables.rows == 18 and redundant_rows(joints, tables, x, A) is None
+    check_assembly(joints, tables, x, A)
+    check_not_locked(joints, tables, x, np.zeros(x.size), A)
 
 
 # -- rigid bodies ----------------------------------------------------------------------------------
