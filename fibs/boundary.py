@@ -16,6 +16,7 @@ the signal removes the temporary files of the writes in progress (stepper.io.h5i
 once with its line. Once the exit code is known both are ignored (``finish``). Nothing here
 imports numpy: `fibs --help` stays light.
 """
+import gc
 import os
 import signal
 import sys
@@ -86,6 +87,7 @@ def finish(code) -> int:
             except (OSError, ValueError):
                 pass
         os._exit(code)
+    gc.freeze()  # what is left goes with the process: the shutdown's collection of numba's objects took 0.4-2 s
     return code
 
 
