@@ -24,7 +24,7 @@ from stepper.io.dof_components import COMPONENTS, describe_components
 from stepper.io.spatial_data import KINEMATICS, PLANAR, SPATIAL, SPATIAL_GROUP, SPATIAL_VERSION, kinematics_text
 from stepper.model.damping import damping_matrix, describe
 from stepper.io.load_case_layout import KINDS as LOAD_CASE_KINDS
-from stepper.io.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
+from stepper.io.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_matrix, write_sparse
 
 
 @dataclass(frozen=True)
@@ -214,7 +214,7 @@ def measured_irf(body: dict, settings: MeasuredSettings, irf: IRFSettings) -> di
 
 def _write_set(f, prefix: str, data: dict, kinematics: tuple):
     g = f.require_group(prefix) if prefix else f
-    write_sparse(g, "basis", data["basis"])
+    write_matrix(g, "basis", data["basis"])  # dense for a reduction (CSR would be larger)
     mats = g.create_group("matrices")
     for key in ("M_ff", "K_ff", "K_G"):
         if key in data:
@@ -272,8 +272,8 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
             dofs.attrs["component_kind"] = [kind for kind, _ in COMPONENTS[model.kind]]
             dofs.attrs["component_axis"] = np.array([axis for _, axis in COMPONENTS[model.kind]], dtype=np.int64)
         free = f.create_group("free")
-        write_sparse(free, "M", model.M)
-        write_sparse(free, "K", model.K)
+        write_sparse(free, "M", model.M, symmetric=True)  # symmetric to round-off: coded, h5io.SYMMETRIC
+        write_sparse(free, "K", model.K, symmetric=True)
         _write_set(f, "", body["full"], kinematics)
         if body["load_cases"] is not None:
             cases = f.create_group("load_cases")

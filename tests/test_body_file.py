@@ -124,8 +124,9 @@ def test_irf_is_chunked_along_time(good_file):
         assert f["reduction/irf/H"].chunks == (5, 5, 64)
         assert f["measured/irf/H"].chunks[2] == 64
         assert f["reduction"].attrs["k"] == 4
-        for group in ("free/M", "free/K", "basis", "reduction/basis"):
+        for group in ("free/M", "free/K", "basis"):
             assert f[group].attrs["format"] == "csr"
+        assert isinstance(f["reduction/basis"], h5py.Dataset)  # dense: CSR would be larger
 
 
 def test_measured_group_round_trips(good_file, body):
@@ -290,7 +291,7 @@ def test_basis_with_wrong_column_count(broken, coupler_8):
 
 
 @pytest.mark.parametrize("name", ["matrices/M_ff", "matrices/K_ff", "inertia/S3", "inertia/I0",
-                                  "reduction/matrices/K_ff", "modal/frequencies_hz", "free/M/data", "basis/data"])
+                                  "reduction/matrices/K_ff", "modal/frequencies_hz", "free/M/upper", "basis/data"])
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
 def test_nan_or_inf_in_a_matrix(broken, name, bad):
     def change(f):
@@ -421,7 +422,7 @@ def fail_after_open(monkeypatch):
 
     calls = []
 
-    def write_sparse(group, name, matrix):
+    def write_sparse(group, name, matrix, **kwargs):
         calls.append(group.file.filename)
         raise Boom("disk full")
 

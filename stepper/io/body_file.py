@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from stepper.io.dof_components import COMPONENTS
-from stepper.io.h5io import check_seal, csr_from_parts, has_checksum, read_array
+from stepper.io.h5io import check_seal, csr_from_parts, has_checksum, read_array, sparse_parts
 from stepper.runtime.limits import (BASES, BEAM_DOFS_PER_NODE, INTERFACE_KINDS, IRF_BETA, IRF_GAMMA, REFERENCE_CONDITIONS,
                                     reduced_coordinates)
 from stepper.io.spatial_data import (PLANAR, SPATIAL, SPATIAL_VERSION, SpatialInertia, check_component_meaning,
@@ -275,24 +275,27 @@ class _Reader:
         self.unverified.append(name)
 
     def _sparse(self, name, shape=None):
-        """A CSR matrix stored as a group (data, indices, indptr, attribute shape), validated."""
-        for key in ("data", "indices", "indptr"):
+        """A CSR matrix stored as a group (attribute shape, the datasets of h5io.sparse_parts), validated."""
+        kinds = sparse_parts(self.f[name])
+        for key, kind in kinds.items():
             part = f"{name}/{key}"
             if part not in self.f:
-                self.fail(f"dataset {part}", "is missing (a sparse matrix needs data, indices, indptr)")
-            if not isinstance(self.f[part], h5py.Dataset) or self.f[part].dtype.kind not in ("f" if key == "data" else "iu"):
+                self.fail(f"dataset {part}", f"is missing (a sparse matrix needs {', '.join(kinds)})")
+            if not isinstance(self.f[part], h5py.Dataset) or self.f[part].dtype.kind not in kind:
                 self.fail(f"dataset {part}", f"has type {getattr(self.f[part], 'dtype', 'group')}, not "
-                          f"{'real float' if key == 'data' else 'integer'}")
-        shape_attr = self.f[name].attrs.get("shape")
+                          f"{dict(f='real float', u='unsigned integer', iu='integer')[kind]}")
+        parts = {key: self.read(f"{name}/{key}", self.f[f"{name}/{key}"]) for key in kinds}
         try:
-            A = csr_from_parts(shape_attr, *(read_array(self.f[f"{name}/{k}"]) for k in ("data", "indices", "indptr")))
+            A = csr_from_parts(self.f[name].attrs, parts)
         except (KeyError, ValueError, TypeError) as exc:
-            self.fail(f"sparse matrix {name}", f"is not a valid CSR matrix with attribute shape {shape_attr} ({exc})")
+            self.fail(f"sparse matrix {name}", f"is not a valid CSR matrix with attribute shape "
+                      f"{self.f[name].attrs.get('shape')} ({exc})")
         if shape is not None and A.shape != tuple(shape):
             self.fail(f"sparse matrix {name}", f"has shape {A.shape}, expected {tuple(shape)}")
         if not np.all(np.isfinite(A.data)):
-            self.fail(f"dataset {name}/data", "contains NaN or Inf")
-        for key in ("data", "indices", "indptr"):  # checksums of the parts (their types are checked above)
+            part = "data" if "data" in parts else "upper" if not np.all(np.isfinite(parts["upper"])) else "lower"
+            self.fail(f"dataset {name}/{part}", "contains NaN or Inf")
+        for key in kinds:  # checksums of the parts (their types are checked above)
             self._checksum(f"{name}/{key}", self.f[f"{name}/{key}"])
         return A
 
@@ -515,7 +518,7 @@ def _read_inertia(r: _Reader, prefix, shapes) -> dict:
 
 
 def _read_basis(r: _Reader, prefix, n, n_dofs) -> sp.csr_matrix:
-    basis = r.need(f"{prefix}basis")
+    basis = sp.csr_matrix(r.need(f"{prefix}basis"))  # a dense dataset where CSR would be larger (h5io.write_matrix)
     if n is not None and basis.shape[1] != n:
         r.fail(f"dataset {prefix}basis", f"has {basis.shape[1]} columns for {n} coordinates")
     if basis.shape[0] != n_dofs:

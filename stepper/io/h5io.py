@@ -213,47 +213,168 @@ def check_seal(path) -> bool:
     return True
 
 
-def write_sparse(group: h5py.Group, name: str, matrix) -> None:
+# Storage (docs/file-format.md, *Storage*): every dataset but scalars and empty ones is chunked
+# (about CHUNK_BYTES a chunk) and goes through HDF5's filters Fletcher32, then the byte shuffle
+# where it makes a sample smaller, then deflate (gzip). Fletcher32 comes first, so its checksum is
+# over the data, not over the compressed bytes: all three are lossless, the data reads back bitwise.
+GZIP_LEVEL = 1  # levels 4 and 9 save under 2 % more on float data at 1.5x and 10x the time
+SHUFFLE_SAMPLE = 2**18  # bytes: the piece that decides the shuffle
+
+
+def _index_dtype(largest: int):
+    """The smallest signed integer type that holds 0 ... ``largest``."""
+    return next(t for t in (np.int8, np.int16, np.int32, np.int64) if largest <= np.iinfo(t).max)
+
+
+# A nearly symmetric matrix (an assembled K or M: symmetric to round-off) is coded "lower xor
+# transpose": its entries on and above the diagonal are stored as they are (`upper`, in CSR order),
+# those below as the bits of their float64 XOR the bits of their transposed entry (`lower`, uint64,
+# 0 where that entry is not stored). XOR is its own inverse, so the coding is lossless; the lower
+# half keeps only the bits where the two differ, which deflate packs into a byte or two an entry.
+SYMMETRIC = "lower xor transpose"
+
+
+def _mirror_pairs(indptr, indices, n: int):
+    """Positions ``(k, m)`` in a canonical CSR structure (n x n) of each stored entry A[r, c],
+    r > c, whose transpose A[c, r] is stored (at m); from the structure alone."""
+    position = np.arange(1, indices.size + 1, dtype=_index_dtype(indices.size))  # 0 is "not stored"
+    P = sp.csr_matrix((position, indices, indptr), shape=(n, n))
+    T = P.T.tocsr()  # at (r, c): 1 + the position of A[c, r]
+    T.sort_indices()
+    own = P.multiply(T.astype(bool)).tocsr()  # the common pattern of A and A^T, canonical
+    mirror = T.multiply(P.astype(bool)).tocsr()
+    k, m = own.data.astype(np.int64) - 1, mirror.data.astype(np.int64) - 1
+    below = k > m  # in row-major order an entry below the diagonal comes after its transpose
+    return k[below], m[below]
+
+
+def _lower_mask(indptr, indices):
+    rows = np.repeat(np.arange(indptr.size - 1, dtype=indices.dtype), np.diff(indptr))
+    return rows > indices
+
+
+def _xor_lower(data, lower, indptr, indices, n):
+    """The stored ``lower`` part from the matrix's data or, given the bits, back: bits XOR those of
+    the transposed entries (both ways the same operation)."""
+    rank = np.cumsum(lower) - 1  # of each lower entry among the lower ones
+    k, m = _mirror_pairs(indptr, indices, n)
+    return rank[k], data.view(np.uint64)[m]
+
+
+def write_sparse(group: h5py.Group, name: str, matrix, symmetric: bool = False) -> None:
+    """A CSR matrix as a group: attributes format, shape; datasets indices and indptr in the
+    smallest integer type that holds them, data (or, ``symmetric``, upper and lower: see SYMMETRIC)."""
     A = sp.csr_matrix(matrix)
+    if not A.has_canonical_format:
+        A = A.copy()
+        A.sum_duplicates()  # sorted, no duplicates: the same matrix
     g = group.create_group(name)
     g.attrs["format"] = "csr"
     g.attrs["shape"] = A.shape
-    for key in ("data", "indices", "indptr"):
-        write_array(g, key, getattr(A, key))
+    write_array(g, "indices", A.indices.astype(_index_dtype(max(A.shape[1] - 1, 0)), copy=False))
+    write_array(g, "indptr", A.indptr.astype(_index_dtype(A.nnz), copy=False))
+    if not symmetric:
+        write_array(g, "data", A.data)
+        return
+    if A.shape[0] != A.shape[1] or A.dtype != np.float64:
+        raise ValueError(f"{name}: the symmetric coding is for square float64 matrices, not {A.shape} {A.dtype}")
+    g.attrs["coding"] = SYMMETRIC
+    lower = _lower_mask(A.indptr, A.indices)
+    bits = A.data.view(np.uint64)[lower]
+    at, mirror = _xor_lower(A.data, lower, A.indptr, A.indices, A.shape[0])
+    bits[at] ^= mirror
+    write_array(g, "upper", A.data[~lower])
+    write_array(g, "lower", bits)
+
+
+def write_matrix(group: h5py.Group, name: str, matrix) -> None:
+    """A matrix as a dense dataset where CSR would not be smaller (2/3 of its entries or more
+    nonzero, as a reduction's basis), else as CSR (``write_sparse``)."""
+    if sp.issparse(matrix) and 12 * matrix.nnz < 8 * np.prod(matrix.shape):
+        write_sparse(group, name, matrix)
+    else:
+        write_array(group, name, matrix.toarray() if sp.issparse(matrix) else np.asarray(matrix))
+
+
+def sparse_parts(group: h5py.Group) -> dict:
+    """The stored datasets of a CSR group and the dtype kinds each must have."""
+    values = {"upper": "f", "lower": "u"} if group.attrs.get("coding") == SYMMETRIC else {"data": "f"}
+    return {**values, "indices": "iu", "indptr": "iu"}
 
 
 def read_sparse(group: h5py.Group) -> sp.csr_matrix:
     """A CSR matrix, its index arrays checked in range (scipy alone does not check them)."""
-    return csr_from_parts(group.attrs["shape"], *(read_array(group[k]) for k in ("data", "indices", "indptr")))
+    return csr_from_parts(group.attrs, {key: read_array(group[key]) for key in sparse_parts(group)})
 
 
-def csr_from_parts(shape, data, indices, indptr) -> sp.csr_matrix:
-    """The CSR matrix of stored parts and attribute ``shape``, checked (ValueError if not valid)."""
-    shape = tuple(int(s) for s in np.asarray(shape).reshape(-1))
+def csr_from_parts(attrs, parts: dict) -> sp.csr_matrix:
+    """The CSR matrix of a group's attributes (``shape``, ``coding``) and its stored ``parts``
+    (``sparse_parts``), checked (ValueError if not valid)."""
+    shape = tuple(int(s) for s in np.asarray(attrs.get("shape")).reshape(-1))
     if len(shape) != 2 or min(shape) < 0:
         raise ValueError(f"attribute shape is {shape}, not two sizes >= 0")
-    A = sp.csr_matrix((data, indices, indptr), shape=shape)
+    indices, indptr = parts["indices"], parts["indptr"]
+    data = parts.get("data")
+    A = sp.csr_matrix((np.zeros(indices.size) if data is None else data, indices, indptr), shape=shape)
     A.check_format(full_check=True)
+    if data is None:
+        _decode_symmetric(A, parts["upper"], parts["lower"])
     return A
+
+
+def _decode_symmetric(A, upper, lower_bits) -> None:
+    if A.shape[0] != A.shape[1] or not A.has_canonical_format:
+        raise ValueError(f"coding {SYMMETRIC!r} needs a square matrix with sorted, unique indices")
+    lower = _lower_mask(A.indptr, A.indices)
+    if upper.size != A.nnz - lower.sum() or lower_bits.size != lower.sum():
+        raise ValueError(f"upper and lower hold {upper.size} and {lower_bits.size} entries, the structure "
+                         f"{A.nnz - lower.sum()} and {lower.sum()}")
+    A.data[~lower] = upper
+    bits = np.array(lower_bits, dtype=np.uint64)
+    at, mirror = _xor_lower(A.data, lower, A.indptr, A.indices, A.shape[0])
+    bits[at] ^= mirror
+    A.data[lower] = bits.view(np.float64)
 
 
 CHUNK_BYTES = 2**20  # HDF5's default chunk cache: a chunk read twice in a row is read once
 
 
+def _chunks(shape, itemsize: int, chunk_time=None) -> tuple:
+    """3D time series H[out, in, t] are chunked along time and the inputs, so that a window of
+    lags of some inputs (a history's block read) reads only those: chunks of all inputs made each
+    pass over a window of a few inputs read all of it. Other arrays: halves of their largest
+    dimension until a chunk is within CHUNK_BYTES."""
+    if chunk_time and len(shape) == 3:
+        time = min(chunk_time, shape[2])
+        return shape[0], min(shape[1], max(1, CHUNK_BYTES // (itemsize * shape[0] * time))), time
+    chunk = list(shape)
+    while np.prod(chunk) * itemsize > CHUNK_BYTES and max(chunk) > 1:
+        i = int(np.argmax(chunk))
+        chunk[i] = -(-chunk[i] // 2)
+    return tuple(chunk)
+
+
+def _shuffle_helps(data: np.ndarray) -> bool:
+    """HDF5's shuffle (the bytes of the items in planes) helps smooth fields and integers, and
+    hides from deflate the repeated values of an assembled FE matrix: decide on a sample."""
+    if data.itemsize == 1:
+        return False
+    sample = np.ascontiguousarray(data.reshape(-1)[:SHUFFLE_SAMPLE // data.itemsize])
+    planes = sample.view(np.uint8).reshape(-1, data.itemsize).T
+    return len(zlib.compress(planes.tobytes(), GZIP_LEVEL)) < len(zlib.compress(sample.tobytes(), GZIP_LEVEL))
+
+
 def write_array(group: h5py.Group, name: str, data, chunk_time=None, **attrs) -> h5py.Dataset:
-    """A checksummed dataset; 3D time series H[out, in, t] are chunked along time and the
-    inputs, so that a window of lags of some inputs (a history's block read) reads only
-    those: chunks of all inputs made each pass over a window of a few inputs read all of it."""
+    """A checksummed dataset, compressed unless it is a scalar or empty (*Storage* above)."""
     data = np.asarray(data)
-    kw = {}
     if data.ndim and data.size:
-        kw["fletcher32"] = True
-        if chunk_time and data.ndim == 3:
-            time = min(chunk_time, data.shape[2])
-            inputs = min(data.shape[1], max(1, CHUNK_BYTES // (data.itemsize * data.shape[0] * time)))
-            kw["chunks"] = (data.shape[0], inputs, time)
-    ds = group.create_dataset(name, data=data, **kw)
-    if not kw:
+        checksum_first = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+        checksum_first.set_fletcher32()  # h5py would add it after the compression
+        ds = group.create_dataset(name, data=data, chunks=_chunks(data.shape, data.itemsize, chunk_time),
+                                  shuffle=_shuffle_helps(data), compression="gzip", compression_opts=GZIP_LEVEL,
+                                  dcpl=checksum_first)
+    else:
+        ds = group.create_dataset(name, data=data)
         ds.attrs[SCALAR_CRC] = _crc(data)
     for k, v in attrs.items():
         ds.attrs[k] = v
