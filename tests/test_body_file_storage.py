@@ -1,8 +1,8 @@
 """How body files store their datasets (docs/file-format.md, *Storage*): compressed, and
 losslessly, so every dataset kind reads back bitwise; files of the previous layout still read;
 a damaged compressed chunk is one line naming the file and the dataset."""
-import posixpath
 import shutil
+import sys
 from pathlib import Path
 
 import h5py
@@ -11,10 +11,13 @@ import pytest
 import scipy.sparse as sp
 
 from stepper.io.body_file import BodyFileError, read_body
-from stepper.io.h5io import (CHECKSUMMED_LIBVER, SCALAR_CRC, SYMMETRIC, atomic_h5, has_checksum, read_array,
-                             read_sparse, seal, write_array, write_matrix, write_sparse)
+from stepper.io.h5io import (CHECKSUMMED_LIBVER, SCALAR_CRC, SYMMETRIC, has_checksum, read_array, read_sparse, seal,
+                             write_array, write_matrix, write_sparse)
 
-OLD_LAYOUT = Path(__file__).resolve().parent.parent / "data" / "bodies" / "coupler-8el-k5.h5"  # written before it
+ROOT = Path(__file__).resolve().parent.parent
+OLD_LAYOUT = ROOT / "data" / "bodies" / "coupler-8el-k5.h5"  # written before the current layout
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from body_file_size import previous_layout, rewrite  # noqa: E402  (benchmarks/body_file_size.py's before)
 
 
 def bits(a) -> np.ndarray:
@@ -103,26 +106,14 @@ def test_the_symmetric_coding_keeps_only_the_differing_bits(tmp_path):
 def rewrite_in_the_current_layout(old: Path, new: Path) -> None:
     """Every dataset and attribute of ``old`` written again through h5io (free K and M coded
     symmetric, as body_builder writes them), sealed."""
-    with h5py.File(old, "r") as src, atomic_h5(new, libver=CHECKSUMMED_LIBVER, sealed=True) as dst:
-        dst.attrs.update(src.attrs)
-        matrices = []
+    def matrix(parent, key, name, A):
+        if name.startswith("free/"):
+            write_sparse(parent, key, A, symmetric=True)
+        else:
+            write_matrix(parent, key, A)
 
-        def copy(name, obj):
-            if any(name.startswith(m + "/") for m in matrices):
-                return
-            parent, key = dst.require_group(posixpath.dirname(name) or "/"), posixpath.basename(name)
-            if isinstance(obj, h5py.Dataset):
-                write_array(parent, key, read_array(obj), **{k: v for k, v in obj.attrs.items() if k != SCALAR_CRC})
-            elif obj.attrs.get("format") == "csr":
-                matrices.append(name)
-                if name.startswith("free/"):
-                    write_sparse(parent, key, read_sparse(obj), symmetric=True)
-                else:
-                    write_matrix(parent, key, read_sparse(obj))
-            else:
-                dst.require_group(name).attrs.update(obj.attrs)
-
-        src.visititems(copy)
+    rewrite(old, new, matrix, lambda parent, key, ds: write_array(
+        parent, key, read_array(ds), **{k: v for k, v in ds.attrs.items() if k != SCALAR_CRC}))
 
 
 def test_a_file_of_the_previous_layout_reads_and_its_data_survive_the_current_one(tmp_path):
@@ -150,6 +141,17 @@ def test_a_file_of_the_previous_layout_reads_and_its_data_survive_the_current_on
         assert np.array_equal(bits(f[H][()]), bits(g[H][()])) and dict(f[H].attrs) == dict(g[H].attrs)
         assert g["free/K/indices"].dtype == np.int8  # 27 dofs
     assert new.stat().st_size < OLD_LAYOUT.stat().st_size
+    again = tmp_path / "previous.h5"  # and back: the benchmark's previous layout is the committed file's
+    previous_layout(new, again)
+    with h5py.File(OLD_LAYOUT, "r") as f, h5py.File(again, "r") as g:
+        names = []
+        f.visit(names.append)
+        for name in names:
+            a, b = f[name], g[name]
+            assert dict(a.attrs).keys() == dict(b.attrs).keys()
+            if isinstance(a, h5py.Dataset):
+                assert a.dtype == b.dtype and b.compression is None
+                assert np.array_equal(bits(read_array(a)), bits(read_array(b)))
 
 
 def test_a_damaged_compressed_chunk_is_one_line_naming_the_file_and_dataset(tmp_path):

@@ -290,7 +290,8 @@ def write_sparse(group: h5py.Group, name: str, matrix, symmetric: bool = False) 
 def write_matrix(group: h5py.Group, name: str, matrix) -> None:
     """A matrix as a dense dataset where CSR would not be smaller (2/3 of its entries or more
     nonzero, as a reduction's basis), else as CSR (``write_sparse``)."""
-    if sp.issparse(matrix) and 12 * matrix.nnz < 8 * np.prod(matrix.shape):
+    nonzero = matrix.nnz if sp.issparse(matrix) else np.count_nonzero(matrix)
+    if 12 * nonzero < 8 * np.prod(matrix.shape):  # CSR: 8 bytes a value and 4 its index, dense 8
         write_sparse(group, name, matrix)
     else:
         write_array(group, name, matrix.toarray() if sp.issparse(matrix) else np.asarray(matrix))
