@@ -238,22 +238,10 @@ def _write_set(f, prefix: str, data: dict, kinematics: tuple):
     if "stations" in data:
         write_array(g, "stations", data["stations"])
     if "stress_modes" in data:
-        _write_output(g, "stress_modes", data["stress_modes"].astype(np.float32), units="Pa per unit coordinate",
+        write_array(g, "stress_modes", data["stress_modes"].astype(np.float32), units="Pa per unit coordinate",
                       components="xx, yy, zz, yz, xz, xy")
     if "H" in data:
         write_array(g.create_group("irf"), "H", data["H"], chunk_time=64, **data["H_attrs"])
-
-
-OUTPUT_CHUNK_NODES = 16384  # nodes per chunk of an output dataset (a few MB)
-
-
-def _write_output(g, name: str, data: np.ndarray, **attrs):
-    """A dataset read for output only (node-major): chunked over nodes, compressed (shuffle,
-    gzip) and checksummed; float32 where it is a field to look at."""
-    chunks = (min(OUTPUT_CHUNK_NODES, data.shape[0]),) + data.shape[1:]
-    ds = g.create_dataset(name, data=data, chunks=chunks, shuffle=True, compression="gzip", compression_opts=4,
-                          fletcher32=True)
-    ds.attrs.update(attrs)
 
 
 def _generated(tmp, path):
@@ -303,7 +291,7 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
                 write_array(cases, key, body["load_cases"]["cases"][:, column])
             cases.attrs["kinds"] = ", ".join(f"{i} = {kind}" for i, kind in enumerate(LOAD_CASE_KINDS))
         if model.cells is not None:
-            _write_output(f.create_group("mesh"), "cells", model.cells.astype(np.int64),
+            write_array(f.create_group("mesh"), "cells", model.cells.astype(np.int64),
                           cell_type=CELL_TYPES[model.material["degree"]], nodes="rows of /nodes/coordinates")
         if model.interfaces:
             faces = f.create_group("interfaces")
