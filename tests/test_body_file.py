@@ -124,9 +124,8 @@ def test_irf_is_chunked_along_time(good_file):
         assert f["reduction/irf/H"].chunks == (5, 5, 64)
         assert f["measured/irf/H"].chunks[2] == 64
         assert f["reduction"].attrs["k"] == 4
-        for group in ("free/M", "free/K", "basis"):
+        for group in ("free/M", "free/K", "basis", "reduction/basis"):
             assert f[group].attrs["format"] == "csr"
-        assert isinstance(f["reduction/basis"], h5py.Dataset)  # dense: CSR would be larger
 
 
 def test_measured_group_round_trips(good_file, body):

@@ -241,11 +241,14 @@ def _mirror_pairs(indptr, indices, n: int):
     P = sp.csr_matrix((position, indices, indptr), shape=(n, n))
     T = P.T.tocsr()  # at (r, c): 1 + the position of A[c, r]
     T.sort_indices()
-    own = P.multiply(T.astype(bool)).tocsr()  # the common pattern of A and A^T, canonical
-    mirror = T.multiply(P.astype(bool)).tocsr()
-    k, m = own.data.astype(np.int64) - 1, mirror.data.astype(np.int64) - 1
-    below = k > m  # in row-major order an entry below the diagonal comes after its transpose
-    return k[below], m[below]
+    if np.array_equal(T.indptr, indptr) and np.array_equal(T.indices, indices):  # a symmetric pattern
+        own, mirror = position, T.data
+    else:  # both on the pattern common to A and A^T (canonical, so in the same order)
+        stored = np.ones(indices.size, dtype=bool)
+        own = P.multiply(sp.csr_matrix((stored, T.indices, T.indptr), shape=(n, n))).tocsr().data
+        mirror = T.multiply(sp.csr_matrix((stored, indices, indptr), shape=(n, n))).tocsr().data
+    below = own > mirror  # in row-major order an entry below the diagonal comes after its transpose
+    return own[below].astype(np.int64) - 1, mirror[below].astype(np.int64) - 1
 
 
 def _lower_mask(indptr, indices):
