@@ -25,7 +25,7 @@ from stepper.io.dof_components import COMPONENTS, describe_components
 from stepper.io.spatial_data import KINEMATICS, PLANAR, SPATIAL, SPATIAL_GROUP, SPATIAL_VERSION, kinematics_text
 from stepper.model.damping import damping_matrix, describe
 from stepper.io.load_case_layout import KINDS as LOAD_CASE_KINDS
-from stepper.io.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_sparse
+from stepper.io.h5io import CHECKSUMMED_LIBVER, atomic_h5, write_array, write_matrix, write_sparse
 
 
 @dataclass(frozen=True)
@@ -220,7 +220,7 @@ def measured_irf(body: dict, settings: MeasuredSettings, irf: IRFSettings) -> di
 
 def _write_set(f, prefix: str, data: dict, kinematics: tuple):
     g = f.require_group(prefix) if prefix else f
-    write_sparse(g, "basis", data["basis"])
+    write_matrix(g, "basis", data["basis"])  # dense for a reduction (CSR would be larger)
     mats = g.create_group("matrices")
     for key in ("M_ff", "K_ff", "K_G"):
         if key in data:
@@ -238,22 +238,10 @@ def _write_set(f, prefix: str, data: dict, kinematics: tuple):
     if "stations" in data:
         write_array(g, "stations", data["stations"])
     if "stress_modes" in data:
-        _write_output(g, "stress_modes", data["stress_modes"].astype(np.float32), units="Pa per unit coordinate",
+        write_array(g, "stress_modes", data["stress_modes"].astype(np.float32), units="Pa per unit coordinate",
                       components="xx, yy, zz, yz, xz, xy")
     if "H" in data:
         write_array(g.create_group("irf"), "H", data["H"], chunk_time=64, **data["H_attrs"])
-
-
-OUTPUT_CHUNK_NODES = 16384  # nodes per chunk of an output dataset (a few MB)
-
-
-def _write_output(g, name: str, data: np.ndarray, **attrs):
-    """A dataset read for output only (node-major): chunked over nodes, compressed (shuffle,
-    gzip) and checksummed; float32 where it is a field to look at."""
-    chunks = (min(OUTPUT_CHUNK_NODES, data.shape[0]),) + data.shape[1:]
-    ds = g.create_dataset(name, data=data, chunks=chunks, shuffle=True, compression="gzip", compression_opts=4,
-                          fletcher32=True)
-    ds.attrs.update(attrs)
 
 
 def _generated(tmp, path):
@@ -293,8 +281,8 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
             dofs.attrs["component_kind"] = [kind for kind, _ in COMPONENTS[model.kind]]
             dofs.attrs["component_axis"] = np.array([axis for _, axis in COMPONENTS[model.kind]], dtype=np.int64)
         free = f.create_group("free")
-        write_sparse(free, "M", model.M)
-        write_sparse(free, "K", model.K)
+        write_sparse(free, "M", model.M, symmetric=True)  # symmetric to round-off: coded, h5io.SYMMETRIC
+        write_sparse(free, "K", model.K, symmetric=True)
         _write_set(f, "", body["full"], kinematics)
         if body["load_cases"] is not None:
             cases = f.create_group("load_cases")
@@ -303,7 +291,7 @@ def write_body_file(path, body: dict, command: str = "") -> Path:
                 write_array(cases, key, body["load_cases"]["cases"][:, column])
             cases.attrs["kinds"] = ", ".join(f"{i} = {kind}" for i, kind in enumerate(LOAD_CASE_KINDS))
         if model.cells is not None:
-            _write_output(f.create_group("mesh"), "cells", model.cells.astype(np.int64),
+            write_array(f.create_group("mesh"), "cells", model.cells.astype(np.int64),
                           cell_type=CELL_TYPES[model.material["degree"]], nodes="rows of /nodes/coordinates")
         if model.interfaces:
             faces = f.create_group("interfaces")

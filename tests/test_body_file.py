@@ -290,7 +290,7 @@ def test_basis_with_wrong_column_count(broken, coupler_8):
 
 
 @pytest.mark.parametrize("name", ["matrices/M_ff", "matrices/K_ff", "inertia/S3", "inertia/I0",
-                                  "reduction/matrices/K_ff", "modal/frequencies_hz", "free/M/data", "basis/data"])
+                                  "reduction/matrices/K_ff", "modal/frequencies_hz", "free/M/upper", "basis/data"])
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
 def test_nan_or_inf_in_a_matrix(broken, name, bad):
     def change(f):
@@ -421,7 +421,7 @@ def fail_after_open(monkeypatch):
 
     calls = []
 
-    def write_sparse(group, name, matrix):
+    def write_sparse(group, name, matrix, **kwargs):
         calls.append(group.file.filename)
         raise Boom("disk full")
 
