@@ -78,7 +78,7 @@ def rewrite(src, dst, matrix, array) -> None:
     as CSR ``A``), ``array(parent, key, ds)`` each other dataset."""
     from stepper.io.h5io import CHECKSUMMED_LIBVER, atomic_h5, read_array, read_sparse
 
-    with h5py.File(src, "r") as f, atomic_h5(dst, libver=CHECKSUMMED_LIBVER, sealed=True) as g:
+    with h5py.File(src, "r", locking=False) as f, atomic_h5(dst, libver=CHECKSUMMED_LIBVER, sealed=True) as g:
         g.attrs.update(f.attrs)
         matrices = []
 

@@ -70,7 +70,7 @@ def test_every_dataset_kind_round_trips_bitwise(tmp_path):
         write_sparse(f, "symmetric", symmetric, symmetric=True)
         write_matrix(f, "dense", sp.csr_matrix(dense))
         write_matrix(f, "sparse", plain)
-    with h5py.File(path, "r") as f:
+    with h5py.File(path, "r", locking=False) as f:
         for name, a in arrays.items():
             ds = f[name]
             assert has_checksum(ds) and np.array_equal(bits(read_array(ds)), bits(a)) and ds.dtype == np.asarray(a).dtype
@@ -117,7 +117,7 @@ def rewrite_in_the_current_layout(old: Path, new: Path) -> None:
 
 
 def test_a_file_of_the_previous_layout_reads_and_its_data_survive_the_current_one(tmp_path):
-    with h5py.File(OLD_LAYOUT, "r") as f:  # the committed file predates the compression
+    with h5py.File(OLD_LAYOUT, "r", locking=False) as f:  # the committed file predates the compression
         assert f["free/K/data"].compression is None and f["free/K/indices"].dtype == np.int32
     new = tmp_path / "coupler.h5"
     rewrite_in_the_current_layout(OLD_LAYOUT, new)
@@ -136,14 +136,14 @@ def test_a_file_of_the_previous_layout_reads_and_its_data_survive_the_current_on
     finally:
         old_body.close()
         new_body.close()
-    with h5py.File(OLD_LAYOUT, "r") as f, h5py.File(new, "r") as g:
+    with h5py.File(OLD_LAYOUT, "r", locking=False) as f, h5py.File(new, "r", locking=False) as g:
         H = "reduction/irf/H"
         assert np.array_equal(bits(f[H][()]), bits(g[H][()])) and dict(f[H].attrs) == dict(g[H].attrs)
         assert g["free/K/indices"].dtype == np.int8  # 27 dofs
     assert new.stat().st_size < OLD_LAYOUT.stat().st_size
     again = tmp_path / "previous.h5"  # and back: the benchmark's previous layout is the committed file's
     previous_layout(new, again)
-    with h5py.File(OLD_LAYOUT, "r") as f, h5py.File(again, "r") as g:
+    with h5py.File(OLD_LAYOUT, "r", locking=False) as f, h5py.File(again, "r", locking=False) as g:
         names = []
         f.visit(names.append)
         for name in names:
@@ -158,7 +158,7 @@ def test_a_damaged_compressed_chunk_is_one_line_naming_the_file_and_dataset(tmp_
     path = tmp_path / "coupler.h5"
     rewrite_in_the_current_layout(OLD_LAYOUT, path)
     name = "free/K/upper"
-    with h5py.File(path, "r") as f:
+    with h5py.File(path, "r", locking=False) as f:
         chunk, start = f[name].id.get_chunk_info(0), f.userblock_size  # HDF5's addresses start after the seal
         stored = f[name].id.read_direct_chunk((0,))[1]
     with open(path, "r+b") as fh:  # flip a byte inside the compressed chunk
