@@ -33,9 +33,42 @@ POINTS = [(8, 1e-4), (16, 1e-4), (41, 1e-4), (41, 5e-5), (16, 2e-4)]  # (element
 DURATION = 0.8  # s
 
 
-def pulse(t):
-    """Eq. 29 (N): 1000 t up to 0.01 s, 20 - 1000 t up to 0.02 s."""
-    return 1000.0 * t if t <= 0.01 else (20.0 - 1000.0 * t if t <= 0.02 else 0.0)
+def pulse(t, peak=10.0, start=0.0):
+    """Eq. 29's triangle (N, or N m for a torque), scaled to ``peak`` and delayed to ``start`` (s):
+    rising for 0.01 s, falling for 0.01 s (peak 10: 1000 t up to 0.01 s, 20 - 1000 t up to 0.02 s)."""
+    s = (t - start) / 0.01
+    return peak * (s if 0.0 <= s <= 1.0 else (2.0 - s if 1.0 < s <= 2.0 else 0.0))
+
+
+def exudyn_settings(exu, dt, duration=DURATION):
+    """The peers' solver: the trapezoidal rule (generalised-alpha with spectral radius 1, Newmark
+    beta = 1/4) at a fixed step ``dt`` (s), tight Newton tolerances, sensors stored every step."""
+    s = exu.SimulationSettings()
+    s.timeIntegration.endTime = duration
+    s.timeIntegration.numberOfSteps = int(round(duration / dt))
+    s.timeIntegration.generalizedAlpha.spectralRadius = 1.0
+    s.timeIntegration.generalizedAlpha.useNewmark = True
+    s.timeIntegration.verboseMode = 0
+    s.timeIntegration.adaptiveStep = False
+    s.timeIntegration.newton.relativeTolerance = 1e-8
+    s.timeIntegration.newton.absoluteTolerance = 1e-6  # N: the axial forces round off at EA eps ~ 1e-9 N
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = dt
+    return s
+
+
+def exudyn_missing(python) -> str:
+    """Why ``python`` cannot run a peer (one line), or '' when it imports exudyn."""
+    probe = subprocess.run([python, "-c", "import exudyn"], capture_output=True, text=True)
+    return (f"exudyn does not import with {python}; skipped (install it in a separate venv and pass --python or "
+            "set FIBS_EXUDYN_PYTHON)") if probe.returncode else ""
+
+
+def run_child(python, script, *args) -> dict:
+    """Run ``script --child ARGS`` with ``python`` (a fresh process per peer point): its last line's JSON."""
+    run = subprocess.run([python, str(script), "--out", "-", "--child", *map(str, args)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(run.stdout.strip().splitlines()[-1])
 
 
 def child(elements, dt):
@@ -60,17 +93,7 @@ def child(elements, dt):
                                               outputVariableType=getattr(exu.OutputVariableType, kind)))
                for kind in ("Velocity", "Acceleration")}
     mbs.Assemble()
-    s = exu.SimulationSettings()
-    s.timeIntegration.endTime = DURATION
-    s.timeIntegration.numberOfSteps = int(round(DURATION / dt))
-    s.timeIntegration.generalizedAlpha.spectralRadius = 1.0
-    s.timeIntegration.generalizedAlpha.useNewmark = True
-    s.timeIntegration.verboseMode = 0
-    s.timeIntegration.adaptiveStep = False
-    s.timeIntegration.newton.relativeTolerance = 1e-8
-    s.timeIntegration.newton.absoluteTolerance = 1e-6  # N: the axial forces round off at EA eps ~ 1e-9 N
-    s.solution.file.write = False
-    s.solution.sensors.writePeriod = dt
+    s = exudyn_settings(exu, dt)
     t0 = time.perf_counter()
     exu.SolveDynamic(mbs, s)
     wall = time.perf_counter() - t0
@@ -89,10 +112,9 @@ def main():
         return child(int(args.child[0]), args.child[1])
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    probe = subprocess.run([args.python, "-c", "import exudyn"], capture_output=True, text=True)
-    if probe.returncode:
-        log(f"peers: exudyn does not import with {args.python}; skipped (install it in a separate venv and pass "
-            "--python or set FIBS_EXUDYN_PYTHON)")
+    missing = exudyn_missing(args.python)
+    if missing:
+        log(f"peers: {missing}")
         write_json(out / "peers.json", {"machine": machine(), "skipped": "exudyn not importable", "points": []})
         return 0
     from fibs.reference import REFERENCE_SIGNALS, csv_path, read_histories
@@ -101,9 +123,7 @@ def main():
     reference = read_histories(csv_path("paper-beam"))
     points = []
     for elements, dt in POINTS:
-        run = subprocess.run([args.python, __file__, "--out", str(out), "--child", str(elements), str(dt)],
-                             capture_output=True, text=True, check=True)
-        r = json.loads(run.stdout.strip().splitlines()[-1])
+        r = run_child(args.python, __file__, elements, dt)
         histories = {"time_s": np.asarray(r["time"]), "tip_velocity_y_m_per_s": np.asarray(r["vy"]),
                      "tip_acceleration_y_m_per_s2": np.asarray(r["ay"])}
         point = {"peer": f"exudyn {r['exudyn']} ANCFCable2D", "elements": elements, "dofs": r["dofs"], "dt": dt,
