@@ -67,7 +67,10 @@ def exudyn_missing(python) -> str:
 def run_child(python, script, *args) -> dict:
     """Run ``script --child ARGS`` with ``python`` (a fresh process per peer point): its last line's JSON."""
     run = subprocess.run([python, str(script), "--out", "-", "--child", *map(str, args)],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True)
+    if run.returncode:
+        tail = (run.stderr.strip().splitlines() or ["no output"])[-1]
+        raise RuntimeError(f"{Path(script).name} --child {' '.join(map(str, args))} failed: {tail}")
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 

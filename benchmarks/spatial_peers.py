@@ -20,13 +20,19 @@ rho = 2780 kg/m^3, nu = 0.33); at the tip, directions fixed in the inertial fram
 triangle along +Y, 10 N peak at 0.01 s; (b) along +Z, 5 N peak, from 0.2 s; (c) a torque about
 +X, 0.005 N m peak, from 0; 0.8 s. Each level is a fresh process (kept in DIR, so an
 interrupted study resumes). Studies as data/reference/converged.py's: the change between
-successive levels e = ||y_coarse - y_fine|| / ||y_fine - mean|| (e^2 = 1 - R^2), observed
-order p = log2(e_1 / e_2), estimated error of the finest e_2^2 / (e_1 - e_2):
-- mesh: ELEMENTS at the finest step; time: STEPS on TIME_ELEMENTS (the step error of a mesh
-  that resolves the motion's modes: its own finest step costs half the finest mesh's);
-- planar: load (a) alone, ELEMENTS at PLANAR_DT; the finest's in-plane tip velocity against the
-  planar converged reference data/reference/paper_beam_converged.csv (a check of the peer's
-  set-up), stored beside SP1's histories as planar_tip_velocity_y_m_per_s.
+successive levels e = ||y_coarse - y_fine|| / ||y_fine - mean|| of the worst of the three
+components (e^2 = 1 - R^2 of that component), observed order p = log2(e_1 / e_2), estimated
+error of the finest level e_2^2 / (e_1 - e_2):
+- mesh: ELEMENTS at MESH_DT; time: STEPS on TIME_ELEMENTS elements. The step converges slowly:
+  the bending modes up to 500 Hz keep their phase over 0.8 s only below dt ~ 2.5e-5 s (at
+  1e-4 s the trapezoidal rule's period error of the 400 Hz mode, (omega dt)^2 / 12 = 0.5 %,
+  is 1.6 periods by the end), as for the planar reference (converged.py refines to 6.25e-6 s);
+- stored: the finest mesh at MESH_DT or TIME_ELEMENTS at the finest step, whichever has the
+  smaller estimated error (mesh + step), both over 0.8 s and over the first WINDOW s;
+- planar: load (a) alone on the stored level's mesh and step; its in-plane tip velocity against
+  the planar converged reference data/reference/paper_beam_converged.csv (a check of the
+  peer's set-up), stored beside SP1's histories as planar_tip_velocity_y_m_per_s; and its mesh
+  study at PLANAR_DT.
 Writes DIR/spatial_peers.json; with --store also data/reference/sp1_exudyn.{csv,json}.
 """
 import argparse
@@ -43,10 +49,12 @@ from _common import ROOT, log, machine, write_json  # noqa: E402
 from peers import DURATION, E, RADIUS, RHO, L, exudyn_missing, exudyn_settings, pulse, run_child  # noqa: E402
 
 NU = 0.33
-ELEMENTS = (32, 64, 128)  # the mesh study, at the finest step
-STEPS = (2e-4, 1e-4, 5e-5)  # s: the time study, on the middle mesh (the finest costs 2x; see TIME_ELEMENTS)
+ELEMENTS = (32, 64, 128)  # the mesh study, at MESH_DT
+MESH_DT = 1e-4  # s (at 5e-5 s Newton stalls on 128 and 256 elements: relative error 1.6e-5 after 25 iterations)
+STEPS = (1e-4, 5e-5, 2.5e-5)  # s: the time study, on TIME_ELEMENTS (the finest mesh at the finest step: 1 h here)
 TIME_ELEMENTS = ELEMENTS[1]
-PLANAR_DT = STEPS[1]  # s: the planar limit's mesh study (load (a) alone)
+PLANAR_DT = 1e-4  # s: the planar limit's mesh study (load (a) alone)
+WINDOW = 0.4  # s: the errors also over [0, WINDOW] (all three loads act in it), for shorter comparisons
 LOADS = {"a": ("force", 1, 10.0, 0.0), "b": ("force", 2, 5.0, 0.2), "c": ("torque", 0, 0.005, 0.0)}  # axis, peak, start
 VECTORS = {"position": ("Position", "m"), "velocity": ("Velocity", "m_per_s"),
            "acceleration": ("Acceleration", "m_per_s2"), "angular_velocity": ("AngularVelocity", "rad_per_s")}
@@ -95,10 +103,14 @@ def child(elements, dt, loads, path):
                for q, (kind, _) in VECTORS.items()}
     mbs.Assemble()
     t0 = time.perf_counter()
-    exu.SolveDynamic(mbs, exudyn_settings(exu, dt))
+    settings = exudyn_settings(exu, dt)
+    settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse  # 6 (n + 1) + n + 1 coordinates, banded
+    settings.timeIntegration.newton.relativeTolerance = 1e-6  # 1e-8 stalls at 2.9e-8 (128 elements, t = 0.316 s)
+    exu.SolveDynamic(mbs, settings)
     wall = time.perf_counter() - t0
     data = {q: mbs.GetSensorStoredData(s) for q, s in sensors.items()}
-    np.savez(path, time_s=data["position"][:, 0], **{column(q, i): d[:, 1 + i] for q, d in data.items() for i in range(3)})
+    np.savez(path, time_s=data["position"][:, 0],
+             **{column(q, i): d[:, 1 + i] for q, d in data.items() for i in range(3)})
     print(json.dumps({"wall_s": wall, "exudyn": exu.config.Version(), "coordinates": mbs.systemData.ODE2Size(),
                       "steps": int(round(DURATION / dt))}))
 
@@ -115,21 +127,22 @@ def level(python, out, elements, dt, loads="abc"):
     return histories, {"elements": elements, "dt_s": dt, "loads": loads, **json.loads(meta.read_text())}
 
 
-def change(coarse, fine, columns):
-    """e of the stacked ``columns`` on the shared sample times (each column's own mean removed)."""
+def change(coarse, fine, columns, until=DURATION):
+    """The largest e of ``columns`` (each against its own norm about its mean) on the sample
+    times the two levels share up to ``until`` (s)."""
     from fibs.signals import on_common_times
 
     c, f = on_common_times(coarse, fine)
-    d = np.concatenate([c[k] - f[k] for k in columns])
-    y = np.concatenate([f[k] - f[k].mean() for k in columns])
-    return float(np.linalg.norm(d) / np.linalg.norm(y))
+    keep = f["time_s"] <= until + 1e-9
+    return max(float(np.linalg.norm(c[k][keep] - f[k][keep]) / np.linalg.norm(f[k][keep] - f[k][keep].mean()))
+               for k in columns)
 
 
-def study_table(runs, columns):
+def study_table(runs, columns, until=DURATION):
     """Changes, observed order and estimated error of the finest level for each quantity."""
     out = {"levels": [f"{r[1]['elements']}el-dt{r[1]['dt_s']:g}" for r in runs]}
     for name, cols in columns.items():
-        e = [change(a[0], b[0], cols) for a, b in zip(runs, runs[1:])]
+        e = [change(a[0], b[0], cols, until) for a, b in zip(runs, runs[1:])]
         out[name] = {"changes": e, "observed_order": float(np.log2(e[0] / e[1])),
                      "estimated_error_of_finest": e[1] ** 2 / (e[0] - e[1]) if e[0] > e[1] else None}
     return out
@@ -138,6 +151,11 @@ def study_table(runs, columns):
 def estimated(table):
     """A study's estimated error of its finest level, or its last change where the changes do not fall."""
     return table["estimated_error_of_finest"] or table["changes"][-1]
+
+
+def short_of_finest(table, index):
+    """The estimated error of a study's level ``index``: its changes from there on plus the finest's error."""
+    return sum(table["changes"][index:]) + estimated(table)
 
 
 def planar_check(histories):
@@ -183,47 +201,58 @@ def main():
         log(f"spatial peers: {missing}")
         write_json(out / "spatial_peers.json", {"machine": machine(), "skipped": "exudyn not importable"})
         return 0
-    finest_elements, finest_dt = ELEMENTS[-1], STEPS[-1]
     columns = {q: [column(q, i) for i in range(3)] for q in ("velocity", "acceleration", "angular_velocity")}
-    mesh = [level(args.python, out, n, finest_dt) for n in ELEMENTS]
+    mesh = [level(args.python, out, n, MESH_DT) for n in ELEMENTS]
     steps = [level(args.python, out, TIME_ELEMENTS, dt) for dt in STEPS]
-    convergence = {"mesh": study_table(mesh, columns), "time": study_table(steps, columns)}
+    convergence, error = {}, {}
+    for window, until in (("0.8 s", DURATION), (f"first {WINDOW:g} s", WINDOW)):
+        studies = convergence[window] = {"mesh": study_table(mesh, columns, until),
+                                         "time": study_table(steps, columns, until)}
+        # the finest mesh at MESH_DT: its own mesh error, and the step error from MESH_DT down
+        fine_mesh = {q: estimated(studies["mesh"][q]) + short_of_finest(studies["time"][q], STEPS.index(MESH_DT))
+                     for q in columns}
+        # TIME_ELEMENTS at the finest step: the mesh error from TIME_ELEMENTS up, and its step error
+        fine_step = {q: short_of_finest(studies["mesh"][q], ELEMENTS.index(TIME_ELEMENTS))
+                     + estimated(studies["time"][q]) for q in columns}
+        error[window] = {"finest mesh": fine_mesh, "finest step": fine_step}
+    candidates = {"finest mesh": (mesh[-1], ELEMENTS[-1], MESH_DT),
+                  "finest step": (steps[-1], TIME_ELEMENTS, STEPS[-1])}
+    chosen = min(candidates, key=lambda c: error["0.8 s"][c]["velocity"])
+    (stored_histories, stored_record), elements, dt = candidates[chosen]
     planar_mesh = [level(args.python, out, n, PLANAR_DT, "a") for n in ELEMENTS]
-    convergence["planar_mesh"] = study_table(planar_mesh, {"planar_velocity": [column("velocity", 1)]})
-    error = {q: estimated(convergence["mesh"][q]) + estimated(convergence["time"][q]) for q in columns}
-    # the planar runs' step is STEPS[1]: its error is the time study's change from there plus the finest's error
-    time_v = convergence["time"]["velocity"]
-    error["planar_velocity"] = (estimated(convergence["planar_mesh"]["planar_velocity"]) + time_v["changes"][1]
-                                + estimated(time_v))
-    planar_histories = planar_mesh[-1][0]
-    planar = {**planar_check(planar_histories), "level": planar_mesh[-1][1]}
-    finest_histories, finest_record = mesh[-1]
+    convergence["planar mesh"] = study_table(planar_mesh, {"planar_velocity": [column("velocity", 1)]})
+    planar_histories, planar_record = level(args.python, out, elements, dt, "a")
+    planar = {**planar_check(planar_histories), "level": planar_record,  # SP1's error there bounds the planar's
+              "estimated_error_velocity": error["0.8 s"][chosen]["velocity"]}
     record = {"benchmark": "SP1 (issue 23): the paper beam in space, loads (a), (b), (c)",
-              "peer": f"exudyn {finest_record['exudyn']} ObjectBeamGeometricallyExact, NodeRigidBodyEP",
+              "peer": f"exudyn {stored_record['exudyn']} ObjectBeamGeometricallyExact, NodeRigidBodyEP",
               "command": "benchmarks/spatial_peers.py --out DIR --python PY --store",
-              "elements": finest_elements, "dt_s": finest_dt, "stored_dt_s": STORED_DT,
+              "elements": stored_record["elements"], "dt_s": stored_record["dt_s"], "stored_dt_s": STORED_DT,
               "integrator": "trapezoidal rule (generalised-alpha, spectral radius 1, Newmark), fixed step",
               "section": {"kappa": "6 (1 + nu) / (7 + 6 nu)", "J": "I_p = pi r^4 / 2",
                           "rotary_inertia": "rho diag(I_p, I, I)"},
-              "measure": "e = ||y_coarse - y_fine|| / ||y_fine - mean|| over the 3 components stacked; "
-                         "e^2 = 1 - R^2",
+              "measure": "e = ||y_coarse - y_fine|| / ||y_fine - mean||, the largest of the 3 components; "
+                         "e^2 = 1 - R^2 of that component",
               "convergence": convergence,
-              "estimated_error": {**error, "how": "mesh + time estimated errors of the finest level (each "
-                                                  "e_2^2 / (e_1 - e_2), or e_2 where the changes do not fall); "
-                                                  "planar_velocity: its mesh study's, plus the time study's change "
-                                                  "from its step and the finest step's error"},
-              "planar_limit": planar, "finest_run": finest_record, "machine": machine()}
+              "estimated_error": {**error["0.8 s"][chosen], "stored": chosen, "candidates": error,
+                                  "how": "a study's estimated error of its finest level is e_2^2 / (e_1 - e_2) (or "
+                                         "e_2 where the changes do not fall); a level short of a study's finest "
+                                         "adds the study's last change"},
+              "planar_limit": planar, "stored_run": stored_record, "machine": machine()}
     write_json(out / "spatial_peers.json", record)
-    for study, table in convergence.items():
-        for q, t in table.items():
-            if q == "levels":
-                continue
-            log(f"{study:<11} {q:<17} e {t['changes'][0]:.3e} {t['changes'][1]:.3e}  p {t['observed_order']:.2f}  "
-                f"err {t['estimated_error_of_finest'] or float('nan'):.2e}  ({' -> '.join(table['levels'])})")
+    for window, studies in convergence.items():
+        for study, table in (studies.items() if window != "planar mesh" else [("mesh", studies)]):
+            for q, t in table.items():
+                if q != "levels":
+                    log(f"{window:<11} {study:<5} {q:<17} e {t['changes'][0]:.3e} {t['changes'][1]:.3e}  "
+                        f"p {t['observed_order']:.2f}  err {t['estimated_error_of_finest'] or float('nan'):.2e}  "
+                        f"({' -> '.join(table['levels'])})")
+    log(f"stored: {chosen} ({stored_record['elements']} elements, dt {stored_record['dt_s']:g} s), estimated "
+        f"error {json.dumps(error['0.8 s'][chosen])}")
     log(f"planar limit (load (a) alone) against {Path('data/reference/paper_beam_converged.csv')}: "
         f"R²(V) {planar['r2_v']:.7f}, R²(A) {planar['r2_a']:.5f}, below 500 Hz {planar['r2_a_band']:.6f}")
     if args.store:
-        store(finest_histories, planar_histories, record)
+        store(stored_histories, planar_histories, record)
     return 0
 
 
