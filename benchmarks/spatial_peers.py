@@ -50,9 +50,11 @@ from peers import DURATION, E, RADIUS, RHO, L, exudyn_missing, exudyn_settings, 
 
 NU = 0.33
 ELEMENTS = (32, 64, 128)  # the mesh study, at MESH_DT
-MESH_DT = 1e-4  # s (at 5e-5 s Newton stalls on 128 and 256 elements: relative error 1.6e-5 after 25 iterations)
-STEPS = (1e-4, 5e-5, 2.5e-5)  # s: the time study, on TIME_ELEMENTS (the finest mesh at the finest step: 1 h here)
-TIME_ELEMENTS = ELEMENTS[1]
+STEPS = (1e-4, 5e-5, 2.5e-5)  # s: the time study, on TIME_ELEMENTS
+# Newton stalls (relative error ~2e-5 after 25 iterations) on 256 elements in the first steps and on
+# 128 elements at 2.5e-5 s later in the run: the finest mesh is run at the middle step, the finest
+# step on the middle mesh
+MESH_DT, TIME_ELEMENTS = STEPS[1], ELEMENTS[1]
 PLANAR_DT = 1e-4  # s: the planar limit's mesh study (load (a) alone)
 WINDOW = 0.4  # s: the errors also over [0, WINDOW] (all three loads act in it), for shorter comparisons
 LOADS = {"a": ("force", 1, 10.0, 0.0), "b": ("force", 2, 5.0, 0.2), "c": ("torque", 0, 0.005, 0.0)}  # axis, peak, start

@@ -16,10 +16,10 @@ add at worst, so 1 - R² <= (e_peer + e_ffr + e_model)², every e of the worst c
 - e_model: SP1's scene leaves out geometric stiffening (the paper's Eq. 12), which the peer has
   by construction; in the planar example it changes the tip velocity by 1 - R² = 3.6e-5
   (docs/accuracy.md): 0.006.
-The issue asks R² >= 0.999 (1 - R² <= 1e-3); the stored peer does not support it yet (its own
-estimated error is e ~ 0.03: the element converges at observed order ~1.6 in the mesh, and
-finer levels cost hours here, see docs/accuracy.md "SP1 peer"), so the test asserts the
-derived bound (test_derived_bound: at least 0.99).
+The issue asks R² >= 0.999 (1 - R² <= 1e-3); the stored peer does not support it yet: its own
+estimated error over the window is e = 0.020 (the element converges at observed order ~1.5 in
+the mesh, and Newton stalls on finer levels, docs/accuracy.md "SP1 peer"), so the test asserts
+the derived bound, R² >= 0.9985 (test_derived_bound: never below 0.99).
 
 The planar limit checks the peer's set-up: with load (a) alone its in-plane tip velocity against
 data/reference/paper_beam_converged.csv (the planar converged ffr reference, no stiffening), to
