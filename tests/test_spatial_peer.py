@@ -4,8 +4,10 @@ converged by benchmarks/spatial_peers.py and stored in data/reference/sp1_exudyn
 
 The comparison: ffr on ELEMENTS elements at DT over the first WINDOW s (all three loads act in
 it), each component of the tip velocity, R² >= the bound that follows from the errors of the
-two models against the exact SP1 (e = ||y - y_exact|| / ||y_exact - mean||, e² = 1 - R²; errors
-add at worst, so 1 - R² <= (e_peer + e_ffr + e_model)², every e of the worst component):
+two models against the exact SP1 (e = ||y - y_exact|| / ||y_exact - mean||, e² = 1 - R², every
+e of the worst component). The three errors have independent sources (two discretisations of
+different kinds, and a term one model lacks), so they add in squares:
+1 - R² <= e_peer² + e_ffr² + e_model²:
 - e_peer: the stored peer's estimated error over the window (sp1_exudyn.json, mesh + step);
 - e_ffr, mesh: the spatial beam moving in a plane is the planar beam exactly
   (irf_gen/spatial_beam_model.py), whose ffr on 82 elements has R²(V) 0.999962 against the
@@ -16,14 +18,14 @@ add at worst, so 1 - R² <= (e_peer + e_ffr + e_model)², every e of the worst c
 - e_model: SP1's scene leaves out geometric stiffening (the paper's Eq. 12), which the peer has
   by construction; in the planar example it changes the tip velocity by 1 - R² = 3.6e-5
   (docs/accuracy.md): 0.006.
-The issue asks R² >= 0.999 (1 - R² <= 1e-3); the stored peer does not support it yet: its own
-estimated error over the window is e = 0.020 (the element converges at observed order ~1.5 in
-the mesh, and Newton stalls on finer levels, docs/accuracy.md "SP1 peer"), so the test asserts
-the derived bound, R² >= 0.9985 (test_derived_bound: never below 0.99).
+With the stored numbers that is R² >= 0.9994, above the issue's 0.999 (test_derived_bound fails
+when a refit of the peer no longer supports 0.999). Were the errors to add at worst
+((e_peer + e_ffr + e_model)²) the bound would be 0.9985: the peer's mesh error (e = 0.020 over
+the window) is most of it (docs/accuracy.md, "SP1 peer").
 
 The planar limit checks the peer's set-up: with load (a) alone its in-plane tip velocity against
 data/reference/paper_beam_converged.csv (the planar converged ffr reference, no stiffening), to
-the same kind of bound (e_peer + e_reference + e_model).
+the same kind of bound (e_peer, e_reference, e_model in squares).
 """
 import json
 from pathlib import Path
@@ -79,15 +81,15 @@ def e_peer() -> float:
 
 
 def derived_bound() -> float:
-    return 1 - (e_peer() + e_ffr() + E_MODEL) ** 2
+    return 1 - (e_peer() ** 2 + e_ffr() ** 2 + E_MODEL**2)
 
 
 def test_derived_bound():
-    """The bound is what the stored errors give (the issue's 0.999 once e_peer <= 0.019); it is
-    never so loose that the comparison says little."""
+    """The stored errors support the issue's R² >= 0.999."""
     bound = derived_bound()
-    assert bound >= 0.99, (f"the derived bound {bound:.5f} (issue 23: {R2_BOUND}) says little: refine the peer "
-                           "(benchmarks/spatial_peers.py)")
+    assert bound >= R2_BOUND, (f"the peer's estimated error {e_peer():.3g} with e_ffr {e_ffr():.3g} and e_model "
+                               f"{E_MODEL:.3g} gives R² >= {bound:.5f}, below issue 23's {R2_BOUND}: refine the peer "
+                               "(benchmarks/spatial_peers.py) or the ffr run (ELEMENTS, DT)")
 
 
 def test_planar_limit_of_the_peer_matches_the_planar_reference():
@@ -97,7 +99,7 @@ def test_planar_limit_of_the_peer_matches_the_planar_reference():
     ref, got = on_common_times(reference, run)
     r2 = r_squared(ref["tip_velocity_y_m_per_s"], got["tip_velocity_y_m_per_s"])
     e_peer = peer_record()["planar_limit"]["estimated_error_velocity"]
-    bound = 1 - (e_peer + E_PLANAR_REFERENCE + E_MODEL) ** 2
+    bound = 1 - (e_peer**2 + E_PLANAR_REFERENCE**2 + E_MODEL**2)
     assert r2 >= bound, f"planar limit: R²(V) {r2:.7f} below {bound:.7f}"
 
 
