@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stepper.scene.effect_checks import effect_warnings
+from stepper.solve import spatial_integrator
 from stepper.solve.integrator import NewtonFailure, NewtonSettings, run
 from stepper.solve.newmark import Newmark
 from stepper.runtime.progress import Progress
@@ -87,7 +88,8 @@ def simulate(problem, nm: Newmark, duration: float, sensors=(), method: str = ""
                          flush_every, nm.dt)
     previous = _catch_signals(stepwise)
     try:
-        stats = run(problem, nm, duration, newton, observe=rec, progress=stepwise)
+        runner = spatial_integrator.run if isinstance(problem, spatial_integrator.SpatialProblem) else run
+        stats = runner(problem, nm, duration, newton, observe=rec, progress=stepwise)
         outcome = Outcome(rec, stats, True)
     except (NewtonFailure, np.linalg.LinAlgError) as exc:
         if isinstance(exc, np.linalg.LinAlgError):

@@ -7,6 +7,7 @@ import numpy as np
 from stepper.io.h5io import atomic_h5, replacing
 
 RESULT_FORMAT, RESULT_VERSION = "floating-ibs result", 1
+PLANAR_FRAME_COLUMNS = {"angle": 0, "angular_velocity": 1}  # of a body's observables after its energies and momenta
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,9 @@ class Recorder:
 
     def __post_init__(self):
         self.bodies = {b.name: (b, s) for b, s in zip(self.problem.bodies, self.problem.slices)}
+        # (linear, angular) momentum components: planar (2, 1), spatial (3, 3); the frame's columns by name
+        self.momentum_components = getattr(self.problem, "momentum_components", (2, 1))
+        self.frame_columns = getattr(self.problem, "frame_columns", PLANAR_FRAME_COLUMNS)
         for s in self.sensors:
             if s.body not in self.bodies:
                 raise ValueError(f"sensor {s.name!r} names unknown body {s.body!r}; bodies: {sorted(self.bodies)}")
@@ -80,12 +84,16 @@ class Recorder:
         Q, dQ, ddQ = (new[:, self.columns[k]] for k in ("Q", "dQ", "ddQ"))
         parts = {"time": new[:, 0].copy()}  # the buffer is reused
         totals = 0.0
+        linear, angular = self.momentum_components
+        summed = 2 + linear + angular  # energies and momenta, then the frame's columns
         for name, (body, sl) in self.bodies.items():
             values = body.observables(np.ascontiguousarray(Q[:, sl]), np.ascontiguousarray(dQ[:, sl]))
-            totals = totals + values[:, :5]
-            parts[f"angle/{name}"] = values[:, 5:]
+            totals = totals + values[:, :summed]
+            parts[f"angle/{name}"] = values[:, summed:]
         parts["kinetic"], parts["potential"] = totals[:, 0], totals[:, 1]
-        parts["linear"], parts["angular"] = totals[:, 2:4], totals[:, 4]
+        parts["linear"], parts["angular"] = totals[:, 2:2 + linear], totals[:, 2 + linear:summed]
+        if angular == 1:
+            parts["angular"] = parts["angular"][:, 0]
         for sensor, h in zip(self.sensors, self.handles):
             body, sl = self.bodies[sensor.body]
             states = [np.ascontiguousarray(x[:, sl]) for x in (Q, dQ, ddQ)]
@@ -124,8 +132,10 @@ class Recorder:
         return out
 
     def angle(self, body) -> dict:
+        """The body frame's series: a planar body's angle and its rate, a spatial body's
+        orientation quaternion and angular velocity (body frame)."""
         values = self._series(f"angle/{body}")
-        return {"angle": values[:, 0], "angular_velocity": values[:, 1]}
+        return {key: values[:, columns] for key, columns in self.frame_columns.items()}
 
     def load_case_coefficients(self, body) -> np.ndarray | None:
         """The body's load-case coefficients at each state (states x cases, stepper.model.load_cases),
@@ -148,12 +158,13 @@ def write_result(path, rec: Recorder, attrs: dict) -> None:
         for k in ("kinetic", "potential", "total"):
             en[k] = a[k]
         mom = f.create_group("momentum")
-        mom["linear"], mom["angular"] = a["linear"].reshape(-1, 2), a["angular"]
+        rows = len(a["time"])
+        mom["linear"], mom["angular"] = a["linear"].reshape(rows, -1), a["angular"]
         for s in rec.sensors:
             g = f.create_group(f"sensors/{s.name}")
             g.attrs["body"], g.attrs["point"] = s.body, s.point
             for k, v in rec.point(s.name).items():
-                g[k] = v if k == "deflection" else v.reshape(-1, 2)
+                g[k] = v if k == "deflection" else v.reshape(rows, -1)
         for name, values in rec.reactions.items():
             f[f"joints/{name}/reaction"] = values
         for name in rec.bodies:
@@ -169,20 +180,28 @@ def write_result(path, rec: Recorder, attrs: dict) -> None:
 def write_csv(path, rec: Recorder) -> None:
     """The same time series as CSV, one column per component (SI units in the header)."""
     a = rec.arrays()
-    cols = {"time_s": a["time"], "kinetic_J": a["kinetic"], "potential_J": a["potential"], "total_J": a["total"],
-            "momentum_x_Ns": a["linear"].reshape(-1, 2)[:, 0], "momentum_y_Ns": a["linear"].reshape(-1, 2)[:, 1],
-            "angular_momentum_Nms": a["angular"]}
+    rows = len(a["time"])
+    cols = {"time_s": a["time"], "kinetic_J": a["kinetic"], "potential_J": a["potential"], "total_J": a["total"]}
+    linear, angular = a["linear"].reshape(rows, -1), a["angular"].reshape(rows, -1)
+    for i in range(linear.shape[1]):
+        cols[f"momentum_{'xyz'[i]}_Ns"] = linear[:, i]
+    for i in range(angular.shape[1]):
+        cols["angular_momentum_Nms" if angular.shape[1] == 1 else f"angular_momentum_{'xyz'[i]}_Nms"] = angular[:, i]
+    frame_units = {"angle": "rad", "angular_velocity": "rad_per_s", "orientation": "1"}
     for name in rec.bodies:
         for k, v in rec.angle(name).items():
-            cols[f"{name}.{k}_{'rad' if k == 'angle' else 'rad_per_s'}"] = v
+            v = v.reshape(rows, -1)
+            for i in range(v.shape[1]):
+                cols[f"{name}.{k}{'' if v.shape[1] == 1 else f'_{i}'}_{frame_units[k]}"] = v[:, i]
     units = {"position": "m", "velocity": "m_per_s", "acceleration": "m_per_s2"}
     for s in rec.sensors:
         for k, v in rec.point(s.name).items():
             if k == "deflection":
                 cols[f"{s.name}.deflection_m"] = v
                 continue
-            for i, axis in enumerate("xy"):
-                cols[f"{s.name}.{k}_{axis}_{units.get(k, 'm')}"] = v.reshape(-1, 2)[:, i]
+            v = v.reshape(rows, -1)
+            for i in range(v.shape[1]):
+                cols[f"{s.name}.{k}_{'xyz'[i]}_{units.get(k, 'm')}"] = v[:, i]
     for name, values in rec.reactions.items():
         for i, column in enumerate(np.asarray(values).T):
             cols[f"{name}.reaction_{i}_N"] = column

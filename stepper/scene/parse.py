@@ -35,6 +35,7 @@ from stepper.scene.schema import (BODY, INITIAL, JOINT, LOAD, OUTPUT, REDUCE_DEF
                                   VELOCITY_COORDINATE, SceneError, check_memory, in_range, scene_warning, table,
                                   unique_names)
 from stepper.io.spatial_data import PLANAR
+from stepper.scene.spatial_parse import SpatialScene, build_spatial, is_spatial, parse_spatial_scene
 
 EFFECTS = ("floating_frame", "elasticity", "centrifugal", "coriolis", "geometric_stiffening", "gravity", "damping")
 
@@ -98,6 +99,8 @@ def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True
 def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     """``load_scene`` for already-parsed TOML (``path`` only names the file in messages)."""
     path = Path(path)
+    if is_spatial(raw, path):  # bodies that turn in space: stepper.scene.spatial_parse
+        return parse_spatial_scene(raw, path, generate_body, open_bodies)
     top = table(path, "", raw, TOP)
     if top["units"] != "SI":
         raise SceneError(path, "units", f"is {top['units']!r}", "scenes are in SI units: write units = \"SI\"")
@@ -371,6 +374,8 @@ def _check_generation_memory(scene, where, g, reduce_k, needs_irf):
 
 def build(scene: Scene):
     """The Problem and sensors of a scene, honouring its effects."""
+    if isinstance(scene, SpatialScene):
+        return build_spatial(scene)
     eff, solver = scene.effects, scene.solver
     n_steps = int(round(solver["duration"] / solver["dt"]))
     gravity = scene.gravity if "gravity" in eff else (0.0, 0.0)

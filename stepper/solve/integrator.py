@@ -127,7 +127,8 @@ class ConvolutionCoordinates:
         if (nm.beta, nm.gamma) != (0.25, 0.5):
             raise ValueError("floating IBS is consistent with Newmark's average acceleration rule only: "
                              "use beta = 1/4, gamma = 1/2")
-        if np.any(Q0[3:]) or np.any(dQ0[3:]):
+        frame = self.body.n_border  # the elastic coordinates follow the frame's (planar 3, spatial 6)
+        if np.any(Q0[frame:]) or np.any(dQ0[frame:]):
             raise ValueError("floating IBS starts from an undeformed body at rest in its frame (q_f = 0)")
         if samples_held(self.kernel) < n_steps + 1:
             raise ValueError(f"{self.body.name}: the IRFs cover {(self.kernel.shape[2] - 1) * self.dt:g} s, the "
@@ -135,7 +136,7 @@ class ConvolutionCoordinates:
                              "or use the recursive history")
         self.history = HISTORIES[self.kind](self.kernel, n_steps + 1)
         self.kernel = None  # the history keeps what it needs (the IRF itself stays in the file)
-        self.lam = self.body.M_ff @ ddQ0[3:]  # lambda_0: q_f0 = 0, so M_ff q_f'' = lambda
+        self.lam = self.body.M_ff @ ddQ0[frame:]  # lambda_0: q_f0 = 0, so M_ff q_f'' = lambda
 
 
 @dataclass
@@ -288,7 +289,7 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
     times = np.arange(n_steps + 1) * nm.dt
     balance = problem.conserve_momenta and not problem.n_constraints
     for i, (body, coords, sl) in enumerate(zip(problem.bodies, problem.coordinates, problem.slices)):
-        n, kind = body.n, body.table_kind
+        kind = body.table_kind
         if kind == FRAME_BODY:
             inertia = body.inertia
             BF[i, MASS], BF[i, I02] = inertia.mass, inertia.I02
@@ -317,34 +318,48 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
         BI[i, FORCES] = len(body.forces)
         BI[i, O_BODY_FRAME], BI[i, O_FORCE_TABLE], BI[i, O_TORQUE_TABLE] = (buf.add(a) for a in (frame_flags, forces,
                                                                                               torque))
-        BI[i, CONVOLUTION] = coords.convolution
-        BI[i, O_INVERSE] = buf.add(np.zeros(frozen_size(BI, i)))  # E^-1 (and G E^-1): stepper.solve.bordered_newton
-        if coords.convolution:
-            BI[i, O_G], BI[i, O_GINV] = buf.add(coords.G), buf.add(coords.G_inverse)
-            BI[i, G_INVERTIBLE] = coords.G_invertible
-            BI[i, O_LAM], BI[i, O_KNOWN] = buf.add(coords.lam), buf.add(np.zeros(n - 3))
-            h = coords.history
-            if isinstance(h, RecursiveHistory) and h.modal is not None:
-                BI[i, HISTORY], BI[i, ORDER] = MODAL_STATE_SPACE, h.state.size
-                BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (
-                    buf.add(a) for a in (h.modal.transition, h.modal.gains, h.modal.output_shapes, h.state))
-                # collocated (the exact realization): one copy of the shapes, half the memory traffic
-                same = h.modal.input_shapes is h.modal.output_shapes
-                BI[i, O_INPUT_SHAPES] = BI[i, O_CA] if same else buf.add(h.modal.input_shapes)
-                BI[i, O_MODAL_LOAD] = buf.add(h.modal.input_shapes.T @ coords.lam)
-            elif isinstance(h, RecursiveHistory):
-                BI[i, HISTORY], BI[i, ORDER] = STATE_SPACE, h.state.size
-                BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (buf.add(a) for a in (h.A, h.B, h.CA, h.state))
-            else:
-                BI[i, HISTORY], BI[i, NEAR], BI[i, CAPACITY] = FIR, h.block, h.mu.shape[0]
-                BI[i, SEGMENTED] = bool(h.segments)
-                BI[i, O_NEAR], BI[i, O_MU], BI[i, O_ACC] = buf.add(h.window), buf.add(h.mu), buf.add(h.acc)
-                views.append((i, h))
+        pack_coupling(BI, buf, i, coords, views)
     F = buf.array()
-    for i, h in views:  # the history's buffers, now F's
+    share_histories(BI, F, views)
+    return BI, BF, F, views
+
+
+def pack_coupling(BI, buf, i, coords, views):
+    """Body i's coordinate strategy into the tables (stepper.model.tables), for the planar and the
+    spatial step loop alike: its frozen block's room, and for floating IBS G, lambda_n and the
+    history's arrays; a partitioned history is appended to ``views`` (share_histories)."""
+    BI[i, CONVOLUTION] = coords.convolution
+    BI[i, O_INVERSE] = buf.add(np.zeros(frozen_size(BI, i)))  # E^-1 (and G E^-1): stepper.solve.bordered_newton
+    if not coords.convolution:
+        return
+    BI[i, O_G], BI[i, O_GINV] = buf.add(coords.G), buf.add(coords.G_inverse)
+    BI[i, G_INVERTIBLE] = coords.G_invertible
+    BI[i, O_LAM], BI[i, O_KNOWN] = buf.add(coords.lam), buf.add(np.zeros(coords.lam.size))
+    h = coords.history
+    if isinstance(h, RecursiveHistory) and h.modal is not None:
+        BI[i, HISTORY], BI[i, ORDER] = MODAL_STATE_SPACE, h.state.size
+        BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (
+            buf.add(a) for a in (h.modal.transition, h.modal.gains, h.modal.output_shapes, h.state))
+        # collocated (the exact realization): one copy of the shapes, half the memory traffic
+        same = h.modal.input_shapes is h.modal.output_shapes
+        BI[i, O_INPUT_SHAPES] = BI[i, O_CA] if same else buf.add(h.modal.input_shapes)
+        BI[i, O_MODAL_LOAD] = buf.add(h.modal.input_shapes.T @ coords.lam)
+    elif isinstance(h, RecursiveHistory):
+        BI[i, HISTORY], BI[i, ORDER] = STATE_SPACE, h.state.size
+        BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (buf.add(a) for a in (h.A, h.B, h.CA, h.state))
+    else:
+        BI[i, HISTORY], BI[i, NEAR], BI[i, CAPACITY] = FIR, h.block, h.mu.shape[0]
+        BI[i, SEGMENTED] = bool(h.segments)
+        BI[i, O_NEAR], BI[i, O_MU], BI[i, O_ACC] = buf.add(h.window), buf.add(h.mu), buf.add(h.acc)
+        views.append((i, h))
+
+
+def share_histories(BI, F, views):
+    """The partitioned histories' buffers made views into F, so that their far parts (Python) and
+    the step loop share them."""
+    for i, h in views:
         h.mu = F[BI[i, O_MU]:BI[i, O_MU] + h.mu.size].reshape(h.mu.shape)
         h.acc = F[BI[i, O_ACC]:BI[i, O_ACC] + h.acc.size].reshape(h.acc.shape)
-    return BI, BF, F, views
 
 
 def _pack_load_cases(BI, buf, i, body):

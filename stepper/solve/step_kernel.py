@@ -239,24 +239,25 @@ def _elastic_block(BI, BF, F, b, dQb, c_a, c_v):
 def _modal_form(BI, F, b):
     """A modal state space's arrays (stepper.model.tables): transition, gains, Phi_out, Phi_in, the
     state [eta, eta'] and Phi_in^T lambda_n."""
-    m, ne = BI[b, ORDER] // 2, BI[b, SIZE] - 3
+    m, ne = BI[b, ORDER] // 2, BI[b, SIZE] - BI[b, BORDER]
     return (_matrix(F, BI[b, O_A], 4, m), _matrix(F, BI[b, O_B], 2, m), _matrix(F, BI[b, O_CA], ne, m),
             _matrix(F, BI[b, O_INPUT_SHAPES], ne, m), _vector(F, BI[b, O_STATE], 2 * m),
             _vector(F, BI[b, O_MODAL_LOAD], m))
 
 
 @kernel
-def _first_iterate(BI, F, Q_pred, x, Q, dt, work):
+def first_iterate(BI, F, Q_pred, x, Q, dt, work):
     """The first Newton iterate, in the unknowns into x and in the coordinates into Q: the
     predictor Q_pred, except for each convolution body q underline = history + G lambda_n
     (Eq. 18) and the lambda that puts q_f = q underline + G lambda (Eq. 17) at the predictor
-    (least squares where H_1 is singular). ``work``: body_work_size doubles."""
+    (least squares where H_1 is singular); a body's elastic unknowns follow its BORDER frame
+    unknowns (planar 3, spatial 6). ``work``: body_work_size doubles (or the spatial loop's)."""
     x[:] = Q_pred
     Q[:] = Q_pred
     for b in range(BI.shape[0]):
         if not BI[b, CONVOLUTION]:
             continue
-        s, ne = BI[b, START], BI[b, SIZE] - 3
+        s, ne = BI[b, START] + BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER]
         known, G_lam, rest = _vector(F, BI[b, O_KNOWN], ne), work[:ne], work[ne:2 * ne]
         if BI[b, HISTORY] == MODAL_STATE_SPACE:  # with G = C B dt/2: C (A s + B lambda_n dt/2), one product
             transition, gains, shapes_out, _, state, load = _modal_form(BI, F, b)
@@ -278,17 +279,17 @@ def _first_iterate(BI, F, Q_pred, x, Q, dt, work):
             for i in range(ne):
                 known[i] = known[i] + G_lam[i]
         for i in range(ne):
-            rest[i] = Q_pred[s + 3 + i] - known[i]
-        matvec(_matrix(F, BI[b, O_GINV], ne, ne), rest, x[s + 3:s + 3 + ne])
+            rest[i] = Q_pred[s + i] - known[i]
+        matvec(_matrix(F, BI[b, O_GINV], ne, ne), rest, x[s:s + ne])
         if not BI[b, G_INVERTIBLE]:  # q_f = q underline + G lambda reaches the predictor's projection only
-            q = Q[s + 3:s + 3 + ne]
-            matvec(_matrix(F, BI[b, O_G], ne, ne), x[s + 3:s + 3 + ne], q)
+            q = Q[s:s + ne]
+            matvec(_matrix(F, BI[b, O_G], ne, ne), x[s:s + ne], q)
             for i in range(ne):
                 q[i] = known[i] + q[i]
 
 
 @kernel
-def _commit_histories(BI, F, x, dt, work):
+def commit_histories(BI, F, x, dt, work):
     """Push mu_n = (lambda_n + lambda_{n+1}) dt/2 into each history (Eq. 18); True when a
     partitioned history completed an input block (its far part is Python's). ``work``:
     body_work_size doubles."""
@@ -296,8 +297,8 @@ def _commit_histories(BI, F, x, dt, work):
     for b in range(BI.shape[0]):
         if not BI[b, CONVOLUTION]:
             continue
-        s, ne = BI[b, START], BI[b, SIZE] - 3
-        lam, lam_next = _vector(F, BI[b, O_LAM], ne), x[s + 3:s + 3 + ne]
+        s, ne = BI[b, START] + BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER]
+        lam, lam_next = _vector(F, BI[b, O_LAM], ne), x[s:s + ne]
         if BI[b, HISTORY] == MODAL_STATE_SPACE:  # Phi_in^T mu_n from Phi_in^T lambda_n, kept from the last step
             transition, gains, _, shapes_in, state, load = _modal_form(BI, F, b)
             m = load.size
@@ -323,7 +324,7 @@ def _commit_histories(BI, F, x, dt, work):
 
 
 @kernel
-def _largest(v):
+def largest(v):
     """max |v_i| (0 for an empty v), without a temporary."""
     largest = 0.0
     for i in range(v.size):
@@ -332,7 +333,7 @@ def _largest(v):
 
 
 @kernel
-def _remaining_error(change, rho):
+def remaining_error(change, rho):
     """The iterate's distance from the solution after an increment ``change``, rho / (1 - rho)
     |dx|, for the frozen matrix's contraction rho = |dx_k| / |dx_k-1| measured at k >= 2 on a
     recent step (Hairer & Wanner, Solving ODEs II, IV.8). The first ratio (from the predictor's
@@ -454,7 +455,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         drive = drives[step]
         history_terms_into(Q, dQ, ddQ, dt, beta, gamma, a_int, v_int)
         predictor_into(Q, dQ, ddQ, dt, x_pred)
-        _first_iterate(BI, F, x_pred, x, Qn, dt, work)  # Qn then moves by each increment's dq
+        first_iterate(BI, F, x_pred, x, Qn, dt, work)  # Qn then moves by each increment's dq
         converged, threshold = False, 0.0
         for it in range(int(settings[S_MAX_ITERATIONS])):
             new_rates_into(Qn, a_int, v_int, dt, beta, gamma, ddQn, dQn)
@@ -490,21 +491,21 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             counters[C_ITERATIONS] += 1
             x += dx[:n]
             lam += dx[n:]
-            change = _largest(dq)  # the largest coordinate change (lambda's through G)
+            change = largest(dq)  # the largest coordinate change (lambda's through G)
             changes[it] = change
-            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * _largest(Qn)
+            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * largest(Qn)
             Qn += dq
             if it >= 2 and changes[it - 1] > 0.0:
                 values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
             if change <= threshold or (affine and np.isfinite(change)) or (
                     it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
-                    _remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
+                    remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
                 converged = True
                 break
         if not converged:
             counters[C_FAILED] = step
             values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
-            values[V_SCALE] = _largest(Qn)
+            values[V_SCALE] = largest(Qn)
             return
         Q[:] = Qn
         new_rates_into(Q, a_int, v_int, dt, beta, gamma, ddQ, dQ)
@@ -520,7 +521,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             # least squares by the normal equations: C_Q has full row rank here (Newton's small
             # system would be singular otherwise), and an SVD costs 20 us on the slider-crank
             reactions[:] = np.linalg.solve(C_Q @ np.ascontiguousarray(C_Q.T), -(C_Q @ r[:n]))
-        block_done = _commit_histories(BI, F, x, dt, work)
+        block_done = commit_histories(BI, F, x, dt, work)
         row = out[step - first]
         row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:3 * n + m] = Q, dQ, ddQ, reactions
         if recorded:  # the step's load-case coefficients, from its state and reactions

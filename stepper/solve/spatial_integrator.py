@@ -1,0 +1,157 @@
+"""Newmark time stepping of bodies that turn in space (issue 23): the spatial counterpart of
+stepper.solve.integrator, with its Newton settings, failures, coordinate strategies (direct, or
+floating IBS's convolution) and chunked calls of the compiled loop
+(stepper.solve.spatial_step_kernel). Free bodies (no joints yet)."""
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+
+from stepper.model.spatial_bodies import FRAME_COLUMNS, SpatialBody
+from stepper.model.spatial_loads import vector_table
+from stepper.model.spatial_tables import (G3, O_C_ROT, O_I1, O_J_ROT, O_ORIENTATION, O_S_BAR, O_SHAPE_MOMENTS,
+                                          O_SHAPE_PRODUCTS, O_TORQUE_FRAME, O_TORQUE_SHAPES, O_X0,
+                                          SPATIAL_BF_COLUMNS, SPATIAL_BI_COLUMNS, TORQUES)
+from stepper.model.tables import (BALANCED, BORDER, CENTRIFUGAL, CORIOLIS, COUNT, FLOATING, FORCES, FRAME, HAS_DAMPING,
+                                  KIND, MASS, O_BODY_FRAME, O_C, O_FORCE_TABLE, O_K, O_M, O_MOMENTUM, O_POINTS,
+                                  O_RATE, O_SHAPES, O_TORQUE_TABLE, SIZE, START, Buffer)
+from stepper.runtime.blas import serial_blas
+from stepper.solve.integrator import CHUNK_SECONDS, MAX_CHUNK, NewtonFailure, NewtonSettings, pack_coupling, \
+    share_histories
+from stepper.solve.newmark import Newmark
+from stepper.solve.spatial_step_kernel import advance
+from stepper.solve.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
+                                       S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL, S_RELATIVE, S_SCALE,
+                                       S_TOLERANCE, V_CONTRACTION, V_RESIDUAL, V_SCALE, V_THRESHOLD)
+
+
+@dataclass
+class SpatialProblem:
+    """Spatial bodies (stepper.model.spatial_bodies) and their coordinate strategies."""
+
+    bodies: list
+    coordinates: list
+    conserve_momenta: bool = True  # free floating bodies: momenta change by the loads' impulse exactly
+
+    joints = ()  # none yet: the recorder and the checks see a problem without joints
+    n_constraints = 0
+    n_coefficients = 0
+    case_bodies = ()
+    momentum_components = (3, 3)  # linear, angular (the planar Problem's: 2, 1)
+    frame_columns = FRAME_COLUMNS  # a body's recorded frame: orientation, angular velocity
+
+    def __post_init__(self):
+        names = [b.name for b in self.bodies]
+        if len(set(names)) != len(names):
+            raise ValueError(f"body names must be unique, got {names}")
+        sizes = [b.n for b in self.bodies]
+        self.slices = [slice(int(s - n), int(s)) for s, n in zip(np.cumsum(sizes), sizes)]
+        self.n = int(sum(sizes))
+        self.joint_rows = []
+
+    def split(self, v):
+        return [v[s] for s in self.slices]
+
+    def mass_matrix(self, Q):
+        from scipy.linalg import block_diag
+        return block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(self.bodies, self.split(Q))])
+
+
+def initial_accelerations(problem: SpatialProblem, Q, dQ) -> np.ndarray:
+    """M(Q) a = -(h + K q - Q_e) at t = 0, per body (free bodies: block diagonal)."""
+    return np.concatenate([np.linalg.solve(b.mass_matrix(Qb), -b.residual(0.0, Qb, dQb, np.zeros(b.n)))
+                           for b, Qb, dQb in zip(problem.bodies, problem.split(Q), problem.split(dQ))])
+
+
+def _pack(problem: SpatialProblem, n_steps: int, dt: float, Q, dQ):
+    """BI, BF, F (stepper.model.spatial_tables) of the problem for a run of ``n_steps``."""
+    nb = len(problem.bodies)
+    BI, BF = np.zeros((nb, SPATIAL_BI_COLUMNS), np.int64), np.zeros((nb, SPATIAL_BF_COLUMNS))
+    buf, views = Buffer(), []
+    times = np.arange(n_steps + 1) * dt
+    for i, (body, coords, sl) in enumerate(zip(problem.bodies, problem.coordinates, problem.slices)):
+        body: SpatialBody
+        BI[i, KIND], BI[i, START], BI[i, SIZE], BI[i, FRAME], BI[i, BORDER] = (body.table_kind, sl.start, body.n,
+                                                                               body.n_frame, body.n_border)
+        BI[i, FLOATING] = body.floating
+        BF[i, MASS] = body.arrays[0]
+        for column, a in zip((O_I1, O_X0, O_S_BAR, O_SHAPE_MOMENTS, O_SHAPE_PRODUCTS, O_J_ROT, O_C_ROT),
+                             body.arrays[1:]):
+            BI[i, column] = buf.add(a)
+        M_ff, K_ff, C_ff = body.elastic_matrices
+        BI[i, O_M], BI[i, O_K], BI[i, O_C] = (buf.add(a) for a in (M_ff, K_ff, C_ff))
+        BI[i, HAS_DAMPING] = C_ff.size > 0
+        BF[i, CENTRIFUGAL], BF[i, CORIOLIS] = body.terms["centrifugal"], body.terms["coriolis"]
+        BF[i, G3:G3 + 3] = body.g
+        BI[i, O_ORIENTATION] = buf.add(body.p0)
+        BI[i, FORCES], BI[i, TORQUES] = len(body.forces), len(body.torques)
+        BI[i, O_POINTS], BI[i, O_SHAPES], BI[i, O_BODY_FRAME] = (buf.add(a) for a in (
+            body.force_points, body.force_shapes, body.force_in_body))
+        BI[i, O_TORQUE_SHAPES], BI[i, O_TORQUE_FRAME] = buf.add(body.torque_shapes), buf.add(body.torque_in_body)
+        BI[i, O_FORCE_TABLE] = buf.add(vector_table(body.forces, times))
+        BI[i, O_TORQUE_TABLE] = buf.add(vector_table(body.torques, times))
+        if problem.conserve_momenta and body.floating:
+            BI[i, BALANCED] = True
+            BI[i, O_MOMENTUM] = buf.add(body.momenta(Q[sl], dQ[sl]))
+            BI[i, O_RATE] = buf.add(body.momentum_rate(0.0, Q[sl]))
+        pack_coupling(BI, buf, i, coords, views)
+    F = buf.array()
+    share_histories(BI, F, views)
+    return BI, BF, F, views
+
+
+@serial_blas()
+def run(problem: SpatialProblem, nm: Newmark, duration: float, newton=NewtonSettings(), observe=None,
+        progress=None):
+    """Integrate from t = 0 to ``duration``; ``observe(times, states)`` after each call of the
+    compiled loop, rows [positions as recorded (stepper.model.spatial_bodies), velocities,
+    accelerations]. Returns statistics; raises NewtonFailure (after observing the steps done)."""
+    n_steps = int(round(duration / nm.dt))
+    if n_steps < 1:
+        raise ValueError(f"duration {duration} s is shorter than one step dt = {nm.dt} s")
+    started = _time.perf_counter()
+    Q = np.concatenate([b.initial_state()[0] for b in problem.bodies])
+    dQ = np.concatenate([b.initial_state()[1] for b in problem.bodies])
+    ddQ = initial_accelerations(problem, Q, dQ)
+    for c, Qb, dQb, ddQb in zip(problem.coordinates, problem.split(Q), problem.split(dQ), problem.split(ddQ)):
+        c.start(Qb, dQb, ddQb, nm, n_steps)
+    BI, BF, F, histories = _pack(problem, n_steps, nm.dt, Q, dQ)
+    if observe:
+        recorded = np.concatenate([b.recorded_state(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])
+        observe(np.zeros(1), np.concatenate([recorded, dQ, ddQ])[None])
+    settings = np.zeros(9)
+    settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
+              S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, 1.0,
+                                      newton.max_iterations, newton.refresh_after, newton.refresh_interval)
+    counters, values = np.zeros(5, dtype=np.int64), np.zeros(5)
+    counters[C_REFRESHED] = 1
+    values[V_CONTRACTION] = 1.0
+    changes = np.zeros(newton.max_iterations)
+    Q, dQ, ddQ = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ))
+    out = np.empty((min(MAX_CHUNK, n_steps), 3 * problem.n))
+    step, chunk = 1, 16
+    while step <= n_steps:
+        called = _time.perf_counter()
+        try:
+            advance(BI, BF, F, settings, Q, dQ, ddQ, step, min(step + chunk, n_steps + 1), out, counters, values,
+                    changes)
+        finally:
+            done = int(counters[C_DONE])
+            rows = out[:max(done + 1 - step, 0)]
+            if len(rows) and observe:
+                observe(np.arange(step, step + len(rows)) * nm.dt, rows)
+        if counters[C_FAILED]:
+            failed = int(counters[C_FAILED])
+            raise NewtonFailure(failed, failed * nm.dt, float(values[V_RESIDUAL]), newton.max_iterations,
+                                list(changes), float(values[V_THRESHOLD]), float(values[V_SCALE]))
+        for i, h in histories:
+            h.count = int(BI[i, COUNT])
+            h.far_update()
+        if progress:
+            progress(done, n_steps)
+        per_step = (_time.perf_counter() - called) / max(done + 1 - step, 1)
+        chunk = int(np.clip(CHUNK_SECONDS / max(per_step, 1e-9), 16, MAX_CHUNK))
+        step = done + 1
+    wall = _time.perf_counter() - started
+    return {"steps": n_steps, "newton_iterations": int(counters[C_ITERATIONS]), "wall_s": wall,
+            "mean_iterations": int(counters[C_ITERATIONS]) / n_steps, "max_constraint_violation": 0.0}

@@ -1,0 +1,287 @@
+"""The step loop of stepper.solve.spatial_integrator.run, compiled: for steps [first, last) of a
+spatial Problem laid out as tables (stepper.model.spatial_tables), the Lie-group Newmark step of
+stepper.model.frames.spatial with the planar loop's parts: Newmark's predictor and rates
+(stepper.solve.newmark), the first iterate and the histories of floating IBS and the modified
+Newton with its convergence test (stepper.solve.step_kernel), the bordered solve
+(stepper.solve.bordered_newton); then the momentum balance, the orientation turned on the group,
+p_{n+1} = p_n exp(psi), and the recorded state. Free bodies only (no joint rows yet).
+"""
+import numpy as np
+
+from stepper.model.frames import spatial as sf
+from stepper.model.spatial_tables import (G3, O_C_ROT, O_I1, O_J_ROT, O_ORIENTATION, O_S_BAR, O_SHAPE_MOMENTS,
+                                          O_SHAPE_PRODUCTS, O_TORQUE_FRAME, O_TORQUE_SHAPES, O_X0, TORQUES)
+from stepper.model.tables import (BALANCED, CENTRIFUGAL, CONVOLUTION, CORIOLIS, FLOATING, FORCES, HAS_DAMPING, MASS,
+                                  O_BODY_FRAME, O_C, O_FORCE_TABLE, O_G, O_INVERSE, O_K, O_M, O_MOMENTUM, O_POINTS,
+                                  O_RATE, O_SHAPES, O_TORQUE_TABLE, ORDER, SIZE, START)
+from stepper.runtime.compiled import kernel
+from stepper.runtime.dense import matmul, solve_in_place
+from stepper.solve.bordered_newton import bordered_solve, bordered_work
+from stepper.solve.newmark import history_terms_into, new_rates_into, predictor_into
+from stepper.solve.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_MEASURED, C_REFRESHED, CONTRACTION_AGE,
+                                       KAPPA, S_BETA, S_DT, S_GAMMA, S_MAX_ITERATIONS, S_REFRESH_AFTER,
+                                       S_REFRESH_INTERVAL, S_RELATIVE, S_TOLERANCE, V_CONTRACTION, V_RESIDUAL,
+                                       V_SCALE, V_THRESHOLD, commit_histories, first_iterate, largest,
+                                       newton_blocks, remaining_error)
+
+
+@kernel
+def _view(F, o, size):
+    return F[o:o + size]
+
+
+@kernel
+def _inertia(BI, BF, F, b):
+    """A spatial body's inertia arrays (stepper.model.frames.spatial's order)."""
+    n = BI[b, SIZE] - 6
+    return (BF[b, MASS], _view(F, BI[b, O_I1], 3), _view(F, BI[b, O_X0], 9).reshape((3, 3)),
+            _view(F, BI[b, O_S_BAR], 3 * n).reshape((3, n)), _view(F, BI[b, O_SHAPE_MOMENTS], 9 * n).reshape((3, 3, n)),
+            _view(F, BI[b, O_SHAPE_PRODUCTS], 9 * n * n).reshape((3, 3, n, n)),
+            _view(F, BI[b, O_J_ROT], 9).reshape((3, 3)), _view(F, BI[b, O_C_ROT], 3 * n).reshape((3, n)))
+
+
+@kernel
+def _elastic(BI, F, b):
+    """M_ff, K_ff and C_ff (empty without damping)."""
+    n = BI[b, SIZE] - 6
+    damping = _view(F, BI[b, O_C], n * n).reshape((n, n)) if BI[b, HAS_DAMPING] else F[0:0].reshape((0, 0))
+    return _view(F, BI[b, O_M], n * n).reshape((n, n)), _view(F, BI[b, O_K], n * n).reshape((n, n)), damping
+
+
+@kernel
+def body_work_size(BI):
+    """Doubles of workspace a body's terms take (the largest body's)."""
+    size = 0
+    for b in range(BI.shape[0]):
+        n = BI[b, SIZE]
+        ne = n - 6
+        size = max(size, 16 + ne + 4 * n + 6 * ne + sf.SMALL_WORK + max(sf.newton_work_size(ne), 12 * n +
+                                                                         sf.mass_work_size(ne) + 48))
+    return size
+
+
+@kernel
+def history_work_size(BI):
+    size = 0
+    for b in range(BI.shape[0]):
+        size = max(size, 2 * (BI[b, SIZE] - 6) + BI[b, ORDER])
+    return size
+
+
+@kernel
+def _configuration_into(BI, F, b, Qb, A, p, psi, q_frame):
+    """The orientation (A, and its quaternion p), the step's rotation psi and the elastic
+    coordinates at which body b's kinematics are evaluated: the iterate's, or without the floating
+    frame the initial ones (psi = 0, q = 0)."""
+    P = _view(F, BI[b, O_ORIENTATION], 4)
+    if BI[b, FLOATING]:
+        psi[:] = Qb[3:6]
+        sf.turn_quaternion_into(P, psi, p)
+        q_frame[:] = Qb[6:]
+    else:
+        psi[:] = 0.0
+        p[:] = P
+        q_frame[:] = 0.0
+    sf.quaternion_matrix_into(p, A)
+
+
+@kernel
+def _generalized_force_into(BI, BF, F, b, step, A, q, Q_e, F_theta, F_q, small):
+    """Q_e of body b at a step and its derivatives (stepper.model.frames.spatial.generalized_force_into)."""
+    n, k, m = BI[b, SIZE] - 6, BI[b, FORCES], BI[b, TORQUES]
+    inertia = _inertia(BI, BF, F, b)
+    forces = _view(F, BI[b, O_FORCE_TABLE] + step * 3 * k, 3 * k).reshape((k, 3))
+    torques = _view(F, BI[b, O_TORQUE_TABLE] + step * 3 * m, 3 * m).reshape((m, 3))
+    sf.generalized_force_into(Q_e, F_theta, F_q, small, inertia[0], inertia[1], inertia[3], A, q,
+                              _view(F, BI[b, O_POINTS], 3 * k).reshape((k, 3)),
+                              _view(F, BI[b, O_SHAPES], 3 * k * n).reshape((k, 3, n)), forces,
+                              _view(F, BI[b, O_BODY_FRAME], k), torques,
+                              _view(F, BI[b, O_TORQUE_SHAPES], 3 * m * n).reshape((m, 3, n)),
+                              _view(F, BI[b, O_TORQUE_FRAME], m), BF[b, G3:G3 + 3])
+
+
+@kernel
+def _carve(work, n):
+    """A body's workspace: A (3 x 3), p (4), psi (3), q (n - 6), Q_e (n), F_theta (n x 3),
+    F_q (6 x (n - 6)), the small kernels' and the rest."""
+    ne = n - 6
+    A, p, psi = work[:9].reshape((3, 3)), work[9:13], work[13:16]
+    at = 16
+    q = work[at:at + ne]
+    at += ne
+    Q_e = work[at:at + n]
+    at += n
+    F_theta = work[at:at + 3 * n].reshape((n, 3))
+    at += 3 * n
+    F_q = work[at:at + 6 * ne].reshape((6, ne))
+    at += 6 * ne
+    small = work[at:at + sf.SMALL_WORK]
+    return A, p, psi, q, Q_e, F_theta, F_q, small, work[at + sf.SMALL_WORK:]
+
+
+@kernel
+def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, J_eb, work):
+    """Residual of body b into r and the frame border of Newton's matrix into the blocks
+    (stepper.model.frames.spatial.newton_terms_into); in floating IBS the elastic rows are Eq. 20's."""
+    A, p, psi, q, Q_e, F_theta, F_q, small, rest = _carve(work, BI[b, SIZE])
+    _configuration_into(BI, F, b, Qb, A, p, psi, q)
+    _generalized_force_into(BI, BF, F, b, step, A, q, Q_e, F_theta, F_q, small)
+    mass, I1, X0, S_bar, s, S, J_rot, C_rot = _inertia(BI, BF, F, b)
+    M_ff, K_ff, C_ff = _elastic(BI, F, b)
+    coupling = xb[6:] if BI[b, CONVOLUTION] else F[0:0]
+    sf.newton_terms_into(r, J_bb, J_be, J_eb, rest, mass, I1, X0, S_bar, s, S, J_rot, C_rot, M_ff, K_ff, C_ff,
+                         BI[b, FLOATING] != 0, BF[b, CENTRIFUGAL], BF[b, CORIOLIS], A, psi, q, Qb[6:], dQb, ddQb,
+                         coupling, Q_e, F_theta, F_q, c_a, c_v)
+
+
+@kernel
+def _refresh_elastic_block(BI, BF, F, b, dQb, ddQb, c_a, c_v):
+    """Body b's frozen block E^-1 (and G E^-1 in floating IBS: stepper.solve.bordered_newton) at O_INVERSE:
+    E = c_a M_ff + c_v C_ff + K_ff with the spin terms (FFR), or their product with G plus I (IBS, Eq. 20)."""
+    ne = BI[b, SIZE] - 6
+    if ne == 0:
+        return
+    S = _inertia(BI, BF, F, b)[5]
+    M_ff, K_ff, C_ff = _elastic(BI, F, b)
+    J = np.empty((ne, ne))
+    sf.elastic_block_into(J, S, M_ff, K_ff, C_ff, not BI[b, CONVOLUTION], BI[b, FLOATING] != 0, BF[b, CENTRIFUGAL],
+                          BF[b, CORIOLIS], dQb[3:6], ddQb[3:6], c_a, c_v)
+    o = BI[b, O_INVERSE]
+    if BI[b, CONVOLUTION]:
+        G = _view(F, BI[b, O_G], ne * ne).reshape((ne, ne))
+        J = J @ G
+        for i in range(ne):
+            J[i, i] += 1.0
+        inverse = np.linalg.inv(J)
+        matmul(G, inverse, _view(F, o + ne * ne, ne * ne).reshape((ne, ne)))
+    else:
+        inverse = np.linalg.inv(J)
+    F[o:o + ne * ne] = inverse.ravel()
+
+
+@kernel
+def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
+    """Free floating bodies: the frame velocities [R', omega] corrected so that the linear and the
+    angular momentum about the origin change by exactly the trapezoidal impulse of the loads
+    (as stepper.solve.step_kernel's planar balance). Each body keeps its last momentum and load rate."""
+    for b in range(BI.shape[0]):
+        if not BI[b, BALANCED]:
+            continue
+        s, n = BI[b, START], BI[b, SIZE]
+        Qb, v = Q[s:s + n], dQ[s:s + n]
+        A, p, psi, q, Q_e, F_theta, F_q, small, rest = _carve(work, n)
+        rows, Pi = rest[:6 * n].reshape((6, n)), rest[6 * n:12 * n].reshape((6, n))
+        rate, rhs, M6 = rest[12 * n:12 * n + 6], rest[12 * n + 6:12 * n + 12], rest[12 * n + 12:12 * n + 48]
+        M6 = M6.reshape((6, 6))
+        mass_work = rest[12 * n + 48:]
+        _configuration_into(BI, F, b, Qb, A, p, psi, q)
+        mass, I1, X0, S_bar, s3, S, J_rot, C_rot = _inertia(BI, BF, F, b)
+        sf.mass_rows_into(rows, mass_work, mass, I1, X0, S_bar, s3, S, J_rot, C_rot, A, q)
+        sf.momentum_matrix_into(Pi, rows, A, Qb[:3])
+        _generalized_force_into(BI, BF, F, b, step, A, q, Q_e, F_theta, F_q, small)
+        sf.momentum_rate_into(Q_e, Qb[:3], A, rate)
+        momentum, last_rate = _view(F, BI[b, O_MOMENTUM], 6), _view(F, BI[b, O_RATE], 6)
+        for i in range(6):
+            rhs[i] = momentum[i] + dt / 2 * (last_rate[i] + rate[i]) - Pi[i] @ v
+            for j in range(6):
+                M6[i, j] = Pi[i, j]
+        solve_in_place(M6, rhs)
+        for i in range(6):
+            v[i] += rhs[i]
+        for i in range(6):
+            momentum[i] = Pi[i] @ v
+            last_rate[i] = rate[i]
+
+
+@kernel
+def _turn_frames(BI, F, Q):
+    """After a step: each floating body's orientation p exp(psi) (stepper.model.frames.spatial), and psi = 0."""
+    p = np.empty(4)
+    for b in range(BI.shape[0]):
+        if not BI[b, FLOATING]:
+            continue
+        s = BI[b, START]
+        P = _view(F, BI[b, O_ORIENTATION], 4)
+        sf.turn_quaternion_into(P, Q[s + 3:s + 6], p)
+        P[:] = p
+        Q[s + 3:s + 6] = 0.0
+
+
+@kernel
+def _record_positions(BI, F, Q, row):
+    """The recorded positions (stepper.model.spatial_bodies): a floating body's rotation slots hold the
+    rotation vector of its orientation."""
+    row[:] = Q
+    for b in range(BI.shape[0]):
+        if not BI[b, FLOATING]:
+            continue
+        s, P = BI[b, START], _view(F, BI[b, O_ORIENTATION], 4)
+        sign = 1.0 if P[0] >= 0.0 else -1.0
+        size = np.sqrt(P[1] ** 2 + P[2] ** 2 + P[3] ** 2)
+        scale = 2.0 * np.arctan2(size, sign * P[0]) / size if size > 0.0 else 2.0
+        for a in range(3):
+            row[s + 3 + a] = sign * scale * P[1 + a]
+
+
+@kernel
+def advance(BI, BF, F, settings, Q, dQ, ddQ, first, last, out, counters, values, changes):
+    """Steps first .. last - 1 from the state (Q, dQ, ddQ) of step first - 1, in place (Q's
+    rotation slots 0: the orientations are in F). ``out`` rows [positions as recorded, dQ, ddQ]
+    per step done. Returns at ``last``, at a failed step (counters[C_FAILED]) or after a step
+    that completed a partitioned history's input block."""
+    dt, beta, gamma = settings[S_DT], settings[S_BETA], settings[S_GAMMA]
+    c_a, c_v = 1.0 / (beta * dt**2), gamma / (beta * dt)
+    n, nb = Q.size, BI.shape[0]
+    J_bb, J_be, J_eb = newton_blocks(BI)
+    work, history_work = np.empty(body_work_size(BI)), np.empty(history_work_size(BI))
+    bordered, dx, no_constraints = bordered_work(BI, 0), np.empty(n), np.zeros((0, n))
+    a_int, v_int, x, x_pred, Qn, dQn, ddQn = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), \
+        np.empty(n), np.empty(n)
+    r, dq = np.zeros(n), np.empty(n)
+    for step in range(first, last):
+        history_terms_into(Q, dQ, ddQ, dt, beta, gamma, a_int, v_int)
+        predictor_into(Q, dQ, ddQ, dt, x_pred)
+        first_iterate(BI, F, x_pred, x, Qn, dt, history_work)
+        converged, threshold = False, 0.0
+        for it in range(int(settings[S_MAX_ITERATIONS])):
+            new_rates_into(Qn, a_int, v_int, dt, beta, gamma, ddQn, dQn)
+            for b in range(nb):
+                s, size = BI[b, START], BI[b, SIZE]
+                _body_terms(BI, BF, F, b, step, Qn[s:s + size], dQn[s:s + size], ddQn[s:s + size], x[s:s + size],
+                            c_a, c_v, r[s:s + size], J_bb[b], J_be[b], J_eb[b], work)
+            measuring = step - counters[C_MEASURED] >= CONTRACTION_AGE
+            if (step == 1 and it == 0) or (it == int(settings[S_REFRESH_AFTER]) and not measuring and
+                                           step - counters[C_REFRESHED] >= int(settings[S_REFRESH_INTERVAL])):
+                for b in range(nb):
+                    s, size = BI[b, START], BI[b, SIZE]
+                    _refresh_elastic_block(BI, BF, F, b, dQn[s:s + size], ddQn[s:s + size], c_a, c_v)
+                counters[C_REFRESHED] = step
+            bordered_solve(BI, F, r, J_bb, J_be, J_eb, no_constraints, 1.0, bordered, dx, dq)
+            counters[C_ITERATIONS] += 1
+            x += dx
+            change = largest(dq)
+            changes[it] = change
+            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * largest(Qn)
+            Qn += dq
+            if it >= 2 and changes[it - 1] > 0.0:
+                values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
+            if change <= threshold or (it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
+                                       remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
+                converged = True
+                break
+        if not converged:
+            counters[C_FAILED] = step
+            values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
+            values[V_SCALE] = largest(Qn)
+            return
+        Q[:] = Qn
+        new_rates_into(Q, a_int, v_int, dt, beta, gamma, ddQ, dQ)
+        _balance_momenta(BI, BF, F, step, Q, dQ, dt, work)
+        block_done = commit_histories(BI, F, x, dt, history_work)
+        _turn_frames(BI, F, Q)
+        row = out[step - first]
+        _record_positions(BI, F, Q, row[:n])
+        row[n:2 * n], row[2 * n:3 * n] = dQ, ddQ
+        counters[C_DONE] = step
+        if block_done:
+            return
