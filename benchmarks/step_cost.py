@@ -21,6 +21,9 @@ Geometric stiffening by load cases (issue 22): the paper beam's `ibs-reduced` at
 effect (``+stiffening``) against the same without it, the ratio of their warm step times and CPU
 times (target: at most 1.3).
 
+SP1, the paper beam in space (data/scenes/spatial-paper-beam.toml, issue 23): its ibs-reduced at
+k = 5 (14 elastic coordinates), 8000 steps, target at most 0.2 s warm.
+
 Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per body).
 """
 import argparse
@@ -41,14 +44,22 @@ WARM_RUNS = 3  # warm processes per configuration; the median is reported
 EXAMPLES = {"paper-beam": ("linear", "ffr", "ibs", "ibs/partitioned", "ibs-reduced", "ibs-reduced/partitioned",
                           "ibs-reduced+stiffening"),
             "paper-slider-crank": ("ffr", "ibs", "ibs/partitioned", "ibs-reduced", "ibs-reduced/partitioned")}
+# scenes timed beside the examples: SP1, the paper beam in space (issue 23, acceptance 8: ibs-reduced
+# with at most 20 elastic coordinates, 8000 steps, at most 0.2 s warm); k = 5 stations give 14
+SCENES = {"spatial-paper-beam": ROOT / "data" / "scenes" / "spatial-paper-beam.toml"}
+EXAMPLES["spatial-paper-beam"] = ("ibs-reduced",)
+SCENE_KS = (5,)
 TARGETS = {"paper-beam": {"linear": 0.25, "ffr": 1.0, "ibs-reduced k=5": 0.15},
-           "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25}}
+           "paper-slider-crank": {"ffr": 1.0, "ibs-reduced k=5": 0.25},
+           "spatial-paper-beam": {"ibs-reduced k=5": 0.2}}
 STIFFENING_K, STIFFENING_RATIO = 8, 1.3  # the effect's cost target: at most 1.3x the run without it
 
 
 def child(example, method, k, duration, fraction=1.0):
     """One timed run in this process, over ``fraction`` of the body file's ``duration``; prints
     its JSON. ``method``: a fibs method (its default history), or method/history."""
+    if example in SCENES:
+        return scene_child(example, method, k, duration, fraction)
     t0 = time.perf_counter()
     method, history, stiffening = split(method)
     options = {"stiffening": True} if stiffening else {}
@@ -76,6 +87,49 @@ def child(example, method, k, duration, fraction=1.0):
                       "unknowns_per_body": unknowns}))
 
 
+def scene_problem(example, method, k, duration):
+    """A scene's Problem and sensors for ``method`` (with its /history), k stations, ``duration`` (s)."""
+    from fibs.body_sources import scene_generator
+    from stepper.scene.parse import build, load_scene
+
+    method, history, _ = split(method)
+    scene = load_scene(SCENES[example], scene_generator, {"method": method, "reduce": k, "duration": duration,
+                                                          **({} if history == "auto" else {"history": history})})
+    return scene, *build(scene)
+
+
+def scene_child(example, method, k, duration, fraction):
+    """child() for a scene: one step first (compiling or loading the kernels), then the timed run."""
+    from stepper.simulate import simulate
+
+    t0 = time.perf_counter()
+    scene, problem, _ = scene_problem(example, method, k, scene_dt(example))
+    t1 = time.perf_counter()
+    simulate(problem, scene.newmark, scene.solver["duration"], show_progress=False)
+    first_call = time.perf_counter() - t1
+    scene, problem, sensors = scene_problem(example, method, k, duration * fraction)
+    t2, c2 = time.perf_counter(), time.process_time()
+    out = simulate(problem, scene.newmark, scene.solver["duration"], sensors, method, show_progress=False)
+    t3, c3 = time.perf_counter(), time.process_time()
+    print(json.dumps({"setup_s": t2 - t0 - first_call, "first_call_s": first_call, "steps_s": out.stats["wall_s"],
+                      "run_s": t3 - t2, "total_s": t3 - t0, "run_cpu_s": c3 - c2, "steps": out.stats["steps"],
+                      "mean_iterations": out.stats["mean_iterations"],
+                      "us_per_step": 1e6 * out.stats["wall_s"] / out.stats["steps"], "peak_rss_bytes": peak_rss_bytes(),
+                      "unknowns_per_body": {b.name: b.n for b in problem.bodies}}))
+
+
+def scene_dt(example):
+    import tomllib
+
+    return tomllib.loads(SCENES[example].read_text())["solver"]["dt"]
+
+
+def scene_duration(example):
+    import tomllib
+
+    return tomllib.loads(SCENES[example].read_text())["solver"]["duration"]
+
+
 def split(method):
     """(fibs method, history, geometric stiffening) of a configuration's name, e.g. ibs/partitioned,
     ibs-reduced+stiffening."""
@@ -96,7 +150,8 @@ def configurations(quick):
     for example, methods in EXAMPLES.items():
         for method in methods:
             stiffened = split(method)[2]
-            for k in ((STIFFENING_K,) if stiffened else KS if split(method)[0] == "ibs-reduced" else (None,)):
+            ks = SCENE_KS if example in SCENES else KS
+            for k in ((STIFFENING_K,) if stiffened else ks if split(method)[0] == "ibs-reduced" else (None,)):
                 if quick and k not in (None, 5) and not (k == STIFFENING_K and method.startswith("ibs-reduced")
                                                         and split(method)[1] == "auto"):
                     continue
@@ -129,7 +184,7 @@ def figure(results, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, axes = plt.subplots(1, len(EXAMPLES), figsize=(5.5 * len(EXAMPLES), 4.2))
     for ax, example in zip(axes, EXAMPLES):
         rows = [r for r in results if r["example"] == example]
         for method in EXAMPLES[example]:
@@ -168,13 +223,16 @@ def main(argv=None):
     configs = list(configurations(args.quick))
     log("step_cost: body files (generated once, cached) ...")
     for example, method, k in configs:
+        if example in SCENES:
+            scene_problem(example, method, k, scene_duration(example))
+            continue
         spec = SPECS[example]
         example_body(spec.body, split(method)[0], k, spec.dt, spec.duration, history=split(method)[1]).close()
     results = []
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, MPLBACKEND="Agg")
         for i, (example, method, k) in enumerate(configs, 1):
-            duration = SPECS[example].duration
+            duration = scene_duration(example) if example in SCENES else SPECS[example].duration
             r = {"example": example, "method": method, "k": k}
             for mode, mode_env in (("cold", env), ("warm", env), ("python", dict(env, FIBS_NO_JIT="1"))):
                 if mode == "python" and k not in (None, 5):

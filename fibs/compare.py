@@ -74,7 +74,10 @@ def scene_setup(path):
 
     scene = load_scene(path, open_bodies=False)  # only the keys are needed here
     sensor, body = scene.sensors[0]["name"] if scene.sensors else None, scene.bodies[0]["name"]
-    signals = {**(point_signals(sensor) if sensor else {}), "omega": rate_signal(body)}
+    if getattr(scene, "kinematics", "planar") == "spatial":  # the sensor's Y and Z velocity, its Y acceleration
+        signals = point_signals(sensor, spatial=True) if sensor else {}
+    else:
+        signals = {**(point_signals(sensor) if sensor else {}), "omega": rate_signal(body)}
     flexible = any(b["kind"] == "flexible" for b in scene.bodies)
     methods = ("ffr", "ibs", "ibs-reduced") if flexible else ("ffr",)
     if len(scene.bodies) == 1 and flexible and not scene.joints:
@@ -88,15 +91,16 @@ def physics_checks(out) -> dict:
     after = a["time"] > 0.02 + 1e-12
     if not after.any():  # a run shorter than the pulse: judge all of it
         after[:] = True
-    E, L = a["total"][after], a["angular"][after]
+    E, L = a["total"][after], a["angular"][after]  # L: N (planar) or N x 3 (spatial)
     checks = {"linear_momentum_Ns": a["linear"][-1].tolist(),
-              "angular_momentum_relative_change": float(np.ptp(L) / max(abs(L[0]), 1e-300)),
+              "angular_momentum_relative_change": float(np.max(np.ptp(L, axis=0)) /
+                                                        max(np.linalg.norm(np.atleast_1d(L[0])), 1e-300)),
               # relative to the energy, or to the largest kinetic energy where the total is ~0
               "energy_relative_drift": float(np.ptp(E) / max(abs(E[0]), np.max(a["kinetic"]), 1e-300)),
               "max_constraint_violation_m": out.stats.get("max_constraint_violation", 0.0)}
     for body, (times, shapes) in out.recorder.configurations.items():
         if shapes and len(shapes[0]) > 2:
-            checks[f"{body}_end_to_end_m"] = [float(np.hypot(*(c[-1] - c[0]))) for c in shapes]
+            checks[f"{body}_end_to_end_m"] = [float(np.linalg.norm(c[-1] - c[0])) for c in shapes]
     return checks
 
 

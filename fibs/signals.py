@@ -20,12 +20,16 @@ class Signal:
     get: object  # Recorder -> array
 
 
-def point_signals(sensor: str) -> dict:
-    """The Y velocity ``v`` and acceleration ``a`` of a point sensor."""
-    return {"v": Signal(f"{sensor}_velocity_y_m_per_s", "velocity", f"{sensor} velocity Y (m/s)",
-                        lambda r: r.point(sensor)["velocity"][:, 1]),
-            "a": Signal(f"{sensor}_acceleration_y_m_per_s2", "acceleration", f"{sensor} acceleration Y (m/s²)",
-                        lambda r: r.point(sensor)["acceleration"][:, 1])}
+def point_signals(sensor: str, spatial: bool = False) -> dict:
+    """The Y velocity ``v`` and acceleration ``a`` of a point sensor; in space also its Z velocity ``vz``."""
+    signals = {"v": Signal(f"{sensor}_velocity_y_m_per_s", "velocity", f"{sensor} velocity Y (m/s)",
+                           lambda r: r.point(sensor)["velocity"][:, 1]),
+               "a": Signal(f"{sensor}_acceleration_y_m_per_s2", "acceleration", f"{sensor} acceleration Y (m/s²)",
+                           lambda r: r.point(sensor)["acceleration"][:, 1])}
+    if spatial:
+        signals["vz"] = Signal(f"{sensor}_velocity_z_m_per_s", "velocity", f"{sensor} velocity Z (m/s)",
+                               lambda r: r.point(sensor)["velocity"][:, 2])
+    return signals
 
 
 def rate_signal(body: str, column: str | None = None, label: str | None = None) -> Signal:

@@ -113,7 +113,9 @@ def read_spatial_inertia(r, prefix: str, basis, M_ff, mass: float, model: str, d
             r.fail(f"dataset {g}mass", f"is {d['mass']:.12g} kg, not {what} {other:.12g} kg")
     first = (free_M @ fields).T @ basis  # ∫rho N along each axis, from free/M and the basis
     first = np.asarray(first.toarray() if sp.issparse(first) else first)
-    _close(r, g + "S_bar", d["S_bar"], first, "free/M's first moments of the basis")
+    # against the mass times the basis's size: mean axes make S_bar zero, its entries round-off
+    _close(r, g + "S_bar", d["S_bar"], first, "free/M's first moments of the basis",
+           floor=d["mass"] * abs(basis).max())
     for key in ("X0", "J_rot"):
         _close(r, g + key, d[key], d[key].T, "its transpose (it must be symmetric)")
     central = d["X0"] - np.outer(d["I1"], d["I1"]) / d["mass"]
@@ -141,9 +143,9 @@ def read_spatial_inertia(r, prefix: str, basis, M_ff, mass: float, model: str, d
     return SpatialInertia(**d)
 
 
-def _close(r, name, got, want, what, where=None):
-    """``got`` equals ``want`` to 1e-9 of the larger's largest entry, else a BodyFileError."""
-    scale = max(np.abs(want).max(initial=0.0), np.abs(got).max(initial=0.0), 1e-300)
+def _close(r, name, got, want, what, where=None, floor=1e-300):
+    """``got`` equals ``want`` to 1e-9 of the larger's largest entry (or of ``floor``), else a BodyFileError."""
+    scale = max(np.abs(want).max(initial=0.0), np.abs(got).max(initial=0.0), floor)
     gap = np.abs(got - want).max(initial=0.0)
     if gap > 1e-9 * scale:
         r.fail(where or f"dataset {name}", f"differs from {what} by {gap:.3g} (of {scale:.3g})")

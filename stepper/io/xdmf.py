@@ -15,7 +15,8 @@ def write_xdmf(result_path, problem, recorder) -> list:
         if not times:
             continue
         ref = np.asarray(positions[0])
-        points = np.hstack([ref, np.zeros((ref.shape[0], 1))])
+        pad = np.zeros((ref.shape[0], 3 - ref.shape[1]))  # a planar body's z = 0
+        points = np.hstack([ref, pad])
         cells = [("line", np.column_stack([np.arange(len(ref) - 1), np.arange(1, len(ref))]))] if len(ref) > 1 \
             else [("vertex", np.zeros((1, 1), dtype=int))]
         path = Path(result_path).with_suffix(f".{body.name}.xdmf").resolve()
@@ -23,7 +24,7 @@ def write_xdmf(result_path, problem, recorder) -> list:
             # (meshio 5 writes its .h5 companion into the working directory)
             writer.write_points_cells(points, cells)
             for t, pos in zip(times, positions):
-                disp = np.hstack([np.asarray(pos) - ref, np.zeros((ref.shape[0], 1))])
+                disp = np.hstack([np.asarray(pos) - ref, pad])
                 writer.write_data(float(t), point_data={"displacement": disp})
         written.append(path)
     return written

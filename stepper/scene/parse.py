@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from stepper.model.bodies import PointMass, rigid_body
-from stepper.io.body_file import BodyFileError, measured_irf, read_body
+from stepper.io.body_file import BodyFileError, measured_irf
 from stepper.solve.realization import identified_realization
 from stepper.model.damping import describe
 from stepper.solve.integrator import DirectCoordinates, NewtonSettings, Problem, consistent_initial_state
@@ -35,6 +35,7 @@ from stepper.scene.schema import (BODY, INITIAL, JOINT, LOAD, OUTPUT, REDUCE_DEF
                                   VELOCITY_COORDINATE, SceneError, check_memory, in_range, scene_warning, table,
                                   unique_names)
 from stepper.io.spatial_data import PLANAR
+from stepper.scene.body_files import read_scene_body
 from stepper.scene.spatial_parse import SpatialScene, build_spatial, is_spatial, parse_spatial_scene
 
 EFFECTS = ("floating_frame", "elasticity", "centrifugal", "coriolis", "geometric_stiffening", "gravity", "damping")
@@ -254,16 +255,7 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             raise SceneError(scene.path, f"{where}.generate", f"gives a body that fails its checks ({exc.where}: "
                              f"{exc.problem})", "give a rod of physical size and material data (SI units)") from None
     else:
-        file = (scene.path.parent / b["body_file"]).resolve()
-        try:
-            body = read_body(file)
-        except BodyFileError as exc:
-            raise SceneError(scene.path, f"{where}.body_file", exc.what, f"{exc.fix}, or point body_file at another "
-                             "body file") from None
-        if PLANAR not in body.kinematics:
-            raise SceneError(scene.path, f"{where}.body_file", f"{file} serves {', '.join(body.kinematics)} kinematics "
-                             f"only (a {body.kind} model), not a planar scene", "give a planar body file (`fibs irf` "
-                             "without --model beam3d)")
+        body = read_scene_body(scene.path, where, (scene.path.parent / b["body_file"]).resolve(), PLANAR)
         if cs_name == "reduction":
             _check_file_reduction(scene, where, body)
     stored = body.sets[cs_name].irf if cs_name in body.sets else None

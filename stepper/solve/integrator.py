@@ -280,6 +280,38 @@ CHUNK_SECONDS = 0.05  # wall time per call of the compiled loop: progress, flush
 MAX_CHUNK = 4096  # steps per call at most (the buffer of their states)
 
 
+def loop_arrays(nm: Newmark, newton: NewtonSettings, scale: float):
+    """What a compiled step loop (planar or spatial) reads and writes besides the state: its
+    settings, counters, values and Newton's increments (stepper.solve.step_kernel's layout)."""
+    settings = np.zeros(9)
+    settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
+              S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, scale,
+                                      newton.max_iterations, newton.refresh_after, newton.refresh_interval)
+    counters, values = np.zeros(5, dtype=np.int64), np.zeros(5)
+    counters[C_REFRESHED] = 1
+    values[V_CONTRACTION] = 1.0  # none measured yet
+    return settings, counters, values, np.zeros(newton.max_iterations)
+
+
+def between_calls(BI, histories, nm, newton, arrays, step, n_steps, called, progress) -> int:
+    """After a call of a compiled step loop that began at ``step`` (wall time ``called``): its
+    Newton failure raised, the partitioned histories' far parts, progress; returns the next call's
+    steps (CHUNK_SECONDS of wall time at the last call's rate)."""
+    _, counters, values, changes = arrays
+    if counters[C_FAILED]:
+        failed = int(counters[C_FAILED])
+        raise NewtonFailure(failed, failed * nm.dt, float(values[V_RESIDUAL]), newton.max_iterations,
+                            list(changes), float(values[V_THRESHOLD]), float(values[V_SCALE]))
+    for i, h in histories:
+        h.count = int(BI[i, COUNT])
+        h.far_update()
+    done = int(counters[C_DONE])
+    if progress:
+        progress(done, n_steps)
+    per_step = (_time.perf_counter() - called) / max(done + 1 - step, 1)
+    return int(np.clip(CHUNK_SECONDS / max(per_step, 1e-9), 16, MAX_CHUNK))
+
+
 def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
     """BI, BF, F (stepper.model.tables) of the problem for a run of ``n_steps`` from (Q, dQ): the
     bodies' constant arrays, load tables on the time grid, history buffers. The histories'
@@ -433,14 +465,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     if observe:
         observe(np.zeros(1), first_row[None])
     drive = drives(problem.joints, np.arange(n_steps + 1) * nm.dt)
-    settings = np.zeros(9)
-    settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
-              S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, scale,
-                                      newton.max_iterations, newton.refresh_after, newton.refresh_interval)
-    counters, values = np.zeros(5, dtype=np.int64), np.zeros(5)
-    counters[C_REFRESHED] = 1
-    values[V_CONTRACTION] = 1.0  # none measured yet
-    changes = np.zeros(newton.max_iterations)
+    settings, counters, values, changes = loop_arrays(nm, newton, scale)
     Q, dQ, ddQ, lam = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ, problem.multipliers / scale))
     reactions = problem.multipliers.astype(float).copy()
     out = np.empty((min(MAX_CHUNK, n_steps), first_row.size))
@@ -463,17 +488,8 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
                 observe(np.arange(step, step + len(rows)) * nm.dt, rows)
             if buckling is not None:
                 raise Buckling(step + buckling[0] + 1, (step + buckling[0]) * nm.dt, *buckling[1:])
-        if counters[C_FAILED]:
-            failed = int(counters[C_FAILED])
-            raise NewtonFailure(failed, failed * nm.dt, float(values[V_RESIDUAL]), newton.max_iterations,
-                                list(changes), float(values[V_THRESHOLD]), float(values[V_SCALE]))
-        for i, h in histories:
-            h.count = int(BI[i, COUNT])
-            h.far_update()
-        if progress:
-            progress(done, n_steps)
-        per_step = (_time.perf_counter() - called) / max(done + 1 - step, 1)
-        chunk = int(np.clip(CHUNK_SECONDS / max(per_step, 1e-9), 16, MAX_CHUNK))
+        chunk = between_calls(BI, histories, nm, newton, (settings, counters, values, changes), step, n_steps, called,
+                              progress)
         step = done + 1
     wall = _time.perf_counter() - started
     return {"steps": n_steps, "newton_iterations": int(counters[C_ITERATIONS]), "wall_s": wall,

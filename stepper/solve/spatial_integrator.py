@@ -12,17 +12,15 @@ from stepper.model.spatial_loads import vector_table
 from stepper.model.spatial_tables import (G3, O_C_ROT, O_I1, O_J_ROT, O_ORIENTATION, O_S_BAR, O_SHAPE_MOMENTS,
                                           O_SHAPE_PRODUCTS, O_TORQUE_FRAME, O_TORQUE_SHAPES, O_X0,
                                           SPATIAL_BF_COLUMNS, SPATIAL_BI_COLUMNS, TORQUES)
-from stepper.model.tables import (BALANCED, BORDER, CENTRIFUGAL, CORIOLIS, COUNT, FLOATING, FORCES, FRAME, HAS_DAMPING,
+from stepper.model.tables import (BALANCED, BORDER, CENTRIFUGAL, CORIOLIS, FLOATING, FORCES, FRAME, HAS_DAMPING,
                                   KIND, MASS, O_BODY_FRAME, O_C, O_FORCE_TABLE, O_K, O_M, O_MOMENTUM, O_POINTS,
                                   O_RATE, O_SHAPES, O_TORQUE_TABLE, SIZE, START, Buffer)
 from stepper.runtime.blas import serial_blas
-from stepper.solve.integrator import CHUNK_SECONDS, MAX_CHUNK, NewtonFailure, NewtonSettings, pack_coupling, \
+from stepper.solve.integrator import MAX_CHUNK, NewtonSettings, between_calls, loop_arrays, pack_coupling, \
     share_histories
 from stepper.solve.newmark import Newmark
 from stepper.solve.spatial_step_kernel import advance
-from stepper.solve.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_REFRESHED, S_BETA, S_DT, S_GAMMA,
-                                       S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL, S_RELATIVE, S_SCALE,
-                                       S_TOLERANCE, V_CONTRACTION, V_RESIDUAL, V_SCALE, V_THRESHOLD)
+from stepper.solve.step_kernel import C_DONE, C_ITERATIONS
 
 
 @dataclass
@@ -51,10 +49,6 @@ class SpatialProblem:
 
     def split(self, v):
         return [v[s] for s in self.slices]
-
-    def mass_matrix(self, Q):
-        from scipy.linalg import block_diag
-        return block_diag(*[b.mass_matrix(Qb) for b, Qb in zip(self.bodies, self.split(Q))])
 
 
 def initial_accelerations(problem: SpatialProblem, Q, dQ) -> np.ndarray:
@@ -119,14 +113,7 @@ def run(problem: SpatialProblem, nm: Newmark, duration: float, newton=NewtonSett
     if observe:
         recorded = np.concatenate([b.recorded_state(Qb) for b, Qb in zip(problem.bodies, problem.split(Q))])
         observe(np.zeros(1), np.concatenate([recorded, dQ, ddQ])[None])
-    settings = np.zeros(9)
-    settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
-              S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, 1.0,
-                                      newton.max_iterations, newton.refresh_after, newton.refresh_interval)
-    counters, values = np.zeros(5, dtype=np.int64), np.zeros(5)
-    counters[C_REFRESHED] = 1
-    values[V_CONTRACTION] = 1.0
-    changes = np.zeros(newton.max_iterations)
+    arrays = settings, counters, values, changes = loop_arrays(nm, newton, 1.0)  # no constraint rows to scale
     Q, dQ, ddQ = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ))
     out = np.empty((min(MAX_CHUNK, n_steps), 3 * problem.n))
     step, chunk = 1, 16
@@ -135,22 +122,12 @@ def run(problem: SpatialProblem, nm: Newmark, duration: float, newton=NewtonSett
         try:
             advance(BI, BF, F, settings, Q, dQ, ddQ, step, min(step + chunk, n_steps + 1), out, counters, values,
                     changes)
-        finally:
+        finally:  # the steps done, also before a singular matrix's LinAlgError
             done = int(counters[C_DONE])
             rows = out[:max(done + 1 - step, 0)]
             if len(rows) and observe:
                 observe(np.arange(step, step + len(rows)) * nm.dt, rows)
-        if counters[C_FAILED]:
-            failed = int(counters[C_FAILED])
-            raise NewtonFailure(failed, failed * nm.dt, float(values[V_RESIDUAL]), newton.max_iterations,
-                                list(changes), float(values[V_THRESHOLD]), float(values[V_SCALE]))
-        for i, h in histories:
-            h.count = int(BI[i, COUNT])
-            h.far_update()
-        if progress:
-            progress(done, n_steps)
-        per_step = (_time.perf_counter() - called) / max(done + 1 - step, 1)
-        chunk = int(np.clip(CHUNK_SECONDS / max(per_step, 1e-9), 16, MAX_CHUNK))
+        chunk = between_calls(BI, histories, nm, newton, arrays, step, n_steps, called, progress)
         step = done + 1
     wall = _time.perf_counter() - started
     return {"steps": n_steps, "newton_iterations": int(counters[C_ITERATIONS]), "wall_s": wall,

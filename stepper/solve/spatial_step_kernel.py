@@ -15,8 +15,9 @@ from stepper.model.tables import (BALANCED, CENTRIFUGAL, CONVOLUTION, CORIOLIS, 
                                   O_BODY_FRAME, O_C, O_FORCE_TABLE, O_G, O_INVERSE, O_K, O_M, O_MOMENTUM, O_POINTS,
                                   O_RATE, O_SHAPES, O_TORQUE_TABLE, ORDER, SIZE, START)
 from stepper.runtime.compiled import kernel
-from stepper.runtime.dense import matmul, solve_in_place
+from stepper.runtime.dense import matmul
 from stepper.solve.bordered_newton import bordered_solve, bordered_work
+from stepper.solve.momentum_balance import balance_frame_velocities
 from stepper.solve.newmark import history_terms_into, new_rates_into, predictor_into
 from stepper.solve.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_MEASURED, C_REFRESHED, CONTRACTION_AGE,
                                        KAPPA, S_BETA, S_DT, S_GAMMA, S_MAX_ITERATIONS, S_REFRESH_AFTER,
@@ -132,6 +133,8 @@ def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, 
     sf.newton_terms_into(r, J_bb, J_be, J_eb, rest, mass, I1, X0, S_bar, s, S, J_rot, C_rot, M_ff, K_ff, C_ff,
                          BI[b, FLOATING] != 0, BF[b, CENTRIFUGAL], BF[b, CORIOLIS], A, psi, q, Qb[6:], dQb, ddQb,
                          coupling, Q_e, F_theta, F_q, c_a, c_v)
+    if BI[b, FLOATING]:  # the border exact: a step that does not resolve a mode converges linearly otherwise
+        sf.omitted_border_into(J_be, S, dQb[3:6], dQb[6:], ddQb[6:], BF[b, CORIOLIS], rest)
 
 
 @kernel
@@ -180,17 +183,7 @@ def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
         sf.momentum_matrix_into(Pi, rows, A, Qb[:3])
         _generalized_force_into(BI, BF, F, b, step, A, q, Q_e, F_theta, F_q, small)
         sf.momentum_rate_into(Q_e, Qb[:3], A, rate)
-        momentum, last_rate = _view(F, BI[b, O_MOMENTUM], 6), _view(F, BI[b, O_RATE], 6)
-        for i in range(6):
-            rhs[i] = momentum[i] + dt / 2 * (last_rate[i] + rate[i]) - Pi[i] @ v
-            for j in range(6):
-                M6[i, j] = Pi[i, j]
-        solve_in_place(M6, rhs)
-        for i in range(6):
-            v[i] += rhs[i]
-        for i in range(6):
-            momentum[i] = Pi[i] @ v
-            last_rate[i] = rate[i]
+        balance_frame_velocities(Pi, v, rate, _view(F, BI[b, O_MOMENTUM], 6), _view(F, BI[b, O_RATE], 6), dt, M6, rhs)
 
 
 @kernel

@@ -14,8 +14,9 @@ from stepper.model.frames import planar as ff
 from stepper.model.bodies import applied_forces, applied_forces_into, linear_fe_residual, point_mass_residual
 from stepper.solve.bordered_newton import bordered_solve, bordered_work
 from stepper.runtime.compiled import kernel
-from stepper.runtime.dense import matmul, matvec, solve_in_place, vecmat
+from stepper.runtime.dense import matmul, matvec, vecmat
 from stepper.solve.history.partitioned import near_history_into
+from stepper.solve.momentum_balance import balance_frame_velocities
 from stepper.solve.history.recursive import advance_modal_state, advance_state, modal_output_into
 from stepper.model.joints import (constraint_acceleration_rhs, constraint_terms, constraint_time_derivatives,
                             point_reactions_into)
@@ -364,17 +365,8 @@ def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
         ff._momentum_matrix_into(Pi, rows, I0, S1, Qb)
         _generalized_force(BI, BF, F, b, step, Qb, Q_e)
         ff.momentum_rate_into(Q_e, Qb, rate)
-        momentum, last_rate = _vector(F, BI[b, O_MOMENTUM], 3), _vector(F, BI[b, O_RATE], 3)
-        for i in range(3):
-            rhs[i] = momentum[i] + dt / 2 * (last_rate[i] + rate[i]) - Pi[i] @ dQb
-            for j in range(3):
-                A[i, j] = Pi[i, j]
-        solve_in_place(A, rhs)
-        for i in range(3):
-            dQb[i] += rhs[i]
-        for i in range(3):
-            momentum[i] = Pi[i] @ dQb
-            last_rate[i] = rate[i]
+        balance_frame_velocities(Pi, dQb, rate, _vector(F, BI[b, O_MOMENTUM], 3), _vector(F, BI[b, O_RATE], 3), dt, A,
+                                 rhs)
 
 
 @kernel

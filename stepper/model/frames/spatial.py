@@ -55,7 +55,8 @@ d(M_wf q'')/dq, row a (S[a+1, a+2] q'' - S[a+2, a+1] q'')^T, of relative size
 |q''| beta dt^2 / |u| against c_a M_wf, and the Coriolis row's
 k (2 omega (sum_a S[a, a] q')^T - 2 sum_a omega_a (S[a, b] q')^T) (row b), |q'| beta dt / (gamma |u|)
 against c_v k dh_w/dq'. Both are far below the frozen elastic block's own error (section 7);
-the residual is exact, so the answer is. elastic_block_into writes the elastic block exactly.
+the residual is exact, so the answer is. omitted_border_into adds them where they are not small (the
+spatial step loop: always). elastic_block_into writes the elastic block exactly.
 Workspaces are given (the ``_into`` functions allocate nothing).
 
 Kernels compiled as the planar module's (stepper.runtime.compiled); SI units throughout.
@@ -671,6 +672,34 @@ def newton_terms_into(r, J_bb, J_be, J_eb, work, mass, I1, X0, S_bar, s, S, J_ro
                     J_eb[i - 6, 3 + b] += value
     for i in range(6 + n):
         r[i] -= Q_e[i]
+
+
+@kernel
+def omitted_border_into(J_be, S, omega, dq, ddq, k, work):
+    """Adds to J_be (6 x n) the two terms newton_terms_into leaves out (module docstring): the
+    omega rows' d(M_wf q'')/dq, row a (S[a+1, a+2] q'' - S[a+2, a+1] q'')^T, and the Coriolis
+    row's k (2 omega_b (sum_a S[a, a] q')^T - 2 sum_a omega_a (S[a, b] q')^T): 15 n^2 more
+    multiply-adds. Small against |u| while the modes the step excites are resolved; a step that
+    does not resolve them (omega_mode dt ~ 1: SP1's torsion) converges linearly without them.
+    ``work``: 2 n doubles."""
+    n = dq.size
+    x, y = work[:n], work[n:2 * n]
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        matvec(S[b, c], ddq, x)
+        matvec(S[c, b], ddq, y)
+        for j in range(n):
+            J_be[3 + a, j] += x[j] - y[j]
+    if k == 0.0:
+        return
+    for a in range(3):
+        for b in range(3):
+            matvec(S[a, b], dq, x)
+            for j in range(n):
+                J_be[3 + b, j] -= 2.0 * k * omega[a] * x[j]
+                if a == b:
+                    for r in range(3):
+                        J_be[3 + r, j] += 2.0 * k * omega[r] * x[j]
 
 
 @kernel
