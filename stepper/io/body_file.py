@@ -17,11 +17,12 @@ import scipy.sparse as sp
 
 from stepper.io.dof_components import COMPONENTS
 from stepper.io.h5io import check_seal, csr_from_parts, has_checksum, read_array
-from stepper.runtime.limits import BASES, BEAM_DOFS_PER_NODE, IRF_BETA, IRF_GAMMA, REFERENCE_CONDITIONS, reduced_coordinates
+from stepper.runtime.limits import (BASES, BEAM_DOFS_PER_NODE, INTERFACE_KINDS, IRF_BETA, IRF_GAMMA, REFERENCE_CONDITIONS,
+                                    reduced_coordinates)
 from stepper.io.spatial_data import (PLANAR, SPATIAL, SPATIAL_VERSION, SpatialInertia, check_component_meaning,
                                   read_kinematics, read_spatial_inertia)
 from stepper.io.load_case_layout import KINDS as LOAD_CASE_KINDS
-from stepper.io.load_case_layout import PLANAR_COMPONENTS, canonical_cases
+from stepper.io.load_case_layout import canonical_cases, components
 
 FORMAT = "floating-ibs body"
 # 2: the full set may be sparse (no n x n datasets, lowest frequencies only); 3: spatial data
@@ -96,6 +97,7 @@ class CoordinateSet:
     irf: IRF | None
     stations: np.ndarray | None = None
     K_G: np.ndarray | None = None  # (cases, n, n): geometric stiffness per unit load case (stepper.model.load_cases)
+    K_G_spatial: np.ndarray | None = None  # the same of the spatial cases, in a file that serves spatial kinematics
     basis_name: str | None = None  # the reduction's basis (stepper.runtime.limits.BASES); None for the full set
     size: int | None = None  # the reduction's k stations, or modes for basis "modal"
     spatial: SpatialInertia | None = None  # version 3: <set>/spatial_inertia
@@ -124,6 +126,9 @@ class Interface:
     nodes: np.ndarray  # (p,) int
     weights: np.ndarray  # (p,) area weights, m^2
     centroid: np.ndarray  # (3,) m
+    kind: str | None = None  # an interface point's: "rigid" or "averaged" (INTERFACE_KINDS); None: a face only
+    point: np.ndarray | None = None  # (3,) m: the interface point (the face's weighted centroid)
+    map: sp.csr_matrix | None = None  # (6, n_dofs): [u_P; theta] = map @ u, nodal dofs u
 
 
 POINT_TOLERANCE = 1e-6  # of the body's length: a scene's point is a stored attachment point this close
@@ -132,16 +137,19 @@ POINT_TOLERANCE = 1e-6  # of the body's length: a scene's point is a stored atta
 @dataclass(frozen=True)
 class LoadCases:
     """The load cases of geometric stiffening (group /load_cases): their attachment points; each
-    coordinate set holds the cases' geometric stiffness (``CoordinateSet.K_G``) in the order of
-    stepper.model.load_cases.canonical_cases."""
+    coordinate set holds the cases' geometric stiffness in the order of
+    stepper.io.load_case_layout.canonical_cases: the planar cases' (``CoordinateSet.K_G``, in a file
+    that serves planar kinematics) and the spatial ones' (``K_G_spatial``, in one that serves
+    spatial kinematics; a file serving both stores the spatial cases, the planar ones among them)."""
 
     points: np.ndarray  # (p, 3) body-frame reference coordinates, m
 
-    def attachment(self, x: float, y: float, length: float) -> int:
-        """Index of the stored point at (x, y), or -1."""
+    def attachment(self, x: float, y: float, length: float, z: float | None = None) -> int:
+        """Index of the stored point at (x, y) (a planar scene's points), or in space at (x, y, z); -1 if none."""
         if not len(self.points):
             return -1
-        distance = np.hypot(self.points[:, 0] - x, self.points[:, 1] - y)
+        distance = (np.hypot(self.points[:, 0] - x, self.points[:, 1] - y) if z is None
+                    else np.linalg.norm(self.points - np.array([x, y, z]), axis=1))
         i = int(np.argmin(distance))
         return i if distance[i] <= POINT_TOLERANCE * length else -1
 
@@ -185,12 +193,14 @@ class Body:
         if self._file is not None:
             self._file.close()
 
-    def geometric_stiffness(self, name: str) -> np.ndarray:
-        """The K_G stack of coordinate set ``name`` for the geometric_stiffening effect, or a
-        BodyFileError saying why the file has none and what to do."""
+    def geometric_stiffness(self, name: str, kinematics: str = PLANAR) -> np.ndarray:
+        """The K_G stack of coordinate set ``name`` for the geometric_stiffening effect of a
+        ``kinematics`` (planar or spatial) scene, or a BodyFileError saying why the file has none
+        and what to do."""
         cs = self.coordinates(name)
-        if cs.K_G is not None:
-            return cs.K_G
+        stack = cs.K_G_spatial if kinematics == SPATIAL else cs.K_G
+        if stack is not None:
+            return stack
         regenerate = "regenerate the body file with this version's `fibs irf` (or let the scene generate it)"
         if self.legacy_geometric:
             raise BodyFileError(self.path, "dataset matrices/K_geometric", "is the geometric stiffness of one load "
@@ -412,15 +422,19 @@ def _read_set(r: _Reader, prefix, name, n_dofs, mass, length, version, space, or
     if irf is not None:
         r.first_sample(g("irf/H"), irf, M_ff, K_ff)
     basis_name, size, stations = _reduction_layout(r, prefix, n, length, space.model) if prefix else (None, None, None)
-    K_G = _read_geometric(r, g("matrices/K_G"), order, n) if order is not None and g("matrices/K_G") in r.f else None
-    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_G=K_G, inertia=inertia,
+    K_G = _read_geometric(r, g("matrices/K_G"), order, n) if order is not None and g("matrices/K_G") in r.f else {}
+    return CoordinateSet(name=name, basis=basis, M_ff=M_ff, K_ff=K_ff, K_G=K_G.get(PLANAR),
+                         K_G_spatial=K_G.get(SPATIAL), inertia=inertia,
                          frequencies_hz=r.need(g("modal/frequencies_hz"), (n,)), irf=irf, stations=stations,
                          basis_name=basis_name, size=size, spatial=space.read(r, prefix, basis, M_ff, mass))
 
 
-def _read_load_cases(r: _Reader):
-    """Group /load_cases: the attachment points and, per case, its kind, component and point.
-    Returns (LoadCases, order): order[i] is the file's row of canonical case i."""
+def _read_load_cases(r: _Reader, kinematics: tuple):
+    """Group /load_cases: the attachment points and, per case, its kind, component and point: the
+    planar cases in a file that serves planar kinematics only, else the spatial ones. Returns
+    (LoadCases, order): order[k][i] is the file's row of canonical case i of kinematics k."""
+    spatial = SPATIAL in kinematics
+    allowed, plane = components(spatial), "spatial" if spatial else "planar"
     points = r.need("load_cases/points")
     if points.ndim != 2 or points.shape[1] != 3:
         r.fail("dataset load_cases/points", f"has shape {points.shape}, expected (points, 3)")
@@ -434,31 +448,36 @@ def _read_load_cases(r: _Reader):
         if not 0 <= k < len(LOAD_CASE_KINDS):
             r.fail("dataset load_cases/kind", f"row {i} is {k}, not a kind of load case (0 to "
                    f"{len(LOAD_CASE_KINDS) - 1}: {', '.join(LOAD_CASE_KINDS)})")
-        if c not in PLANAR_COMPONENTS[k]:
-            r.fail("dataset load_cases/component", f"row {i} is {c}: not a planar load case's component of kind "
-                   f"{LOAD_CASE_KINDS[k]} ({', '.join(map(str, PLANAR_COMPONENTS[k]))}; docs/file-format.md)")
+        if c not in allowed[k]:
+            r.fail("dataset load_cases/component", f"row {i} is {c}: not a {plane} load case's component of kind "
+                   f"{LOAD_CASE_KINDS[k]} ({', '.join(map(str, allowed[k]))}; docs/file-format.md)")
         if (p != -1) if LOAD_CASE_KINDS[k] != "point_force" else not 0 <= p < len(points):
             r.fail("dataset load_cases/point", f"row {i} is {p}: a point force names a row of load_cases/points, "
                    "the other cases -1")
         if (k, c, p) in rows:
             r.fail("dataset load_cases/kind", f"repeats the case of row {rows[(k, c, p)]} in row {i}")
         rows[(k, c, p)] = i
-    missing = [case for case in canonical_cases(len(points)) if case not in rows]
+    missing = [case for case in canonical_cases(len(points), spatial) if case not in rows]
     if missing:
         k, c, p = missing[0]
         r.fail("group /load_cases", f"lacks the case {LOAD_CASE_KINDS[k]} component {c}" + (f" at point {p}" if p >= 0
-               else "") + ": the cases of a body are all its inertial fields and both components at each point")
-    return LoadCases(points), np.array([rows[case] for case in canonical_cases(len(points))], dtype=np.int64)
+               else "") + f": the cases of a {plane} body are all its inertial fields and every force component at "
+               "each point")
+    order = {kind: np.array([rows[case] for case in canonical_cases(len(points), kind == SPATIAL)], dtype=np.int64)
+             for kind in kinematics}
+    return LoadCases(points), order
 
 
-def _read_geometric(r: _Reader, name, order, n):
-    """A coordinate set's K_G stack (cases, n, n), symmetric, in canonical case order."""
-    K_G = r.need(name, (order.size, n, n))[order]
+def _read_geometric(r: _Reader, name, order: dict, n) -> dict:
+    """A coordinate set's K_G stack (cases, n, n), symmetric, in each kinematics' canonical case
+    order (``order``: _read_load_cases)."""
+    rows = max(order.values(), key=len)  # the file's cases: all of them (the spatial ones, when served)
+    K_G = r.need(name, (rows.size, n, n))
     scale = np.maximum(np.abs(K_G).max(axis=(1, 2)), 1e-300)
     asymmetry = np.abs(K_G - K_G.transpose(0, 2, 1)).max(axis=(1, 2)) / scale
     if np.any(asymmetry > 1e-10):
-        r.fail(f"dataset {name}", f"case {int(order[np.argmax(asymmetry)])} is not symmetric")
-    return np.ascontiguousarray(K_G)
+        r.fail(f"dataset {name}", f"case {int(np.argmax(asymmetry))} is not symmetric")
+    return {kind: np.ascontiguousarray(K_G[rows_k]) for kind, rows_k in order.items()}
 
 
 def _reduction_layout(r: _Reader, prefix, n, length, model):
@@ -471,7 +490,7 @@ def _reduction_layout(r: _Reader, prefix, n, length, model):
     basis = basis.decode() if isinstance(basis, bytes) else str(basis)
     if basis not in BASES:
         r.fail(f"group /{group} attribute 'basis'", f"is {basis!r}, not one of {', '.join(BASES)}")
-    if basis == "modal":
+    if basis in ("modal", "craig-bampton"):  # m modes + static (correction or constraint) modes
         m, extra = attrs.get("modes"), attrs.get("static_modes", 0)
         if not (isinstance(m, (int, np.integer)) and isinstance(extra, (int, np.integer)) and m >= 1 and extra >= 0
                 and m + extra == n):
@@ -523,14 +542,38 @@ def _read_sparse_set(r: _Reader, name, n_dofs, mass, space) -> CoordinateSet:
                          inertia=inertia, spatial=space.read(r, "", basis, None, mass))
 
 
-def _read_interface(r: _Reader, where, node_coords) -> Interface:
+def _read_interface(r: _Reader, where, node_coords, dof_node, dof_component) -> Interface:
     nodes = r.need(f"{where}/nodes", integer=True)
     weights = r.need(f"{where}/weights", nodes.shape)
     if nodes.ndim != 1 or nodes.size == 0 or nodes.min() < 0 or nodes.max() >= node_coords.shape[0]:
         r.fail(f"dataset {where}/nodes", f"is not a list of nodes in [0, {node_coords.shape[0] - 1}]")
     if not weights.sum() > 0:  # a quadratic face's corner weights are 0, slightly negative when curved
         r.fail(f"dataset {where}/weights", f"sum to {weights.sum():g} m^2; a face's area must be > 0")
-    return Interface(nodes, weights, weights @ node_coords[nodes] / weights.sum())
+    centroid = weights @ node_coords[nodes] / weights.sum()
+    if "kind" not in r.f[where].attrs:  # a face only (files before interface points, or a held face)
+        return Interface(nodes, weights, centroid)
+    kind = r.f[where].attrs["kind"]
+    kind = kind.decode() if isinstance(kind, bytes) else str(kind)
+    if kind not in INTERFACE_KINDS:
+        r.fail(f"group /{where} attribute 'kind'", f"is {kind!r}, not one of {', '.join(INTERFACE_KINDS)}")
+    point = r.need(f"{where}/point", (3,))
+    if np.abs(point - centroid).max() > 1e-9 * max(np.abs(node_coords).max(), 1e-300):
+        r.fail(f"dataset {where}/point", f"is {point.tolist()} m, not the face's weighted centroid {centroid.tolist()} m")
+    D = r.need(f"{where}/map", (6, dof_node.size))
+    # a rigid motion of the body moves the interface point's coordinates by that motion exactly
+    x0 = node_coords[dof_node] - point
+    rigid = np.zeros((dof_node.size, 6))
+    for axis in range(3):
+        on = dof_component == axis  # a solid's translation components are its axes
+        rigid[on, axis] = 1.0
+        for about in range(3):
+            rigid[on, 3 + about] = np.cross(np.eye(3)[about], x0[on])[:, axis]
+    scale = np.abs(node_coords).max()  # m: rotations per translation are 1/m, translations per rotation m
+    error = np.abs((D @ rigid - np.eye(6)) * np.kron([[1, 1 / scale], [scale, 1]], np.ones((3, 3)))).max()
+    if not error <= 1e-9:
+        r.fail(f"dataset {where}/map", f"moves the interface point by {error:.3g} off a unit rigid motion of the body "
+               "(it must read the face's mean translation and rotation)")
+    return Interface(nodes, weights, centroid, kind, point, D)
 
 
 def read_body(path) -> Body:
@@ -603,21 +646,24 @@ def _read(r: _Reader) -> Body:
     space = _Space(model, kinematics, dof_component, body.free_M)
     order = None
     if "load_cases" in f:
-        body.load_cases, order = _read_load_cases(r)
+        body.load_cases, order = _read_load_cases(r, kinematics)
     body.legacy_geometric = any(key in f for key in ("matrices/K_geometric", "reduction/matrices/K_geometric"))
     body.sets["full"] = _read_set(r, "", "full", n_dofs, mass, length, version, space, order)
     _attributes_agree(r, body, version, mass, length)
     if "reduction" in f:
         body.sets["reduction"] = _read_set(r, "reduction/", "reduction", n_dofs, mass, length, version, space, order)
     for name in f["interfaces"] if "interfaces" in f else ():
-        body.interfaces[name] = _read_interface(r, f"interfaces/{name}", node_coords)
+        body.interfaces[name] = _read_interface(r, f"interfaces/{name}", node_coords, dof_node, dof_component)
     if "measured/irf/H" in f:
         H = f["measured/irf/H"]
         on = H.attrs.get("coordinates", "")
-        if on not in body.sets:
+        if on == "points":  # at the interface points, 3 channels each (docs/file-format.md)
+            r.irf("measured/irf/H", 3 * len(measured_points(r, body)), ("measured-style",))
+        elif on not in body.sets:
             r.fail("dataset measured/irf/H", f"has attribute coordinates {on!r}", "it must name a coordinate set of the "
-                   f"file ({', '.join(body.sets)}); {REGENERATE}")
-        r.irf("measured/irf/H", body.sets[on].n, ("measured-style",))
+                   f"file ({', '.join(body.sets)}) or 'points'; {REGENERATE}")
+        else:
+            r.irf("measured/irf/H", body.sets[on].n, ("measured-style",))
     if r.checksummed and not r.sealed:
         r.fail("file", "declares checksums but has no seal (its user block was removed?)")
     if r.unverified or not r.sealed:
@@ -626,6 +672,21 @@ def _read(r: _Reader) -> Body:
                                       "unnoticed. Fix: regenerate it with `fibs irf`, which seals the files it "
                                       "writes and checksums their datasets"), stacklevel=3)
     return body
+
+
+def measured_points(r: _Reader, body: Body) -> list:
+    """The interface points a measured IRF on 'points' names (attribute ``points``), each an
+    interface point of the file, and its coordinate set (attribute ``set``) one of the file's."""
+    attrs = r.f["measured/irf/H"].attrs
+    names = [name for name in str(attrs.get("points", "")).split(",") if name]
+    missing = [name for name in names if name not in body.interfaces or body.interfaces[name].kind is None]
+    if not names or missing:
+        r.fail("dataset measured/irf/H", f"has attribute points {attrs.get('points', '')!r}; it must name interface "
+               f"points of the file ({', '.join(n for n, i in body.interfaces.items() if i.kind) or 'none'})")
+    if attrs.get("set", "") not in body.sets:
+        r.fail("dataset measured/irf/H", f"has attribute set {attrs.get('set', '')!r}; it must name a coordinate set "
+               f"of the file ({', '.join(body.sets)})")
+    return names
 
 
 def _attributes_agree(r: _Reader, body: Body, version, mass, length):
@@ -661,7 +722,7 @@ def measured_irf(body: Body, coordinates: str) -> IRF:
         raise BodyFileError(body.path, where, "is missing", "generate it with `fibs irf ... --measured`")
     H = f["measured/irf/H"]
     on = str(H.attrs.get("coordinates", ""))
-    n = body.coordinates(coordinates).n
+    n = 3 * len(str(H.attrs.get("points", "")).split(",")) if coordinates == "points" else body.coordinates(coordinates).n
     if on != coordinates or H.ndim != 3 or H.shape[:2] != (n, n):
         raise BodyFileError(body.path, where, f"covers the {on!r} coordinates with shape {H.shape}, not all {n} "
                             f"{coordinates!r} coordinates", f"generate it with `fibs irf ... --measured --measured-on "

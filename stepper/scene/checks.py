@@ -8,6 +8,7 @@ import numpy as np
 from stepper.io.body_file import REFERENCE_CONDITIONS
 from stepper.solve.history import HISTORY_CHOICES
 from stepper.runtime.limits import BASES, parameter_problem, rod_problem, size_problem
+from stepper.solve.coupling import SOURCES
 from stepper.solve.methods import METHODS
 from stepper.scene.schema import (BODY_KEYS, DAMPING, DAMPING_KEYS, GENERATE, JOINT_KEYS, LIST_OF_NUMBERS,
                                   LOAD_KEYS, MASS_FIX, MASS_RANGE, MEASURED, MIN_CHORD, NUMBER, POINT,
@@ -101,7 +102,7 @@ def finite_over_run(path, where, f, params, solver):
 
 
 def check_solver(path, solver):
-    for key, choices in (("method", METHODS), ("irf", ("computed", "measured")), ("history", HISTORY_CHOICES)):
+    for key, choices in (("method", METHODS), ("irf", tuple(SOURCES)), ("history", HISTORY_CHOICES)):
         if solver[key] not in choices:
             raise SceneError(path, f"solver.{key}", f"is {solver[key]!r}", f"use one of: {', '.join(choices)}")
     positive(path, "solver.dt", solver["dt"])
@@ -188,7 +189,7 @@ def check_generate(path, where, given, solver):
                          "leave it out, or set basis = \"modal\"")
     bad = size_problem(g["basis"], solver["reduce"] or REDUCE_DEFAULT, g["elements"] + 1)
     if g["model"] == "beam" and (solver["method"].endswith("-reduced") or solver["reduce"] is not None) and bad:
-        raise SceneError(path, "solver.reduce", f"{bad[1]} ({where})", bad[2])
+        raise SceneError(path, f"{where}.basis" if bad[0] == "basis" else "solver.reduce", f"{bad[1]} ({where})", bad[2])
     return g
 
 

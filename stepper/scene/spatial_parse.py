@@ -9,7 +9,6 @@ an axis [x, y, z] and angle (rad). Loads are forces (point, direction) and torqu
 axis; on a beam's section there), each with frame = "inertial" or "body". A planar key or value
 (two components, a scalar angular velocity, a chord sensor, a joint) is refused in one line.
 """
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,7 +29,7 @@ from stepper.io.results import PointSensor
 from stepper.solve.integrator import DirectCoordinates, NewtonSettings
 from stepper.solve.spatial_integrator import SpatialProblem
 from stepper.solve.spatial_methods import spatial_flexible_body, spatial_rigid_body
-from stepper.solve.methods import coordinate_set_of, history_for
+from stepper.solve.coupling import EXACT, coordinate_set_of, couple, plan
 from stepper.solve.newmark import Newmark
 
 SPATIAL_EFFECTS = ("floating_frame", "elasticity", "centrifugal", "coriolis", "gravity", "damping")
@@ -75,6 +74,7 @@ class SpatialScene:
     newmark: Newmark
     newton: NewtonSettings
     body_files: dict = field(default_factory=dict)
+    couplings: dict = field(default_factory=dict)  # body name -> its checked Coupling (stepper.solve.coupling)
     joints: tuple = ()
     kinematics = SPATIAL
 
@@ -257,8 +257,9 @@ def _open_body_file(scene: SpatialScene, i, b, generate_body):
     method = solver["method"]
     cs_name = coordinate_set_of(method)
     damping = b["damping"] if "damping" in scene.effects else None
-    stored_needed = method.startswith("ibs") and "elasticity" in scene.effects and \
-        history_for(method, solver["history"], solver["irf"], None) != "recursive"
+    # the IRFs convolved as stored (a generated body's are Newmark's: not through their realization)
+    stored_needed = "elasticity" in scene.effects and \
+        plan(method, solver["history"], solver["irf"]).kernel not in (None, EXACT)
     if b["generate"] is not None:
         if generate_body is None:
             raise SceneError(scene.path, f"{where}.generate", "needs the offline generator (DOLFINx)",
@@ -277,16 +278,14 @@ def _open_body_file(scene: SpatialScene, i, b, generate_body):
                          "needs", "regenerate it with `fibs irf ... --reduce K`")
     if cs_name == "reduction":
         solver["reduce"] = body.sets["reduction"].size
-    irf = body.sets[cs_name].irf
-    if stored_needed:
-        if irf is None:
-            raise SceneError(scene.path, f"{where}.body_file", f"{body.path} has no IRFs for the {cs_name} "
-                             f"coordinates that solver.history = {solver['history']!r} convolves",
-                             "regenerate it with `fibs irf`, or use solver.history = \"recursive\"")
-        if not math.isclose(irf.dt, solver["dt"], rel_tol=1e-12):
-            raise SceneError(scene.path, "solver.dt", f"is {solver['dt']} s but the IRFs of {body.path} have "
-                             f"dt = {irf.dt} s", f"set solver.dt = {irf.dt} or regenerate with `fibs irf --dt "
-                             f"{solver['dt']}`")
+    if "elasticity" in scene.effects:  # coordinates, IRF source and history decided and checked once
+        try:
+            scene.couplings[b["name"]] = couple(body, method, solver["history"], solver["irf"], solver["dt"], damping,
+                                                solver["steps"])
+        except BodyFileError as exc:  # a CouplingError names the setting to change
+            setting = getattr(exc, "setting", "body_file")
+            key = f"solver.{setting}" if setting in ("dt", "duration", "history") else f"{where}.{setting}"
+            raise SceneError(scene.path, key, exc.what, exc.fix) from None
     return body
 
 
@@ -309,7 +308,8 @@ def build_spatial(scene: SpatialScene):
         else:
             body, coord = spatial_flexible_body(solver["method"], b["name"], file, n_steps, history=solver["history"],
                                                 effects=body_effects, damping=b["damping"] if "damping" in eff else None,
-                                                irf_source=solver["irf"], dt=solver["dt"], **state)
+                                                irf_source=solver["irf"], dt=solver["dt"],
+                                                coupling=scene.couplings[b["name"]], **state)
         bodies.append(body)
         coords.append(coord)
     by_name = {b.name: b for b in bodies}

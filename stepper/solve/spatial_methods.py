@@ -7,42 +7,39 @@ bodies.
   linear free-free FE model, in the floating frame's coordinates).
 - ``ffr``, ``ffr-reduced``: the spatial floating-frame equations in the full or reduced coordinates.
 - ``ibs``, ``ibs-reduced``: floating IBS (Eq. 17-20) over the same sets; the history ``auto`` is the
-  IRFs' exact realization where they are Newmark's (stepper.solve.methods.history_for).
+  IRFs' exact realization where they are Newmark's (stepper.solve.coupling).
 """
 import numpy as np
 
-from stepper.io.body_file import Body, CoordinateSet, load_irf
+from stepper.io.body_file import Body, CoordinateSet
 from stepper.io.spatial_data import SpatialInertia
 from stepper.model.damping import damping_matrix
 from stepper.model.spatial_bodies import SpatialBody
+from stepper.solve.coupling import couple
 from stepper.solve.history import AUTO
 from stepper.solve.integrator import ConvolutionCoordinates, DirectCoordinates
-from stepper.solve.methods import METHODS, coordinate_set_of, coupling_realization, history_for
+from stepper.solve.methods import METHODS
 
 
 def spatial_flexible_body(method: str, name: str, body: Body, n_steps: int, history=AUTO, effects=None,
-                          damping=None, irf_source="computed", dt=None, **state):
+                          damping=None, irf_source="computed", dt=None, coupling=None, **state):
     """A spatial body solved by ``method``; ``state``: SpatialBody's initial state, gravity and
     effects; ``damping`` a spec (stepper.model.damping), applied by FFR directly and by IBS through
-    its damped IRFs or realization."""
+    its damped IRFs or realization. ``coupling``: the body's stepper.solve.coupling.Coupling as the
+    scene checks made it; without it made here (from ``history``, ``irf_source``, the run's ``dt``)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
-    cs = coordinate_set_of(method)
-    coords = body.coordinates(cs)
+    coupling = coupling or couple(body, method, history, irf_source, dt, damping, n_steps)
+    coords = body.coordinates(coupling.coordinates)
     coords.require_matrices(body.path, f"method {method!r}")
     effects = frozenset(effects if effects is not None else ("floating_frame", "centrifugal", "coriolis"))
     if method == "linear":
         effects = effects - {"floating_frame"}
-    C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and not method.startswith("ibs") else None
+    C = damping_matrix(coords.M_ff, coords.K_ff, damping) if damping and coupling.history is None else None
     b = SpatialBody(name, body, coords, coords.spatial, effects=effects, damping=C, **state)
-    if not method.startswith("ibs"):
+    if coupling.history is None:
         return b, DirectCoordinates(b)
-    history = history_for(method, history, irf_source, coords.irf)
-    if history == "recursive":
-        realization = coupling_realization(body, cs, irf_source, damping, dt)
-        return b, ConvolutionCoordinates(b, realization, realization.dt, history)
-    H, irf_dt = load_irf(body, cs, n_steps + 1, irf_source, in_memory=history == "direct")
-    return b, ConvolutionCoordinates(b, H, irf_dt, history)
+    return b, ConvolutionCoordinates(b, *coupling.history_kernel(n_steps), coupling.history)
 
 
 def spatial_rigid_body(name: str, body: Body, **state) -> SpatialBody:
