@@ -192,3 +192,36 @@ def test_the_border_s_omitted_terms_are_added_exactly():
         J = np.zeros((6, n))
         sf.omitted_border_into(J, np.ascontiguousarray(S), v[3:6], v[6:], dv[6:], k, np.empty(2 * n))
         assert np.abs(J - _omitted(S, v, dv, k)).max() <= 1e-13 * np.abs(J).max()
+
+
+@pytest.mark.parametrize("frame", ["inertial", "body"])
+def test_a_force_turns_with_the_frame_it_is_fixed_in(frame):
+    """A rigid body (the beam without elasticity) spinning at Omega about z through its centre, a
+    constant 1 N force at the centre along y: fixed in space it adds (0, t, 0) N s; fixed in the
+    body it turns with it, (cos(Omega t) - 1, sin(Omega t), 0) / Omega (the spin unchanged: no
+    moment about the centre)."""
+    omega = 2.0
+    raw = sp1(4)
+    raw["effects"] = ["floating_frame"]
+    raw["solver"].update(method="ffr", dt=1e-3, duration=1.0)
+    raw["bodies"][0].update(angular_velocity=[0.0, 0.0, omega], velocity=[0.0, -0.5 * omega, 0.0])
+    raw["loads"] = [{"name": "push", "body": "beam", "point": [0.5, 0.0, 0.0], "direction": [0.0, 1.0, 0.0],
+                     "frame": frame, "magnitude": {"kind": "constant", "value": 1.0}}]
+    a = run(raw).recorder.arrays()
+    t = a["time"]
+    p0 = a["linear"][0]
+    expected = np.column_stack([np.zeros_like(t), t, 0 * t]) if frame == "inertial" else \
+        np.column_stack([np.cos(omega * t) - 1, np.sin(omega * t), 0 * t]) / omega
+    # N s; body frame: 4.8e-6 at dt = 1e-3 s, 1.2e-6 at 5e-4 s (second order: the turned force's
+    # trapezoidal sum and the spin, kept to 2.5e-5 of itself); inertial: exact to round-off
+    assert np.abs(a["linear"] - p0 - expected).max() <= (1e-5 if frame == "body" else 1e-12)
+
+
+def test_the_linear_method_is_ffr_for_small_motions():
+    """method = "linear" (the kinematics frozen at the initial frame, Eq. 28) against ffr under SP1's
+    pulse scaled by 1e-4: they differ by the frame's rotation, second order in the load."""
+    raw = sp1(12, ("pulse_y",))
+    raw["loads"][0]["magnitude"]["peak"] = 1e-3
+    runs = {m: run(raw, {"method": m, "duration": 0.1}).recorder.point("tip")["velocity"][:, 1] for m in
+            ("linear", "ffr")}
+    assert 1 - r2(runs["ffr"], runs["linear"]) < 1e-8
