@@ -224,7 +224,7 @@ def figures(name, signals, runs, methods, k, plots: Path):
                 ax.plot(xy[:, 0], xy[:, 1], "o-" if len(xy) < 3 else "-", ms=3, lw=1.5,
                         color=plt.cm.viridis(t / max(times[-1], 1e-9)))
                 if body in ("beam", "crank"):
-                    ax.annotate(f"{t:.1f} s", xy[-1], fontsize=7)
+                    ax.annotate(f"{t:.1f} s", xy[-1, :2], fontsize=7)  # in the X-Y plane (a spatial body: its projection)
         ax.set_title(titles[method])
         ax.set_xlabel("X (m)")
         ax.set_aspect("equal")
