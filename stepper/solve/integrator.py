@@ -280,6 +280,19 @@ CHUNK_SECONDS = 0.05  # wall time per call of the compiled loop: progress, flush
 MAX_CHUNK = 4096  # steps per call at most (the buffer of their states)
 
 
+def steps_of(nm: Newmark, duration: float) -> int:
+    """The steps of a run of ``duration`` (s), at least one."""
+    n_steps = int(round(duration / nm.dt))
+    if n_steps < 1:
+        raise ValueError(f"duration {duration} s is shorter than one step dt = {nm.dt} s")
+    return n_steps
+
+
+def given_initial_state(problem):
+    """Q and dQ at t = 0 as the bodies give them, stacked."""
+    return tuple(np.concatenate([b.initial_state()[k] for b in problem.bodies]) for k in (0, 1))
+
+
 def loop_arrays(nm: Newmark, newton: NewtonSettings, scale: float):
     """What a compiled step loop (planar or spatial) reads and writes besides the state: its
     settings, counters, values and Newton's increments (stepper.solve.step_kernel's layout)."""
@@ -442,12 +455,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     place of its acceleration form), so constraints do not drift. Returns statistics;
     raises NewtonFailure (after observing the steps done) if a step fails.
     """
-    n_steps = int(round(duration / nm.dt))
-    if n_steps < 1:
-        raise ValueError(f"duration {duration} s is shorter than one step dt = {nm.dt} s")
-    started = _time.perf_counter()
-    Q = np.concatenate([b.initial_state()[0] for b in problem.bodies])
-    dQ = np.concatenate([b.initial_state()[1] for b in problem.bodies])
+    n_steps, started, (Q, dQ) = steps_of(nm, duration), _time.perf_counter(), given_initial_state(problem)
     Q, dQ = consistent_initial_state(problem, 0.0, Q, dQ)
     ddQ = initial_accelerations(problem, 0.0, Q, dQ)
     for c, Qb, dQb, ddQb in zip(problem.coordinates, problem.split(Q), problem.split(dQ), problem.split(ddQ)):

@@ -16,8 +16,8 @@ from stepper.model.tables import (BALANCED, BORDER, CENTRIFUGAL, CORIOLIS, FLOAT
                                   KIND, MASS, O_BODY_FRAME, O_C, O_FORCE_TABLE, O_K, O_M, O_MOMENTUM, O_POINTS,
                                   O_RATE, O_SHAPES, O_TORQUE_TABLE, SIZE, START, Buffer)
 from stepper.runtime.blas import serial_blas
-from stepper.solve.integrator import MAX_CHUNK, NewtonSettings, between_calls, loop_arrays, pack_coupling, \
-    share_histories
+from stepper.solve.integrator import (MAX_CHUNK, NewtonSettings, between_calls, given_initial_state, loop_arrays,
+                                     pack_coupling, share_histories, steps_of)
 from stepper.solve.newmark import Newmark
 from stepper.solve.spatial_step_kernel import advance
 from stepper.solve.step_kernel import C_DONE, C_ITERATIONS
@@ -100,12 +100,7 @@ def run(problem: SpatialProblem, nm: Newmark, duration: float, newton=NewtonSett
     """Integrate from t = 0 to ``duration``; ``observe(times, states)`` after each call of the
     compiled loop, rows [positions as recorded (stepper.model.spatial_bodies), velocities,
     accelerations]. Returns statistics; raises NewtonFailure (after observing the steps done)."""
-    n_steps = int(round(duration / nm.dt))
-    if n_steps < 1:
-        raise ValueError(f"duration {duration} s is shorter than one step dt = {nm.dt} s")
-    started = _time.perf_counter()
-    Q = np.concatenate([b.initial_state()[0] for b in problem.bodies])
-    dQ = np.concatenate([b.initial_state()[1] for b in problem.bodies])
+    n_steps, started, (Q, dQ) = steps_of(nm, duration), _time.perf_counter(), given_initial_state(problem)
     ddQ = initial_accelerations(problem, Q, dQ)
     for c, Qb, dQb, ddQb in zip(problem.coordinates, problem.split(Q), problem.split(dQ), problem.split(ddQ)):
         c.start(Qb, dQb, ddQb, nm, n_steps)

@@ -19,11 +19,9 @@ from stepper.runtime.dense import matmul
 from stepper.solve.bordered_newton import bordered_solve, bordered_work
 from stepper.solve.momentum_balance import balance_frame_velocities
 from stepper.solve.newmark import history_terms_into, new_rates_into, predictor_into
-from stepper.solve.step_kernel import (C_DONE, C_FAILED, C_ITERATIONS, C_MEASURED, C_REFRESHED, CONTRACTION_AGE,
-                                       KAPPA, S_BETA, S_DT, S_GAMMA, S_MAX_ITERATIONS, S_REFRESH_AFTER,
-                                       S_REFRESH_INTERVAL, S_RELATIVE, S_TOLERANCE, V_CONTRACTION, V_RESIDUAL,
-                                       V_SCALE, V_THRESHOLD, commit_histories, first_iterate, largest,
-                                       newton_blocks, remaining_error)
+from stepper.solve.step_kernel import (C_DONE, C_ITERATIONS, C_MEASURED, C_REFRESHED, CONTRACTION_AGE, S_BETA, S_DT,
+                                       S_GAMMA, S_MAX_ITERATIONS, S_REFRESH_AFTER, S_REFRESH_INTERVAL,
+                                       commit_histories, first_iterate, newton_blocks, newton_failed, newton_update)
 
 
 @kernel
@@ -252,20 +250,11 @@ def advance(BI, BF, F, settings, Q, dQ, ddQ, first, last, out, counters, values,
             bordered_solve(BI, F, r, J_bb, J_be, J_eb, no_constraints, 1.0, bordered, dx, dq)
             counters[C_ITERATIONS] += 1
             x += dx
-            change = largest(dq)
-            changes[it] = change
-            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * largest(Qn)
-            Qn += dq
-            if it >= 2 and changes[it - 1] > 0.0:
-                values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
-            if change <= threshold or (it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
-                                       remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
-                converged = True
+            converged, threshold = newton_update(it, step, dq, Qn, settings, False, changes, counters, values)
+            if converged:
                 break
         if not converged:
-            counters[C_FAILED] = step
-            values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
-            values[V_SCALE] = largest(Qn)
+            newton_failed(step, r, threshold, Qn, counters, values)
             return
         Q[:] = Qn
         new_rates_into(Q, a_int, v_int, dt, beta, gamma, ddQ, dQ)

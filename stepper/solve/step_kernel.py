@@ -344,6 +344,32 @@ def remaining_error(change, rho):
 
 
 @kernel
+def newton_update(it, step, dq, Q, settings, affine, changes, counters, values):
+    """Iteration ``it`` of ``step`` moves the coordinates Q by dq (in place); (whether that ends
+    Newton, the threshold): the largest change (lambda's through G) within the threshold, an affine
+    problem's exact first increment, or from the second iteration the remaining error that a
+    recent step's measured contraction bounds (measured here from the third iteration on) KAPPA
+    below the threshold."""
+    change = largest(dq)
+    changes[it] = change
+    threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * largest(Q)
+    Q += dq
+    if it >= 2 and changes[it - 1] > 0.0:
+        values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
+    return change <= threshold or (affine and np.isfinite(change)) or (
+        it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
+        remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold), threshold
+
+
+@kernel
+def newton_failed(step, r, threshold, Q, counters, values):
+    """A step Newton did not converge in: its number, residual norm, threshold and coordinate scale."""
+    counters[C_FAILED] = step
+    values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
+    values[V_SCALE] = largest(Q)
+
+
+@kernel
 def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
     """Free floating bodies: frame velocities corrected so that linear and angular momentum
     change by exactly the trapezoidal impulse of the external loads (Hairer, Lubich & Wanner,
@@ -483,21 +509,11 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             counters[C_ITERATIONS] += 1
             x += dx[:n]
             lam += dx[n:]
-            change = largest(dq)  # the largest coordinate change (lambda's through G)
-            changes[it] = change
-            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * largest(Qn)
-            Qn += dq
-            if it >= 2 and changes[it - 1] > 0.0:
-                values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
-            if change <= threshold or (affine and np.isfinite(change)) or (
-                    it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
-                    remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
-                converged = True
+            converged, threshold = newton_update(it, step, dq, Qn, settings, affine, changes, counters, values)
+            if converged:
                 break
         if not converged:
-            counters[C_FAILED] = step
-            values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
-            values[V_SCALE] = largest(Qn)
+            newton_failed(step, r, threshold, Qn, counters, values)
             return
         Q[:] = Qn
         new_rates_into(Q, a_int, v_int, dt, beta, gamma, ddQ, dQ)
