@@ -47,7 +47,18 @@ def planar_frame(Q, dQ) -> FrameMotion:
                        np.array([dQ[0], dQ[1], 0.0]), np.array([0.0, 0.0, dQ[2]]), Q[3:], dQ[3:])
 
 
-FRAMES = {3: planar_frame}  # by a body's frame coordinates (n_frame): its frame motion from (Q, dQ)
+def spatial_frame(Q, dQ) -> FrameMotion:
+    """[R (3), phi (3), q] as the recorder keeps a floating spatial body (stepper.model.spatial_bodies):
+    A = exp(phi~) by Rodrigues' formula, omega = A omega_body."""
+    phi = np.asarray(Q[3:6], float)
+    angle = float(np.linalg.norm(phi))
+    K = np.array([[0.0, -phi[2], phi[1]], [phi[2], 0.0, -phi[0]], [-phi[1], phi[0], 0.0]])
+    a, b = (np.sin(angle) / angle, (1 - np.cos(angle)) / angle**2) if angle > 1e-8 else (1.0, 0.5)
+    A = np.eye(3) + a * K + b * K @ K
+    return FrameMotion(np.asarray(Q[:3], float), A, np.asarray(dQ[:3], float), A @ dQ[3:6], Q[6:], dQ[6:])
+
+
+FRAMES = {3: planar_frame, 6: spatial_frame}  # by a body's frame coordinates (n_frame): its frame motion from (Q, dQ)
 
 
 def deformed(X, u, du, m: FrameMotion):
@@ -91,11 +102,12 @@ def _solid_frames(body, states):
 
 
 def _line_frames(positions):
-    """(points, point data) per stored configuration of a body drawn through its nodal positions."""
+    """(points, point data) per stored configuration of a body drawn through its nodal positions
+    (a planar body's in z = 0)."""
     ref = np.asarray(positions[0])
+    pad = np.zeros((ref.shape[0], 3 - ref.shape[1]))
     for pos in positions:
-        yield (np.hstack([np.asarray(pos), np.zeros((ref.shape[0], 1))]),
-               {"displacement": np.hstack([np.asarray(pos) - ref, np.zeros((ref.shape[0], 1))])})
+        yield np.hstack([np.asarray(pos), pad]), {"displacement": np.hstack([np.asarray(pos) - ref, pad])}
 
 
 def write_xdmf(result_path, problem, recorder) -> list:

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from stepper.model.bodies import PointMass, rigid_body
-from stepper.io.body_file import BodyFileError, read_body
+from stepper.io.body_file import BodyFileError
 from stepper.solve.integrator import DirectCoordinates, NewtonSettings, Problem, consistent_initial_state
 from stepper.model.joints import AngleDriver, BodyPoint, PointOnLine, Revolute, Weld
 from stepper.model.loads import PointForce, Torque
@@ -35,6 +35,8 @@ from stepper.scene.schema import (BODY, INITIAL, JOINT, LOAD, OUTPUT, REDUCE_DEF
                                   VELOCITY_COORDINATE, SceneError, check_memory, in_range, scene_warning, table,
                                   unique_names)
 from stepper.io.spatial_data import PLANAR
+from stepper.scene.body_files import read_scene_body
+from stepper.scene.spatial_parse import SpatialScene, build_spatial, is_spatial, parse_spatial_scene
 
 EFFECTS = ("floating_frame", "elasticity", "centrifugal", "coriolis", "geometric_stiffening", "gravity", "damping")
 
@@ -99,6 +101,8 @@ def load_scene(path, generate_body=None, solver_overrides=None, open_bodies=True
 def parse_scene(raw: dict, path, generate_body=None, open_bodies=True) -> Scene:
     """``load_scene`` for already-parsed TOML (``path`` only names the file in messages)."""
     path = Path(path)
+    if is_spatial(raw, path):  # bodies that turn in space: stepper.scene.spatial_parse
+        return parse_spatial_scene(raw, path, generate_body, open_bodies)
     top = table(path, "", raw, TOP)
     if top["units"] != "SI":
         raise SceneError(path, "units", f"is {top['units']!r}", "scenes are in SI units: write units = \"SI\"")
@@ -252,16 +256,7 @@ def _open_body_file(scene: Scene, i, b, generate_body):
             raise SceneError(scene.path, f"{where}.generate", f"gives a body that fails its checks ({exc.where}: "
                              f"{exc.problem})", "give a rod of physical size and material data (SI units)") from None
     else:
-        file = (scene.path.parent / b["body_file"]).resolve()
-        try:
-            body = read_body(file)
-        except BodyFileError as exc:
-            raise SceneError(scene.path, f"{where}.body_file", exc.what, f"{exc.fix}, or point body_file at another "
-                             "body file") from None
-        if PLANAR not in body.kinematics:
-            raise SceneError(scene.path, f"{where}.body_file", f"{file} serves {', '.join(body.kinematics)} kinematics "
-                             f"only (a {body.kind} model), not a planar scene", "give a planar body file (`fibs irf` "
-                             "without --model beam3d)")
+        body = read_scene_body(scene.path, where, (scene.path.parent / b["body_file"]).resolve(), PLANAR)
         if cs_name == "reduction":
             _check_file_reduction(scene, where, body)
     if "elasticity" in scene.effects:
@@ -360,6 +355,8 @@ def _check_generation_memory(scene, where, g, reduce_k, needs_irf):
 
 def build(scene: Scene):
     """The Problem and sensors of a scene, honouring its effects."""
+    if isinstance(scene, SpatialScene):
+        return build_spatial(scene)
     eff, solver = scene.effects, scene.solver
     n_steps = int(round(solver["duration"] / solver["dt"]))
     gravity = scene.gravity if "gravity" in eff else (0.0, 0.0)

@@ -127,7 +127,8 @@ class ConvolutionCoordinates:
         if (nm.beta, nm.gamma) != (0.25, 0.5):
             raise ValueError("floating IBS is consistent with Newmark's average acceleration rule only: "
                              "use beta = 1/4, gamma = 1/2")
-        if np.any(Q0[3:]) or np.any(dQ0[3:]):
+        frame = self.body.n_border  # the elastic coordinates follow the frame's (planar 3, spatial 6)
+        if np.any(Q0[frame:]) or np.any(dQ0[frame:]):
             raise ValueError("floating IBS starts from an undeformed body at rest in its frame (q_f = 0)")
         if samples_held(self.kernel) < n_steps + 1:
             raise ValueError(f"{self.body.name}: the IRFs cover {(self.kernel.shape[2] - 1) * self.dt:g} s, the "
@@ -135,7 +136,7 @@ class ConvolutionCoordinates:
                              "or use the recursive history")
         self.history = HISTORIES[self.kind](self.kernel, n_steps + 1)
         self.kernel = None  # the history keeps what it needs (the IRF itself stays in the file)
-        self.lam = self.body.M_ff @ ddQ0[3:]  # lambda_0: q_f0 = 0, so M_ff q_f'' = lambda
+        self.lam = self.body.M_ff @ ddQ0[frame:]  # lambda_0: q_f0 = 0, so M_ff q_f'' = lambda
 
 
 @dataclass
@@ -279,6 +280,51 @@ CHUNK_SECONDS = 0.05  # wall time per call of the compiled loop: progress, flush
 MAX_CHUNK = 4096  # steps per call at most (the buffer of their states)
 
 
+def steps_of(nm: Newmark, duration: float) -> int:
+    """The steps of a run of ``duration`` (s), at least one."""
+    n_steps = int(round(duration / nm.dt))
+    if n_steps < 1:
+        raise ValueError(f"duration {duration} s is shorter than one step dt = {nm.dt} s")
+    return n_steps
+
+
+def given_initial_state(problem):
+    """Q and dQ at t = 0 as the bodies give them, stacked."""
+    return tuple(np.concatenate([b.initial_state()[k] for b in problem.bodies]) for k in (0, 1))
+
+
+def loop_arrays(nm: Newmark, newton: NewtonSettings, scale: float):
+    """What a compiled step loop (planar or spatial) reads and writes besides the state: its
+    settings, counters, values and Newton's increments (stepper.solve.step_kernel's layout)."""
+    settings = np.zeros(9)
+    settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
+              S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, scale,
+                                      newton.max_iterations, newton.refresh_after, newton.refresh_interval)
+    counters, values = np.zeros(5, dtype=np.int64), np.zeros(5)
+    counters[C_REFRESHED] = 1
+    values[V_CONTRACTION] = 1.0  # none measured yet
+    return settings, counters, values, np.zeros(newton.max_iterations)
+
+
+def between_calls(BI, histories, nm, newton, arrays, step, n_steps, called, progress) -> int:
+    """After a call of a compiled step loop that began at ``step`` (wall time ``called``): its
+    Newton failure raised, the partitioned histories' far parts, progress; returns the next call's
+    steps (CHUNK_SECONDS of wall time at the last call's rate)."""
+    _, counters, values, changes = arrays
+    if counters[C_FAILED]:
+        failed = int(counters[C_FAILED])
+        raise NewtonFailure(failed, failed * nm.dt, float(values[V_RESIDUAL]), newton.max_iterations,
+                            list(changes), float(values[V_THRESHOLD]), float(values[V_SCALE]))
+    for i, h in histories:
+        h.count = int(BI[i, COUNT])
+        h.far_update()
+    done = int(counters[C_DONE])
+    if progress:
+        progress(done, n_steps)
+    per_step = (_time.perf_counter() - called) / max(done + 1 - step, 1)
+    return int(np.clip(CHUNK_SECONDS / max(per_step, 1e-9), 16, MAX_CHUNK))
+
+
 def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
     """BI, BF, F (stepper.model.tables) of the problem for a run of ``n_steps`` from (Q, dQ): the
     bodies' constant arrays, load tables on the time grid, history buffers. The histories'
@@ -288,7 +334,7 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
     times = np.arange(n_steps + 1) * nm.dt
     balance = problem.conserve_momenta and not problem.n_constraints
     for i, (body, coords, sl) in enumerate(zip(problem.bodies, problem.coordinates, problem.slices)):
-        n, kind = body.n, body.table_kind
+        kind = body.table_kind
         if kind == FRAME_BODY:
             inertia = body.inertia
             BF[i, MASS], BF[i, I02] = inertia.mass, inertia.I02
@@ -317,34 +363,48 @@ def _pack(problem: Problem, nm: Newmark, n_steps: int, Q, dQ):
         BI[i, FORCES] = len(body.forces)
         BI[i, O_BODY_FRAME], BI[i, O_FORCE_TABLE], BI[i, O_TORQUE_TABLE] = (buf.add(a) for a in (frame_flags, forces,
                                                                                               torque))
-        BI[i, CONVOLUTION] = coords.convolution
-        BI[i, O_INVERSE] = buf.add(np.zeros(frozen_size(BI, i)))  # E^-1 (and G E^-1): stepper.solve.bordered_newton
-        if coords.convolution:
-            BI[i, O_G], BI[i, O_GINV] = buf.add(coords.G), buf.add(coords.G_inverse)
-            BI[i, G_INVERTIBLE] = coords.G_invertible
-            BI[i, O_LAM], BI[i, O_KNOWN] = buf.add(coords.lam), buf.add(np.zeros(n - 3))
-            h = coords.history
-            if isinstance(h, RecursiveHistory) and h.modal is not None:
-                BI[i, HISTORY], BI[i, ORDER] = MODAL_STATE_SPACE, h.state.size
-                BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (
-                    buf.add(a) for a in (h.modal.transition, h.modal.gains, h.modal.output_shapes, h.state))
-                # collocated (the exact realization): one copy of the shapes, half the memory traffic
-                same = h.modal.input_shapes is h.modal.output_shapes
-                BI[i, O_INPUT_SHAPES] = BI[i, O_CA] if same else buf.add(h.modal.input_shapes)
-                BI[i, O_MODAL_LOAD] = buf.add(h.modal.input_shapes.T @ coords.lam)
-            elif isinstance(h, RecursiveHistory):
-                BI[i, HISTORY], BI[i, ORDER] = STATE_SPACE, h.state.size
-                BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (buf.add(a) for a in (h.A, h.B, h.CA, h.state))
-            else:
-                BI[i, HISTORY], BI[i, NEAR], BI[i, CAPACITY] = FIR, h.block, h.mu.shape[0]
-                BI[i, SEGMENTED] = bool(h.segments)
-                BI[i, O_NEAR], BI[i, O_MU], BI[i, O_ACC] = buf.add(h.window), buf.add(h.mu), buf.add(h.acc)
-                views.append((i, h))
+        pack_coupling(BI, buf, i, coords, views)
     F = buf.array()
-    for i, h in views:  # the history's buffers, now F's
+    share_histories(BI, F, views)
+    return BI, BF, F, views
+
+
+def pack_coupling(BI, buf, i, coords, views):
+    """Body i's coordinate strategy into the tables (stepper.model.tables), for the planar and the
+    spatial step loop alike: its frozen block's room, and for floating IBS G, lambda_n and the
+    history's arrays; a partitioned history is appended to ``views`` (share_histories)."""
+    BI[i, CONVOLUTION] = coords.convolution
+    BI[i, O_INVERSE] = buf.add(np.zeros(frozen_size(BI, i)))  # E^-1 (and G E^-1): stepper.solve.bordered_newton
+    if not coords.convolution:
+        return
+    BI[i, O_G], BI[i, O_GINV] = buf.add(coords.G), buf.add(coords.G_inverse)
+    BI[i, G_INVERTIBLE] = coords.G_invertible
+    BI[i, O_LAM], BI[i, O_KNOWN] = buf.add(coords.lam), buf.add(np.zeros(coords.lam.size))
+    h = coords.history
+    if isinstance(h, RecursiveHistory) and h.modal is not None:
+        BI[i, HISTORY], BI[i, ORDER] = MODAL_STATE_SPACE, h.state.size
+        BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (
+            buf.add(a) for a in (h.modal.transition, h.modal.gains, h.modal.output_shapes, h.state))
+        # collocated (the exact realization): one copy of the shapes, half the memory traffic
+        same = h.modal.input_shapes is h.modal.output_shapes
+        BI[i, O_INPUT_SHAPES] = BI[i, O_CA] if same else buf.add(h.modal.input_shapes)
+        BI[i, O_MODAL_LOAD] = buf.add(h.modal.input_shapes.T @ coords.lam)
+    elif isinstance(h, RecursiveHistory):
+        BI[i, HISTORY], BI[i, ORDER] = STATE_SPACE, h.state.size
+        BI[i, O_A], BI[i, O_B], BI[i, O_CA], BI[i, O_STATE] = (buf.add(a) for a in (h.A, h.B, h.CA, h.state))
+    else:
+        BI[i, HISTORY], BI[i, NEAR], BI[i, CAPACITY] = FIR, h.block, h.mu.shape[0]
+        BI[i, SEGMENTED] = bool(h.segments)
+        BI[i, O_NEAR], BI[i, O_MU], BI[i, O_ACC] = buf.add(h.window), buf.add(h.mu), buf.add(h.acc)
+        views.append((i, h))
+
+
+def share_histories(BI, F, views):
+    """The partitioned histories' buffers made views into F, so that their far parts (Python) and
+    the step loop share them."""
+    for i, h in views:
         h.mu = F[BI[i, O_MU]:BI[i, O_MU] + h.mu.size].reshape(h.mu.shape)
         h.acc = F[BI[i, O_ACC]:BI[i, O_ACC] + h.acc.size].reshape(h.acc.shape)
-    return BI, BF, F, views
 
 
 def _pack_load_cases(BI, buf, i, body):
@@ -395,12 +455,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     place of its acceleration form), so constraints do not drift. Returns statistics;
     raises NewtonFailure (after observing the steps done) if a step fails.
     """
-    n_steps = int(round(duration / nm.dt))
-    if n_steps < 1:
-        raise ValueError(f"duration {duration} s is shorter than one step dt = {nm.dt} s")
-    started = _time.perf_counter()
-    Q = np.concatenate([b.initial_state()[0] for b in problem.bodies])
-    dQ = np.concatenate([b.initial_state()[1] for b in problem.bodies])
+    n_steps, started, (Q, dQ) = steps_of(nm, duration), _time.perf_counter(), given_initial_state(problem)
     Q, dQ = consistent_initial_state(problem, 0.0, Q, dQ)
     ddQ = initial_accelerations(problem, 0.0, Q, dQ)
     for c, Qb, dQb, ddQb in zip(problem.coordinates, problem.split(Q), problem.split(dQ), problem.split(ddQ)):
@@ -418,14 +473,7 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
     if observe:
         observe(np.zeros(1), first_row[None])
     drive = drives(problem.joints, np.arange(n_steps + 1) * nm.dt)
-    settings = np.zeros(9)
-    settings[[S_DT, S_BETA, S_GAMMA, S_TOLERANCE, S_RELATIVE, S_SCALE, S_MAX_ITERATIONS, S_REFRESH_AFTER,
-              S_REFRESH_INTERVAL]] = (nm.dt, nm.beta, nm.gamma, newton.tolerance, newton.relative, scale,
-                                      newton.max_iterations, newton.refresh_after, newton.refresh_interval)
-    counters, values = np.zeros(5, dtype=np.int64), np.zeros(5)
-    counters[C_REFRESHED] = 1
-    values[V_CONTRACTION] = 1.0  # none measured yet
-    changes = np.zeros(newton.max_iterations)
+    settings, counters, values, changes = loop_arrays(nm, newton, scale)
     Q, dQ, ddQ, lam = (np.ascontiguousarray(a, float).copy() for a in (Q, dQ, ddQ, problem.multipliers / scale))
     reactions = problem.multipliers.astype(float).copy()
     out = np.empty((min(MAX_CHUNK, n_steps), first_row.size))
@@ -449,17 +497,8 @@ def run(problem: Problem, nm: Newmark, duration: float, newton=NewtonSettings(),
                 observe(np.arange(step, step + len(rows)) * nm.dt, rows)
             if buckling is not None:
                 raise Buckling(step + buckling[0] + 1, (step + buckling[0]) * nm.dt, *buckling[1:])
-        if counters[C_FAILED]:
-            failed = int(counters[C_FAILED])
-            raise NewtonFailure(failed, failed * nm.dt, float(values[V_RESIDUAL]), newton.max_iterations,
-                                list(changes), float(values[V_THRESHOLD]), float(values[V_SCALE]))
-        for i, h in histories:
-            h.count = int(BI[i, COUNT])
-            h.far_update()
-        if progress:
-            progress(done, n_steps)
-        per_step = (_time.perf_counter() - called) / max(done + 1 - step, 1)
-        chunk = int(np.clip(CHUNK_SECONDS / max(per_step, 1e-9), 16, MAX_CHUNK))
+        chunk = between_calls(BI, histories, nm, newton, (settings, counters, values, changes), step, n_steps, called,
+                              progress)
         step = done + 1
     wall = _time.perf_counter() - started
     return {"steps": n_steps, "newton_iterations": int(counters[C_ITERATIONS]), "wall_s": wall,

@@ -16,6 +16,7 @@ from stepper.solve.bordered_newton import bordered_solve, bordered_work_size, ne
 from stepper.runtime.compiled import borrowed, kernel
 from stepper.runtime.dense import matmul, matvec, solve_in_place, vecmat
 from stepper.solve.history.partitioned import near_history_into
+from stepper.solve.momentum_balance import balance_frame_velocities
 from stepper.solve.history.recursive import advance_modal_state, advance_state, modal_output_into
 from stepper.model.joints import (constraint_acceleration_rhs_into, constraint_terms_into, constraint_work_size,
                                   point_reactions_into)
@@ -244,24 +245,25 @@ def _elastic_block(BI, BF, F, b, dQb, c_a, c_v):
 def _modal_form(BI, F, b):
     """A modal state space's arrays (stepper.model.tables): transition, gains, Phi_out, Phi_in, the
     state [eta, eta'] and Phi_in^T lambda_n."""
-    m, ne = BI[b, ORDER] // 2, BI[b, SIZE] - 3
+    m, ne = BI[b, ORDER] // 2, BI[b, SIZE] - BI[b, BORDER]
     return (_matrix(F, BI[b, O_A], 4, m), _matrix(F, BI[b, O_B], 2, m), _matrix(F, BI[b, O_CA], ne, m),
             _matrix(F, BI[b, O_INPUT_SHAPES], ne, m), _vector(F, BI[b, O_STATE], 2 * m),
             _vector(F, BI[b, O_MODAL_LOAD], m))
 
 
 @kernel
-def _first_iterate(BI, F, Q_pred, x, Q, dt, work):
+def first_iterate(BI, F, Q_pred, x, Q, dt, work):
     """The first Newton iterate, in the unknowns into x and in the coordinates into Q: the
     predictor Q_pred, except for each convolution body q underline = history + G lambda_n
     (Eq. 18) and the lambda that puts q_f = q underline + G lambda (Eq. 17) at the predictor
-    (least squares where H_1 is singular). ``work``: body_work_size doubles."""
+    (least squares where H_1 is singular); a body's elastic unknowns follow its BORDER frame
+    unknowns (planar 3, spatial 6). ``work``: body_work_size doubles (or the spatial loop's)."""
     x[:] = Q_pred
     Q[:] = Q_pred
     for b in range(BI.shape[0]):
         if not BI[b, CONVOLUTION]:
             continue
-        s, ne = BI[b, START], BI[b, SIZE] - 3
+        s, ne = BI[b, START] + BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER]
         known, G_lam, rest = _vector(F, BI[b, O_KNOWN], ne), work[:ne], work[ne:2 * ne]
         if BI[b, HISTORY] == MODAL_STATE_SPACE:  # with G = C B dt/2: C (A s + B lambda_n dt/2), one product
             transition, gains, shapes_out, _, state, load = _modal_form(BI, F, b)
@@ -283,17 +285,17 @@ def _first_iterate(BI, F, Q_pred, x, Q, dt, work):
             for i in range(ne):
                 known[i] = known[i] + G_lam[i]
         for i in range(ne):
-            rest[i] = Q_pred[s + 3 + i] - known[i]
-        matvec(_matrix(F, BI[b, O_GINV], ne, ne), rest, x[s + 3:s + 3 + ne])
+            rest[i] = Q_pred[s + i] - known[i]
+        matvec(_matrix(F, BI[b, O_GINV], ne, ne), rest, x[s:s + ne])
         if not BI[b, G_INVERTIBLE]:  # q_f = q underline + G lambda reaches the predictor's projection only
-            q = Q[s + 3:s + 3 + ne]
-            matvec(_matrix(F, BI[b, O_G], ne, ne), x[s + 3:s + 3 + ne], q)
+            q = Q[s:s + ne]
+            matvec(_matrix(F, BI[b, O_G], ne, ne), x[s:s + ne], q)
             for i in range(ne):
                 q[i] = known[i] + q[i]
 
 
 @kernel
-def _commit_histories(BI, F, x, dt, work):
+def commit_histories(BI, F, x, dt, work):
     """Push mu_n = (lambda_n + lambda_{n+1}) dt/2 into each history (Eq. 18); True when a
     partitioned history completed an input block (its far part is Python's). ``work``:
     body_work_size doubles."""
@@ -301,8 +303,8 @@ def _commit_histories(BI, F, x, dt, work):
     for b in range(BI.shape[0]):
         if not BI[b, CONVOLUTION]:
             continue
-        s, ne = BI[b, START], BI[b, SIZE] - 3
-        lam, lam_next = _vector(F, BI[b, O_LAM], ne), x[s + 3:s + 3 + ne]
+        s, ne = BI[b, START] + BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER]
+        lam, lam_next = _vector(F, BI[b, O_LAM], ne), x[s:s + ne]
         if BI[b, HISTORY] == MODAL_STATE_SPACE:  # Phi_in^T mu_n from Phi_in^T lambda_n, kept from the last step
             transition, gains, _, shapes_in, state, load = _modal_form(BI, F, b)
             m = load.size
@@ -328,7 +330,7 @@ def _commit_histories(BI, F, x, dt, work):
 
 
 @kernel
-def _largest(v):
+def largest(v):
     """max |v_i| (0 for an empty v), without a temporary."""
     largest = 0.0
     for i in range(v.size):
@@ -337,13 +339,40 @@ def _largest(v):
 
 
 @kernel
-def _remaining_error(change, rho):
+def remaining_error(change, rho):
     """The iterate's distance from the solution after an increment ``change``, rho / (1 - rho)
     |dx|, for the frozen matrix's contraction rho = |dx_k| / |dx_k-1| measured at k >= 2 on a
     recent step (Hairer & Wanner, Solving ODEs II, IV.8). The first ratio (from the predictor's
     correction) understates rho: with it the paper beam's energy drifted 25x more. inf if
     not contracting."""
     return rho / (1.0 - rho) * change if rho < 1.0 else np.inf
+
+
+@kernel
+def newton_update(it, step, dq, Q, settings, affine, changes, counters, values):
+    """Iteration ``it`` of ``step`` moves the coordinates Q by dq (in place); (whether that ends
+    Newton, the threshold): the largest change (lambda's through G) within the threshold, an affine
+    problem's exact first increment, or from the second iteration the remaining error that a
+    recent step's measured contraction bounds (measured here from the third iteration on) KAPPA
+    below the threshold."""
+    change = largest(dq)
+    changes[it] = change
+    threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * largest(Q)
+    for i in range(Q.size):  # entry by entry (an array's += makes a temporary)
+        Q[i] += dq[i]
+    if it >= 2 and changes[it - 1] > 0.0:
+        values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
+    return change <= threshold or (affine and np.isfinite(change)) or (
+        it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
+        remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold), threshold
+
+
+@kernel
+def newton_failed(step, r, threshold, Q, counters, values):
+    """A step Newton did not converge in: its number, residual norm, threshold and coordinate scale."""
+    counters[C_FAILED] = step
+    values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
+    values[V_SCALE] = largest(Q)
 
 
 @kernel
@@ -369,17 +398,8 @@ def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
         ff._momentum_matrix_into(Pi, rows, I0, S1, Qb)
         _generalized_force(BI, BF, F, b, step, Qb, Q_e, forces)
         ff.momentum_rate_into(Q_e, Qb, rate)
-        momentum, last_rate = _vector(F, BI[b, O_MOMENTUM], 3), _vector(F, BI[b, O_RATE], 3)
-        for i in range(3):
-            rhs[i] = momentum[i] + dt / 2 * (last_rate[i] + rate[i]) - Pi[i] @ dQb
-            for j in range(3):
-                A[i, j] = Pi[i, j]
-        solve_in_place(A, rhs)
-        for i in range(3):
-            dQb[i] += rhs[i]
-        for i in range(3):
-            momentum[i] = Pi[i] @ dQb
-            last_rate[i] = rate[i]
+        balance_frame_velocities(Pi, dQb, rate, _vector(F, BI[b, O_MOMENTUM], 3), _vector(F, BI[b, O_RATE], 3), dt, A,
+                                 rhs)
 
 
 @kernel
@@ -565,7 +585,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         drive = drives[step]
         history_terms_into(Q, dQ, ddQ, dt, beta, gamma, a_int, v_int)
         predictor_into(Q, dQ, ddQ, dt, x_pred)
-        _first_iterate(BI, F, x_pred, x, Qn, dt, work)  # Qn then moves by each increment's dq
+        first_iterate(BI, F, x_pred, x, Qn, dt, work)  # Qn then moves by each increment's dq
         converged, threshold = False, 0.0
         for it in range(int(settings[S_MAX_ITERATIONS])):
             new_rates_into(Qn, a_int, v_int, dt, beta, gamma, ddQn, dQn)
@@ -603,22 +623,11 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
                 x[i] += dx[i]
             for j in range(m):
                 lam[j] += dx[n + j]
-            change = _largest(dq)  # the largest coordinate change (lambda's through G)
-            changes[it] = change
-            threshold = settings[S_TOLERANCE] + settings[S_RELATIVE] * _largest(Qn)
-            for i in range(n):
-                Qn[i] += dq[i]
-            if it >= 2 and changes[it - 1] > 0.0:
-                values[V_CONTRACTION], counters[C_MEASURED] = change / changes[it - 1], step
-            if change <= threshold or (affine and np.isfinite(change)) or (
-                    it == 1 and step - counters[C_MEASURED] < CONTRACTION_AGE and
-                    _remaining_error(change, values[V_CONTRACTION]) <= KAPPA * threshold):
-                converged = True
+            converged, threshold = newton_update(it, step, dq, Qn, settings, affine, changes, counters, values)
+            if converged:
                 break
         if not converged:
-            counters[C_FAILED] = step
-            values[V_RESIDUAL], values[V_THRESHOLD] = np.sqrt(np.sum(r**2)), threshold
-            values[V_SCALE] = _largest(Qn)
+            newton_failed(step, r, threshold, Qn, counters, values)
             return
         Q[:] = Qn
         new_rates_into(Q, a_int, v_int, dt, beta, gamma, ddQ, dQ)
@@ -626,7 +635,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
         if m:
             C_Q[:] = 0.0
             constraint_terms_into(BI, BF, JI, JF, PI, PF, JN, drive, Q, C, C_Q, constraint_work)
-            values[V_VIOLATION] = max(values[V_VIOLATION], _largest(C))
+            values[V_VIOLATION] = max(values[V_VIOLATION], largest(C))
             _project_rates(BI, BF, F, JI, JF, PI, PF, JN, drive, Q, dQ, ddQ, C_Q, projection_work)
             # reactions consistent with the projected accelerations (second order in dt); the
             # blocks are recomputed by the next step's first iteration
@@ -634,7 +643,7 @@ def advance(BI, BF, F, JI, JF, PI, PF, JN, drives, settings, Q, dQ, ddQ, lam, re
             # least squares by the normal equations: C_Q has full row rank here (Newton's small
             # system would be singular otherwise), and an SVD costs 20 us on the slider-crank
             _least_squares_reactions(C_Q, r, reactions, projection_work[:m * m].reshape((m, m)))
-        block_done = _commit_histories(BI, F, x, dt, work)
+        block_done = commit_histories(BI, F, x, dt, work)
         row = out[step - first]
         row[:n], row[n:2 * n], row[2 * n:3 * n], row[3 * n:3 * n + m] = Q, dQ, ddQ, reactions
         if recorded:  # the step's load-case coefficients, from its state and reactions
