@@ -10,13 +10,13 @@ import numpy as np
 import scipy.sparse as sp
 from mpi4py import MPI
 
-import dolfinx
-import dolfinx.fem
-import dolfinx.fem.petsc
-import ufl
 from meshes.gmsh_session import gmsh_api
 
-gmsh_api()  # before dolfinx.io.gmshio imports it: Gmsh 4.8 would take the process's Ctrl-C
+gmsh_api()  # before dolfinx, whose io.gmshio imports Gmsh: Gmsh 4.8 would take the process's Ctrl-C
+import dolfinx  # noqa: E402
+import dolfinx.fem  # noqa: E402
+import dolfinx.fem.petsc  # noqa: E402
+import ufl  # noqa: E402
 from dolfinx.io import gmshio  # noqa: E402
 
 # FFCx adds a handler to the root logger and distutils (which compiles each new form) resets

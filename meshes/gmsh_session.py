@@ -9,13 +9,21 @@ from pathlib import Path
 def gmsh_api():
     """The ``gmsh`` module, imported so that the process keeps its own Ctrl-C: Gmsh 4.8 sets
     SIGINT to the default action when imported (Ctrl-C then kills the process outright, its
-    temporary files left behind) and restores the handler it found only in gmsh.finalize."""
+    temporary files left behind) and restores the handler it found only in gmsh.finalize. So
+    SIGINT is held back during the import, and a Ctrl-C that came meanwhile reaches the process's
+    own handler once it is back."""
     if "gmsh" not in sys.modules:
+        if threading.current_thread() is not threading.main_thread():  # signals are the main thread's
+            import gmsh  # noqa: F401
+            return sys.modules["gmsh"]
         previous = signal.getsignal(signal.SIGINT)
-        import gmsh  # noqa: F401
-
-        if previous is not None and threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGINT, previous)
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            import gmsh  # noqa: F401
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     return sys.modules["gmsh"]
 
 

@@ -209,3 +209,27 @@ def test_a_signal_once_the_command_is_done_changes_nothing(signum):
     child.send_signal(signum)
     assert child.wait(timeout=60) == 0
     assert "Traceback" not in child.stderr.read()
+
+
+GMSH_LIKE = '''import os, signal
+signal.signal(signal.SIGINT, signal.SIG_DFL)  # what Gmsh 4.8 does when imported
+os.kill(os.getpid(), signal.SIGINT)  # a Ctrl-C in the middle of the import
+'''
+
+
+def test_a_ctrl_c_during_gmshs_import_reaches_the_processs_handler(tmp_path):
+    """Gmsh's import sets SIGINT to the default action: a Ctrl-C then would kill the process
+    (exit -2, its temporary files left). meshes.gmsh_session.gmsh_api holds SIGINT back during
+    the import and restores the handler first, so the signal reaches it once. A stand-in module
+    named gmsh does what Gmsh does, and is hit by a SIGINT inside its import."""
+    (tmp_path / "gmsh.py").write_text(GMSH_LIKE)
+    script = ("import signal, sys\n"
+              f"sys.path.insert(0, {str(tmp_path)!r}); sys.path.insert(1, {str(ROOT)!r})\n"
+              "seen = []\n"
+              "signal.signal(signal.SIGINT, lambda *a: seen.append(1))\n"
+              "from meshes.gmsh_session import gmsh_api\n"
+              "gmsh_api()\n"
+              "print(len(seen), signal.getsignal(signal.SIGINT) is not signal.SIG_DFL)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["1", "True"]
