@@ -44,9 +44,11 @@ def _importing(frame) -> bool:
 
 def exit_now(signum) -> None:
     """Remove this process's temporary files, say why in one line and exit 128 + signum."""
-    h5io = sys.modules.get("stepper.io.h5io")  # loaded by every writer; never imported from a handler
-    if h5io is not None:
-        h5io.remove_own_partials()
+    # loaded by every writer; never imported from a handler. A signal inside its own import finds
+    # it half made, without the function: then no write through it has begun
+    remove_own_partials = getattr(sys.modules.get("stepper.io.h5io"), "remove_own_partials", None)
+    if remove_own_partials is not None:
+        remove_own_partials()
     try:
         sys.stdout.flush()
     except (OSError, ValueError, RuntimeError):  # a closed pipe, or a write the signal interrupted

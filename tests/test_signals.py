@@ -233,3 +233,18 @@ def test_a_ctrl_c_during_gmshs_import_reaches_the_processs_handler(tmp_path):
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["1", "True"]
+
+
+def test_a_signal_inside_the_writers_own_import_exits_with_its_line():
+    """A signal can arrive while stepper.io.h5io itself is being imported: the handler then finds
+    the module half made in sys.modules, without its remove_own_partials (measured: a SIGTERM
+    0.3 s into `fibs irf` gave exit 1 and an AttributeError). No write through it has begun, so
+    the handler removes nothing and exits with its line."""
+    script = ("import signal, sys, types\n"
+              f"sys.path.insert(0, {str(ROOT)!r})\n"
+              "from fibs import boundary\n"
+              "sys.modules['stepper.io.h5io'] = types.ModuleType('stepper.io.h5io')  # half imported\n"
+              "boundary.exit_now(signal.SIGTERM)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 128 + signal.SIGTERM, done.stderr
+    assert done.stderr.count("\n") == 1 and done.stderr.startswith("fibs: ") and "Error" not in done.stderr
