@@ -9,7 +9,6 @@ an axis [x, y, z] and angle (rad). Loads are forces (point, direction) and torqu
 axis; on a beam's section there), each with frame = "inertial" or "body". A planar key or value
 (two components, a scalar angular velocity, a chord sensor, a joint) is refused in one line.
 """
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import h5py
@@ -22,15 +21,15 @@ from stepper.model.spatial_loads import FRAMES, SpatialForce, SpatialTorque
 from stepper.runtime.limits import BASES, REFERENCE_CONDITIONS, SECTIONS, rod_problem
 from stepper.scene.body_files import read_scene_body
 from stepper.scene.checks import check_damping, check_solver, time_function
+from stepper.scene.parsed import Scene
 from stepper.scene.schema import (GENERATE, LIST_OF_TABLES, LIST_OF_TEXT, NUMBER, OUTPUT, REDUCE_DEFAULT, REQUIRED,
                                   SOLVER, TABLE, TEXT, SceneError, in_range, known_body, nonzero_vector, positive,
                                   table, unique_names, vector)
 from stepper.io.results import PointSensor
-from stepper.solve.integrator import DirectCoordinates, NewtonSettings
+from stepper.solve.integrator import DirectCoordinates
 from stepper.solve.spatial_integrator import SpatialProblem
 from stepper.solve.spatial_methods import spatial_flexible_body, spatial_rigid_body
 from stepper.solve.coupling import EXACT, coordinate_set_of, couple, plan
-from stepper.solve.newmark import Newmark
 
 SPATIAL_EFFECTS = ("floating_frame", "elasticity", "centrifugal", "coriolis", "gravity", "damping")
 SPATIAL_MODELS = ("beam3d",)  # the generator's models whose files serve spatial kinematics only
@@ -60,23 +59,9 @@ PLANAR_KEYS = {"joints": "spatial joints are not in this version: free bodies on
                "outline": "a spatial body draws its nodes"}
 
 
-@dataclass
-class SpatialScene:
-    path: Path
-    name: str
-    effects: frozenset
-    gravity: tuple
-    solver: dict
-    bodies: list
-    loads: list
-    sensors: list
-    output: dict
-    newmark: Newmark
-    newton: NewtonSettings
-    body_files: dict = field(default_factory=dict)
-    couplings: dict = field(default_factory=dict)  # body name -> its checked Coupling (stepper.solve.coupling)
-    joints: tuple = ()
-    kinematics = SPATIAL
+class SpatialScene(Scene):
+    """A scene whose bodies turn in space (free bodies: no joints, no independent velocities to
+    choose); build_spatial builds it."""
 
 
 def is_spatial(raw: dict, path) -> str:
@@ -242,8 +227,7 @@ def parse_spatial_scene(raw: dict, path, generate_body=None, open_bodies=True) -
     if solver["reduce"] is None:
         solver["reduce"] = REDUCE_DEFAULT
     scene = SpatialScene(path, top["name"] or path.stem, frozenset(effects), tuple(top["gravity"]), solver, bodies,
-                         loads, sensors, output, Newmark(solver["dt"], solver["beta"], solver["gamma"]),
-                         NewtonSettings(solver["newton_tolerance"], solver["newton_max_iterations"]))
+                         [], loads, sensors, output, ())
     if open_bodies:
         for i, b in enumerate(bodies):
             scene.body_files[b["name"]] = _open_body_file(scene, i, b, generate_body)
