@@ -4,7 +4,7 @@ unknowns lambda reach the coordinates through G (Eq. 17: q_e = G lambda)."""
 import numpy as np
 import pytest
 
-from stepper.solve.bordered_newton import bordered_solve, bordered_work_size, newton_blocks
+from stepper.solve.bordered_newton import bordered_resolve, bordered_solve, bordered_work_size, newton_blocks
 from stepper.model.tables import BI_COLUMNS, BORDER, CONVOLUTION, O_INVERSE, SIZE, START
 
 
@@ -12,7 +12,8 @@ from stepper.model.tables import BI_COLUMNS, BORDER, CONVOLUTION, O_INVERSE, SIZ
 def test_bordered_solve_equals_the_dense_solve_in_unknowns_and_coordinates(symmetric):
     """Symmetric: the multipliers' columns are C_Q^T (the planar loop); otherwise G^T for
     another G (the spatial loop's velocity matrix beside its rows C_x) and a compliance on the
-    multipliers' diagonal (its force elements' border rows)."""
+    multipliers' diagonal (its force elements' border rows). Then a second residual re-solved with
+    the kept factors (bordered_resolve) against the dense solve and against a fresh bordered_solve."""
     rng = np.random.default_rng(7)
     sizes, convolution, m, scale = (3 + 6, 3 + 5), (False, True), 4, 2.5
     n = sum(sizes)
@@ -39,7 +40,6 @@ def test_bordered_solve_equals_the_dense_solve_in_unknowns_and_coordinates(symme
     for b, block in enumerate(blocks):  # the blocks where the bodies' terms write them
         for into, given in zip(newton_blocks(BI, m, work, b), block):
             into[:] = given
-    bordered_solve(BI, F, r, C_Q, columns, compliance, scale, work, dx, dq)
     # the whole matrix over the unknowns: J_be and C_Q reach lambda through G
     to_coordinates = np.eye(n)
     A = np.zeros((n + m, n + m))
@@ -51,7 +51,15 @@ def test_bordered_solve_equals_the_dense_solve_in_unknowns_and_coordinates(symme
     A[:n, n:] = scale * columns.T
     A[n:, :n] = scale * C_Q @ to_coordinates
     A[n:n + compliance.size, n:n + compliance.size] = -np.diag(compliance)
-    expected = np.linalg.solve(A, -r)
-    tolerance = 1e3 * np.finfo(float).eps * np.linalg.cond(A) * np.abs(expected).max()
-    assert np.abs(dx - expected).max() <= tolerance
-    assert np.abs(dq - to_coordinates @ expected[:n]).max() <= tolerance * np.abs(to_coordinates).max()
+    for again, residual in enumerate((r, rng.standard_normal(n + m))):
+        if again:
+            bordered_resolve(BI, F, residual, work, dx, dq)
+            fresh_dx, fresh_dq = np.empty(n + m), np.empty(n)
+            bordered_solve(BI, F, residual, C_Q, columns, compliance, scale, work.copy(), fresh_dx, fresh_dq)
+            assert np.array_equal(dx, fresh_dx) and np.array_equal(dq, fresh_dq)
+        else:
+            bordered_solve(BI, F, residual, C_Q, columns, compliance, scale, work, dx, dq)
+        expected = np.linalg.solve(A, -residual)
+        tolerance = 1e3 * np.finfo(float).eps * np.linalg.cond(A) * np.abs(expected).max()
+        assert np.abs(dx - expected).max() <= tolerance
+        assert np.abs(dq - to_coordinates @ expected[:n]).max() <= tolerance * np.abs(to_coordinates).max()

@@ -51,14 +51,13 @@ def matmul(A, B, out):
 
 
 @kernel
-def solve_in_place(A, b):
-    """b = A^-1 b by Gaussian elimination with partial pivoting, overwriting A and b (a small
-    system formed afresh each time); numpy's LinAlgError for a zero pivot or a non-finite
-    entry, as np.linalg.solve."""
-    n = b.size
+def factor_in_place(A, pivots):
+    """A's LU factors with partial pivoting, in place (LAPACK's getrf layout: the unit lower factor's
+    multipliers below the diagonal, whole rows swapped), the rows swapped at step k in pivots[k]
+    (a float array: row indices); for solve_factored. numpy's LinAlgError for a zero pivot or a
+    non-finite entry, as np.linalg.solve."""
+    n = A.shape[0]
     for i in range(n):
-        if not np.isfinite(b[i]):
-            raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
         for j in range(n):
             if not np.isfinite(A[i, j]):
                 raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
@@ -69,17 +68,44 @@ def solve_in_place(A, b):
                 p = i
         if A[p, k] == 0.0:
             raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
+        pivots[k] = p
         if p != k:
-            for j in range(k, n):
+            for j in range(n):
                 A[k, j], A[p, j] = A[p, j], A[k, j]
-            b[k], b[p] = b[p], b[k]
         for i in range(k + 1, n):
             f = A[i, k] / A[k, k]
+            A[i, k] = f
             for j in range(k + 1, n):
                 A[i, j] -= f * A[k, j]
-            b[i] -= f * b[k]
+
+
+@kernel
+def solve_factored(A, pivots, b):
+    """b = A^-1 b in place, for A's factors from factor_in_place (the same arithmetic, in the same
+    order, as eliminating b beside A)."""
+    n = b.size
+    for i in range(n):
+        if not np.isfinite(b[i]):
+            raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+    for k in range(n):  # the rows' swaps, then the unit lower factor
+        p = int(pivots[k])
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+    for k in range(n):
+        for i in range(k + 1, n):
+            b[i] -= A[i, k] * b[k]
     for k in range(n - 1, -1, -1):
         total = b[k]
         for j in range(k + 1, n):
             total -= A[k, j] * b[j]
         b[k] = total / A[k, k]
+
+
+@kernel
+def solve_in_place(A, b):
+    """b = A^-1 b by Gaussian elimination with partial pivoting, overwriting A (with its factors)
+    and b (a small system formed afresh each time); numpy's LinAlgError for a zero pivot or a
+    non-finite entry, as np.linalg.solve."""
+    pivots = np.empty(b.size)
+    factor_in_place(A, pivots)
+    solve_factored(A, pivots, b)

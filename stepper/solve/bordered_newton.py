@@ -7,7 +7,9 @@ lambda in IBS), whose block c_a M_ff + K_ff (FFR) or I (IBS, Eq. 20) is constant
 the small spin terms. That block is inverted once and kept (a modified Newton: exact
 residuals, so the answer is exact; the iteration matrix is refreshed when a step needs many
 iterations), and per iteration only the small system over the frame unknowns and the
-multipliers is formed (its Schur complement) and solved.
+multipliers is formed (its Schur complement) and solved. An iteration whose blocks are the last
+one's (the spatial loop's residual-only iterations) re-solves with that Schur complement's factors
+and the kept responses (bordered_resolve): one product of the frozen block with r_e per body.
 
 The frame rows and the constraints depend on the elastic coordinates q_e, which are the
 elastic unknowns e in FFR and G lambda (plus a known part) in IBS (Eq. 17): q_e = T e with
@@ -19,7 +21,7 @@ product with G, and the increment comes back in the unknowns (dx) and the coordi
 import numpy as np
 
 from stepper.runtime.compiled import kernel, shaped
-from stepper.runtime.dense import matmul, matvec, solve_in_place
+from stepper.runtime.dense import factor_in_place, matmul, matvec, solve_factored
 from stepper.model.tables import BORDER, CONVOLUTION, O_INVERSE, SIZE, START
 
 
@@ -42,11 +44,17 @@ def _body_work_size(nb, ne, m):
 
 
 @kernel
+def _small_size(BI, m):
+    """Doubles of the small system's part of the workspace: A (its factors), rhs and the pivots."""
+    nf = _border_count(BI)
+    return (nf + m) * (nf + m) + 2 * (nf + m)
+
+
+@kernel
 def bordered_work_size(BI, m):
     """Doubles of the workspace bordered_solve fills (one flat array, made once per run): the
-    small system (A, rhs), then each body's part (_body_work_size)."""
-    nf = _border_count(BI)
-    size = (nf + m) * (nf + m) + nf + m
+    small system (_small_size), then each body's part (_body_work_size)."""
+    size = _small_size(BI, m)
     for b in range(BI.shape[0]):
         size += _body_work_size(BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER], m)
     return size
@@ -55,8 +63,7 @@ def bordered_work_size(BI, m):
 @kernel
 def _body_work(BI, m, b):
     """Body b's part of the workspace: its offset, frame and elastic unknowns' counts."""
-    nf = _border_count(BI)
-    o = (nf + m) * (nf + m) + nf + m
+    o = _small_size(BI, m)
     for c in range(b):
         o += _body_work_size(BI[c, BORDER], BI[c, SIZE] - BI[c, BORDER], m)
     return o, BI[b, BORDER], BI[b, SIZE] - BI[b, BORDER]
@@ -137,6 +144,13 @@ def _back_substitute(R, rhs, b0, b1, nf, out):
 
 
 @kernel
+def _small_system(BI, m, work):
+    """The small system's matrix (its factors after a solve), right-hand side and pivots in the workspace."""
+    k = _border_count(BI) + m
+    return shaped(work, 0, (k, k)), work[k * k:k * (k + 1)], work[k * (k + 1):k * (k + 2)]
+
+
+@kernel
 def bordered_solve(BI, F, r, C_Q, G, compliance, scale, work, dx, dq):
     """The Newton increment for residual ``r`` (bodies' rows, then constraint rows) of the
     Problem in tables BI, F (stepper.model.tables; each body's frozen block at O_INVERSE), in the
@@ -150,9 +164,10 @@ def bordered_solve(BI, F, r, C_Q, G, compliance, scale, work, dx, dq):
     compliance.size multipliers' rows (the spatial loop's border rows of force elements between
     two bodies; empty: none). A body's elastic unknowns e couple to its own frame unknowns b and to
     the multipliers m only, so eliminating them subtracts [J_be; C_Q,e] T E^-1 [J_eb, G_e^T]
-    from the (b, m) rows and columns."""
+    from the (b, m) rows and columns. The small system's factors and the responses stay in ``work``
+    for bordered_resolve."""
     nb, n, m, nf = BI.shape[0], C_Q.shape[1], C_Q.shape[0], _border_count(BI)
-    A, rhs = shaped(work, 0, (nf + m, nf + m)), work[(nf + m) * (nf + m):(nf + m) * (nf + m + 1)]
+    A, rhs, pivots = _small_system(BI, m, work)
     A[:] = 0.0
     at = 0
     for b in range(nb):  # the frame unknowns, in the small system's order
@@ -179,9 +194,52 @@ def bordered_solve(BI, F, r, C_Q, G, compliance, scale, work, dx, dq):
             _eliminate(A, rhs, b0, b1, nf, frozen, J_be, J_eb, r[e0:e1], C_Q[:, e0:e1], G[:, e0:e1], scale, columns,
                        responses, rows, update)
         at = b1
+    factor_in_place(A, pivots)
+    _increments(BI, F, n, m, work, dx, dq)
+
+
+@kernel
+def bordered_resolve(BI, F, r, work, dx, dq):
+    """bordered_solve's increment for another residual ``r`` of the same blocks, constraint rows and
+    frozen blocks as its last call on ``work``: the small system's factors and the responses to the
+    frame unknowns and multipliers kept, only r_e's responses T E^-1 r_e and their part of the small
+    right-hand side formed (the same arithmetic as bordered_solve's, without its products over them)."""
+    nb, n, m = BI.shape[0], dq.size, dx.size - dq.size
+    nf = _border_count(BI)
+    rhs = _small_system(BI, m, work)[1]
+    at = 0
+    for b in range(nb):
+        for i in range(BI[b, BORDER]):
+            rhs[at] = r[BI[b, START] + i]
+            at += 1
+    for j in range(m):
+        rhs[nf + j] = r[n + j]
+    at = 0
+    for b in range(nb):
+        b0, b1 = at, at + BI[b, BORDER]
+        e0, e1 = BI[b, START] + BI[b, BORDER], BI[b, START] + BI[b, SIZE]
+        if e1 > e0:
+            columns, responses, rows, update, _ = _elimination_work(BI, m, work, b)
+            k = columns.shape[1] - 1
+            frozen = shaped(F, BI[b, O_INVERSE], (frozen_size(BI, b) // (e1 - e0), e1 - e0))
+            columns[:, k] = r[e0:e1]
+            matvec(frozen[frozen.shape[0] - (e1 - e0):], r[e0:e1], responses[:, k])
+            matvec(rows, responses[:, k], update[:, k])
+            for i in range(b1 - b0 + m):
+                rhs[b0 + i if i < b1 - b0 else nf + i - (b1 - b0)] -= update[i, k]
+        at = b1
+    _increments(BI, F, n, m, work, dx, dq)
+
+
+@kernel
+def _increments(BI, F, n, m, work, dx, dq):
+    """dx, dq from the small system's factored matrix and its right-hand side (before the sign) in
+    ``work``: the frame unknowns and multipliers, then each body's elastic ones by back-substitution."""
+    nb, nf = BI.shape[0], _border_count(BI)
+    A, rhs, pivots = _small_system(BI, m, work)
     for i in range(nf + m):
         rhs[i] = -rhs[i]
-    solve_in_place(A, rhs)  # rhs is now the small system's solution
+    solve_factored(A, pivots, rhs)  # rhs is now the small system's solution
     at = 0
     for b in range(nb):
         for i in range(BI[b, BORDER]):

@@ -22,7 +22,7 @@ from stepper.model.tables import (ACTIVE, ATTACHMENTS, BALANCED, CASES, CENTRIFU
                                   SIZE, START, STIFFENING)
 from stepper.runtime.compiled import borrowed, kernel, shaped
 from stepper.runtime.dense import matmul
-from stepper.solve.bordered_newton import bordered_solve, bordered_work_size, newton_blocks
+from stepper.solve.bordered_newton import bordered_resolve, bordered_solve, bordered_work_size, newton_blocks
 from stepper.solve.momentum_balance import balance_frame_velocities
 from stepper.solve.newmark import history_terms_into, new_rates_into, predictor_into
 from stepper.solve.spatial_arrays import elastic, inertia, view
@@ -293,7 +293,8 @@ def advance(BI, BF, F, JM, JF, JN, CI, EM, EF_, EN, EI, EF, drives, settings, Q,
 
     A step's first iteration (and one that refreshes the frozen elastic blocks) makes Newton's
     border; without joints and force elements the later ones the residual only, against that border
-    (a modified Newton: the residual is exact, so the answer is). The caller keeps its arguments
+    (a modified Newton: the residual is exact, so the answer is), re-solved with the factors of its
+    Schur complement (stepper.solve.bordered_newton.bordered_resolve). The caller keeps its arguments
     alive for the call: the loop works on borrowed views of them (stepper.runtime.compiled.borrowed),
     none reference-counted."""
     BI, BF, F, settings, Q, dQ, ddQ = borrowed(BI), borrowed(BF), borrowed(F), borrowed(settings), borrowed(Q), \
@@ -358,7 +359,10 @@ def advance(BI, BF, F, JM, JF, JN, CI, EM, EF_, EN, EI, EF, drives, settings, Q,
                     s, size = BI[b, START], BI[b, SIZE]
                     _refresh_elastic_block(BI, BF, F, b, dQn[s:s + size], ddQn[s:s + size], c_a, c_v)
                 counters[C_REFRESHED] = step
-            bordered_solve(BI, F, r, C_x, G, compliance, scale, bordered, dx, dq)
+            if border:
+                bordered_solve(BI, F, r, C_x, G, compliance, scale, bordered, dx, dq)
+            else:  # the step's first border and frozen blocks: re-solve with their Schur complement's factors
+                bordered_resolve(BI, F, r, bordered, dx, dq)
             counters[C_ITERATIONS] += 1
             for i in range(n):  # entry by entry (an array's += makes a temporary)
                 x[i] += dx[i]
