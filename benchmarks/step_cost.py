@@ -103,9 +103,9 @@ def scene_child(example, method, k, duration, fraction):
     from stepper.simulate import simulate
 
     t0 = time.perf_counter()
-    scene, problem, _ = scene_problem(example, method, k, scene_dt(example))
+    scene, problem, sensors = scene_problem(example, method, k, scene_dt(example))
     t1 = time.perf_counter()
-    simulate(problem, scene.newmark, scene.solver["duration"], show_progress=False)
+    simulate(problem, scene.newmark, scene.solver["duration"], sensors, show_progress=False)
     first_call = time.perf_counter() - t1
     scene, problem, sensors = scene_problem(example, method, k, duration * fraction)
     t2, c2 = time.perf_counter(), time.process_time()
