@@ -51,13 +51,16 @@ def matmul(A, B, out):
 
 
 @kernel
-def factor_in_place(A, pivots):
+def factor_in_place(A, pivots, b):
     """A's LU factors with partial pivoting, in place (LAPACK's getrf layout: the unit lower factor's
-    multipliers below the diagonal, whole rows swapped), the rows swapped at step k in pivots[k]
-    (a float array: row indices); for solve_factored. numpy's LinAlgError for a zero pivot or a
-    non-finite entry, as np.linalg.solve."""
+    multipliers below the diagonal, whole rows swapped), the row swapped with row k in pivots[k] (a
+    float array of row indices; empty: not kept), and b (empty: none) eliminated alongside, so that
+    upper_solve(A, b) then solves; solve_factored solves with the factors for another b. numpy's
+    LinAlgError for a zero pivot or a non-finite entry, as np.linalg.solve."""
     n = A.shape[0]
     for i in range(n):
+        if i < b.size and not np.isfinite(b[i]):
+            raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
         for j in range(n):
             if not np.isfinite(A[i, j]):
                 raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
@@ -68,21 +71,36 @@ def factor_in_place(A, pivots):
                 p = i
         if A[p, k] == 0.0:
             raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
-        pivots[k] = p
+        if pivots.size:
+            pivots[k] = p
         if p != k:
             for j in range(n):
                 A[k, j], A[p, j] = A[p, j], A[k, j]
+            if b.size:
+                b[k], b[p] = b[p], b[k]
         for i in range(k + 1, n):
             f = A[i, k] / A[k, k]
             A[i, k] = f
             for j in range(k + 1, n):
                 A[i, j] -= f * A[k, j]
+            if b.size:
+                b[i] -= f * b[k]
+
+
+@kernel
+def upper_solve(A, b):
+    """b = U^-1 b in place, U the upper triangle of A (factor_in_place's)."""
+    for k in range(b.size - 1, -1, -1):
+        total = b[k]
+        for j in range(k + 1, b.size):
+            total -= A[k, j] * b[j]
+        b[k] = total / A[k, k]
 
 
 @kernel
 def solve_factored(A, pivots, b):
-    """b = A^-1 b in place, for A's factors from factor_in_place (the same arithmetic, in the same
-    order, as eliminating b beside A)."""
+    """b = A^-1 b in place, for A's factors and pivots from factor_in_place (the same arithmetic, in
+    the same order, as eliminating b alongside the factorization)."""
     n = b.size
     for i in range(n):
         if not np.isfinite(b[i]):
@@ -94,11 +112,7 @@ def solve_factored(A, pivots, b):
     for k in range(n):
         for i in range(k + 1, n):
             b[i] -= A[i, k] * b[k]
-    for k in range(n - 1, -1, -1):
-        total = b[k]
-        for j in range(k + 1, n):
-            total -= A[k, j] * b[j]
-        b[k] = total / A[k, k]
+    upper_solve(A, b)
 
 
 @kernel
@@ -106,6 +120,5 @@ def solve_in_place(A, b):
     """b = A^-1 b by Gaussian elimination with partial pivoting, overwriting A (with its factors)
     and b (a small system formed afresh each time); numpy's LinAlgError for a zero pivot or a
     non-finite entry, as np.linalg.solve."""
-    pivots = np.empty(b.size)
-    factor_in_place(A, pivots)
-    solve_factored(A, pivots, b)
+    factor_in_place(A, b[:0], b)  # no pivots kept
+    upper_solve(A, b)

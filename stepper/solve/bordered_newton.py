@@ -21,7 +21,7 @@ product with G, and the increment comes back in the unknowns (dx) and the coordi
 import numpy as np
 
 from stepper.runtime.compiled import kernel, shaped
-from stepper.runtime.dense import factor_in_place, matmul, matvec, solve_factored
+from stepper.runtime.dense import factor_in_place, matmul, matvec, solve_factored, upper_solve
 from stepper.model.tables import BORDER, CONVOLUTION, O_INVERSE, SIZE, START
 
 
@@ -194,7 +194,10 @@ def bordered_solve(BI, F, r, C_Q, G, compliance, scale, work, dx, dq):
             _eliminate(A, rhs, b0, b1, nf, frozen, J_be, J_eb, r[e0:e1], C_Q[:, e0:e1], G[:, e0:e1], scale, columns,
                        responses, rows, update)
         at = b1
-    factor_in_place(A, pivots)
+    for i in range(nf + m):
+        rhs[i] = -rhs[i]
+    factor_in_place(A, pivots, rhs)
+    upper_solve(A, rhs)  # rhs is now the small system's solution
     _increments(BI, F, n, m, work, dx, dq)
 
 
@@ -206,7 +209,7 @@ def bordered_resolve(BI, F, r, work, dx, dq):
     right-hand side formed (the same arithmetic as bordered_solve's, without its products over them)."""
     nb, n, m = BI.shape[0], dq.size, dx.size - dq.size
     nf = _border_count(BI)
-    rhs = _small_system(BI, m, work)[1]
+    A, rhs, pivots = _small_system(BI, m, work)
     at = 0
     for b in range(nb):
         for i in range(BI[b, BORDER]):
@@ -228,18 +231,18 @@ def bordered_resolve(BI, F, r, work, dx, dq):
             for i in range(b1 - b0 + m):
                 rhs[b0 + i if i < b1 - b0 else nf + i - (b1 - b0)] -= update[i, k]
         at = b1
+    for i in range(nf + m):
+        rhs[i] = -rhs[i]
+    solve_factored(A, pivots, rhs)
     _increments(BI, F, n, m, work, dx, dq)
 
 
 @kernel
 def _increments(BI, F, n, m, work, dx, dq):
-    """dx, dq from the small system's factored matrix and its right-hand side (before the sign) in
-    ``work``: the frame unknowns and multipliers, then each body's elastic ones by back-substitution."""
+    """dx, dq from the small system's solution (its right-hand side's place in ``work``): the frame
+    unknowns and multipliers, then each body's elastic ones by back-substitution."""
     nb, nf = BI.shape[0], _border_count(BI)
-    A, rhs, pivots = _small_system(BI, m, work)
-    for i in range(nf + m):
-        rhs[i] = -rhs[i]
-    solve_factored(A, pivots, rhs)  # rhs is now the small system's solution
+    rhs = _small_system(BI, m, work)[1]
     at = 0
     for b in range(nb):
         for i in range(BI[b, BORDER]):
