@@ -13,7 +13,8 @@ moment and J_O = J_c + m (|x_c|^2 I - x_c x_c^T) the inertia tensor about the fr
 (parallel axes) from the one about the centre of mass J_c.
 
 A point mass has unknowns [R] (3), M = m I and no h: point_mass_terms_into gives its residual
-m (R'' - g) - F and Newton block c_a m I. Both kinds give joint markers
+m (R'' - g) - F and Newton block c_a m I; it has no orientation, so it takes no torque, no force
+in a body frame, and no joint or element that reads a marker's axes (markers.MarkerTable). Both kinds give joint markers
 (stepper.model.spatial_joints.markers): ``point(x, y, z)`` (p0, N, N_rot) and ``marker_kind``.
 """
 from dataclasses import dataclass
@@ -24,6 +25,8 @@ import numpy as np
 from stepper.io.spatial_data import SPATIAL_KEYS, SpatialInertia
 from stepper.model.frames.spatial import quaternion_matrix
 from stepper.model.spatial_joints.table import POINT
+from stepper.model.spatial_loads import vector_table
+from stepper.model.tables import POINT_MASS
 from stepper.runtime.compiled import kernel
 
 SYMMETRIC_TO = 1e-12  # relative asymmetry of an inertia tensor taken as round-off
@@ -99,21 +102,37 @@ class SpatialRigidBody:
 
 @dataclass
 class SpatialPointMass:
-    """Mass (kg) at R0 (m) with velocity dR0 (m/s)."""
+    """Mass (kg) at R0 (m) with velocity dR0 (m/s), under gravity (m/s^2, inertial); the step
+    loop's body (stepper.solve.spatial_integrator) with unknowns [R], the forces on it inertial."""
 
     name: str
     mass: float
     R0: tuple = (0.0, 0.0, 0.0)
     dR0: tuple = (0.0, 0.0, 0.0)
+    gravity: tuple = (0.0, 0.0, 0.0)
 
     marker_kind = POINT
-    n = 3
+    table_kind = POINT_MASS
+    n = n_frame = n_border = 3
+    floating = stiffening = False  # no orientation to turn, no elastic coordinates
+    terms = {"centrifugal": False, "coriolis": False}
 
     def __post_init__(self):
         if not (np.isfinite(self.mass) and self.mass > 0):
             raise ValueError(f"point mass {self.name!r}: mass {self.mass!r} kg; give a positive mass")
-        for key in ("R0", "dR0"):
+        for key in ("R0", "dR0", "gravity"):
             _three(getattr(self, key), f"point mass {self.name!r}: {key}")
+        self.g = np.asarray(self.gravity, float)
+        # the loop's tables take a body's inertia arrays: a point mass's, about itself, are m and zeros
+        empty = np.zeros((3, 0))
+        inertia = SpatialInertia(float(self.mass), np.zeros(3), np.zeros((3, 3)), empty, np.zeros((3, 3, 0)),
+                                 np.zeros((3, 3, 0, 0)), np.zeros((3, 3)), empty)
+        self.arrays = tuple(getattr(inertia, key) for key in SPATIAL_KEYS)
+        self.elastic_matrices = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)))
+        self.p0, self.A0 = np.array([1.0, 0.0, 0.0, 0.0]), np.eye(3)
+        self.forces, self.torques = [], []
+        self.force_points, self.force_shapes, self.force_in_body = np.zeros((0, 3)), np.zeros((0, 3, 0)), np.zeros(0, bool)
+        self.torque_shapes, self.torque_in_body = np.zeros((0, 3, 0)), np.zeros(0, bool)
 
     def initial_state(self):
         return np.asarray(self.R0, float), np.asarray(self.dR0, float)
@@ -124,6 +143,48 @@ class SpatialPointMass:
             raise ValueError(f"point mass {self.name!r}: a point at {(x, y, z)} m off the mass; a point mass's "
                              "markers and loads are at the mass: give the point (0, 0, 0)")
         return SimpleNamespace(p0=np.zeros(3), N=np.zeros((3, 0)), N_rot=np.zeros((3, 0)))
+
+    def add_force(self, force) -> None:
+        """A force at the mass (stepper.model.spatial_loads.SpatialForce), its direction inertial."""
+        self.point(*force.point)
+        if force.frame != "inertial":
+            raise ValueError(f"point mass {self.name!r}: a force in the {force.frame} frame, which a point mass has "
+                             "not (it has no orientation); give frame = \"inertial\"")
+        self.forces.append(force)
+        self.force_points = np.zeros((len(self.forces), 3))
+        self.force_shapes, self.force_in_body = np.zeros((len(self.forces), 3, 0)), np.zeros(len(self.forces), bool)
+
+    def add_torque(self, torque) -> None:
+        raise ValueError(f"point mass {self.name!r}: a torque, which a point mass does not take (it has no "
+                         "orientation); apply it to a rigid or flexible body, or give a force")
+
+    def recorded_state(self, Q) -> np.ndarray:
+        return np.array(Q, float)
+
+    def mass_matrix(self, Q) -> np.ndarray:
+        return self.mass * np.eye(3)
+
+    def residual(self, t, Q, dQ, ddQ) -> np.ndarray:
+        """m (R'' - g) - F at time t (point_mass_terms_into)."""
+        force = vector_table(self.forces, [t])[0].sum(axis=0)
+        r, J = np.empty(3), np.empty((3, 3))
+        point_mass_terms_into(r, J, float(self.mass), self.g, force, np.ascontiguousarray(ddQ, float), 0.0)
+        return r
+
+    def observables(self, Qs, dQs) -> np.ndarray:
+        """Per state: kinetic and gravity's potential energy (J), linear momentum (3), angular
+        momentum about the origin (3), then the frame's columns (stepper.model.spatial_bodies.
+        FRAME_COLUMNS): the identity orientation and no angular velocity."""
+        p = self.mass * dQs
+        return np.column_stack([0.5 * np.einsum("ti,ti->t", p, dQs), -self.mass * Qs @ self.g, p, np.cross(Qs, p),
+                                np.broadcast_to(self.p0, (len(Qs), 4)), np.zeros((len(Qs), 3))])
+
+    def point_states(self, h, Qs, dQs, ddQs) -> np.ndarray:
+        """Positions, velocities and accelerations (3, rows, 3) of the mass (the only point, h)."""
+        return np.stack([Qs, dQs, ddQs])
+
+    def nodal_positions(self, Q) -> np.ndarray:
+        return np.asarray(Q, float)[None, :3]
 
 
 @kernel

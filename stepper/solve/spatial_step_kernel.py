@@ -13,13 +13,14 @@ from stepper.model.frames import spatial as sf
 from stepper.model.spatial_load_cases import STATE_WORK, state_coefficients_into, stiffening_terms_into, weights_into
 from stepper.model.spatial_joints.markers import marker_work_size
 from stepper.model.spatial_joints.reactions import marker_loads_into
+from stepper.model.spatial_rigid import point_mass_terms_into
 from stepper.model.spatial_tables import (G3, MARKER_ATTACHMENTS, O_MARKER_ATTACHMENTS, O_ORIENTATION, O_TORQUE_FRAME,
                                           O_TORQUE_SHAPES, TORQUES)
-from stepper.model.tables import (ACTIVE, ATTACHMENTS, BALANCED, CASES, CENTRIFUGAL, CONVOLUTION, CORIOLIS, FLOATING,
-                                  FORCES, O_ACTIVE, O_ATTACHED, O_ATTACHMENT_POINTS, O_BODY_FRAME, O_COEFFICIENTS,
-                                  O_FORCE_ATTACHMENT, O_FORCE_TABLE, O_G, O_GEOMETRIC, O_INVERSE, O_MOMENTUM, O_POINTS,
-                                  O_PRODUCTS, O_RATE, O_RATES, O_SHAPES, O_TORQUE_TABLE, O_WEIGHT_RATES, O_WEIGHTS, ORDER,
-                                  SIZE, START, STIFFENING)
+from stepper.model.tables import (ACTIVE, ATTACHMENTS, BALANCED, BORDER, CASES, CENTRIFUGAL, CONVOLUTION, CORIOLIS,
+                                  FLOATING, FORCES, KIND, MASS, ORDER, O_ACTIVE, O_ATTACHED, O_ATTACHMENT_POINTS,
+                                  O_BODY_FRAME, O_COEFFICIENTS, O_FORCE_ATTACHMENT, O_FORCE_TABLE, O_G, O_GEOMETRIC,
+                                  O_INVERSE, O_MOMENTUM, O_POINTS, O_PRODUCTS, O_RATE, O_RATES, O_SHAPES,
+                                  O_TORQUE_TABLE, O_WEIGHTS, O_WEIGHT_RATES, POINT_MASS, SIZE, START, STIFFENING)
 from stepper.runtime.compiled import borrowed, kernel, shaped
 from stepper.runtime.dense import matmul
 from stepper.solve.bordered_newton import bordered_solve, bordered_work_size, newton_blocks
@@ -39,7 +40,7 @@ def body_work_size(BI):
     size = 0
     for b in range(BI.shape[0]):
         n = BI[b, SIZE]
-        ne = n - 6
+        ne = n - BI[b, BORDER]  # elastic coordinates (a point mass: none)
         size = max(size, 16 + ne + 4 * n + 6 * ne + sf.SMALL_WORK + max(sf.newton_work_size(ne), 12 * n +
                                                                          sf.mass_work_size(ne) + 48,
                                                                          9 * n + 9 + STATE_WORK + sf.mass_work_size(ne)))
@@ -50,7 +51,7 @@ def body_work_size(BI):
 def history_work_size(BI):
     size = 0
     for b in range(BI.shape[0]):
-        size = max(size, 2 * (BI[b, SIZE] - 6) + BI[b, ORDER])
+        size = max(size, 2 * (BI[b, SIZE] - BI[b, BORDER]) + BI[b, ORDER])
     return size
 
 
@@ -108,7 +109,17 @@ def _carve(work, n):
 @kernel
 def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, J_eb, border, work):
     """Residual of body b into r and, with ``border``, the frame border of Newton's matrix into the
-    blocks (stepper.model.frames.spatial.newton_terms_into); in floating IBS the elastic rows are Eq. 20's."""
+    blocks (stepper.model.frames.spatial.newton_terms_into); in floating IBS the elastic rows are Eq. 20's.
+    A point mass's (unknowns [R]): stepper.model.spatial_rigid.point_mass_terms_into of its forces' sum."""
+    if BI[b, KIND] == POINT_MASS:
+        k, force = BI[b, FORCES], work[:3]
+        forces = shaped(F, BI[b, O_FORCE_TABLE] + step * 3 * k, (k, 3))
+        force[:] = 0.0
+        for i in range(k):
+            for a in range(3):
+                force[a] += forces[i, a]
+        point_mass_terms_into(r, J_bb, BF[b, MASS], BF[b, G3:G3 + 3], force, ddQb, c_a)
+        return
     A, p, psi, q, Q_e, F_theta, F_q, small, rest = _carve(work, BI[b, SIZE])
     _configuration_into(BI, F, b, Qb, A, p, psi, q)
     mass, I1, X0, S_bar, s, S, J_rot, C_rot = inertia(BI, BF, F, b)
@@ -185,7 +196,7 @@ def _load_cases(BI, BF, F, step, Q, dQ, c_v, marker_forces, marker_moments, work
 def _refresh_elastic_block(BI, BF, F, b, dQb, ddQb, c_a, c_v):
     """Body b's frozen block E^-1 (and G E^-1 in floating IBS: stepper.solve.bordered_newton) at O_INVERSE:
     E = c_a M_ff + c_v C_ff + K_ff with the spin terms (FFR), or their product with G plus I (IBS, Eq. 20)."""
-    ne = BI[b, SIZE] - 6
+    ne = BI[b, SIZE] - BI[b, BORDER]
     if ne == 0:
         return
     S = inertia(BI, BF, F, b)[5]
