@@ -53,7 +53,8 @@ GENERATE3 = {**GENERATE, "model": (TEXT, "beam3d"), "radius": (NUMBER, None), "s
 BODY3 = {"name": (TEXT, REQUIRED), "kind": (TEXT, REQUIRED), "body_file": (TEXT, None), "generate": (TABLE, None),
          "damping": (TABLE, None), "position": (vector(3), ZERO3), "velocity": (vector(3), ZERO3),
          "angular_velocity": (vector(3), ZERO3), "quaternion": (vector(4), None), "axis": (vector(3), None),
-         "angle": (NUMBER, None), "mass": (NUMBER, None), "centre": (vector(3), ZERO3)}  # a rigid one's inertia: _body
+         "angle": (NUMBER, None), "mass": (NUMBER, None), "centre": (vector(3), ZERO3),  # a rigid one's inertia: _body
+         "made_by": (TEXT, None)}  # the commands that make body_file (the fix when it is missing)
 LOAD3 = {"name": (TEXT, REQUIRED), "kind": (TEXT, "force"), "body": (TEXT, REQUIRED), "point": (vector(3), None),
          "face": (TEXT, None), "direction": (vector(3), None), "axis": (vector(3), None), "frame": (TEXT, "inertial"),
          "magnitude": (TABLE, REQUIRED)}
@@ -388,7 +389,8 @@ def _open_body_file(scene: SpatialScene, i, b, generate_body):
             raise SceneError(scene.path, f"{where}.generate", f"gives no usable spatial beam ({exc})",
                              "give a beam of physical size and material data (SI units)") from None
     else:
-        body = read_scene_body(scene.path, where, (scene.path.parent / b["body_file"]).resolve(), SPATIAL)
+        body = read_scene_body(scene.path, where, (scene.path.parent / b["body_file"]).resolve(), SPATIAL,
+                               b["made_by"])
     if cs_name not in body.sets:
         raise SceneError(scene.path, f"{where}.body_file", f"{body.path} has no reduction, which method {method!r} "
                          "needs", "regenerate it with `fibs irf ... --reduce K`")
