@@ -64,6 +64,28 @@ def test_the_warm_up_runs_every_method_and_history():
     assert {example for example, _, _ in RUNS} == {"paper-beam", "paper-slider-crank"}  # free and jointed
 
 
+def test_the_warm_up_runs_the_spatial_loop_on_its_bundled_body():
+    """The spatial loop's kernels too (a first spatial run compiled about a minute of CPU): every
+    method on a free beam, the stiffened path, and a jointed scene with every body kind and every
+    force element kind, on a small sealed spatial body file that needs no DOLFINx."""
+    from fibs.warm_up import SPATIAL_BODY, SPATIAL_RUNS, jointed_beam
+    from stepper.io.body_file import read_body
+    from stepper.io.h5io import check_seal
+    from stepper.solve.methods import METHODS
+
+    assert {method for make, method, _ in SPATIAL_RUNS if make.__name__ == "free_beam"} == set(METHODS)
+    assert any("geometric_stiffening" in make(m, h)["effects"] for make, m, h in SPATIAL_RUNS)
+    jointed = jointed_beam("ffr", "auto")
+    assert {b["kind"] for b in jointed["bodies"]} == {"flexible", "rigid", "point_mass"}
+    assert {e["kind"] for e in jointed["elements"]} == {"translational", "rotational", "stop"}
+    assert check_seal(SPATIAL_BODY) and SPATIAL_BODY.stat().st_size < 200_000
+    body = read_body(SPATIAL_BODY)
+    try:
+        assert body.kinematics == ("spatial",) and {"full", "reduction"} <= set(body.sets)
+    finally:
+        body.close()
+
+
 def test_the_warm_up_runs_once_per_version(tmp_path, monkeypatch):
     """It writes its marker after a whole warm-up; with the marker there it returns at once."""
     import fibs.warm_up as warm
@@ -71,6 +93,7 @@ def test_the_warm_up_runs_once_per_version(tmp_path, monkeypatch):
     done = tmp_path / "warm-marker"
     monkeypatch.setattr(warm, "marker", lambda: done)
     monkeypatch.setattr(warm, "RUNS", warm.RUNS[:2])  # the rest: as the whole suite runs them
+    monkeypatch.setattr(warm, "SPATIAL_RUNS", warm.SPATIAL_RUNS[:1])
     assert warm.main() == 0 and done.exists()
     monkeypatch.setattr(warm, "warm_up", lambda: pytest.fail("warmed up again"))
     assert warm.main() == 0

@@ -37,6 +37,33 @@ print(r_squared(w[0], w[1]))
     assert float(done.stdout.strip().splitlines()[-1]) >= 0.999999
 
 
+def test_stored_spatial_body_file_runs_without_dolfinx():
+    """The spatial body file of make setup's warm-up drives the spatial loop without DOLFINx, Gmsh
+    or PETSc: ibs-reduced = ffr-reduced on the free beam (a tip force and torque, 0.01 s)."""
+    script = f"""
+import sys
+for name in ("dolfinx", "gmsh", "petsc4py", "ufl"):
+    sys.modules[name] = None
+sys.path.insert(0, {str(DATA.parent)!r})
+from fibs.metrics import r_squared
+from fibs.warm_up import SPATIAL_BODY, free_beam
+from stepper.scene.parse import build, parse_scene
+from stepper.simulate import simulate
+v = []
+for method in ("ffr-reduced", "ibs-reduced"):
+    raw = free_beam(method, "auto")
+    raw["solver"]["duration"] = 0.01
+    scene = parse_scene(raw, SPATIAL_BODY.parent / "check.toml")
+    problem, sensors = build(scene)
+    out = simulate(problem, scene.newmark, 0.01, sensors, show_progress=False)
+    v.append(out.recorder.point("tip")["velocity"])
+print(min(r_squared(v[0][:, a], v[1][:, a]) for a in range(3)))
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert float(done.stdout.strip().splitlines()[-1]) >= 0.999999
+
+
 def test_stored_reference_is_reproducible(tmp_path):
     fresh = np.loadtxt(slider_crank_rigid.write_csv(tmp_path / "ref.csv"), delimiter=",", skiprows=1)
     stored = np.loadtxt(DATA / "reference" / "slider_crank_rigid.csv", delimiter=",", skiprows=1)
