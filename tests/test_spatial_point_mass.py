@@ -1,14 +1,15 @@
 """Point masses in the spatial step loop (issue 23 item 5), against independent answers: a mass on
 a translational spring oscillating along a line under gravity (the trapezoidal rule's exact
 discrete solution x_n = x_eq + A cos(n theta), v_n = -A omega sin(n theta), tan(theta / 2) =
-omega dt / 2, omega = sqrt(k / m)),
-a mass in a 3D orbit on a spring (scipy's ODE solution, converging as dt^2; energy and angular
-momentum about the anchor), a constant force with gravity (Newmark is exact for a constant
-acceleration), a mass on a spherical joint riding a free spinning rigid body (Euler's equations of
-the composite body), a mass sprung to a free rigid body (total linear momentum kept exactly), and
-the scene checks' one-line errors for what a point mass does not have (an orientation). Rigid
-bodies and point masses only: no body files, no DOLFINx. SI units."""
+omega dt / 2, omega = sqrt(k / m)), a mass in a 3D orbit on a spring (scipy's ODE solution,
+converging as dt^2; energy and angular momentum about the anchor), a constant force with gravity
+(Newmark is exact for a constant acceleration), a mass on a spherical joint riding a free spinning
+rigid body (Euler's equations of the composite body), a mass sprung to a free rigid body and to a
+free flexible beam (the bundled spatial body file; total linear momentum kept to Newton's
+tolerance, energy less the damper's work), and the scene checks' one-line errors for what a point
+mass does not have (an orientation). No DOLFINx. SI units."""
 import copy
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from stepper.scene.schema import SceneError
 from stepper.simulate import simulate
 
 K, M, L0 = 400.0, 2.0, 0.5  # N/m, kg, m
+BODIES = Path(__file__).resolve().parent.parent / "data" / "bodies"
 
 
 def ball(name="ball", mass=M, position=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0)):
@@ -189,3 +191,26 @@ def test_what_a_point_mass_does_not_take_is_refused_in_one_line():
     refused(scene([{k: v for k, v in ball().items() if k != "mass"}]), "bodies[0].mass", "is missing")
     rotational = {"name": "coil", "kind": "rotational", "i": GROUND, "j": {"body": "ball"}, "stiffness": 1.0}
     refused(scene([ball()], [rotational]), "elements", "point mass, which has no orientation")
+
+
+def test_a_mass_sprung_to_a_free_flexible_beam_keeps_the_total_momenta():
+    """A mass tethered to the tip of the bundled spatial beam (data/bodies/beam3d-4el-k3.h5, floating
+    IBS over its reduction), both moving: linear momentum exactly, angular about the origin to
+    Newmark's error, and energy less the damper's work (the beam's strain energy in 'potential')."""
+    beam = {"name": "beam", "kind": "flexible", "body_file": "beam3d-4el-k3.h5", "velocity": [0.0, 0.0, 0.1]}
+    raw = scene([beam, ball(mass=0.05, position=(1.2, 0.0, 0.0), velocity=(0.0, 0.5, 0.0))],
+                [spring({"body": "beam", "point": [1.0, 0.0, 0.0]}, {"body": "ball"}, stiffness=50.0, length=0.2,
+                        damping=0.01)], dt=1e-4, duration=0.05)
+    raw["solver"]["method"] = "ibs-reduced"
+    s = parse_scene(copy.deepcopy(raw), BODIES / "point-mass.toml")
+    problem, sensors = build(s)
+    a = simulate(problem, s.newmark, s.solver["duration"], sensors, show_progress=False).recorder.arrays()
+    p0, H0 = a["linear"][0], a["angular"][0]
+    assert np.linalg.norm(p0) > 0.01 and np.linalg.norm(H0) > 0.01
+    assert np.abs(a["linear"] - p0).max() < 5e-9 * np.linalg.norm(p0)  # 7.8e-10 measured: Newton's tolerance
+    assert np.abs(a["angular"] - H0).max() < 2e-8 * np.linalg.norm(H0)  # 2.4e-9
+    dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (a["energy/dissipated_power"][1:] +
+                                                         a["energy/dissipated_power"][:-1]) * np.diff(a["time"]))])
+    total = a["kinetic"] + a["potential"] + a["energy/elements_potential"] + dissipated
+    assert np.ptp(a["energy/elements_potential"]) > 1e-3 * total[0]  # the spring exchanges energy
+    assert np.abs(total / total[0] - 1).max() < 1e-6  # 2.7e-8
