@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sl
 
+from irf_gen.modal_refinement import refine
 from stepper.solve.realization import Realization
 
 
@@ -190,23 +191,32 @@ class ModalFit:
 RANK_ONE = 0.01  # |second| / |first| eigenvalue of a residue: above it the pole is no structural mode
 
 
-def modal_fit(ident: Identified, max_hz: float | None = None, rank_tolerance: float = RANK_ONE) -> ModalFit:
+def modal_fit(ident: Identified, max_hz: float | None = None, rank_tolerance: float = RANK_ONE,
+              record: tuple[np.ndarray, int] | None = None) -> ModalFit:
     """Reciprocal modes from ERA's poles and residues. For each pole s (z = e^(s dt)) the residue
     C v w^T B is e^(s dt/2) phi phi^T / (2 i w_d) for a structural mode; with the phase that a
     low-pass filter adds removed, its symmetric part must be rank one and positive: the mode
     shape is its leading eigenvector. Poles failing that (noise), damped beyond 10 % or above
-    ``max_hz`` are rejected. Coupling through these modes is reciprocal, as the structure is."""
+    ``max_hz`` are rejected. Coupling through these modes is reciprocal, as the structure is.
+    ``record`` = (H, first): the lightly damped poles and their residues are first refined in
+    least squares against the IRFs H from sample ``first`` on (irf_gen.modal_refinement)."""
     r, z, V = ident.realization, ident.poles, ident.eigenvectors
     W = np.linalg.inv(V)
+    upper = np.flatnonzero(np.imag(z) > 0)
+    s = np.log(z[upper]) / r.dt
+    # an undamped mode's pole sits on the unit circle (ERA or _one_step): the sign of
+    # its damping is round-off, |z| - 1 of a few ulps per state
+    undamped = np.abs(z[upper]) <= 1 + 100 * r.order * np.finfo(float).eps
+    s = np.where(undamped & (s.real > 0), 1j * s.imag, s)
+    residues = np.array([np.outer(r.C @ V[:, k], W[k] @ r.B) * 2j * s_k.imag * np.exp(-s_k * r.dt / 2)
+                         for k, s_k in zip(upper, s)]).reshape(-1, r.C.shape[0], r.B.shape[1])
+    light = (s.real <= 0) & (-s.real < 0.1 * np.abs(s))
+    if record is not None and light.any():
+        s_light, R_light = refine(record[0], r.dt, s[light], record[1])
+        s, residues = np.concatenate([s_light, s[~light]]), np.concatenate([R_light, residues[~light]])
     kept, rejected = [], []
-    for k in np.flatnonzero(np.imag(z) > 0):
-        s = np.log(z[k]) / r.dt
-        w, zeta = abs(s), -s.real / abs(s)
-        # an undamped mode's pole sits on the unit circle (ERA or _one_step): the sign of
-        # its damping is round-off, |z| - 1 of a few ulps per state
-        if abs(z[k]) <= 1 + 100 * r.order * np.finfo(float).eps:
-            zeta = max(zeta, 0.0)
-        residue = np.outer(r.C @ V[:, k], W[k] @ r.B) * 2j * s.imag * np.exp(-s * r.dt / 2)
+    for s_k, residue in zip(s, residues):
+        w, zeta = abs(s_k), -s_k.real / abs(s_k)
         P = np.real(residue * np.exp(-1j * np.angle(np.trace(residue))))
         values, vectors = np.linalg.eigh((P + P.T) / 2)
         ok = values[-1] > 0 and abs(values[0]) <= rank_tolerance * values[-1] and 0 <= zeta < 0.1
@@ -220,3 +230,30 @@ def modal_fit(ident: Identified, max_hz: float | None = None, rank_tolerance: fl
     kept.sort(key=lambda m: m[0])
     return ModalFit(np.array([m[0] for m in kept]), np.array([m[1] for m in kept]),
                     np.column_stack([m[2] for m in kept]), np.sort(rejected))
+
+
+ALIAS_MASS = 0.1  # least modal mass (in M) of an identified mode of the record's band
+
+
+def mass_orthonormal(fit: ModalFit, M, least_mass: float = ALIAS_MASS) -> ModalFit:
+    """The identified shapes made orthonormal in the coordinates' mass M, Phi (Phi^T M Phi)^-1/2:
+    the nearest such set in M's norm (Baruch & Bar-Itzhack 1978). A run couples the identified
+    modes with the body's own inertia; noise leaves a shape's modal mass up or down by its noise
+    (0.1 %), the anti-alias filter's gain lowers those near its corner, and a modal mass above
+    one implies more flexibility than M holds: the coupled panel is then unstable.
+    A mode of modal mass below ``least_mass`` is rejected first: a mode of the band has one times
+    the filter's gain at it (above 0.1 up to 1.8 times a 4th-order Butterworth's corner), the
+    alias of a mode above the Nyquist frequency that gain times f_alias / f_true (the solar-wing
+    panel's 987 Hz mode, sampled at 1 kHz behind a 300 Hz filter, at 13.3 Hz: 1e-4)."""
+    mass = np.einsum("im,ij,jm->m", fit.shapes, M, fit.shapes)
+    keep = mass >= least_mass
+    if not keep.any():
+        raise IdentificationError(f"no identified mode has a modal mass of {least_mass} in the body's mass matrix "
+                                  f"(largest {mass.max():.3g}): measure the body the file describes")
+    shapes = fit.shapes[:, keep]
+    w, U = np.linalg.eigh(shapes.T @ M @ shapes)
+    if w.min() <= 1e-6 * w.max():
+        raise IdentificationError("the identified mode shapes are linearly dependent in the mass matrix: "
+                                  "lower the order")
+    return ModalFit(fit.omega[keep], fit.damping_ratios[keep], shapes @ (U / np.sqrt(w)) @ U.T,
+                    np.sort(np.concatenate([fit.rejected_hz, fit.omega[~keep] / (2 * np.pi)])))

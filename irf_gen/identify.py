@@ -1,5 +1,6 @@
-"""`fibs identify`: structural modes identified from a body file's measured IRFs (ERA, then a
-reciprocal modal fit), stored beside them in /measured/realization as the Newmark realization
+"""`fibs identify`: structural modes identified from a body file's measured IRFs (ERA, its
+lightly damped poles refined in least squares against the whole record, then a reciprocal modal
+fit), stored beside them in /measured/realization as the Newmark realization
 of that modal model, with its provenance, so that a run can couple through it (solver.irf =
 "measured", solver.history = "recursive"). Computed IRFs that are not Newmark's (modal) are
 identified the same way into /[reduction/]irf/realization. docs/file-format.md lists the datasets.
@@ -11,10 +12,20 @@ from pathlib import Path
 
 import numpy as np
 
-from irf_gen.era import Identified, ModalFit, era, modal_fit, stabilisation, stabilisation_figure
+from irf_gen.era import (Identified, ModalFit, era, mass_orthonormal, modal_fit, stabilisation,
+                         stabilisation_figure)
 from stepper.io.body_file import BodyFileError, measured_irf, read_body, realization_group
 from stepper.io.h5io import atomic_h5_edit, write_array
 from stepper.solve.realization import modal_newmark_realization
+
+
+FILTER_PERIODS = 4  # of the low-pass corner: a 4th-order Butterworth's slowest pole decays by e^-9.6 in them
+
+
+def first_sample(dt: float, lowpass_hz: float | None) -> int:
+    """The first sample the modal refinement fits: past the anti-alias filter's transient
+    (FILTER_PERIODS periods of its corner), which no structural mode describes; H_0 is unused."""
+    return 1 if not lowpass_hz else max(1, int(np.ceil(FILTER_PERIODS / (lowpass_hz * dt))))
 
 
 def identify_body_file(path, order: int, block_rows: int | None = None, plot=None,
@@ -41,7 +52,11 @@ def identify_body_file(path, order: int, block_rows: int | None = None, plot=Non
         H = np.asarray(irf.H[()])
         lowpass = float(irf.attrs.get("lowpass_hz", 0.0)) or None
         ident = era(H, irf.dt, order, block_rows, max_frequency_hz=lowpass)
-        fit = modal_fit(ident)
+        first = first_sample(irf.dt, lowpass)
+        fit = modal_fit(ident, record=(H, first))
+        M = None if coordinates == "points" else body.coordinates(coordinates).M_ff
+        if M is not None:
+            fit = mass_orthonormal(fit, M)
         if plot:
             Path(plot).mkdir(parents=True, exist_ok=True)
             diagram = stabilisation(H, irf.dt, range(2, 2 * order + 1, 2), block_rows, lowpass)
@@ -55,11 +70,12 @@ def identify_body_file(path, order: int, block_rows: int | None = None, plot=Non
         raise BodyFileError(path, f"dataset /{dataset}", problem or str(exc), fix) from None
     finally:
         body.close()
-    _store(path, realization_group(source, coordinates), ident, fit, coordinates, H.shape[2])
+    _store(path, realization_group(source, coordinates), ident, fit, coordinates, H.shape[2], first, M is not None)
     return ident, fit
 
 
-def _store(path: Path, group: str, ident: Identified, fit: ModalFit, coordinates: str, samples: int) -> None:
+def _store(path: Path, group: str, ident: Identified, fit: ModalFit, coordinates: str, samples: int,
+           first: int, orthonormal: bool) -> None:
     r = modal_newmark_realization(fit.omega, fit.damping_ratios, fit.shapes, ident.realization.dt)
     with atomic_h5_edit(path) as f:
         if group in f:
@@ -70,6 +86,7 @@ def _store(path: Path, group: str, ident: Identified, fit: ModalFit, coordinates
                            ("rejected_hz", fit.rejected_hz), ("singular_values", ident.singular_values),
                            ("fit_error", ident.fit_error)):
             write_array(g, name, data)
-        g.attrs.update({"method": "era + modal fit, Newmark", "order": r.order, "era_order": ident.realization.order,
+        g.attrs.update({"method": "era, refined + modal fit, Newmark", "order": r.order, "era_order": ident.realization.order,
                         "block_rows": ident.block_rows, "dt": r.dt, "coordinates": coordinates,
-                        "record_samples": samples, "units": "B: m/(N s) per state; frequencies Hz; dt s"})
+                        "record_samples": samples, "refined_from_sample": first,
+                        "shapes": "M_ff-orthonormal" if orthonormal else "as identified", "units": "B: m/(N s) per state; frequencies Hz; dt s"})

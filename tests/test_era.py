@@ -122,3 +122,45 @@ def test_a_pole_at_the_origin_has_infinite_frequency_and_damping_one():
     f, zeta = poles(np.array([0.0, 0.5, np.exp(1j * 0.1)]), 1e-3)
     assert f[-1] == np.inf and zeta[-1] == 1.0
     assert np.isclose(f[0], 0.1 / 1e-3 / (2 * np.pi)) and abs(zeta[0]) < 1e-12
+
+
+def test_the_modal_refinement_places_the_modes_to_their_noise():
+    """Undamped, 40 dB, a 1 s record at 1 kHz whose lowest mode (4.3 Hz) has a quarter of a period
+    in ERA's 30 block rows: ERA alone misses it by 1 %; refined against the whole record
+    every frequency is within 4 standard deviations of the Cramer-Rao bound of a sinusoid in white
+    noise (var(w dt) >= 12 / (eta N^3), eta = A^2 / (2 sigma^2) summed over the channels), the
+    damping ratios are >= 0 and below 1e-3, and the shapes' MAC above 0.9999."""
+    from irf_gen.era import modal_fit
+
+    K_low = K * (2 * np.pi * 4.3 / W[0]) ** 2  # the lowest mode at 4.3 Hz
+    w, phi = normal_modes(M, K_low)
+    rate, length, snr = 1000.0, 1.0, 40.0
+    clean, _ = measured_style_irf(M, K_low, None, None, rate, length)
+    H, _ = measured_style_irf(M, K_low, None, None, rate, length, snr_db=snr, seed=5)
+    ident = era(H, 1 / rate, 8, block_rows=30)
+    assert abs(ident.frequencies_hz[0] / (w[0] / (2 * np.pi)) - 1) > 5e-3
+    fit = modal_fit(ident, record=(H, 1))
+    assert fit.omega.size == 4
+    sigma2 = np.mean(clean**2, axis=-1) * 10 ** (-snr / 10)  # the noise's variance per channel
+    n = H.shape[2] - 1
+    for k in range(4):
+        eta = np.sum((np.outer(phi[:, k], phi[:, k]) / w[k]) ** 2 / (2 * sigma2))
+        bound = np.sqrt(12 / (eta * n**3)) * rate  # rad/s
+        assert abs(fit.omega[k] - w[k]) <= 4 * bound, (k, (fit.omega[k] - w[k]) / bound)
+        mac = (fit.shapes[:, k] @ phi[:, k]) ** 2 / ((fit.shapes[:, k] @ fit.shapes[:, k]) * (phi[:, k] @ phi[:, k]))
+        assert mac > 0.9999, (k, mac)
+    assert np.all(fit.damping_ratios >= 0) and np.all(fit.damping_ratios < 1e-3)
+
+
+def test_mass_orthonormal_shapes_and_aliases_rejected():
+    """Identified shapes made orthonormal in M (Phi^T M Phi = I to round-off, nearest to the
+    identified ones), and a mode of modal mass below ALIAS_MASS rejected as an alias."""
+    from irf_gen.era import ALIAS_MASS, ModalFit, mass_orthonormal
+
+    noisy = PHI * (1 + 1e-3 * RNG.standard_normal(PHI.shape))
+    alias = 0.1 * ALIAS_MASS**0.5 * PHI[:, :1]
+    fit = ModalFit(np.append(W, 50.0), np.zeros(5), np.hstack([noisy, alias]), np.array([]))
+    out = mass_orthonormal(fit, M)
+    assert np.allclose(out.omega, W) and np.allclose(out.rejected_hz, 50.0 / (2 * np.pi))
+    assert np.abs(out.shapes.T @ M @ out.shapes - np.eye(4)).max() < 1e-12
+    assert np.abs(out.shapes - PHI).max() < 3e-3 * np.abs(PHI).max()

@@ -77,6 +77,7 @@ def test_exact_modal_irfs_drive_the_free_beam(tmp_path):
     not Newmark's): identified at full order, every mode is kept and the run matches the
     Newmark-IRF one, which isolates the coupling from noise."""
     from irf_gen.body_builder import IRFSettings, MeasuredSettings, build_body, write_body_file
+    from irf_gen.era import ALIAS_MASS
     from irf_gen.identify import identify_body_file
     from irf_gen.irf import modal_irf
 
@@ -88,11 +89,13 @@ def test_exact_modal_irfs_drive_the_free_beam(tmp_path):
     assert np.abs(body["measured"]["H"] - exact).max() <= 1e-12 * np.abs(exact).max()
     write_body_file(tmp_path / "beam.h5", body)
     _, fit = identify_body_file(tmp_path / "beam.h5", 2 * cs["M_ff"].shape[0])
-    assert fit.rejected_hz.size == 0
-    # modes above the Nyquist frequency (5 kHz) are sampled, so found, at their aliases
+    # modes above the Nyquist frequency (5 kHz) are sampled, so found, at their aliases, with the
+    # modal mass f_alias / f (sin(w t) / w sampled as sin(w_alias t) / w): below 0.1 rejected
     rate = 1 / DT
-    aliases = np.sort(np.abs(cs["frequencies_hz"] - np.round(cs["frequencies_hz"] / rate) * rate))
-    assert np.allclose(fit.omega / (2 * np.pi), aliases, rtol=1e-6, atol=0)
+    aliases = np.abs(cs["frequencies_hz"] - np.round(cs["frequencies_hz"] / rate) * rate)
+    kept = aliases / cs["frequencies_hz"] >= ALIAS_MASS
+    assert np.allclose(fit.omega / (2 * np.pi), np.sort(aliases[kept]), rtol=1e-6, atol=0)
+    assert np.allclose(fit.rejected_hz, np.sort(aliases[~kept]), rtol=1e-6, atol=0)
     b = read_body(tmp_path / "beam.h5")
     try:
         computed, measured = _free_beam(b, "computed"), _free_beam(b, "measured")
