@@ -56,12 +56,15 @@ def header_commands(text: str) -> list[str]:
 
 def make_panel(folder, *options):
     """The panel's body file as the scene's header makes it (coarser), with ``options`` added to
-    its `fibs irf` command; the scene's folder."""
+    its `fibs irf` command, and measured-style IRFs (a 1 s hammer record at 1 kHz behind a 300 Hz
+    anti-alias filter, 40 dB) with their identified realization; the scene's folder."""
     from fibs.cli import main
     from meshes.panel import SOLAR_WING, panel_step, solar_wing_irf
 
     step = panel_step(*SOLAR_WING, folder / "solar-wing-panel.step", thickness_axis="z")
-    assert main([*solar_wing_irf(step, folder / "solar-wing-panel.h5", ELEMENT_SIZE), *options]) == 0
+    body = folder / "solar-wing-panel.h5"
+    assert main([*solar_wing_irf(step, body, ELEMENT_SIZE), *options, *MEASURED]) == 0
+    assert main(["identify", str(body), "--order", str(IDENTIFY_ORDER)]) == 0
     return folder
 
 
@@ -72,13 +75,8 @@ def panel(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def measured_panel(tmp_path_factory):
-    """Acceptance 7's panel: PANEL_DAMPING on every mode of its computed and its measured-style
-    IRFs (a 1 s hammer record at 1 kHz behind a 300 Hz anti-alias filter, 40 dB), identified."""
-    from fibs.cli import main
-
-    folder = make_panel(tmp_path_factory.mktemp("measured-wing"), "--damping", f"{PANEL_DAMPING:g}", *MEASURED)
-    assert main(["identify", str(folder / "solar-wing-panel.h5"), "--order", str(IDENTIFY_ORDER)]) == 0
-    return folder
+    """Acceptance 7's panel: PANEL_DAMPING on every mode of its computed and its measured IRFs."""
+    return make_panel(tmp_path_factory.mktemp("measured-wing"), "--damping", f"{PANEL_DAMPING:g}")
 
 
 def test_the_header_makes_the_body_file():
@@ -281,6 +279,30 @@ def test_momentum_and_energy_over_the_run(runs):
     out = runs["ibs"]
     balance, _ = energy_balance(out)
     assert momentum_drift(out) <= 1e-9 and np.abs(balance).max() <= 1e-6
+
+
+def test_the_undamped_panel_s_modes_are_identified_to_their_noise(panel):
+    """The identification itself, on the scene's undamped panel (1 s, 40 dB; docs/file-format.md):
+    every identified mode is an FE mode of the reduction, the first (4.3 periods in the record)
+    within 1e-4 (measured 1.8e-5; ERA alone gave 4.23 Hz, 2.2e-2), the others within 1e-5
+    (measured 2.6e-6), undamped to 1e-5, shapes MAC >= 0.9999; 14 of the 15 modes below 400 Hz
+    (the 180 Hz mode's residue is not rank one at this noise)."""
+    import h5py
+
+    from irf_gen.irf import normal_modes
+
+    with h5py.File(panel / "solar-wing-panel.h5", "r", locking=False) as f:  # as the runs opened it
+        w, phi = normal_modes(f["reduction/matrices/M_ff"][()], f["reduction/matrices/K_ff"][()])
+        g = f["measured/realization"]
+        hz, zeta, shapes = g["frequencies_hz"][()], g["damping_ratios"][()], g["mode_shapes"][()]
+    fe = w / (2 * np.pi)
+    match = np.array([np.argmin(np.abs(fe - f)) for f in hz])
+    error = np.abs(hz / fe[match] - 1)
+    assert match[0] == 0 and error[0] <= 1e-4 and error[1:].max() <= 1e-5, error
+    assert np.unique(match).size == match.size >= 14 and np.all(fe[match] < 400)
+    assert np.all((zeta >= 0) & (zeta <= 1e-5))
+    mac = np.sum(phi[:, match] * shapes, axis=0) ** 2 / (np.sum(phi[:, match] ** 2, axis=0) * np.sum(shapes**2, axis=0))
+    assert mac.min() >= 0.9999, mac
 
 
 def test_the_measured_panel_runs_without_divergence(measured_runs):
