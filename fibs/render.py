@@ -2,6 +2,7 @@
 (stepper/io/xdmf.py) through ParaView's ``pvbatch``, offscreen. Debian's ParaView renders through
 X only, so where no display is set pvbatch runs on a virtual X server (``Xvfb``)."""
 import contextlib
+import importlib.util
 import json
 import os
 import shutil
@@ -76,6 +77,8 @@ def pvbatch_command() -> tuple[list | None, str]:
     virtual display; None and why where it cannot run."""
     if shutil.which("pvbatch") is None:
         return None, "pvbatch is not installed (Debian: apt-get install paraview python3-paraview xvfb)"
+    if importlib.util.find_spec("paraview") is None:  # Debian's pvbatch runs the system Python's modules
+        return None, "pvbatch is installed but ParaView's Python modules are not (Debian: apt-get install python3-paraview)"
     if os.environ.get("DISPLAY"):
         return ["pvbatch"], ""
     if shutil.which("Xvfb") is None:

@@ -271,3 +271,20 @@ def test_render_without_pvbatch_says_so_in_one_line(run, tmp_path, monkeypatch, 
     assert main(["render", str(run["xdmf"]), "--out", str(tmp_path / "frames")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("fibs: error: pvbatch: pvbatch is not installed (Debian: apt-get")
+
+
+def test_pvbatch_without_paraview_s_python_modules_says_so_in_one_line(run, tmp_path, monkeypatch, capsys):
+    """Debian's paraview without python3-paraview (installed without its recommends): pvbatch is
+    there but cannot import paraview.simple; said before it runs, not as its traceback."""
+    import importlib.util
+
+    from fibs.cli import main
+
+    (tmp_path / "pvbatch").write_text("#!/bin/sh\nexit 1\n")
+    (tmp_path / "pvbatch").chmod(0o755)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "paraview" else real(name, *a))
+    assert main(["render", str(run["xdmf"]), "--out", str(tmp_path / "frames")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "python3-paraview" in err[0] and "ParaView's Python modules are not" in err[0]
