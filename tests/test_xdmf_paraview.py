@@ -6,14 +6,14 @@ The XDMF's values are checked against what the stepper recorded by another path:
 a node of the coupler (its position, velocity and elastic displacement in the result file,
 from the sensor's displacement map), and the stress modes against fields of known stress.
 """
-import json
 import xml.etree.ElementTree as ET
 
 import h5py
 import numpy as np
 import pytest
+from paraview_reading import needs_pvbatch, paraview_steps
 
-from fibs.render import pvbatch_command, render, run_pvbatch
+from fibs.render import render
 from fibs.presets import PAPER_COUPLER
 from stepper.io.body_file import BodyFileError, read_body, read_mesh, stress_modes
 from stepper.io.h5io import seal
@@ -22,8 +22,6 @@ pytestmark = pytest.mark.dolfinx
 
 C = PAPER_COUPLER
 TIMES = (0.0, 0.01, 0.02)  # s, the configurations written
-PVBATCH, NO_PVBATCH = pvbatch_command()
-needs_pvbatch = pytest.mark.skipif(PVBATCH is None, reason=f"ParaView's pvbatch cannot run here: {NO_PVBATCH}")
 
 SCENE = """
 name = "solid-slider-crank"
@@ -219,32 +217,13 @@ def test_xdmf_reads_back_as_the_recorded_motion(run):
         assert np.allclose(point_data["displacement"][k, :2], recorded["displacement"][-1], rtol=1e-6, atol=1e-15)
 
 
-PARAVIEW_READ = r'''
-import json, sys
-from paraview import servermanager
-from paraview.simple import OpenDataFile
-reader = OpenDataFile(sys.argv[1])
-node = int(sys.argv[2])
-out = {"reader": reader.GetXMLName(), "times": list(reader.TimestepValues), "steps": []}
-for t in out["times"]:
-    reader.UpdatePipeline(t)
-    data = servermanager.Fetch(reader)
-    if data.IsA("vtkMultiBlockDataSet"):
-        data = data.GetBlock(0)
-    out["steps"].append({"points": data.GetNumberOfPoints(), "cells": data.GetNumberOfCells(),
-                         "cell_type": data.GetCellType(0), "position": list(data.GetPoint(node)),
-                         "displacement": list(data.GetPointData().GetArray("displacement").GetTuple3(node))})
-print("PARAVIEW " + json.dumps(out))
-'''
-
 
 @needs_pvbatch
 def test_paraview_opens_the_series(run):
     """ParaView itself (pvbatch, headless): the node and cell counts, quadratic tetrahedra (VTK
     cell type 24), the time steps, and the displacement and position of the sensor's node
     against the result file."""
-    stdout = run_pvbatch(PARAVIEW_READ, run["xdmf"], run["node"], timeout=300)
-    seen = json.loads(next(line for line in stdout.splitlines() if line.startswith("PARAVIEW "))[len("PARAVIEW "):])
+    seen = paraview_steps(run["xdmf"], run["node"])
     assert seen["times"] == pytest.approx(list(TIMES), abs=1e-15)
     recorded, n_nodes = _sensor_at(run["result"], TIMES), run["model"].node_coords.shape[0]
     for i, step in enumerate(seen["steps"]):
