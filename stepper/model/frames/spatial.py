@@ -795,6 +795,8 @@ def generalized_force_into(F, F_theta, F_q, work, mass, I1, S_bar, A, q, points,
     F_q[:] = 0.0
     p, f, f_b, t = work[:3], work[3:6], work[6:9], work[9:12]
     for i in range(points.shape[0]):
+        if forces[i, 0] == 0.0 and forces[i, 1] == 0.0 and forces[i, 2] == 0.0:
+            continue  # adds nothing: each of its terms is a product with it (a pulse's steps outside it)
         for a in range(3):
             p[a] = points[i, a] + _dot(shapes[i, a], q)
         if force_in_body[i]:
@@ -819,6 +821,8 @@ def generalized_force_into(F, F_theta, F_q, work, mass, I1, S_bar, A, q, points,
                 F_theta[6 + j, 1] += shapes[i, 2, j] * f_b[0] - shapes[i, 0, j] * f_b[2]
                 F_theta[6 + j, 2] += shapes[i, 0, j] * f_b[1] - shapes[i, 1, j] * f_b[0]
     for i in range(torques.shape[0]):
+        if torques[i, 0] == 0.0 and torques[i, 1] == 0.0 and torques[i, 2] == 0.0:
+            continue
         if torque_in_body[i]:
             t[:] = torques[i]
         else:
