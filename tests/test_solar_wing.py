@@ -236,23 +236,28 @@ def energy_balance(out):
     return (E + work - E[0]) / E[0], a["time"]
 
 
-def test_momentum_and_energy_before_the_latch(runs):
-    """Acceptance 2 until the panel first reaches the stop (3.43 s): the energy balance to 1e-6
-    (measured 4.4e-7 on cb68136), and the angular momentum of the two bodies."""
-    out = runs["ibs"]
-    balance, t = energy_balance(out)
+def test_the_energy_balance_before_the_latch(runs):
+    """Acceptance 2's energy until the panel first reaches the stop (3.43 s): measured 4.4e-7 at
+    dt 1 ms (cb68136)."""
+    balance, t = energy_balance(runs["ibs"])
     assert np.abs(balance[t < 3.4]).max() <= 1e-6
-    assert momentum_drift(out) <= 1e-5  # measured 5.8e-6 (i24s3); the target's 1e-9: below
 
 
-@pytest.mark.xfail(strict=True, reason="Newmark's update keeps the (nonlinear) momenta and the energy to O(dt^2), "
-                   "not Newton's tolerance: angular momentum 5.8e-6 of the bus's at the release and the stop's impacts, "
-                   "energy 1.8e-5 after them at dt 1e-3 (docs/scenes.md, the solar wing)")
-def test_momentum_and_energy_over_the_run(runs):
-    """Acceptance 2 over 20 s: momentum to 1e-9, energy balance to 1e-6."""
-    out = runs["ibs"]
-    balance, _ = energy_balance(out)
-    assert momentum_drift(out) <= 1e-9 and np.abs(balance).max() <= 1e-6
+def test_the_angular_momentum_over_the_run(runs):
+    """Acceptance 2's momentum over 20 s: the bus and the panel are one balanced group (free, their
+    hinge, spring, damper and stop internal: stepper.solve.spatial_step_kernel._balance_momenta).
+    Measured 2.2e-15 (5.8e-6 without the group's balance)."""
+    assert momentum_drift(runs["ibs"]) <= 1e-9
+
+
+@pytest.mark.xfail(strict=True, reason="Newmark's update keeps the energy of the turning, vibrating panel to O(dt^2): "
+                   "1.8e-5 after the stop's impacts at dt 1e-3 (4.8e-6 at 5e-4, 1.2e-6 at 2.5e-4) "
+                   "(docs/scenes.md, the solar wing)")
+def test_the_energy_balance_over_the_run(runs):
+    """Acceptance 2's energy over 20 s: kinetic + elastic + spring energy + the work of the damper
+    and the stop, to 1e-6 of the initial (the spring's stored) energy."""
+    balance, _ = energy_balance(runs["ibs"])
+    assert np.abs(balance).max() <= 1e-6
 
 
 def test_the_measured_panel_runs_without_divergence(runs):

@@ -70,7 +70,6 @@ class SpatialProblem:
         first = {int(j): int(row) for row, j in reversed(list(zip(self.joint_table.CI[:, C_ROW],
                                                                   self.joint_table.CI[:, C_JOINT])))}
         self.joint_rows = [slice(first[k], first[k] + joint.rows) for k, joint in enumerate(self.joints)]
-        self.connected = {m.body for item in (*self.joints, *self.elements) for m in (item.i, item.j)}
 
     def joint_loads(self, Qs, multipliers) -> dict:
         """Per joint, the load [force (3, N), moment (3, N m)] (inertial) its marker j's body takes
@@ -140,6 +139,37 @@ def _pack_load_cases(BI, buf, i, body: SpatialBody, joints):
     BI[i, O_ACTIVE], BI[i, O_GEOMETRIC] = buf.add(active), buf.add(K_G[active].reshape(-1, ne))
 
 
+def balanced_groups(problem: SpatialProblem) -> list:
+    """The groups of bodies (lists of indices, ascending) whose momenta the step loop balances
+    (stepper.solve.spatial_step_kernel._balance_momenta), with the problem's conserve_momenta: each
+    set of floating bodies joined by joints and force elements among themselves only (a body on its
+    own included), none of them to the ground. A driver on a joint between two of them is internal
+    too: the group's momenta change by the applied loads' impulse alone. A body without the floating
+    frame (its kinematics at the initial orientation) and a group with anything to the ground are
+    not balanced."""
+    if not problem.conserve_momenta:
+        return []
+    index = {body.name: b for b, body in enumerate(problem.bodies)}
+    root, grounded = list(range(len(problem.bodies))), set()
+
+    def find(b):
+        while root[b] != b:
+            b = root[b]
+        return b
+
+    for item in (*problem.joints, *problem.elements):
+        ends = [index[m.body] for m in (item.i, item.j) if m.body is not None]
+        if len(ends) < 2:
+            grounded.add(ends[0])
+        else:
+            root[max(find(ends[0]), find(ends[1]))] = min(find(ends[0]), find(ends[1]))
+    groups = {}
+    for b in range(len(problem.bodies)):
+        groups.setdefault(find(b), []).append(b)
+    return [group for group in groups.values()
+            if all(problem.bodies[b].floating and b not in grounded for b in group)]
+
+
 def _pack(problem: SpatialProblem, n_steps: int, dt: float, Q, dQ):
     """BI, BF, F (stepper.model.spatial_tables) of the problem for a run of ``n_steps``."""
     nb = len(problem.bodies)
@@ -167,12 +197,13 @@ def _pack(problem: SpatialProblem, n_steps: int, dt: float, Q, dQ):
         BI[i, O_TORQUE_SHAPES], BI[i, O_TORQUE_FRAME] = buf.add(body.torque_shapes), buf.add(body.torque_in_body)
         BI[i, O_FORCE_TABLE] = buf.add(vector_table(body.forces, times))
         BI[i, O_TORQUE_TABLE] = buf.add(vector_table(body.torques, times))
-        if problem.conserve_momenta and body.floating and body.name not in problem.connected:
-            BI[i, BALANCED] = True
-            BI[i, O_MOMENTUM] = buf.add(body.momenta(Q[sl], dQ[sl]))
-            BI[i, O_RATE] = buf.add(body.momentum_rate(0.0, Q[sl]))
         _pack_load_cases(BI, buf, i, body, problem.joint_table)
         pack_coupling(BI, buf, i, coords, views)
+    for group in balanced_groups(problem):  # the first body keeps the group's momenta and their rate
+        BI[group, BALANCED] = group[0] + 1
+        BI[group[0], O_MOMENTUM] = buf.add(sum(problem.bodies[b].momenta(Q[problem.slices[b]], dQ[problem.slices[b]])
+                                               for b in group))
+        BI[group[0], O_RATE] = buf.add(sum(problem.bodies[b].momentum_rate(0.0, Q[problem.slices[b]]) for b in group))
     F = buf.array()
     share_histories(BI, F, views)
     return BI, BF, F, views

@@ -23,7 +23,7 @@ from stepper.model.tables import (ACTIVE, ATTACHMENTS, BALANCED, CASES, CENTRIFU
 from stepper.runtime.compiled import borrowed, kernel, shaped
 from stepper.runtime.dense import matmul
 from stepper.solve.bordered_newton import bordered_solve, bordered_work_size, newton_blocks
-from stepper.solve.momentum_balance import balance_frame_velocities
+from stepper.solve.momentum_balance import impulse_correction
 from stepper.solve.newmark import history_terms_into, new_rates_into, predictor_into
 from stepper.solve.spatial_arrays import elastic, inertia, view
 from stepper.solve.spatial_constraints import (ENERGY_COLUMNS, border_elements, constraint_work_size,
@@ -41,7 +41,7 @@ def body_work_size(BI):
         n = BI[b, SIZE]
         ne = n - 6
         size = max(size, 16 + ne + 4 * n + 6 * ne + sf.SMALL_WORK + max(sf.newton_work_size(ne), 12 * n +
-                                                                         sf.mass_work_size(ne) + 48,
+                                                                         sf.mass_work_size(ne) + 54,
                                                                          9 * n + 9 + STATE_WORK + sf.mass_work_size(ne)))
     return size
 
@@ -215,26 +215,57 @@ def _refresh_elastic_block(BI, BF, F, b, dQb, ddQb, c_a, c_v):
 
 @kernel
 def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
-    """Free floating bodies: the frame velocities [R', omega] corrected so that the linear and the
-    angular momentum about the origin change by exactly the trapezoidal impulse of the loads
-    (as stepper.solve.step_kernel's planar balance). Each body keeps its last momentum and load rate."""
-    for b in range(BI.shape[0]):
-        if not BI[b, BALANCED]:
+    """The balanced groups (stepper.solve.spatial_integrator.balanced_groups: free floating bodies,
+    alone or joined among themselves only; BI[b, BALANCED] = 1 + the group's first body, which keeps
+    the group's last momenta and load rate): one rigid velocity (dv, dw) of the whole group, each
+    body's R' += dv + dw x R and omega += A^T dw (omega in the body frame; the elastic rates as they
+    are), such that the group's linear momentum and angular momentum about the origin change by
+    exactly the trapezoidal impulse of the applied loads (its joints' and elements' loads are
+    internal and cancel). A rigid velocity of the group leaves the joints' velocity rows and the
+    elements' rates between its bodies as they were. For a body alone it is the correction of its
+    frame velocities (stepper.solve.momentum_balance), as stepper.solve.step_kernel's planar balance."""
+    M6, current, rate, own = shaped(work, 0, (6, 6)), work[36:42], work[42:48], work[48:54]
+    body_work = work[54:]
+    nb = BI.shape[0]
+    for g in range(nb):
+        if BI[g, BALANCED] != g + 1:
             continue
-        s, n = BI[b, START], BI[b, SIZE]
-        Qb, v = Q[s:s + n], dQ[s:s + n]
-        A, p, psi, q, Q_e, F_theta, F_q, small, rest = _carve(work, n)
-        rows, Pi = shaped(rest, 0, (6, n)), shaped(rest, 6 * n, (6, n))
-        rate, rhs, M6 = rest[12 * n:12 * n + 6], rest[12 * n + 6:12 * n + 12], rest[12 * n + 12:12 * n + 48]
-        M6 = M6.reshape((6, 6))
-        mass_work = rest[12 * n + 48:]
-        _configuration_into(BI, F, b, Qb, A, p, psi, q)
-        mass, I1, X0, S_bar, s3, S, J_rot, C_rot = inertia(BI, BF, F, b)
-        sf.mass_rows_into(rows, mass_work, mass, I1, X0, S_bar, s3, S, J_rot, C_rot, A, q)
-        sf.momentum_matrix_into(Pi, rows, A, Qb[:3])
-        _generalized_force_into(BI, BF, F, b, step, mass, I1, S_bar, A, q, Q_e, F_theta, F_q, small)
-        sf.momentum_rate_into(Q_e, Qb[:3], A, rate)
-        balance_frame_velocities(Pi, v, rate, view(F, BI[b, O_MOMENTUM], 6), view(F, BI[b, O_RATE], 6), dt, M6, rhs)
+        M6[:] = 0.0
+        current[:] = 0.0
+        rate[:] = 0.0
+        for b in range(g, nb):  # the group's momenta, their change per (dv, dw), the loads' rate
+            if BI[b, BALANCED] != g + 1:
+                continue
+            s, n = BI[b, START], BI[b, SIZE]
+            Qb, v, R = Q[s:s + n], dQ[s:s + n], Q[s:s + 3]
+            A, p, psi, q, Q_e, F_theta, F_q, small, rest = _carve(body_work, n)
+            rows, Pi = shaped(rest, 0, (6, n)), shaped(rest, 6 * n, (6, n))
+            _configuration_into(BI, F, b, Qb, A, p, psi, q)
+            mass, I1, X0, S_bar, s3, S, J_rot, C_rot = inertia(BI, BF, F, b)
+            sf.mass_rows_into(rows, rest[12 * n:], mass, I1, X0, S_bar, s3, S, J_rot, C_rot, A, q)
+            sf.momentum_matrix_into(Pi, rows, A, R)
+            _generalized_force_into(BI, BF, F, b, step, mass, I1, S_bar, A, q, Q_e, F_theta, F_q, small)
+            sf.momentum_rate_into(Q_e, R, A, own)
+            for i in range(6):
+                rate[i] += own[i]
+                current[i] += Pi[i] @ v
+                for k in range(3):  # dv_k: R' += e_k; dw_k: R' += e_k x R, omega += A^T e_k
+                    k1, k2 = (k + 1) % 3, (k + 2) % 3
+                    M6[i, k] += Pi[i, k]
+                    M6[i, 3 + k] += Pi[i, k2] * R[k1] - Pi[i, k1] * R[k2] + Pi[i, 3] * A[k, 0] + \
+                        Pi[i, 4] * A[k, 1] + Pi[i, 5] * A[k, 2]
+        impulse_correction(M6, current, rate, view(F, BI[g, O_MOMENTUM], 6), view(F, BI[g, O_RATE], 6), dt)
+        for b in range(g, nb):  # (dv, dw) = current on every body of the group
+            if BI[b, BALANCED] != g + 1:
+                continue
+            s, n = BI[b, START], BI[b, SIZE]
+            v, R = dQ[s:s + n], Q[s:s + 3]
+            A, p, psi, q = _carve(body_work, n)[:4]
+            _configuration_into(BI, F, b, Q[s:s + n], A, p, psi, q)
+            for a in range(3):
+                a1, a2 = (a + 1) % 3, (a + 2) % 3
+                v[a] += current[a] + current[3 + a1] * R[a2] - current[3 + a2] * R[a1]
+                v[3 + a] += A[0, a] * current[3] + A[1, a] * current[4] + A[2, a] * current[5]
 
 
 @kernel
