@@ -2,11 +2,13 @@
 _balance_momenta, the groups of stepper.solve.spatial_integrator.balanced_groups): two rigid
 bodies on a spherical joint with a spring-damper between them, tumbling free, no gravity. With
 the balance the total linear and angular momentum (about the origin) keep their initial values to
-round-off; without it (solver.conserve_momenta = false) Newmark's rule moves them by O(dt^2), so
-the test fails if the group's correction is wrong or missing. Independent of the momenta's own
-series: the centre of mass, from the bodies' recorded positions, moves uniformly, and the
-correction, a rigid velocity of the whole group, leaves the joint's velocity rows (the two
-bodies' velocities at the joint's point) as Newmark leaves them. SI units."""
+round-off, and with a force on one body and a torque on the other they change by exactly the
+loads' trapezoidal impulse; without it (solver.conserve_momenta = false) Newmark's rule moves them
+by O(dt^2), so the tests fail if the group's correction is wrong or missing. Independent of the
+momenta's own series: the centre of mass's velocity, from the bodies' recorded velocities at their
+centres of mass, stays constant, its position moves uniformly more closely than without, and the
+correction, a rigid velocity of the whole group, leaves the joint's velocity rows (the two bodies'
+velocities at the joint's point) as Newmark leaves them. SI units."""
 import copy
 
 import numpy as np
@@ -20,7 +22,11 @@ MASSES, CENTRES = {"a": 3.0, "b": 2.0}, {"a": [0.3, 0.05, 0.0], "b": [0.4, 0.0, 
 JOINT = {"a": [0.6, 0.0, 0.0], "b": [0.0, 0.0, 0.0]}  # m: the spherical joint's point on each body
 
 
-def scene(conserve=True, dt=2e-3, duration=2.0, ground=False):
+FORCE, TORQUE = np.array([1.0, -2.0, 0.5]), np.array([0.0, 0.3, -0.2])  # N on a at LOADED, N m on b (inertial)
+LOADED = [0.2, 0.1, 0.0]  # m, body a's frame
+
+
+def scene(conserve=True, dt=2e-3, duration=2.0, ground=False, loaded=False):
     bodies = [{"name": "a", "kind": "rigid", "mass": MASSES["a"], "inertia": [0.1, 0.2, 0.25],
                "centre": CENTRES["a"], "velocity": [0.1, -0.2, 0.05], "angular_velocity": [0.5, 1.0, -2.0]},
               {"name": "b", "kind": "rigid", "mass": MASSES["b"], "inertia": [0.05, 0.08, 0.1],
@@ -33,7 +39,12 @@ def scene(conserve=True, dt=2e-3, duration=2.0, ground=False):
         spring["i"] = {"point": [0.0, 0.3, 0.0]}
     sensors = [{"name": f"{k}_{what}", "body": k, "point": point}
                for k in "ab" for what, point in (("joint", JOINT[k]), ("centre", CENTRES[k]))]
-    return {"units": "SI", "effects": ["floating_frame", "centrifugal", "coriolis"],
+    loads = [{"name": "push", "kind": "force", "body": "a", "point": LOADED, "direction": FORCE.tolist(),
+              "magnitude": {"kind": "constant", "value": 1.0}},
+             {"name": "twist", "kind": "torque", "body": "b", "point": [0.0, 0.0, 0.0], "axis": TORQUE.tolist(),
+              "magnitude": {"kind": "constant", "value": 1.0}}] if loaded else []
+    sensors.append({"name": "loaded", "body": "a", "point": LOADED})
+    return {"units": "SI", "loads": loads, "effects": ["floating_frame", "centrifugal", "coriolis"],
             "solver": {"method": "ffr", "dt": dt, "duration": duration, "conserve_momenta": conserve},
             "bodies": bodies, "joints": joints, "elements": [spring], "sensors": sensors}
 
@@ -63,6 +74,21 @@ def test_the_group_keeps_its_momenta(runs):
     kept, free = (runs[c].recorder.arrays() for c in (True, False))
     assert drift(kept["angular"]) <= 1e-12 and drift(kept["linear"]) <= 1e-12
     assert drift(free["angular"]) >= 1e-6  # Newmark alone
+
+
+def test_the_group_s_momenta_follow_the_applied_loads():
+    """A force on one body and a torque on the other: p - p0 = F t and H - H0 the trapezoidal sum
+    of r x F + T over the steps (r the force's point, recorded), to round-off with the balance (the
+    loads' rates of both bodies summed); off by O(dt^2) without it."""
+    error = {}
+    for conserve in (True, False):
+        a = (out := run(scene(conserve, loaded=True))[0]).recorder.arrays()
+        t, r = a["time"], out.recorder.point("loaded")["position"]
+        rate = np.cross(r, FORCE) + TORQUE
+        impulse = np.concatenate([np.zeros((1, 3)), np.cumsum((rate[1:] + rate[:-1]) / 2 * np.diff(t)[:, None], axis=0)])
+        error[conserve] = (np.abs(a["linear"] - a["linear"][0] - np.outer(t, FORCE)).max() / np.abs(a["linear"]).max(),
+                           np.abs(a["angular"] - a["angular"][0] - impulse).max() / np.abs(a["angular"]).max())
+    assert max(error[True]) <= 1e-12 and min(error[False]) >= 1e-6, error  # measured 3.8e-14 and 1.1e-2
 
 
 def centre_of_mass(out, what):
