@@ -49,6 +49,7 @@ def test_a_valid_scene_still_runs():
 
 @pytest.mark.parametrize("solver,key", [({"newton_max_iterations": 0}, "solver.newton_max_iterations"),
                                         ({"newton_tolerance": 0.0}, "solver.newton_tolerance"),
+                                        ({"newton_relative": -1e-15}, "solver.newton_relative"),
                                         ({"reduce": 0}, "solver.reduce"),
                                         ({"dt": 0.0}, "solver.dt")])
 def test_solver_ranges(solver, key):

@@ -139,11 +139,11 @@ def test_ibs_equals_ffr_until_the_latch(runs):
     assert max(misfit.values()) <= 1e-9, misfit
 
 
-@pytest.mark.xfail(strict=True, reason="each impact on the stop magnifies Newton-tolerance differences: 1-R^2 tip z "
-                   "1.7e-8 over 20 s (4.9e-9 at tolerance 1e-14), 1.1e-10 before the latch, the continuous stop "
-                   "(docs/scenes.md, the solar wing)")
 def test_ibs_equals_ffr_over_the_run(runs):
-    """Acceptance 1 over the 20 s, the latch's impacts included."""
+    """Acceptance 1 over the 20 s, the latch's impacts included: each impact magnifies the
+    converged states' last digits (the hinge angles differ by 1e-9 before the latch, 1.7e-7 after
+    it at Newton's default threshold), so the scene converges Newton to 1e-14 + 1e-15 x the largest
+    coordinate. Measured 7.8e-11 (tip z) over 20 s; 1.0e-8 at the defaults (i24m)."""
     misfit = ibs_ffr_misfit(runs)
     assert max(misfit.values()) <= 1e-9, misfit
 
@@ -250,9 +250,9 @@ def test_the_angular_momentum_over_the_run(runs):
     assert momentum_drift(runs["ibs"]) <= 1e-9
 
 
-@pytest.mark.xfail(strict=True, reason="Newmark's update keeps the energy of the turning, vibrating panel to O(dt^2): "
-                   "1.8e-5 after the stop's impacts at dt 1e-3 (4.8e-6 at 5e-4, 1.2e-6 at 2.5e-4) "
-                   "(docs/scenes.md, the solar wing)")
+@pytest.mark.xfail(strict=True, reason="Newmark keeps the energy of the elastic panel ringing in the turning frame to "
+                   "O(dt^2): 1.8e-5 at dt 1e-3 (4.8e-6, 1.2e-6, 7.7e-7 at 0.5, 0.25, 0.2 ms; a rigid panel 6.6e-8), "
+                   "where IBS = FFR and the test's cost need dt 1e-3 (docs/scenes.md, the solar wing)")
 def test_the_energy_balance_over_the_run(runs):
     """Acceptance 2's energy over 20 s: kinetic + elastic + spring energy + the work of the damper
     and the stop, to 1e-6 of the initial (the spring's stored) energy."""

@@ -116,6 +116,7 @@ def check_solver(path, solver):
     if bad:
         raise SceneError(path, f"solver.{bad[0]}", bad[1], bad[2])
     positive(path, "solver.newton_tolerance", solver["newton_tolerance"])
+    positive(path, "solver.newton_relative", solver["newton_relative"])
     in_range(path, "solver.newton_max_iterations", solver["newton_max_iterations"], 1,
            fix="give at least 1 Newton iteration per step (default 25)")
     if solver["reduce"] is not None:

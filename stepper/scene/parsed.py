@@ -31,4 +31,5 @@ class Scene:
 
     @property
     def newton(self) -> NewtonSettings:
-        return NewtonSettings(self.solver["newton_tolerance"], self.solver["newton_max_iterations"])
+        return NewtonSettings(self.solver["newton_tolerance"], self.solver["newton_max_iterations"],
+                              relative=self.solver["newton_relative"])

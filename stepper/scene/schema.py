@@ -155,6 +155,7 @@ def unique_names(path, where, items):
 
 SOLVER = {"method": (TEXT, "ffr"), "dt": (NUMBER, REQUIRED), "duration": (NUMBER, REQUIRED),
           "beta": (NUMBER, 0.25), "gamma": (NUMBER, 0.5), "newton_tolerance": (NUMBER, 1e-12),
+          "newton_relative": (NUMBER, 1e-12),
           "newton_max_iterations": (INT, 25), "history": (TEXT, "auto"), "reduce": (INT, None),
           "conserve_momenta": (BOOL, True), "irf": (TEXT, "computed")}
 GENERATE = {"model": (TEXT, "beam"), "length": (NUMBER, REQUIRED), "radius": (NUMBER, REQUIRED),
