@@ -4,7 +4,7 @@ two cases, each with a solid of about 30k and of about 300k dofs and the same re
 - `slider-crank`: the paper's slider-crank with its coupler as a solid (k = 5 Lagrange
   stations, 7 coordinates, dt 1e-4 s, 0.5 s);
 - `solar-wing`: data/scenes/solar-wing.toml, its panel made from the STEP file by the `fibs irf`
-  command of the scene's header (meshes.panel.solar_wing_irf: Craig-Bampton, 18 coordinates),
+  command of the panel's made_by (meshes.panel.solar_wing_irf: Craig-Bampton, 18 coordinates),
   20 s at dt 1e-3 s; also the 300k body's IRF generation (target 5 min serial) and its body file
   (target 200 MB).
 

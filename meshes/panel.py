@@ -64,9 +64,10 @@ def panel_step(length: float, width: float, thickness: float, path: Path, thickn
 
 def solar_wing_irf(step, out, element_size: float = SOLAR_WING_SIZE) -> list[str]:
     """The `fibs irf` arguments that make the solar wing's panel body file from its STEP file
-    (``panel_step(*SOLAR_WING, path, thickness_axis="z")``), as data/scenes/solar-wing.toml's
-    header gives them: aluminium, the hinge face (x = 0, the 1 m edge) rigid and held as the frame,
-    the tip face (x = 2 m) averaged, Craig-Bampton on both, spatial data, IRFs at the scene's dt."""
+    (``panel_step(*SOLAR_WING, path, thickness_axis="z")``), as data/scenes/solar-wing.toml's panel
+    made_by gives them: aluminium, the hinge face (x = 0, the 1 m edge) rigid and held as the
+    frame, the tip face (x = 2 m) averaged, Craig-Bampton on both, spatial data, IRFs at the
+    scene's dt."""
     return ["irf", str(step), "--element-size", f"{element_size:g}", "--material", "E=70e9,rho=2700,nu=0.33",
             "--group", "hinge=x=0", "--group", f"tip=x={SOLAR_WING[0]:g}", "--frame", "hinge",
             "--reference-conditions", "clamped", "--interfaces", "hinge=rigid,tip=averaged", "--basis",

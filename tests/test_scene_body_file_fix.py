@@ -1,16 +1,14 @@
 """A scene's missing body file names how that file is made (stepper.scene.body_files): the
-solar wing's panel the commands of its scene header (the body's ``made_by``, kept equal to the
-header here), another spatial body the spatial generator, a planar body the planar one. One
-line each; no DOLFINx needed."""
+solar wing's panel the commands of its ``made_by`` (kept equal to meshes.panel's by
+tests/test_solar_wing.py), another spatial body the spatial generator, a planar body the planar
+one. One line each; no DOLFINx needed."""
 import tomllib
 from pathlib import Path
 
 import pytest
 
-from meshes.panel import solar_wing_irf
 from stepper.scene.parse import parse_scene
 from stepper.scene.schema import SceneError
-from test_solar_wing import header_commands
 
 SCENES = Path(__file__).resolve().parent.parent / "data" / "scenes"
 WING = SCENES / "solar-wing.toml"
@@ -30,11 +28,6 @@ def test_the_solar_wing_names_the_commands_that_make_its_panel(tmp_path):
     made_by = raw["bodies"][1]["made_by"]
     assert "key 'bodies[1].body_file'" in text and "solar-wing-panel.h5: file: does not exist" in text, text
     assert f"Fix: make it with `{made_by}` (its bodies[1].made_by)" in text and "paper-beam" not in text, text
-    # the header's two commands, as meshes.panel holds them (the tests and benchmarks run those)
-    step, irf = (" ".join(c.split()) for c in made_by.split(" && "))
-    assert [step, irf] == [" ".join(c.split()) for c in header_commands(WING.read_text())[:2]]
-    assert irf.split() == ["fibs", *solar_wing_irf("data/scenes/solar-wing-panel.step",
-                                                   "data/scenes/solar-wing-panel.h5")]
 
 
 def test_a_missing_body_file_without_made_by_names_its_kinematics_generator(tmp_path):

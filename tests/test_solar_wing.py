@@ -1,5 +1,5 @@
 """The solar wing (issue 24's showcase, data/scenes/solar-wing.toml) on a coarse panel: the STEP
-file and the `fibs irf` command the scene's header gives, at 0.2 m elements (2.6k dofs, the same
+file and the `fibs irf` command the panel's `made_by` gives, at 0.2 m elements (2.6k dofs, the same
 18 Craig-Bampton coordinates as the scene's 31k-dof panel).
 
 - Acceptance 1: floating IBS against FFR on the same reduced panel, tip acceleration and bus
@@ -17,7 +17,6 @@ file and the `fibs irf` command the scene's header gives, at 0.2 m elements (2.6
   negative stiffness are one line each.
 SI units."""
 import copy
-import re
 import tomllib
 from pathlib import Path
 
@@ -30,7 +29,7 @@ from stepper.simulate import simulate
 
 pytestmark = pytest.mark.dolfinx
 SCENE = Path(__file__).parent.parent / "data" / "scenes" / "solar-wing.toml"
-ELEMENT_SIZE = 0.2  # m: 2.6k dofs (the scene's header: 0.055 m, 31k dofs)
+ELEMENT_SIZE = 0.2  # m: 2.6k dofs (the scene's made_by: 0.055 m, 31k dofs)
 MEASURED = ["--measured", "--measured-on", "reduction", "--measured-snr", "40", "--measured-lowpass", "300"]
 IDENTIFY_ORDER = 28  # twice the 13 modes below the 300 Hz low-pass, and a spare pair
 BUS, PANEL = (500.0, 500.0 / 6), (108.0, 108.0 * (2.0**2 + 0.02**2) / 12)  # mass kg, inertia about y kg m^2
@@ -38,20 +37,16 @@ HINGE, PANEL_CENTRE = 0.5, 1.0  # m: the hinge from the bus centre, the panel's 
 SPRING, DAMPER = 10.0, 1.0  # N m/rad, N m s/rad
 
 
-def header_commands(text: str) -> list[str]:
-    """The shell commands in the scene's header comment (lines ending in a backslash joined)."""
-    commands, joined = [], ""
-    for line in (line[1:].strip() for line in text.splitlines() if line.startswith("#   ")):
-        joined += line.removesuffix("\\") + " "
-        if not line.endswith("\\"):
-            commands.append(joined.strip())
-            joined = ""
-    return commands
+def made_by_commands() -> list[str]:
+    """The shell commands that make the panel's body file: the scene's ``made_by`` (joined by
+    ``&&``), the one place the scene states them."""
+    panel, = (b for b in tomllib.loads(SCENE.read_text())["bodies"] if b["name"] == "panel")
+    return [command.strip() for command in panel["made_by"].split(" && ")]
 
 
 @pytest.fixture(scope="module")
 def panel(tmp_path_factory):
-    """The panel's body file as the scene's header makes it (coarser), with the measured-style
+    """The panel's body file as the scene's made_by makes it (coarser), with the measured-style
     IRFs and their identified realization added; the scene's folder."""
     from fibs.cli import main
     from meshes.panel import SOLAR_WING, panel_step, solar_wing_irf
@@ -64,12 +59,13 @@ def panel(tmp_path_factory):
     return folder
 
 
-def test_the_header_makes_the_body_file():
-    """The scene's header gives the commands meshes.panel holds (the ones the tests and
-    benchmarks/mesh_size.py run)."""
+def test_made_by_makes_the_body_file():
+    """The panel's ``made_by`` gives the commands meshes.panel holds (the ones the tests and
+    benchmarks/mesh_size.py run): the STEP file, then `fibs irf`."""
     from meshes.panel import solar_wing_irf
 
-    commands = header_commands(SCENE.read_text())
+    commands = made_by_commands()
+    assert len(commands) == 2, commands
     assert "panel_step(*SOLAR_WING, 'data/scenes/solar-wing-panel.step', thickness_axis='z')" in commands[0]
     expected = solar_wing_irf("data/scenes/solar-wing-panel.step", "data/scenes/solar-wing-panel.h5")
     assert commands[1].split() == ["fibs", *expected]
