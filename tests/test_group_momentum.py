@@ -121,3 +121,38 @@ def test_the_correction_keeps_the_joint_s_velocity_rows():
     change = np.abs(points[True][0] - points[False][0]).max()
     assert change >= 1e-6, change
     assert np.abs((points[True][0] - points[True][1]) - (points[False][0] - points[False][1])).max() <= 1e-9 * change  # measured 2e-16 m/s of 1.8e-5
+
+
+def test_point_masses_joined_to_a_free_body_are_in_its_group_s_balance():
+    """A rigid block tumbling free with a point mass on a spherical joint at a body point (a force
+    on the mass) and one on a spring-damper (a torque on the block): one group of the three, whose
+    p and H about the origin (the masses' m R' and R x m R' included) follow the loads' trapezoidal
+    impulse to round-off; without the balance off by O(dt^2). A group that left the masses out
+    would not balance at all (a point mass is not floating), as before they were in it."""
+    w0, v0, r = np.array([1.0, 2.0, -4.0]), np.array([0.1, -0.2, 0.05]), np.array([0.3, 0.2, -0.1])
+    bodies = [{"name": "block", "kind": "rigid", "mass": 4.0, "inertia": [0.1, 0.2, 0.25], "velocity": v0.tolist(),
+               "angular_velocity": w0.tolist()},
+              {"name": "ball", "kind": "point_mass", "mass": 0.7, "position": r.tolist(),
+               "velocity": (v0 + np.cross(w0, r)).tolist()},
+              {"name": "bob", "kind": "point_mass", "mass": 0.4, "position": [-0.5, 0.1, 0.2],
+               "velocity": [0.0, 0.3, -0.2]}]
+    joints = [{"name": "socket", "kind": "spherical", "i": {"body": "block", "point": r.tolist()}, "j": {"body": "ball"}}]
+    tether = {"name": "tether", "kind": "translational", "i": {"body": "block", "point": [-0.2, 0.0, 0.0]},
+              "j": {"body": "bob"}, "stiffness": 80.0, "damping": 0.3, "length": 0.3}
+    loads = [{"name": "push", "kind": "force", "body": "ball", "direction": FORCE.tolist(),
+              "magnitude": {"kind": "constant", "value": 1.0}},
+             {"name": "twist", "kind": "torque", "body": "block", "point": [0.0, 0.0, 0.0], "axis": TORQUE.tolist(),
+              "magnitude": {"kind": "constant", "value": 1.0}}]
+    error = {}
+    for conserve in (True, False):
+        raw = {"units": "SI", "loads": loads, "effects": ["floating_frame", "centrifugal", "coriolis"],
+               "solver": {"method": "ffr", "dt": 2e-3, "duration": 1.0, "conserve_momenta": conserve},
+               "bodies": bodies, "joints": joints, "elements": [tether], "sensors": [{"name": "at", "body": "ball"}]}
+        out, problem = run(raw)
+        assert balanced_groups(problem) == ([[0, 1, 2]] if conserve else [])
+        a = out.recorder.arrays()
+        t, rate = a["time"], np.cross(out.recorder.point("at")["position"], FORCE) + TORQUE
+        impulse = np.concatenate([np.zeros((1, 3)), np.cumsum((rate[1:] + rate[:-1]) / 2 * np.diff(t)[:, None], axis=0)])
+        error[conserve] = (np.abs(a["linear"] - a["linear"][0] - np.outer(t, FORCE)).max() / np.abs(a["linear"]).max(),
+                           np.abs(a["angular"] - a["angular"][0] - impulse).max() / np.abs(a["angular"]).max())
+    assert max(error[True]) <= 1e-12 and error[False][1] >= 1e-6, error  # measured 1.1e-15 and 1.5e-5

@@ -5,8 +5,8 @@ omega dt / 2, omega = sqrt(k / m)), a mass in a 3D orbit on a spring (scipy's OD
 converging as dt^2; energy and angular momentum about the anchor), a constant force with gravity
 (Newmark is exact for a constant acceleration), a mass on a spherical joint riding a free spinning
 rigid body (Euler's equations of the composite body), a mass sprung to a free rigid body and to a
-free flexible beam (the bundled spatial body file; total linear momentum kept to Newton's
-tolerance, energy less the damper's work), and the scene checks' one-line errors for what a point
+free flexible beam (the bundled spatial body file; the total momenta kept to round-off, the mass
+being in the body's balanced group, energy less the damper's work), and the scene checks' one-line errors for what a point
 mass does not have (an orientation). No DOLFINx. SI units."""
 import copy
 from pathlib import Path
@@ -143,26 +143,27 @@ def test_a_mass_on_a_spherical_joint_turns_with_a_free_body_as_one_rigid_body():
     euler = solve_ivp(lambda _, w: np.linalg.solve(J_pair, -np.cross(w, J_pair @ w)), (0, t[-1]), w0, t_eval=t,
                       rtol=1e-12, atol=1e-12).y.T
     omega = rec.angle("block")["angular_velocity"]  # body frame
-    assert np.abs(omega - euler).max() < 2e-6 * np.linalg.norm(w0)  # 4.4e-7 measured, 1.1e-7 at dt / 2
-    assert np.abs(a["linear"]).max() < 1e-9 * mb * np.linalg.norm(v_origin)
+    assert np.abs(omega - euler).max() < 2e-6 * np.linalg.norm(w0)  # 4.8e-7 measured, 1.2e-7 at dt / 2
+    assert np.abs(a["linear"]).max() < 1e-12 * mb * np.linalg.norm(v_origin)  # 5.1e-16
     H0 = J_pair @ w0  # about the centre of mass, at rest at c
-    assert np.abs(a["angular"] - H0).max() < 2e-6 * np.linalg.norm(H0)  # 3.4e-7
+    assert np.abs(a["angular"] - H0).max() < 1e-12 * np.linalg.norm(H0)  # 6.8e-16: the group's balance
     assert a["constraints/violation"].max() < 1e-9
 
 
-def test_a_mass_sprung_to_a_free_body_keeps_the_total_linear_momentum():
+def test_a_mass_sprung_to_a_free_body_keeps_the_total_momenta():
     block = {"name": "block", "kind": "rigid", "mass": 4.0, "inertia": [0.1, 0.2, 0.25], "velocity": [0.1, 0.0, 0.0],
              "angular_velocity": [0.0, 0.5, 1.0]}
     raw = scene([block, ball(position=(0.9, 0.2, 0.0), velocity=(0.0, 1.0, -0.5))],
                 [spring({"body": "block", "point": [0.2, 0.0, 0.0]}, {"body": "ball"}, damping=2.0)], duration=1.0)
     a = run(raw).arrays()
     p0 = 4.0 * np.array([0.1, 0.0, 0.0]) + M * np.array([0.0, 1.0, -0.5])
-    assert np.abs(a["linear"] - p0).max() < 1e-9 * np.linalg.norm(p0)  # 3e-11: to Newton's tolerance
+    assert np.abs(a["linear"] - p0).max() < 1e-12 * np.linalg.norm(p0)  # 2.4e-16: the group's balance
+    assert np.abs(a["angular"] - a["angular"][0]).max() < 1e-12 * np.linalg.norm(a["angular"][0])  # 3.9e-16
     dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (a["energy/dissipated_power"][1:] +
                                                          a["energy/dissipated_power"][:-1]) * np.diff(a["time"]))])
     total = a["kinetic"] + a["energy/elements_potential"] + dissipated
     assert dissipated[-1] > 1e-3 * total[0]  # the damper works
-    assert np.abs(total / total[0] - 1).max() < 2e-4  # 5.4e-5 measured (Newmark's, O(dt^2))
+    assert np.abs(total / total[0] - 1).max() < 2e-4  # 5.1e-5 measured (Newmark's, O(dt^2))
 
 
 GROUND = {"point": [0.0, 0.0, 0.0]}
@@ -195,8 +196,9 @@ def test_what_a_point_mass_does_not_take_is_refused_in_one_line():
 
 def test_a_mass_sprung_to_a_free_flexible_beam_keeps_the_total_momenta():
     """A mass tethered to the tip of the bundled spatial beam (data/bodies/beam3d-4el-k3.h5, floating
-    IBS over its reduction), both moving: linear momentum exactly, angular about the origin to
-    Newmark's error, and energy less the damper's work (the beam's strain energy in 'potential')."""
+    IBS over its reduction), both moving: linear and angular momentum about the origin to
+    round-off (one balanced group), and energy less the damper's work (the beam's strain energy in
+    'potential')."""
     beam = {"name": "beam", "kind": "flexible", "body_file": "beam3d-4el-k3.h5", "velocity": [0.0, 0.0, 0.1]}
     raw = scene([beam, ball(mass=0.05, position=(1.2, 0.0, 0.0), velocity=(0.0, 0.5, 0.0))],
                 [spring({"body": "beam", "point": [1.0, 0.0, 0.0]}, {"body": "ball"}, stiffness=50.0, length=0.2,
@@ -207,10 +209,10 @@ def test_a_mass_sprung_to_a_free_flexible_beam_keeps_the_total_momenta():
     a = simulate(problem, s.newmark, s.solver["duration"], sensors, show_progress=False).recorder.arrays()
     p0, H0 = a["linear"][0], a["angular"][0]
     assert np.linalg.norm(p0) > 0.01 and np.linalg.norm(H0) > 0.01
-    assert np.abs(a["linear"] - p0).max() < 5e-9 * np.linalg.norm(p0)  # 7.8e-10 measured: Newton's tolerance
-    assert np.abs(a["angular"] - H0).max() < 2e-8 * np.linalg.norm(H0)  # 2.4e-9
+    assert np.abs(a["linear"] - p0).max() < 1e-12 * np.linalg.norm(p0)  # 2.1e-16 measured (7.8e-10 unbalanced)
+    assert np.abs(a["angular"] - H0).max() < 1e-12 * np.linalg.norm(H0)  # 2.2e-16 (2.4e-9 unbalanced)
     dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (a["energy/dissipated_power"][1:] +
                                                          a["energy/dissipated_power"][:-1]) * np.diff(a["time"]))])
     total = a["kinetic"] + a["potential"] + a["energy/elements_potential"] + dissipated
     assert np.ptp(a["energy/elements_potential"]) > 1e-3 * total[0]  # the spring exchanges energy
-    assert np.abs(total / total[0] - 1).max() < 1e-6  # 2.7e-8
+    assert np.abs(total / total[0] - 1).max() < 1e-6  # 2.3e-8

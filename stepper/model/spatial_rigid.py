@@ -171,6 +171,17 @@ class SpatialPointMass:
         point_mass_terms_into(r, J, float(self.mass), self.g, force, np.ascontiguousarray(ddQ, float), 0.0)
         return r
 
+    def momenta(self, Q, dQ) -> np.ndarray:
+        """[linear momentum m R' (3, N s), angular momentum R x m R' about the origin (3, N m s)]."""
+        p = self.mass * np.asarray(dQ, float)
+        return np.concatenate([p, np.cross(Q, p)])
+
+    def momentum_rate(self, t, Q) -> np.ndarray:
+        """d/dt [p, H] from the loads at time t: the forces' sum and gravity's, and their moment
+        about the origin at the mass."""
+        force = vector_table(self.forces, [t])[0].sum(axis=0) + self.mass * self.g
+        return np.concatenate([force, np.cross(Q, force)])
+
     def observables(self, Qs, dQs) -> np.ndarray:
         """Per state: kinetic and gravity's potential energy (J), linear momentum (3), angular
         momentum about the origin (3), then the frame's columns (stepper.model.spatial_bodies.

@@ -21,7 +21,7 @@ from stepper.model.tables import (ACTIVE, ATTACHMENTS, BALANCED, BORDER, CASES, 
                                   FORCES, FRAME, HAS_DAMPING, KIND, MASS, O_ACTIVE, O_ATTACHED, O_ATTACHMENT_POINTS,
                                   O_BODY_FRAME, O_C, O_COEFFICIENTS, O_FORCE_ATTACHMENT, O_FORCE_TABLE, O_GEOMETRIC, O_K,
                                   O_M, O_MOMENTUM, O_POINTS, O_PRODUCTS, O_RATE, O_RATES, O_SHAPES, O_TORQUE_TABLE,
-                                  O_WEIGHT_RATES, O_WEIGHTS, SIZE, START, STIFFENING, Buffer)
+                                  O_WEIGHT_RATES, O_WEIGHTS, POINT_MASS, SIZE, START, STIFFENING, Buffer)
 from stepper.runtime.blas import serial_blas
 from stepper.solve.integrator import (MAX_CHUNK, NewtonSettings, between_calls, given_initial_state, loop_arrays,
                                      pack_coupling, share_histories, steps_of)
@@ -143,10 +143,12 @@ def balanced_groups(problem: SpatialProblem) -> list:
     """The groups of bodies (lists of indices, ascending) whose momenta the step loop balances
     (stepper.solve.spatial_step_kernel._balance_momenta), with the problem's conserve_momenta: each
     set of floating bodies joined by joints and force elements among themselves only (a body on its
-    own included), none of them to the ground. A driver on a joint between two of them is internal
-    too: the group's momenta change by the applied loads' impulse alone. A body without the floating
-    frame (its kinematics at the initial orientation) and a group with anything to the ground are
-    not balanced."""
+    own included), none of them to the ground, with the point masses joined to them (a point mass's
+    momenta are m R' and R x m R'). A driver on a joint between two of them is internal too: the
+    group's momenta change by the applied loads' impulse alone. A body without the floating frame
+    (its kinematics at the initial orientation), a group with anything to the ground and one of
+    point masses only (Newmark keeps their linear momentum; their angular has no rigid velocity of
+    its own where they are in a line) are not balanced."""
     if not problem.conserve_momenta:
         return []
     index = {body.name: b for b, body in enumerate(problem.bodies)}
@@ -166,8 +168,10 @@ def balanced_groups(problem: SpatialProblem) -> list:
     groups = {}
     for b in range(len(problem.bodies)):
         groups.setdefault(find(b), []).append(b)
+    point_mass = [body.table_kind == POINT_MASS for body in problem.bodies]
     return [group for group in groups.values()
-            if all(problem.bodies[b].floating and b not in grounded for b in group)]
+            if all((problem.bodies[b].floating or point_mass[b]) and b not in grounded for b in group)
+            and not all(point_mass[b] for b in group)]
 
 
 def _pack(problem: SpatialProblem, n_steps: int, dt: float, Q, dQ):

@@ -42,7 +42,7 @@ def body_work_size(BI):
         n = BI[b, SIZE]
         ne = n - BI[b, BORDER]  # elastic coordinates (a point mass: none)
         size = max(size, 16 + ne + 4 * n + 6 * ne + sf.SMALL_WORK + max(sf.newton_work_size(ne), 12 * n +
-                                                                         sf.mass_work_size(ne) + 54,
+                                                                         sf.mass_work_size(ne) + 63,
                                                                          9 * n + 9 + STATE_WORK + sf.mass_work_size(ne)))
     return size
 
@@ -107,17 +107,24 @@ def _carve(work, n):
 
 
 @kernel
+def _point_mass_force_into(BI, F, b, step, force):
+    """The sum of the forces (3, inertial, N) on point mass b at a step."""
+    k = BI[b, FORCES]
+    forces = shaped(F, BI[b, O_FORCE_TABLE] + step * 3 * k, (k, 3))
+    force[:] = 0.0
+    for i in range(k):
+        for a in range(3):
+            force[a] += forces[i, a]
+
+
+@kernel
 def _body_terms(BI, BF, F, b, step, Qb, dQb, ddQb, xb, c_a, c_v, r, J_bb, J_be, J_eb, border, work):
     """Residual of body b into r and, with ``border``, the frame border of Newton's matrix into the
     blocks (stepper.model.frames.spatial.newton_terms_into); in floating IBS the elastic rows are Eq. 20's.
     A point mass's (unknowns [R]): stepper.model.spatial_rigid.point_mass_terms_into of its forces' sum."""
     if BI[b, KIND] == POINT_MASS:
-        k, force = BI[b, FORCES], work[:3]
-        forces = shaped(F, BI[b, O_FORCE_TABLE] + step * 3 * k, (k, 3))
-        force[:] = 0.0
-        for i in range(k):
-            for a in range(3):
-                force[a] += forces[i, a]
+        force = work[:3]
+        _point_mass_force_into(BI, F, b, step, force)
         point_mass_terms_into(r, J_bb, BF[b, MASS], BF[b, G3:G3 + 3], force, ddQb, c_a)
         return
     A, p, psi, q, Q_e, F_theta, F_q, small, rest = _carve(work, BI[b, SIZE])
@@ -225,18 +232,51 @@ def _refresh_elastic_block(BI, BF, F, b, dQb, ddQb, c_a, c_v):
 
 
 @kernel
+def _momentum_terms_into(BI, BF, F, b, step, Qb, A, Pi, own, work):
+    """Body b's momenta [p; H about the origin] = Pi v (Pi: 6 x n) and the applied loads' rate of
+    them (own, 6) at a step, its orientation into A. A point mass (unknowns [R]): Pi = [m I; m R~],
+    the rate its forces' and gravity's sum F and R x F, A the identity."""
+    R = Qb[:3]
+    if BI[b, KIND] == POINT_MASS:
+        m, force = BF[b, MASS], own[:3]
+        _point_mass_force_into(BI, F, b, step, force)
+        for a in range(3):
+            a1, a2 = (a + 1) % 3, (a + 2) % 3
+            own[a] += m * BF[b, G3 + a]
+            for j in range(3):
+                A[a, j] = 1.0 if a == j else 0.0
+                Pi[a, j] = m if a == j else 0.0
+                Pi[3 + a, j] = 0.0
+            Pi[3 + a, a2], Pi[3 + a, a1] = m * R[a1], -m * R[a2]
+        for a in range(3):
+            a1, a2 = (a + 1) % 3, (a + 2) % 3
+            own[3 + a] = R[a1] * own[a2] - R[a2] * own[a1]
+        return
+    _, p, psi, q, Q_e, F_theta, F_q, small, rest = _carve(work, BI[b, SIZE])
+    rows = shaped(rest, 0, (6, BI[b, SIZE]))
+    _configuration_into(BI, F, b, Qb, A, p, psi, q)
+    mass, I1, X0, S_bar, s3, S, J_rot, C_rot = inertia(BI, BF, F, b)
+    sf.mass_rows_into(rows, rest[6 * BI[b, SIZE]:], mass, I1, X0, S_bar, s3, S, J_rot, C_rot, A, q)
+    sf.momentum_matrix_into(Pi, rows, A, R)
+    _generalized_force_into(BI, BF, F, b, step, mass, I1, S_bar, A, q, Q_e, F_theta, F_q, small)
+    sf.momentum_rate_into(Q_e, R, A, own)
+
+
+@kernel
 def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
     """The balanced groups (stepper.solve.spatial_integrator.balanced_groups: free floating bodies,
-    alone or joined among themselves only; BI[b, BALANCED] = 1 + the group's first body, which keeps
-    the group's last momenta and load rate): one rigid velocity (dv, dw) of the whole group, each
-    body's R' += dv + dw x R and omega += A^T dw (omega in the body frame; the elastic rates as they
-    are), such that the group's linear momentum and angular momentum about the origin change by
-    exactly the trapezoidal impulse of the applied loads (its joints' and elements' loads are
-    internal and cancel). A rigid velocity of the group leaves the joints' velocity rows and the
-    elements' rates between its bodies as they were. For a body alone it is the correction of its
-    frame velocities (stepper.solve.momentum_balance), as stepper.solve.step_kernel's planar balance."""
+    alone or joined among themselves only, with the point masses joined to them; BI[b, BALANCED] =
+    1 + the group's first body, which keeps the group's last momenta and load rate): one rigid
+    velocity (dv, dw) of the whole group, each body's R' += dv + dw x R and omega += A^T dw (omega
+    in the body frame; the elastic rates as they are; a point mass's R' only), such that the
+    group's linear momentum and angular momentum about the origin change by exactly the
+    trapezoidal impulse of the applied loads (its joints' and elements' loads are internal and
+    cancel). A rigid velocity of the group leaves the joints' velocity rows and the elements' rates
+    between its bodies as they were. For a body alone it is the correction of its frame velocities
+    (stepper.solve.momentum_balance), as stepper.solve.step_kernel's planar balance."""
     M6, current, rate, own = shaped(work, 0, (6, 6)), work[36:42], work[42:48], work[48:54]
-    body_work = work[54:]
+    A = shaped(work, 54, (3, 3))
+    body_work = work[63:]
     nb = BI.shape[0]
     for g in range(nb):
         if BI[g, BALANCED] != g + 1:
@@ -248,35 +288,33 @@ def _balance_momenta(BI, BF, F, step, Q, dQ, dt, work):
             if BI[b, BALANCED] != g + 1:
                 continue
             s, n = BI[b, START], BI[b, SIZE]
-            Qb, v, R = Q[s:s + n], dQ[s:s + n], Q[s:s + 3]
-            A, p, psi, q, Q_e, F_theta, F_q, small, rest = _carve(body_work, n)
-            rows, Pi = shaped(rest, 0, (6, n)), shaped(rest, 6 * n, (6, n))
-            _configuration_into(BI, F, b, Qb, A, p, psi, q)
-            mass, I1, X0, S_bar, s3, S, J_rot, C_rot = inertia(BI, BF, F, b)
-            sf.mass_rows_into(rows, rest[12 * n:], mass, I1, X0, S_bar, s3, S, J_rot, C_rot, A, q)
-            sf.momentum_matrix_into(Pi, rows, A, R)
-            _generalized_force_into(BI, BF, F, b, step, mass, I1, S_bar, A, q, Q_e, F_theta, F_q, small)
-            sf.momentum_rate_into(Q_e, R, A, own)
+            v, R = dQ[s:s + n], Q[s:s + 3]
+            Pi = shaped(body_work, 0, (6, n))
+            _momentum_terms_into(BI, BF, F, b, step, Q[s:s + n], A, Pi, own, body_work[6 * n:])
+            turns = BI[b, KIND] != POINT_MASS
             for i in range(6):
                 rate[i] += own[i]
                 current[i] += Pi[i] @ v
                 for k in range(3):  # dv_k: R' += e_k; dw_k: R' += e_k x R, omega += A^T e_k
                     k1, k2 = (k + 1) % 3, (k + 2) % 3
                     M6[i, k] += Pi[i, k]
-                    M6[i, 3 + k] += Pi[i, k2] * R[k1] - Pi[i, k1] * R[k2] + Pi[i, 3] * A[k, 0] + \
-                        Pi[i, 4] * A[k, 1] + Pi[i, 5] * A[k, 2]
+                    M6[i, 3 + k] += Pi[i, k2] * R[k1] - Pi[i, k1] * R[k2]
+                    if turns:
+                        M6[i, 3 + k] += Pi[i, 3] * A[k, 0] + Pi[i, 4] * A[k, 1] + Pi[i, 5] * A[k, 2]
         impulse_correction(M6, current, rate, view(F, BI[g, O_MOMENTUM], 6), view(F, BI[g, O_RATE], 6), dt)
         for b in range(g, nb):  # (dv, dw) = current on every body of the group
             if BI[b, BALANCED] != g + 1:
                 continue
             s, n = BI[b, START], BI[b, SIZE]
             v, R = dQ[s:s + n], Q[s:s + 3]
-            A, p, psi, q = _carve(body_work, n)[:4]
-            _configuration_into(BI, F, b, Q[s:s + n], A, p, psi, q)
             for a in range(3):
                 a1, a2 = (a + 1) % 3, (a + 2) % 3
                 v[a] += current[a] + current[3 + a1] * R[a2] - current[3 + a2] * R[a1]
-                v[3 + a] += A[0, a] * current[3] + A[1, a] * current[4] + A[2, a] * current[5]
+            if BI[b, KIND] != POINT_MASS:
+                p, psi, q = _carve(body_work, n)[1:4]
+                _configuration_into(BI, F, b, Q[s:s + n], A, p, psi, q)
+                for a in range(3):
+                    v[3 + a] += A[0, a] * current[3] + A[1, a] * current[4] + A[2, a] * current[5]
 
 
 @kernel
