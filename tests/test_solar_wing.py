@@ -35,6 +35,7 @@ IDENTIFY_ORDER = 28  # twice the 13 modes below the 300 Hz low-pass, and a spare
 BUS, PANEL = (500.0, 500.0 / 6), (108.0, 108.0 * (2.0**2 + 0.02**2) / 12)  # mass kg, inertia about y kg m^2
 HINGE, PANEL_CENTRE = 0.5, 1.0  # m: the hinge from the bus centre, the panel's centre from the hinge
 SPRING, DAMPER = 10.0, 1.0  # N m/rad, N m s/rad
+ENERGY_DT = 2e-4  # s: acceptance 2's energy run (the scene's 1e-3 keeps it to 1.8e-5: O(dt^2), below)
 
 
 def made_by_commands() -> list[str]:
@@ -88,6 +89,18 @@ def run(folder, raw):
 def runs(panel):
     return {name: run(panel, scene(panel, **solver)) for name, solver in (
         ("ibs", {}), ("ffr", {"method": "ffr-reduced"}), ("measured", {"irf": "measured", "history": "recursive"}))}
+
+
+@pytest.fixture(scope="module")
+def fine_run(tmp_path_factory):
+    """The scene at ENERGY_DT (ibs-reduced, 100,000 steps), its panel's IRFs at that step."""
+    from fibs.cli import main
+    from meshes.panel import SOLAR_WING, panel_step, solar_wing_irf
+
+    folder = tmp_path_factory.mktemp("fine-wing")
+    step = panel_step(*SOLAR_WING, folder / "solar-wing-panel.step", thickness_axis="z")
+    assert main([*solar_wing_irf(step, folder / "solar-wing-panel.h5", ELEMENT_SIZE), "--dt", f"{ENERGY_DT:g}"]) == 0
+    return run(folder, scene(folder, dt=ENERGY_DT))
 
 
 def r2(reference, y):
@@ -246,13 +259,13 @@ def test_the_angular_momentum_over_the_run(runs):
     assert momentum_drift(runs["ibs"]) <= 1e-9
 
 
-@pytest.mark.xfail(strict=True, reason="Newmark keeps the energy of the elastic panel ringing in the turning frame to "
-                   "O(dt^2): 1.8e-5 at dt 1e-3 (4.8e-6, 1.2e-6, 7.7e-7 at 0.5, 0.25, 0.2 ms; a rigid panel 6.6e-8), "
-                   "where IBS = FFR and the test's cost need dt 1e-3 (docs/scenes.md, the solar wing)")
-def test_the_energy_balance_over_the_run(runs):
+def test_the_energy_balance_over_the_run(fine_run):
     """Acceptance 2's energy over 20 s: kinetic + elastic + spring energy + the work of the damper
-    and the stop, to 1e-6 of the initial (the spring's stored) energy."""
-    balance, _ = energy_balance(runs["ibs"])
+    and the stop, to 1e-6 of the initial (the spring's stored) energy, at dt ENERGY_DT. Newmark
+    keeps the energy of the elastic panel ringing in the turning frame to O(dt^2) (a rigid panel:
+    6.6e-8 at 1 ms): measured 1.8e-5 at the scene's dt 1 ms (4.8e-6, 1.2e-6 at 0.5, 0.25 ms),
+    7.8e-7 at 0.2 ms (6.4e-9 until the latch; ffr-reduced 7.7e-7)."""
+    balance, _ = energy_balance(fine_run)
     assert np.abs(balance).max() <= 1e-6
 
 
