@@ -333,7 +333,7 @@ def test_the_measured_panel_runs_without_divergence(measured_runs):
     angles = (hinge_angle(measured_runs[k])[before] for k in ("measured", "computed"))
     assert np.abs(np.subtract(*angles)).max() <= 5e-5  # measured 7.2e-6 rad
     assert r2(computed["bus rates"][:, 1], measured["bus rates"][:, 1]) >= 1 - 1e-5  # measured 1 - 3.7e-7
-    assert momentum_drift(measured_runs["measured"]) <= 1e-5  # measured 5.7e-6, the computed run's 5.7e-6
+    assert momentum_drift(measured_runs["measured"]) <= 1e-9  # measured 1.9e-15 (5.7e-6 without the group balance)
 
 
 def test_the_measured_panel_s_tip_acceleration(measured_runs):
