@@ -12,7 +12,8 @@ PLANAR_FRAME_COLUMNS = {"angle": 0, "angular_velocity": 1}  # of a body's observ
 
 @dataclass(frozen=True)
 class PointSensor:
-    """Inertial position, velocity and acceleration of a material point of a body; with
+    """Inertial position, velocity and acceleration of a material point of a body (in space also
+    the angular velocity of the material there, inertial, where the body has an orientation); with
     ``chord`` (two body-frame points of the same body) also its signed distance from the
     chord through them (``deflection``, m, positive to the chord's left)."""
 
@@ -146,8 +147,10 @@ class Recorder:
         return a
 
     def point(self, name) -> dict:
-        pos, vel, acc = self._series(f"point/{name}", axis=1)
+        pos, vel, acc, *turning = self._series(f"point/{name}", axis=1)  # turning: a spatial body's (point_states)
         out = {"position": pos, "velocity": vel, "acceleration": acc}
+        if turning:
+            out["angular_velocity"] = turning[0]
         if name in self.chords:
             out["deflection"] = self._series(f"deflection/{name}")
         if name in self.local:
@@ -190,6 +193,8 @@ def write_result(path, rec: Recorder, attrs: dict) -> None:
             g.attrs["body"], g.attrs["point"] = s.body, s.point
             for k, v in rec.point(s.name).items():
                 g[k] = v if k == "deflection" else v.reshape(rows, -1)
+            if "angular_velocity" in g:
+                g["angular_velocity"].attrs.update({"frame": "inertial", "units": "rad/s"})
         for name, values in rec.reactions.items():
             f[f"joints/{name}/reaction"] = values
         for name in rec.bodies:
@@ -218,7 +223,7 @@ def write_csv(path, rec: Recorder) -> None:
             v = v.reshape(rows, -1)
             for i in range(v.shape[1]):
                 cols[f"{name}.{k}{'' if v.shape[1] == 1 else f'_{i}'}_{frame_units[k]}"] = v[:, i]
-    units = {"position": "m", "velocity": "m_per_s", "acceleration": "m_per_s2"}
+    units = {"position": "m", "velocity": "m_per_s", "acceleration": "m_per_s2", "angular_velocity": "rad_per_s"}
     for s in rec.sensors:
         for k, v in rec.point(s.name).items():
             if k == "deflection":

@@ -232,12 +232,13 @@ class SpatialBody:
         return J
 
     def point_states(self, h: SpatialPoint, Qs, dQs, ddQs):
-        """Positions, velocities and accelerations (3, rows, 3) of a material point at each state."""
-        if not self.floating:
+        """Positions, velocities, accelerations and angular velocities (4, rows, 3) of a material
+        point at each state, inertial (point_series)."""
+        if not self.floating:  # at A0: theta and the section's N_rot q are small rotations
             J = self.point_jacobian(h)
-            return np.stack([self.A0 @ h.p0 + Qs @ J.T, dQs @ J.T, ddQs @ J.T])
-        return point_series(h.p0, np.ascontiguousarray(h.N), np.ascontiguousarray(Qs), np.ascontiguousarray(dQs),
-                            np.ascontiguousarray(ddQs))
+            J_turn = self.A0 @ np.hstack([np.zeros((3, 3)), np.eye(3), h.N_rot])
+            return np.stack([self.A0 @ h.p0 + Qs @ J.T, dQs @ J.T, ddQs @ J.T, dQs @ J_turn.T])
+        return point_series(*(np.ascontiguousarray(a, float) for a in (h.p0, h.N, h.N_rot, Qs, dQs, ddQs)))
 
     def nodal_positions(self, Q):
         """Inertial positions of all nodes (n_nodes x 3), m, of a recorded state."""
@@ -252,17 +253,27 @@ class SpatialBody:
 
 
 @kernel
-def point_series(p0, N, Qs, dQs, ddQs):
+def point_series(p0, N, N_rot, Qs, dQs, ddQs):
     """A floating body's material point p0 + N q at recorded states (rows [R, phi, q] and the
-    rates): positions, velocities, accelerations (3, rows, 3)."""
-    out = np.empty((3, Qs.shape[0], 3))
+    rates): positions, velocities, accelerations and the angular velocity of the material there
+    (4, rows, 3, inertial): A (omega + N_rot q'), the frame's omega with the section's small
+    rotation rate (a beam's rotational dofs, a solid face's mean rotation; none on a rigid body),
+    as the kinetic energy's rotary term takes it (stepper.model.frames.spatial)."""
+    out = np.empty((4, Qs.shape[0], 3))
     A, p, row, work = np.empty((3, 3)), np.empty(4), np.empty((3, 3)), np.empty(sf.SMALL_WORK)
+    spin = np.empty(3)
     for i in range(Qs.shape[0]):
         X, V, W = Qs[i], dQs[i], ddQs[i]
         sf.exp_quaternion_into(X[3:6], p)
         sf.quaternion_matrix_into(p, A)
         sf.body_vector_kinematics_into(True, X[:3], V[:3], W[:3], A, V[3:6], W[3:6], p0, N, X[6:], V[6:], W[6:],
                                        row, work)
+        for a in range(3):
+            spin[a] = V[3 + a]
+            for j in range(N_rot.shape[1]):
+                spin[a] += N_rot[a, j] * V[6 + j]
         for k in range(3):
             out[k, i] = row[k]
+        for a in range(3):
+            out[3, i, a] = A[a, 0] * spin[0] + A[a, 1] * spin[1] + A[a, 2] * spin[2]
     return out

@@ -180,7 +180,8 @@ class SpatialPointMass:
                                 np.broadcast_to(self.p0, (len(Qs), 4)), np.zeros((len(Qs), 3))])
 
     def point_states(self, h, Qs, dQs, ddQs) -> np.ndarray:
-        """Positions, velocities and accelerations (3, rows, 3) of the mass (the only point, h)."""
+        """Positions, velocities and accelerations (3, rows, 3) of the mass (the only point, h); no
+        angular velocity, which a mass without an orientation does not have."""
         return np.stack([Qs, dQs, ddQs])
 
     def nodal_positions(self, Q) -> np.ndarray:
