@@ -6,8 +6,8 @@ point) in one scene (benchmarks/jointed_solid.py builds it and prints the full t
 
 - The solid is meshed coarsely (0.01 m, 4137 dofs) but still within 1 % of the beam on the
   first three frequencies (0.55 %, 0.37 %, 0.60 % above it).
-- Tip response against the beam: position and velocity R^2 >= 0.999, and the acceleration below
-  400 Hz (rigid motion and the two lowest bending modes). The full-band acceleration is not:
+- Tip response against the beam: position, velocity and angular velocity R^2 >= 0.999, and the
+  acceleration below 400 Hz (rigid motion and the two lowest bending modes). The full-band acceleration is not:
   mode 3 (572 Hz) and up, 0.3-0.6 % stiffer in the solid, drift out of phase (2 pi f df/f t:
   7 rad at 572 Hz in 0.4 s); measured 1 - R^2 0.08 to 0.12.
 - As the number m of fixed-interface modes grows the tip response converges on the largest m's:
@@ -25,8 +25,8 @@ from stepper.scene.schema import SceneError
 from test_scenes import cache  # noqa: F401 (the private body-file cache, autouse)
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
-from jointed_solid import (BAR, MATERIAL, bar_file, bar_model, bar_scene, generator, run_scene,  # noqa: E402
-                           tip_agreement)
+from jointed_solid import (BAR, MATERIAL, bar_file, bar_model, bar_scene, generator, one_minus_r2,  # noqa: E402
+                           run_scene, tip_agreement)
 
 pytestmark = pytest.mark.dolfinx
 SIZE = 0.01  # m: the coarse mesh
@@ -68,9 +68,15 @@ def test_the_coarse_bar_is_within_one_percent_of_the_beam(files):
 
 
 def test_the_tip_response_agrees_with_the_beam(runs):
+    """The tip face's motion against the beam's tip section: position, velocity and the
+    acceleration below 400 Hz, and the angular velocity (the face's mean rotation rate, through
+    its interface map, against the beam section's rotational dofs; measured 1 - R^2 2.4e-5, the
+    twist's z-spin worst, peaks 10.5, 11.9, 18.7 rad/s)."""
     run = runs[12]
     fit = tip_agreement(run["beam_tip"], run["bar_tip"])
     assert fit["position"] <= 1e-3 and fit["velocity"] <= 1e-3 and fit["acceleration_low"] <= 1e-3, fit
+    spin = one_minus_r2(run["beam_tip"]["angular_velocity"], run["bar_tip"]["angular_velocity"])
+    assert spin <= 1e-4, spin
 
 
 def test_the_tip_response_converges_as_the_modes_grow(runs):
