@@ -1,12 +1,12 @@
 """The solar wing (issue 24's showcase, data/scenes/solar-wing.toml) on a coarse panel: the STEP
-file and the `fibs irf` command the scene's header gives, at 0.2 m elements (2.6k dofs, the same
+file and the `fibs irf` command the panel's `made_by` gives, at 0.2 m elements (2.6k dofs, the same
 18 Craig-Bampton coordinates as the scene's 31k-dof panel).
 
 - Acceptance 1: floating IBS against FFR on the same reduced panel, tip acceleration and bus
   rates R^2 >= 1 - 1e-9.
 - Acceptance 2: the total angular momentum about the system's centre of mass is conserved to
   1e-9 of the bodies' own angular momenta; kinetic plus spring energy falls by the dampers' and
-  the stop's work to 1e-6.
+  the stop's work to 1e-6 (at ENERGY_DT, 2e-4 s: 1.8e-5 at the scene's 1e-3).
 - Independent of this code's other paths: until the latch the deployment is that of two rigid
   bodies on a revolute (the panel's first mode is 4 Hz, the deployment 5 s), integrated here by
   scipy from the two bodies' Lagrangian.
@@ -20,7 +20,6 @@ file and the `fibs irf` command the scene's header gives, at 0.2 m elements (2.6
   negative stiffness are one line each.
 SI units."""
 import copy
-import re
 import tomllib
 from pathlib import Path
 
@@ -33,7 +32,7 @@ from stepper.simulate import simulate
 
 pytestmark = pytest.mark.dolfinx
 SCENE = Path(__file__).parent.parent / "data" / "scenes" / "solar-wing.toml"
-ELEMENT_SIZE = 0.2  # m: 2.6k dofs (the scene's header: 0.055 m, 31k dofs)
+ELEMENT_SIZE = 0.2  # m: 2.6k dofs (the scene's made_by: 0.055 m, 31k dofs)
 MEASURED = ["--measured", "--measured-on", "reduction", "--measured-snr", "40", "--measured-lowpass", "300"]
 # twice the 16 modes below the record's 500 Hz Nyquist frequency, the 987 Hz mode's alias at 13.3 Hz, spare pairs
 IDENTIFY_ORDER = 40
@@ -41,30 +40,34 @@ PANEL_DAMPING = 0.005  # modal damping ratio of acceptance 7's panel, every mode
 BUS, PANEL = (500.0, 500.0 / 6), (108.0, 108.0 * (2.0**2 + 0.02**2) / 12)  # mass kg, inertia about y kg m^2
 HINGE, PANEL_CENTRE = 0.5, 1.0  # m: the hinge from the bus centre, the panel's centre from the hinge
 SPRING, DAMPER = 10.0, 1.0  # N m/rad, N m s/rad
+ENERGY_DT = 2e-4  # s: acceptance 2's energy run (the scene's 1e-3 keeps it to 1.8e-5: O(dt^2), below)
 
 
-def header_commands(text: str) -> list[str]:
-    """The shell commands in the scene's header comment (lines ending in a backslash joined)."""
-    commands, joined = [], ""
-    for line in (line[1:].strip() for line in text.splitlines() if line.startswith("#   ")):
-        joined += line.removesuffix("\\") + " "
-        if not line.endswith("\\"):
-            commands.append(joined.strip())
-            joined = ""
-    return commands
+def made_by_commands() -> list[str]:
+    """The shell commands that make the panel's body file: the scene's ``made_by`` (joined by
+    ``&&``), the one place the scene states them."""
+    panel, = (b for b in tomllib.loads(SCENE.read_text())["bodies"] if b["name"] == "panel")
+    return [command.strip() for command in panel["made_by"].split(" && ")]
 
 
-def make_panel(folder, *options):
-    """The panel's body file as the scene's header makes it (coarser), with ``options`` added to
-    its `fibs irf` command, and measured-style IRFs (a 1 s hammer record at 1 kHz behind a 300 Hz
-    anti-alias filter, 40 dB) with their identified realization; the scene's folder."""
+def panel_file(folder, *options):
+    """The panel's body file as the scene's made_by makes it (coarser), with ``options`` added to
+    its `fibs irf` command; the scene's folder."""
     from fibs.cli import main
     from meshes.panel import SOLAR_WING, panel_step, solar_wing_irf
 
     step = panel_step(*SOLAR_WING, folder / "solar-wing-panel.step", thickness_axis="z")
-    body = folder / "solar-wing-panel.h5"
-    assert main([*solar_wing_irf(step, body, ELEMENT_SIZE), *options, *MEASURED]) == 0
-    assert main(["identify", str(body), "--order", str(IDENTIFY_ORDER)]) == 0
+    assert main([*solar_wing_irf(step, folder / "solar-wing-panel.h5", ELEMENT_SIZE), *options]) == 0
+    return folder
+
+
+def make_panel(folder, *options):
+    """panel_file with measured-style IRFs (a 1 s hammer record at 1 kHz behind a 300 Hz
+    anti-alias filter, 40 dB) and their identified realization; the scene's folder."""
+    from fibs.cli import main
+
+    panel_file(folder, *options, *MEASURED)
+    assert main(["identify", str(folder / "solar-wing-panel.h5"), "--order", str(IDENTIFY_ORDER)]) == 0
     return folder
 
 
@@ -79,12 +82,13 @@ def measured_panel(tmp_path_factory):
     return make_panel(tmp_path_factory.mktemp("measured-wing"), "--damping", f"{PANEL_DAMPING:g}")
 
 
-def test_the_header_makes_the_body_file():
-    """The scene's header gives the commands meshes.panel holds (the ones the tests and
-    benchmarks/mesh_size.py run)."""
+def test_made_by_makes_the_body_file():
+    """The panel's ``made_by`` gives the commands meshes.panel holds (the ones the tests and
+    benchmarks/mesh_size.py run): the STEP file, then `fibs irf`."""
     from meshes.panel import solar_wing_irf
 
-    commands = header_commands(SCENE.read_text())
+    commands = made_by_commands()
+    assert len(commands) == 2, commands
     assert "panel_step(*SOLAR_WING, 'data/scenes/solar-wing-panel.step', thickness_axis='z')" in commands[0]
     expected = solar_wing_irf("data/scenes/solar-wing-panel.step", "data/scenes/solar-wing-panel.h5")
     assert commands[1].split() == ["fibs", *expected]
@@ -118,6 +122,13 @@ def measured_runs(measured_panel):
     next(b for b in computed["bodies"] if b["name"] == "panel")["damping"] = {"kind": "modal", "ratio": PANEL_DAMPING}
     return {"computed": run(measured_panel, computed),
             "measured": run(measured_panel, scene(measured_panel, irf="measured", history="recursive"))}
+
+
+@pytest.fixture(scope="module")
+def fine_run(tmp_path_factory):
+    """The scene at ENERGY_DT (ibs-reduced, 100,000 steps), its panel's IRFs at that step."""
+    folder = panel_file(tmp_path_factory.mktemp("fine-wing"), "--dt", f"{ENERGY_DT:g}")
+    return run(folder, scene(folder, dt=ENERGY_DT))
 
 
 def r2(reference, y):
@@ -165,11 +176,11 @@ def test_ibs_equals_ffr_until_the_latch(runs):
     assert max(misfit.values()) <= 1e-9, misfit
 
 
-@pytest.mark.xfail(strict=True, reason="each impact on the stop magnifies Newton-tolerance differences: 1-R^2 tip z "
-                   "1.7e-8 over 20 s (4.9e-9 at tolerance 1e-14), 1.1e-10 before the latch, the continuous stop "
-                   "(docs/scenes.md, the solar wing)")
 def test_ibs_equals_ffr_over_the_run(runs):
-    """Acceptance 1 over the 20 s, the latch's impacts included."""
+    """Acceptance 1 over the 20 s, the latch's impacts included: each impact magnifies the
+    converged states' last digits (the hinge angles differ by 1e-9 before the latch, 1.7e-7 after
+    it at Newton's default threshold), so the scene converges Newton to 1e-14 + 1e-15 x the largest
+    coordinate. Measured 7.8e-11 (tip z) over 20 s; 1.0e-8 at the defaults (i24m)."""
     misfit = ibs_ffr_misfit(runs)
     assert max(misfit.values()) <= 1e-9, misfit
 
@@ -262,23 +273,28 @@ def energy_balance(out):
     return (E + work - E[0]) / E[0], a["time"]
 
 
-def test_momentum_and_energy_before_the_latch(runs):
-    """Acceptance 2 until the panel first reaches the stop (3.43 s): the energy balance to 1e-6
-    (measured 4.4e-7 on cb68136), and the angular momentum of the two bodies."""
-    out = runs["ibs"]
-    balance, t = energy_balance(out)
+def test_the_energy_balance_before_the_latch(runs):
+    """Acceptance 2's energy until the panel first reaches the stop (3.43 s): measured 4.4e-7 at
+    dt 1 ms (cb68136)."""
+    balance, t = energy_balance(runs["ibs"])
     assert np.abs(balance[t < 3.4]).max() <= 1e-6
-    assert momentum_drift(out) <= 1e-5  # measured 5.8e-6 (i24s3); the target's 1e-9: below
 
 
-@pytest.mark.xfail(strict=True, reason="Newmark's update keeps the (nonlinear) momenta and the energy to O(dt^2), "
-                   "not Newton's tolerance: angular momentum 5.8e-6 of the bus's at the release and the stop's impacts, "
-                   "energy 1.8e-5 after them at dt 1e-3 (docs/scenes.md, the solar wing)")
-def test_momentum_and_energy_over_the_run(runs):
-    """Acceptance 2 over 20 s: momentum to 1e-9, energy balance to 1e-6."""
-    out = runs["ibs"]
-    balance, _ = energy_balance(out)
-    assert momentum_drift(out) <= 1e-9 and np.abs(balance).max() <= 1e-6
+def test_the_angular_momentum_over_the_run(runs):
+    """Acceptance 2's momentum over 20 s: the bus and the panel are one balanced group (free, their
+    hinge, spring, damper and stop internal: stepper.solve.spatial_step_kernel._balance_momenta).
+    Measured 2.2e-15 (5.8e-6 without the group's balance)."""
+    assert momentum_drift(runs["ibs"]) <= 1e-9
+
+
+def test_the_energy_balance_over_the_run(fine_run):
+    """Acceptance 2's energy over 20 s: kinetic + elastic + spring energy + the work of the damper
+    and the stop, to 1e-6 of the initial (the spring's stored) energy, at dt ENERGY_DT. Newmark
+    keeps the energy of the elastic panel ringing in the turning frame to O(dt^2) (a rigid panel:
+    6.6e-8 at 1 ms): measured 1.8e-5 at the scene's dt 1 ms (4.8e-6, 1.2e-6 at 0.5, 0.25 ms),
+    7.8e-7 at 0.2 ms (6.4e-9 until the latch; ffr-reduced 7.7e-7)."""
+    balance, _ = energy_balance(fine_run)
+    assert np.abs(balance).max() <= 1e-6
 
 
 def test_the_undamped_panel_s_modes_are_identified_to_their_noise(panel):
@@ -317,7 +333,7 @@ def test_the_measured_panel_runs_without_divergence(measured_runs):
     angles = (hinge_angle(measured_runs[k])[before] for k in ("measured", "computed"))
     assert np.abs(np.subtract(*angles)).max() <= 5e-5  # measured 7.2e-6 rad
     assert r2(computed["bus rates"][:, 1], measured["bus rates"][:, 1]) >= 1 - 1e-5  # measured 1 - 3.7e-7
-    assert momentum_drift(measured_runs["measured"]) <= 1e-5  # measured 5.7e-6, the computed run's 5.7e-6
+    assert momentum_drift(measured_runs["measured"]) <= 1e-9  # measured 1.9e-15 (5.7e-6 without the group balance)
 
 
 def test_the_measured_panel_s_tip_acceleration(measured_runs):
