@@ -23,14 +23,22 @@ def f(x):
 """
 
 
-def _run(root: Path) -> float:
+def _run(root: Path, cache_dir: Path | None) -> float:
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = str(cache_dir)
     out = subprocess.run([sys.executable, "-c", "from package.caller import f; print(f(2.0))"], cwd=root,
                          env=env, capture_output=True, text=True, check=True)
     return float(out.stdout)
 
 
-def test_a_changed_callee_in_another_file_is_recompiled(tmp_path):
+@pytest.mark.parametrize("user_dir", [False, True], ids=["__pycache__", "NUMBA_CACHE_DIR"])
+def test_a_changed_callee_in_another_file_is_recompiled(tmp_path, user_dir):
+    """In the package's __pycache__, or under the user's NUMBA_CACHE_DIR (versioned there too: a
+    benchmark's fresh cache per tree, a user's cache on another disk)."""
+    cache_dir = tmp_path / "user-cache" if user_dir else None
+    caches = cache_dir or tmp_path / "package" / "__pycache__"
+    run = lambda: _run(tmp_path, cache_dir)  # noqa: E731
     package = tmp_path / "package"
     package.mkdir()
     (package / "__init__.py").write_text("")
@@ -40,16 +48,16 @@ def test_a_changed_callee_in_another_file_is_recompiled(tmp_path):
     (package / "caller.py").write_text(CALLER)
     callee = package / "callee.py"
     callee.write_text("from package.runtime.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x\n")
-    assert _run(tmp_path) == 5.0
-    assert _run(tmp_path) == 5.0  # from the cache
-    (first,) = (package / "__pycache__").glob("numba-*")
+    assert run() == 5.0
+    assert run() == 5.0  # from the cache
+    (first,) = caches.glob("numba-*")
     callee.write_text("from package.runtime.compiled import kernel\n\n\n@kernel\ndef g(x):\n    return x * x * x\n")
-    assert _run(tmp_path) == 9.0
+    assert run() == 9.0
     assert first.exists()  # another version's, recently used: kept
     hour_ago = time.time() - 2 * compiled.STALE_AFTER_S
     os.utime(first, (hour_ago, hour_ago))
-    assert _run(tmp_path) == 9.0
-    assert list((package / "__pycache__").glob("numba-*")) != [first] and not first.exists()  # stale: removed
+    assert run() == 9.0
+    assert list(caches.glob("numba-*")) != [first] and not first.exists()  # stale: removed
 
 
 def test_the_warm_up_runs_every_method_and_history():

@@ -8,9 +8,9 @@ FIBS_NO_JIT=1, the same functions run as Python: one source either way.
 numba invalidates a cached kernel when its own file changes, not when a kernel it calls from
 another file does: a changed stepper/joints.py would leave the step loop's cached copy of the
 old joints running (and mixing the two gave "NRT_adapt_ndarray_to_python: descr is NULL").
-So the cache sits in __pycache__/numba-<digest of the stepper's sources>, unless
-NUMBA_CACHE_DIR says where; other versions' directories are removed once untouched for an hour
-(a process of another version may still be writing to its own).
+So the cache sits in numba-<digest of the stepper's sources> under __pycache__, or under
+NUMBA_CACHE_DIR where that is set; other versions' directories there are removed once untouched
+for an hour (a process of another version may still be writing to its own).
 
 ``borrowed`` gives the step loop (stepper.solve.step_kernel) views whose references are not
 counted: numba's runtime counts them with atomic instructions, which cost the loop more than
@@ -41,9 +41,9 @@ def _sources_digest() -> str:
 SOURCES_DIGEST = _sources_digest()  # of every stepper source: the compiled kernels' version
 
 
-def _versioned_cache_dir() -> Path:
-    cache = Path(__file__).parents[1] / "__pycache__" / f"numba-{SOURCES_DIGEST}"
-    for old in cache.parent.glob("numba-*"):
+def _versioned_cache_dir(root: Path) -> Path:
+    cache = root / f"numba-{SOURCES_DIGEST}"
+    for old in root.glob("numba-" + "?" * len(SOURCES_DIGEST)):
         try:
             stale = old != cache and time.time() - old.stat().st_mtime > STALE_AFTER_S
         except OSError:  # removed meanwhile by another process
@@ -53,8 +53,9 @@ def _versioned_cache_dir() -> Path:
     return cache
 
 
-if ENABLED and not os.environ.get("NUMBA_CACHE_DIR"):
-    numba.config.CACHE_DIR = str(_versioned_cache_dir())
+if ENABLED:
+    numba.config.CACHE_DIR = str(_versioned_cache_dir(Path(os.environ.get("NUMBA_CACHE_DIR") or
+                                                            Path(__file__).parents[1] / "__pycache__")))
 
 
 def quiet_compile_hints() -> None:
