@@ -353,7 +353,7 @@ def _invalid(name, data, how):
         return -data
     if how == "index-range" and integer and data.size:
         out = data.copy()
-        out.flat[-1] = 10**6  # beyond every count
+        out.flat[-1] = min(10**6, np.iinfo(out.dtype).max)  # beyond every count (an int8 index: its largest)
         return out
     return None
 
