@@ -220,3 +220,23 @@ def test_sp3_flaps_at_the_stiffened_frequency_of_sp2():
     expected, at_rest = rotating_beam_frequency(6.0, "flap", **beam), rotating_beam_frequency(0.0, "flap", **beam)
     assert expected / at_rest > 1.9  # 7.51 against 3.80 rad/s at rest
     assert abs(measured / expected - 1) < 0.01, (measured, expected)
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
+def test_stiffening_terms_of_a_residual_only_iteration_leave_the_border_alone(compiled):
+    """K_G(c) q into the elastic residual; its frame border dc/dpsi only where the rates are given
+    (a residual-only iteration passes none: the border is not formed). Also as plain Python
+    (FIBS_NO_JIT), where the empty rates were once indexed."""
+    from stepper.model.spatial_load_cases import stiffening_terms_into
+
+    kernel = stiffening_terms_into if compiled else getattr(stiffening_terms_into, "py_func", stiffening_terms_into)
+    rng = np.random.default_rng(3)
+    n, a = 4, 2
+    K = rng.standard_normal((a, n, n))
+    weights, rates, q = rng.standard_normal(a), rng.standard_normal((a, 3)), rng.standard_normal(n)
+    expected = sum(weights[i] * K[i] @ q for i in range(a))
+    for given, border in ((rates, np.einsum("im,ij->jm", rates, K @ q)), (np.zeros((0, 3)), np.zeros((n, 3)))):
+        r, J_eb = np.zeros(n), np.zeros((n, 6))
+        kernel(r, J_eb, K.reshape(a * n, n), weights, given, q, np.zeros(a * n))
+        assert np.allclose(r, expected, rtol=1e-13, atol=0) and not J_eb[:, :3].any()
+        assert np.allclose(J_eb[:, 3:], border, rtol=1e-13, atol=1e-15)

@@ -212,17 +212,19 @@ def weights_into(weights, rates, c, dc, d_omega, active, c_v):
 @kernel
 def stiffening_terms_into(r_e, J_eb, geometric, weights, rates, q, products):
     """K_G(c) q = sum_i c_i K_G,i q added to the elastic rows' residual r_e (n), and its frame border:
-    sum_i K_G,i q dc_i/dpsi into J_eb's rotation columns (J_eb: n x 6; ``rates``: weights_into's).
-    ``geometric``: the active cases' K_G stacked (active n x n); ``products``: active n doubles (all
-    K_G,i q in one product). The elastic block's K_G(c) is the caller's (it is frozen)."""
-    n = q.size
+    sum_i K_G,i q dc_i/dpsi into J_eb's rotation columns (J_eb: n x 6; ``rates``: weights_into's;
+    empty: the residual only, a residual-only iteration's). ``geometric``: the active cases' K_G
+    stacked (active n x n); ``products``: active n doubles (all K_G,i q in one product). The elastic
+    block's K_G(c) is the caller's (it is frozen)."""
+    n, border = q.size, rates.shape[0] > 0
     matvec(geometric, q, products)
     for i in range(weights.size):
         for j in range(n):
             g = products[i * n + j]
             r_e[j] += weights[i] * g
-            for m in range(3):
-                J_eb[j, 3 + m] += rates[i, m] * g
+            if border:
+                for m in range(3):
+                    J_eb[j, 3 + m] += rates[i, m] * g
 
 
 def mean_angular_velocity(rows, A, mass, v):
