@@ -34,6 +34,15 @@ def machine() -> dict:
             "date": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
 
 
+def child_json(cmd: list, env: dict | None = None, cwd: Path = ROOT, timeout: float | None = None):
+    """Run ``cmd`` (a benchmark's fresh child process) and return its last stdout line's JSON; its
+    command and the tail of its stderr in a RuntimeError where it fails."""
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=cwd, timeout=timeout)
+    if proc.returncode:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed:\n{proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def write_json(path: Path, data: dict) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -77,8 +77,9 @@ def body_file(folder: Path, h: float, duration: float, case: str) -> dict:
             from meshes.panel import SOLAR_WING, panel_step, solar_wing_irf
 
             path.parent.mkdir(parents=True, exist_ok=True)
+            step = panel_step(*SOLAR_WING, path.with_suffix(".step"), thickness_axis="z")
             start = time.perf_counter()  # the STEP file is the user's: `fibs irf` from it on
-            command += solar_wing_irf(panel_step(*SOLAR_WING, path.with_suffix(".step"), thickness_axis="z"), path, h)
+            command += solar_wing_irf(step, path, h)
         subprocess.run(command, check=True, cwd=ROOT, stdout=subprocess.DEVNULL,
                        env=dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1"))
         generation = time.perf_counter() - start

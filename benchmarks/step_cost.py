@@ -29,14 +29,13 @@ Writes DIR/step_cost.json and DIR/step_cost.png (wall time against unknowns per 
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import ROOT, log, machine, save_figure, write_json  # noqa: E402
+from _common import ROOT, child_json, log, machine, save_figure, write_json  # noqa: E402
 from irf_gen.stages import peak_rss_bytes  # noqa: E402  (VmHWM: not carried over from the parent across exec)
 
 KS = (3, 5, 8, 12, 16)
@@ -139,11 +138,8 @@ def split(method):
 
 
 def run_child(example, method, k, duration, env, fraction=1.0):
-    cmd = [sys.executable, __file__, "--child", example, method, str(k or 0), str(duration), str(fraction)]
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=ROOT)
-    if proc.returncode:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return child_json([sys.executable, __file__, "--child", example, method, str(k or 0), str(duration), str(fraction)],
+                      env)
 
 
 def configurations(quick):

@@ -23,13 +23,12 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import step_cost  # noqa: E402
-from _common import ROOT, log, machine, write_json  # noqa: E402
+from _common import ROOT, child_json, log, machine, write_json  # noqa: E402
 
 DURATIONS = {"paper-beam": 0.8, "paper-slider-crank": 0.5}  # s: step_cost's (its examples' defaults)
 
@@ -40,12 +39,8 @@ def duration(example) -> float:
 
 
 def run(tree: Path, env: dict, example, method, k) -> dict:
-    cmd = [sys.executable, str(tree / "benchmarks" / "step_cost.py"), "--child", example, method, str(k or 0),
-           str(duration(example)), "1.0"]
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tree)
-    if proc.returncode:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return child_json([sys.executable, str(tree / "benchmarks" / "step_cost.py"), "--child", example, method,
+                       str(k or 0), str(duration(example)), "1.0"], env, tree)
 
 
 def loop_child(example, name, k, duration, repeats):
@@ -82,12 +77,8 @@ def loop_child(example, name, k, duration, repeats):
 
 
 def run_loop(tree: Path, env: dict, example, method, k, repeats) -> list:
-    cmd = [sys.executable, __file__, "--loop-child", example, method, str(k or 0), str(duration(example)),
-           str(repeats)]
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tree)
-    if proc.returncode:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
-    return json.loads(proc.stdout.strip().splitlines()[-1])["loop_cpu_s"]
+    return child_json([sys.executable, __file__, "--loop-child", example, method, str(k or 0), str(duration(example)),
+                       str(repeats)], env, tree)["loop_cpu_s"]
 
 
 def compare_loops(trees, example, method, k, runs, repeats) -> dict:
