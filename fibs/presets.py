@@ -5,7 +5,7 @@ import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from stepper.io.body_file import read_body
+from stepper.io.body_file import VERSION, read_body
 
 
 @dataclass(frozen=True)
@@ -84,7 +84,7 @@ def generated_body(spec: dict, dt: float, duration: float, reduce_k: int | None,
              and not (k == "load_points" and not v)}
     # "load_cases": files made before them (issue 22) hold no geometric stiffness of load cases
     key = {"spec": shape, "dt": dt, "duration": duration, "k": reduce_k, "full_irf": full_irf, "damping": damping,
-           "load_cases": 1, "version": 4}  # files of the coded layout before body-file version 4 carry 1 to 3
+           "load_cases": 1, "version": VERSION}  # files of the coded layout before body-file version 4 carry 1 to 3
     if not reduced_irf:
         key["reduced_irf"] = False
     if measured:

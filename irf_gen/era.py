@@ -47,6 +47,7 @@ def hankel(H, first: int, s: int, lag: int = 1) -> np.ndarray:
 
 
 MARGINAL = 1e-3  # poles this close outside the unit circle are an undamped mode plus noise
+STRUCTURAL_DAMPING = 0.1  # damping ratio below which a pole can be a structural mode (refined, kept, drawn filled)
 
 
 def _one_step(A_lag, lag, margin):
@@ -166,7 +167,7 @@ def stabilisation_figure(diagram: dict, reference_hz, path, title="") -> None:
     for f in np.asarray(reference_hz)[np.asarray(reference_hz) <= top]:
         ax.axvline(f, color="0.7", lw=0.8, ls="--")
     for r, (f, z) in diagram.items():
-        damped = (z >= 0) & (z < 0.1)
+        damped = (z >= 0) & (z < STRUCTURAL_DAMPING)
         ax.plot(f[damped], np.full(damped.sum(), r), "o", color="C0", ms=4)
         ax.plot(f[~damped], np.full((~damped).sum(), r), "o", mfc="none", color="C1", ms=4)
     ax.set_xlim(0, top)
@@ -210,7 +211,7 @@ def modal_fit(ident: Identified, max_hz: float | None = None, rank_tolerance: fl
     s = np.where(undamped & (s.real > 0), 1j * s.imag, s)
     residues = np.array([np.outer(r.C @ V[:, k], W[k] @ r.B) * 2j * s_k.imag * np.exp(-s_k * r.dt / 2)
                          for k, s_k in zip(upper, s)]).reshape(-1, r.C.shape[0], r.B.shape[1])
-    light = (s.real <= 0) & (-s.real < 0.1 * np.abs(s))
+    light = (s.real <= 0) & (-s.real < STRUCTURAL_DAMPING * np.abs(s))
     if record is not None and light.any():
         s_light, R_light = refine(record[0], r.dt, s[light], record[1])
         s, residues = np.concatenate([s_light, s[~light]]), np.concatenate([R_light, residues[~light]])
@@ -219,7 +220,7 @@ def modal_fit(ident: Identified, max_hz: float | None = None, rank_tolerance: fl
         w, zeta = abs(s_k), -s_k.real / abs(s_k)
         P = np.real(residue * np.exp(-1j * np.angle(np.trace(residue))))
         values, vectors = np.linalg.eigh((P + P.T) / 2)
-        ok = values[-1] > 0 and abs(values[0]) <= rank_tolerance * values[-1] and 0 <= zeta < 0.1
+        ok = values[-1] > 0 and abs(values[0]) <= rank_tolerance * values[-1] and 0 <= zeta < STRUCTURAL_DAMPING
         if ok and (max_hz is None or w / (2 * np.pi) <= max_hz):
             kept.append((w, zeta, np.sqrt(values[-1]) * vectors[:, -1]))
         else:

@@ -74,7 +74,7 @@ def refine(H, dt: float, s0, first: int = 1) -> tuple[np.ndarray, np.ndarray]:
     zeta0 = np.clip(-s0.real / w0, 0.0, MAX_DAMPING)
     nyquist = np.pi / dt
     x0 = np.concatenate([np.clip(w0, 1e-9 * nyquist, nyquist * (1 - 1e-9)), zeta0])
-    lower = np.concatenate([np.zeros(m), np.zeros(m)])
+    lower = np.zeros(2 * m)
     upper = np.concatenate([np.full(m, nyquist), np.full(m, MAX_DAMPING)])
     x = least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), x_scale="jac", method="trf").x
     w, zeta = split(x)
