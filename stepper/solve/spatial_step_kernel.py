@@ -418,9 +418,10 @@ def advance(BI, BF, F, JM, JF, JN, CI, EM, EF_, EN, EI, EF, drives, settings, Q,
             refresh = (step == 1 and it == 0) or (it == int(settings[S_REFRESH_AFTER]) and not measuring and
                                                   step - counters[C_REFRESHED] >= int(settings[S_REFRESH_INTERVAL]))
             border = it == 0 or refresh or constrained  # the constraints' terms add into the blocks
+            if constrained:
+                orientations_into(BI, F, Qn, A, p4)
             if stiffened:  # the loads of this iterate: the residual is exact, the border drops what weights_into says
                 if m:
-                    orientations_into(BI, F, Qn, A, p4)
                     for j in range(m):
                         multipliers[j] = scale * lam[j]
                     marker_loads_into(JM, JF, JN, CI, Qn, A, multipliers, marker_forces, marker_moments, marker_work)
@@ -431,7 +432,6 @@ def advance(BI, BF, F, JM, JF, JN, CI, EM, EF_, EN, EI, EF, drives, settings, Q,
                 _body_terms(BI, BF, F, b, step, Qn[s:s + size], dQn[s:s + size], ddQn[s:s + size], x[s:s + size],
                             c_a, c_v, r[s:s + size], J_bb, J_be, J_eb, border, work)
             if constrained:
-                orientations_into(BI, F, Qn, A, p4)
                 C_x, G = newton_constraint_terms(BI, JM, JF, JN, CI, EM, EF_, EN, EI, EF, drive, Qn, dQn, lam, scale,
                                                  c_v, A, r, bordered, constraint_work)
             if refresh:  # slow convergence: refactor the frozen blocks

@@ -326,7 +326,7 @@ def _moment_shapes_into(E, c, I1, S_bar, s, S, q):
     The nine products S[b, a] q in one, of S stacked (9 n x n; BLAS from stepper.runtime.dense's
     size: a fifth of nine small products' time at n = 14), into E in S's order, then turned."""
     n = q.size
-    matvec(S.reshape((9 * n, n)), q, E.reshape(9 * n))  # E[b, a] = S[b, a] q
+    _stacked_products_into(E, S, q)  # E[b, a] = S[b, a] q
     for a in range(3):
         c[a] = I1[a] + _dot(S_bar[a], q)
         for j in range(n):
