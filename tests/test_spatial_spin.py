@@ -179,22 +179,40 @@ def test_a_free_tumble_with_the_effect_conserves_energy():
     assert on <= 1e-8 and off <= 1e-8, (on, off)
 
 
+def _on_the_stored_file(raw):
+    """``raw`` with its beam read from the body file the generator makes for the unedited rod (load
+    cases at its ends only): a stored file gets no load case where ``raw`` has moved a point to."""
+    path = parse_scene(copy.deepcopy(spinning_rod(BASE)), "spin.toml", generator).body_files["beam"].path
+    for body in raw["bodies"]:
+        body.pop("generate")
+        body["body_file"] = str(path)
+    return raw
+
+
 def test_a_force_without_a_load_case_is_one_clear_line(tmp_path):
     """A stored body file without a load case at a force's point: refused, naming the point and the fix;
     the default effects leave the stiffening out there instead."""
     raw = spinning_rod(BASE + ["geometric_stiffening"])
     raw["loads"][0]["point"] = [0.5, 0.0, 0.0]  # the generator would add it: a stored file does not
-    scene = parse_scene(copy.deepcopy(spinning_rod(BASE)), "spin.toml", generator)
-    path = scene.body_files["beam"].path
-    for body in raw["bodies"]:
-        body.pop("generate")
-        body["body_file"] = str(path)
+    raw = _on_the_stored_file(raw)
     with pytest.raises(SceneError) as info:
         parse_scene(copy.deepcopy(raw), tmp_path / "spin.toml", generator)
     message = str(info.value)
     assert "\n" not in message and "loads[0].point" in message and "no load case" in message
     raw.pop("effects")
     assert "geometric_stiffening" not in parse_scene(raw, tmp_path / "spin.toml", generator).effects
+
+
+def test_a_joint_without_a_load_case_is_one_clear_line(tmp_path):
+    """The same for a joint's point on the stiffened body (its reaction is weighed there)."""
+    raw = _on_the_stored_file(spinning_rod(BASE + ["geometric_stiffening"]))
+    raw["joints"] = [{"name": "pin", "kind": "spherical", "i": {"body": "beam", "point": [0.5, 0.0, 0.0]},
+                      "j": {"point": [0.5, 0.0, 0.0]}}]
+    with pytest.raises(SceneError) as info:
+        parse_scene(raw, tmp_path / "spin.toml", generator)
+    message = str(info.value)
+    assert "\n" not in message and "joints[0].i.point" in message and "no load case" in message
+    assert "the joint's reaction" in message
 
 
 def test_sp3_flaps_at_the_stiffened_frequency_of_sp2():

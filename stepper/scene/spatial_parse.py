@@ -298,6 +298,17 @@ def parse_spatial_scene(raw: dict, path, generate_body=None, open_bodies=True) -
     return scene
 
 
+def _load_points(scene: SpatialScene, name) -> list:
+    """(key, [x, y, z]) of every point of body ``name`` where a joint acts (joints[j].i.point, ...), then
+    where a force does (loads[j].point): where geometric stiffening weighs the loads, so where a
+    generated body gets load cases and a given file must have them."""
+    joints = [(f"joints[{j}].{side}.point", joint[side]["point"]) for j, joint in enumerate(scene.joints)
+              for side in ("i", "j") if joint[side].get("body") == name and joint[side].get("point") is not None]
+    forces = [(f"loads[{j}].point", ld["point"] or ZERO3) for j, ld in enumerate(scene.loads)
+              if ld["body"] == name and ld["kind"] == "force"]
+    return joints + forces
+
+
 def _load_case_problem(scene: SpatialScene) -> SceneError | None:
     """geometric_stiffening weighs the spatial load cases of each body's file (stepper.model.spatial_load_cases):
     the file must have them for the method's coordinate set, with an attachment point at every
@@ -312,28 +323,27 @@ def _load_case_problem(scene: SpatialScene) -> SceneError | None:
                 return SceneError(scene.path, f"elements[{j}]", f"acts on body {b['name']!r}, whose geometric "
                                   "stiffening would leave its loads out (a force element's are not yet weighed in "
                                   "space)", "leave geometric_stiffening out of the scene's effects")
-        for j, joint in enumerate(scene.joints):
-            for side in ("i", "j"):
-                marker = joint[side]
-                if marker.get("body") == b["name"] and marker.get("point") is not None and \
-                        body.load_cases.attachment(*marker["point"][:2], body.length, marker["point"][2]) < 0:
-                    return SceneError(scene.path, f"joints[{j}].{side}.point", f"is {marker['point']} m on body "
-                                      f"{b['name']!r}, where {body.path} has no load case (geometric_stiffening weighs "
-                                      "the joint's reaction there)", "regenerate the body file with a load point "
-                                      "there, or leave geometric_stiffening out of the scene's effects")
+        unweighed = [(key, point) for key, point in _load_points(scene, b["name"])
+                     if key.startswith("joints") and body.load_cases.attachment(*point[:2], body.length, point[2]) < 0]
+        if unweighed:  # a joint's point first, then the file's cases, then a force's
+            key, point = unweighed[0]
+            return SceneError(scene.path, key, f"is {point} m on body {b['name']!r}, where {body.path} has no load "
+                              "case (geometric_stiffening weighs the joint's reaction there)", "regenerate the body "
+                              "file with a load point there, or leave geometric_stiffening out of the scene's effects")
         try:
             body.geometric_stiffness(cs_name, SPATIAL)
         except BodyFileError as exc:
             return SceneError(scene.path, f"bodies[{i}].body_file", exc.what,
                               f"{exc.fix}; or leave geometric_stiffening out of the scene's effects")
-        for j, ld in enumerate(scene.loads):
-            if ld["body"] == b["name"] and ld["kind"] == "force" and \
-                    body.load_cases.attachment(*ld["point"][:2], body.length, ld["point"][2]) < 0:
-                stored = ", ".join(f"({p[0]:g}, {p[1]:g}, {p[2]:g})" for p in body.load_cases.points)
-                return SceneError(scene.path, f"loads[{j}].point", f"is {ld['point']} m on body {b['name']!r}, where "
-                                  f"{body.path} has no load case (geometric_stiffening weighs the loads there; its "
-                                  f"points: {stored} m)", "regenerate the body file with a load point there, or leave "
-                                  "geometric_stiffening out of the scene's effects")
+        unweighed = [(key, point) for key, point in _load_points(scene, b["name"])
+                     if body.load_cases.attachment(*point[:2], body.length, point[2]) < 0]
+        if unweighed:  # a force's (the joints' all have cases)
+            key, point = unweighed[0]
+            stored = ", ".join(f"({p[0]:g}, {p[1]:g}, {p[2]:g})" for p in body.load_cases.points)
+            return SceneError(scene.path, key, f"is {point} m on body {b['name']!r}, where {body.path} has no load "
+                              f"case (geometric_stiffening weighs the loads there; its points: {stored} m)",
+                              "regenerate the body file with a load point there, or leave geometric_stiffening out "
+                              "of the scene's effects")
     return None
 
 
@@ -376,10 +386,8 @@ def _open_body_file(scene: SpatialScene, i, b, generate_body):
         # the load cases of geometric stiffening get forces where the scene's forces and joints act (the ends
         # are always among them: irf_gen.load_cases.default_points)
         length = b["generate"]["length"]
-        forces = [ld["point"] or ZERO3 for ld in scene.loads if ld["body"] == b["name"] and ld["kind"] == "force"]
-        points = forces + [joint[side]["point"] for joint in scene.joints for side in ("i", "j")
-                           if joint[side].get("body") == b["name"] and joint[side].get("point") is not None]
-        extra = sorted({tuple(point) for point in points if tuple(point) not in ((0.0, 0.0, 0.0), (length, 0.0, 0.0))})
+        extra = sorted({tuple(point) for _, point in _load_points(scene, b["name"])
+                        if tuple(point) not in ((0.0, 0.0, 0.0), (length, 0.0, 0.0))})
         if extra:
             b["generate"]["load_points"] = [list(point) for point in extra]
         try:
